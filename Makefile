@@ -1,0 +1,70 @@
+# Variables are the interface: make meshes SCAD=path/to/assembly.scad OUT=dir
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+
+SCAD ?= scad/sm465_assembled.scad
+PROBLEM ?= problems/sm465.toml
+SEED ?= 1
+TIME_LIMIT ?= 60
+PLANNER ?= rrtconnect
+N ?= 20
+SCENE ?= build/scene.json
+MOVING ?= primary_shaft_assembly
+PATH_FILE ?= out/path.csv
+
+# Keep caches inside the tree so nothing writes to the home folder.
+export XDG_CACHE_HOME := $(CURDIR)/.cache
+export MPLCONFIGDIR := $(CURDIR)/.cache/matplotlib
+export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
+export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
+
+.PHONY: setup meshes plan render verify bench bench-meshes bench-collision docs test lint clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $@
+
+setup: $(STAMP)
+
+meshes: $(STAMP)
+	$(PY) -m scripts.make_meshes --scad $(SCAD) --out $(or $(OUT),build)
+
+plan: $(STAMP)
+	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
+	$(PY) -m scripts.plan --problem $(PROBLEM) --seed $(SEED) --time-limit $(TIME_LIMIT) \
+		--planner $(PLANNER) --out $(or $(OUT),out)
+
+render: $(STAMP)
+	$(PY) -m scripts.render --out $(or $(OUT),out)
+
+verify: $(STAMP)
+	$(PY) -m scripts.verify $(PATH_FILE) --scene $(SCENE) --moving $(MOVING)
+
+bench: $(STAMP)
+	$(PY) -m pip install -q -e '.[dev,bench]'
+	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
+	$(PY) -m scripts.bench --n $(N) --time-limit $(TIME_LIMIT) --out $(or $(OUT),bench)
+
+bench-meshes: $(STAMP)
+	$(PY) scripts/bench_meshes.py
+
+bench-collision: $(STAMP)
+	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
+	$(PY) scripts/bench_collision.py
+
+docs: $(STAMP)
+	$(PY) -m scripts.make_docs
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+clean:
+	rm -rf build out bench .cache .pytest_cache .ruff_cache
