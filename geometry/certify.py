@@ -1,0 +1,374 @@
+"""Certified (tunnelling-free) motion checks behind a small distance-backend interface.
+
+The certificate: if the body's distance to every obstacle at the pose with motion
+parameter s is at least d, and no body point moves more than B per unit of motion
+parameter (B = ``geometry.pose.displacement_bound``, linear in s), then every pose in
+[s - d/B, s + d/B] is free. ``certify_motion`` covers [0, 1] with such intervals:
+
+* method ``"advance"`` (conservative advancement from both ends) uses a backend's
+  distance lower bound ``clearance_lb(pose)``;
+* method ``"margin"`` uses a backend's threshold test ``clear_by(pose, delta)`` (is the
+  distance at least delta?), covering the motion with balls of radius delta / B and
+  refining with a smaller delta where the test fails.
+
+A cheap discrete pre-check (plain collide calls at a coarse body-point spacing) runs
+first so colliding motions are rejected early. A pose in contact (distance 0) can never
+certify anything, so a motion that starts or ends touching is reported not free with
+``s_collision`` at that end. The workbench (half-space z <= bench_z) is exact in every
+backend (lowest placed convex-hull vertex).
+
+Backends: ``FclBackend`` (python-fcl ``distance``, exact) and ``CoalBackend`` (coal
+collision with ``security_margin`` for threshold tests, coal distance for lower bounds),
+the latter only when ``coal`` is importable.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from geometry.pose import displacement_bound, interpolate, quat_to_matrix
+
+if TYPE_CHECKING:
+    from geometry.collision import CollisionWorld
+
+Array = NDArray[np.float64]
+
+#: distances below this (mm) count as contact: nothing can be certified from such a pose
+CONTACT_TOL_MM = 1e-9
+#: relative safety factor applied to every certified step (guards float rounding)
+STEP_SAFETY = 1.0 - 1e-9
+#: default body-point spacing (mm) of the discrete pre-check inside ``certify_motion``
+PRECHECK_RESOLUTION_MM = 2.0
+#: give up (report not certified) after this many distance/threshold queries
+MAX_QUERIES = 200_000
+#: preferred default backend (see scripts/bench_collision.py for the measurements)
+DEFAULT_BACKEND = "coal"
+
+
+@dataclass(frozen=True)
+class MotionCheck:
+    """Result of a motion check.
+
+    ``free``: every pose of the motion was certified free (or, for the discrete check,
+    every checked pose was free). ``s_collision``: motion parameter of the first colliding
+    (or uncertifiable) pose found, else None; ``pose_collision`` that pose. ``min_clearance``:
+    smallest certified distance lower bound (mm) seen at the checked poses (0.0 when
+    colliding; NaN for discrete checks, which measure no distances). ``checks``: poses
+    checked; ``distance_queries``: distance / threshold queries made.
+    """
+
+    free: bool
+    s_collision: float | None
+    pose_collision: Array | None
+    min_clearance: float
+    checks: int
+    distance_queries: int
+    certified_margin: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        """Return a JSON-ready dict."""
+        return {
+            "free": self.free,
+            "s_collision": self.s_collision,
+            "pose_collision": None if self.pose_collision is None
+            else np.asarray(self.pose_collision).tolist(),
+            "min_clearance": self.min_clearance,
+            "checks": self.checks,
+            "distance_queries": self.distance_queries,
+            "certified_margin": self.certified_margin,
+        }
+
+
+# ---------------------------------------------------------------------------------------
+# backends
+
+
+class CertifyBackend(Protocol):
+    """What a certification needs from a collision library (distances in mm)."""
+
+    name: str
+    methods: tuple[str, ...]
+
+    def clearance_lb(self, pose: Array) -> float:
+        """A lower bound on the distance to every obstacle (0.0 when in contact)."""
+        ...
+
+    def clear_by(self, pose: Array, delta: float) -> bool:
+        """True only if the distance to every obstacle is at least ``delta``."""
+        ...
+
+
+class FclBackend:
+    """python-fcl: exact mesh distances via the world's own objects."""
+
+    name = "fcl"
+    methods = ("advance", "margin")
+
+    def __init__(self, world: CollisionWorld) -> None:
+        """Wrap ``world`` (its FCL objects and stats are shared)."""
+        self.world = world
+
+    def clearance_lb(self, pose: Array) -> float:
+        """Exact minimum distance (python-fcl ``distance``), 0.0 when touching/colliding."""
+        return self.world.clearance(pose)
+
+    def clear_by(self, pose: Array, delta: float) -> bool:
+        """Distance >= delta, by an exact distance query (python-fcl has no cheaper test)."""
+        self.world.stats["margin_checks"] += 1
+        return self.world.clearance(pose) >= delta
+
+
+class CoalBackend:
+    """coal (hpp-fcl successor): security-margin collision tests and fast distance bounds."""
+
+    name = "coal"
+    methods = ("margin", "advance")
+
+    def __init__(self, world: CollisionWorld, rel_err: float = 0.0) -> None:
+        """Build coal OBBRSS models of the world's meshes (same float64 vertices)."""
+        import coal
+
+        self._coal = coal
+        self.world = world
+        self.rel_err = float(rel_err)
+        moving = _coal_bvh(coal, world.moving_mesh.vertices, world.moving_mesh.faces)
+        self._identity = coal.Transform3s()
+        self._pairs: list[tuple[Any, Any]] = []
+        # ComputeCollision/ComputeDistance keep raw pointers: hold the models alive here
+        self._models = [moving]
+        for mesh in world._obstacle_meshes.values():
+            obs = _coal_bvh(coal, mesh.vertices, mesh.faces)
+            self._models.append(obs)
+            self._pairs.append((coal.ComputeCollision(moving, obs),
+                                coal.ComputeDistance(moving, obs)))
+        self._dreq = coal.DistanceRequest(False, self.rel_err, math.inf if rel_err > 0 else 0.0)
+
+    def _tf(self, pose: Array) -> Any:
+        p = np.asarray(pose, dtype=np.float64)
+        return self._coal.Transform3s(quat_to_matrix(p[3:7]), p[:3].copy())
+
+    def clear_by(self, pose: Array, delta: float) -> bool:
+        """One coal collision call per obstacle with ``security_margin = delta``."""
+        stats = self.world.stats
+        stats["margin_checks"] += 1
+        if self.world.bench_distance(pose) < delta:
+            return False
+        tf = self._tf(pose)
+        req = self._coal.CollisionRequest()
+        req.security_margin = float(delta)
+        for collide, _ in self._pairs:
+            res = self._coal.CollisionResult()
+            if collide(tf, self._identity, req, res):
+                return False
+        return True
+
+    def clearance_lb(self, pose: Array) -> float:
+        """coal distance (with ``rel_err``: d / (1 + rel_err), a lower bound); 0 in contact."""
+        stats = self.world.stats
+        stats["clearance_queries"] += 1
+        best = self.world.bench_distance(pose)
+        if best <= 0.0 or not self.world.is_free(pose):
+            return 0.0
+        tf = self._tf(pose)
+        for _, dist in self._pairs:
+            stats["distance_calls"] += 1
+            res = self._coal.DistanceResult()
+            best = min(best, float(dist(tf, self._identity, self._dreq, res)))
+        return max(0.0, best / (1.0 + self.rel_err))
+
+
+def _coal_bvh(coal: Any, vertices: Array, faces: NDArray[np.int64]) -> Any:
+    model = coal.BVHModelOBBRSS()
+    model.beginModel(len(faces), len(vertices))
+    model.addVertices(np.ascontiguousarray(vertices, dtype=np.float64))
+    model.addTriangles(np.ascontiguousarray(faces, dtype=np.int64))
+    model.endModel()
+    return model
+
+
+def coal_available() -> bool:
+    """True when the optional ``coal`` package imports."""
+    try:
+        import coal  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def make_backend(world: CollisionWorld, name: str | None = None) -> CertifyBackend:
+    """Return the backend ``name`` ("fcl" or "coal"); None: DEFAULT_BACKEND if available,
+    else "fcl". Raises ValueError for an unknown name, ImportError if coal is missing."""
+    if name is None:
+        name = DEFAULT_BACKEND if DEFAULT_BACKEND != "coal" or coal_available() else "fcl"
+    if name == "fcl":
+        return FclBackend(world)
+    if name == "coal":
+        return CoalBackend(world)
+    raise ValueError(f"unknown certification backend {name!r} (use 'fcl' or 'coal')")
+
+
+# ---------------------------------------------------------------------------------------
+# motion checks
+
+
+class _Motion:
+    """A motion a -> b of the world's body: pose at s, bound B, and the query counters."""
+
+    def __init__(self, world: CollisionWorld, a: ArrayLike, b: ArrayLike) -> None:
+        self.world = world
+        self.a = np.asarray(a, dtype=np.float64).reshape(7)
+        self.b = np.asarray(b, dtype=np.float64).reshape(7)
+        # a tiny relative pad keeps B an upper bound under rounding
+        self.bound = displacement_bound(self.a, self.b, world.reference_point,
+                                        world.radius * (1.0 + 1e-12)) * (1.0 + 1e-12)
+        self.checks = 0
+        self.queries = 0
+        self.min_clearance = math.inf
+
+    def pose(self, s: float) -> Array:
+        if s <= 0.0:
+            return self.a
+        if s >= 1.0:
+            return self.b
+        return interpolate(self.a, self.b, s, self.world.reference_point)
+
+    def collides(self, s: float) -> bool:
+        self.checks += 1
+        return not self.world.is_free(self.pose(s))
+
+    def result(self, free: bool, s: float | None, margin: float = 0.0) -> MotionCheck:
+        pose = None if s is None else self.pose(s).copy()
+        mc = 0.0 if not free and s is not None and math.isinf(self.min_clearance) \
+            else self.min_clearance
+        return MotionCheck(free, s, pose, float(mc), self.checks, self.queries,
+                           margin if free else 0.0)
+
+
+def discrete_motion(world: CollisionWorld, a: ArrayLike, b: ArrayLike,
+                    resolution_mm: float) -> MotionCheck:
+    """Check poses at s = i/n in order, n chosen so that no body point moves more than
+    ``resolution_mm`` (mm) between consecutive checks; stops at the first collision."""
+    if not resolution_mm > 0.0:
+        raise ValueError("resolution_mm must be positive")
+    m = _Motion(world, a, b)
+    m.min_clearance = math.nan
+    n = max(1, math.ceil(m.bound / resolution_mm))
+    for i in range(n + 1):
+        s = i / n
+        if m.collides(s):
+            return m.result(False, s)
+    return m.result(True, None)
+
+
+def _precheck(m: _Motion, resolution_mm: float) -> float | None:
+    """Plain collide calls at s = 0, then the interior at the given spacing, then s = 1;
+    return the first colliding s found (the smallest among the checked ones) or None."""
+    if m.collides(0.0):
+        return 0.0
+    n = max(1, math.ceil(m.bound / resolution_mm)) if resolution_mm > 0 else 1
+    for i in range(1, n):
+        if m.collides(i / n):
+            return i / n
+    return 1.0 if m.collides(1.0) else None
+
+
+def certify_motion(
+    world: CollisionWorld,
+    a: ArrayLike,
+    b: ArrayLike,
+    backend: CertifyBackend | None = None,
+    method: str | None = None,
+    margin: float = 0.0,
+    precheck_resolution_mm: float = PRECHECK_RESOLUTION_MM,
+    max_queries: int = MAX_QUERIES,
+) -> MotionCheck:
+    """Prove that every pose of the motion a -> b has distance > ``margin`` (mm) to every
+    obstacle, or return the first colliding / uncertifiable pose found.
+
+    ``method``: "advance" or "margin" (default: the backend's first). The result's
+    ``free`` is True only with a complete certificate over [0, 1].
+    """
+    backend = backend if backend is not None else world.backend
+    method = method or backend.methods[0]
+    m = _Motion(world, a, b)
+    hit = _precheck(m, precheck_resolution_mm)
+    if hit is not None:
+        return m.result(False, hit)
+    if method == "advance":
+        s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
+    elif method == "margin":
+        s_fail = _margin_cover(m, backend.clear_by, margin, max_queries)
+    else:
+        raise ValueError(f"unknown certification method {method!r}")
+    return m.result(s_fail is None, s_fail, margin)
+
+
+def _advance(m: _Motion, dist: Callable[[Array], float], margin: float,
+             max_queries: int) -> float | None:
+    """Conservative advancement from both ends; return the failing s or None (certified)."""
+    def measure(s: float) -> float:
+        m.queries += 1
+        m.checks += 1
+        d = dist(m.pose(s))
+        m.min_clearance = min(m.min_clearance, d)
+        return d - margin
+
+    lo, hi = 0.0, 1.0
+    d_lo, d_hi = measure(lo), measure(hi)
+    if m.bound == 0.0:
+        return None if d_lo > CONTACT_TOL_MM else 0.0
+    while True:
+        if d_lo <= CONTACT_TOL_MM:
+            return lo
+        if d_hi <= CONTACT_TOL_MM:
+            return hi
+        step_lo = d_lo / m.bound * STEP_SAFETY
+        step_hi = d_hi / m.bound * STEP_SAFETY
+        if lo + step_lo >= hi - step_hi:
+            return None
+        if m.queries >= max_queries:
+            return lo
+        lo, hi = lo + step_lo, hi - step_hi
+        d_lo = measure(lo)
+        if lo + d_lo / m.bound * STEP_SAFETY >= hi - step_hi:
+            return None if d_lo > CONTACT_TOL_MM else lo
+        d_hi = measure(hi)
+
+
+def _margin_cover(m: _Motion, clear_by: Callable[[Array, float], bool], margin: float,
+                  max_queries: int, refine: float = 4.0) -> float | None:
+    """Cover [0, 1] by balls of radius (delta - margin) / B around poses that pass
+    ``clear_by(pose, delta)``; refine delta by ``refine`` where a test fails.
+    Returns the smallest failing s found, or None when certified."""
+    if m.bound == 0.0:
+        m.queries += 1
+        ok = clear_by(m.a, margin + CONTACT_TOL_MM)
+        return None if ok else 0.0
+    delta0 = margin + min(8.0, max(m.bound / 2.0, 1e-3))
+    stack: list[tuple[float, float, float]] = [(0.0, 1.0, delta0)]
+    while stack:
+        s0, s1, delta = stack.pop()
+        radius = (delta - margin) / m.bound * STEP_SAFETY
+        n = max(1, math.ceil((s1 - s0) / (2.0 * radius)))
+        h = (s1 - s0) / n
+        failed: list[tuple[float, float]] = []
+        for i in range(n):
+            c = s0 + (i + 0.5) * h
+            m.queries += 1
+            m.checks += 1
+            if clear_by(m.pose(c), delta):
+                m.min_clearance = min(m.min_clearance, delta)
+                continue
+            if m.collides(c) or (delta - margin) / refine <= CONTACT_TOL_MM \
+                    or m.queries >= max_queries:
+                return c
+            failed.append((s0 + i * h, s0 + (i + 1) * h))
+        for a0, a1 in reversed(failed):
+            stack.append((a0, a1, margin + (delta - margin) / refine))
+    return None

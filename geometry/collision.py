@@ -1,0 +1,503 @@
+"""The FCL collision world: the moving body against the static bodies and the workbench.
+
+Static bodies are baked into world coordinates once (float64 vertices, OBBRSS BVHs);
+the moving body keeps its local-frame BVH and only its transform changes per query.
+The workbench is the half-space ``z <= bench_z`` and is handled analytically: the
+lowest point of the moving body is a vertex of its convex hull, so its distance to the
+bench is exact (``min z of the placed hull vertices - bench_z``).
+
+Touching counts as colliding everywhere: ``is_free`` is False and ``clearance`` is 0.0
+at a pose where the body touches an obstacle (distance 0), even when the intersection
+volume is 0 mm^3 (see ``contacts``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import fcl
+import manifold3d
+import numpy as np
+import trimesh
+from numpy.typing import ArrayLike, NDArray
+
+from geometry.certify import MotionCheck, certify_motion, discrete_motion, make_backend
+from geometry.errors import InputError
+from geometry.pose import matrix_to_pose, quat_to_matrix
+
+WORKBENCH = "workbench"
+DEFAULT_MOVING = "primary_shaft_assembly"
+MAX_CONTACTS = 2000
+REPORT_POINTS = 64
+
+Array = NDArray[np.float64]
+
+
+# ---------------------------------------------------------------------------------------
+# contact reports
+
+
+@dataclass(frozen=True)
+class ObstacleContact:
+    """Contact facts between the moving body and one obstacle at one pose (mm, mm^3)."""
+
+    name: str
+    in_collision: bool
+    distance_mm: float
+    intersection_volume_mm3: float
+    contact_count: int = 0
+    contact_points: Array = field(default_factory=lambda: np.zeros((0, 3)))
+    region_min: Array | None = None
+    region_max: Array | None = None
+    nearest_points: Array | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """Return a JSON-ready dict (contact points capped at a few dozen)."""
+        def _list(a: Array | None) -> list[Any] | None:
+            return None if a is None else np.asarray(a, dtype=float).round(6).tolist()
+
+        return {
+            "name": self.name,
+            "in_collision": bool(self.in_collision),
+            "distance_mm": float(self.distance_mm),
+            "intersection_volume_mm3": float(self.intersection_volume_mm3),
+            "contact_count": int(self.contact_count),
+            "contact_points": _list(self.contact_points[:REPORT_POINTS]),
+            "region_min": _list(self.region_min),
+            "region_max": _list(self.region_max),
+            "nearest_points": _list(self.nearest_points),
+        }
+
+
+@dataclass(frozen=True)
+class ContactReport:
+    """Which obstacles the moving body touches or penetrates at a pose, where and how much."""
+
+    pose: Array
+    obstacles: tuple[ObstacleContact, ...]
+
+    @property
+    def in_collision(self) -> bool:
+        """True when any obstacle touches or penetrates the body."""
+        return any(o.in_collision for o in self.obstacles)
+
+    @property
+    def colliding(self) -> list[str]:
+        """Names of the obstacles in contact (touching or penetrating)."""
+        return [o.name for o in self.obstacles if o.in_collision]
+
+    @property
+    def intersection_volume_mm3(self) -> float:
+        """Total exact intersection volume (mm^3) over all obstacles."""
+        return float(sum(o.intersection_volume_mm3 for o in self.obstacles))
+
+    @property
+    def clearance_mm(self) -> float:
+        """Minimum distance to any obstacle (0.0 when in contact)."""
+        return float(min(o.distance_mm for o in self.obstacles))
+
+    def get(self, name: str) -> ObstacleContact:
+        """Return the entry of obstacle ``name``; KeyError if there is none."""
+        for o in self.obstacles:
+            if o.name == name:
+                return o
+        raise KeyError(name)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return a JSON-ready dict: pose, in_collision, colliding names, volumes, per obstacle."""
+        return {
+            "pose": np.asarray(self.pose, dtype=float).tolist(),
+            "in_collision": self.in_collision,
+            "colliding": self.colliding,
+            "touching_only": self.in_collision and self.intersection_volume_mm3 <= 0.0,
+            "intersection_volume_mm3": self.intersection_volume_mm3,
+            "clearance_mm": self.clearance_mm,
+            "obstacles": [o.to_json() for o in self.obstacles],
+        }
+
+
+# ---------------------------------------------------------------------------------------
+# mesh helpers
+
+
+def _clean_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """Return a float64 copy with duplicate vertices merged (face order kept)."""
+    m = trimesh.Trimesh(
+        vertices=np.asarray(mesh.vertices, dtype=np.float64),
+        faces=np.asarray(mesh.faces, dtype=np.int64),
+        process=False,
+    )
+    m.merge_vertices()
+    return m
+
+
+def _bvh(vertices: Array, faces: NDArray[np.int64]) -> fcl.BVHModel:
+    """Return an OBBRSS BVH of a triangle mesh (vertices float64)."""
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(faces))
+    model.addSubModel(np.ascontiguousarray(vertices, dtype=np.float64),
+                      np.ascontiguousarray(faces, dtype=np.int32))
+    model.endModel()
+    return model
+
+
+def to_manifold(vertices: Array, faces: NDArray[np.int64]) -> manifold3d.Manifold:
+    """Return a manifold3d solid (double precision) of a closed triangle mesh."""
+    mesh = manifold3d.Mesh64(
+        vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
+        tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
+    )
+    solid = manifold3d.Manifold(mesh)
+    if solid.status() != manifold3d.Error.NoError:
+        raise InputError(f"mesh is not a closed 2-manifold ({solid.status()})")
+    return solid
+
+
+def _pose_transform(pose: ArrayLike) -> tuple[Array, Array]:
+    """Return (R, t) of a pose, validating its length."""
+    p = np.asarray(pose, dtype=np.float64)
+    if p.shape != (7,):
+        raise ValueError(f"pose must have shape (7,), got {p.shape}")
+    return quat_to_matrix(p[3:7]), p[:3]
+
+
+# ---------------------------------------------------------------------------------------
+# the world
+
+
+class CollisionWorld:
+    """The moving body's collision queries against the static bodies plus the workbench."""
+
+    def __init__(
+        self,
+        moving_mesh: trimesh.Trimesh,
+        obstacles: dict[str, trimesh.Trimesh],
+        bench_z: float | None = None,
+        start_pose: ArrayLike | None = None,
+        moving_name: str = "moving",
+        certify_backend: str | None = None,
+    ) -> None:
+        """Build the world from a local-frame moving mesh and world-frame obstacle meshes.
+
+        ``bench_z`` defaults to the lowest z of all obstacles; ``start_pose`` to identity.
+        ``certify_backend`` picks the certified-motion backend ("fcl", "coal" or None
+        for the default, see ``geometry.certify.make_backend``).
+        """
+        if WORKBENCH in obstacles:
+            raise InputError(f"obstacle name {WORKBENCH!r} is reserved for the workbench")
+        if not obstacles and bench_z is None:
+            raise InputError("a world needs at least one obstacle or an explicit bench_z")
+        self.moving_name = moving_name
+        self.moving_mesh = _clean_mesh(moving_mesh)
+        self._obstacle_meshes = {n: _clean_mesh(m) for n, m in obstacles.items()}
+        if bench_z is None:
+            bench_z = min(float(m.vertices[:, 2].min()) for m in self._obstacle_meshes.values())
+        self.bench_z = float(bench_z)
+        self.obstacle_names: list[str] = [*self._obstacle_meshes, WORKBENCH]
+        verts = self.moving_mesh.vertices
+        lo, hi = verts.min(axis=0), verts.max(axis=0)
+        self.reference_point: Array = (lo + hi) / 2.0
+        self.radius = float(np.linalg.norm(verts - self.reference_point, axis=1).max())
+        self._hull_vertices: Array = np.asarray(self.moving_mesh.convex_hull.vertices, float)
+        self.start_pose: Array = (np.array([0, 0, 0, 1, 0, 0, 0], dtype=np.float64)
+                                  if start_pose is None
+                                  else np.asarray(start_pose, dtype=np.float64).copy())
+        self._moving_obj = fcl.CollisionObject(_bvh(verts, self.moving_mesh.faces))
+        self._obstacle_objs = {
+            n: fcl.CollisionObject(_bvh(m.vertices, m.faces))
+            for n, m in self._obstacle_meshes.items()
+        }
+        self._creq = fcl.CollisionRequest()
+        self._dreq = fcl.DistanceRequest(enable_nearest_points=True)
+        self._manifolds: dict[str, manifold3d.Manifold] = {}
+        self._moving_manifold: manifold3d.Manifold | None = None
+        self.stats: dict[str, int] = {
+            "collide_calls": 0, "distance_calls": 0, "pose_checks": 0,
+            "clearance_queries": 0, "motion_checks": 0, "margin_checks": 0,
+        }
+        self._backend_name = certify_backend
+        self._backend: Any = None
+
+    # -- construction ------------------------------------------------------------------
+
+    @classmethod
+    def from_meshes(
+        cls,
+        moving_mesh: trimesh.Trimesh,
+        obstacles: dict[str, trimesh.Trimesh],
+        bench_z: float | None = None,
+        start_pose: ArrayLike | None = None,
+        **kwargs: Any,
+    ) -> CollisionWorld:
+        """Build a world from in-memory meshes (moving: local frame; obstacles: world frame)."""
+        return cls(moving_mesh, obstacles, bench_z=bench_z, start_pose=start_pose, **kwargs)
+
+    @classmethod
+    def from_scene(
+        cls, scene_path: str | Path, moving: str = DEFAULT_MOVING, **kwargs: Any
+    ) -> CollisionWorld:
+        """Load ``scene.json`` and its STLs; ``moving`` names the moving body.
+
+        Raises InputError for a missing or malformed scene/STL or an unknown body name.
+        """
+        bodies = load_scene_bodies(scene_path)
+        names = [b["name"] for b in bodies]
+        if moving not in names:
+            raise InputError(f"{scene_path}: moving body {moving!r} is not in the scene; "
+                             f"bodies: {', '.join(names)}")
+        obstacles: dict[str, trimesh.Trimesh] = {}
+        moving_mesh, start = None, None
+        for b in bodies:
+            if b["name"] == moving:
+                moving_mesh, start = b["mesh"], matrix_to_pose(b["placement"])
+            else:
+                obstacles[b["name"]] = b["mesh"].copy().apply_transform(b["placement"])
+        assert moving_mesh is not None
+        world = cls(moving_mesh, obstacles, start_pose=start, moving_name=moving, **kwargs)
+        world.scene_path = Path(scene_path)
+        return world
+
+    # -- transforms --------------------------------------------------------------------
+
+    def _place(self, pose: ArrayLike) -> tuple[Array, Array]:
+        """Set the moving object's transform to ``pose``; return (R, t)."""
+        rot, t = _pose_transform(pose)
+        self._moving_obj.setTransform(fcl.Transform(rot, t))
+        return rot, t
+
+    def bench_distance(self, pose: ArrayLike) -> float:
+        """Signed distance (mm) from the body's lowest point to the bench top (< 0: below)."""
+        rot, t = _pose_transform(pose)
+        z = self._hull_vertices @ rot[2] + t[2]
+        return float(z.min() - self.bench_z)
+
+    def _bench_distance_rt(self, rot: Array, t: Array) -> float:
+        return float((self._hull_vertices @ rot[2]).min() + t[2] - self.bench_z)
+
+    # -- discrete queries --------------------------------------------------------------
+
+    def _collides_obstacle(self, name: str) -> bool:
+        self.stats["collide_calls"] += 1
+        res = fcl.CollisionResult()
+        return fcl.collide(self._moving_obj, self._obstacle_objs[name], self._creq, res) > 0
+
+    def is_free(self, pose: ArrayLike) -> bool:
+        """True when the body at ``pose`` neither touches nor penetrates any obstacle."""
+        self.stats["pose_checks"] += 1
+        rot, t = self._place(pose)
+        if self._bench_distance_rt(rot, t) <= 0.0:
+            return False
+        return not any(self._collides_obstacle(n) for n in self._obstacle_objs)
+
+    def is_free_batch(self, poses: ArrayLike) -> NDArray[np.bool_]:
+        """Vectorised ``is_free`` over an (N, 7) array of poses."""
+        p = np.asarray(poses, dtype=np.float64).reshape(-1, 7)
+        return np.array([self.is_free(x) for x in p], dtype=bool)
+
+    def obstacle_distances(self, pose: ArrayLike) -> dict[str, float]:
+        """Exact distance (mm) to each obstacle; 0.0 for obstacles touched or penetrated."""
+        rot, t = self._place(pose)
+        out: dict[str, float] = {WORKBENCH: max(0.0, self._bench_distance_rt(rot, t))}
+        for name in self._obstacle_objs:
+            out[name] = 0.0 if self._collides_obstacle(name) else self._distance(name)[0]
+        return out
+
+    def _distance(self, name: str) -> tuple[float, Array]:
+        """fcl.distance to obstacle ``name`` at the current transform: (d, nearest points)."""
+        self.stats["distance_calls"] += 1
+        res = fcl.DistanceResult()
+        d = fcl.distance(self._moving_obj, self._obstacle_objs[name], self._dreq, res)
+        return max(0.0, float(d)), np.array(res.nearest_points, dtype=np.float64)
+
+    def clearance(self, pose: ArrayLike) -> float:
+        """Minimum distance (mm) from the body to any obstacle; 0.0 when touching/colliding."""
+        self.stats["clearance_queries"] += 1
+        rot, t = self._place(pose)
+        best = self._bench_distance_rt(rot, t)
+        if best <= 0.0:
+            return 0.0
+        for name in self._obstacle_objs:
+            if self._collides_obstacle(name):
+                return 0.0
+        for name in self._obstacle_objs:
+            best = min(best, self._distance(name)[0])
+        return max(0.0, best)
+
+    # -- contacts and volumes ----------------------------------------------------------
+
+    def _obstacle_manifold(self, name: str) -> manifold3d.Manifold:
+        if name not in self._manifolds:
+            if name == WORKBENCH:
+                lo, hi = self._scene_box()
+                size = hi - lo
+                box = manifold3d.Manifold.cube(size, center=False).translate(lo)
+                self._manifolds[name] = box
+            else:
+                m = self._obstacle_meshes[name]
+                self._manifolds[name] = to_manifold(m.vertices, m.faces)
+        return self._manifolds[name]
+
+    def _scene_box(self) -> tuple[Array, Array]:
+        """A big box standing for the workbench (top at bench_z) for volume booleans."""
+        span = 10.0 * (self.radius + max(
+            (float(np.abs(m.vertices).max()) for m in self._obstacle_meshes.values()),
+            default=0.0) + abs(self.bench_z) + 1.0)
+        lo = np.array([-span, -span, self.bench_z - span])
+        hi = np.array([span, span, self.bench_z])
+        return lo, hi
+
+    def placed_moving_manifold(self, pose: ArrayLike) -> manifold3d.Manifold:
+        """The moving body at ``pose`` as a manifold3d solid (double precision)."""
+        if self._moving_manifold is None:
+            self._moving_manifold = to_manifold(self.moving_mesh.vertices,
+                                                self.moving_mesh.faces)
+        rot, t = _pose_transform(pose)
+        return self._moving_manifold.transform(np.hstack([rot, t[:, None]]))
+
+    def intersection_volume(self, pose: ArrayLike, names: list[str] | None = None) -> float:
+        """Exact volume (mm^3) of body ∩ obstacles at ``pose`` (manifold3d booleans)."""
+        body = self.placed_moving_manifold(pose)
+        total = 0.0
+        for name in names if names is not None else self.obstacle_names:
+            total += (body ^ self._obstacle_manifold(name)).volume()
+        return float(total)
+
+    def penetrating_volume(self, pose: ArrayLike) -> float:
+        """Intersection volume (mm^3) with the obstacles FCL reports in contact; 0.0 if none."""
+        rot, t = self._place(pose)
+        names = [n for n in self._obstacle_objs if self._collides_obstacle(n)]
+        if self._bench_distance_rt(rot, t) <= 0.0:
+            names.append(WORKBENCH)
+        return self.intersection_volume(pose, names) if names else 0.0
+
+    def contacts(self, pose: ArrayLike) -> ContactReport:
+        """Per-obstacle contact facts at ``pose``: collision flag, distance, contact points,
+        their bounding region, nearest points, exact intersection volume."""
+        pose = np.asarray(pose, dtype=np.float64)
+        entries = [self._mesh_contact(pose, n) for n in self._obstacle_objs]
+        entries.append(self._bench_contact(pose))
+        return ContactReport(pose=pose.copy(), obstacles=tuple(entries))
+
+    def _mesh_contact(self, pose: Array, name: str) -> ObstacleContact:
+        self._place(pose)
+        req = fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS, enable_contact=True)
+        res = fcl.CollisionResult()
+        self.stats["collide_calls"] += 1
+        hit = fcl.collide(self._moving_obj, self._obstacle_objs[name], req, res) > 0
+        if not hit:
+            d, nearest = self._distance(name)
+            return ObstacleContact(name, False, d, 0.0, nearest_points=nearest)
+        pts = np.array([c.pos for c in res.contacts], dtype=np.float64).reshape(-1, 3)
+        vol = self.intersection_volume(pose, [name])
+        return ObstacleContact(name, True, 0.0, vol, len(pts), pts,
+                               pts.min(axis=0) if len(pts) else None,
+                               pts.max(axis=0) if len(pts) else None)
+
+    def _bench_contact(self, pose: Array) -> ObstacleContact:
+        rot, t = _pose_transform(pose)
+        z = self._hull_vertices @ rot.T + t
+        d = float(z[:, 2].min() - self.bench_z)
+        low = z[np.argmin(z[:, 2])]
+        if d > 0.0:
+            foot = np.array([low[0], low[1], self.bench_z])
+            return ObstacleContact(WORKBENCH, False, d, 0.0, nearest_points=np.stack([low, foot]))
+        pts = z[z[:, 2] <= self.bench_z]
+        vol = self.intersection_volume(pose, [WORKBENCH]) if d < 0.0 else 0.0
+        return ObstacleContact(WORKBENCH, True, 0.0, vol, len(pts), pts,
+                               pts.min(axis=0), pts.max(axis=0))
+
+    # -- motions -----------------------------------------------------------------------
+
+    @property
+    def backend(self) -> Any:
+        """The certified-motion backend (built lazily)."""
+        if self._backend is None:
+            self._backend = make_backend(self, self._backend_name)
+        return self._backend
+
+    def motion_is_free(self, a: ArrayLike, b: ArrayLike, **kwargs: Any) -> MotionCheck:
+        """Certified check of the motion a -> b (see ``geometry.certify.certify_motion``)."""
+        self.stats["motion_checks"] += 1
+        return certify_motion(self, a, b, backend=self.backend, **kwargs)
+
+    def motion_is_free_discrete(self, a: ArrayLike, b: ArrayLike,
+                                resolution_mm: float) -> MotionCheck:
+        """Discrete check: poses spaced so no body point moves more than ``resolution_mm``
+        between consecutive checks. Not a proof; ``min_clearance`` is NaN when free."""
+        self.stats["motion_checks"] += 1
+        return discrete_motion(self, a, b, resolution_mm)
+
+
+# ---------------------------------------------------------------------------------------
+# scene loading
+
+
+def load_scene_bodies(scene_path: str | Path) -> list[dict[str, Any]]:
+    """Read ``scene.json``: a list of {name, mesh (trimesh, local), placement (4x4)}.
+
+    Raises InputError naming the file for anything missing or malformed.
+    """
+    path = Path(scene_path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise InputError(f"{path}: scene file not found") from exc
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: not a readable scene.json ({exc})") from exc
+    if not isinstance(data, dict) or not isinstance(data.get("bodies"), list):
+        raise InputError(f"{path}: key 'bodies' missing or not a list")
+    bodies = [_load_body(path, i, b) for i, b in enumerate(data["bodies"])]
+    if not bodies:
+        raise InputError(f"{path}: 'bodies' is empty")
+    return bodies
+
+
+def _load_body(path: Path, index: int, body: Any) -> dict[str, Any]:
+    where = f"{path}: bodies[{index}]"
+    if not isinstance(body, dict):
+        raise InputError(f"{where} is not an object")
+    for key in ("name", "mesh", "placement"):
+        if key not in body:
+            raise InputError(f"{where}: key {key!r} missing")
+    try:
+        placement = np.asarray(body["placement"], dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: 'placement' is not a 4x4 number matrix") from exc
+    if placement.shape != (4, 4) or not np.all(np.isfinite(placement)):
+        raise InputError(f"{where}: 'placement' is not a finite 4x4 matrix")
+    try:
+        matrix_to_pose(placement)
+    except ValueError as exc:
+        raise InputError(f"{where}: 'placement' is not a rigid transform") from exc
+    stl = path.parent / str(body["mesh"])
+    return {"name": str(body["name"]), "mesh": _load_stl(stl), "placement": placement}
+
+
+def _load_stl(stl: Path) -> trimesh.Trimesh:
+    if not stl.is_file():
+        raise InputError(f"{stl}: mesh file not found")
+    try:
+        mesh = trimesh.load(stl, process=False, force="mesh")
+    except Exception as exc:  # noqa: BLE001 - trimesh raises many types on bad files
+        raise InputError(f"{stl}: not a readable mesh ({exc})") from exc
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InputError(f"{stl}: no triangles")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise InputError(f"{stl}: non-finite vertex coordinates")
+    return mesh
+
+
+def pose_distance_bound(world: CollisionWorld, a: ArrayLike, b: ArrayLike) -> float:
+    """Displacement bound B (mm) of the motion a -> b for this world's body."""
+    from geometry.pose import displacement_bound
+
+    return displacement_bound(a, b, world.reference_point, world.radius)
+
+
+__all__ = [
+    "CollisionWorld", "ContactReport", "ObstacleContact", "MotionCheck", "WORKBENCH",
+    "DEFAULT_MOVING", "load_scene_bodies", "to_manifold", "pose_distance_bound",
+]
