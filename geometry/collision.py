@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from geometry.certify import MotionCheck, certify_motion, discrete_motion, make_backend
 from geometry.errors import InputError
-from geometry.pose import matrix_to_pose, quat_to_matrix
+from geometry.pose import matrix_to_pose
 
 WORKBENCH = "workbench"
 DEFAULT_MOVING = "primary_shaft_assembly"
@@ -157,11 +157,21 @@ def to_manifold(vertices: Array, faces: NDArray[np.int64]) -> manifold3d.Manifol
 
 
 def _pose_transform(pose: ArrayLike) -> tuple[Array, Array]:
-    """Return (R, t) of a pose, validating its length."""
+    """Return (R, t) of a pose (unit quaternion assumed), validating its length.
+
+    Scalar fast path of ``geometry.pose.quat_to_matrix`` (same formula): this runs
+    once per collision query.
+    """
     p = np.asarray(pose, dtype=np.float64)
     if p.shape != (7,):
         raise ValueError(f"pose must have shape (7,), got {p.shape}")
-    return quat_to_matrix(p[3:7]), p[:3]
+    x, y, z, w, i, j, k = p.tolist()
+    rot = np.array([
+        [1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j)],
+        [2 * (i * j + w * k), 1 - 2 * (i * i + k * k), 2 * (j * k - w * i)],
+        [2 * (i * k - w * j), 2 * (j * k + w * i), 1 - 2 * (i * i + j * j)],
+    ])
+    return rot, np.array([x, y, z])
 
 
 # ---------------------------------------------------------------------------------------
@@ -179,12 +189,15 @@ class CollisionWorld:
         start_pose: ArrayLike | None = None,
         moving_name: str = "moving",
         certify_backend: str | None = None,
+        reference_point: ArrayLike | None = None,
     ) -> None:
         """Build the world from a local-frame moving mesh and world-frame obstacle meshes.
 
         ``bench_z`` defaults to the lowest z of all obstacles; ``start_pose`` to identity.
         ``certify_backend`` picks the certified-motion backend ("fcl", "coal" or None
-        for the default, see ``geometry.certify.make_backend``).
+        for the default, see ``geometry.certify.make_backend``). ``reference_point``
+        (local mm) overrides the default interpolation reference point, the centre of
+        the moving mesh's bounding box; ``radius`` is measured from it.
         """
         if WORKBENCH in obstacles:
             raise InputError(f"obstacle name {WORKBENCH!r} is reserved for the workbench")
@@ -199,7 +212,8 @@ class CollisionWorld:
         self.obstacle_names: list[str] = [*self._obstacle_meshes, WORKBENCH]
         verts = self.moving_mesh.vertices
         lo, hi = verts.min(axis=0), verts.max(axis=0)
-        self.reference_point: Array = (lo + hi) / 2.0
+        self.reference_point: Array = ((lo + hi) / 2.0 if reference_point is None
+                                       else np.asarray(reference_point, float).reshape(3))
         self.radius = float(np.linalg.norm(verts - self.reference_point, axis=1).max())
         self._hull_vertices: Array = np.asarray(self.moving_mesh.convex_hull.vertices, float)
         self.start_pose: Array = (np.array([0, 0, 0, 1, 0, 0, 0], dtype=np.float64)

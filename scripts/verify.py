@@ -1,0 +1,152 @@
+"""Re-check a path file on its own: every segment certified free, or the first failure.
+
+Usage::
+
+    python -m scripts.verify PATH_FILE [--scene build/scene.json] [--moving NAME]
+                             [--reference-point x,y,z] [--backend fcl|coal]
+
+The interpolation reference point and the release flag come from a sidecar
+``plan.json`` next to the path file when present (keys ``interpolation.reference_point``
+and ``release_segment``); ``--reference-point`` overrides the former. A flagged release
+segment (the first) may touch: it is checked for zero intersection volume along it and
+certified free where it is not in contact (``geometry.release.verify_release_motion``).
+Every other segment gets the certified motion check.
+
+Exit codes: 0 certified free, 1 not certified free, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from geometry.collision import DEFAULT_MOVING, CollisionWorld
+from geometry.errors import InputError
+from geometry.pathio import read_path
+from geometry.release import verify_release_motion
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """Parse the command line (argparse exits 2 on a bad option)."""
+    ap = argparse.ArgumentParser(prog="python -m scripts.verify", description=__doc__.split(
+        "\n")[0])
+    ap.add_argument("path_file", help="path.csv (header x,y,z,qw,qx,qy,qz)")
+    ap.add_argument("--scene", default="build/scene.json", help="scene.json (default: %(default)s)")
+    ap.add_argument("--moving", default=DEFAULT_MOVING, help="moving body name")
+    ap.add_argument("--reference-point", default=None,
+                    help="interpolation reference point x,y,z (local mm); default: plan.json "
+                    "or the centre of the moving mesh's bounding box")
+    ap.add_argument("--backend", default=None, choices=("fcl", "coal"),
+                    help="certification backend (default: the library default)")
+    return ap.parse_args(argv)
+
+
+def parse_point(text: str) -> np.ndarray:
+    """Parse ``x,y,z`` (mm) into a (3,) array; InputError naming the option otherwise."""
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != 3 or not np.all(np.isfinite(vals)):
+        raise InputError(f"--reference-point: expected x,y,z numbers, got {text!r}")
+    return np.array(vals)
+
+
+def read_sidecar(path_file: Path) -> dict[str, Any]:
+    """Return the reference point / release flag of ``plan.json`` beside the path file
+    ({} when there is none); InputError for a malformed file or key."""
+    plan = path_file.parent / "plan.json"
+    if not plan.is_file():
+        return {}
+    try:
+        data = json.loads(plan.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"{plan}: not readable JSON ({exc})") from exc
+    if not isinstance(data, dict):
+        raise InputError(f"{plan}: top level is not an object")
+    out: dict[str, Any] = {}
+    ref = (data.get("interpolation") or {}).get("reference_point") \
+        if isinstance(data.get("interpolation"), dict) else None
+    if ref is not None:
+        try:
+            arr = np.asarray(ref, dtype=float).reshape(3)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{plan}: interpolation.reference_point is not 3 numbers: "
+                             f"{ref!r}") from exc
+        out["reference_point"] = arr
+    flag = data.get("release_segment", False)
+    if not isinstance(flag, bool):
+        raise InputError(f"{plan}: release_segment must be true or false, got {flag!r}")
+    out["release_segment"] = flag
+    return out
+
+
+def check_path(world: CollisionWorld, poses: np.ndarray, release: bool) -> dict[str, Any]:
+    """Check every segment; stop at the first failure. Returns a summary dict."""
+    min_clear = float("inf")
+    for i in range(len(poses) - 1):
+        a, b = poses[i], poses[i + 1]
+        if i == 0 and release:
+            rel = verify_release_motion(world, a, b)
+            print(f"segment 0 (release): max intersection volume "
+                  f"{rel['max_volume_mm3']:.3g} mm^3 over {rel['samples']} samples "
+                  f"({rel['contact_samples']} in contact), free from "
+                  f"{rel['first_free_mm']} mm: {'ok' if rel['ok'] else rel['reason']}")
+            if not rel["ok"]:
+                return {"ok": False, "segment": 0, "pose": a, "min_clearance": 0.0,
+                        "reason": rel["reason"]}
+            continue
+        check = world.motion_is_free(a, b)
+        if not check.free:
+            return {"ok": False, "segment": i, "pose": check.pose_collision,
+                    "s": check.s_collision, "min_clearance": 0.0,
+                    "reason": "collision or not certifiable"}
+        min_clear = min(min_clear, check.min_clearance)
+    return {"ok": True, "min_clearance": min_clear}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the verification; return the exit code."""
+    args = parse_args(argv)
+    try:
+        path_file = Path(args.path_file)
+        poses = read_path(path_file)
+        side = read_sidecar(path_file)
+        ref = parse_point(args.reference_point) if args.reference_point else \
+            side.get("reference_point")
+        world = CollisionWorld.from_scene(args.scene, moving=args.moving,
+                                          certify_backend=args.backend, reference_point=ref)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    release = bool(side.get("release_segment", False))
+    t0 = time.perf_counter()
+    print(f"verifying {len(poses) - 1} segments of {path_file} against {args.scene} "
+          f"(moving {args.moving}, reference point {np.round(world.reference_point, 6).tolist()}"
+          f" mm, backend {world.backend.name}, release segment: {release})")
+    if not np.allclose(poses[0], world.start_pose, atol=1e-9):
+        print("note: the first pose is not the scene's start pose")
+    out = check_path(world, poses, release)
+    dt = time.perf_counter() - t0
+    if not out["ok"]:
+        pose = np.asarray(out["pose"]).round(6).tolist()
+        s = out.get("s")
+        where = f" at s = {s:.6g}" if s is not None else ""
+        print(f"NOT certified free: segment {out['segment']}{where}, pose {pose} "
+              f"({out['reason']}) [{dt:.2f} s]")
+        return 1
+    mc = out["min_clearance"]
+    note = " (excluding the touching release segment)" if release else ""
+    text = f"{mc:.4f} mm" if np.isfinite(mc) else "n/a"
+    print(f"certified free: min clearance {text} at the checked poses{note} [{dt:.2f} s]")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
