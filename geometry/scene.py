@@ -1,0 +1,316 @@
+"""The bodies of an assembly and the ``scene.json`` they are written to (``make meshes``).
+
+An assembly's bodies are its top-level children (when the top level is a single module
+instance: that instance's children). Each is named after the first user module
+instantiated in it; its placement is the product of the transforms above that module
+instance, and its mesh is the module's geometry in the module's own (local) frame.
+See docs/architecture.md for the ``scene.json`` format.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import re
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import manifold3d as mf
+import numpy as np
+
+from geometry import csg
+from geometry.atomic import atomic_path
+from geometry.errors import InputError, ScadError
+from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arrays
+
+SCENE_FORMAT = "scene/1"
+GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
+IDENTITY = np.eye(4)
+
+
+@dataclass(frozen=True)
+class Body:
+    """One body of an assembly: its CSG subtree in its local frame, placement and colour."""
+
+    name: str
+    node: csg.Node
+    placement: np.ndarray
+    color: csg.RGBA | None
+
+
+@dataclass(frozen=True)
+class BuiltBody:
+    """A body's mesh, ready to write."""
+
+    body: Body
+    mesh: MeshArrays
+    volume: float
+    color: csg.RGBA
+    stl: bytes
+    colors_npy: bytes
+
+
+# ---- bodies --------------------------------------------------------------------------
+
+
+def _present(nodes: Sequence[csg.Node]) -> list[csg.Node]:
+    return [n for n in nodes if not isinstance(n, csg.Empty)]
+
+
+def _first_module(node: csg.Node) -> str | None:
+    """Name of the first user module instantiated in ``node`` (pre-order)."""
+    if isinstance(node, csg.Group) and node.module:
+        return node.module
+    for child in getattr(node, "children", ()):
+        name = _first_module(child)
+        if name:
+            return name
+    return None
+
+
+def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
+    """Follow single-child transforms/colours/groups down to the body's module instance.
+
+    Returns the body's root node, the product of the transforms passed and the innermost
+    colour passed (OpenSCAD: the innermost ``color()`` wins).
+    """
+    placement = IDENTITY.copy()
+    color: csg.RGBA | None = None
+    while True:
+        if isinstance(node, csg.Group) and node.module:
+            return node, placement, color
+        if not isinstance(node, csg.Transform | csg.Color | csg.Group):
+            return node, placement, color
+        children = _present(node.children)
+        if len(children) != 1:
+            return node, placement, color
+        if isinstance(node, csg.Transform):
+            placement = placement @ np.asarray(node.matrix, dtype=np.float64)
+        elif isinstance(node, csg.Color):
+            color = tuple(float(c) for c in node.rgba)
+        node = children[0]
+
+
+def extract_bodies(nodes: Sequence[csg.Node]) -> list[Body]:
+    """The bodies of an assembly from its top-level CSG nodes (see the module docstring)."""
+    top = _present(nodes)
+    if len(top) == 1 and isinstance(top[0], csg.Group) and top[0].module:
+        top = _present(top[0].children)
+    bodies: list[Body] = []
+    seen: dict[str, int] = {}
+    for child in top:
+        root, placement, color = _descend(child)
+        base = _first_module(root) or "body"
+        seen[base] = seen.get(base, 0) + 1
+        name = base if seen[base] == 1 else f"{base}_{seen[base]}"
+        bodies.append(Body(name, root, placement, color))
+    return bodies
+
+
+# ---- building ------------------------------------------------------------------------
+
+
+def _body_error(body: Body, scad: str, what: str) -> InputError:
+    return InputError(f"{scad}: body {body.name!r} {what}")
+
+
+def build_body(body: Body, scad: str) -> BuiltBody:
+    """Mesh one body; InputError (naming body and file) if empty, 2D or not one volume."""
+    builder = MeshBuilder()
+    try:
+        solid = builder.build(body.node, body.color)
+    except RecursionError as exc:
+        raise _body_error(body, scad, "has a CSG tree too deep to build") from exc
+    if solid is None or solid.is_empty():
+        raise _body_error(body, scad, "is empty (its CSG result has no volume)")
+    if isinstance(solid, mf.CrossSection):
+        raise _body_error(body, scad, "is 2D, not a solid")
+    if solid.status() != mf.Error.NoError:
+        raise _body_error(body, scad, f"is not a manifold ({solid.status().name})")
+    pieces = len(solid.decompose())
+    if pieces != 1:
+        raise _body_error(body, scad, f"is not one connected volume ({pieces} pieces)")
+    volume = float(solid.volume())
+    if not volume > 0:
+        raise _body_error(body, scad, "has no volume")
+    mesh = mesh_arrays(solid, builder.colors)
+    color = body.color or main_color(mesh)
+    return BuiltBody(body, mesh, volume, tuple(float(c) for c in color),
+                     stl_bytes(mesh.vertices, mesh.triangles), npy_bytes(mesh.face_colors))
+
+
+def main_color(mesh: MeshArrays) -> csg.RGBA:
+    """The colour covering the largest surface area of ``mesh`` (RGBA floats)."""
+    if len(mesh.triangles) == 0:
+        return DEFAULT_RGBA
+    v = mesh.vertices[mesh.triangles]
+    area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    totals = np.bincount(mesh.face_palette, weights=area, minlength=len(mesh.palette))
+    return tuple(float(c) for c in mesh.palette[int(np.argmax(totals))])
+
+
+def stl_bytes(vertices: np.ndarray, triangles: np.ndarray) -> bytes:
+    """Binary STL of a triangle mesh (float32, normals from the vertex order)."""
+    tri = vertices[triangles].astype(np.float32)
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]).astype(np.float64)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+    record = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    data = np.zeros(len(tri), dtype=record)
+    data["n"] = normals
+    data["v"] = tri
+    header = b"sm465 geometry.mesh_build binary STL".ljust(80, b" ")
+    return header + np.uint32(len(tri)).tobytes() + data.tobytes()
+
+
+def npy_bytes(array: np.ndarray) -> bytes:
+    """The ``.npy`` file bytes of ``array``."""
+    buf = io.BytesIO()
+    np.save(buf, array, allow_pickle=False)
+    return buf.getvalue()
+
+
+def inputs_sha256(files: Sequence[str | os.PathLike[str]]) -> str:
+    """Hash over the generator version and every input file's bytes (sorted by path)."""
+    h = hashlib.sha256(GENERATOR_VERSION.encode())
+    for f in sorted({str(Path(p).resolve()) for p in files}):
+        data = Path(f).read_bytes()
+        h.update(len(data).to_bytes(8, "little"))
+        h.update(data)
+    return h.hexdigest()
+
+
+# ---- scene.json ------------------------------------------------------------------------
+
+
+def _source_label(scad: Path) -> str:
+    try:
+        return scad.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return scad.resolve().as_posix()
+
+
+def _up_to_date(scene_path: Path, digest: str) -> bool:
+    """True when ``scene_path`` records ``digest`` and every mesh file has its hash."""
+    try:
+        data = json.loads(scene_path.read_text(encoding="utf-8"))
+        if data.get("format") != SCENE_FORMAT or data.get("inputs_sha256") != digest:
+            return False
+        for body in data["bodies"]:
+            stl = scene_path.parent / body["mesh"]
+            if hashlib.sha256(stl.read_bytes()).hexdigest() != body["sha256"]:
+                return False
+            if not (scene_path.parent / body["face_colors"]).is_file():
+                return False
+        return bool(data["bodies"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
+def scene_record(built: Sequence[BuiltBody], source: str, digest: str) -> dict:
+    """The ``scene.json`` content for built bodies."""
+    bodies = []
+    for b in built:
+        bodies.append({
+            "name": b.body.name,
+            "mesh": f"meshes/{b.body.name}.stl",
+            "face_colors": f"meshes/{b.body.name}.colors.npy",
+            "placement": [[float(x) for x in row] for row in b.body.placement],
+            "color": [float(c) for c in b.color],
+            "triangles": int(len(b.mesh.triangles)),
+            "volume": b.volume,
+            "sha256": hashlib.sha256(b.stl).hexdigest(),
+        })
+    return {"format": SCENE_FORMAT, "source": source, "inputs_sha256": digest,
+            "bodies": bodies}
+
+
+def build_bodies(nodes: Sequence[csg.Node], scad: str) -> list[BuiltBody]:
+    """Extract and mesh every body of ``nodes`` (all in memory; nothing written)."""
+    bodies = extract_bodies(nodes)
+    if not bodies:
+        raise InputError(f"{scad}: the assembly has no bodies (no top-level geometry)")
+    return [build_body(b, scad) for b in bodies]
+
+
+def _write(dest: Path, data: bytes) -> None:
+    """Write ``data`` atomically, readable like a normally created file."""
+    umask = os.umask(0)
+    os.umask(umask)
+    with atomic_path(dest) as tmp:
+        tmp.write_bytes(data)
+        tmp.chmod(0o666 & ~umask)
+
+
+def scene_json_text(record: dict) -> str:
+    """``record`` as indented JSON with each list of numbers on one line."""
+    text = json.dumps(record, indent=2)
+    number_list = re.compile(r"\[\s*([-0-9.eE+]+(?:,\s*[-0-9.eE+]+)*)\s*\]")
+    return number_list.sub(lambda m: "[" + ", ".join(m.group(1).split()).replace(",,", ",")
+                           + "]", text) + "\n"
+
+
+def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: str) -> Path:
+    """Write every mesh, colour array and finally scene.json atomically; returns its path."""
+    meshes = out_dir / "meshes"
+    for b in built:
+        _write(meshes / f"{b.body.name}.stl", b.stl)
+        _write(meshes / f"{b.body.name}.colors.npy", b.colors_npy)
+    scene_path = out_dir / "scene.json"
+    _write(scene_path, scene_json_text(scene_record(built, source, digest)).encode("utf-8"))
+    return scene_path
+
+
+def evaluate(scad_path: str | os.PathLike[str]):  # -> geometry.scad_eval.EvalResult
+    """Evaluate an OpenSCAD file (InputError if it does not exist)."""
+    from geometry.scad_eval import evaluate_file
+
+    path = Path(scad_path)
+    if not path.is_file():
+        raise InputError(f"{path}: SCAD file not found")
+    try:
+        return evaluate_file(path)
+    except RecursionError as exc:
+        raise ScadError("recursion too deep while evaluating", str(path)) from exc
+
+
+def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]) -> Path:
+    """Evaluate ``scad_path``, mesh its bodies and write ``out_dir``/scene.json + meshes.
+
+    Skips the work (printing "up to date") when the inputs hash matches the existing
+    scene.json and every mesh file has its recorded hash. Any error raises before a file
+    is written.
+    """
+    scad = Path(scad_path)
+    out = Path(out_dir)
+    result = evaluate(scad)
+    files = list(getattr(result, "files", ()) or [scad])
+    digest = inputs_sha256(files)
+    scene_path = out / "scene.json"
+    if _up_to_date(scene_path, digest):
+        print(f"{scene_path}: up to date")
+        return scene_path
+    built = build_bodies(result.nodes, str(scad))
+    return write_scene(built, out, _source_label(scad), digest)
+
+
+def load_scene(scene_path: str | os.PathLike[str]) -> dict:
+    """Read a scene.json (InputError if missing or malformed)."""
+    path = Path(scene_path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise InputError(f"{path}: scene file not found") from exc
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a readable scene.json ({exc})") from exc
+    if data.get("format") != SCENE_FORMAT or not isinstance(data.get("bodies"), list):
+        raise InputError(f"{path}: not a {SCENE_FORMAT} scene file")
+    return data
+
+
+if __name__ == "__main__":  # pragma: no cover - convenience
+    print(build_scene(sys.argv[1], sys.argv[2]))

@@ -1,0 +1,57 @@
+"""Build the meshes of an OpenSCAD assembly: ``python -m scripts.make_meshes --scad X --out DIR``.
+
+Writes DIR/meshes/<body>.stl, DIR/meshes/<body>.colors.npy and DIR/scene.json (see
+docs/architecture.md); skips the work when the inputs have not changed. Bad input: one
+line on stderr, exit code 2, nothing written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from geometry.errors import InputError
+
+DEFAULT_SCAD = "scad/sm465_assembled.scad"
+DEFAULT_OUT = "build"
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """Command-line options."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scad", default=DEFAULT_SCAD, help=f"assembly file ({DEFAULT_SCAD})")
+    parser.add_argument("--out", default=DEFAULT_OUT, help=f"output folder ({DEFAULT_OUT})")
+    return parser.parse_args(argv)
+
+
+def report(scene_path: Path, seconds: float) -> str:
+    """Human-readable summary of a scene.json: bodies, triangles, volumes, build time."""
+    data = json.loads(scene_path.read_text(encoding="utf-8"))
+    lines = [f"{scene_path} ({data['source']})"]
+    for b in data["bodies"]:
+        lines.append(f"  {b['name']:<28} {b['triangles']:>7} triangles  "
+                     f"{b['volume']:>14.3f} mm^3  {b['mesh']}")
+    lines.append(f"built in {seconds:.3f} s")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    args = parse_args(argv)
+    from geometry.scene import build_scene
+
+    start = time.perf_counter()
+    try:
+        scene_path = build_scene(args.scad, args.out)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(report(scene_path, time.perf_counter() - start))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
