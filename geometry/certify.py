@@ -319,26 +319,31 @@ def _advance(m: _Motion, dist: Callable[[Array], float], margin: float,
         m.min_clearance = min(m.min_clearance, d)
         return d - margin
 
-    lo, hi = 0.0, 1.0
-    d_lo, d_hi = measure(lo), measure(hi)
+    # invariant: [0, reach_lo] and [reach_hi, 1] are certified free
+    d_a = measure(0.0)
+    if d_a <= CONTACT_TOL_MM:
+        return 0.0
     if m.bound == 0.0:
-        return None if d_lo > CONTACT_TOL_MM else 0.0
-    while True:
-        if d_lo <= CONTACT_TOL_MM:
-            return lo
-        if d_hi <= CONTACT_TOL_MM:
-            return hi
-        step_lo = d_lo / m.bound * STEP_SAFETY
-        step_hi = d_hi / m.bound * STEP_SAFETY
-        if lo + step_lo >= hi - step_hi:
-            return None
+        return None
+    reach_lo = d_a / m.bound * STEP_SAFETY
+    d_b = measure(1.0)
+    if d_b <= CONTACT_TOL_MM:
+        return 1.0
+    reach_hi = 1.0 - d_b / m.bound * STEP_SAFETY
+    while reach_lo < reach_hi:
         if m.queries >= max_queries:
-            return lo
-        lo, hi = lo + step_lo, hi - step_hi
-        d_lo = measure(lo)
-        if lo + d_lo / m.bound * STEP_SAFETY >= hi - step_hi:
-            return None if d_lo > CONTACT_TOL_MM else lo
-        d_hi = measure(hi)
+            return reach_lo
+        d = measure(reach_lo)
+        if d <= CONTACT_TOL_MM:
+            return reach_lo
+        reach_lo += d / m.bound * STEP_SAFETY
+        if reach_lo >= reach_hi:
+            break
+        d = measure(reach_hi)
+        if d <= CONTACT_TOL_MM:
+            return reach_hi
+        reach_hi -= d / m.bound * STEP_SAFETY
+    return None
 
 
 def _margin_cover(m: _Motion, clear_by: Callable[[Array, float], bool], margin: float,

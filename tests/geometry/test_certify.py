@@ -1,0 +1,235 @@
+"""Certified motion checks: tunnelling, touching ends, margins, soundness by sampling."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from geometry.certify import (
+    CoalBackend,
+    FclBackend,
+    certify_motion,
+    coal_available,
+    make_backend,
+)
+from geometry.collision import CollisionWorld
+from geometry.pose import displacement_bound, interpolate, make_pose
+
+BACKENDS = ["fcl", pytest.param("coal", marks=pytest.mark.skipif(
+    not coal_available(), reason="coal not installed"))]
+METHODS = ["advance", "margin"]
+
+
+def _box(extents, center=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
+    return trimesh.creation.box(extents=extents).apply_translation(center)
+
+
+def _zrot(angle: float) -> np.ndarray:
+    return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
+
+
+def _check(world: CollisionWorld, a, b, backend: str, method: str, **kw):
+    return certify_motion(world, a, b, backend=make_backend(world, backend), method=method,
+                          **kw)
+
+
+# ---------------------------------------------------------------------------------------
+# tunnelling
+
+
+@pytest.fixture(scope="module")
+def plate_world() -> CollisionWorld:
+    """A 2 mm cube (moving) and a 1 mm plate in the plane x = 0."""
+    plate = _box((1.0, 100.0, 100.0))
+    return CollisionWorld.from_meshes(_box((2.0, 2.0, 2.0)), {"plate": plate},
+                                      bench_z=-200.0)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", METHODS)
+def test_fast_motion_through_thin_plate(plate_world: CollisionWorld, backend: str,
+                                        method: str) -> None:
+    """A coarse discrete check steps over the plate; the certified check does not."""
+    a, b = make_pose((-47.0, 0.0, 0.0)), make_pose((53.0, 0.0, 0.0))
+    coarse = plate_world.motion_is_free_discrete(a, b, resolution_mm=26.0)
+    assert coarse.free and coarse.checks == 5
+    res = _check(plate_world, a, b, backend, method, precheck_resolution_mm=26.0)
+    assert not res.free
+    assert res.pose_collision is not None
+    assert not plate_world.is_free(res.pose_collision)
+    assert 45.0 <= res.s_collision * 100.0 <= 49.0
+
+
+@pytest.fixture(scope="module")
+def post_world() -> CollisionWorld:
+    """A 100 mm bar along x (moving, centred) and a thin post at radius 45, angle 30 deg."""
+    post = _box((2.0, 2.0, 50.0), center=(45 * math.cos(math.pi / 6),
+                                          45 * math.sin(math.pi / 6), 0.0))
+    return CollisionWorld.from_meshes(_box((100.0, 2.0, 2.0)), {"post": post}, bench_z=-200.0)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", METHODS)
+def test_rotation_sweeps_through_post(post_world: CollisionWorld, backend: str,
+                                      method: str) -> None:
+    """A quarter turn in place: the far end sweeps through the post between samples."""
+    a, b = make_pose((0.0, 0.0, 0.0)), make_pose((0.0, 0.0, 0.0), _zrot(math.pi / 2))
+    coarse = post_world.motion_is_free_discrete(a, b, resolution_mm=60.0)
+    assert coarse.free and coarse.checks == 3
+    res = _check(post_world, a, b, backend, method, precheck_resolution_mm=60.0)
+    assert not res.free
+    # conservative advancement stops at the first contact (distance ~0), not inside
+    assert post_world.clearance(res.pose_collision) < 1e-6
+    assert 0.25 < res.s_collision < 0.42
+
+
+# ---------------------------------------------------------------------------------------
+# touching ends, margins
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", METHODS)
+def test_motion_ending_or_starting_in_contact(plate_world: CollisionWorld, backend: str,
+                                              method: str) -> None:
+    """Touching the plate face exactly (distance 0) at an end: not free, at that end."""
+    touch, away = make_pose((-1.5, 0.0, 0.0)), make_pose((-20.0, 0.0, 0.0))
+    assert plate_world.clearance(touch) == 0.0
+    into = _check(plate_world, away, touch, backend, method)
+    assert not into.free and into.s_collision == pytest.approx(1.0)
+    out = _check(plate_world, touch, away, backend, method)
+    assert not out.free and out.s_collision == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", METHODS)
+def test_free_motion_and_margin(plate_world: CollisionWorld, backend: str,
+                                method: str) -> None:
+    """Sliding along the plate at 3 mm: free; with a 5 mm margin: not certified."""
+    a, b = make_pose((-4.5, -40.0, 0.0)), make_pose((-4.5, 40.0, 0.0), _zrot(0.2))
+    ok = _check(plate_world, a, b, backend, method)
+    assert ok.free and ok.s_collision is None
+    assert 0.0 < ok.min_clearance
+    if method == "advance":
+        assert ok.min_clearance == pytest.approx(
+            min(plate_world.clearance(a), plate_world.clearance(b)), abs=0.5)
+    assert _check(plate_world, a, b, backend, method, margin=1.0).free
+    assert not _check(plate_world, a, b, backend, method, margin=5.0).free
+
+
+def test_zero_length_motion(plate_world: CollisionWorld) -> None:
+    """a == b: free exactly when the pose is free."""
+    p = make_pose((-10.0, 0.0, 0.0))
+    assert plate_world.motion_is_free(p, p).free
+    q = make_pose((0.0, 0.0, 0.0))
+    assert not plate_world.motion_is_free(q, q).free
+
+
+def test_discrete_resolution(plate_world: CollisionWorld) -> None:
+    """The discrete check spaces poses so no body point moves more than the resolution."""
+    a, b = make_pose((-30.0, -10.0, 0.0)), make_pose((-30.0, 10.0, 0.0), _zrot(0.5))
+    bound = displacement_bound(a, b, plate_world.reference_point, plate_world.radius)
+    res = plate_world.motion_is_free_discrete(a, b, resolution_mm=0.5)
+    assert res.free and res.checks == math.ceil(bound / 0.5) + 1
+    assert math.isnan(res.min_clearance)
+
+
+# ---------------------------------------------------------------------------------------
+# soundness by sampling
+
+
+@pytest.fixture(scope="module")
+def clutter_world() -> CollisionWorld:
+    """A small L-shaped body among three blocks."""
+    body = trimesh.util.concatenate([_box((8.0, 2.0, 2.0), (3.0, 0.0, 0.0)),
+                                     _box((2.0, 6.0, 2.0), (0.0, 2.0, 0.0))])
+    obstacles = {
+        "a": _box((4.0, 30.0, 30.0), (10.0, 0.0, 0.0)),
+        "b": _box((30.0, 4.0, 30.0), (0.0, -9.0, 0.0)),
+        "c": _box((6.0, 6.0, 6.0), (-6.0, 8.0, 3.0)),
+    }
+    return CollisionWorld.from_meshes(body, obstacles, bench_z=-12.0)
+
+
+def _random_pose(rng: np.random.Generator) -> np.ndarray:
+    return make_pose(rng.uniform((-6.0, -4.0, -6.0), (6.0, 6.0, 6.0)), rng.normal(size=4))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", METHODS)
+def test_soundness_by_dense_sampling(clutter_world: CollisionWorld, backend: str,
+                                     method: str) -> None:
+    """Motions the certified check calls free have no colliding pose at 0.05 mm spacing;
+    colliding verdicts point at a colliding or touching pose."""
+    rng = np.random.default_rng(7)
+    be = make_backend(clutter_world, backend)
+    n_free = n_hit = 0
+    while n_free < 12 or n_hit < 12:
+        a = _random_pose(rng)
+        if not clutter_world.is_free(a):
+            continue
+        step = rng.normal(size=7) * np.r_[np.full(3, 2.0), np.full(4, 0.15)]
+        b = make_pose(a[:3] + step[:3], a[3:] + step[3:])
+        res = certify_motion(clutter_world, a, b, backend=be, method=method)
+        if res.free:
+            n_free += 1
+            dense = clutter_world.motion_is_free_discrete(a, b, resolution_mm=0.05)
+            assert dense.free, (a, b)
+        else:
+            n_hit += 1
+            assert clutter_world.clearance(res.pose_collision) < 1e-6 or \
+                not clutter_world.is_free(res.pose_collision)
+
+
+@pytest.mark.skipif(not coal_available(), reason="coal not installed")
+def test_backends_agree_on_thresholds(clutter_world: CollisionWorld) -> None:
+    """coal's security-margin test agrees with python-fcl's exact distance."""
+    rng = np.random.default_rng(3)
+    fcl_be, coal_be = FclBackend(clutter_world), CoalBackend(clutter_world)
+    compared = 0
+    for _ in range(150):
+        p = _random_pose(rng)
+        d = fcl_be.clearance_lb(p)
+        for delta in (0.25, 1.0, 3.0):
+            if abs(d - delta) > 1e-6:
+                compared += 1
+                assert coal_be.clear_by(p, delta) == (d >= delta), (p, delta, d)
+    assert compared > 300
+
+
+# ---------------------------------------------------------------------------------------
+# the SM-465
+
+
+@pytest.fixture(scope="module")
+def sm465(sm465_scene: Path) -> CollisionWorld:
+    """The SM-465 world with the mainshaft moving."""
+    return CollisionWorld.from_scene(sm465_scene)
+
+
+def _lifted(world: CollisionWorld, dz: float, dx: float = 0.0) -> np.ndarray:
+    p = world.start_pose.copy()
+    p[0] += dx
+    p[2] += dz
+    return p
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_sm465_motions(sm465: CollisionWorld, backend: str) -> None:
+    """From the start: not free (it touches). Lifted 6 -> 10 mm: free. Lifted 10 mm,
+    then 30 mm along -x at the assembled height: collides with the countershaft."""
+    be = make_backend(sm465, backend)
+    start = sm465.start_pose
+    assert certify_motion(sm465, start, _lifted(sm465, 10.0), backend=be).s_collision == 0.0
+    ok = certify_motion(sm465, _lifted(sm465, 6.0), _lifted(sm465, 10.0), backend=be)
+    assert ok.free and ok.min_clearance > 0.0
+    hit = certify_motion(sm465, _lifted(sm465, 10.0), _lifted(sm465, 0.0, dx=-30.0),
+                         backend=be)
+    assert not hit.free and 0.0 < hit.s_collision <= 1.0
+    assert not sm465.is_free(hit.pose_collision)
+    s = np.linspace(0.0, 1.0, 201)
+    poses = interpolate(_lifted(sm465, 6.0), _lifted(sm465, 10.0), s, sm465.reference_point)
+    assert sm465.is_free_batch(poses).all()
