@@ -1,0 +1,114 @@
+"""The goal: the moving body at rest on the workbench beside the case, plus its approach pose.
+
+The resting orientation is the most probable of trimesh's ``compute_stable_poses`` (the
+body's convex hull on a plane, centre of mass over the support). It is turned about the
+vertical so that the body's footprint is narrowest across the chosen side wall (a shaft
+lies parallel to the wall), its reference point put ``distance`` mm outside that wall, and
+lowered until its lowest vertex is ``gap`` mm above the bench: free, and resting within
+1 mm. The approach pose is the same pose lifted ``approach_height`` mm; the path's last
+segment is the vertical set-down from the approach to the goal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from numpy.typing import ArrayLike, NDArray
+
+from geometry import pose as P
+
+__all__ = ["GoalSpec", "rest_orientation", "goal_pose", "approach_pose", "is_statically_stable"]
+
+SIDES = ("+y", "-y", "+x", "-x")
+
+
+@dataclass(frozen=True)
+class GoalSpec:
+    """Where the body rests: which case wall (``side``), how far outside it, the bench gap."""
+
+    side: str = "+y"
+    distance: float = 300.0
+    gap: float = 0.5
+    approach_height: float = 40.0
+    yaw_step_deg: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.side not in SIDES:
+            raise ValueError(f"side must be one of {SIDES}, got {self.side!r}")
+        if not 0.0 < self.gap <= 1.0:
+            raise ValueError(f"gap must be in (0, 1] mm, got {self.gap!r}")
+        if not self.distance > 0 or not self.approach_height > 0:
+            raise ValueError("distance and approach_height must be > 0")
+
+
+def rest_orientation(mesh: trimesh.Trimesh) -> tuple[NDArray[np.float64], float]:
+    """The most probable stable resting transform (4x4, body on z = 0) and its probability."""
+    transforms, probs = trimesh.poses.compute_stable_poses(mesh, n_samples=1, sigma=0.0)
+    k = int(np.argmax(probs))
+    return np.asarray(transforms[k], dtype=np.float64), float(probs[k])
+
+
+def is_statically_stable(mesh: trimesh.Trimesh, pose: ArrayLike, tol: float = 1e-3) -> bool:
+    """True when the body at ``pose`` rests stably on a horizontal plane under its lowest point.
+
+    The centre of mass must project inside the convex support polygon formed by the hull
+    vertices within ``tol`` mm of the lowest point.
+    """
+    hull = mesh.convex_hull
+    v = P.transform_points(pose, hull.vertices)
+    com = P.transform_points(pose, mesh.center_mass[None, :])[0]
+    support = v[v[:, 2] <= v[:, 2].min() + tol][:, :2]
+    if len(support) < 3:
+        return False
+    try:
+        from scipy.spatial import ConvexHull, QhullError
+
+        ch = ConvexHull(support)
+    except (QhullError, ValueError):
+        return False
+    # Inside (with a small margin) when every facet inequality holds.
+    return bool(np.all(ch.equations[:, :2] @ com[:2] + ch.equations[:, 2] <= 1e-9))
+
+
+def goal_pose(mesh: trimesh.Trimesh, ref: ArrayLike, case_lo: ArrayLike, case_hi: ArrayLike,
+              bench_z: float, spec: GoalSpec = GoalSpec()) -> NDArray[np.float64]:
+    """The goal pose (7,): at rest on the bench ``spec.distance`` mm outside the case's wall."""
+    ref = np.asarray(ref, dtype=np.float64)
+    case_lo = np.asarray(case_lo, dtype=np.float64)
+    case_hi = np.asarray(case_hi, dtype=np.float64)
+    t_rest, _ = rest_orientation(mesh)
+    hull_v = np.asarray(mesh.convex_hull.vertices, dtype=np.float64)
+    rest_v = hull_v @ t_rest[:3, :3].T
+    axis = 1 if spec.side[1] == "y" else 0
+    best_yaw, best_w = 0.0, np.inf
+    for yaw in np.radians(np.arange(0.0, 180.0, spec.yaw_step_deg)):
+        c, s = np.cos(yaw), np.sin(yaw)
+        coord = (s * rest_v[:, 0] + c * rest_v[:, 1]) if axis == 1 else (
+            c * rest_v[:, 0] - s * rest_v[:, 1])
+        w = float(coord.max() - coord.min())
+        if w < best_w - 1e-9:
+            best_yaw, best_w = yaw, w
+    rz = np.array([[np.cos(best_yaw), -np.sin(best_yaw), 0.0],
+                   [np.sin(best_yaw), np.cos(best_yaw), 0.0], [0.0, 0.0, 1.0]])
+    rot = rz @ t_rest[:3, :3]
+    q = P.matrix_to_quat(rot)
+    world_v = hull_v @ rot.T
+    c_local_rot = rot @ ref
+    centre = 0.5 * (case_lo + case_hi)
+    c_world = centre.copy()
+    sign = 1.0 if spec.side[0] == "+" else -1.0
+    wall = case_hi[axis] if sign > 0 else case_lo[axis]
+    c_world[axis] = wall + sign * spec.distance
+    # Lowest vertex at bench_z + gap.
+    origin = c_world - c_local_rot
+    origin[2] = bench_z + spec.gap - world_v[:, 2].min()
+    return np.concatenate([origin, q])
+
+
+def approach_pose(goal: ArrayLike, height: float) -> NDArray[np.float64]:
+    """The goal lifted straight up by ``height`` mm."""
+    out = np.array(goal, dtype=np.float64)
+    out[2] += height
+    return out

@@ -1,0 +1,99 @@
+"""Motion validation: discrete checks at a resolution while growing, certified checks for paths.
+
+``discrete`` checks poses along a -> b so that no body point moves more than
+``resolution`` mm between checked poses; it is fast but not a proof. ``certify`` calls the
+world's certified (tunnelling-free) ``motion_is_free``. The planner's edge policy
+(``PlannerOptions.edge_policy``) picks which one guards tree edges; every edge of a
+returned path is certified either way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.se3 import SE3Space
+from planner.validity import WorldLike
+
+__all__ = ["MotionValidator", "bisection_order"]
+
+
+@lru_cache(maxsize=512)
+def bisection_order(n: int) -> tuple[int, ...]:
+    """Indices 1..n (pose k at s = k/n): the end first, then coarse-to-fine midpoints."""
+    order = [n]
+    seen = {0, n}
+    queue = [(0, n)]
+    while queue:
+        nxt = []
+        for lo, hi in queue:
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            if mid not in seen:
+                seen.add(mid)
+                order.append(mid)
+            nxt.append((lo, mid))
+            nxt.append((mid, hi))
+        queue = nxt
+    return tuple(order)
+
+
+@dataclass
+class MotionValidator:
+    """Discrete and certified motion checks over a world, with counters."""
+
+    world: WorldLike
+    space: SE3Space
+    resolution: float
+    discrete_checks: int = 0
+    certify_calls: int = 0
+    certify_failures: int = 0
+    certify_distance_queries: int = 0
+    certify_time_s: float = 0.0
+    min_clearance: float = field(default=np.inf)
+
+    def n_steps(self, dist: float) -> int:
+        """Number of checked poses for a motion of body displacement ``dist`` (mm)."""
+        return max(1, int(np.ceil(dist / self.resolution - 1e-9)))
+
+    def discrete(self, a: ArrayLike, b: ArrayLike, dist: float | None = None) -> bool:
+        """True when every checked pose of a -> b (a excluded) is free, bisection order."""
+        d = self.space.distance(a, b) if dist is None else dist
+        n = self.n_steps(d)
+        s = np.arange(1, n + 1, dtype=np.float64) / n
+        poses = self.space.interpolate(a, b, s)
+        is_free = self.world.is_free
+        for k in bisection_order(n):
+            self.discrete_checks += 1
+            if not is_free(poses[k - 1]):
+                return False
+        return True
+
+    def discrete_prefix(self, poses: NDArray[np.float64]) -> int:
+        """Length of the free prefix of ``poses`` (checked in order, stops at the first hit)."""
+        is_free = self.world.is_free
+        for i in range(len(poses)):
+            self.discrete_checks += 1
+            if not is_free(poses[i]):
+                return i
+        return len(poses)
+
+    def certify(self, a: ArrayLike, b: ArrayLike) -> Any:
+        """The world's certified check of a -> b; records counters and the minimum clearance."""
+        import time
+
+        t0 = time.perf_counter()
+        res = self.world.motion_is_free(a, b)
+        self.certify_time_s += time.perf_counter() - t0
+        self.certify_calls += 1
+        self.certify_distance_queries += int(getattr(res, "distance_queries", 0))
+        if res.free:
+            self.min_clearance = min(self.min_clearance, float(res.min_clearance))
+        else:
+            self.certify_failures += 1
+        return res

@@ -1,0 +1,192 @@
+"""Writing a plan's outputs: path.csv, trajectory.csv, tree.npz, plan.json (all atomic).
+
+Formats as in ``docs/architecture.md``. Floats in the CSV files are written with
+``repr`` (round-trip exact), so equal runs give byte-identical files.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import platform
+import subprocess
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from geometry.atomic import atomic_path, write_text_atomic
+from geometry.pathio import write_path
+from planner.graph import Tree
+from planner.pipeline import Outcome, Setup, lengths
+
+__all__ = ["format_trajectory", "write_success", "write_failure", "remove_stale",
+           "tree_arrays"]
+
+TRAJECTORY_HEADER = "t,x,y,z,qw,qx,qy,qz"
+
+
+def format_trajectory(t: NDArray[np.float64], poses: NDArray[np.float64]) -> str:
+    """trajectory.csv text: header, then one ``t,x,y,z,qw,qx,qy,qz`` row per sample."""
+    rows = [TRAJECTORY_HEADER]
+    for ti, p in zip(t, poses, strict=True):
+        rows.append(",".join(repr(float(v)) for v in (ti, *p)))
+    return "\n".join(rows) + "\n"
+
+
+def _with_root(tree: Tree, extra_root: NDArray[np.float64] | None
+               ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    poses, parents = tree.compact()
+    if extra_root is None:
+        return poses, parents
+    parents = np.where(parents >= 0, parents + 1, 0)
+    return np.vstack([extra_root[None, :], poses]), np.concatenate([[-1], parents])
+
+
+def tree_arrays(setup: Setup, outcome: Outcome) -> dict[str, NDArray[Any]]:
+    """The tree.npz arrays; the exact start (goal) is the root when a release (approach) exists."""
+    r = outcome.result
+    sp, spar = _with_root(r.start_tree, setup.start if setup.release is not None else None)
+    gp, gpar = _with_root(r.goal_tree, setup.goal if setup.approach is not None else None)
+    empty = np.zeros((0, 7))
+    return {
+        "start_tree_poses": sp, "start_tree_parents": spar.astype(np.int64),
+        "goal_tree_poses": gp, "goal_tree_parents": gpar.astype(np.int64),
+        "raw_path": outcome.raw_path if outcome.raw_path is not None else empty,
+        "solution_path": outcome.path if outcome.path is not None else empty,
+        "reference_point": np.asarray(setup.world.reference_point, dtype=np.float64),
+    }
+
+
+def _write_npz(dest: Path, arrays: dict[str, NDArray[Any]]) -> None:
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    with atomic_path(dest) as tmp:
+        tmp.write_bytes(buf.getvalue())
+
+
+def _versions() -> dict[str, str | None]:
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for dist in ("sm465-planner", "numpy", "scipy", "trimesh", "python-fcl", "manifold3d",
+                 "coal"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    try:
+        out["git_commit"] = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+            cwd=Path(__file__).resolve().parent, check=True).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        out["git_commit"] = None
+    return out
+
+
+def _l(a: Any) -> Any:
+    return None if a is None else [float(x) for x in np.asarray(a).ravel()]
+
+
+def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
+    """The plan.json document (fixed keys per the architecture contract, plus details)."""
+    r = outcome.result
+    p = setup.problem
+    certified = outcome.path is not None
+    timings = {
+        "to_certified_path_s": r.time_to_certified_s,
+        "to_first_path_s": r.time_to_path_s,
+        "total_s": total_s,
+        "planning_s": r.elapsed_s,
+        **setup.timings, **outcome.timings,
+    }
+    counts = dict(r.counts)
+    if outcome.shortcut_stats is not None:
+        counts.update(shortcut_attempts=outcome.shortcut_stats.attempts,
+                      shortcut_accepted=outcome.shortcut_stats.accepted,
+                      shortcut_certify_calls=outcome.shortcut_stats.certify_calls)
+    counts["world_stats"] = dict(getattr(setup.world, "stats", {}))
+    lens: dict[str, Any] = {}
+    if outcome.raw_path is not None:
+        lens["raw"] = lengths(setup.space, outcome.raw_path)
+    if outcome.path is not None:
+        lens["shortened"] = lengths(setup.space, outcome.path)
+    traj = None
+    if outcome.trajectory is not None:
+        tr = outcome.trajectory
+        traj = {"duration_s": tr.duration, "samples": int(len(tr.t)),
+                "profile": "quintic rest-to-rest per segment", **p.trajectory.to_json()}
+    return {
+        "format": "plan/1",
+        "certified": certified,
+        "solved": certified,
+        "message": ("certified path found" if certified else
+                    f"no path found within the time limit of {p.planner.time_limit:g} s"),
+        "timings": timings,
+        "interpolation": {"reference_point": _l(setup.world.reference_point),
+                          "radius_mm": float(setup.world.radius),
+                          "method": "reference point linear, orientation slerp"},
+        "start_contact": setup.start_contact,
+        "release_segment": setup.release is not None,
+        "release": None if setup.release is None else setup.release.to_json(),
+        "scene": str(p.scene),
+        "moving": p.moving,
+        "seed": p.planner.seed,
+        "options": {"planner": p.planner.to_json(), "shortcut": p.shortcut.to_json(),
+                    "trajectory": p.trajectory.to_json()},
+        "problem": p.to_json(),
+        "bounds": {"lo": _l(setup.space.lo), "hi": _l(setup.space.hi),
+                   "applies_to": "reference point"},
+        "counts": counts,
+        "lengths": lens,
+        "min_clearance_mm": outcome.min_clearance_mm,
+        "start_pose": _l(setup.start),
+        "plan_start_pose": _l(setup.plan_start),
+        "goal_pose": _l(setup.goal),
+        "approach_pose": _l(setup.approach),
+        "trajectory": traj,
+        "versions": _versions(),
+    }
+
+
+def remove_stale(out_dir: Path) -> None:
+    """Delete path.csv / trajectory.csv of an earlier run (so a failed run leaves none)."""
+    for name in ("path.csv", "trajectory.csv"):
+        f = out_dir / name
+        if f.is_file():
+            f.unlink()
+
+
+def _write_json(dest: Path, doc: dict[str, Any]) -> None:
+    write_text_atomic(dest, json.dumps(doc, indent=2, allow_nan=False,
+                                       default=lambda o: None) + "\n")
+
+
+def _finite(doc: Any) -> Any:
+    if isinstance(doc, dict):
+        return {k: _finite(v) for k, v in doc.items()}
+    if isinstance(doc, list | tuple):
+        return [_finite(v) for v in doc]
+    if isinstance(doc, float) and not np.isfinite(doc):
+        return None
+    if isinstance(doc, np.generic):
+        return _finite(doc.item())
+    return doc
+
+
+def write_success(out_dir: Path, setup: Setup, outcome: Outcome, total_s: float) -> None:
+    """Write all four outputs of a certified plan."""
+    assert outcome.path is not None and outcome.trajectory is not None
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_path(out_dir / "path.csv", outcome.path)
+    tr = outcome.trajectory
+    write_text_atomic(out_dir / "trajectory.csv", format_trajectory(tr.t, tr.poses))
+    _write_npz(out_dir / "tree.npz", tree_arrays(setup, outcome))
+    _write_json(out_dir / "plan.json", _finite(plan_json(setup, outcome, total_s)))
+
+
+def write_failure(out_dir: Path, setup: Setup, outcome: Outcome, total_s: float) -> None:
+    """Write tree.npz and plan.json (``certified: false``) of a run without a path."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_npz(out_dir / "tree.npz", tree_arrays(setup, outcome))
+    _write_json(out_dir / "plan.json", _finite(plan_json(setup, outcome, total_s)))

@@ -1,0 +1,222 @@
+"""The whole planning job for one problem: set up, plan, shorten, time-parameterise, check.
+
+``prepare`` turns a problem into a world, a state space, the start (with its release
+segment when the start touches), the goal and its approach pose, raising ``InputError``
+for anything the user must fix. ``run`` plans from the release's free end to the
+approach pose, shortens the path, adds the release and set-down segments, re-certifies
+every segment, time-parameterises it and re-checks the dense poses.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from geometry import pose as P
+from geometry.errors import InputError
+from planner.bounds import body_length, default_bounds
+from planner.goal import approach_pose, goal_pose
+from planner.motion import MotionValidator
+from planner.problem import Problem
+from planner.rrt import PlanResult, Progress, solve
+from planner.se3 import SE3Space
+from planner.shortcut import ShortcutStats, path_length, shortcut
+from planner.trajectory import Trajectory, time_parameterize
+
+__all__ = ["Setup", "Outcome", "prepare", "run", "static_box"]
+
+
+@dataclass
+class Setup:
+    """Everything resolved from a problem before planning starts."""
+
+    problem: Problem
+    world: Any
+    space: SE3Space
+    start: NDArray[np.float64]
+    start_contact: dict[str, Any]
+    release: Any | None
+    plan_start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    approach: NDArray[np.float64] | None
+    box: tuple[NDArray[np.float64], NDArray[np.float64]]
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class Outcome:
+    """A run's results; ``path`` etc. are None when no certified path was found."""
+
+    result: PlanResult
+    raw_path: NDArray[np.float64] | None = None
+    path: NDArray[np.float64] | None = None
+    trajectory: Trajectory | None = None
+    shortcut_stats: ShortcutStats | None = None
+    min_clearance_mm: float | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def static_box(scene: Any, moving: str, around: tuple[str, ...] | None
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
+    from geometry.collision import load_scene_bodies
+
+    bodies = {b["name"]: b for b in load_scene_bodies(scene) if b["name"] != moving}
+    names = list(bodies) if around is None else list(around)
+    for n in names:
+        if n not in bodies:
+            raise InputError(f"bounds.around: body {n!r} is not a static body of the scene; "
+                             f"bodies: {', '.join(bodies)}")
+    if not names:
+        raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
+    pts = []
+    for n in names:
+        v = np.asarray(bodies[n]["mesh"].vertices, dtype=np.float64)
+        m = np.asarray(bodies[n]["placement"], dtype=np.float64)
+        pts.append(v @ m[:3, :3].T + m[:3, 3])
+    allp = np.vstack(pts)
+    return allp.min(axis=0), allp.max(axis=0)
+
+
+def _fmt(p: NDArray[np.float64]) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in p) + "]"
+
+
+def prepare(problem: Problem) -> Setup:
+    """Load the world; resolve start, release, goal, approach and bounds (else InputError)."""
+    from geometry.collision import CollisionWorld
+
+    t0 = time.perf_counter()
+    world = CollisionWorld.from_scene(problem.scene, moving=problem.moving)
+    box = static_box(problem.scene, problem.moving, problem.bounds_around)
+    t_world = time.perf_counter() - t0
+    if problem.bounds_lo is not None and problem.bounds_hi is not None:
+        lo, hi = problem.bounds_lo, problem.bounds_hi
+    else:
+        margin = (problem.bounds_margin if problem.bounds_margin is not None
+                  else body_length(world.moving_mesh.vertices))
+        lo, hi = default_bounds(box[0], box[1], margin, world.bench_z)
+    space = SE3Space(world.reference_point, world.radius, lo, hi)
+
+    start = world.start_pose.copy() if problem.start is None else problem.start.copy()
+    if not space.contains(start):
+        raise InputError(f"start: pose {_fmt(start)} (reference point "
+                         f"{_fmt(space.center(start))}) is outside the bounds "
+                         f"{_fmt(lo)}..{_fmt(hi)}")
+    t1 = time.perf_counter()
+    report = world.contacts(start)
+    start_contact = report.to_json()
+    release = None
+    plan_start = start
+    if not world.is_free(start):
+        from geometry.release import VOLUME_TOL_MM3, ReleaseError, find_release
+
+        if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
+            raise InputError(f"start: the body penetrates {', '.join(report.colliding)} "
+                             f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)")
+        try:
+            release = find_release(world, start)
+        except ReleaseError as e:
+            raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
+        plan_start = np.asarray(release.end, dtype=np.float64)
+    t_release = time.perf_counter() - t1
+
+    t2 = time.perf_counter()
+    approach = None
+    if problem.goal is not None:
+        goal = problem.goal.copy()
+    else:
+        goal = goal_pose(world.moving_mesh, world.reference_point, box[0], box[1],
+                         world.bench_z, problem.goal_spec)
+        approach = approach_pose(goal, problem.goal_spec.approach_height)
+    for name, p in (("goal", goal), ("goal approach", approach)):
+        if p is None:
+            continue
+        if not space.contains(p):
+            raise InputError(f"{name}: pose {_fmt(p)} (reference point {_fmt(space.center(p))})"
+                             f" is outside the bounds {_fmt(lo)}..{_fmt(hi)}")
+        if not world.is_free(p):
+            hit = world.contacts(p).colliding
+            raise InputError(f"{name}: pose {_fmt(p)} is in collision with {', '.join(hit)}")
+    if approach is not None and not world.motion_is_free(approach, goal).free:
+        raise InputError(f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides")
+    t_goal = time.perf_counter() - t2
+    return Setup(problem, world, space, start, start_contact, release, plan_start, goal,
+                 approach, box, {"load_world_s": t_world, "release_s": t_release,
+                                 "goal_s": t_goal})
+
+
+def full_path(setup: Setup, middle: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Start, (release end ...) planned middle (... approach), goal: the output path."""
+    parts = []
+    if setup.release is not None:
+        parts.append(setup.start[None, :])
+    parts.append(middle)
+    if setup.approach is not None:
+        parts.append(setup.goal[None, :])
+    return np.vstack(parts)
+
+
+def run(setup: Setup, progress: Callable[[Progress], None] | None = None) -> Outcome:
+    """Plan, shorten, re-certify and time-parameterise; ``Outcome.path`` None if unsolved."""
+    opts = setup.problem.planner
+    target = setup.approach if setup.approach is not None else setup.goal
+    t0 = time.perf_counter()
+    res = solve(setup.world, setup.space, setup.plan_start, target, opts, progress)
+    out = Outcome(result=res)
+    out.timings["planning_s"] = res.elapsed_s
+    if not res.solved or res.path is None:
+        return out
+    out.raw_path = full_path(setup, res.path)
+
+    t1 = time.perf_counter()
+    mv = MotionValidator(setup.world, setup.space, opts.resolution)
+    rng = np.random.default_rng([opts.seed, 1])
+    middle, out.shortcut_stats = shortcut(res.path, setup.space, mv, rng,
+                                          setup.problem.shortcut)
+    out.timings["shortcut_s"] = time.perf_counter() - t1
+    path = full_path(setup, middle)
+
+    # Re-certify every segment of the final path (the release is verified by find_release).
+    t2 = time.perf_counter()
+    check = MotionValidator(setup.world, setup.space, opts.resolution)
+    first = 1 if setup.release is not None else 0
+    for i in range(first, len(path) - 1):
+        r = check.certify(path[i], path[i + 1])
+        if not r.free:
+            raise RuntimeError(f"internal error: final path segment {i} failed re-certification "
+                               f"at s={r.s_collision}")
+    out.min_clearance_mm = float(check.min_clearance)
+    out.timings["certify_final_s"] = time.perf_counter() - t2
+
+    t3 = time.perf_counter()
+    traj = time_parameterize(setup.space, path, setup.problem.trajectory)
+    # Dense poses off the touching release segment must be free (the release end is the
+    # first sample of segment 1); consecutive samples lie on one certified segment.
+    dense_ok = setup.world.is_free_batch(traj.poses[traj.segment >= first])
+    if not np.all(dense_ok):
+        raise RuntimeError("internal error: a dense trajectory pose is in collision")
+    starts = np.searchsorted(traj.segment, np.arange(len(path) - 1))
+    if not (np.array_equal(traj.poses[starts], path[:-1])
+            and np.array_equal(traj.poses[-1], path[-1])):
+        raise RuntimeError("internal error: a waypoint is missing from the trajectory")
+    out.timings["trajectory_s"] = time.perf_counter() - t3
+    out.path = path
+    out.trajectory = traj
+    out.timings["post_s"] = time.perf_counter() - t1
+    out.timings["total_run_s"] = time.perf_counter() - t0
+    return out
+
+
+def lengths(space: SE3Space, path: NDArray[np.float64]) -> dict[str, float]:
+    """Translation of the reference point (mm), rotation (degrees) and metric length (mm)."""
+    c = space.center(path)
+    trans = float(np.sum(np.linalg.norm(np.diff(c, axis=0), axis=1)))
+    rot = float(sum(P.quat_angle(path[i, 3:], path[i + 1, 3:]) for i in range(len(path) - 1)))
+    return {"translation_mm": trans, "rotation_deg": float(np.degrees(rot)),
+            "metric_mm": path_length(space, path), "waypoints": int(len(path))}

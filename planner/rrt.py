@@ -1,0 +1,296 @@
+"""RRT-Connect (default) and plain RRT with goal bias over the planner's parts.
+
+Both grow trees of poses (``planner.graph.Tree``) with exact nearest neighbours
+(``planner.nn``), the local controller (``planner.steer``) and a motion validator
+(``planner.motion``). Edge policy ``"lazy"``: tree edges are checked discretely at
+``resolution`` while growing; when a start-to-goal path appears, each of its edges not yet
+certified is certified; a failing edge is removed (its subtree dies) and planning goes on.
+Edge policy ``"certified"``: every edge is certified when it is added. Either way a
+returned path is certified edge by edge.
+
+Runs are deterministic for a seed: the only clock use is the time limit.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.graph import Tree
+from planner.motion import MotionValidator
+from planner.nn import NearestNeighbors
+from planner.se3 import SE3Space
+from planner.steer import steer
+from planner.validity import WorldLike
+
+__all__ = ["PlannerOptions", "PlanResult", "Progress", "solve"]
+
+PLANNERS = ("rrtconnect", "rrt")
+EDGE_POLICIES = ("lazy", "certified")
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Planner settings (lengths are body-point displacements in mm, times in s)."""
+
+    planner: str = "rrtconnect"
+    step_size: float = 120.0
+    resolution: float = 4.0
+    goal_bias: float = 0.05
+    time_limit: float = 60.0
+    seed: int = 1
+    max_iterations: int = 10_000_000
+    edge_policy: str = "lazy"
+    sampler: str = "uniform"
+    gaussian_sigma: float = 30.0
+    gaussian_fraction: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            raise ValueError(f"planner must be one of {PLANNERS}, got {self.planner!r}")
+        if self.edge_policy not in EDGE_POLICIES:
+            raise ValueError(
+                f"edge_policy must be one of {EDGE_POLICIES}, got {self.edge_policy!r}")
+        for name in ("step_size", "resolution", "time_limit", "gaussian_sigma"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        if not 0.0 <= self.goal_bias <= 1.0:
+            raise ValueError(f"goal_bias must be in [0, 1], got {self.goal_bias!r}")
+        if not 0.0 <= self.gaussian_fraction <= 1.0:
+            raise ValueError(f"gaussian_fraction must be in [0, 1], got {self.gaussian_fraction!r}")
+        if self.max_iterations < 1:
+            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations!r}")
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-data form for plan.json."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Progress:
+    """A snapshot handed to the progress callback."""
+
+    iterations: int
+    start_tree: int
+    goal_tree: int
+    checks: int
+    certify_calls: int
+    elapsed_s: float
+
+
+@dataclass
+class PlanResult:
+    """What a planner run produced. ``path`` is certified edge by edge when ``solved``."""
+
+    solved: bool
+    path: NDArray[np.float64] | None
+    start_tree: Tree
+    goal_tree: Tree
+    iterations: int
+    time_to_path_s: float | None
+    time_to_certified_s: float | None
+    elapsed_s: float
+    counts: dict[str, int] = field(default_factory=dict)
+    min_clearance_mm: float = float("inf")
+    first_raw_path: NDArray[np.float64] | None = None
+
+
+TRAPPED, ADVANCED, REACHED = 0, 1, 2
+
+
+class _Search:
+    """The shared machinery of both planners: trees, indices, extension, lazy certification."""
+
+    def __init__(self, world: WorldLike, space: SE3Space, start: NDArray[np.float64],
+                 goal: NDArray[np.float64], opts: PlannerOptions) -> None:
+        self.world = world
+        self.space = space
+        self.opts = opts
+        self.rng = np.random.default_rng(opts.seed)
+        self.motion = MotionValidator(world, space, opts.resolution)
+        self.trees = [Tree(start, space.center(start)), Tree(goal, space.center(goal))]
+        self.nns = [NearestNeighbors(space.radius), NearestNeighbors(space.radius)]
+        for t, nn in zip(self.trees, self.nns, strict=True):
+            nn.add(0, t.centers[0], t.poses[0][3:7])
+        self.edges_removed = 0
+        self.vertices_removed = 0
+        self.certified_edges = 0
+        self.paths_found = 0
+
+    # -- sampling ---------------------------------------------------------------------
+
+    def sample(self) -> NDArray[np.float64]:
+        """A random pose: uniform, or (``gaussian_fraction``) a Gaussian boundary sample."""
+        o = self.opts
+        if o.gaussian_fraction > 0 and self.rng.random() < o.gaussian_fraction:
+            for _ in range(20):
+                a = self.space.sample_uniform(self.rng)
+                b = self.space.sample_near(self.rng, a, o.gaussian_sigma)
+                fa = self.world.is_free(a)
+                fb = self.world.is_free(b)
+                self.motion.discrete_checks += 2
+                if fa != fb:
+                    return a if fa else b
+        return self.space.sample_uniform(self.rng)
+
+    # -- growth -----------------------------------------------------------------------
+
+    def _edge_ok(self, a: NDArray[np.float64], b: NDArray[np.float64], d: float) -> bool:
+        if not self.motion.discrete(a, b, d):
+            return False
+        if self.opts.edge_policy == "certified":
+            if not self.motion.certify(a, b).free:
+                return False
+            self.certified_edges += 1
+        return True
+
+    def _add(self, k: int, pose: NDArray[np.float64], parent: int) -> int:
+        c = self.space.center(pose)
+        i = self.trees[k].add(pose, c, parent, certified=self.opts.edge_policy == "certified")
+        self.nns[k].add(i, c, pose[3:7])
+        return i
+
+    def extend(self, k: int, target: NDArray[np.float64]) -> tuple[int, int]:
+        """One step of tree k toward ``target``: ``(status, new vertex or -1)``."""
+        tree = self.trees[k]
+        tc = self.space.center(target)
+        i_near, d = self.nns[k].nearest(tc, target[3:7])
+        if d < 1e-9:
+            return REACHED, i_near
+        near = tree.poses[i_near]
+        new, reached = steer(self.space, near, target, self.opts.step_size, d)
+        if not self._edge_ok(near, new, min(d, self.opts.step_size)):
+            return TRAPPED, -1
+        i = self._add(k, new, i_near)
+        return (REACHED if reached else ADVANCED), i
+
+    def connect(self, k: int, target: NDArray[np.float64]) -> tuple[int, int]:
+        """Extend tree k toward ``target`` until it is reached or blocked."""
+        status, last = ADVANCED, -1
+        while status == ADVANCED:
+            status, i = self.extend(k, target)
+            if i >= 0:
+                last = i
+        return status, last
+
+    # -- paths ------------------------------------------------------------------------
+
+    def path_indices(self, i_start: int, i_goal: int) -> list[tuple[int, int]]:
+        """(tree, vertex) pairs from the start root to the goal root through the join."""
+        a = [(0, i) for i in reversed(self.trees[0].path_to_root(i_start))]
+        b = [(1, i) for i in self.trees[1].path_to_root(i_goal)]
+        return a + b
+
+    def poses_of(self, pairs: list[tuple[int, int]]) -> NDArray[np.float64]:
+        """Poses of (tree, vertex) pairs, dropping the duplicated join pose."""
+        out = [self.trees[t].poses[i] for t, i in pairs]
+        keep = [out[0]]
+        for p in out[1:]:
+            if not np.array_equal(p, keep[-1]):
+                keep.append(p)
+        return np.array(keep)
+
+    def certify_path(self, pairs: list[tuple[int, int]]) -> bool:
+        """Certify the uncertified edges of a path; on a failure remove that edge and say False."""
+        for t, i in pairs:
+            tree = self.trees[t]
+            if tree.is_certified(i):
+                continue
+            parent = int(tree.parents[i])
+            res = self.motion.certify(tree.poses[parent], tree.poses[i])
+            if res.free:
+                tree.mark_certified(i)
+                self.certified_edges += 1
+                continue
+            self.edges_removed += 1
+            self.vertices_removed += tree.remove_edge(i)
+            self.nns[t].remove_where(tree.alive)
+            return False
+        return True
+
+    def counts(self, iterations: int) -> dict[str, int]:
+        """Counters for plan.json."""
+        m = self.motion
+        return {
+            "iterations": iterations,
+            "start_tree_vertices": self.trees[0].n_alive(),
+            "goal_tree_vertices": self.trees[1].n_alive(),
+            "discrete_checks": m.discrete_checks,
+            "certify_calls": m.certify_calls,
+            "certify_failures": m.certify_failures,
+            "clearance_queries": m.certify_distance_queries,
+            "certified_edges": self.certified_edges,
+            "edges_removed": self.edges_removed,
+            "vertices_removed": self.vertices_removed,
+            "paths_found": self.paths_found,
+        }
+
+
+def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
+          opts: PlannerOptions, progress: Callable[[Progress], None] | None = None,
+          progress_every: int = 25) -> PlanResult:
+    """Plan from ``start`` to ``goal`` (both free poses) with ``opts.planner``.
+
+    Stops at the first certified path, at ``opts.max_iterations`` or at ``opts.time_limit``
+    seconds. ``progress`` is called every ``progress_every`` iterations.
+    """
+    start = np.asarray(start, dtype=np.float64)
+    goal = np.asarray(goal, dtype=np.float64)
+    t0 = time.perf_counter()
+    s = _Search(world, space, start, goal, opts)
+    t_path: float | None = None
+    first_raw: NDArray[np.float64] | None = None
+    path: NDArray[np.float64] | None = None
+    it = 0
+    k = 0
+
+    def _found(pairs: list[tuple[int, int]]) -> bool:
+        nonlocal t_path, first_raw, path
+        s.paths_found += 1
+        if t_path is None:
+            t_path = time.perf_counter() - t0
+            first_raw = s.poses_of(pairs)
+        if s.certify_path(pairs):
+            path = s.poses_of(pairs)
+            return True
+        return False
+
+    while it < opts.max_iterations:
+        if time.perf_counter() - t0 > opts.time_limit:
+            break
+        it += 1
+        if progress is not None and it % progress_every == 0:
+            m = s.motion
+            progress(Progress(it, len(s.trees[0]), len(s.trees[1]), m.discrete_checks,
+                              m.certify_calls, time.perf_counter() - t0))
+        if opts.planner == "rrtconnect":
+            target = s.sample()
+            status, i_new = s.extend(k, target)
+            if status != TRAPPED:
+                q_new = s.trees[k].poses[i_new]
+                status2, j = s.connect(1 - k, q_new)
+                if status2 == REACHED:
+                    i_s, i_g = (i_new, j) if k == 0 else (j, i_new)
+                    if _found(s.path_indices(i_s, i_g)):
+                        break
+            k = 1 - k
+        else:
+            to_goal = s.rng.random() < opts.goal_bias
+            target = goal if to_goal else s.sample()
+            status, i_new = s.extend(0, target)
+            if to_goal and status == REACHED and np.array_equal(s.trees[0].poses[i_new], goal):
+                if _found(s.path_indices(i_new, 0)):
+                    break
+    elapsed = time.perf_counter() - t0
+    solved = path is not None
+    return PlanResult(
+        solved=solved, path=path, start_tree=s.trees[0], goal_tree=s.trees[1], iterations=it,
+        time_to_path_s=t_path, time_to_certified_s=elapsed if solved else None,
+        elapsed_s=elapsed, counts=s.counts(it), min_clearance_mm=s.motion.min_clearance,
+        first_raw_path=first_raw,
+    )

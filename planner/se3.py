@@ -1,0 +1,117 @@
+"""The SE(3) state space: pose arrays, the displacement metric, interpolation, sampling.
+
+States are pose arrays ``[x, y, z, qw, qx, qy, qz]`` (``geometry.pose``). The distance
+between two poses is the displacement bound ``|delta c| + r * angle`` (mm) of
+``geometry.pose.displacement_bound``: it bounds how far any body point moves along the
+interpolated motion, so step sizes and resolutions are body-point distances in mm.
+Bounds constrain the body's *reference point* c (world mm), not the frame origin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from geometry import pose as P
+
+Array = NDArray[np.float64]
+
+__all__ = ["SE3Space", "random_quaternions"]
+
+
+def random_quaternions(rng: np.random.Generator, n: int) -> Array:
+    """Return ``(n, 4)`` unit quaternions (w, x, y, z), uniform on SO(3) (Shoemake 1992)."""
+    u1, u2, u3 = rng.random((3, n))
+    a = np.sqrt(1.0 - u1)
+    b = np.sqrt(u1)
+    t2 = 2.0 * np.pi * u2
+    t3 = 2.0 * np.pi * u3
+    q = np.stack([b * np.cos(t3), a * np.sin(t2), a * np.cos(t2), b * np.sin(t3)], axis=1)
+    return q
+
+
+@dataclass(frozen=True)
+class SE3Space:
+    """Poses of one rigid body: reference point ``ref`` (local mm), radius ``r`` (mm), bounds.
+
+    ``lo``/``hi`` (world mm) bound the reference point c of every sampled state.
+    """
+
+    ref: Array
+    radius: float
+    lo: Array
+    hi: Array
+    _rm: Array = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ref", np.asarray(self.ref, dtype=np.float64).reshape(3))
+        object.__setattr__(self, "lo", np.asarray(self.lo, dtype=np.float64).reshape(3))
+        object.__setattr__(self, "hi", np.asarray(self.hi, dtype=np.float64).reshape(3))
+        object.__setattr__(self, "radius", float(self.radius))
+        if self.radius <= 0 or not np.all(self.hi > self.lo):
+            raise ValueError("SE3Space needs radius > 0 and hi > lo on every axis")
+
+    # -- reference point --------------------------------------------------------------
+
+    def center(self, poses: ArrayLike) -> Array:
+        """World position(s) of the reference point of pose(s): (7,) -> (3,), (N, 7) -> (N, 3)."""
+        return P.reference_point_world(poses, self.ref)
+
+    def from_center(self, c: ArrayLike, q: ArrayLike) -> Array:
+        """Pose(s) whose reference point is at world ``c`` with orientation ``q``."""
+        return P.pose_from_reference(c, q, self.ref)
+
+    # -- metric ------------------------------------------------------------------------
+
+    def distance(self, a: ArrayLike, b: ArrayLike) -> float:
+        """Displacement bound (mm) between poses a and b: ``|delta c| + r * angle``."""
+        return P.displacement_bound(a, b, self.ref, self.radius)
+
+    def distance_many(self, a: ArrayLike, poses: ArrayLike, centers: ArrayLike | None = None,
+                      a_center: ArrayLike | None = None) -> Array:
+        """Distances (mm) from pose ``a`` to each of ``poses`` (N, 7); centres may be passed in."""
+        poses = np.asarray(poses, dtype=np.float64)
+        ca = self.center(a) if a_center is None else np.asarray(a_center)
+        cs = self.center(poses) if centers is None else np.asarray(centers)
+        dq = np.abs(poses[:, 3:7] @ np.asarray(a, dtype=np.float64)[3:7])
+        ang = 2.0 * np.arccos(np.minimum(dq, 1.0))
+        return np.linalg.norm(cs - ca, axis=1) + self.radius * ang
+
+    # -- motion -----------------------------------------------------------------------
+
+    def interpolate(self, a: ArrayLike, b: ArrayLike, s: ArrayLike) -> Array:
+        """Pose(s) at motion parameter(s) s of a -> b (``geometry.pose.interpolate``)."""
+        return P.interpolate(a, b, s, self.ref)
+
+    # -- sampling -----------------------------------------------------------------------
+
+    def contains(self, pose: ArrayLike) -> bool:
+        """True when the reference point of ``pose`` lies inside the bounds (inclusive)."""
+        c = self.center(pose)
+        return bool(np.all(c >= self.lo - 1e-9) and np.all(c <= self.hi + 1e-9))
+
+    def sample_uniform(self, rng: np.random.Generator, n: int | None = None) -> Array:
+        """Uniform pose(s): reference point uniform in the bounds, rotation uniform on SO(3)."""
+        m = 1 if n is None else n
+        c = self.lo + (self.hi - self.lo) * rng.random((m, 3))
+        q = random_quaternions(rng, m)
+        out = self.from_center(c, q)
+        return out[0] if n is None else out
+
+    def sample_near(self, rng: np.random.Generator, pose: ArrayLike, sigma: float) -> Array:
+        """A Gaussian perturbation of ``pose``, body-point scale ``sigma`` (mm), clipped to bounds.
+
+        The centre moves by N(0, sigma^2/3 per axis); the rotation turns about a uniform axis by
+        an angle |N(0, (sigma / r)^2)|.
+        """
+        pose = np.asarray(pose, dtype=np.float64)
+        c = self.center(pose) + rng.normal(0.0, sigma / np.sqrt(3.0), 3)
+        c = np.clip(c, self.lo, self.hi)
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        ang = abs(rng.normal(0.0, sigma / self.radius))
+        dq = np.concatenate([[np.cos(ang / 2)], np.sin(ang / 2) * axis])
+        q = P.quat_multiply(dq, pose[3:7])
+        return self.from_center(c, q / np.linalg.norm(q))

@@ -1,0 +1,106 @@
+"""Path shortening by random and partial shortcuts, each new edge certified.
+
+Deterministic for a seed: a fixed number of attempts, no clock. A *random* shortcut joins
+two waypoints i < j directly; a *partial* shortcut joins a point inside segment i to a
+point inside segment j (the kept pieces of segments i and j are sub-motions of certified
+motions, so they are free too: the same poses, re-parameterised). A shortcut is kept only
+when it is shorter under the metric, passes a discrete check and then the certified check.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.motion import MotionValidator
+from planner.se3 import SE3Space
+
+__all__ = ["ShortcutOptions", "ShortcutStats", "shortcut", "path_length"]
+
+
+@dataclass(frozen=True)
+class ShortcutOptions:
+    """Number of attempts and the share of partial (vs waypoint-to-waypoint) shortcuts."""
+
+    iterations: int = 60
+    partial_fraction: float = 0.5
+    min_gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.iterations < 0:
+            raise ValueError(f"iterations must be >= 0, got {self.iterations!r}")
+        if not 0.0 <= self.partial_fraction <= 1.0:
+            raise ValueError(f"partial_fraction must be in [0, 1], got {self.partial_fraction!r}")
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain-data form for plan.json."""
+        return asdict(self)
+
+
+@dataclass
+class ShortcutStats:
+    """Attempts, accepted shortcuts and certification calls spent."""
+
+    attempts: int = 0
+    accepted: int = 0
+    certify_calls: int = 0
+
+
+def path_length(space: SE3Space, path: NDArray[np.float64]) -> float:
+    """Sum of the metric lengths (mm) of the path's segments."""
+    return float(sum(space.distance(path[i], path[i + 1]) for i in range(len(path) - 1)))
+
+
+def _seg_lengths(space: SE3Space, path: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.array([space.distance(path[i], path[i + 1]) for i in range(len(path) - 1)])
+
+
+def shortcut(path: NDArray[np.float64], space: SE3Space, motion: MotionValidator,
+             rng: np.random.Generator, opts: ShortcutOptions = ShortcutOptions(),
+             ) -> tuple[NDArray[np.float64], ShortcutStats]:
+    """Shorten ``path`` (its first and last poses fixed); every new edge is certified."""
+    path = np.array(path, dtype=np.float64)
+    stats = ShortcutStats()
+    for _ in range(opts.iterations):
+        n = len(path)
+        if n < 3:
+            break
+        stats.attempts += 1
+        lens = _seg_lengths(space, path)
+        cum = np.concatenate([[0.0], np.cumsum(lens)])
+        if rng.random() < opts.partial_fraction:
+            # two points along the path by arc length
+            u = np.sort(rng.random(2)) * cum[-1]
+            ia = int(np.clip(np.searchsorted(cum, u[0], side="right") - 1, 0, n - 2))
+            ib = int(np.clip(np.searchsorted(cum, u[1], side="right") - 1, 0, n - 2))
+            if ia == ib:
+                continue
+            ta = (u[0] - cum[ia]) / lens[ia] if lens[ia] > 0 else 0.0
+            tb = (u[1] - cum[ib]) / lens[ib] if lens[ib] > 0 else 0.0
+            pa = path[ia] if ta <= 0 else space.interpolate(path[ia], path[ia + 1], ta)
+            pb = path[ib + 1] if tb >= 1 else space.interpolate(path[ib], path[ib + 1], tb)
+            old = (cum[ib] + tb * lens[ib]) - (cum[ia] + ta * lens[ia])
+            head = list(path[: ia + 1]) + ([pa] if ta > 0 else [])
+            tail = ([pb] if tb < 1 else []) + list(path[ib + 1:])
+        else:
+            i, j = np.sort(rng.choice(n, size=2, replace=False))
+            if j - i < 2:
+                continue
+            pa, pb = path[i], path[j]
+            old = cum[j] - cum[i]
+            head = list(path[: i + 1])
+            tail = list(path[j:])
+        d = space.distance(pa, pb)
+        if d > old - opts.min_gain:
+            continue
+        if not motion.discrete(pa, pb, d):
+            continue
+        stats.certify_calls += 1
+        if not motion.certify(pa, pb).free:
+            continue
+        path = np.array(head + tail)
+        stats.accepted += 1
+    return path, stats
