@@ -9,6 +9,10 @@ bench is exact (``min z of the placed hull vertices - bench_z``).
 Touching counts as colliding everywhere: ``is_free`` is False and ``clearance`` is 0.0
 at a pose where the body touches an obstacle (distance 0), even when the intersection
 volume is 0 mm^3 (see ``contacts``).
+
+Like every mesh-surface checker, a pose with the body wholly inside an obstacle (no
+surfaces crossing) reads as free; certified motions starting from a genuine pose can
+never get there without crossing a surface, which is caught.
 """
 
 from __future__ import annotations

@@ -47,6 +47,8 @@ Array = NDArray[np.float64]
 VOLUME_TOL_MM3 = 1e-6
 #: body-point displacements (mm) sampled between the touching start and the certified rest
 NEAR_START_MM = (1e-6, 1e-5, 1e-4, 1e-3)
+#: clearance queries allowed per candidate direction in the search
+MAX_SEARCH_STEPS = 1000
 #: body-point spacing (mm) of the dense samples along a release motion
 SAMPLE_SPACING_MM = 0.01
 
@@ -142,11 +144,15 @@ def _axis_radius(world: CollisionWorld, axis_point: Array, axis_dir: Array) -> f
 
 
 def _first_reaching(clear: Any, pose_at: Any, rate: float, target: float,
-                    limit: float) -> tuple[float, float] | None:
+                    limit: float, max_steps: int = MAX_SEARCH_STEPS
+                    ) -> tuple[float, float] | None:
     """Smallest t in [0, limit] with clearance(pose_at(t)) >= target, by Lipschitz steps
-    (clearance changes by at most ``rate`` mm per unit t). Returns (t, clearance) or None."""
+    (clearance changes by at most ``rate`` mm per unit t). Returns (t, clearance), or None
+    when the limit or ``max_steps`` clearance queries are exhausted."""
     t = 0.0
-    while t <= limit:
+    for _ in range(max_steps):
+        if t > limit:
+            return None
         d = clear(pose_at(t))
         if d >= target:
             return t, d
@@ -303,7 +309,8 @@ def _reach(world: CollisionWorld, name: str, pose_at: Any, rate: float, limit: f
     rec: dict[str, Any] = {"direction": name, "ok": False, "reason": "not verified"}
     hit = _first_reaching(world.clearance, pose_at, rate, target, limit)
     if hit is None:
-        rec["reason"] = f"clearance {target} mm not reached within the limit"
+        rec["reason"] = (f"clearance {target} mm not reached within {limit:.4g} "
+                         f"({'mm' if kind == 't' else 'rad'}) or {MAX_SEARCH_STEPS} steps")
         return rec
     t, d = hit
     rec.update(end=pose_at(t), distance_mm=t * rate, end_clearance_mm=d,
