@@ -1,0 +1,289 @@
+"""Shared parts of the OMPL benchmark: the one problem for all, path metrics, certification.
+
+Every planner in ``make bench`` solves the same :class:`BenchProblem`: the same scene meshes
+(through the same :class:`geometry.collision.CollisionWorld`, workbench included), the same
+exact assembled start with our release segment, the same goal pose and the same bounds.
+The parent process writes the problem once to ``OUT/problem.json``; each run is a worker
+process that reads it back (:func:`BenchProblem.from_json`).
+
+OMPL's SE(3) interpolation moves the *frame origin* on a straight line and slerps the
+orientation; ours moves the body's *reference point*. The OMPL peers therefore plan the pose
+of a frame at the reference point (same orientation as the body frame): with that change of
+frame OMPL's interpolation between two states is exactly our interpolation between the
+corresponding body poses, so certifying OMPL's path edges with ``motion_is_free`` checks the
+very motions OMPL validated (see :func:`body_to_ref_frame`, :func:`ref_frame_to_body`).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from geometry.pose import (
+    displacement_bound,
+    interpolate,
+    pose_from_reference,
+    quat_angle,
+    reference_point_world,
+)
+
+Array = NDArray[np.float64]
+
+#: Every per-run field of ``results.json`` (the issue's list plus our extras).
+RUN_FIELDS: tuple[str, ...] = (
+    "planner",
+    "seed",
+    "solved",
+    "time_to_path_s",
+    "time_to_certified_s",
+    "certified",
+    "checks",
+    "vertices",
+    "length_mm",
+    "rotation_deg",
+    "shortened_length_mm",
+    "shortened_rotation_deg",
+    "shortened_certified",
+    "path_vertices",
+    "shortened_path_vertices",
+    "certification_s",
+    "certification_checks",
+    "distance_queries",
+    "min_clearance_mm",
+    "failed_segments",
+    "grazing",
+    "shortened_failed_segments",
+    "shortened_grazing",
+    "wall_s",
+    "error",
+)
+
+
+class World(Protocol):
+    """The part of ``geometry.collision.CollisionWorld`` the benchmark uses."""
+
+    reference_point: Array
+    radius: float
+
+    def is_free(self, pose: ArrayLike) -> bool:
+        """True when the moving body at ``pose`` touches no obstacle."""
+
+    def motion_is_free(self, a: ArrayLike, b: ArrayLike) -> Any:
+        """Certified motion check; returns an object with ``free``, ``min_clearance``, ..."""
+
+
+@dataclass
+class BenchProblem:
+    """The single problem definition handed to every planner of the benchmark.
+
+    Poses are body-frame poses ``[x, y, z, qw, qx, qy, qz]``; bounds are on the world
+    position of the reference point (the planner's state space bounds).
+    """
+
+    scene: str
+    moving: str
+    problem_file: str | None
+    start_pose: list[float]
+    release_end: list[float]
+    goal_pose: list[float]
+    bounds_low: list[float]
+    bounds_high: list[float]
+    reference_point: list[float]
+    radius: float
+    release: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the problem as plain JSON data."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> BenchProblem:
+        """Build a problem from :meth:`to_json` output."""
+        return cls(**data)
+
+    @classmethod
+    def load(cls, path: str | Path) -> BenchProblem:
+        """Read ``problem.json`` written by the parent."""
+        return cls.from_json(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
+def body_to_ref_frame(pose: ArrayLike, ref: ArrayLike) -> Array:
+    """Return the pose of the reference-point frame (origin at ``ref``, body orientation)."""
+    pose = np.asarray(pose, dtype=np.float64)
+    c = reference_point_world(pose, ref)
+    return np.concatenate([c, pose[..., 3:7]], axis=-1)
+
+
+def ref_frame_to_body(state: ArrayLike, ref: ArrayLike) -> Array:
+    """Inverse of :func:`body_to_ref_frame`: the body-frame pose whose ``ref`` sits at the state."""
+    state = np.asarray(state, dtype=np.float64)
+    return pose_from_reference(state[..., :3], state[..., 3:7], ref)
+
+
+def path_lengths(poses: ArrayLike, ref: ArrayLike) -> tuple[float, float]:
+    """Return (reference-point translation in mm, summed rotation in degrees) along a path."""
+    poses = np.asarray(poses, dtype=np.float64)
+    if len(poses) < 2:
+        return 0.0, 0.0
+    c = reference_point_world(poses, ref)
+    trans = float(np.sum(np.linalg.norm(np.diff(c, axis=0), axis=1)))
+    rot = float(np.sum(quat_angle(poses[:-1, 3:7], poses[1:, 3:7])))
+    return trans, float(np.degrees(rot))
+
+
+@dataclass
+class Certification:
+    """The outcome of certifying every segment of a path with our certified check."""
+
+    certified: bool
+    seconds: float
+    checks: int
+    distance_queries: int
+    min_clearance_mm: float | None
+    failed_segments: list[int]
+    grazing: list[dict[str, Any]]
+
+
+def grazing_report(world: World, a: ArrayLike, b: ArrayLike, index: int,
+                   spacing_mm: float = 0.25, max_samples: int = 4000) -> dict[str, Any]:
+    """Describe how a failing segment touches the meshes, by a dense discrete re-check.
+
+    Samples the motion so that no body point moves more than ``spacing_mm`` between samples
+    (capped at ``max_samples``) and reports the colliding stretch: where it starts and ends
+    (motion parameter) and its length in body-point displacement (mm); when ``world`` has
+    ``contacts``, the largest exact intersection volume among up to 5 colliding samples.
+    """
+    ref = world.reference_point
+    bound = displacement_bound(a, b, ref, world.radius)
+    n = int(min(max_samples, max(2, np.ceil(bound / spacing_mm) + 1)))
+    s = np.linspace(0.0, 1.0, n)
+    poses = interpolate(a, b, s, ref)
+    hit = np.array([not world.is_free(p) for p in poses])
+    report: dict[str, Any] = {
+        "segment": index,
+        "segment_bound_mm": bound,
+        "samples": n,
+        "sample_spacing_mm": bound / max(n - 1, 1),
+        "colliding_samples": int(hit.sum()),
+    }
+    if not hit.any():
+        # The certified check refused, but no sample collides: a sub-resolution graze.
+        report.update({"s_first": None, "s_last": None, "colliding_stretch_mm": 0.0})
+        return report
+    idx = np.flatnonzero(hit)
+    report.update({
+        "s_first": float(s[idx[0]]),
+        "s_last": float(s[idx[-1]]),
+        "colliding_stretch_mm": float((s[idx[-1]] - s[idx[0]]) * bound),
+        "pose_first": [float(v) for v in poses[idx[0]]],
+    })
+    contacts = getattr(world, "contacts", None)
+    if contacts is not None:
+        picks = idx[np.linspace(0, len(idx) - 1, min(5, len(idx))).round().astype(int)]
+        vols = []
+        for i in picks:
+            try:
+                rep = contacts(poses[i]).to_json()
+            except Exception:  # noqa: BLE001 - a diagnostic only, never fail the run
+                continue
+            v = _find_volume(rep)
+            if v is not None:
+                vols.append(v)
+        if vols:
+            report["max_intersection_volume_mm3"] = float(max(vols))
+    return report
+
+
+def _find_volume(rep: Any) -> float | None:
+    """Pull a total intersection volume out of a contact report's JSON (key names vary)."""
+    if isinstance(rep, dict):
+        for key in ("intersection_volume_mm3", "total_intersection_volume_mm3",
+                    "intersection_volume", "volume_mm3"):
+            if key in rep and isinstance(rep[key], int | float):
+                return float(rep[key])
+        vals = [_find_volume(v) for v in rep.values() if isinstance(v, dict | list)]
+        vals = [v for v in vals if v is not None]
+        return sum(vals) if vals else None
+    if isinstance(rep, list):
+        vals = [_find_volume(v) for v in rep]
+        vals = [v for v in vals if v is not None]
+        return sum(vals) if vals else None
+    return None
+
+
+def certify_path(world: World, poses: ArrayLike, skip_first: bool = False,
+                 stop_at_first: bool = False, describe: bool = True) -> Certification:
+    """Certify every segment of ``poses`` with ``world.motion_is_free``.
+
+    ``skip_first`` leaves out segment 0 (the flagged release segment out of the touching
+    start, validated by ``find_release`` for zero intersection volume instead). All segments
+    are checked unless ``stop_at_first``; each failing one gets a :func:`grazing_report`
+    when ``describe`` (not counted in ``seconds``).
+    """
+    poses = np.asarray(poses, dtype=np.float64)
+    t0 = time.perf_counter()
+    checks = 0
+    dq = 0
+    min_clear = np.inf
+    failed: list[int] = []
+    for i in range(1 if skip_first else 0, len(poses) - 1):
+        mc = world.motion_is_free(poses[i], poses[i + 1])
+        checks += int(getattr(mc, "checks", 0))
+        dq += int(getattr(mc, "distance_queries", 0))
+        mcl = getattr(mc, "min_clearance", None)
+        if mcl is not None and np.isfinite(mcl):
+            min_clear = min(min_clear, float(mcl))
+        if not mc.free:
+            failed.append(i)
+            min_clear = 0.0
+            if stop_at_first:
+                break
+    seconds = time.perf_counter() - t0
+    grazing = [grazing_report(world, poses[i], poses[i + 1], i) for i in failed] if describe else []
+    return Certification(
+        certified=not failed,
+        seconds=seconds,
+        checks=checks,
+        distance_queries=dq,
+        min_clearance_mm=float(min_clear) if np.isfinite(min_clear) else None,
+        failed_segments=failed,
+        grazing=grazing,
+    )
+
+
+def empty_run(planner: str, seed: int) -> dict[str, Any]:
+    """Return a run record with every field present (unsolved defaults)."""
+    run: dict[str, Any] = dict.fromkeys(RUN_FIELDS)
+    run.update({
+        "planner": planner,
+        "seed": seed,
+        "solved": False,
+        "certified": False,
+        "shortened_certified": None,
+        "failed_segments": [],
+        "grazing": [],
+        "shortened_failed_segments": [],
+        "shortened_grazing": [],
+    })
+    return run
+
+
+def load_world(problem: BenchProblem) -> Any:
+    """Load the collision world of ``problem`` (scene meshes plus the workbench).
+
+    The world's reference point must be the problem's (it defines the interpolation every
+    planner is certified with); a mismatch is an error, not a silent difference.
+    """
+    from geometry.collision import CollisionWorld
+
+    world = CollisionWorld.from_scene(problem.scene, moving=problem.moving,
+                                      reference_point=problem.reference_point)
+    if not np.allclose(world.reference_point, problem.reference_point, atol=1e-9):
+        raise ValueError("world reference point differs from the problem's")
+    return world

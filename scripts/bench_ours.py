@@ -1,0 +1,170 @@
+"""Our rows of ``make bench``: the default planner (``ours``) and the OR-parallel race.
+
+Both run the planner exactly as ``make plan`` does (``planner.pipeline.prepare`` and
+``run``: plan from the release segment's free end, shortcut, add the release and
+set-down segments, re-certify), with the seed and time limit of the run. Times are the
+planner's own: ``time_to_path_s`` is the first start-to-goal path found (before lazy
+certification), ``time_to_certified_s`` the first certified one. Afterwards the
+benchmark re-certifies the returned paths itself with the same check it applies to
+OMPL's paths (:func:`scripts.bench_common.certify_path`).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import asdict, is_dataclass
+from typing import Any
+
+import numpy as np
+
+from scripts.bench_common import BenchProblem, certify_path, empty_run, path_lengths
+
+
+def _prepare(problem_file: str, seed: int | None = None, time_limit: float | None = None
+             ) -> Any:
+    from planner.pipeline import prepare
+    from planner.problem import apply_overrides, load_problem
+
+    problem = apply_overrides(load_problem(problem_file), seed=seed, time_limit=time_limit)
+    return prepare(problem)
+
+
+def bench_problem_from_file(problem_file: str) -> BenchProblem:
+    """The shared benchmark problem of a planner problem file (as ``make plan`` resolves it)."""
+    setup = _prepare(problem_file)
+    world = setup.world
+    release = setup.release
+    return BenchProblem(
+        scene=str(setup.problem.scene),
+        moving=setup.problem.moving,
+        problem_file=str(problem_file),
+        start_pose=[float(v) for v in setup.start],
+        release_end=[float(v) for v in setup.plan_start],
+        goal_pose=[float(v) for v in setup.goal],
+        bounds_low=[float(v) for v in setup.space.lo],
+        bounds_high=[float(v) for v in setup.space.hi],
+        reference_point=[float(v) for v in world.reference_point],
+        radius=float(world.radius),
+        release=release.to_json() if release is not None else {},
+    )
+
+
+def ours_config() -> dict[str, Any]:
+    """Our default planner options (from ``planner.rrt.PlannerOptions``)."""
+    from planner.rrt import PlannerOptions
+
+    return {"options": PlannerOptions().to_json(),
+            "parallel_k": int(os.environ.get("SM465_BENCH_PARALLEL_K", "2"))}
+
+
+def _check_same_problem(problem: BenchProblem, setup: Any) -> None:
+    """The planner must solve the very problem OMPL gets; refuse to bench anything else."""
+    for name, a, b in (("start", problem.start_pose, setup.start),
+                       ("release end", problem.release_end, setup.plan_start),
+                       ("goal", problem.goal_pose, setup.goal),
+                       ("bounds low", problem.bounds_low, setup.space.lo),
+                       ("bounds high", problem.bounds_high, setup.space.hi),
+                       ("reference point", problem.reference_point, setup.world.reference_point)):
+        if not np.allclose(np.asarray(a, float), np.asarray(b, float), atol=1e-9):
+            raise ValueError(f"benchmark problem and planner setup differ in the {name}")
+
+
+def run_ours(problem: BenchProblem, world: Any, planner: str, seed: int,
+             time_limit: float) -> dict[str, Any]:
+    """Run ``ours`` or ``ours-parallel`` on ``problem`` and return a run record.
+
+    ``world`` is unused for the planning itself (the pipeline loads its own from the same
+    scene) but does the benchmark's independent re-certification.
+    """
+    if problem.problem_file is None:
+        raise ValueError("our planner needs the problem file (problem.json has none)")
+    setup = _prepare(problem.problem_file, seed=seed, time_limit=time_limit)
+    _check_same_problem(problem, setup)
+    run = empty_run(planner, seed)
+    stats0 = dict(setup.world.stats)
+    t0 = time.perf_counter()
+    if planner == "ours":
+        from planner.pipeline import run as pipeline_run
+
+        outcome = pipeline_run(setup)
+        run.update(_outcome_fields(outcome))
+    elif planner == "ours-parallel":
+        run.update(_run_parallel(setup, seed, time_limit))
+        outcome = run.pop("_outcome", None)
+    else:
+        raise ValueError(f"unknown planner {planner!r}")
+    run["run_s"] = time.perf_counter() - t0
+    run["world_stats"] = {k: setup.world.stats.get(k, 0) - stats0.get(k, 0)
+                          for k in setup.world.stats}
+    raw = run.pop("_raw", None)
+    short = run.pop("_short", None)
+    if raw is None or short is None:
+        run["solved"] = False
+        run["time_to_certified_s"] = None
+        run["certified"] = False
+        return run
+    skip = bool(problem.release)
+    ref = np.asarray(problem.reference_point, dtype=np.float64)
+    run["length_mm"], run["rotation_deg"] = path_lengths(raw, ref)
+    run["shortened_length_mm"], run["shortened_rotation_deg"] = path_lengths(short, ref)
+    run["path_vertices"] = len(raw)
+    run["shortened_path_vertices"] = len(short)
+    run["raw_path"] = raw.tolist()
+    run["shortened_path"] = short.tolist()
+    cert = certify_path(world, raw, skip_first=skip)
+    run["certified"] = cert.certified
+    run["certification_s"] = cert.seconds
+    run["certification_checks"] = cert.checks
+    run["distance_queries"] = cert.distance_queries
+    run["min_clearance_mm"] = cert.min_clearance_mm
+    run["failed_segments"] = cert.failed_segments
+    run["grazing"] = cert.grazing
+    scert = certify_path(world, short, skip_first=skip)
+    run["shortened_certified"] = scert.certified
+    run["shortened_min_clearance_mm"] = scert.min_clearance_mm
+    run["shortened_failed_segments"] = scert.failed_segments
+    run["shortened_grazing"] = scert.grazing
+    if not cert.certified:
+        # The planner said certified; our re-check disagrees: that is a failure, not a pass.
+        run["time_to_certified_s"] = None
+    del outcome
+    return run
+
+
+def _outcome_fields(outcome: Any) -> dict[str, Any]:
+    """Run-record fields of a ``planner.pipeline.Outcome``."""
+    res = outcome.result
+    counts = dict(res.counts)
+    fields: dict[str, Any] = {
+        "solved": bool(res.solved and outcome.path is not None),
+        "time_to_path_s": res.time_to_path_s,
+        "time_to_certified_s": res.time_to_certified_s if res.solved else None,
+        "checks": counts.get("discrete_checks"),
+        "vertices": counts.get("start_tree_vertices", 0) + counts.get("goal_tree_vertices", 0),
+        "iterations": res.iterations,
+        "planner_counts": counts,
+        "planner_timings": dict(outcome.timings),
+        "planner_min_clearance_mm": outcome.min_clearance_mm,
+    }
+    if outcome.shortcut_stats is not None:
+        st = outcome.shortcut_stats
+        fields["shortcut_stats"] = asdict(st) if is_dataclass(st) else str(st)
+    fields["_raw"] = outcome.raw_path
+    fields["_short"] = outcome.path
+    return fields
+
+
+def _run_parallel(setup: Any, seed: int, time_limit: float) -> dict[str, Any]:
+    """The OR-parallel race: k seeds in separate processes, the first certified path wins."""
+    from planner.parallel import solve_parallel
+
+    k = int(os.environ.get("SM465_BENCH_PARALLEL_K", "2"))
+    outcome = solve_parallel(setup, k=k, seed=seed, time_limit=time_limit)
+    fields = _outcome_fields(outcome)
+    fields["parallel_k"] = k
+    winner = getattr(outcome, "winner_seed", None)
+    if winner is not None:
+        fields["winner_seed"] = winner
+    fields["_outcome"] = outcome
+    return fields

@@ -1,0 +1,74 @@
+"""One benchmark run in its own process: ``python -m scripts.bench_worker --problem ...``.
+
+The parent (:mod:`scripts.bench`) starts one worker per run, so every planner gets a fresh
+process (no warm caches carried between runs, and OMPL's nanobind leak report at exit is
+avoided by ending with ``os._exit``). The worker loads the collision world from the
+problem's scene, runs the planner, and writes one JSON run record to ``--result``.
+Timings are measured inside the worker from the start of planning; loading the world is
+not counted for anyone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+import traceback
+from typing import Any
+
+from geometry.atomic import write_text_atomic
+from scripts.bench_common import BenchProblem, empty_run, load_world
+
+
+def run_one(problem: BenchProblem, planner: str, seed: int, time_limit: float) -> dict[str, Any]:
+    """Run one planner on ``problem`` in this process and return its run record."""
+    world = load_world(problem)
+    if planner.startswith("ompl-"):
+        from scripts.bench_ompl import run_ompl
+
+        return run_ompl(problem, world, planner, seed, time_limit)
+    from scripts.bench_ours import run_ours
+
+    return run_ours(problem, world, planner, seed, time_limit)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the options, run, write the record; always exit through ``os._exit``."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--problem", required=True, help="problem.json written by scripts.bench")
+    ap.add_argument("--planner", required=True)
+    ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--time-limit", type=float, required=True)
+    ap.add_argument("--result", required=True, help="where to write the run record (JSON)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        problem = BenchProblem.load(args.problem)
+        run = run_one(problem, args.planner, args.seed, args.time_limit)
+    except Exception as exc:  # noqa: BLE001 - the record says what went wrong
+        traceback.print_exc()
+        run = empty_run(args.planner, args.seed)
+        run["error"] = f"{type(exc).__name__}: {exc}"
+    run["wall_s"] = time.perf_counter() - t0
+    write_text_atomic(args.result, json.dumps(run, default=_jsonable))
+    return 0
+
+
+def _jsonable(obj: Any) -> Any:
+    """JSON fallback for numpy scalars and arrays."""
+    import numpy as np
+
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+if __name__ == "__main__":
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
