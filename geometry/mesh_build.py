@@ -197,10 +197,10 @@ class MeshBuilder:
         """A new original solid from an indexed mesh (outward CCW winding fixed by volume)."""
         if len(tris) == 0:
             return None
-        verts = np.ascontiguousarray(verts, dtype=np.float64)
-        tris = np.ascontiguousarray(tris, dtype=np.uint64)
+        verts = np.array(verts, dtype=np.float64, order="C")  # writable copies for nanobind
+        tris = np.array(tris, dtype=np.uint64, order="C")
         if _signed_volume(verts, tris) < 0:
-            tris = np.ascontiguousarray(tris[:, ::-1])
+            tris = np.array(tris[:, ::-1], order="C")
         oid = mf.Manifold.reserve_ids(1)
         mesh = mf.Mesh64(vert_properties=verts, tri_verts=tris,
                          run_index=np.array([0, tris.size], dtype=np.uint64),

@@ -125,6 +125,9 @@ def build_body(body: Body, scad: str) -> BuiltBody:
         solid = builder.build(body.node, body.color)
     except RecursionError as exc:
         raise _body_error(body, scad, "has a CSG tree too deep to build") from exc
+    except ScadError as exc:
+        raise ScadError(f"{exc.message} (in body {body.name!r})", exc.file or scad, exc.line,
+                        exc.column) from exc
     if solid is None or solid.is_empty():
         raise _body_error(body, scad, "is empty (its CSG result has no volume)")
     if isinstance(solid, mf.CrossSection):
@@ -133,7 +136,7 @@ def build_body(body: Body, scad: str) -> BuiltBody:
         raise _body_error(body, scad, f"is not a manifold ({solid.status().name})")
     pieces = len(solid.decompose())
     if pieces != 1:
-        raise _body_error(body, scad, f"is not one connected volume ({pieces} pieces)")
+        raise _body_error(body, scad, f"is not one connected manifold volume ({pieces} pieces)")
     volume = float(solid.volume())
     if not volume > 0:
         raise _body_error(body, scad, "has no volume")
