@@ -1,0 +1,153 @@
+"""scripts.verify as a subprocess: certified, not certified, and every kind of bad input."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geometry.collision import load_scene_bodies
+from geometry.pathio import write_path
+from geometry.pose import matrix_to_pose
+
+REPO = Path(__file__).resolve().parents[2]
+MOVING = "primary_shaft_assembly"
+
+
+def run_verify(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m scripts.verify`` from the repo root."""
+    return subprocess.run([sys.executable, "-m", "scripts.verify", *map(str, args)],
+                          cwd=REPO, capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def start(sm465_scene: Path) -> np.ndarray:
+    """The mainshaft's assembled pose."""
+    body = next(b for b in load_scene_bodies(sm465_scene) if b["name"] == MOVING)
+    return matrix_to_pose(body["placement"])
+
+
+def _up(pose: np.ndarray, dz: float, dx: float = 0.0) -> np.ndarray:
+    p = pose.copy()
+    p[0] += dx
+    p[2] += dz
+    return p
+
+
+def _plan(folder: Path, release: bool = True, ref=None) -> None:
+    data = {"release_segment": release}
+    if ref is not None:
+        data["interpolation"] = {"reference_point": ref}
+    (folder / "plan.json").write_text(json.dumps(data))
+
+
+@pytest.fixture()
+def good_path(tmp_path: Path, start: np.ndarray) -> Path:
+    """Start -> lift 5.4 mm (the release) -> lift 12 mm, with a plan.json flagging it."""
+    p = tmp_path / "out" / "path.csv"
+    write_path(p, [start, _up(start, 5.4), _up(start, 12.0)])
+    _plan(p.parent)
+    return p
+
+
+def test_certified_path_exits_0(good_path: Path, sm465_scene: Path) -> None:
+    """The flagged release plus a free lift: certified, min clearance printed."""
+    res = run_verify(good_path, "--scene", sm465_scene)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "certified free" in res.stdout and "min clearance" in res.stdout
+    assert "segment 0 (release)" in res.stdout
+
+
+def test_reference_point_option(good_path: Path, sm465_scene: Path) -> None:
+    """--reference-point overrides plan.json (pure lifts are the same motion)."""
+    res = run_verify(good_path, "--scene", sm465_scene, "--reference-point", "0,0,100")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "[0.0, 0.0, 100.0]" in res.stdout
+
+
+def test_unflagged_touching_start_exits_1(good_path: Path, sm465_scene: Path) -> None:
+    """Without the release flag the touching start cannot be certified: segment 0."""
+    _plan(good_path.parent, release=False)
+    res = run_verify(good_path, "--scene", sm465_scene)
+    assert res.returncode == 1
+    assert "NOT certified free: segment 0" in res.stdout
+
+
+def test_colliding_segment_exits_1(tmp_path: Path, start: np.ndarray,
+                                   sm465_scene: Path) -> None:
+    """Lifted, then 30 mm along -x back at the assembled height: segment 2 fails."""
+    p = tmp_path / "path.csv"
+    write_path(p, [start, _up(start, 5.4), _up(start, 10.0), _up(start, 0.0, dx=-30.0)])
+    _plan(tmp_path)
+    res = run_verify(p, "--scene", sm465_scene)
+    assert res.returncode == 1
+    assert "NOT certified free: segment 2" in res.stdout and "pose [" in res.stdout
+
+
+# ---------------------------------------------------------------------------------------
+# bad input: exit 2 with a message naming the problem
+
+
+def test_missing_scene(good_path: Path, tmp_path: Path) -> None:
+    """A scene.json that does not exist."""
+    res = run_verify(good_path, "--scene", tmp_path / "none" / "scene.json")
+    assert res.returncode == 2 and "scene file not found" in res.stderr
+
+
+def test_malformed_scene(good_path: Path, tmp_path: Path) -> None:
+    """A scene.json that is not JSON."""
+    bad = tmp_path / "scene.json"
+    bad.write_text("{ nope")
+    res = run_verify(good_path, "--scene", bad)
+    assert res.returncode == 2 and "scene.json" in res.stderr
+
+
+def test_missing_stl(good_path: Path, sm465_scene: Path, tmp_path: Path) -> None:
+    """A scene whose STL is gone."""
+    copy = tmp_path / "scene"
+    shutil.copytree(sm465_scene.parent, copy)
+    stl = copy / json.loads(sm465_scene.read_text())["bodies"][0]["mesh"]
+    stl.unlink()
+    res = run_verify(good_path, "--scene", copy / sm465_scene.name)
+    assert res.returncode == 2 and "mesh file not found" in res.stderr
+
+
+def test_unknown_moving_body(good_path: Path, sm465_scene: Path) -> None:
+    """The error lists the scene's bodies."""
+    res = run_verify(good_path, "--scene", sm465_scene, "--moving", "flywheel")
+    assert res.returncode == 2
+    assert "'flywheel' is not in the scene" in res.stderr and "case" in res.stderr
+
+
+@pytest.mark.parametrize("text, pattern", [
+    ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n", "at least 2 poses"),
+    ("a,b,c\n1,2,3\n", "header must be"),
+    ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n0,0,zz,1,0,0,0\n", "row 3, column z"),
+    ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n0,0,0,2,0,0,0\n", "quaternion norm"),
+])
+def test_bad_path_file(tmp_path: Path, sm465_scene: Path, text: str, pattern: str) -> None:
+    """Malformed path files."""
+    p = tmp_path / "path.csv"
+    p.write_text(text)
+    res = run_verify(p, "--scene", sm465_scene)
+    assert res.returncode == 2 and pattern in res.stderr and "path.csv" in res.stderr
+
+
+def test_missing_path_file(tmp_path: Path, sm465_scene: Path) -> None:
+    """A path file that does not exist."""
+    res = run_verify(tmp_path / "nope.csv", "--scene", sm465_scene)
+    assert res.returncode == 2 and "path file not found" in res.stderr
+
+
+def test_bad_reference_point_and_plan(good_path: Path, sm465_scene: Path) -> None:
+    """A malformed --reference-point, then a malformed plan.json."""
+    res = run_verify(good_path, "--scene", sm465_scene, "--reference-point", "1,2")
+    assert res.returncode == 2 and "--reference-point" in res.stderr
+    (good_path.parent / "plan.json").write_text("[not json")
+    res = run_verify(good_path, "--scene", sm465_scene)
+    assert res.returncode == 2 and "plan.json" in res.stderr
