@@ -1,0 +1,264 @@
+"""Static figures: the path, the RRT trees (3D and 2D) and the key poses.
+
+Each function writes a PNG and a one-page PDF into ``fig_dir`` (atomically) and returns
+the paths. 3D views are rendered by pyvista; the PDF embeds the PNG. The 2D tree figure
+is drawn by matplotlib (vector PDF).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyvista as pv
+from numpy.typing import NDArray
+
+from geometry.pose import pose_to_matrix, reference_point_world
+from render.keyposes import KeyPose, case_body, key_poses
+from render.output import save_figure, save_pdf_from_image, save_png
+from render.scene3d import (
+    GOAL_MARK,
+    GOAL_TREE_COLOR,
+    RAW_PATH_COLOR,
+    SOLUTION_COLOR,
+    START_MARK,
+    START_TREE_COLOR,
+    SceneMeshes,
+    add_body,
+    new_plotter,
+    oblique_direction,
+    polyline,
+    tree_edges,
+    view_setup,
+)
+
+Array = NDArray[np.float64]
+PANEL = (1600, 900)
+SIDE_DIRECTION = np.array([0.0, -1.0, 0.0])
+
+
+def _dense_reference(meshes: SceneMeshes, n: int = 600) -> tuple[Array, Array]:
+    out = meshes.outputs
+    ts = np.linspace(out.times[0], out.times[-1], n)
+    return ts, reference_point_world(out.poses_at(ts), out.reference_point)
+
+
+def _scale(meshes: SceneMeshes) -> float:
+    pts = meshes.content_points(meshes.outputs.path)
+    return float(np.linalg.norm(np.ptp(pts, axis=0)))
+
+
+def _two_views(pl: pv.Plotter, fit: Array, titles: tuple[str, str],
+               margin: float = 0.06) -> None:
+    pl.subplot(0, 0)
+    view_setup(pl, fit, direction=oblique_direction(), margin=margin)
+    pl.add_text(titles[0], position="upper_left", font_size=12, color="black")
+    pl.add_axes(line_width=3, labels_off=False)
+    pl.subplot(1, 0)
+    view_setup(pl, fit, direction=SIDE_DIRECTION, parallel=True, margin=margin)
+    pl.add_text(titles[1], position="upper_left", font_size=12, color="black")
+    pl.add_axes(line_width=3, labels_off=False)
+
+
+def _screenshot(pl: pv.Plotter) -> NDArray[np.uint8]:
+    img = pl.screenshot(return_img=True)
+    pl.close()
+    return np.asarray(img, dtype=np.uint8)
+
+
+def _write_pair(img: NDArray[np.uint8], fig_dir: Path, stem: str) -> list[Path]:
+    png = save_png(img, fig_dir / f"{stem}.png")
+    return [png, save_pdf_from_image(img, fig_dir / f"{stem}.pdf")]
+
+
+def path_figure(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
+    """The reference point's trajectory as a time-coloured tube, with case, countershaft,
+    the mainshaft ghosted at start and goal, start and goal marked; oblique and side views."""
+    out = meshes.outputs
+    ts, pts = _dense_reference(meshes)
+    scale = _scale(meshes)
+    line = polyline(pts)
+    line.point_data["time (s)"] = ts
+    tube = line.tube(radius=scale * 0.004, n_sides=10)
+    wps = reference_point_world(out.path, out.reference_point)
+    fit = np.vstack([meshes.content_points(out.path), pts])
+    pl = new_plotter((PANEL[0], 2 * PANEL[1]), shape=(2, 1))
+    for col in range(2):
+        pl.subplot(col, 0)
+        meshes.add_static(pl)
+        add_body(pl, meshes.moving, pose_to_matrix(out.path[0]), opacity=0.3)
+        add_body(pl, meshes.moving, pose_to_matrix(out.path[-1]), opacity=0.3)
+        pl.add_mesh(tube, scalars="time (s)", cmap="viridis", smooth_shading=True,
+                    show_scalar_bar=col == 1,
+                    scalar_bar_args={"title": "time (s)", "color": "black", "vertical": True,
+                                     "position_x": 0.9, "position_y": 0.2, "height": 0.6,
+                                     "width": 0.05})
+        pl.add_mesh(pv.PolyData(wps).glyph(geom=pv.Sphere(radius=scale * 0.006), scale=False,
+                                           orient=False), color="black")
+        for p, colour in ((pts[0], START_MARK), (pts[-1], GOAL_MARK)):
+            pl.add_mesh(pv.Sphere(radius=scale * 0.014, center=p), color=colour,
+                        smooth_shading=True)
+        pl.add_point_labels(np.array([pts[0], pts[-1]]), ["start", "goal"], font_size=20,
+                            point_size=1, shape_color="white", shape_opacity=0.7,
+                            always_visible=True, text_color="black")
+    _two_views(pl, fit, ("Reference-point path (3D)", "Side view x-z (orthographic)"))
+    return _write_pair(_screenshot(pl), fig_dir, "path")
+
+
+def tree_figure_3d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
+    """Both RRT trees' edges (reference points) in two colours, the solution highlighted."""
+    out = meshes.outputs
+    tr = out.trees
+    ref = out.reference_point
+    scale = _scale(meshes)
+    start_edges = tree_edges(tr.start_poses, tr.start_parents, ref)
+    goal_edges = tree_edges(tr.goal_poses, tr.goal_parents, ref)
+    sol = polyline(reference_point_world(tr.solution_path, ref))
+    raw = polyline(reference_point_world(tr.raw_path, ref))
+    allpts = np.vstack([start_edges.points, goal_edges.points])
+    fit = np.vstack([meshes.content_points(out.path), allpts])
+    pl = new_plotter((1600, 1200))
+    meshes.add_static(pl)
+    pl.add_mesh(start_edges, color=START_TREE_COLOR, line_width=1.5, opacity=0.9)
+    pl.add_mesh(goal_edges, color=GOAL_TREE_COLOR, line_width=1.5, opacity=0.9)
+    pl.add_mesh(raw, color=RAW_PATH_COLOR, line_width=3)
+    pl.add_mesh(sol.tube(radius=scale * 0.004, n_sides=10), color=SOLUTION_COLOR,
+                smooth_shading=True)
+    for p, colour in ((sol.points[0], START_MARK), (sol.points[-1], GOAL_MARK)):
+        pl.add_mesh(pv.Sphere(radius=scale * 0.012, center=p), color=colour)
+    pl.add_legend(
+        labels=[
+            [f"start tree ({len(tr.start_poses)} nodes)", START_TREE_COLOR],
+            [f"goal tree ({len(tr.goal_poses)} nodes)", GOAL_TREE_COLOR],
+            ["raw path", RAW_PATH_COLOR],
+            ["solution (shortcut)", SOLUTION_COLOR],
+        ],
+        bcolor="white", border=True, size=(0.28, 0.16), loc="upper right", face="line",
+    )
+    view_setup(pl, fit, direction=oblique_direction())
+    pl.add_text("RRT-Connect trees (reference point of each node)", position="upper_left",
+                font_size=12, color="black")
+    pl.add_axes(line_width=3)
+    return _write_pair(_screenshot(pl), fig_dir, "trees_3d")
+
+
+def _silhouette(ax: object, mesh_vertices: Array, faces: NDArray[np.int64], axes: tuple[int, int],
+                color: tuple[float, ...], alpha: float, label: str | None) -> None:
+    from matplotlib.collections import PolyCollection
+
+    tri = mesh_vertices[faces][:, :, list(axes)]
+    pc = PolyCollection(tri, facecolors=[color], edgecolors=[color], linewidths=0.3,
+                        alpha=alpha, rasterized=True, zorder=1, label=label)
+    ax.add_collection(pc)  # type: ignore[attr-defined]
+
+
+def _hull_outline(ax: object, pts2d: Array, color: str, label: str | None) -> None:
+    from scipy.spatial import ConvexHull
+
+    try:
+        hull = ConvexHull(pts2d)
+    except Exception:  # degenerate projection
+        return
+    loop = pts2d[np.append(hull.vertices, hull.vertices[0])]
+    ax.fill(loop[:, 0], loop[:, 1], color=color, alpha=0.35, zorder=1.5, label=label,  # type: ignore[attr-defined]
+            linewidth=0.8, edgecolor=color)
+
+
+def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
+    """The trees in orthographic projections: side view x-z and top view x-y, with outlines."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    out = meshes.outputs
+    tr = out.trees
+    ref = out.reference_point
+    views = (((0, 2), "side view (x–z)", "z (mm)"), ((0, 1), "top view (x–y)", "y (mm)"))
+    fig, axs = plt.subplots(1, 2, figsize=(16, 8), constrained_layout=True)
+    start_pts = reference_point_world(tr.start_poses, ref)
+    goal_pts = reference_point_world(tr.goal_poses, ref)
+    sol = reference_point_world(tr.solution_path, ref)
+    raw = reference_point_world(tr.raw_path, ref)
+    hull = np.asarray(meshes.moving.body.mesh.convex_hull.vertices)
+    m0 = pose_to_matrix(out.path[0])
+    m1 = pose_to_matrix(out.path[-1])
+    case = case_body(out)
+    for ax, (axes_ij, title, ylabel) in zip(axs, views, strict=True):
+        for bm in meshes.static:
+            b = bm.body
+            v = np.asarray(b.mesh.vertices) @ b.placement[:3, :3].T + b.placement[:3, 3]
+            is_case = b is case
+            _silhouette(ax, v, np.asarray(b.mesh.faces), axes_ij, bm.rgb,
+                        0.35 if is_case else 0.6, b.name.replace("_", " "))
+        for m, lab in ((m0, "mainshaft at start"), (m1, "mainshaft at goal")):
+            p2 = (hull @ m[:3, :3].T + m[:3, 3])[:, list(axes_ij)]
+            _hull_outline(ax, p2, "0.55" if lab.endswith("start") else "0.75", lab)
+        for pts, parents, colour, name in (
+            (start_pts, tr.start_parents, START_TREE_COLOR, f"start tree ({len(start_pts)})"),
+            (goal_pts, tr.goal_parents, GOAL_TREE_COLOR, f"goal tree ({len(goal_pts)})"),
+        ):
+            child = np.flatnonzero(parents >= 0)
+            segs = np.stack([pts[parents[child]], pts[child]], axis=1)[:, :, list(axes_ij)]
+            ax.add_collection(LineCollection(segs, colors=[colour], linewidths=0.6, alpha=0.8,
+                                             zorder=2, label=name))
+            ax.plot(pts[:, axes_ij[0]], pts[:, axes_ij[1]], ".", ms=1.5, color=colour, zorder=2)
+        ax.plot(raw[:, axes_ij[0]], raw[:, axes_ij[1]], "-", color=RAW_PATH_COLOR, lw=1.2,
+                zorder=3, label="raw path")
+        ax.plot(sol[:, axes_ij[0]], sol[:, axes_ij[1]], "-o", color=SOLUTION_COLOR, lw=2.4,
+                ms=3.5, zorder=4, label="solution (shortcut)")
+        ax.plot(*sol[0, list(axes_ij)], "o", ms=10, color=START_MARK, zorder=5, label="start")
+        ax.plot(*sol[-1, list(axes_ij)], "s", ms=10, color=GOAL_MARK, zorder=5, label="goal")
+        if axes_ij[1] == 2:
+            ax.axhline(out.bench_z, color="saddlebrown", lw=1.5, zorder=1.2, label="workbench")
+        ax.set_title(title)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel(ylabel)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.autoscale_view()
+        ax.grid(True, lw=0.3, alpha=0.5)
+    axs[0].legend(loc="best", fontsize=8, framealpha=0.85)
+    fig.suptitle("RRT-Connect trees projected on the reference point (orthographic)")
+    paths = save_figure(fig, fig_dir / "trees_2d.png", fig_dir / "trees_2d.pdf", dpi=150)
+    plt.close(fig)
+    return paths
+
+
+def _label_anchor(meshes: SceneMeshes, pose: Array, k: int) -> Array:
+    """A point at one end of the moving body (alternating with k) to hang a label on."""
+    mesh = meshes.moving.body.mesh
+    lo, hi = np.asarray(mesh.bounds[0]), np.asarray(mesh.bounds[1])
+    axis = int(np.argmax(hi - lo))
+    local = (lo + hi) / 2.0
+    local[axis] = hi[axis] if k % 2 == 0 else lo[axis]
+    m = pose_to_matrix(pose)
+    return m[:3, :3] @ local + m[:3, 3]
+
+
+def keyposes_figure(meshes: SceneMeshes, fig_dir: Path,
+                    poses: list[KeyPose] | None = None) -> list[Path]:
+    """The mainshaft ghosted at about six labelled configurations, in the case."""
+    out = meshes.outputs
+    kps = poses if poses is not None else key_poses(out)
+    _, pts = _dense_reference(meshes)
+    fit = np.vstack([meshes.content_points(np.array([k.pose for k in kps])), pts])
+    n = len(kps)
+    pl = new_plotter((PANEL[0], 2 * PANEL[1]), shape=(2, 1))
+    labels = [f"{i + 1} {k.label}" for i, k in enumerate(kps)]
+    anchors = np.array([_label_anchor(meshes, k.pose, i) for i, k in enumerate(kps)])
+    for col in range(2):
+        pl.subplot(col, 0)
+        meshes.add_static(pl)
+        pl.add_mesh(polyline(pts), color="black", line_width=2)
+        for i, k in enumerate(kps):
+            op = 0.95 if i in (0, n - 1) else 0.45
+            add_body(pl, meshes.moving, pose_to_matrix(k.pose), opacity=op)
+        pl.add_point_labels(anchors, labels, font_size=18, point_size=6, point_color="black",
+                            shape_color="white", shape_opacity=0.75, always_visible=True,
+                            text_color="black")
+    _two_views(pl, fit, ("Key poses (ghosted)", "Side view x-z (orthographic)"), margin=0.2)
+    return _write_pair(_screenshot(pl), fig_dir, "keyposes")
+
+
+__all__ = ["path_figure", "tree_figure_3d", "tree_figure_2d", "keyposes_figure"]

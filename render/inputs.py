@@ -1,0 +1,377 @@
+"""Load and validate the planner's outputs (plan.json, path.csv, trajectory.csv, tree.npz, scene).
+
+Every problem raises :class:`geometry.errors.InputError` whose message names the file,
+before anything is rendered, so a bad plan folder never leaves partial figures behind.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from geometry.errors import InputError
+from geometry.pose import interpolate, matrix_to_pose, quat_angle, reference_point_world
+
+Array = NDArray[np.float64]
+
+PATH_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
+TRAJ_HEADER = ["t", *PATH_HEADER]
+TREE_KEYS = (
+    "start_tree_poses",
+    "start_tree_parents",
+    "goal_tree_poses",
+    "goal_tree_parents",
+    "raw_path",
+    "solution_path",
+    "reference_point",
+)
+POS_TOL_MM = 1e-2
+ANGLE_TOL_RAD = 1e-4
+
+
+@dataclass
+class Body:
+    """One scene body: its mesh in the local frame, placement and colours (floats 0..1)."""
+
+    name: str
+    mesh: trimesh.Trimesh
+    placement: Array
+    color: tuple[float, float, float, float]
+    face_colors: NDArray[np.uint8] | None = None
+
+    @property
+    def alpha(self) -> float:
+        """The body's main opacity (0..1)."""
+        return float(self.color[3])
+
+
+@dataclass
+class Scene:
+    """The bodies of scene.json, keyed by name, with the file they came from."""
+
+    path: Path
+    bodies: dict[str, Body]
+    data: dict = field(default_factory=dict)
+
+
+@dataclass
+class Trees:
+    """The RRT trees (poses and parent indices) and the raw and shortcut solution paths."""
+
+    start_poses: Array
+    start_parents: NDArray[np.int64]
+    goal_poses: Array
+    goal_parents: NDArray[np.int64]
+    raw_path: Array
+    solution_path: Array
+    reference_point: Array
+
+
+@dataclass
+class PlanOutputs:
+    """Everything the renderers need, validated and mutually consistent."""
+
+    out_dir: Path
+    plan: dict
+    scene: Scene
+    moving: str
+    path: Array
+    times: Array
+    trajectory: Array
+    trees: Trees
+    reference_point: Array
+    files: dict[str, Path]
+
+    @property
+    def moving_body(self) -> Body:
+        """The body that moves along the path."""
+        return self.scene.bodies[self.moving]
+
+    @property
+    def static_bodies(self) -> list[Body]:
+        """All other bodies, in scene order."""
+        return [b for n, b in self.scene.bodies.items() if n != self.moving]
+
+    @property
+    def bench_z(self) -> float:
+        """Top of the workbench: the lowest point of the static bodies as placed."""
+        zs = [world_bounds(b.mesh, b.placement)[0][2] for b in self.static_bodies]
+        return float(min(zs)) if zs else 0.0
+
+    def poses_at(self, t: ArrayLikeFloat) -> Array:
+        """Poses at times t along the trajectory (reference point linear, orientation slerp)."""
+        return sample_trajectory(self.times, self.trajectory, t, self.reference_point)
+
+
+ArrayLikeFloat = float | list[float] | NDArray[np.float64]
+
+
+def world_bounds(mesh: trimesh.Trimesh, placement: Array) -> tuple[Array, Array]:
+    """Axis-aligned world bounds (lo, hi) of a local mesh under a 4x4 placement."""
+    v = np.asarray(mesh.vertices) @ placement[:3, :3].T + placement[:3, 3]
+    return v.min(axis=0), v.max(axis=0)
+
+
+def sample_trajectory(times: Array, poses: Array, t: ArrayLikeFloat, ref: Array) -> Array:
+    """Interpolate the trajectory at time(s) t (clamped to its range); returns (7,) or (N, 7)."""
+    t_arr = np.atleast_1d(np.asarray(t, dtype=np.float64))
+    t_arr = np.clip(t_arr, times[0], times[-1])
+    idx = np.clip(np.searchsorted(times, t_arr, side="right") - 1, 0, len(times) - 2)
+    out = np.empty((len(t_arr), 7))
+    for k, (i, tk) in enumerate(zip(idx, t_arr, strict=True)):
+        dt = times[i + 1] - times[i]
+        s = 0.0 if dt <= 0 else float((tk - times[i]) / dt)
+        out[k] = interpolate(poses[i], poses[i + 1], min(max(s, 0.0), 1.0), ref)
+    return out[0] if np.ndim(t) == 0 else out
+
+
+def _read_json(path: Path) -> dict:
+    if not path.is_file():
+        raise InputError(f"{path}: file not found (run `make plan` first)")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: not valid JSON: {exc}") from exc
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a JSON object")
+    return data
+
+
+def _read_csv(path: Path, header: list[str]) -> Array:
+    if not path.is_file():
+        raise InputError(f"{path}: file not found (run `make plan` first)")
+    try:
+        with path.open(encoding="utf-8") as fh:
+            first = fh.readline().strip()
+            got = [h.strip() for h in first.split(",")]
+            if got != header:
+                raise InputError(f"{path}: header {first!r}, expected {','.join(header)!r}")
+            rows = np.loadtxt(fh, delimiter=",", dtype=np.float64, ndmin=2)
+    except ValueError as exc:
+        raise InputError(f"{path}: not a numeric CSV: {exc}") from exc
+    if rows.size == 0:
+        raise InputError(f"{path}: no rows")
+    if rows.shape[1] != len(header):
+        raise InputError(f"{path}: {rows.shape[1]} columns, expected {len(header)}")
+    if len(rows) < 2:
+        raise InputError(f"{path}: {len(rows)} row(s); a path needs at least 2 poses")
+    if not np.all(np.isfinite(rows)):
+        raise InputError(f"{path}: non-finite values")
+    return rows
+
+
+def _check_quats(path: Path, poses: Array) -> Array:
+    n = np.linalg.norm(poses[:, 3:7], axis=1)
+    bad = np.flatnonzero(np.abs(n - 1.0) > 1e-3)
+    if len(bad):
+        raise InputError(f"{path}: row {bad[0] + 2}: quaternion norm {n[bad[0]]:.6f}, expected 1")
+    out = poses.copy()
+    out[:, 3:7] /= n[:, None]
+    return out
+
+
+def same_pose(a: Array, b: Array, ref: Array) -> bool:
+    """True if two poses place the reference point and orientation within tolerance."""
+    dc = np.linalg.norm(reference_point_world(a, ref) - reference_point_world(b, ref))
+    return bool(dc <= POS_TOL_MM and float(quat_angle(a[3:7], b[3:7])) <= ANGLE_TOL_RAD)
+
+
+def load_scene(path: Path) -> Scene:
+    """Load scene.json and its meshes and colours; raises InputError naming the bad file."""
+    data = _read_json(path)
+    if data.get("format") != "scene/1":
+        raise InputError(f"{path}: format {data.get('format')!r}, expected 'scene/1'")
+    bodies: dict[str, Body] = {}
+    raw = data.get("bodies")
+    if not isinstance(raw, list) or not raw:
+        raise InputError(f"{path}: 'bodies' must be a non-empty list")
+    for i, entry in enumerate(raw):
+        try:
+            name = str(entry["name"])
+            mesh_path = path.parent / entry["mesh"]
+            placement = np.asarray(entry["placement"], dtype=np.float64).reshape(4, 4)
+            color = tuple(float(c) for c in entry.get("color", (0.7, 0.7, 0.7, 1.0)))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"{path}: bodies[{i}]: bad or missing key: {exc}") from exc
+        if len(color) == 3:
+            color = (*color, 1.0)
+        if len(color) != 4 or not all(0.0 <= c <= 1.0 for c in color):
+            raise InputError(f"{path}: bodies[{i}] ({name}): color {color} not RGBA floats 0..1")
+        if not mesh_path.is_file():
+            raise InputError(f"{mesh_path}: mesh of body {name!r} not found (named in {path})")
+        try:
+            mesh = trimesh.load(mesh_path, process=False, force="mesh")
+        except Exception as exc:  # trimesh raises many kinds
+            raise InputError(f"{mesh_path}: cannot read mesh: {exc}") from exc
+        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+            raise InputError(f"{mesh_path}: empty or unreadable mesh")
+        face_colors = None
+        if entry.get("face_colors"):
+            fc_path = path.parent / entry["face_colors"]
+            if not fc_path.is_file():
+                raise InputError(f"{fc_path}: face colours of {name!r} not found (named in {path})")
+            try:
+                face_colors = np.load(fc_path, allow_pickle=False)
+            except (OSError, ValueError) as exc:
+                raise InputError(f"{fc_path}: cannot read face colours: {exc}") from exc
+            if face_colors.shape != (len(mesh.faces), 4):
+                raise InputError(
+                    f"{fc_path}: shape {face_colors.shape}, expected ({len(mesh.faces)}, 4)"
+                )
+            face_colors = face_colors.astype(np.uint8)
+        mesh.merge_vertices()  # keeps face order; lets shading share normals
+        bodies[name] = Body(name, mesh, placement, color, face_colors)  # type: ignore[arg-type]
+    return Scene(path=path, bodies=bodies, data=data)
+
+
+def _resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:
+    if override is not None:
+        return Path(override)
+    value = plan.get("scene")
+    if not isinstance(value, str) or not value:
+        raise InputError(f"{plan_path}: missing key 'scene' (path to scene.json)")
+    p = Path(value)
+    if p.is_absolute():
+        return p
+    for base in (Path.cwd(), plan_path.parent, plan_path.parent.parent):
+        if (base / p).is_file():
+            return base / p
+    return Path.cwd() / p
+
+
+def _load_trees(path: Path) -> Trees:
+    if not path.is_file():
+        raise InputError(f"{path}: file not found (run `make plan` first)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in TREE_KEYS if k not in z.files]
+            if missing:
+                raise InputError(f"{path}: missing arrays {missing}")
+            arrs = {k: np.asarray(z[k]) for k in TREE_KEYS}
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read: {exc}") from exc
+    for side in ("start", "goal"):
+        poses = arrs[f"{side}_tree_poses"]
+        parents = arrs[f"{side}_tree_parents"]
+        if poses.ndim != 2 or poses.shape[1] != 7 or len(poses) == 0:
+            raise InputError(f"{path}: {side}_tree_poses is empty or not (N, 7): {poses.shape}")
+        if parents.shape != (len(poses),):
+            raise InputError(
+                f"{path}: {side}_tree_parents shape {parents.shape}, expected ({len(poses)},)"
+            )
+        if np.any(parents >= len(poses)) or np.any(parents < -1):
+            raise InputError(f"{path}: {side}_tree_parents has out-of-range indices")
+    for key in ("raw_path", "solution_path"):
+        a = arrs[key]
+        if a.ndim != 2 or a.shape[1] != 7 or len(a) < 2:
+            raise InputError(f"{path}: {key} must be (M >= 2, 7), got {a.shape}")
+    return Trees(
+        start_poses=arrs["start_tree_poses"].astype(np.float64),
+        start_parents=arrs["start_tree_parents"].astype(np.int64),
+        goal_poses=arrs["goal_tree_poses"].astype(np.float64),
+        goal_parents=arrs["goal_tree_parents"].astype(np.int64),
+        raw_path=arrs["raw_path"].astype(np.float64),
+        solution_path=arrs["solution_path"].astype(np.float64),
+        reference_point=arrs["reference_point"].astype(np.float64).reshape(3),
+    )
+
+
+def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
+    """Load and cross-check a plan folder; raises InputError naming the first bad file.
+
+    Checks: every file present and well formed; the moving body exists in the scene;
+    the path starts at the moving body's placement in the scene; the trajectory starts
+    and ends where the path does, with non-decreasing time; the trees are non-empty and
+    use the same reference point as plan.json and the scene's moving mesh.
+    """
+    out_dir = Path(out_dir)
+    files = {
+        "plan": out_dir / "plan.json",
+        "path": out_dir / "path.csv",
+        "trajectory": out_dir / "trajectory.csv",
+        "tree": out_dir / "tree.npz",
+    }
+    plan = _read_json(files["plan"])
+    files["scene"] = _resolve_scene(files["plan"], plan, scene)
+    sc = load_scene(files["scene"])
+    moving = plan.get("moving")
+    if not isinstance(moving, str):
+        raise InputError(f"{files['plan']}: missing key 'moving'")
+    if moving not in sc.bodies:
+        raise InputError(
+            f"{files['plan']}: moving body {moving!r} is not in {files['scene']} "
+            f"(bodies: {', '.join(sc.bodies)})"
+        )
+    body = sc.bodies[moving]
+    bbox_centre = (np.asarray(body.mesh.bounds[0]) + np.asarray(body.mesh.bounds[1])) / 2.0
+    try:
+        ref = np.asarray(plan["interpolation"]["reference_point"], dtype=np.float64).reshape(3)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{files['plan']}: missing interpolation.reference_point") from exc
+    if np.linalg.norm(ref - bbox_centre) > 1e-3 * max(1.0, float(np.abs(bbox_centre).max())):
+        raise InputError(
+            f"{files['plan']}: reference point {ref.tolist()} is not the bounding-box centre "
+            f"{bbox_centre.tolist()} of {moving!r} in {files['scene']} (plan for another scene?)"
+        )
+    path = _check_quats(files["path"], _read_csv(files["path"], PATH_HEADER))
+    traj_rows = _read_csv(files["trajectory"], TRAJ_HEADER)
+    times = traj_rows[:, 0].copy()
+    traj = _check_quats(files["trajectory"], traj_rows[:, 1:])
+    if np.any(np.diff(times) < 0) or times[-1] <= times[0]:
+        raise InputError(
+            f"{files['trajectory']}: column t must increase (got {times[0]}..{times[-1]})"
+        )
+    trees = _load_trees(files["tree"])
+    if np.linalg.norm(trees.reference_point - ref) > 1e-6 * max(1.0, float(np.abs(ref).max())):
+        raise InputError(
+            f"{files['tree']}: reference_point {trees.reference_point.tolist()} differs from "
+            f"{files['plan']} {ref.tolist()}"
+        )
+    try:
+        start = matrix_to_pose(body.placement)
+    except ValueError as exc:
+        raise InputError(f"{files['scene']}: placement of {moving!r}: {exc}") from exc
+    if not same_pose(path[0], start, ref):
+        raise InputError(
+            f"{files['path']}: first pose {np.round(path[0], 4).tolist()} is not the start "
+            f"placement of {moving!r} in {files['scene']} (path for another scene?)"
+        )
+    if not same_pose(traj[0], path[0], ref):
+        raise InputError(
+            f"{files['trajectory']}: first pose differs from the first pose of "
+            f"{files['path']} (trajectory for another scene or plan?)"
+        )
+    if not same_pose(traj[-1], path[-1], ref):
+        raise InputError(
+            f"{files['trajectory']}: last pose differs from the last pose of {files['path']}"
+        )
+    return PlanOutputs(
+        out_dir=out_dir,
+        plan=plan,
+        scene=sc,
+        moving=moving,
+        path=path,
+        times=times,
+        trajectory=traj,
+        trees=trees,
+        reference_point=ref,
+        files=files,
+    )
+
+
+__all__ = [
+    "Body",
+    "Scene",
+    "Trees",
+    "PlanOutputs",
+    "load_scene",
+    "load_outputs",
+    "sample_trajectory",
+    "same_pose",
+    "world_bounds",
+]

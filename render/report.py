@@ -1,0 +1,217 @@
+"""``report.md``: the write-up beside the figures, with the numbers from plan.json.
+
+Only keys the contract fixes are required; every other number is shown when present.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from render.inputs import PlanOutputs
+from render.output import atomic_path
+
+WROTE = [
+    ("OpenSCAD interpreter", "parser wrapper with located errors, evaluator (scopes, include/use, "
+     "modules, functions, list comprehensions, special variables) to a CSG tree"),
+    ("mesh builder", "CSG tree → exact manifold meshes with OpenSCAD 2021.01's tessellation "
+     "rules (`$fn`, `$fa`, `$fs`, twisted extrusions), one STL per body plus per-face colours"),
+    ("collision world", "the moving body against the static bodies and an analytic workbench "
+     "half-space; distances, contacts and intersection volumes"),
+    ("certified motion checker", "tunnelling-free segment checks: a segment is free when the "
+     "clearance at sampled poses exceeds the displacement bound B = |Δc| + r·Δθ of the "
+     "sub-segment between them"),
+    ("release segment", "the short touching-to-free motion out of the assembled start, where the "
+     "gears' outer radii touch exactly"),
+    ("planner", "SE(3) space, RRT-Connect (and RRT) with certified edges, shortcutting, "
+     "re-certification of the final path, time parameterisation"),
+    ("renders", "this report, the figures and the animation (off-screen pyvista, EGL)"),
+]
+INTEGRATED = [
+    ("openscad-parser", "OpenSCAD grammar → syntax tree"),
+    ("manifold3d", "robust mesh booleans, extrusions, hulls"),
+    ("trimesh", "mesh I/O and properties"),
+    ("python-fcl", "collision and distance queries (BVH of the meshes)"),
+    ("numpy / scipy", "maths, rotations, KD-trees"),
+    ("pyvista / VTK", "3D rendering off-screen through EGL + Mesa llvmpipe"),
+    ("matplotlib", "2D tree projections"),
+    ("imageio-ffmpeg", "H.264 encoding with its bundled ffmpeg"),
+]
+
+FIGURES = [
+    ("path", "Path of the reference point", "The reference point (centre of the mainshaft's "
+     "bounding box) along the time-parameterised trajectory, coloured by time; black dots are "
+     "the path's waypoints. Top: 3D view; bottom: orthographic side view (x–z) showing the "
+     "lift, tilt and withdrawal. The mainshaft is ghosted at start and goal."),
+    ("trees_3d", "RRT-Connect trees in 3D", "Every tree node drawn at its reference point, "
+     "edges to its parent; start tree and goal tree in two colours, the raw path and the "
+     "shortcut solution highlighted."),
+    ("trees_2d", "RRT-Connect trees, orthographic projections", "The same trees projected on "
+     "x–z (side) and x–y (top), with the case, the countershaft and the mainshaft outlines "
+     "for scale."),
+    ("keyposes", "Key poses", "The mainshaft at about six configurations along the path "
+     "(start, release, lift, tilt, clear of the case, at rest), ghosted, in the case."),
+]
+
+
+def _get(d: dict, dotted: str, default: Any = None) -> Any:
+    cur: Any = d
+    for part in dotted.split("."):
+        if not isinstance(cur, dict) or part not in cur:
+            return default
+        cur = cur[part]
+    return cur
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if v == 0.0:
+            return "0"
+        if abs(v) >= 1e5 or abs(v) < 1e-3:
+            return f"{v:.4g}"
+        return f"{v:,.3f}".rstrip("0").rstrip(".")
+    if isinstance(v, int):
+        return f"{v:,}"
+    if isinstance(v, list | tuple) and all(isinstance(x, int | float) for x in v):
+        return "(" + ", ".join(f"{float(x):.4g}" for x in v) + ")"
+    if isinstance(v, dict | list):
+        return "`" + json.dumps(v, separators=(", ", ": "))[:300] + "`"
+    return str(v)
+
+
+def _label(key: str) -> str:
+    text = key.replace("_", " ")
+    for unit, nice in ((" mm3", " (mm³)"), (" mm", " (mm)"), (" deg", " (°)"), (" s", " (s)"),
+                       (" rad", " (rad)")):
+        if text.endswith(unit):
+            return text[: -len(unit)] + nice
+    return text
+
+
+def _table(rows: list[tuple[str, Any]]) -> list[str]:
+    out = ["| quantity | value |", "| --- | --- |"]
+    out += [f"| {k} | {_fmt(v)} |" for k, v in rows if v is not None]
+    return out
+
+
+def _flat(prefix: str, d: Any) -> list[tuple[str, Any]]:
+    if not isinstance(d, dict):
+        return [(prefix, d)]
+    rows: list[tuple[str, Any]] = []
+    for k, v in d.items():
+        name = f"{prefix} {_label(str(k))}".strip()
+        if isinstance(v, dict):
+            rows += _flat(name, v)
+        else:
+            rows.append((name, v))
+    return rows
+
+
+def build_report(outputs: PlanOutputs, files: list[Path], *,
+                 render_times: dict[str, float] | None = None) -> str:
+    """The markdown text of report.md; figure links are relative to the output folder."""
+    plan = outputs.plan
+    out_dir = outputs.out_dir
+    rel = {p.name: os.path.relpath(p, out_dir) for p in files}
+    scene = outputs.scene
+    lines = ["# Taking the SM-465 mainshaft out of its case: a certified disassembly path", ""]
+    lines += ["## Problem", ""]
+    lines += [
+        f"The assembly `{scene.data.get('source', scene.path)}` is converted into exact meshes "
+        f"({len(scene.bodies)} bodies). The moving body is **`{outputs.moving}`**; the others "
+        "stay where they are, on a workbench. In the assembled start the mainshaft's helical "
+        "gears touch their countershaft mates exactly and its tail runs out through the rear "
+        "bore, so it can neither simply lift nor slide out: it has to be released from the "
+        "contact, lifted, tilted and withdrawn through the open top of the case, then set down "
+        "on the bench. Every motion between waypoints moves the reference point on a straight "
+        "line and turns the body by slerp, exactly as the collision checks assume.",
+        "",
+        "| body | triangles | colour (RGBA) |",
+        "| --- | --- | --- |",
+    ]
+    for name, b in scene.bodies.items():
+        mark = " (moving)" if name == outputs.moving else ""
+        lines.append(f"| `{name}`{mark} | {len(b.mesh.faces):,} | {_fmt(list(b.color))} |")
+    lines += ["", "## Method", "", "What we wrote:", ""]
+    lines += [f"* **{a}** — {b}" for a, b in WROTE]
+    lines += ["", "What we integrated:", ""]
+    lines += [f"* **{a}** — {b}" for a, b in INTEGRATED]
+    versions = plan.get("versions")
+    if isinstance(versions, dict) and versions:
+        lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + "."]
+    opts = plan.get("options")
+    if isinstance(opts, dict) and opts:
+        lines += ["", "Planner options: " + ", ".join(f"`{k}` = {_fmt(v)}"
+                                                      for k, v in opts.items()) + "."]
+
+    lines += ["", "## Results", ""]
+    rows: list[tuple[str, Any]] = [
+        ("certified (every segment re-checked)", plan.get("certified")),
+        ("seed", plan.get("seed")),
+        ("time to the certified path (s)", _get(plan, "timings.to_certified_path_s")),
+        ("total planning time (s)", _get(plan, "timings.total_s")),
+        ("start tree nodes", len(outputs.trees.start_poses)),
+        ("goal tree nodes", len(outputs.trees.goal_poses)),
+        ("raw path waypoints", len(outputs.trees.raw_path)),
+        ("final path waypoints", len(outputs.path)),
+        ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
+        ("minimum clearance along the path (mm)", plan.get("min_clearance_mm")),
+        ("path starts with the release segment", plan.get("release_segment")),
+    ]
+    rows += _flat("count:", plan.get("counts") or {})
+    rows += _flat("length:", plan.get("lengths") or {})
+    timings = plan.get("timings") or {}
+    rows += [(f"time: {_label(k)}", v) for k, v in timings.items()
+             if k not in ("to_certified_path_s", "total_s") and not isinstance(v, dict)]
+    lines += _table(rows)
+    lines += ["", "### Start contact", ""]
+    sc = plan.get("start_contact")
+    lines += _table(_flat("", sc)) if isinstance(sc, dict) else [_fmt(sc)]
+    lines += ["", "### Release", ""]
+    rl = plan.get("release")
+    if isinstance(rl, dict) and rl:
+        lines += _table(_flat("", rl))
+    else:
+        lines.append("The start is free: no release segment was needed.")
+    goal = plan.get("goal_pose")
+    if goal is not None:
+        lines += ["", f"Goal pose (x, y, z, qw, qx, qy, qz): {_fmt(goal)}."]
+
+    lines += ["", "## Figures", ""]
+    for stem, title, caption in FIGURES:
+        png, pdf = f"{stem}.png", f"{stem}.pdf"
+        if png not in rel:
+            continue
+        lines += [f"### {title}", "", f"![{title}]({rel[png]})", "", caption +
+                  (f" ([PDF]({rel[pdf]}))" if pdf in rel else ""), ""]
+    mp4 = next((p for p in files if p.suffix == ".mp4"), None)
+    gif = next((p for p in files if p.suffix == ".gif"), None)
+    if mp4 is not None or gif is not None:
+        lines += ["### Animation", ""]
+        if gif is not None:
+            lines += [f"![Animation preview]({rel[gif.name]})", ""]
+        if mp4 is not None:
+            lines += [f"The mainshaft moving along the trajectory: [{mp4.name}]({rel[mp4.name]}) "
+                      "(H.264, 1280×720). The preview above is a reduced GIF.", ""]
+    if render_times:
+        lines += ["## Rendering", "",
+                  "Off-screen on this machine: " + ", ".join(
+                      f"{k} {v:.1f} s" for k, v in render_times.items()) + ".", ""]
+    lines += ["## Reproduce", "", "```sh", "make plan        # meshes, plan, figures, animation",
+              "make verify      # re-check the path independently",
+              f"make render OUT={out_dir.name}  # figures and video from existing outputs",
+              "```", ""]
+    return "\n".join(lines)
+
+
+def write_report(outputs: PlanOutputs, files: list[Path], dest: Path, *,
+                 render_times: dict[str, float] | None = None) -> Path:
+    """Write report.md atomically; returns its path."""
+    text = build_report(outputs, files, render_times=render_times)
+    with atomic_path(dest) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return dest

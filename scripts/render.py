@@ -1,0 +1,51 @@
+"""Render the figures, the animation and report.md from an existing plan folder.
+
+    python -m scripts.render --out DIR [--duration S] [--fps N] [--scene scene.json]
+
+Exit status: 0 on success, 2 on bad input (the message names the file or option),
+3 when off-screen rendering is unavailable (the message names the packages to install).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point; returns the exit status."""
+    ap = argparse.ArgumentParser(prog="python -m scripts.render",
+                                 description=(__doc__ or "").split("\n")[0])
+    ap.add_argument("--out", required=True, type=Path,
+                    help="plan folder (plan.json, path.csv, trajectory.csv, tree.npz)")
+    ap.add_argument("--duration", type=float, default=10.0, help="animation length, s (10)")
+    ap.add_argument("--fps", type=int, default=30, help="animation frame rate (30)")
+    ap.add_argument("--scene", type=Path, default=None,
+                    help="scene.json (default: the 'scene' named in plan.json)")
+    ap.add_argument("--no-animation", action="store_true", help="figures and report only")
+    ap.add_argument("--quiet", action="store_true", help="no progress output")
+    args = ap.parse_args(argv)
+
+    from geometry.errors import InputError
+    from render.offscreen import OffscreenUnavailable
+    from render.pipeline import render_all
+
+    try:
+        files = render_all(args.out, duration_s=args.duration, fps=args.fps,
+                           progress=not args.quiet, scene=args.scene,
+                           animation=not args.no_animation)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OffscreenUnavailable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    if not args.quiet:
+        for f in files:
+            print(f)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

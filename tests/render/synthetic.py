@@ -1,0 +1,187 @@
+"""A tiny synthetic scene and plan in the contract formats, for fast render tests.
+
+Open-top box case (translucent blue), a countershaft cylinder, and a "mainshaft"
+(shaft, gear, synchro ring, with per-face colours) that releases, lifts, tilts, leaves
+the case and comes to rest on the bench. Real SM-465 dimensions, few triangles.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from geometry.pose import interpolate, make_pose, matrix_to_pose, pose_to_matrix
+
+MOVING = "primary_shaft_assembly"
+SHAFT_GREY = (128, 128, 128, 255)
+GEAR_WHITE = (255, 255, 255, 242)
+RING_YELLOW = (196, 186, 33, 255)
+
+
+def _ry(deg: float) -> np.ndarray:
+    a = np.radians(deg)
+    m = np.eye(4)
+    m[0, 0], m[0, 2], m[2, 0], m[2, 2] = np.cos(a), np.sin(a), -np.sin(a), np.cos(a)
+    return m
+
+
+def _translate(x: float, y: float, z: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def _cyl(r: float, z0: float, h: float, sections: int = 24) -> trimesh.Trimesh:
+    c = trimesh.creation.cylinder(radius=r, height=h, sections=sections)
+    c.apply_translation((0, 0, z0 + h / 2))
+    return c
+
+
+def mainshaft() -> tuple[trimesh.Trimesh, np.ndarray]:
+    """The moving body along local +z (0..330) and its per-face RGBA uint8 colours."""
+    parts = [(_cyl(18, 0, 330), SHAFT_GREY), (_cyl(65, 187, 25, 40), GEAR_WHITE),
+             (_cyl(45, 66, 25, 32), GEAR_WHITE), (_cyl(48, 116, 8), RING_YELLOW)]
+    mesh = trimesh.util.concatenate([p for p, _ in parts])
+    colors = np.concatenate([np.tile(c, (len(p.faces), 1)) for p, c in parts]).astype(np.uint8)
+    return mesh, colors
+
+
+def case() -> trimesh.Trimesh:
+    """Open-top case: base, two end plates, two side plates (world frame)."""
+    plates = [((280, 210, 25), (0, 0, 0)), ((25, 210, 325), (152.49, 0, 150)),
+              ((25, 210, 325), (-152.49, 0, 150)), ((280, 25, 300), (0, -92.5, 162.49)),
+              ((280, 25, 300), (0, 92.5, 162.49))]
+    boxes = []
+    for ext, centre in plates:
+        b = trimesh.creation.box(extents=ext)
+        b.apply_translation(centre)
+        boxes.append(b)
+    return trimesh.util.concatenate(boxes)
+
+
+def countershaft() -> trimesh.Trimesh:
+    """Countershaft along local +z with two gears."""
+    return trimesh.util.concatenate([_cyl(18, 0, 330), _cyl(50, 38, 25), _cyl(70, 159, 25)])
+
+
+START_PLACEMENT = _translate(-85, 0, 227.5) @ _ry(90)
+
+
+def key_path() -> np.ndarray:
+    """Waypoints: start, release, lift, tilt, clear, rest on the bench."""
+    start = matrix_to_pose(START_PLACEMENT)
+    q_start = start[3:]
+    q_tilt = matrix_to_pose(_ry(115))[3:]
+    return np.array([
+        start,
+        make_pose((-125, 0, 227.5), q_start),
+        make_pose((-125, 0, 300), q_start),
+        make_pose((-60, 0, 380), q_tilt),
+        make_pose((-80, 0, 560), q_tilt),
+        make_pose((-600, 0, 52.5), q_start),
+    ])
+
+
+def write_synthetic(root: Path, *, n_traj: int = 60) -> Path:
+    """Write build/ (scene.json, meshes) and out/ (plan files) under root; return out/."""
+    build = root / "build"
+    (build / "meshes").mkdir(parents=True, exist_ok=True)
+    out = root / "out"
+    out.mkdir(parents=True, exist_ok=True)
+    ms, ms_colors = mainshaft()
+    bodies = [
+        ("case", case(), np.eye(4), [0.5, 0.5, 1.0, 0.45], None),
+        ("countershaft", countershaft(), _translate(165, 0, 112.5) @ _ry(-90),
+         [0.5, 0.5, 0.5, 1.0], None),
+        (MOVING, ms, START_PLACEMENT, [0.5, 0.5, 0.5, 1.0], ms_colors),
+    ]
+    entries = []
+    for name, mesh, placement, color, fc in bodies:
+        stl = build / "meshes" / f"{name}.stl"
+        mesh.export(stl)
+        entry = {"name": name, "mesh": f"meshes/{name}.stl", "placement": placement.tolist(),
+                 "color": color, "triangles": len(mesh.faces), "volume": float(mesh.volume),
+                 "sha256": "0" * 64}
+        if fc is not None:
+            np.save(build / "meshes" / f"{name}.colors.npy", fc)
+            entry["face_colors"] = f"meshes/{name}.colors.npy"
+        entries.append(entry)
+    scene = {"format": "scene/1", "source": "synthetic", "inputs_sha256": "0" * 64,
+             "bodies": entries}
+    (build / "scene.json").write_text(json.dumps(scene, indent=1))
+
+    ref = (ms.bounds[0] + ms.bounds[1]) / 2.0
+    path = key_path()
+    write_plan(out, path, ref, n_traj=n_traj)
+    return out
+
+
+def write_plan(out: Path, path: np.ndarray, ref: np.ndarray, *, n_traj: int = 60,
+               scene: str | None = None) -> None:
+    """Write path.csv, trajectory.csv, tree.npz and plan.json for the given waypoints."""
+    seg = np.linspace(0.0, 1.0, len(path))
+    ts = np.linspace(0.0, 1.0, n_traj)
+    rows = []
+    for t in ts:
+        i = min(int(np.searchsorted(seg, t, side="right") - 1), len(path) - 2)
+        s = (t - seg[i]) / (seg[i + 1] - seg[i])
+        rows.append(interpolate(path[i], path[i + 1], s, ref))
+    traj = np.array(rows)
+    traj[0], traj[-1] = path[0], path[-1]
+    times = ts * 6.0
+    header = "x,y,z,qw,qx,qy,qz"
+    np.savetxt(out / "path.csv", path, delimiter=",", header=header, comments="", fmt="%.9g")
+    np.savetxt(out / "trajectory.csv", np.column_stack([times, traj]), delimiter=",",
+               header="t," + header, comments="", fmt="%.9g")
+    rng = np.random.default_rng(0)
+
+    def tree(root_pose: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+        poses = [root_pose]
+        parents = [-1]
+        for k in range(1, n):
+            p = int(rng.integers(0, k))
+            step = np.concatenate([rng.normal(0, 40, 3), rng.normal(0, 0.05, 4)])
+            child = poses[p] + step
+            child[3:] /= np.linalg.norm(child[3:])
+            poses.append(child)
+            parents.append(p)
+        return np.array(poses), np.array(parents)
+
+    sp, spar = tree(path[1], 30)
+    gp, gpar = tree(path[-1], 20)
+    np.savez(out / "tree.npz", start_tree_poses=sp, start_tree_parents=spar,
+             goal_tree_poses=gp, goal_tree_parents=gpar, raw_path=path, solution_path=path,
+             reference_point=ref)
+    plan = {
+        "certified": True,
+        "timings": {"to_certified_path_s": 1.25, "total_s": 2.5},
+        "interpolation": {"reference_point": ref.tolist(), "rule": "linear+slerp"},
+        "start_contact": {"touching": True, "pairs": [{"a": MOVING, "b": "countershaft",
+                                                       "distance_mm": 0.0}]},
+        "release_segment": True,
+        "scene": scene or str((out.parent / "build" / "scene.json").resolve()),
+        "moving": MOVING,
+        "seed": 1,
+        "options": {"planner": "rrtconnect", "time_limit_s": 60},
+        "counts": {"start_tree_nodes": 30, "goal_tree_nodes": 20, "collision_checks": 1234,
+                   "motion_checks": 321, "waypoints": len(path)},
+        "lengths": {"raw_mm": 1500.0, "shortcut_mm": 1234.5, "rotation_rad": 0.44},
+        "min_clearance_mm": 0.5,
+        "goal_pose": path[-1].tolist(),
+        "release": {"direction": "-x", "distance_mm": 40.0, "start": path[0].tolist(),
+                    "end": path[1].tolist(), "end_clearance_mm": 0.5,
+                    "max_intersection_volume_mm3": 0.0},
+        "versions": {"python": "3.11"},
+    }
+    (out / "plan.json").write_text(json.dumps(plan, indent=1))
+
+
+def start_pose() -> np.ndarray:
+    """The moving body's start placement as a pose."""
+    return matrix_to_pose(START_PLACEMENT)
+
+
+__all__ = ["write_synthetic", "write_plan", "key_path", "start_pose", "pose_to_matrix", "MOVING"]
