@@ -299,9 +299,7 @@ def format_number(x: float) -> str:
 
 
 def _quote(s: str) -> str:
-    escaped = s.replace("\\", "\\\\").replace('"', '\\"')
-    escaped = escaped.replace("\n", "\\n").replace("\t", "\\t").replace("\r", "\\r")
-    return f'"{escaped}"'
+    return f'"{s}"'  # OpenSCAD 2021.01 echoes strings in quotes, unescaped
 
 
 def value_repr(v: Value) -> str:
@@ -809,7 +807,8 @@ class Evaluator:
     def _stmt_intersection_for(self, st: Any, scope: Scope) -> list[csg.Node]:
         parts: list[csg.Node] = []
         for inner in self._loop_scopes(st.assignments, scope):
-            parts.append(csg.Group(tuple(self._child_block(st.body, inner)), src=_src(st)))
+            nodes = self._child_block(st.body, inner)
+            parts.append(nodes[0] if len(nodes) == 1 else csg.Group(tuple(nodes), src=_src(st)))
         return [csg.Boolean("intersection", tuple(parts), src=_src(st))]
 
     def _stmt_let(self, st: Any, scope: Scope) -> list[csg.Node]:

@@ -1,0 +1,11 @@
+color("red") cube(1);
+color("SteelBlue") cube(1);
+color("#c4ba21") cube(1);
+color("#abc") cube(1);
+color("#11223344") cube(1);
+color([0.5, 0.5, 1.0, 0.45]) cube(1);
+color([1, 0, 0]) cube(1);
+color("green", 0.5) cube(1);
+color(c = [1, 1, 0], alpha = 0.25) cube(1);
+color("gray") cube(1);
+color("transparent") cube(1);

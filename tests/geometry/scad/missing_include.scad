@@ -1,0 +1,2 @@
+cube(1);
+include <no_such_file.scad>

@@ -1,0 +1,2 @@
+use <no_such_lib.scad>
+cube(1);

@@ -1,0 +1,2 @@
+use <use_lib.scad>
+echo(lib_var);
