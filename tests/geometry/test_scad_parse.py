@@ -1,0 +1,111 @@
+"""The openscad-parser wrapper: ASTs, located syntax errors, caching by content."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from openscad_parser.ast import nodes as ast
+
+from geometry import scad_parse
+from geometry.errors import ScadError
+from geometry.scad_parse import CACHE_ENV, parse_file, parse_source, read_source
+
+
+def test_parses_statements_with_positions() -> None:
+    stmts = parse_source("a = 1;\nmodule m() cube(a);\nm();", "f.scad")
+    assert [type(s) for s in stmts] == [ast.Assignment, ast.ModuleDeclaration, ast.ModularCall]
+    call = stmts[2]
+    assert (call.position.origin, call.position.line, call.position.column) == ("f.scad", 3, 1)
+
+
+def test_empty_source() -> None:
+    assert parse_source("") == ()
+    assert parse_source("// only a comment\n/* and another */") == ()
+
+
+def test_top_level_block_keeps_every_statement() -> None:
+    # the library's builder drops all but the first statement of a top-level { } block
+    stmts = parse_source("{ a = 1; cube(a); sphere(2); }")
+    assert [type(s) for s in stmts] == [ast.Assignment, ast.ModularCall, ast.ModularCall]
+
+
+@pytest.mark.parametrize(("src", "line", "column"), [
+    ("cube(1);\nfoo(;\n", 2, 5),
+    ("cube(1)", 1, 8),
+    ("x = [1, 2;", 1, 10),
+    ("module m() {\n  cube(1);\n", 3, 1),
+    ("a = 1 +;", 1, 8),
+])
+def test_syntax_error_location(src: str, line: int, column: int) -> None:
+    with pytest.raises(ScadError) as info:
+        parse_source(src, "bad.scad")
+    err = info.value
+    assert (err.file, err.line, err.column) == ("bad.scad", line, column)
+    assert err.message.startswith("syntax error at ")
+    assert str(err).startswith(f"bad.scad:{line}:{column}: syntax error")
+
+
+def test_syntax_error_prints_nothing(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(ScadError):
+        parse_source("foo(;")
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == ""
+
+
+def test_read_source_errors(tmp_path: Path) -> None:
+    with pytest.raises(ScadError, match="file not found") as info:
+        read_source(tmp_path / "missing.scad")
+    assert info.value.file.endswith("missing.scad")
+    with pytest.raises(ScadError, match="cannot read"):
+        read_source(tmp_path)
+
+
+def test_parse_file_reparses_changed_content(tmp_path: Path) -> None:
+    path = tmp_path / "a.scad"
+    path.write_text("cube(1);")
+    first = parse_file(path)
+    assert parse_file(path) is first  # memory cache
+    path.write_text("cube(1); sphere(1);")
+    assert len(parse_file(path)) == 2
+
+
+def test_disk_cache_only_where_the_env_var_says(tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    home = tmp_path / "home"
+    home.mkdir()
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.delenv(CACHE_ENV, raising=False)
+    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    src = tmp_path / "b.scad"
+    src.write_text("cube(2);")
+    parse_file(src)
+    assert list(home.rglob("*")) == []
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv(CACHE_ENV, str(cache))
+    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    stmts = parse_file(src)
+    assert len(list(cache.glob("*.ast.pickle"))) == 1
+    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    monkeypatch.setattr(scad_parse, "parse_source", _fail)
+    again = parse_file(src)  # served from disk, not reparsed
+    assert [type(s) for s in again] == [type(s) for s in stmts]
+    assert list(home.rglob("*")) == []
+
+
+def _fail(*args: object, **kwargs: object) -> None:
+    raise AssertionError("should have been served from the disk cache")
+
+
+def test_corrupt_disk_cache_is_ignored(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    cache = tmp_path / "cache"
+    monkeypatch.setenv(CACHE_ENV, str(cache))
+    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    src = tmp_path / "c.scad"
+    src.write_text("sphere(3);")
+    parse_file(src)
+    (entry,) = cache.glob("*.ast.pickle")
+    entry.write_bytes(b"not a pickle")
+    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    assert len(parse_file(src)) == 1
