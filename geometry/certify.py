@@ -99,8 +99,9 @@ class CertifyBackend(Protocol):
         """A lower bound on the distance to every obstacle (0.0 when in contact)."""
         ...
 
-    def clear_by(self, pose: Array, delta: float) -> bool:
-        """True only if the distance to every obstacle is at least ``delta``."""
+    def clear_by(self, pose: Array, delta: float) -> tuple[bool, float]:
+        """(ok, lb): ok only if the distance to every obstacle is at least ``delta``;
+        when ok, lb >= delta is a lower bound on that distance (a bonus radius)."""
         ...
 
 
@@ -118,10 +119,11 @@ class FclBackend:
         """Exact minimum distance (python-fcl ``distance``), 0.0 when touching/colliding."""
         return self.world.clearance(pose)
 
-    def clear_by(self, pose: Array, delta: float) -> bool:
+    def clear_by(self, pose: Array, delta: float) -> tuple[bool, float]:
         """Distance >= delta, by an exact distance query (python-fcl has no cheaper test)."""
         self.world.stats["margin_checks"] += 1
-        return self.world.clearance(pose) >= delta
+        d = self.world.clearance(pose)
+        return d >= delta, d
 
 
 class CoalBackend:
@@ -148,25 +150,28 @@ class CoalBackend:
             self._pairs.append((coal.ComputeCollision(moving, obs),
                                 coal.ComputeDistance(moving, obs)))
         self._dreq = coal.DistanceRequest(False, self.rel_err, math.inf if rel_err > 0 else 0.0)
+        self._req = coal.CollisionRequest()
 
     def _tf(self, pose: Array) -> Any:
         p = np.asarray(pose, dtype=np.float64)
         return self._coal.Transform3s(quat_to_matrix(p[3:7]), p[:3].copy())
 
-    def clear_by(self, pose: Array, delta: float) -> bool:
-        """One coal collision call per obstacle with ``security_margin = delta``."""
+    def clear_by(self, pose: Array, delta: float) -> tuple[bool, float]:
+        """One coal collision call per obstacle with ``security_margin = delta``; the
+        result's ``distance_lower_bound`` (>= delta when clear) is returned as the bonus."""
         stats = self.world.stats
         stats["margin_checks"] += 1
-        if self.world.bench_distance(pose) < delta:
-            return False
+        lb = self.world.bench_distance(pose)
+        if lb < delta:
+            return False, lb
         tf = self._tf(pose)
-        req = self._coal.CollisionRequest()
-        req.security_margin = float(delta)
+        self._req.security_margin = float(delta)
         for collide, _ in self._pairs:
             res = self._coal.CollisionResult()
-            if collide(tf, self._identity, req, res):
-                return False
-        return True
+            if collide(tf, self._identity, self._req, res):
+                return False, 0.0
+            lb = min(lb, float(res.distance_lower_bound))
+        return True, max(lb, delta)
 
     def clearance_lb(self, pose: Array) -> float:
         """coal distance (with ``rel_err``: d / (1 + rel_err), a lower bound); 0 in contact."""
@@ -232,15 +237,30 @@ class _Motion:
         self.min_clearance = math.inf
 
     def pose(self, s: float) -> Array:
+        """The pose at motion parameter s (the exact end poses at s = 0 and 1)."""
         if s <= 0.0:
             return self.a
         if s >= 1.0:
             return self.b
         return interpolate(self.a, self.b, s, self.world.reference_point)
 
-    def collides(self, s: float) -> bool:
+    def poses(self, s: NDArray[np.float64]) -> Array:
+        """Poses at an array of parameters (one vectorised interpolation)."""
+        out = interpolate(self.a, self.b, s, self.world.reference_point).reshape(-1, 7)
+        out[s <= 0.0] = self.a
+        out[s >= 1.0] = self.b
+        return out
+
+    def collides(self, s: float, pose: Array | None = None) -> bool:
         self.checks += 1
-        return not self.world.is_free(self.pose(s))
+        return not self.world.is_free(self.pose(s) if pose is None else pose)
+
+    def first_collision(self, s: NDArray[np.float64]) -> float | None:
+        """The first s (in the given order) whose pose collides, else None."""
+        for si, pose in zip(s, self.poses(s), strict=True):
+            if self.collides(float(si), pose):
+                return float(si)
+        return None
 
     def result(self, free: bool, s: float | None, margin: float = 0.0) -> MotionCheck:
         pose = None if s is None else self.pose(s).copy()
@@ -259,23 +279,16 @@ def discrete_motion(world: CollisionWorld, a: ArrayLike, b: ArrayLike,
     m = _Motion(world, a, b)
     m.min_clearance = math.nan
     n = max(1, math.ceil(m.bound / resolution_mm))
-    for i in range(n + 1):
-        s = i / n
-        if m.collides(s):
-            return m.result(False, s)
-    return m.result(True, None)
+    hit = m.first_collision(np.arange(n + 1) / n)
+    return m.result(hit is None, hit)
 
 
 def _precheck(m: _Motion, resolution_mm: float) -> float | None:
     """Plain collide calls at s = 0, then the interior at the given spacing, then s = 1;
     return the first colliding s found (the smallest among the checked ones) or None."""
-    if m.collides(0.0):
-        return 0.0
     n = max(1, math.ceil(m.bound / resolution_mm)) if resolution_mm > 0 else 1
-    for i in range(1, n):
-        if m.collides(i / n):
-            return i / n
-    return 1.0 if m.collides(1.0) else None
+    order = np.concatenate([[0.0], np.arange(1, n) / n, [1.0]])
+    return m.first_collision(order)
 
 
 def certify_motion(
@@ -303,7 +316,7 @@ def certify_motion(
     if method == "advance":
         s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
     elif method == "margin":
-        s_fail = _margin_cover(m, backend.clear_by, margin, max_queries)
+        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries)
     else:
         raise ValueError(f"unknown certification method {method!r}")
     return m.result(s_fail is None, s_fail, margin)
@@ -346,34 +359,51 @@ def _advance(m: _Motion, dist: Callable[[Array], float], margin: float,
     return None
 
 
-def _margin_cover(m: _Motion, clear_by: Callable[[Array, float], bool], margin: float,
-                  max_queries: int, refine: float = 4.0) -> float | None:
-    """Cover [0, 1] by balls of radius (delta - margin) / B around poses that pass
-    ``clear_by(pose, delta)``; refine delta by ``refine`` where a test fails.
-    Returns the smallest failing s found, or None when certified."""
+#: first threshold (mm above the margin) of the margin sweep; refined by REFINE on failure
+MARGIN_DELTA_MM = 8.0
+REFINE = 4.0
+
+
+def _margin_sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
+                  margin: float, max_queries: int) -> float | None:
+    """Sweep [0, 1] left to right with threshold tests.
+
+    With certified reach r, the next test sits at c = r + rho (rho = delta' / B, delta' =
+    delta - margin): if the distance at c is at least delta (or the backend's lower bound
+    lb), [c - rho, c + (lb - margin) / B] is certified. A failing test refines delta by
+    REFINE over the ball [r, r + 2 rho]; a colliding test pose or delta' below the contact
+    tolerance ends the sweep. Returns the failing s or None (certified).
+    """
     if m.bound == 0.0:
         m.queries += 1
-        ok = clear_by(m.a, margin + CONTACT_TOL_MM)
+        ok, _ = clear_by(m.a, margin + CONTACT_TOL_MM)
         return None if ok else 0.0
-    delta0 = margin + min(8.0, max(m.bound / 2.0, 1e-3))
-    stack: list[tuple[float, float, float]] = [(0.0, 1.0, delta0)]
-    while stack:
-        s0, s1, delta = stack.pop()
-        radius = (delta - margin) / m.bound * STEP_SAFETY
-        n = max(1, math.ceil((s1 - s0) / (2.0 * radius)))
-        h = (s1 - s0) / n
-        failed: list[tuple[float, float]] = []
-        for i in range(n):
-            c = s0 + (i + 0.5) * h
-            m.queries += 1
-            m.checks += 1
-            if clear_by(m.pose(c), delta):
-                m.min_clearance = min(m.min_clearance, delta)
-                continue
-            if m.collides(c) or (delta - margin) / refine <= CONTACT_TOL_MM \
-                    or m.queries >= max_queries:
-                return c
-            failed.append((s0 + i * h, s0 + (i + 1) * h))
-        for a0, a1 in reversed(failed):
-            stack.append((a0, a1, margin + (delta - margin) / refine))
+    return _sweep(m, clear_by, margin, max_queries, 0.0, 1.0,
+                  min(MARGIN_DELTA_MM, max(m.bound / 2.0, 1e-3)))
+
+
+def _sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
+           margin: float, max_queries: int, s0: float, s1: float,
+           excess: float) -> float | None:
+    """Certify [s0, s1] with threshold margin + ``excess``; see ``_margin_sweep``."""
+    reach = s0
+    rho = excess / m.bound * STEP_SAFETY
+    while reach < s1:
+        c = min(reach + rho, s1)
+        pose = m.pose(c)
+        m.queries += 1
+        m.checks += 1
+        ok, lb = clear_by(pose, margin + excess)
+        if ok:
+            m.min_clearance = min(m.min_clearance, lb)
+            reach = c + (lb - margin) / m.bound * STEP_SAFETY
+            continue
+        if m.collides(c, pose) or excess / REFINE <= CONTACT_TOL_MM \
+                or m.queries >= max_queries:
+            return c
+        fail = _sweep(m, clear_by, margin, max_queries, reach, min(reach + 2 * rho, s1),
+                      excess / REFINE)
+        if fail is not None:
+            return fail
+        reach = min(reach + 2 * rho, s1)
     return None

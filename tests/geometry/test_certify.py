@@ -196,7 +196,9 @@ def test_backends_agree_on_thresholds(clutter_world: CollisionWorld) -> None:
         for delta in (0.25, 1.0, 3.0):
             if abs(d - delta) > 1e-6:
                 compared += 1
-                assert coal_be.clear_by(p, delta) == (d >= delta), (p, delta, d)
+                ok, lb = coal_be.clear_by(p, delta)
+                assert ok == (d >= delta), (p, delta, d)
+                assert not ok or delta <= lb <= d + 1e-6, (p, delta, d, lb)
     assert compared > 300
 
 
