@@ -733,7 +733,7 @@ class Evaluator:
         order: dict[str, Any] = {}
         for st in stmts:
             if isinstance(st, ast.Assignment):
-                order[st.name.name] = st.expr if st.name.name not in order else st.expr
+                order[st.name.name] = st.expr  # keeps the first position, last expression
         if not order:
             return
         for name, expr in order.items():
