@@ -144,7 +144,10 @@ def main(argv: list[str] | None = None) -> int:
     mc = out["min_clearance"]
     note = " (excluding the touching release segment)" if release else ""
     text = f"{mc:.4f} mm" if np.isfinite(mc) else "n/a"
-    print(f"certified free: min clearance {text} at the checked poses{note} [{dt:.2f} s]")
+    vertex = min(world.clearance(p) for p in poses[1 if release else 0:])
+    print(f"certified free: min clearance {text} (certified lower bound at the checked "
+          f"poses){note}; min exact clearance at the path's poses {vertex:.4f} mm "
+          f"[{dt:.2f} s]")
     return 0
 
 
