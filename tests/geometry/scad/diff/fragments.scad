@@ -1,0 +1,15 @@
+$fa = 6;
+$fs = 0.5;
+circle(1);
+circle(10);
+circle(100);
+sphere(3);
+cylinder(h = 1, r1 = 2, r2 = 7);
+cylinder(h = 1, r = 5, $fn = 3.9);
+cylinder(h = 1, r = 5, $fn = 1);
+module fine(r) circle(r, $fa = 1, $fs = 0.01);
+fine(4);
+module inherit() circle(3);
+inherit($fn = 11);
+linear_extrude(height = 2, twist = 30) circle(4);
+rotate_extrude() translate([3, 0]) circle(1);

@@ -1,0 +1,12 @@
+rotate([30]) cube(1);
+rotate([30, 45]) cube(1);
+rotate([-30, 400, -725.5]) cube(1);
+rotate(-90) cube(1);
+rotate(33, [0, 0, -1]) cube(1);
+rotate(a = 200, v = [1, 2, 3]) cube(1);
+rotate(60, [1, 0]) cube(1);
+scale([-1, 2, 0.5]) cube(1);
+mirror([0, 0, 1]) cube(1);
+mirror([1, 2, 3]) cube(1);
+multmatrix([[0.5, 0, 0, 1], [0, 2, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]]) cube(1);
+translate([1, 0, 0]) rotate([0, 0, 45]) scale(2) translate([0, 1, 0]) cube(1);
