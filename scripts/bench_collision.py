@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import statistics
 import sys
@@ -27,7 +28,12 @@ import numpy as np  # noqa: E402
 from geometry.atomic import write_text_atomic  # noqa: E402
 from geometry.certify import CoalBackend, FclBackend, certify_motion, coal_available  # noqa: E402
 from geometry.collision import CollisionWorld  # noqa: E402
-from geometry.pose import make_pose, pose_from_reference  # noqa: E402
+from geometry.pose import (  # noqa: E402
+    make_pose,
+    pose_from_reference,
+    quat_multiply,
+    reference_point_world,
+)
 
 
 def time_us(fn: Callable[[], Any], repeat: int) -> float:
@@ -49,24 +55,36 @@ def per_call_us(fn: Callable[[Any], Any], items: list[Any]) -> float:
     return (time.perf_counter() - t) * 1e6 / max(1, len(items))
 
 
-def sample_poses(world: CollisionWorld, n: int, seed: int = 1) -> tuple[list, list, list]:
-    """Random poses around the case: (free, near-contact free (< 5 mm), colliding)."""
+def sample_poses(world: CollisionWorld, n: int, seed: int = 1) -> dict[str, list]:
+    """Pose sets: free in the case near the start (lifted 5-20 mm, turned <= 3 degrees),
+    free above the case (random orientation), colliding (random in the case)."""
     rng = np.random.default_rng(seed)
-    free, near, hit = [], [], []
-    lo, hi = np.array([-150.0, -80.0, 100.0]), np.array([150.0, 80.0, 330.0])
-    while min(len(free), len(hit)) < n or len(near) < n // 3:
-        c = rng.uniform(lo, hi)
-        q = rng.normal(size=4)
-        q = q / np.linalg.norm(q)
-        p = pose_from_reference(c, q, world.reference_point)
-        if world.is_free(p):
-            d = world.clearance(p)
-            (near if d < 5.0 else free).append(p)
-        else:
-            hit.append(p)
-        if len(free) + len(near) + len(hit) > 200 * n:
+    c0 = reference_point_world(world.start_pose, world.reference_point)
+    sets: dict[str, list] = {"free in the case": [], "free above the case": [],
+                             "colliding": []}
+    for _ in range(100 * n):
+        if all(len(v) >= n for v in sets.values()):
             break
-    return free[:n], near[: max(1, n // 3)], hit[:n]
+        kind = rng.integers(3)
+        if kind == 0:
+            c = c0 + rng.uniform((-5.0, -5.0, 5.0), (5.0, 5.0, 20.0))
+            axis = rng.normal(size=3)
+            ang = rng.uniform(0.0, math.radians(3.0))
+            dq = np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * axis
+                                 / np.linalg.norm(axis)])
+            q = quat_multiply(dq, world.start_pose[3:7])
+        else:
+            lo, hi = ((-100, -60, 500), (100, 60, 700)) if kind == 1 else \
+                ((-120, -70, 60), (120, 70, 300))
+            c = rng.uniform(lo, hi)
+            q = rng.normal(size=4)
+        p = pose_from_reference(c, q / np.linalg.norm(q), world.reference_point)
+        free = world.is_free(p)
+        name = "colliding" if not free else (
+            "free in the case" if kind == 0 else "free above the case" if kind == 1 else None)
+        if name is not None and len(sets[name]) < n:
+            sets[name].append(p)
+    return sets
 
 
 def transmission_motions(world: CollisionWorld) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -93,41 +111,38 @@ def transmission_motions(world: CollisionWorld) -> dict[str, tuple[np.ndarray, n
 def bench(scene: Path, repeat: int, n_poses: int) -> dict[str, Any]:
     """Run every measurement; return the results dict."""
     world = CollisionWorld.from_scene(scene, certify_backend="fcl")
-    free, near, hit = sample_poses(world, n_poses)
+    sets = sample_poses(world, n_poses)
     out: dict[str, Any] = {
         "scene": str(scene), "python": platform.python_version(),
-        "machine": platform.machine(), "poses": {"free": len(free), "near": len(near),
-                                                 "colliding": len(hit)},
+        "machine": platform.machine(), "cpus": os.cpu_count(),
+        "load_average": os.getloadavg()[0],
+        "poses": {k: len(v) for k, v in sets.items()},
     }
-    obs = next(iter(world._obstacle_objs.values()))
+    obs = world._obstacle_objs["case"] if "case" in world._obstacle_objs else \
+        next(iter(world._obstacle_objs.values()))
     req = fcl.CollisionRequest()
 
     def raw_collide(p: np.ndarray) -> None:
         world._place(p)
         fcl.collide(world._moving_obj, obs, req, fcl.CollisionResult())
 
-    out["discrete_us"] = {
-        "is_free, free poses": per_call_us(world.is_free, free),
-        "is_free, near-contact free poses": per_call_us(world.is_free, near),
-        "is_free, colliding poses": per_call_us(world.is_free, hit),
-        "raw fcl.collide (one obstacle), free poses": per_call_us(raw_collide, free),
-    }
+    out["discrete_us"] = {f"is_free, {k}": per_call_us(world.is_free, v)
+                          for k, v in sets.items()}
+    out["discrete_us"].update({f"raw fcl.collide (case only), {k}": per_call_us(raw_collide, v)
+                               for k, v in sets.items()})
+    free_sets = {k: v for k, v in sets.items() if k != "colliding"}
     fb = FclBackend(world)
-    q: dict[str, float] = {
-        "fcl distance (exact), free poses": per_call_us(fb.clearance_lb, free),
-        "fcl distance (exact), near-contact": per_call_us(fb.clearance_lb, near),
-    }
+    q: dict[str, float] = {f"fcl distance (exact), {k}": per_call_us(fb.clearance_lb, v)
+                           for k, v in free_sets.items()}
     backends: dict[str, Any] = {"fcl": fb}
     if coal_available():
         cb = CoalBackend(world)
         backends["coal"] = cb
-        q["coal distance (exact), free poses"] = per_call_us(cb.clearance_lb, free)
-        q["coal distance (exact), near-contact"] = per_call_us(cb.clearance_lb, near)
-        for delta in (1.0, 5.0):
-            q[f"coal clear_by {delta} mm, free poses"] = per_call_us(
-                lambda p, d=delta: cb.clear_by(p, d), free)
-            q[f"coal clear_by {delta} mm, near-contact"] = per_call_us(
-                lambda p, d=delta: cb.clear_by(p, d), near)
+        for k, v in free_sets.items():
+            q[f"coal distance (exact), {k}"] = per_call_us(cb.clearance_lb, v)
+            for delta in (1.0, 5.0):
+                q[f"coal clear_by {delta} mm, {k}"] = per_call_us(
+                    lambda p, d=delta: cb.clear_by(p, d), v)
     out["clearance_us"] = q
     out["motion_us"] = bench_motions(world, backends, repeat)
     return out
@@ -161,7 +176,7 @@ def print_report(out: dict[str, Any]) -> None:
     for section in ("discrete_us", "clearance_us"):
         print(f"\n{section}:")
         for k, v in out[section].items():
-            print(f"  {k:48s} {v:10.1f} µs")
+            print(f"  {k:56s} {v:10.1f} µs")
     print("\ncertified motions (µs, queries, verdict):")
     for name, row in out["motion_us"].items():
         print(f"  {name}")
@@ -176,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scene", default="build/scene.json")
     ap.add_argument("--out", default="bench/collision.json")
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--poses", type=int, default=300)
+    ap.add_argument("--poses", type=int, default=200)
     args = ap.parse_args(argv)
     out = bench(Path(args.scene), args.repeat, args.poses)
     print_report(out)
