@@ -184,6 +184,31 @@ def test_soundness_by_dense_sampling(clutter_world: CollisionWorld, backend: str
                 not clutter_world.is_free(res.pose_collision)
 
 
+@pytest.fixture(scope="module")
+def post_top_world() -> CollisionWorld:
+    """A 2 mm cube (moving) and a 1 mm wide post whose top face is z = 0."""
+    post = _box((1.0, 20.0, 10.0), center=(0.0, 0.0, -5.0))
+    return CollisionWorld.from_meshes(_box((2.0, 2.0, 2.0)), {"post": post}, bench_z=-50.0)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("gap", [0.01, 0.002, -0.002, -0.01])
+def test_grazing_motions(post_top_world: CollisionWorld, backend: str, method: str,
+                         gap: float) -> None:
+    """The cube passes over the post, turning about z, its bottom face ``gap`` mm above
+    the post's top: free exactly when the gap is positive (coarse pre-check disabled)."""
+    z = 1.0 + gap
+    a = make_pose((-6.0, 0.3, z))
+    b = make_pose((6.0, -0.3, z), _zrot(0.4))
+    res = _check(post_top_world, a, b, backend, method, precheck_resolution_mm=50.0)
+    assert res.free == (gap > 0.0)
+    if gap > 0.0:
+        assert res.min_clearance <= 2.0
+    else:
+        assert post_top_world.clearance(res.pose_collision) < 1e-6
+
+
 @pytest.mark.skipif(not coal_available(), reason="coal not installed")
 def test_backends_agree_on_thresholds(clutter_world: CollisionWorld) -> None:
     """coal's security-margin test agrees with python-fcl's exact distance."""
