@@ -27,13 +27,18 @@ from openscad_parser.ast import nodes as ast
 from geometry import csg
 from geometry.colors import to_rgba
 from geometry.errors import ScadError
-from geometry.scad_parse import parse_file, parse_source, read_source
+from geometry.scad_parse import (
+    PY_RECURSION_LIMIT,
+    parse_file,
+    parse_source,
+    read_source,
+    recursion_limit,
+)
 
 MAX_CALL_DEPTH = 1000
 MAX_RANGE_VALUES = 1_000_000
 GRID_FINE = 0.00000095367431640625
 F_MINIMUM = 0.01
-_PY_RECURSION_LIMIT = 100_000
 
 Value = Any
 
@@ -1756,14 +1761,11 @@ BUILTIN_FUNCTIONS = _make_builtin_functions()
 
 def _run(action: Callable[[Evaluator], tuple[csg.Node, ...]]) -> EvalResult:
     evaluator = Evaluator()
-    old_limit = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(old_limit, _PY_RECURSION_LIMIT))
     try:
-        nodes = action(evaluator)
+        with recursion_limit(max(sys.getrecursionlimit(), PY_RECURSION_LIMIT)):
+            nodes = action(evaluator)
     except RecursionError:
         raise ScadError("recursion too deep (expression nesting)") from None
-    finally:
-        sys.setrecursionlimit(old_limit)
     return EvalResult(nodes, tuple(evaluator.files), tuple(evaluator.echoes))
 
 

@@ -12,6 +12,9 @@ import hashlib
 import importlib.metadata
 import os
 import pickle
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +27,8 @@ from geometry.errors import ScadError
 
 CACHE_ENV = "OPENSCAD_PARSER_CACHE_DIR"
 _CACHE_FORMAT = "scad_parse/1"
+PY_RECURSION_LIMIT = 100_000  # the PEG parser and the evaluator recurse deeply
+_PICKLE_RECURSION_LIMIT = 5_000  # pickling recurses in C: keep the C stack safe
 
 _parser: Any = None
 _memory_cache: dict[str, tuple[Any, ...]] = {}
@@ -35,6 +40,17 @@ class _Builder(ASTBuilderVisitor):
 
     def visit_toplevel_statement(self, node: Any, children: Any) -> Any:
         return list(children)
+
+
+@contextmanager
+def recursion_limit(limit: int = PY_RECURSION_LIMIT) -> Iterator[None]:
+    """Temporarily set Python's recursion limit (restored afterwards)."""
+    old = sys.getrecursionlimit()
+    sys.setrecursionlimit(limit)
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(old)
 
 
 def _get_parser() -> Any:
@@ -81,13 +97,16 @@ def parse_source(text: str, filename: str = "<string>") -> tuple[Any, ...]:
     file, line and column) on a syntax error.
     """
     parser = _get_parser()
-    try:
-        tree = parser.parse(text)
-    except NoMatch as exc:
-        raise _syntax_error(exc, text, filename) from None
     source_map = SourceMap()
     source_map.add_origin(filename, text)
-    ast = _Builder(parser, source_map=source_map, file=filename).visit_parse_tree(tree)
+    try:
+        with recursion_limit(max(sys.getrecursionlimit(), PY_RECURSION_LIMIT)):
+            tree = parser.parse(text)
+            ast = _Builder(parser, source_map=source_map, file=filename).visit_parse_tree(tree)
+    except NoMatch as exc:
+        raise _syntax_error(exc, text, filename) from None
+    except RecursionError:
+        raise ScadError("source nested too deeply to parse", filename, 1, 1) from None
     if ast is None:
         return ()
     return tuple(ast) if isinstance(ast, list) else (ast,)
@@ -123,12 +142,23 @@ def _save_disk(key: str, ast: tuple[Any, ...]) -> None:
         return
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+        data = _pickle((key, ast))
+        if data is None:
+            return
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        with tmp.open("wb") as f:
-            pickle.dump((key, ast), f, protocol=pickle.HIGHEST_PROTOCOL)
+        tmp.write_bytes(data)
         os.replace(tmp, path)
     except OSError:
         pass
+
+
+def _pickle(obj: Any) -> bytes | None:
+    """Pickle with a bounded recursion depth; None for an AST too deep to cache."""
+    try:
+        with recursion_limit(_PICKLE_RECURSION_LIMIT):
+            return pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    except (RecursionError, pickle.PicklingError):
+        return None
 
 
 def read_source(path: Path) -> str:

@@ -946,3 +946,9 @@ def test_model_evaluates_fast() -> None:
         evaluate_file(MODEL_FILES[0])
         best = min(best, time.perf_counter() - start)
     assert best < 0.2
+
+
+def test_deeply_nested_expression_evaluates() -> None:
+    depth = 300
+    assert echo1("(" * depth + "1 + 2" + ")" * depth) == "3"
+    assert echo1("len(" + "[" * 100 + "]" * 100 + ")") == "1"

@@ -109,3 +109,18 @@ def test_corrupt_disk_cache_is_ignored(tmp_path: Path, monkeypatch: pytest.Monke
     entry.write_bytes(b"not a pickle")
     monkeypatch.setattr(scad_parse, "_memory_cache", {})
     assert len(parse_file(src)) == 1
+
+
+def test_deeply_nested_source_parses() -> None:
+    depth = 300
+    (stmt,) = parse_source("x = " + "(" * depth + "1" + ")" * depth + ";")
+    assert isinstance(stmt, ast.Assignment)
+
+
+def test_deep_ast_with_disk_cache_does_not_crash(tmp_path: Path,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "cache"))
+    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    src = tmp_path / "deep.scad"
+    src.write_text("x = " + "[" * 400 + "]" * 400 + ";")
+    assert len(parse_file(src)) == 1  # cached if shallow enough to pickle, else not
