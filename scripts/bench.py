@@ -294,6 +294,7 @@ METRICS: tuple[tuple[str, str, str, int], ...] = (
     ("rotation_deg", "rotation, raw (deg)", "value", 0),
     ("shortened_length_mm", "path length, shortened (mm)", "value", 0),
     ("shortened_rotation_deg", "rotation, shortened (deg)", "value", 0),
+    ("min_clearance_mm", "min clearance, raw path (mm)", "value", 3),
 )
 
 
@@ -376,15 +377,20 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
         sbad = [r for r in by[p] if r.get("solved") and r.get("shortened_certified") is False]
         fails.append(f"- {p}: {len(bad)}/{counts[p]} raw paths and {len(sbad)}/{counts[p]} "
                      "shortened paths fail our certified check")
-        for r in bad + sbad:
+        for r in sorted({id(x): x for x in bad + sbad}.values(), key=lambda x: x["seed"]):
             for g in (r.get("grazing") or []) + (r.get("shortened_grazing") or []):
                 vol = g.get("max_intersection_volume_mm3")
+                depth = g.get("depth_estimate_mm")
+                which = "shortened" if g in (r.get("shortened_grazing") or []) else "raw"
                 fails.append(
-                    f"  - seed {r['seed']}, segment {g['segment']}: colliding stretch "
-                    f"{g.get('colliding_stretch_mm', 0):.2f} mm of body-point motion "
+                    f"  - seed {r['seed']}, {which} path, segment {g['segment']}: colliding "
+                    f"stretch {g.get('colliding_stretch_mm', 0):.2f} mm of body-point motion "
                     f"({g.get('colliding_samples')} of {g.get('samples')} samples at "
                     f"{g.get('sample_spacing_mm', 0):.2f} mm)"
-                    + (f", max intersection volume {vol:.3g} mm³" if vol is not None else ""))
+                    + (f", into {', '.join(g['colliding_bodies'])}"
+                       if g.get("colliding_bodies") else "")
+                    + (f", max intersection volume {vol:.3g} mm³" if vol is not None else "")
+                    + (f", depth ≈ {depth:.3f} mm" if depth is not None else ""))
     errors = [r for r in runs if r.get("error")]
     lines += ["", "## Certification failures", "", *fails]
     if errors:

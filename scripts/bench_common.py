@@ -156,8 +156,8 @@ def grazing_report(world: World, a: ArrayLike, b: ArrayLike, index: int,
 
     Samples the motion so that no body point moves more than ``spacing_mm`` between samples
     (capped at ``max_samples``) and reports the colliding stretch: where it starts and ends
-    (motion parameter) and its length in body-point displacement (mm); when ``world`` has
-    ``contacts``, the largest exact intersection volume among up to 5 colliding samples.
+    (motion parameter) and its length in body-point displacement (mm); for up to 5 of the
+    colliding samples, how deep they overlap (:func:`overlap_report`).
     """
     ref = world.reference_point
     bound = displacement_bound(a, b, ref, world.radius)
@@ -183,38 +183,64 @@ def grazing_report(world: World, a: ArrayLike, b: ArrayLike, index: int,
         "colliding_stretch_mm": float((s[idx[-1]] - s[idx[0]]) * bound),
         "pose_first": [float(v) for v in poses[idx[0]]],
     })
-    contacts = getattr(world, "contacts", None)
-    if contacts is not None:
-        picks = idx[np.linspace(0, len(idx) - 1, min(5, len(idx))).round().astype(int)]
-        vols = []
-        for i in picks:
-            try:
-                rep = contacts(poses[i]).to_json()
-            except Exception:  # noqa: BLE001 - a diagnostic only, never fail the run
-                continue
-            v = _find_volume(rep)
-            if v is not None:
-                vols.append(v)
-        if vols:
-            report["max_intersection_volume_mm3"] = float(max(vols))
+    picks = idx[np.linspace(0, len(idx) - 1, min(5, len(idx))).round().astype(int)]
+    try:
+        report.update(overlap_report(world, poses[picks]))
+    except Exception as exc:  # noqa: BLE001 - a diagnostic only, never fail the run
+        report["overlap_error"] = f"{type(exc).__name__}: {exc}"
     return report
 
 
-def _find_volume(rep: Any) -> float | None:
-    """Pull a total intersection volume out of a contact report's JSON (key names vary)."""
-    if isinstance(rep, dict):
-        for key in ("intersection_volume_mm3", "total_intersection_volume_mm3",
-                    "intersection_volume", "volume_mm3"):
-            if key in rep and isinstance(rep[key], int | float):
-                return float(rep[key])
-        vals = [_find_volume(v) for v in rep.values() if isinstance(v, dict | list)]
-        vals = [v for v in vals if v is not None]
-        return sum(vals) if vals else None
-    if isinstance(rep, list):
-        vals = [_find_volume(v) for v in rep]
-        vals = [v for v in vals if v is not None]
-        return sum(vals) if vals else None
-    return None
+_SOLIDS: dict[int, list[tuple[str, Any]]] = {}
+
+
+def _obstacle_solids(world: Any) -> list[tuple[str, Any]]:
+    """manifold3d solids of the scene's static bodies (world frame), cached per world."""
+    key = id(world)
+    if key not in _SOLIDS:
+        from geometry.collision import load_scene_bodies, to_manifold
+
+        solids = []
+        for b in load_scene_bodies(world.scene_path):
+            if b["name"] == world.moving_name:
+                continue
+            m = b["mesh"].copy().apply_transform(b["placement"])
+            m.merge_vertices()
+            solids.append((b["name"], to_manifold(m.vertices, m.faces)))
+        _SOLIDS[key] = solids
+    return _SOLIDS[key]
+
+
+def overlap_report(world: Any, poses: ArrayLike) -> dict[str, Any]:
+    """How deep colliding poses overlap the obstacles: exact volumes and a thickness estimate.
+
+    For each pose the body ∩ obstacle solids are computed with manifold3d booleans. The
+    overlap of a graze is a thin lens, so its thickness is estimated as 2·volume / surface
+    area (exact for a thin slab); the workbench depth is how far the body's lowest point is
+    below the bench top. Returns the largest of each over ``poses`` and the bodies hit.
+    """
+    solids = _obstacle_solids(world)
+    max_vol = 0.0
+    depth = 0.0
+    hit: set[str] = set()
+    for pose in np.asarray(poses, dtype=np.float64).reshape(-1, 7):
+        body = world.placed_moving_manifold(pose)
+        for name, solid in solids:
+            inter = body ^ solid
+            vol = float(inter.volume())
+            if vol <= 0.0:
+                continue
+            hit.add(name)
+            max_vol = max(max_vol, vol)
+            area = float(inter.surface_area())
+            if area > 0.0:
+                depth = max(depth, 2.0 * vol / area)
+        below = -float(world.bench_distance(pose))
+        if below > 0.0:
+            hit.add("workbench")
+            depth = max(depth, below)
+    return {"max_intersection_volume_mm3": max_vol, "depth_estimate_mm": depth,
+            "colliding_bodies": sorted(hit)}
 
 
 def certify_path(world: World, poses: ArrayLike, skip_first: bool = False,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import asdict, is_dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -36,9 +37,9 @@ def bench_problem_from_file(problem_file: str) -> BenchProblem:
     world = setup.world
     release = setup.release
     return BenchProblem(
-        scene=str(setup.problem.scene),
+        scene=str(Path(setup.problem.scene).resolve()),
         moving=setup.problem.moving,
-        problem_file=str(problem_file),
+        problem_file=str(Path(problem_file).resolve()),
         start_pose=[float(v) for v in setup.start],
         release_end=[float(v) for v in setup.plan_start],
         goal_pose=[float(v) for v in setup.goal],
