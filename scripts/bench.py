@@ -223,6 +223,22 @@ def machine_info() -> dict[str, Any]:
     }
 
 
+def code_version() -> str | None:
+    """The git commit benchmarked (``+dirty`` with uncommitted changes to tracked files).
+
+    Outside a git checkout (e.g. an exported snapshot) ``SM465_BENCH_COMMIT`` names it.
+    """
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10,
+                               check=True).stdout.strip()
+        return head + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return os.environ.get("SM465_BENCH_COMMIT")
+
+
 def write_results(out: Path, machine: dict[str, Any], date: str, config: dict[str, Any],
                   runs: list[dict[str, Any]]) -> None:
     """Write ``results.json`` atomically."""
@@ -543,6 +559,7 @@ def main(argv: list[str] | None = None) -> int:
                  "rrt_goal_bias": GOAL_BIAS, "simplifier": "PathSimplifier.simplifyMax",
                  "validity_checker": "CollisionWorld.is_free (python-fcl)"},
         "ours": _ours_config(),
+        "code_version": code_version(),
         "problem": problem.to_json(),
         "run_fields": list(RUN_FIELDS),
     }
