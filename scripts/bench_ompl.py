@@ -138,6 +138,7 @@ def run_ompl(problem: BenchProblem, world: World, planner: str, seed: int,
     run["vertices"] = int(pd.numVertices())
     run["checks"] = counter["checks"]
     run["solved"] = solved
+    run["ompl_so3_weight"] = float(space.getSubspaceWeight(1))
     run["ompl_range"] = float(p.getRange())
     run["ompl_max_extent"] = float(space.getMaximumExtent())
     run["ompl_resolution_mm"] = float(resolution * space.getMaximumExtent())

@@ -118,6 +118,8 @@ def test_smoke_ompl_rows(smoke: tuple[Path, dict, str]) -> None:
         assert run["error"] is None, run["error"]
         assert run["solved"]
         assert run["checks"] > 0 and run["vertices"] >= 2
+        assert run["ompl_so3_weight"] == pytest.approx(2 * results["config"]["problem"]["radius"])
+        assert run["ompl_resolution_mm"] == pytest.approx(0.005 * run["ompl_max_extent"])
         assert isinstance(run["certified"], bool)
         if run["certified"]:
             assert run["time_to_certified_s"] > run["time_to_path_s"]
