@@ -36,6 +36,7 @@ WORKBENCH = "workbench"
 DEFAULT_MOVING = "primary_shaft_assembly"
 MAX_CONTACTS = 2000
 REPORT_POINTS = 64
+REGION_LINK_MM = 10.0
 
 Array = NDArray[np.float64]
 
@@ -46,7 +47,11 @@ Array = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class ObstacleContact:
-    """Contact facts between the moving body and one obstacle at one pose (mm, mm^3)."""
+    """Contact facts between the moving body and one obstacle at one pose (mm, mm^3).
+
+    ``region_min``/``region_max`` bound all contact points; ``regions`` splits them into
+    clusters (points closer than REGION_LINK_MM join a cluster), each with its box and count.
+    """
 
     name: str
     in_collision: bool
@@ -57,6 +62,7 @@ class ObstacleContact:
     region_min: Array | None = None
     region_max: Array | None = None
     nearest_points: Array | None = None
+    regions: tuple[dict[str, Any], ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """Return a JSON-ready dict (contact points capped at a few dozen)."""
@@ -72,6 +78,8 @@ class ObstacleContact:
             "contact_points": _list(self.contact_points[:REPORT_POINTS]),
             "region_min": _list(self.region_min),
             "region_max": _list(self.region_max),
+            "regions": [{"min": _list(r["min"]), "max": _list(r["max"]), "count": r["count"]}
+                        for r in self.regions],
             "nearest_points": _list(self.nearest_points),
         }
 
@@ -121,6 +129,25 @@ class ContactReport:
             "clearance_mm": self.clearance_mm,
             "obstacles": [o.to_json() for o in self.obstacles],
         }
+
+
+def contact_regions(points: Array, link_mm: float = REGION_LINK_MM) -> tuple[dict[str, Any], ...]:
+    """Cluster contact points (single linkage at ``link_mm``); each cluster's box and count,
+    largest first."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if len(pts) == 0:
+        return ()
+    if len(pts) == 1:
+        labels = np.zeros(1, dtype=int)
+    else:
+        from scipy.cluster.hierarchy import fcluster, linkage
+
+        labels = fcluster(linkage(pts, method="single"), t=link_mm, criterion="distance")
+    out = []
+    for lab in np.unique(labels):
+        sel = pts[labels == lab]
+        out.append({"min": sel.min(axis=0), "max": sel.max(axis=0), "count": int(len(sel))})
+    return tuple(sorted(out, key=lambda r: -r["count"]))
 
 
 # ---------------------------------------------------------------------------------------
@@ -412,7 +439,8 @@ class CollisionWorld:
         vol = self.intersection_volume(pose, [name])
         return ObstacleContact(name, True, 0.0, vol, len(pts), pts,
                                pts.min(axis=0) if len(pts) else None,
-                               pts.max(axis=0) if len(pts) else None)
+                               pts.max(axis=0) if len(pts) else None,
+                               regions=contact_regions(pts))
 
     def _bench_contact(self, pose: Array) -> ObstacleContact:
         rot, t = _pose_transform(pose)
@@ -425,7 +453,8 @@ class CollisionWorld:
         pts = z[z[:, 2] <= self.bench_z]
         vol = self.intersection_volume(pose, [WORKBENCH]) if d < 0.0 else 0.0
         return ObstacleContact(WORKBENCH, True, 0.0, vol, len(pts), pts,
-                               pts.min(axis=0), pts.max(axis=0))
+                               pts.min(axis=0), pts.max(axis=0),
+                               regions=contact_regions(pts))
 
     # -- motions -----------------------------------------------------------------------
 
@@ -518,4 +547,5 @@ def pose_distance_bound(world: CollisionWorld, a: ArrayLike, b: ArrayLike) -> fl
 __all__ = [
     "CollisionWorld", "ContactReport", "ObstacleContact", "MotionCheck", "WORKBENCH",
     "DEFAULT_MOVING", "load_scene_bodies", "to_manifold", "pose_distance_bound",
+    "contact_regions",
 ]

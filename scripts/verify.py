@@ -38,7 +38,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "\n")[0])
     ap.add_argument("path_file", help="path.csv (header x,y,z,qw,qx,qy,qz)")
     ap.add_argument("--scene", default="build/scene.json", help="scene.json (default: %(default)s)")
-    ap.add_argument("--moving", default=DEFAULT_MOVING, help="moving body name")
+    ap.add_argument("--moving", default=None,
+                    help=f"moving body name (default: plan.json's 'moving', else {DEFAULT_MOVING})")
     ap.add_argument("--reference-point", default=None,
                     help="interpolation reference point x,y,z (local mm); default: plan.json "
                     "or the centre of the moving mesh's bounding box")
@@ -59,8 +60,8 @@ def parse_point(text: str) -> np.ndarray:
 
 
 def read_sidecar(path_file: Path) -> dict[str, Any]:
-    """Return the reference point / release flag of ``plan.json`` beside the path file
-    ({} when there is none); InputError for a malformed file or key."""
+    """Return the reference point, release flag and moving body of ``plan.json`` beside
+    the path file ({} when there is none); InputError for a malformed file or key."""
     plan = path_file.parent / "plan.json"
     if not plan.is_file():
         return {}
@@ -84,6 +85,11 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
     if not isinstance(flag, bool):
         raise InputError(f"{plan}: release_segment must be true or false, got {flag!r}")
     out["release_segment"] = flag
+    moving = data.get("moving")
+    if moving is not None:
+        if not isinstance(moving, str):
+            raise InputError(f"{plan}: moving must be a body name, got {moving!r}")
+        out["moving"] = moving
     return out
 
 
@@ -120,16 +126,18 @@ def main(argv: list[str] | None = None) -> int:
         side = read_sidecar(path_file)
         ref = parse_point(args.reference_point) if args.reference_point else \
             side.get("reference_point")
-        world = CollisionWorld.from_scene(args.scene, moving=args.moving,
+        moving = args.moving or side.get("moving") or DEFAULT_MOVING
+        world = CollisionWorld.from_scene(args.scene, moving=moving,
                                           certify_backend=args.backend, reference_point=ref)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     release = bool(side.get("release_segment", False))
     t0 = time.perf_counter()
+    ref_text = np.round(world.reference_point, 6).tolist()
     print(f"verifying {len(poses) - 1} segments of {path_file} against {args.scene} "
-          f"(moving {args.moving}, reference point {np.round(world.reference_point, 6).tolist()}"
-          f" mm, backend {world.backend.name}, release segment: {release})")
+          f"(moving {world.moving_name}, reference point {ref_text} mm, "
+          f"backend {world.backend.name}, release segment: {release})")
     if not np.allclose(poses[0], world.start_pose, atol=1e-9):
         print("note: the first pose is not the scene's start pose")
     out = check_path(world, poses, release)

@@ -185,6 +185,10 @@ def test_sm465_start_touches_countershaft(sm465: CollisionWorld) -> None:
     assert counter.distance_mm == 0.0
     assert counter.intersection_volume_mm3 == pytest.approx(0.0, abs=1e-9)
     assert np.any(np.abs(counter.contact_points[:, 0] - 6.0) < 1e-6)
+    face = counter.regions[0]              # the largest region: the coplanar faces
+    assert face["min"][0] == pytest.approx(6.0, abs=1e-6)
+    assert face["max"][0] == pytest.approx(6.0, abs=1e-6)
+    assert face["max"][1] - face["min"][1] > 10.0
     assert rep.get("case").distance_mm > 1.0
 
 
