@@ -863,6 +863,8 @@ class Evaluator:
         name = st.name.name
         if name == "children":
             return self._children(st, scope)
+        if name == "assign" and _lookup_def(scope, name, "mods") is None:
+            return self._assign(st, scope)
         user = _lookup_def(scope, name, "mods")
         if user is not None:
             return [self.call_user_module(user, st, scope)]
@@ -873,6 +875,15 @@ class Evaluator:
             raise _error(f"unsupported construct '{name}()': not implemented by this "
                          "interpreter", st)
         raise _error(f"unknown module '{name}'", st)
+
+    def _assign(self, st: Any, scope: Scope) -> list[csg.Node]:
+        """Deprecated ``assign(a = ..., b = ...) children``: all evaluated in the caller."""
+        inner = Scope(parent=scope)
+        for name, value, node in self.eval_args(st.arguments, scope):
+            if name is None:
+                raise _error("assign(): arguments must be named", node)
+            inner.vars[name] = value
+        return [csg.Group(tuple(self._child_block(st.children, inner)), src=_src(st))]
 
     def call_user_module(self, user: _UserModule, st: Any, scope: Scope) -> csg.Node:
         """Instantiate a user module: bind arguments, run its body, wrap in a Group."""
@@ -1502,10 +1513,6 @@ def _projection(ev: Evaluator, st: Any, scope: Scope,
                            src=_src(st))]
 
 
-def _assign(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
-    return [csg.Group(ev.child_nodes(st, scope), src=_src(st))]
-
-
 def _make_builtin_modules() -> dict[str, BuiltinModule]:
     specs: list[BuiltinModule] = [
         BuiltinModule("cube", ("size", "center"), (), _cube, children=False),
@@ -1625,7 +1632,7 @@ def _min_max(pick: Callable[..., float], name: str) -> BuiltinFunction:
     def run(ev: Evaluator, args: Args, node: Any) -> Value:
         values = _positional(args, name, node)
         if len(values) == 1 and type(values[0]) is tuple:
-            values = list(values[0])
+            values = [v for v in values[0] if type(v) is float]  # OpenSCAD skips the rest
         if not values or not all(type(v) is float for v in values):
             return None
         return pick(values)
@@ -1685,8 +1692,8 @@ def _fn_chr(ev: Evaluator, args: Args, node: Any) -> Value:
 
 def _fn_ord(ev: Evaluator, args: Args, node: Any) -> Value:
     values = _positional(args, "ord", node)
-    if len(values) == 1 and isinstance(values[0], str) and len(values[0]) == 1:
-        return float(ord(values[0]))
+    if len(values) == 1 and isinstance(values[0], str) and values[0]:
+        return float(ord(values[0][0]))
     return None
 
 
