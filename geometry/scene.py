@@ -72,11 +72,21 @@ def _first_module(node: csg.Node) -> str | None:
     return None
 
 
+def is_rigid(matrix: csg.Matrix4 | np.ndarray) -> bool:
+    """True for a rotation + translation (no scale, shear or mirror)."""
+    m = np.asarray(matrix, dtype=np.float64)
+    r = m[:3, :3]
+    return bool(np.allclose(r.T @ r, np.eye(3), atol=1e-12) and np.linalg.det(r) > 0
+                and np.allclose(m[3], (0, 0, 0, 1)))
+
+
 def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
     """Follow single-child transforms/colours/groups down to the body's module instance.
 
     Returns the body's root node, the product of the transforms passed and the innermost
-    colour passed (OpenSCAD: the innermost ``color()`` wins).
+    colour passed (OpenSCAD: the innermost ``color()`` wins). A non-rigid transform
+    (scale, mirror) stops the descent, so it is part of the mesh and every placement is
+    rigid.
     """
     placement = IDENTITY.copy()
     color: csg.RGBA | None = None
@@ -84,6 +94,8 @@ def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
         if isinstance(node, csg.Group) and node.module:
             return node, placement, color
         if not isinstance(node, csg.Transform | csg.Color | csg.Group):
+            return node, placement, color
+        if isinstance(node, csg.Transform) and not is_rigid(node.matrix):
             return node, placement, color
         children = _present(node.children)
         if len(children) != 1:
@@ -140,10 +152,40 @@ def build_body(body: Body, scad: str) -> BuiltBody:
     volume = float(solid.volume())
     if not volume > 0:
         raise _body_error(body, scad, "has no volume")
-    mesh = mesh_arrays(solid, builder.colors)
+    mesh = weld_float32(mesh_arrays(solid, builder.colors))
     color = body.color or main_color(mesh)
     return BuiltBody(body, mesh, volume, tuple(float(c) for c in color),
                      stl_bytes(mesh.vertices, mesh.triangles), npy_bytes(mesh.face_colors))
+
+
+def _is_closed_manifold(triangles: np.ndarray) -> bool:
+    """Every directed edge once, and its reverse once: closed, consistently wound."""
+    edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    forward = np.unique(edges, axis=0)
+    if len(forward) != len(edges):
+        return False
+    backward = np.unique(edges[:, ::-1], axis=0)
+    return bool(np.array_equal(forward, backward))
+
+
+def weld_float32(mesh: MeshArrays) -> MeshArrays:
+    """The mesh as the float32 STL will hold it, kept closed.
+
+    Booleans can leave distinct vertices closer than float32 resolution (a snapped gear
+    vertex 7e-7 mm from a collar vertex); in float32 they coincide, so merge them and drop
+    the triangles that degenerate (an edge collapse). Kept unchanged if that would not
+    give a closed manifold.
+    """
+    v32 = mesh.vertices.astype(np.float32)
+    unique, inverse = np.unique(v32, axis=0, return_inverse=True)
+    if len(unique) == len(v32):
+        return mesh
+    tris = inverse.reshape(-1)[mesh.triangles]
+    keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 2] != tris[:, 0])
+    if not _is_closed_manifold(tris[keep]):
+        return mesh
+    return MeshArrays(unique.astype(np.float64), tris[keep], mesh.palette,
+                      mesh.face_palette[keep])
 
 
 def main_color(mesh: MeshArrays) -> csg.RGBA:
