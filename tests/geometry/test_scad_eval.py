@@ -952,3 +952,15 @@ def test_deeply_nested_expression_evaluates() -> None:
     depth = 300
     assert echo1("(" * depth + "1 + 2" + ")" * depth) == "3"
     assert echo1("len(" + "[" * 100 + "]" * 100 + ")") == "1"
+
+
+def test_assign_evaluates_in_the_caller() -> None:
+    assert echoes("x = 1; assign(x = 5, y = x) echo(x, y);") == ["5, 1"]
+
+
+def test_builtin_edge_cases() -> None:
+    assert echo1('max([1, [2], "a", 3])') == "3"
+    assert echo1('max(1, "a")') == "undef"
+    assert echo1('ord("ab")') == "97"
+    assert echo1("is_num(0/0)") == "false"
+    assert echo1("[1, 2, 3] * [[1], [2], [3]]") == "[14]"
