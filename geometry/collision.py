@@ -255,6 +255,7 @@ class CollisionWorld:
             n: fcl.CollisionObject(_bvh(m.vertices, m.faces))
             for n, m in self._obstacle_meshes.items()
         }
+        self._check_order: list[str] = list(self._obstacle_objs)
         self._creq = fcl.CollisionRequest()
         self._dreq = fcl.DistanceRequest(enable_nearest_points=True)
         self._manifolds: dict[str, manifold3d.Manifold] = {}
@@ -335,7 +336,13 @@ class CollisionWorld:
         rot, t = self._place(pose)
         if self._bench_distance_rt(rot, t) <= 0.0:
             return False
-        return not any(self._collides_obstacle(n) for n in self._obstacle_objs)
+        order = self._check_order
+        for i, name in enumerate(order):
+            if self._collides_obstacle(name):
+                if i:  # test the last obstacle hit first next time
+                    order.insert(0, order.pop(i))
+                return False
+        return True
 
     def is_free_batch(self, poses: ArrayLike) -> NDArray[np.bool_]:
         """Vectorised ``is_free`` over an (N, 7) array of poses."""
