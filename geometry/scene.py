@@ -110,13 +110,15 @@ def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
 def extract_bodies(nodes: Sequence[csg.Node]) -> list[Body]:
     """The bodies of an assembly from its top-level CSG nodes (see the module docstring)."""
     top = _present(nodes)
+    fallback = "body"  # the name of a body without any module instance in it
     if len(top) == 1 and isinstance(top[0], csg.Group) and top[0].module:
+        fallback = top[0].module
         top = _present(top[0].children)
     bodies: list[Body] = []
     seen: dict[str, int] = {}
     for child in top:
         root, placement, color = _descend(child)
-        base = _first_module(root) or "body"
+        base = _first_module(root) or fallback
         seen[base] = seen.get(base, 0) + 1
         name = base if seen[base] == 1 else f"{base}_{seen[base]}"
         bodies.append(Body(name, root, placement, color))

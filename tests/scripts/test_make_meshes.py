@@ -1,0 +1,98 @@
+"""``python -m scripts.make_meshes``: the build, the up-to-date skip and every bad-input case
+(one clear line on stderr, exit code 2, no output files), each run as a subprocess."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ASSEMBLED_SCAD, REPO
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "scripts.make_meshes", *args], cwd=REPO,
+                          capture_output=True, text=True, timeout=300)
+
+
+def files_in(folder: Path) -> list[Path]:
+    return [p for p in folder.rglob("*") if p.is_file()] if folder.exists() else []
+
+
+def test_builds_the_assembly_then_is_up_to_date(tmp_path: Path):
+    out = tmp_path / "build"
+    first = run("--scad", str(ASSEMBLED_SCAD), "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    for name in ("primary_shaft_assembly", "secondary_shaft_assembly", "case"):
+        line = next(x for x in first.stdout.splitlines() if x.strip().startswith(name))
+        assert "triangles" in line and "mm^3" in line
+    assert "built in" in first.stdout
+    assert (out / "scene.json").is_file()
+    assert len(files_in(out / "meshes")) == 6
+    second = run("--scad", str(ASSEMBLED_SCAD), "--out", str(out))
+    assert second.returncode == 0 and "up to date" in second.stdout
+
+
+BAD_CASES = {
+    "syntax": ("cube(1;\n", r"syntax.scad:1:7: syntax error"),
+    "unknown_module": ("nosuch();\n", "unknown_module.scad:1:1: unknown module 'nosuch'"),
+    "unknown_function": ("cube(nosuchf(1));\n",
+                         "unknown_function.scad:1:6: unknown function 'nosuchf'"),
+    "unknown_variable": ("cube(nosuchvar);\n",
+                         "unknown_variable.scad:1:6: unknown variable 'nosuchvar'"),
+    "missing_include": ("include <missing_lib.scad>\ncube(1);\n",
+                        "missing_include.scad:1:1: include file 'missing_lib.scad' not found"),
+    "missing_use": ("use <missing_lib.scad>\ncube(1);\n",
+                    "missing_use.scad:1:1: use file 'missing_lib.scad' not found"),
+    "import": ('import("part.stl");\n', "import.scad:1:1: unsupported construct 'import()'"),
+    "surface": ('surface(file = "h.dat");\n',
+                "surface.scad:1:1: unsupported construct 'surface()'"),
+    "text": ('linear_extrude(1) text("hi");\n', "unsupported construct 'text()'"),
+    "recursive_module": ("module r(n) { r(n + 1); }\nr(0);\n",
+                         "recursive_module.scad:1:15: recursion too deep"),
+    "recursive_function": ("function f(x) = f(x + 1);\ncube(f(1));\n",
+                           "recursive_function.scad:1:17: recursion too deep"),
+    "empty_body": ("module hollow() difference() { cube(1); cube(3, center = true); }\n"
+                   "hollow();\n", "empty_body.scad: body 'hollow' is empty"),
+    "non_manifold_body": ("module pair() { cube(1); translate([1, 1, 0]) cube(1); }\n"
+                          "pair();\ncube(1);\n",
+                          "non_manifold_body.scad: body 'pair' is not one connected manifold"),
+    "open_polyhedron": ("polyhedron(points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],\n"
+                        "           faces = [[0, 1, 2], [0, 3, 1], [0, 2, 3]]);\n",
+                        "open_polyhedron.scad:1:1: could not build a manifold solid"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CASES))
+def test_bad_input_exit_2_one_line_no_output(tmp_path: Path, case: str):
+    source, message = BAD_CASES[case]
+    scad = tmp_path / f"{case}.scad"
+    scad.write_text(source)
+    out = tmp_path / "out"
+    result = run("--scad", str(scad), "--out", str(out))
+    assert result.returncode == 2, result.stdout + result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert message in lines[0]
+    assert "Traceback" not in result.stderr
+    assert files_in(out) == []
+
+
+def test_missing_scad_path(tmp_path: Path):
+    out = tmp_path / "out"
+    result = run("--scad", str(tmp_path / "nope.scad"), "--out", str(out))
+    assert result.returncode == 2
+    assert result.stderr.strip() == f"error: {tmp_path / 'nope.scad'}: SCAD file not found"
+    assert files_in(out) == []
+
+
+def test_error_keeps_an_existing_build(tmp_path: Path):
+    out = tmp_path / "build"
+    assert run("--scad", str(ASSEMBLED_SCAD), "--out", str(out)).returncode == 0
+    before = {p: p.read_bytes() for p in files_in(out)}
+    bad = tmp_path / "bad.scad"
+    bad.write_text("cube(1;\n")
+    assert run("--scad", str(bad), "--out", str(out)).returncode == 2
+    assert {p: p.read_bytes() for p in files_in(out)} == before
