@@ -526,6 +526,18 @@ def _compare(a: Value, b: Value, op: Callable[[Any, Any], bool]) -> Value:
     return None
 
 
+_BINARY_OPS: dict[type, Callable[[Value, Value], Value]] = {
+    ast.AdditionOp: op_add, ast.SubtractionOp: op_sub, ast.MultiplicationOp: op_mul,
+    ast.DivisionOp: op_div, ast.ModuloOp: op_mod, ast.ExponentOp: op_pow,
+    ast.LessThanOp: lambda a, b: _compare(a, b, lambda x, y: x < y),
+    ast.LessThanOrEqualOp: lambda a, b: _compare(a, b, lambda x, y: x <= y),
+    ast.GreaterThanOp: lambda a, b: _compare(a, b, lambda x, y: x > y),
+    ast.GreaterThanOrEqualOp: lambda a, b: _compare(a, b, lambda x, y: x >= y),
+    ast.EqualityOp: values_equal,
+    ast.InequalityOp: lambda a, b: not values_equal(a, b),
+}
+
+
 # ---- matrices ------------------------------------------------------------------------
 
 IDENTITY: csg.Matrix4 = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0),
@@ -1022,16 +1034,6 @@ class Evaluator:
         return handler(e, scope)
 
     def _make_expr_dispatch(self) -> dict[type, Callable[[Any, Scope], Value]]:
-        binary: dict[type, Callable[[Value, Value], Value]] = {
-            ast.AdditionOp: op_add, ast.SubtractionOp: op_sub, ast.MultiplicationOp: op_mul,
-            ast.DivisionOp: op_div, ast.ModuloOp: op_mod, ast.ExponentOp: op_pow,
-            ast.LessThanOp: lambda a, b: _compare(a, b, lambda x, y: x < y),
-            ast.LessThanOrEqualOp: lambda a, b: _compare(a, b, lambda x, y: x <= y),
-            ast.GreaterThanOp: lambda a, b: _compare(a, b, lambda x, y: x > y),
-            ast.GreaterThanOrEqualOp: lambda a, b: _compare(a, b, lambda x, y: x >= y),
-            ast.EqualityOp: values_equal,
-            ast.InequalityOp: lambda a, b: not values_equal(a, b),
-        }
         table: dict[type, Callable[[Any, Scope], Value]] = {
             ast.NumberLiteral: lambda e, s: float(e.val),
             ast.StringLiteral: lambda e, s: unescape(e.val),
@@ -1056,7 +1058,7 @@ class Evaluator:
             ast.AssertOp: self._eval_assert,
             ast.FunctionLiteral: lambda e, s: FunctionValue(tuple(e.parameters), e.body, s),
         }
-        for cls, fn in binary.items():
+        for cls, fn in _BINARY_OPS.items():
             table[cls] = self._binary(fn)
         for cls in (ast.BitwiseAndOp, ast.BitwiseOrOp, ast.BitwiseNotOp,
                     ast.BitwiseShiftLeftOp, ast.BitwiseShiftRightOp, ast.RenderExpression):
