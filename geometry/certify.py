@@ -47,6 +47,9 @@ STEP_SAFETY = 1.0 - 1e-9
 PRECHECK_RESOLUTION_MM = 2.0
 #: give up (report not certified) after this many distance/threshold queries
 MAX_QUERIES = 200_000
+#: distance error (mm) allowed for coal's threshold tests: a pass at delta certifies
+#: distance >= delta - SLACK_MM only
+SLACK_MM = 1e-6
 #: preferred default backend (see scripts/bench_collision.py for the measurements)
 DEFAULT_BACKEND = "coal"
 
@@ -94,6 +97,7 @@ class CertifyBackend(Protocol):
 
     name: str
     methods: tuple[str, ...]
+    slack_mm: float
 
     def clearance_lb(self, pose: Array) -> float:
         """A lower bound on the distance to every obstacle (0.0 when in contact)."""
@@ -110,6 +114,7 @@ class FclBackend:
 
     name = "fcl"
     methods = ("advance", "margin")
+    slack_mm = 0.0
 
     def __init__(self, world: CollisionWorld) -> None:
         """Wrap ``world`` (its FCL objects and stats are shared)."""
@@ -131,6 +136,8 @@ class CoalBackend:
 
     name = "coal"
     methods = ("margin", "advance")
+    #: threshold verdicts are trusted only up to this much (mm; GJK tolerance order)
+    slack_mm = SLACK_MM
 
     def __init__(self, world: CollisionWorld, rel_err: float = 0.0) -> None:
         """Build coal OBBRSS models of the world's meshes (same float64 vertices)."""
@@ -316,7 +323,8 @@ def certify_motion(
     if method == "advance":
         s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
     elif method == "margin":
-        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries)
+        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries,
+                               getattr(backend, "slack_mm", 0.0))
     else:
         raise ValueError(f"unknown certification method {method!r}")
     return m.result(s_fail is None, s_fail, margin)
@@ -365,29 +373,30 @@ REFINE = 4.0
 
 
 def _margin_sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
-                  margin: float, max_queries: int) -> float | None:
+                  margin: float, max_queries: int, slack: float = 0.0) -> float | None:
     """Sweep [0, 1] left to right with threshold tests.
 
-    With certified reach r, the next test sits at c = r + rho (rho = delta' / B, delta' =
-    delta - margin): if the distance at c is at least delta (or the backend's lower bound
-    lb), [c - rho, c + (lb - margin) / B] is certified. A failing test refines delta by
-    REFINE over the ball [r, r + 2 rho]; a colliding test pose or delta' below the contact
-    tolerance ends the sweep. Returns the failing s or None (certified).
+    With certified reach r, the next test sits at c = r + rho (rho = (delta' - slack) / B,
+    delta' = delta - margin): if the distance at c is at least delta (or the backend's
+    lower bound lb), [c - rho, c + (lb - slack - margin) / B] is certified; ``slack``
+    (mm) is the error allowed in the backend's verdicts. A failing test refines delta by
+    REFINE over the ball [r, r + 2 rho]; a colliding test pose or delta' near the
+    contact tolerance ends the sweep. Returns the failing s or None (certified).
     """
     if m.bound == 0.0:
         m.queries += 1
-        ok, _ = clear_by(m.a, margin + CONTACT_TOL_MM)
+        ok, _ = clear_by(m.a, margin + slack + CONTACT_TOL_MM)
         return None if ok else 0.0
-    return _sweep(m, clear_by, margin, max_queries, 0.0, 1.0,
+    return _sweep(m, clear_by, margin, max_queries, slack, 0.0, 1.0,
                   min(MARGIN_DELTA_MM, max(m.bound / 2.0, 1e-3)))
 
 
 def _sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
-           margin: float, max_queries: int, s0: float, s1: float,
+           margin: float, max_queries: int, slack: float, s0: float, s1: float,
            excess: float) -> float | None:
     """Certify [s0, s1] with threshold margin + ``excess``; see ``_margin_sweep``."""
     reach = s0
-    rho = excess / m.bound * STEP_SAFETY
+    rho = (excess - slack) / m.bound * STEP_SAFETY
     while reach < s1:
         c = min(reach + rho, s1)
         pose = m.pose(c)
@@ -395,14 +404,16 @@ def _sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
         m.checks += 1
         ok, lb = clear_by(pose, margin + excess)
         if ok:
+            lb = max(lb, margin + excess) - slack
             m.min_clearance = min(m.min_clearance, lb)
             reach = c + (lb - margin) / m.bound * STEP_SAFETY
             continue
-        if m.collides(c, pose) or excess / REFINE <= CONTACT_TOL_MM \
+        finer = excess / REFINE
+        if m.collides(c, pose) or finer <= max(CONTACT_TOL_MM, 2.0 * slack) \
                 or m.queries >= max_queries:
             return c
-        fail = _sweep(m, clear_by, margin, max_queries, reach, min(reach + 2 * rho, s1),
-                      excess / REFINE)
+        fail = _sweep(m, clear_by, margin, max_queries, slack, reach,
+                      min(reach + 2 * rho, s1), finer)
         if fail is not None:
             return fail
         reach = min(reach + 2 * rho, s1)

@@ -13,8 +13,8 @@ interpolation (``geometry.pose.interpolate``) from the start to the end pose
 (``verify_release_motion``): poses are sampled densely (every ``SAMPLE_SPACING_MM`` of
 body-point displacement, plus 1e-6..1e-3 mm from the start); every sample FCL reports
 in contact must have exact intersection volume <= ``VOLUME_TOL_MM3`` (manifold3d
-booleans), and every run of free samples is certified free by the world's certified
-motion check. So the motion may slide along touching faces (the SM-465 lift slides on
+booleans), and every run of free samples is certified free (exact python-fcl distances,
+conservative advancement). So the motion may slide along touching faces (the SM-465 lift slides on
 the coplanar gear faces at x = 6 mm for about 4.4 mm) but is never seen to interpenetrate;
 only the gaps between a contact sample and its free neighbour (one sample spacing) are
 sampled rather than certified. The first candidate that verifies is returned.
@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from geometry.certify import FclBackend, certify_motion
 from geometry.pose import (
     displacement_bound,
     interpolate,
@@ -109,7 +110,7 @@ class ReleaseSegment:
                 f"poses sampled every {self.sample_spacing_mm} mm of body-point displacement "
                 "(plus 1e-6..1e-3 mm from the start); exact intersection volume "
                 "(manifold3d) <= 1e-6 mm^3 at every sample in contact; every run of free "
-                "samples certified free by the world's certified motion check"
+                "samples certified free (python-fcl exact distances, conservative advancement)"
             ),
             "candidates": self.candidates,
         }
@@ -225,7 +226,9 @@ def _certify_run(world: CollisionWorld, a: Array, b: Array, run: list[float],
         return True
     p0 = interpolate(a, b, run[0], world.reference_point)
     p1 = interpolate(a, b, run[-1], world.reference_point)
-    check = world.motion_is_free(p0, p1)
+    # exact distances (python-fcl, no verdict slack): the run may start micrometres from
+    # the contact, where a threshold backend's tolerance would stop the certificate
+    check = certify_motion(world, p0, p1, backend=FclBackend(world), method="advance")
     if not check.free:
         s_fail = run[0] + (run[-1] - run[0]) * float(check.s_collision or 0.0)
         out["reason"] = f"not certified free at s = {s_fail:.6g}"

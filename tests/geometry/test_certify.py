@@ -60,7 +60,9 @@ def test_fast_motion_through_thin_plate(plate_world: CollisionWorld, backend: st
     res = _check(plate_world, a, b, backend, method, precheck_resolution_mm=26.0)
     assert not res.free
     assert res.pose_collision is not None
-    assert not plate_world.is_free(res.pose_collision)
+    # the first pose that could not be certified: in contact, or within the backend's
+    # verdict tolerance of it
+    assert plate_world.clearance(res.pose_collision) < 1e-5
     assert 45.0 <= res.s_collision * 100.0 <= 49.0
 
 
