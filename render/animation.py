@@ -17,9 +17,10 @@ from PIL import Image
 
 from geometry.pose import pose_to_matrix
 from render.output import atomic_path
-from render.scene3d import SceneMeshes, add_body, new_plotter, oblique_direction, view_setup
+from render.scene3d import SceneMeshes, add_body, fit_distance, new_plotter, oblique_direction
 
 Array = NDArray[np.float64]
+VIEW_ANGLE_DEG = 30.0
 
 
 @dataclass(frozen=True)
@@ -63,11 +64,18 @@ class FramePlan:
     elevation_deg: Array
     fit: Array
     size: tuple[int, int]
+    centre: Array
+    distance: Array
 
     def camera(self, pl: pv.Plotter, i: int) -> None:
-        """Set frame i's camera on a plotter."""
-        direction = oblique_direction(self.elevation_deg[i], self.azimuth_deg[i])
-        view_setup(pl, self.fit, direction=direction, margin=0.04)
+        """Set frame i's camera (smoothed focal point and distance, slow orbit)."""
+        d = oblique_direction(self.elevation_deg[i], self.azimuth_deg[i])
+        cam = pl.camera
+        cam.focal_point = tuple(self.centre[i])
+        cam.position = tuple(self.centre[i] + d * self.distance[i])
+        cam.up = (0.0, 0.0, 1.0)
+        cam.view_angle = VIEW_ANGLE_DEG
+        pl.renderer.ResetCameraClippingRange()
 
 
 def frame_plan(meshes: SceneMeshes, settings: AnimationSettings) -> FramePlan:
@@ -78,7 +86,59 @@ def frame_plan(meshes: SceneMeshes, settings: AnimationSettings) -> FramePlan:
     poses = out.poses_at(ts)
     az, el = camera_track(n)
     size = (_even(settings.size[0]), _even(settings.size[1]))
-    return FramePlan(ts, poses, az, el, meshes.content_points(poses), size)
+    fit = meshes.content_points(poses)
+    centre, dist = _follow(meshes, poses, az, el, size[0] / size[1], settings.fps)
+    return FramePlan(ts, poses, az, el, fit, size, centre, dist)
+
+
+def _follow(meshes: SceneMeshes, poses: Array, az: Array, el: Array, aspect: float,
+            fps: int) -> tuple[Array, Array]:
+    """Per-frame focal point and distance that keep the case and the moving body in view.
+
+    Raw per-frame fits are smoothed over about a second (the distance after a running
+    maximum, so smoothing never pulls the camera in too close), which gives a gliding camera.
+    """
+    from scipy.ndimage import gaussian_filter1d, maximum_filter1d
+
+    static = meshes.content_points(None)
+    hull = np.asarray(meshes.moving_hull)
+    n = len(poses)
+    centres = np.empty((n, 3))
+    dists = np.empty(n)
+    for i, p in enumerate(poses):
+        m = pose_to_matrix(p)
+        pts = np.vstack([static, hull @ m[:3, :3].T + m[:3, 3]])
+        centres[i] = (pts.min(axis=0) + pts.max(axis=0)) / 2.0
+        dists[i] = fit_distance(pts, centres[i], oblique_direction(el[i], az[i]), aspect,
+                                view_angle_deg=VIEW_ANGLE_DEG, margin=0.12)
+    if n > 3:
+        sigma = max(1.0, 0.8 * fps)
+        centres = gaussian_filter1d(centres, sigma, axis=0, mode="nearest")
+        dists = maximum_filter1d(dists, size=max(1, int(2 * fps)) | 1, mode="nearest")
+        dists = gaussian_filter1d(dists, sigma, mode="nearest")
+    return centres, dists
+
+
+def _title(meshes: SceneMeshes) -> str:
+    plan = meshes.outputs.plan
+    opts = plan.get("options") if isinstance(plan.get("options"), dict) else {}
+    planner = str(opts.get("planner", "RRT-Connect")).replace("rrtconnect", "RRT-Connect")
+    state = "certified" if plan.get("certified") else "uncertified"
+    return f"Removing {meshes.outputs.moving.replace('_', ' ')} ({planner}, {state} path)"
+
+
+def animation_plotter(meshes: SceneMeshes, plan: FramePlan) -> tuple[pv.Plotter, pv.Actor,
+                                                                       object]:
+    """The one plotter of the animation: static bodies, bench, the moving actor, labels."""
+    w, h = plan.size
+    pl = new_plotter((w, h), depth_peeling=False, ssaa=False)
+    pl.set_background("white", top=(0.80, 0.86, 0.95))
+    meshes.add_static(pl)
+    actor = add_body(pl, meshes.moving, pose_to_matrix(plan.poses[0]))
+    pl.add_text(_title(meshes), position="upper_left", font_size=11, color="black")
+    label = pl.add_text("t = 0.00 s", position=(w - 150, 12), font_size=11, color="black")
+    plan.camera(pl, 0)
+    return pl, actor, label
 
 
 def render_animation(meshes: SceneMeshes, mp4: Path, gif: Path | None,
@@ -97,12 +157,7 @@ def render_animation(meshes: SceneMeshes, mp4: Path, gif: Path | None,
     w, h = plan.size
     ts, poses = plan.times, plan.poses
 
-    pl = new_plotter((w, h), depth_peeling=False, ssaa=False)
-    meshes.add_static(pl)
-    actor = add_body(pl, meshes.moving, pose_to_matrix(poses[0]))
-    pl.add_text("Mainshaft removal (RRT-Connect, certified path)", position="upper_left",
-                font_size=11, color="black")
-    label = pl.add_text("t = 0.00 s", position=(w - 150, 12), font_size=11, color="black")
+    pl, actor, label = animation_plotter(meshes, plan)
 
     gif_every = max(1, int(round(settings.fps / max(settings.gif_fps, 1))))
     gif_h = _even(max(2, int(round(settings.gif_width * h / w))))

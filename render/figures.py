@@ -17,6 +17,7 @@ from geometry.pose import pose_to_matrix, reference_point_world
 from render.keyposes import KeyPose, case_body, key_poses
 from render.output import save_figure, save_pdf_from_image, save_png
 from render.scene3d import (
+    BENCH_COLOR,
     GOAL_MARK,
     GOAL_TREE_COLOR,
     RAW_PATH_COLOR,
@@ -34,6 +35,8 @@ from render.scene3d import (
 
 Array = NDArray[np.float64]
 PANEL = (1600, 900)
+GHOST_COLORS = ((0.12, 0.47, 0.71), (0.58, 0.40, 0.74), (0.09, 0.62, 0.55), (0.85, 0.37, 0.01),
+                (0.84, 0.15, 0.16))
 SIDE_DIRECTION = np.array([0.0, -1.0, 0.0])
 
 
@@ -142,30 +145,33 @@ def tree_figure_3d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     return _write_pair(_screenshot(pl), fig_dir, "trees_3d")
 
 
-def _silhouette(ax: object, mesh_vertices: Array, faces: NDArray[np.int64], axes: tuple[int, int],
-                color: tuple[float, ...], alpha: float, label: str | None) -> None:
+def _pale(rgb: tuple[float, ...], alpha: float) -> tuple[float, float, float]:
+    """The colour ``rgb`` at opacity ``alpha`` over white, as an opaque colour."""
+    return tuple(1.0 - alpha * (1.0 - float(c)) for c in rgb[:3])  # type: ignore[return-value]
+
+
+def _silhouette(ax: object, verts: Array, faces: NDArray[np.int64], axes: tuple[int, int],
+                color: tuple[float, ...], zorder: float, label: str | None) -> None:
+    """Fill the projection of every triangle (opaque, rasterised in the PDF): the outline."""
     from matplotlib.collections import PolyCollection
 
-    tri = mesh_vertices[faces][:, :, list(axes)]
-    pc = PolyCollection(tri, facecolors=[color], edgecolors=[color], linewidths=0.3,
-                        alpha=alpha, rasterized=True, zorder=1, label=label)
+    tri = verts[faces][:, :, list(axes)]
+    pc = PolyCollection(tri, facecolors=[color], edgecolors=[color], linewidths=0.4,
+                        rasterized=True, zorder=zorder, label=label)
     ax.add_collection(pc)  # type: ignore[attr-defined]
 
 
-def _hull_outline(ax: object, pts2d: Array, color: str, label: str | None) -> None:
-    from scipy.spatial import ConvexHull
-
-    try:
-        hull = ConvexHull(pts2d)
-    except Exception:  # degenerate projection
-        return
-    loop = pts2d[np.append(hull.vertices, hull.vertices[0])]
-    ax.fill(loop[:, 0], loop[:, 1], color=color, alpha=0.35, zorder=1.5, label=label,  # type: ignore[attr-defined]
-            linewidth=0.8, edgecolor=color)
+def _static_label(name: str, is_case: bool) -> str:
+    if is_case:
+        return "case"
+    if "secondary" in name or "counter" in name:
+        return "countershaft"
+    return name.replace("_", " ")
 
 
 def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
-    """The trees in orthographic projections: side view x-z and top view x-y, with outlines."""
+    """The trees in orthographic projections: side view x-z over top view x-y, equal scales,
+    with the case, the countershaft and the mainshaft (start and goal) outlined for scale."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -175,51 +181,68 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     out = meshes.outputs
     tr = out.trees
     ref = out.reference_point
-    views = (((0, 2), "side view (x–z)", "z (mm)"), ((0, 1), "top view (x–y)", "y (mm)"))
-    fig, axs = plt.subplots(1, 2, figsize=(16, 8), constrained_layout=True)
     start_pts = reference_point_world(tr.start_poses, ref)
     goal_pts = reference_point_world(tr.goal_poses, ref)
     sol = reference_point_world(tr.solution_path, ref)
     raw = reference_point_world(tr.raw_path, ref)
-    hull = np.asarray(meshes.moving.body.mesh.convex_hull.vertices)
-    m0 = pose_to_matrix(out.path[0])
-    m1 = pose_to_matrix(out.path[-1])
     case = case_body(out)
-    for ax, (axes_ij, title, ylabel) in zip(axs, views, strict=True):
-        for bm in meshes.static:
-            b = bm.body
-            v = np.asarray(b.mesh.vertices) @ b.placement[:3, :3].T + b.placement[:3, 3]
-            is_case = b is case
-            _silhouette(ax, v, np.asarray(b.mesh.faces), axes_ij, bm.rgb,
-                        0.35 if is_case else 0.6, b.name.replace("_", " "))
-        for m, lab in ((m0, "mainshaft at start"), (m1, "mainshaft at goal")):
-            p2 = (hull @ m[:3, :3].T + m[:3, 3])[:, list(axes_ij)]
-            _hull_outline(ax, p2, "0.55" if lab.endswith("start") else "0.75", lab)
+    placed = []
+    for bm in meshes.static:
+        b = bm.body
+        v = np.asarray(b.mesh.vertices) @ b.placement[:3, :3].T + b.placement[:3, 3]
+        is_case = b is case
+        colour = _pale(bm.rgb, 0.35) if is_case else (0.55, 0.55, 0.58)
+        placed.append((v, np.asarray(b.mesh.faces), colour, 1.0 if is_case else 1.1,
+                       _static_label(b.name, is_case)))
+    mv = meshes.moving.body.mesh
+    for pose, colour, lab in ((out.path[0], (0.80, 0.78, 0.62), "mainshaft at start"),
+                              (out.path[-1], (0.86, 0.84, 0.72), "mainshaft at goal")):
+        m = pose_to_matrix(pose)
+        placed.append((np.asarray(mv.vertices) @ m[:3, :3].T + m[:3, 3], np.asarray(mv.faces),
+                       colour, 1.2, lab))
+    every = np.vstack([start_pts, goal_pts, sol, raw] + [p[0] for p in placed])
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    lo[2] = min(lo[2], out.bench_z)
+    pad = 0.04 * float(np.max(hi - lo))
+    lo, hi = lo - pad, hi + pad
+    xr, yr, zr = (hi - lo)
+    width = 14.0
+    height = float(np.clip(width * 0.92 * (zr + yr) / xr + 2.2, 7.0, 22.0))
+    fig, axs = plt.subplots(2, 1, figsize=(width, height), sharex=True,
+                            gridspec_kw={"height_ratios": [zr, yr]}, layout="constrained")
+    views = (((0, 2), "side view (x–z)", "z (mm)"), ((0, 1), "top view (x–y)", "y (mm)"))
+    for ax, (ij, title, ylabel) in zip(axs, views, strict=True):
+        i, j = ij
+        for v, faces, colour, z, lab in placed:
+            _silhouette(ax, v, faces, ij, colour, z, lab)
         for pts, parents, colour, name in (
-            (start_pts, tr.start_parents, START_TREE_COLOR, f"start tree ({len(start_pts)})"),
-            (goal_pts, tr.goal_parents, GOAL_TREE_COLOR, f"goal tree ({len(goal_pts)})"),
+            (start_pts, tr.start_parents, START_TREE_COLOR, f"start tree ({len(start_pts)} nodes)"),
+            (goal_pts, tr.goal_parents, GOAL_TREE_COLOR, f"goal tree ({len(goal_pts)} nodes)"),
         ):
             child = np.flatnonzero(parents >= 0)
-            segs = np.stack([pts[parents[child]], pts[child]], axis=1)[:, :, list(axes_ij)]
-            ax.add_collection(LineCollection(segs, colors=[colour], linewidths=0.6, alpha=0.8,
+            segs = np.stack([pts[parents[child]], pts[child]], axis=1)[:, :, [i, j]]
+            ax.add_collection(LineCollection(segs, colors=[colour], linewidths=0.6, alpha=0.85,
                                              zorder=2, label=name))
-            ax.plot(pts[:, axes_ij[0]], pts[:, axes_ij[1]], ".", ms=1.5, color=colour, zorder=2)
-        ax.plot(raw[:, axes_ij[0]], raw[:, axes_ij[1]], "-", color=RAW_PATH_COLOR, lw=1.2,
-                zorder=3, label="raw path")
-        ax.plot(sol[:, axes_ij[0]], sol[:, axes_ij[1]], "-o", color=SOLUTION_COLOR, lw=2.4,
-                ms=3.5, zorder=4, label="solution (shortcut)")
-        ax.plot(*sol[0, list(axes_ij)], "o", ms=10, color=START_MARK, zorder=5, label="start")
-        ax.plot(*sol[-1, list(axes_ij)], "s", ms=10, color=GOAL_MARK, zorder=5, label="goal")
-        if axes_ij[1] == 2:
-            ax.axhline(out.bench_z, color="saddlebrown", lw=1.5, zorder=1.2, label="workbench")
+            ax.plot(pts[:, i], pts[:, j], ".", ms=1.5, color=colour, zorder=2)
+        ax.plot(raw[:, i], raw[:, j], "-", color=RAW_PATH_COLOR, lw=1.2, zorder=3,
+                label="raw path")
+        ax.plot(sol[:, i], sol[:, j], "-o", color=SOLUTION_COLOR, lw=2.4, ms=3.5, zorder=4,
+                label="solution (shortcut)")
+        ax.plot(sol[0, i], sol[0, j], "o", ms=10, color=START_MARK, zorder=5, label="start")
+        ax.plot(sol[-1, i], sol[-1, j], "s", ms=10, color=GOAL_MARK, zorder=5, label="goal")
+        if j == 2:
+            ax.axhspan(lo[2] - pad, out.bench_z, color=BENCH_COLOR, alpha=0.5, zorder=0.5,
+                       lw=0, label="workbench")
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[j], hi[j])
+        ax.set_aspect("equal", adjustable="box")
         ax.set_title(title)
-        ax.set_xlabel("x (mm)")
         ax.set_ylabel(ylabel)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.autoscale_view()
         ax.grid(True, lw=0.3, alpha=0.5)
-    axs[0].legend(loc="best", fontsize=8, framealpha=0.85)
-    fig.suptitle("RRT-Connect trees projected on the reference point (orthographic)")
+    axs[1].set_xlabel("x (mm)")
+    handles, labels = axs[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=6, fontsize=9, frameon=False)
+    fig.suptitle("RRT-Connect trees: every node at its reference point (orthographic projections)")
     paths = save_figure(fig, fig_dir / "trees_2d.png", fig_dir / "trees_2d.pdf", dpi=150)
     plt.close(fig)
     return paths
@@ -252,11 +275,16 @@ def keyposes_figure(meshes: SceneMeshes, fig_dir: Path,
         meshes.add_static(pl)
         pl.add_mesh(polyline(pts), color="black", line_width=2)
         for i, k in enumerate(kps):
-            op = 0.95 if i in (0, n - 1) else 0.45
-            add_body(pl, meshes.moving, pose_to_matrix(k.pose), opacity=op)
-        pl.add_point_labels(anchors, labels, font_size=18, point_size=6, point_color="black",
-                            shape_color="white", shape_opacity=0.75, always_visible=True,
-                            text_color="black")
+            if i in (0, n - 1):  # start and rest: the model's colours, opaque
+                add_body(pl, meshes.moving, pose_to_matrix(k.pose), opacity=1.0)
+                colour = "black"
+            else:  # in between: tinted ghosts, one colour per pose
+                colour = GHOST_COLORS[(i - 1) % len(GHOST_COLORS)]
+                add_body(pl, meshes.moving, pose_to_matrix(k.pose), opacity=0.38, color=colour)
+            pl.add_point_labels(anchors[i : i + 1], labels[i : i + 1], font_size=18,
+                                point_size=6, point_color=colour, shape_color="white",
+                                shape_opacity=0.8, always_visible=True, text_color=colour,
+                                bold=True)
     _two_views(pl, fit, ("Key poses (ghosted)", "Side view x-z (orthographic)"), margin=0.2)
     return _write_pair(_screenshot(pl), fig_dir, "keyposes")
 

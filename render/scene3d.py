@@ -47,6 +47,7 @@ class SceneMeshes:
             name: _convert(body) for name, body in outputs.scene.bodies.items()
         }
         self.bench = _bench(outputs)
+        self.moving_hull = _hull_points(outputs.moving_body)
 
     @property
     def moving(self) -> BodyMesh:
@@ -122,12 +123,16 @@ def _bench(outputs: PlanOutputs) -> pv.PolyData:
 
 
 def add_body(pl: pv.Plotter, bm: BodyMesh, matrix: Array | None = None, *,
-             opacity: float | None = None, name: str | None = None) -> pv.Actor:
-    """Add a body's mesh with its colours; ``matrix`` (4x4) becomes the actor's user_matrix."""
+             opacity: float | None = None, name: str | None = None,
+             color: tuple[float, float, float] | None = None) -> pv.Actor:
+    """Add a body's mesh with its colours (or one ``color``); ``matrix`` (4x4) becomes the
+    actor's user_matrix."""
     op = bm.opacity if opacity is None else opacity
     kw = dict(opacity=op, smooth_shading=False, specular=0.2, ambient=0.15, name=name,
               show_scalar_bar=False)
-    if bm.has_cell_colors:
+    if color is not None:
+        actor = pl.add_mesh(bm.poly, color=color, **kw)
+    elif bm.has_cell_colors:
         actor = pl.add_mesh(bm.poly, scalars="rgb", rgb=True, **kw)
     else:
         actor = pl.add_mesh(bm.poly, color=bm.rgb, **kw)
@@ -159,20 +164,12 @@ def view_setup(pl: pv.Plotter, points: Array, *, direction: Array, up: Array = (
     the view plane, so the fit is tight for any aspect ratio (unlike a bounding sphere).
     """
     corners = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    d = np.asarray(direction, dtype=np.float64)
-    d /= np.linalg.norm(d)
-    right = np.cross(np.asarray(up, dtype=np.float64), d)
-    if np.linalg.norm(right) < 1e-9:
-        right = np.cross((0.0, 1.0, 0.0), d)
-    right /= np.linalg.norm(right)
-    upv = np.cross(d, right)
+    d, right, upv = view_basis(direction, up)
     u, v, w = corners @ right, corners @ upv, corners @ d
     centre = right * (u.max() + u.min()) / 2 + upv * (v.max() + v.min()) / 2 + d * w.mean()
     half_w = (u.max() - u.min()) / 2 * (1 + margin) / zoom
     half_h = (v.max() - v.min()) / 2 * (1 + margin) / zoom
-    x0, y0, x1, y1 = pl.renderer.GetViewport()
-    width, height = pl.window_size
-    aspect = (x1 - x0) * width / max((y1 - y0) * height, 1)
+    aspect = viewport_aspect(pl)
     half = max(half_h, half_w / aspect)
     cam = pl.camera
     cam.focal_point = tuple(centre)
@@ -186,6 +183,36 @@ def view_setup(pl: pv.Plotter, points: Array, *, direction: Array, up: Array = (
                                      np.radians(cam.view_angle), zoom, margin)
     cam.position = tuple(centre + d * dist)
     pl.renderer.ResetCameraClippingRange()
+
+
+def view_basis(direction: Array, up: Array = (0, 0, 1)) -> tuple[Array, Array, Array]:
+    """Unit (towards-camera, right, up) vectors of a view from ``direction``."""
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.linalg.norm(d)
+    right = np.cross(np.asarray(up, dtype=np.float64), d)
+    if np.linalg.norm(right) < 1e-9:
+        right = np.cross((0.0, 1.0, 0.0), d)
+    right /= np.linalg.norm(right)
+    return d, right, np.cross(d, right)
+
+
+def viewport_aspect(pl: pv.Plotter) -> float:
+    """Width / height of the active renderer's viewport in pixels."""
+    x0, y0, x1, y1 = pl.renderer.GetViewport()
+    width, height = pl.window_size
+    return (x1 - x0) * width / max((y1 - y0) * height, 1)
+
+
+def fit_distance(points: Array, centre: Array, direction: Array, aspect: float, *,
+                 view_angle_deg: float = 30.0, margin: float = 0.05) -> float:
+    """Camera distance from ``centre`` along ``direction`` at which all points are in view."""
+    d, right, upv = view_basis(direction)
+    rel = np.asarray(points, dtype=np.float64) - np.asarray(centre, dtype=np.float64)
+    u, v = rel @ right, rel @ upv
+    half_w = float(np.abs(u).max())
+    half_h = float(np.abs(v).max())
+    return _perspective_distance(rel, right, upv, d, half_w, half_h, aspect,
+                                 np.radians(view_angle_deg), 1.0, margin)
 
 
 def _perspective_distance(rel: Array, right: Array, upv: Array, d: Array, half_w: float,

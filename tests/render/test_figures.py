@@ -110,14 +110,43 @@ def test_mp4_frames_resolution_codec(rendered: dict) -> None:
     assert len(frames) == round(DURATION_S * FPS)
 
 
+def _without_moving(out: Path, frame: int) -> np.ndarray:
+    """The animation's frame re-rendered with the moving body hidden."""
+    from render.animation import AnimationSettings, animation_plotter, frame_plan
+    from render.inputs import load_outputs
+    from render.scene3d import SceneMeshes
+
+    meshes = SceneMeshes(load_outputs(out))
+    plan = frame_plan(meshes, AnimationSettings(duration_s=DURATION_S, fps=FPS))
+    pl, actor, _ = animation_plotter(meshes, plan)
+    actor.SetVisibility(False)
+    plan.camera(pl, frame)
+    img = np.asarray(pl.screenshot(return_img=True))[..., :3].astype(int)
+    pl.close()
+    return img
+
+
+@pytest.mark.parametrize("which", ["first", "last"])
+def test_mp4_shows_the_mainshaft_where_it_is(rendered: dict, which: str) -> None:
+    """Against the same view without the mainshaft: the frame differs inside the mainshaft's
+    silhouette and matches (up to compression and the time label) elsewhere."""
+    _, frames = _decode(rendered["out"] / "animation.mp4")
+    k = 0 if which == "first" else len(frames) - 1
+    mask = _moving_mask(rendered["out"], k)
+    assert mask.sum() > 500
+    empty = _without_moving(rendered["out"], k)
+    diff = np.abs(frames[k].astype(int) - empty).max(axis=-1)
+    outside = ~mask
+    outside[-60:, -260:] = False  # the time label changes
+    assert np.mean(diff[mask] > 12) > 0.5
+    assert np.mean(diff[outside]) < 3.0
+
+
 def test_mp4_first_and_last_frames_differ_where_the_mainshaft_was(rendered: dict) -> None:
     _, frames = _decode(rendered["out"] / "animation.mp4")
     mask = _moving_mask(rendered["out"], 0)
-    assert mask.sum() > 500
     diff = np.abs(frames[0].astype(int) - frames[-1].astype(int)).max(axis=-1)
     assert np.mean(diff[mask] > 12) > 0.5
-    far = ~mask & ~_moving_mask(rendered["out"], len(frames) - 1)
-    assert np.mean(diff[mask]) > 3 * np.mean(diff[far])
 
 
 def test_gif_preview(rendered: dict) -> None:

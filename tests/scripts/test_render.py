@@ -1,0 +1,125 @@
+"""scripts.render: success, and bad input -> exit 2, the file named, nothing written."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.render.conftest import _copy
+from tests.render.synthetic import write_synthetic
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("cli_synthetic")
+    write_synthetic(root, n_traj=20)
+    return root
+
+
+@pytest.fixture
+def out(pristine: Path, tmp_path: Path) -> Path:
+    return _copy(pristine, tmp_path)
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, MPLCONFIGDIR=str(REPO / ".cache" / "matplotlib"))
+    return subprocess.run([sys.executable, "-m", "scripts.render", *args], cwd=REPO, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def _main(capsys: pytest.CaptureFixture[str], *args: str) -> subprocess.CompletedProcess[str]:
+    """Run scripts.render in-process (fast); same shape of result as ``_run``."""
+    from scripts.render import main
+
+    try:
+        code = main(list(args))
+    except SystemExit as exc:  # argparse errors
+        code = int(exc.code or 0)
+    cap = capsys.readouterr()
+    return subprocess.CompletedProcess(list(args), code, cap.out, cap.err)
+
+
+def _outputs(out: Path) -> list[Path]:
+    made = [p for p in out.rglob("*") if p.is_file()
+            and p.name not in ("plan.json", "path.csv", "trajectory.csv", "tree.npz")]
+    return sorted(made)
+
+
+def test_cli_renders(out: Path) -> None:
+    r = _run("--out", str(out), "--duration", "0.5", "--fps", "8", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert (out / "animation.mp4").is_file() and (out / "report.md").is_file()
+    assert len(list((out / "figures").glob("*.png"))) == 4
+    assert len(list((out / "figures").glob("*.pdf"))) == 4
+    assert not list(out.rglob("*.tmp"))
+
+
+def _assert_rejected(out: Path, r: subprocess.CompletedProcess[str], name: str) -> None:
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert name in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+    assert _outputs(out) == [], "partial outputs left behind"
+
+
+def test_missing_plan_exit_2(out: Path) -> None:
+    (out / "plan.json").unlink()
+    _assert_rejected(out, _run("--out", str(out), "--quiet"), "plan.json")
+
+
+def test_empty_tree_exit_2(out: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    z = dict(np.load(out / "tree.npz"))
+    z["goal_tree_poses"] = np.zeros((0, 7))
+    z["goal_tree_parents"] = np.zeros((0,), dtype=np.int64)
+    np.savez(out / "tree.npz", **z)
+    _assert_rejected(out, _main(capsys, "--out", str(out), "--quiet"), "tree.npz")
+
+
+def test_trajectory_for_another_scene_exit_2(out: Path, capsys: pytest.CaptureFixture[str]
+                                             ) -> None:
+    rows = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    rows[:, 3] += 500.0  # z of every pose: a different start
+    np.savetxt(out / "trajectory.csv", rows, delimiter=",", comments="",
+               header="t,x,y,z,qw,qx,qy,qz")
+    _assert_rejected(out, _main(capsys, "--out", str(out), "--quiet"), "trajectory.csv")
+
+
+def test_scene_missing_mesh_exit_2(out: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    plan = json.loads((out / "plan.json").read_text())
+    mesh = Path(plan["scene"]).parent / "meshes" / "case.stl"
+    mesh.unlink()
+    _assert_rejected(out, _main(capsys, "--out", str(out), "--quiet"), "case.stl")
+
+
+def test_bad_option_exit_2(out: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _assert_rejected(out, _main(capsys, "--out", str(out), "--fps", "0", "--quiet"), "--fps")
+    _assert_rejected(out, _main(capsys, "--out", str(out), "--duration", "-1",
+                                      "--quiet"), "--duration")
+
+
+def test_failure_mid_animation_leaves_no_video(out: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from render import animation
+    from render.offscreen import OffscreenUnavailable, ensure_offscreen
+    from render.pipeline import render_all
+
+    try:
+        ensure_offscreen()
+    except OffscreenUnavailable as exc:  # pragma: no cover - machine dependent
+        pytest.skip(str(exc))
+
+    def boom(*args: object, **kwargs: object) -> None:
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(animation, "save_gif", boom)
+    with pytest.raises(RuntimeError):
+        render_all(out, duration_s=0.3, fps=10, progress=False)
+    assert not (out / "animation.gif").exists()
+    assert not (out / "report.md").exists()
+    assert not list(out.rglob("*.tmp")) and not list(out.rglob(".*.tmp"))
