@@ -172,6 +172,7 @@ def _lookup_def(scope: Scope, name: str, kind: str) -> Any:
 
 _SQRT1_2 = 0.70710678118654752440
 _SQRT3_4 = 0.86602540378443864676
+_SQRT3 = math.sqrt(3.0)
 
 
 def _normalize_degrees(x: float) -> float:
@@ -227,25 +228,21 @@ def cos_degrees(x: float) -> float:
 
 
 def tan_degrees(x: float) -> float:
-    """tan of x degrees, exact at multiples of 45 degrees (inf at 90)."""
+    """tan of x degrees, exact at multiples of 30 and 45 degrees (±inf at 90 and 270)."""
     if not math.isfinite(x):
         return math.nan
     x = _normalize_degrees(x)
-    oppose = x >= 180.0
-    if oppose:
-        x -= 180.0
+    from_270 = x == 270.0
+    if x >= 180.0:
+        x -= 180.0  # period 180
+    sign = 1.0
     if x > 90.0:
-        x = 180.0 - x
-        oppose = not oppose
-    if x == 0.0:
-        y = 0.0
-    elif x == 45.0:
-        y = 1.0
-    elif x == 90.0:
-        y = math.inf
-    else:
-        y = math.tan(math.radians(x))
-    return -y if oppose else y
+        x, sign = 180.0 - x, -1.0
+    if from_270:
+        return -math.inf
+    special = {0.0: 0.0, 30.0: _SQRT3 / 3.0, 45.0: 1.0, 60.0: _SQRT3, 90.0: math.inf}
+    y = special.get(x)
+    return sign * (math.tan(math.radians(x)) if y is None else y)
 
 
 def get_fragments_from_r(r: float, fn: float, fs: float, fa: float) -> int:
@@ -523,6 +520,11 @@ def _compare(a: Value, b: Value, op: Callable[[Any, Any], bool]) -> Value:
         return op(a, b)
     if type(a) is bool and type(b) is bool:
         return op(a, b)
+    if type(a) is tuple and type(b) is tuple:
+        for x, y in zip(a, b, strict=False):  # lexicographic, as OpenSCAD 2021.01
+            if not values_equal(x, y):
+                return _compare(x, y, op)
+        return op(len(a), len(b))
     return None
 
 
@@ -1108,6 +1110,8 @@ class Evaluator:
 
     def _eval_index(self, e: Any, scope: Scope) -> Value:
         base, index = self.eval(e.left, scope), self.eval(e.index, scope)
+        if isinstance(base, Range):  # OpenSCAD: [begin, step, end]
+            base = (base.begin, base.step, base.end)
         if type(index) is not float or not isinstance(base, (tuple, str)):
             return None
         if math.isnan(index) or not (0 <= index < len(base)):
@@ -1593,6 +1597,13 @@ def _ln(x: float) -> float:
     return math.log(x) if x > 0 else math.nan
 
 
+def _exp(x: float) -> float:
+    try:
+        return math.exp(x)
+    except OverflowError:
+        return math.inf
+
+
 def _sign(x: float) -> float:
     return 1.0 if x > 0 else -1.0 if x < 0 else 0.0
 
@@ -1672,10 +1683,11 @@ def _fn_cross(ev: Evaluator, args: Args, node: Any) -> Value:
     if len(values) != 2 or not all(type(v) is tuple for v in values):
         return None
     a, b = values
-    if len(a) != len(b) or len(a) not in (2, 3) or not all(type(x) is float for x in a + b):
+    if len(a) == len(b) == 2:  # OpenSCAD reads 2D operands with toDouble (non-numbers: 0)
+        x0, y0, x1, y1 = (v if type(v) is float else 0.0 for v in a + b)
+        return x0 * y1 - y0 * x1
+    if len(a) != 3 or len(b) != 3 or not all(type(x) is float for x in a + b):
         return None
-    if len(a) == 2:
-        return a[0] * b[1] - a[1] * b[0]
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
@@ -1741,7 +1753,7 @@ def _make_builtin_functions() -> dict[str, BuiltinFunction]:
         "floor": _math1(lambda x: float(math.floor(x)) if math.isfinite(x) else x, "floor"),
         "ceil": _math1(lambda x: float(math.ceil(x)) if math.isfinite(x) else x, "ceil"),
         "round": _math1(_round, "round"), "sqrt": _math1(_sqrt, "sqrt"),
-        "exp": _math1(math.exp, "exp"), "ln": _math1(_ln, "ln"),
+        "exp": _math1(_exp, "exp"), "ln": _math1(_ln, "ln"),
         "sin": _math1(sin_degrees, "sin"), "cos": _math1(cos_degrees, "cos"),
         "tan": _math1(tan_degrees, "tan"), "asin": _math1(_asin, "asin"),
         "acos": _math1(_acos, "acos"), "atan": _math1(lambda x: math.degrees(math.atan(x)),

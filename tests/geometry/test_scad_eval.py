@@ -8,7 +8,9 @@ Tests marked with the ``openscad`` binary compare against OpenSCAD 2021.01 itsel
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import random
 import shutil
 import subprocess
 import time
@@ -964,3 +966,51 @@ def test_builtin_edge_cases() -> None:
     assert echo1('ord("ab")') == "97"
     assert echo1("is_num(0/0)") == "false"
     assert echo1("[1, 2, 3] * [[1], [2], [3]]") == "[14]"
+
+
+# ---- random expressions against the binary ---------------------------------------------------
+
+_LEAVES = ["0", "1", "2", "-3", "0.5", "2.5", "1e3", "7", "0.1", "360", "45", "90", "30",
+           "-0.25", "1/3", '"ab"', "true", "undef", "[1, 2, 3]", "[[1, 2], [3, 4]]", "[0:2]"]
+_FUN1 = ["floor", "ceil", "round", "abs", "sqrt", "sin", "cos", "tan", "asin", "acos", "atan",
+         "exp", "ln", "log", "sign", "len", "norm", "str", "is_num", "is_list"]
+_FUN2 = ["atan2", "pow", "max", "min", "concat", "cross", "log", "lookup"]
+_OPS = ["+", "-", "*", "/", "%", "^", "<", ">", "<=", ">=", "==", "!=", "&&", "||"]
+_ITERS = ["[0:3]", "[1, 2]", "[0:0.5:2]", '"xy"']
+
+
+def random_expression(rng: random.Random, depth: int) -> str:
+    """A random OpenSCAD expression over numbers, strings, vectors, ranges and builtins."""
+    r = rng.random()
+    sub = functools.partial(random_expression, rng, depth - 1)
+    if depth <= 0 or r < 0.25:
+        return rng.choice(_LEAVES)
+    if r < 0.45:
+        return f"({sub()} {rng.choice(_OPS)} {sub()})"
+    if r < 0.55:
+        return "[" + ", ".join(sub() for _ in range(rng.randint(0, 3))) + "]"
+    if r < 0.7:
+        return f"{rng.choice(_FUN1)}({sub()})"
+    if r < 0.8:
+        return f"{rng.choice(_FUN2)}({sub()}, {sub()})"
+    if r < 0.85:
+        return f"({sub()} ? {sub()} : {sub()})"
+    if r < 0.9:
+        return f"-{sub()}"
+    if r < 0.95:
+        return f"[for (i = {rng.choice(_ITERS)}) {sub()}]"
+    return f"{sub()}[{rng.choice(['0', '1', '2', '-1', '0.5'])}]"
+
+
+@needs_openscad
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_random_expressions_match_openscad(seed: int, tmp_path: Path) -> None:
+    rng = random.Random(seed)
+    exprs = [random_expression(rng, 4) for _ in range(300)]
+    src = tmp_path / "random.scad"
+    src.write_text("".join(f"echo({e});\n" for e in exprs))
+    theirs = [line for line in openscad_export(src, ".echo", tmp_path).splitlines()
+              if line.startswith("ECHO: ")]
+    ours = evaluate_file(src).echoes
+    mismatches = [(e, m, t) for e, m, t in zip(exprs, ours, theirs, strict=True) if m != t]
+    assert mismatches == []
