@@ -495,9 +495,9 @@ def rotate_extrude_mesh(node: csg.RotateExtrude,
     if max_x - min_x > max_x and max_x - min_x > abs(min_x):
         raise ScadError("rotate_extrude: all points must have the same X coordinate sign",
                         *_where(node))
-    full = node.angle == 360.0 or abs(node.angle) >= 360.0
-    frags = max(int(fragments_from_r(max_x - min_x, node.fn, node.fs, node.fa)
-                    * abs(node.angle) / 360.0), 1)
+    full = abs(node.angle) >= 360.0  # OpenSCAD treats angles beyond a turn as 360
+    turn = 360.0 if full else abs(node.angle)
+    frags = max(int(fragments_from_r(max_x - min_x, node.fn, node.fs, node.fa) * turn / 360.0), 1)
     if full:
         thetas = 180.0 - 360.0 * np.arange(frags) / frags
         rings = frags
