@@ -229,7 +229,9 @@ def load_scene(path: Path) -> Scene:
     return Scene(path=path, bodies=bodies, data=data)
 
 
-def _resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:
+def resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:
+    """The scene.json a plan names: absolute, else relative to the working folder, the plan
+    folder or its parent (first that exists); ``override`` wins."""
     if override is not None:
         return Path(override)
     value = plan.get("scene")
@@ -297,7 +299,7 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
         "tree": out_dir / "tree.npz",
     }
     plan = _read_json(files["plan"])
-    files["scene"] = _resolve_scene(files["plan"], plan, scene)
+    files["scene"] = resolve_scene(files["plan"], plan, scene)
     sc = load_scene(files["scene"])
     moving = plan.get("moving")
     if not isinstance(moving, str):
@@ -371,6 +373,7 @@ __all__ = [
     "PlanOutputs",
     "load_scene",
     "load_outputs",
+    "resolve_scene",
     "sample_trajectory",
     "same_pose",
     "world_bounds",
