@@ -14,6 +14,7 @@ import random
 import shutil
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -1014,3 +1015,104 @@ def test_random_expressions_match_openscad(seed: int, tmp_path: Path) -> None:
     ours = evaluate_file(src).echoes
     mismatches = [(e, m, t) for e, m, t in zip(exprs, ours, theirs, strict=True) if m != t]
     assert mismatches == []
+
+
+# ---- random geometry against the binary ------------------------------------------------------
+
+
+class _GeometryGen:
+    """Random trees of primitives, transforms, colours, booleans and extrusions."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng = random.Random(seed)
+
+    def num(self, lo: float = -50, hi: float = 50) -> str:
+        return repr(round(self.rng.uniform(lo, hi), self.rng.choice([0, 1, 3])))
+
+    def vec(self, n: int, lo: float = -50, hi: float = 50) -> str:
+        return "[" + ", ".join(self.num(lo, hi) for _ in range(n)) + "]"
+
+    def special(self) -> str:
+        return self.rng.choice(["", f", $fn = {self.rng.randint(0, 40)}",
+                                f", $fa = {self.num(1, 30)}", f", $fs = {self.num(0.1, 5)}"])
+
+    def flag(self) -> str:
+        return self.rng.choice(["true", "false"])
+
+    def prim3(self) -> str:
+        kind = self.rng.choice(["cube", "cylinder", "sphere"])
+        if kind == "cube":
+            size = self.rng.choice([self.num(0.1, 20), self.vec(3, 0.1, 20)])
+            return f"cube({size}, center = {self.flag()});"
+        if kind == "cylinder":
+            radius = self.rng.choice([f"r = {self.num(0.1, 60)}", f"d = {self.num(0.1, 60)}",
+                                      f"r1 = {self.num(0.1, 60)}, r2 = {self.num(0, 60)}"])
+            return (f"cylinder(h = {self.num(0.1, 30)}, {radius}, center = {self.flag()}"
+                    f"{self.special()});")
+        return f"sphere({self.rng.choice(['r', 'd'])} = {self.num(0.1, 40)}{self.special()});"
+
+    def prim2(self) -> str:
+        kind = self.rng.choice(["square", "circle", "polygon"])
+        if kind == "square":
+            return f"square({self.vec(2, 0.1, 20)}, center = {self.flag()});"
+        if kind == "circle":
+            return f"circle(r = {self.num(0.1, 30)}{self.special()});"
+        points = ", ".join(self.vec(2, -20, 20) for _ in range(self.rng.randint(3, 7)))
+        return f"polygon([{points}]);"
+
+    def transform(self) -> str:
+        rng = self.rng
+        return rng.choice([
+            f"translate({self.vec(rng.choice([2, 3]))})",
+            f"rotate({self.vec(rng.choice([1, 2, 3]), -400, 400)})",
+            f"rotate({self.num(-400, 400)}, {self.vec(3, -2, 2)})",
+            f"rotate({rng.choice(['90', '-90', '180', '45', '30', '60', self.num(-360, 360)])})",
+            f"scale({rng.choice([self.num(0.1, 3), self.vec(3, -3, 3)])})",
+            f"mirror({self.vec(3, -2, 2)})",
+            "multmatrix([" + ", ".join(self.vec(4, -3, 3) for _ in range(3)) + "])",
+            rng.choice(['color("red")', "color([0.2, 0.4, 0.6, 0.5])", 'color("#abcdef")',
+                        'color("Olive", 0.3)']),
+        ])
+
+    def boolean(self, child: Callable[[int], str], depth: int) -> str:
+        op = self.rng.choice(["union", "difference", "intersection", "hull"])
+        body = " ".join(child(depth - 1) for _ in range(self.rng.randint(1, 3)))
+        return f"{op}() {{ {body} }}"
+
+    def tree3(self, depth: int) -> str:
+        r = self.rng.random()
+        if depth <= 0 or r < 0.3:
+            return self.prim3()
+        if r < 0.6:
+            return f"{self.transform()} {self.tree3(depth - 1)}"
+        if r < 0.75:
+            return self.boolean(self.tree3, depth)
+        if r < 0.9:
+            extra = self.rng.choice(["", f", twist = {self.num(-90, 90)}", ", slices = 4",
+                                     ", scale = 0.5", ", center = true"])
+            return (f"linear_extrude(height = {self.num(0.1, 30)}{extra}{self.special()}) "
+                    f"{self.tree2(depth - 1)}")
+        angle = self.rng.choice(["360", self.num(-360, 360)])
+        return (f"rotate_extrude(angle = {angle}{self.special()}) translate([30, 0]) "
+                f"{self.tree2(depth - 1)}")
+
+    def tree2(self, depth: int) -> str:
+        r = self.rng.random()
+        if depth <= 0 or r < 0.4:
+            return self.prim2()
+        if r < 0.7:
+            t = self.rng.choice([f"translate({self.vec(2)})", f"rotate({self.num(-180, 180)})",
+                                 f"scale({self.vec(2, 0.1, 3)})", "mirror([1, 0])"])
+            return f"{t} {self.tree2(depth - 1)}"
+        return self.boolean(self.tree2, depth)
+
+
+@needs_openscad
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_random_geometry_matches_openscad(seed: int, tmp_path: Path) -> None:
+    gen = _GeometryGen(seed)
+    src = tmp_path / "geometry.scad"
+    src.write_text("\n".join(gen.tree3(4) for _ in range(40)) + "\n")
+    reference = evaluate_source(openscad_export(src, ".csg", tmp_path),
+                                str(tmp_path / "ref.csg")).nodes
+    assert tree_diff(evaluate_file(src).nodes, reference) is None
