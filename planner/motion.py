@@ -56,19 +56,29 @@ class MotionValidator:
     certify_distance_queries: int = 0
     certify_time_s: float = 0.0
     min_clearance: float = field(default=np.inf)
+    certify_kwargs: dict[str, Any] = field(default_factory=dict)
 
     def n_steps(self, dist: float) -> int:
         """Number of checked poses for a motion of body displacement ``dist`` (mm)."""
         return max(1, int(np.ceil(dist / self.resolution - 1e-9)))
 
-    def discrete(self, a: ArrayLike, b: ArrayLike, dist: float | None = None) -> bool:
-        """True when every checked pose of a -> b (a excluded) is free, bisection order."""
-        d = self.space.distance(a, b) if dist is None else dist
-        n = self.n_steps(d)
-        s = np.arange(1, n + 1, dtype=np.float64) / n
-        poses = self.space.interpolate(a, b, s)
+    def discrete(self, a: ArrayLike, b: ArrayLike, dist: float | None = None,
+                 ca: ArrayLike | None = None, cb: ArrayLike | None = None) -> bool:
+        """True when every checked pose of a -> b (a excluded) is free, bisection order.
+
+        ``dist`` (the metric distance) and the end centres ``ca``/``cb`` may be passed in.
+        """
+        d = self.space.distance(a, b, ca, cb) if dist is None else dist
         is_free = self.world.is_free
-        for k in bisection_order(n):
+        self.discrete_checks += 1
+        if not is_free(b):  # the end first: most failing motions fail there
+            return False
+        n = self.n_steps(d)
+        if n == 1:
+            return True
+        s = np.arange(1, n, dtype=np.float64) / n
+        poses = self.space.interpolate(a, b, s, ca, cb)
+        for k in bisection_order(n)[1:]:
             self.discrete_checks += 1
             if not is_free(poses[k - 1]):
                 return False
@@ -88,7 +98,7 @@ class MotionValidator:
         import time
 
         t0 = time.perf_counter()
-        res = self.world.motion_is_free(a, b)
+        res = self.world.motion_is_free(a, b, **self.certify_kwargs)
         self.certify_time_s += time.perf_counter() - t0
         self.certify_calls += 1
         self.certify_distance_queries += int(getattr(res, "distance_queries", 0))

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from geometry import pose as P
 from planner.graph import Tree
 from planner.motion import MotionValidator
 from planner.nn import NearestNeighbors
@@ -49,6 +50,14 @@ class PlannerOptions:
     sampler: str = "uniform"
     gaussian_sigma: float = 30.0
     gaussian_fraction: float = 0.0
+    balance: bool = False
+    presmooth: bool = True
+    orientation_fraction: float = 0.0
+    orientation_sigma: float = 0.3
+    adaptive_step: bool = False
+    min_step: float = 10.0
+    step_growth: float = 2.0
+    partial_extend: float = 0.0
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -107,16 +116,19 @@ class _Search:
     """The shared machinery of both planners: trees, indices, extension, lazy certification."""
 
     def __init__(self, world: WorldLike, space: SE3Space, start: NDArray[np.float64],
-                 goal: NDArray[np.float64], opts: PlannerOptions) -> None:
+                 goal: NDArray[np.float64], opts: PlannerOptions,
+                 certify_kwargs: dict[str, Any] | None = None) -> None:
         self.world = world
         self.space = space
         self.opts = opts
         self.rng = np.random.default_rng(opts.seed)
-        self.motion = MotionValidator(world, space, opts.resolution)
+        self.motion = MotionValidator(world, space, opts.resolution,
+                                      certify_kwargs=dict(certify_kwargs or {}))
         self.trees = [Tree(start, space.center(start)), Tree(goal, space.center(goal))]
         self.nns = [NearestNeighbors(space.radius), NearestNeighbors(space.radius)]
         for t, nn in zip(self.trees, self.nns, strict=True):
             nn.add(0, t.centers[0], t.poses[0][3:7])
+            t.step[0] = opts.step_size
         self.edges_removed = 0
         self.vertices_removed = 0
         self.certified_edges = 0
@@ -124,8 +136,9 @@ class _Search:
 
     # -- sampling ---------------------------------------------------------------------
 
-    def sample(self) -> NDArray[np.float64]:
-        """A random pose: uniform, or (``gaussian_fraction``) a Gaussian boundary sample."""
+    def sample(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """A random pose and its centre: uniform, or (``gaussian_fraction``) a Gaussian
+        obstacle-boundary sample."""
         o = self.opts
         if o.gaussian_fraction > 0 and self.rng.random() < o.gaussian_fraction:
             for _ in range(20):
@@ -135,13 +148,26 @@ class _Search:
                 fb = self.world.is_free(b)
                 self.motion.discrete_checks += 2
                 if fa != fb:
-                    return a if fa else b
-        return self.space.sample_uniform(self.rng)
+                    p = a if fa else b
+                    return p, self.space.center(p)
+        if o.orientation_fraction > 0 and self.rng.random() < o.orientation_fraction:
+            # position uniform, orientation a small random turn of a tree root's
+            q0 = self.trees[int(self.rng.integers(2))].poses[0][3:7]
+            c = self.space.lo + (self.space.hi - self.space.lo) * self.rng.random(3)
+            axis = self.rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            ang = abs(self.rng.normal(0.0, o.orientation_sigma))
+            dq = np.concatenate([[np.cos(ang / 2)], np.sin(ang / 2) * axis])
+            q = P.quat_multiply(dq, q0)
+            q = q / np.linalg.norm(q)
+            return self.space.from_center(c, q), c
+        return self.space.sample_with_center(self.rng)
 
     # -- growth -----------------------------------------------------------------------
 
-    def _edge_ok(self, a: NDArray[np.float64], b: NDArray[np.float64], d: float) -> bool:
-        if not self.motion.discrete(a, b, d):
+    def _edge_ok(self, a: NDArray[np.float64], b: NDArray[np.float64], d: float,
+                 ca: NDArray[np.float64], cb: NDArray[np.float64]) -> bool:
+        if not self.motion.discrete(a, b, d, ca, cb):
             return False
         if self.opts.edge_policy == "certified":
             if not self.motion.certify(a, b).free:
@@ -149,31 +175,46 @@ class _Search:
             self.certified_edges += 1
         return True
 
-    def _add(self, k: int, pose: NDArray[np.float64], parent: int) -> int:
-        c = self.space.center(pose)
+    def _add(self, k: int, pose: NDArray[np.float64], c: NDArray[np.float64], parent: int) -> int:
         i = self.trees[k].add(pose, c, parent, certified=self.opts.edge_policy == "certified")
         self.nns[k].add(i, c, pose[3:7])
         return i
 
-    def extend(self, k: int, target: NDArray[np.float64]) -> tuple[int, int]:
-        """One step of tree k toward ``target``: ``(status, new vertex or -1)``."""
+    def extend(self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
+               ) -> tuple[int, int]:
+        """One step of tree k toward ``target`` (centre ``tc``): ``(status, new vertex or -1)``."""
         tree = self.trees[k]
-        tc = self.space.center(target)
         i_near, d = self.nns[k].nearest(tc, target[3:7])
         if d < 1e-9:
             return REACHED, i_near
         near = tree.poses[i_near]
-        new, reached = steer(self.space, near, target, self.opts.step_size, d)
-        if not self._edge_ok(near, new, min(d, self.opts.step_size)):
+        nc = tree.centers[i_near]
+        step = tree.step[i_near] if self.opts.adaptive_step else self.opts.step_size
+        new, newc, reached, dd = steer(self.space, near, target, step, d, nc, tc)
+        if self.opts.partial_extend > 0 and self.opts.edge_policy == "lazy":
+            n = self.motion.n_steps(dd)
+            poses = self.space.interpolate(near, new, np.arange(1, n + 1) / n, nc, newc)
+            m = self.motion.discrete_prefix(poses)
+            if m < n:
+                if m * dd / n < self.opts.partial_extend:
+                    return TRAPPED, -1
+                new, reached = poses[m - 1], False
+                newc = self.space.center(new)
+        elif not self._edge_ok(near, new, dd, nc, newc):
+            if self.opts.adaptive_step:
+                tree.step[i_near] = max(self.opts.min_step, 0.5 * step)
             return TRAPPED, -1
-        i = self._add(k, new, i_near)
+        i = self._add(k, np.array(new), np.array(newc), i_near)
+        if self.opts.adaptive_step:
+            tree.step[i] = min(self.opts.step_size, self.opts.step_growth * step)
         return (REACHED if reached else ADVANCED), i
 
-    def connect(self, k: int, target: NDArray[np.float64]) -> tuple[int, int]:
-        """Extend tree k toward ``target`` until it is reached or blocked."""
+    def connect(self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
+                ) -> tuple[int, int]:
+        """Extend tree k toward ``target`` (centre ``tc``) until it is reached or blocked."""
         status, last = ADVANCED, -1
         while status == ADVANCED:
-            status, i = self.extend(k, target)
+            status, i = self.extend(k, target, tc)
             if i >= 0:
                 last = i
         return status, last
@@ -195,23 +236,66 @@ class _Search:
                 keep.append(p)
         return np.array(keep)
 
-    def certify_path(self, pairs: list[tuple[int, int]]) -> bool:
-        """Certify the uncertified edges of a path; on a failure remove that edge and say False."""
-        for t, i in pairs:
-            tree = self.trees[t]
-            if tree.is_certified(i):
-                continue
-            parent = int(tree.parents[i])
-            res = self.motion.certify(tree.poses[parent], tree.poses[i])
-            if res.free:
-                tree.mark_certified(i)
-                self.certified_edges += 1
-                continue
-            self.edges_removed += 1
-            self.vertices_removed += tree.remove_edge(i)
-            self.nns[t].remove_where(tree.alive)
-            return False
-        return True
+    def edges_of(self, pairs: list[tuple[int, int]]
+                 ) -> tuple[NDArray[np.float64], list[tuple[int, int]]]:
+        """Path poses (K+1, 7) and its K tree edges as (tree, child vertex), join skipped."""
+        poses = [self.trees[pairs[0][0]].poses[pairs[0][1]]]
+        edges: list[tuple[int, int]] = []
+        for (t1, i1), (t2, i2) in zip(pairs, pairs[1:], strict=False):
+            if t1 != t2:
+                continue  # the join: both trees hold the same pose
+            edges.append((t1, i2 if t1 == 0 else i1))
+            poses.append(self.trees[t2].poses[i2])
+        return np.array(poses), edges
+
+    def certify_edge(self, t: int, child: int) -> bool:
+        """Certify a tree edge (parent -> child); on failure remove it (its subtree dies)."""
+        tree = self.trees[t]
+        if tree.is_certified(child):
+            return True
+        res = self.motion.certify(tree.poses[int(tree.parents[child])], tree.poses[child])
+        if res.free:
+            tree.mark_certified(child)
+            self.certified_edges += 1
+            return True
+        self.edges_removed += 1
+        self.vertices_removed += tree.remove_edge(child)
+        self.nns[t].remove_where(tree.alive)
+        return False
+
+    def greedy_spans(self, poses: NDArray[np.float64]) -> list[tuple[int, int]]:
+        """Cover the path by spans (i, j): from i, the farthest j whose direct motion passes
+        the discrete check (j = i + 1 always qualifies: a tree edge)."""
+        spans = []
+        i, n = 0, len(poses) - 1
+        while i < n:
+            j = n
+            while j > i + 1 and not self.motion.discrete(poses[i], poses[j]):
+                j -= 1
+            spans.append((i, j))
+            i = j
+        return spans
+
+    def certify_path(self, pairs: list[tuple[int, int]]) -> NDArray[np.float64] | None:
+        """The certified path for a discrete start-to-goal path, or None after removing a
+        failing tree edge. With ``presmooth`` the path is first shortened greedily under the
+        discrete check and the direct motions are certified (falling back to the tree edges
+        of a span whose direct motion fails)."""
+        poses, edges = self.edges_of(pairs)
+        spans = (self.greedy_spans(poses) if self.opts.presmooth
+                 else [(i, i + 1) for i in range(len(edges))])
+        out = [poses[0]]
+        for i, j in spans:
+            if j > i + 1:
+                if self.motion.certify(poses[i], poses[j]).free:
+                    self.certified_edges += 1
+                    out.append(poses[j])
+                    continue
+            for e in range(i, j):
+                if not self.certify_edge(*edges[e]):
+                    return None
+                out.append(poses[e + 1])
+        return np.array(out)
 
     def counts(self, iterations: int) -> dict[str, int]:
         """Counters for plan.json."""
@@ -228,21 +312,25 @@ class _Search:
             "edges_removed": self.edges_removed,
             "vertices_removed": self.vertices_removed,
             "paths_found": self.paths_found,
+            "certify_time_ms": int(round(1000 * m.certify_time_s)),
         }
 
 
 def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
           opts: PlannerOptions, progress: Callable[[Progress], None] | None = None,
-          progress_every: int = 25) -> PlanResult:
+          progress_every: int = 25, certify_kwargs: dict[str, Any] | None = None
+          ) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both free poses) with ``opts.planner``.
 
     Stops at the first certified path, at ``opts.max_iterations`` or at ``opts.time_limit``
-    seconds. ``progress`` is called every ``progress_every`` iterations.
+    seconds. ``progress`` is called every ``progress_every`` iterations. ``certify_kwargs``
+    go to ``world.motion_is_free`` (e.g. the collision world's ``precheck_resolution_mm``).
     """
     start = np.asarray(start, dtype=np.float64)
     goal = np.asarray(goal, dtype=np.float64)
     t0 = time.perf_counter()
-    s = _Search(world, space, start, goal, opts)
+    s = _Search(world, space, start, goal, opts, certify_kwargs)
+    goal_c = space.center(goal)
     t_path: float | None = None
     first_raw: NDArray[np.float64] | None = None
     path: NDArray[np.float64] | None = None
@@ -255,8 +343,9 @@ def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
         if t_path is None:
             t_path = time.perf_counter() - t0
             first_raw = s.poses_of(pairs)
-        if s.certify_path(pairs):
-            path = s.poses_of(pairs)
+        certified = s.certify_path(pairs)
+        if certified is not None:
+            path = certified
             return True
         return False
 
@@ -269,11 +358,13 @@ def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
             progress(Progress(it, len(s.trees[0]), len(s.trees[1]), m.discrete_checks,
                               m.certify_calls, time.perf_counter() - t0))
         if opts.planner == "rrtconnect":
-            target = s.sample()
-            status, i_new = s.extend(k, target)
+            if opts.balance:
+                k = 0 if len(s.trees[0]) <= len(s.trees[1]) else 1
+            target, tc = s.sample()
+            status, i_new = s.extend(k, target, tc)
             if status != TRAPPED:
                 q_new = s.trees[k].poses[i_new]
-                status2, j = s.connect(1 - k, q_new)
+                status2, j = s.connect(1 - k, q_new, s.trees[k].centers[i_new])
                 if status2 == REACHED:
                     i_s, i_g = (i_new, j) if k == 0 else (j, i_new)
                     if _found(s.path_indices(i_s, i_g)):
@@ -281,8 +372,8 @@ def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
             k = 1 - k
         else:
             to_goal = s.rng.random() < opts.goal_bias
-            target = goal if to_goal else s.sample()
-            status, i_new = s.extend(0, target)
+            target, tc = (goal, goal_c) if to_goal else s.sample()
+            status, i_new = s.extend(0, target, tc)
             if to_goal and status == REACHED and np.array_equal(s.trees[0].poses[i_new], goal):
                 if _found(s.path_indices(i_new, 0)):
                     break

@@ -9,6 +9,7 @@ Bounds constrain the body's *reference point* c (world mm), not the frame origin
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,7 @@ from geometry import pose as P
 
 Array = NDArray[np.float64]
 
-__all__ = ["SE3Space", "random_quaternions"]
+__all__ = ["SE3Space", "random_quaternions", "rotate_vector", "slerp_many", "slerp_one"]
 
 
 def random_quaternions(rng: np.random.Generator, n: int) -> Array:
@@ -28,8 +29,59 @@ def random_quaternions(rng: np.random.Generator, n: int) -> Array:
     b = np.sqrt(u1)
     t2 = 2.0 * np.pi * u2
     t3 = 2.0 * np.pi * u3
-    q = np.stack([b * np.cos(t3), a * np.sin(t2), a * np.cos(t2), b * np.sin(t3)], axis=1)
-    return q
+    return np.stack([b * np.cos(t3), a * np.sin(t2), a * np.cos(t2), b * np.sin(t3)], axis=1)
+
+
+def rotate_vector(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """R(q) v for unit quaternion(s) q ((4,) or (N, 4), w first) and one vector v (3,)."""
+    vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
+    if q.ndim == 1:
+        w, x, y, z = q.tolist()
+        tx = 2.0 * (y * vz - z * vy)
+        ty = 2.0 * (z * vx - x * vz)
+        tz = 2.0 * (x * vy - y * vx)
+        return np.array([vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz),
+                         vz + w * tz + (x * ty - y * tx)])
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    out = np.empty((q.shape[0], 3))
+    out[:, 0] = vx + w * tx + (y * tz - z * ty)
+    out[:, 1] = vy + w * ty + (z * tx - x * tz)
+    out[:, 2] = vz + w * tz + (x * ty - y * tx)
+    return out
+
+
+def slerp_many(qa: NDArray[np.float64], qb: NDArray[np.float64],
+               s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``geometry.pose.slerp`` (shorter arc) for a (N,) array of parameters, batched."""
+    dot = float(qa @ qb)
+    if dot < 0.0:
+        qb = -qb
+        dot = -dot
+    ss = s[:, None]
+    if dot > 1.0 - 1e-12:
+        out = qa + ss * (qb - qa)
+    else:
+        theta = math.acos(min(dot, 1.0))
+        out = (np.sin((1.0 - ss) * theta) * qa + np.sin(ss * theta) * qb) / math.sin(theta)
+    return out / np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
+
+
+def slerp_one(qa: NDArray[np.float64], qb: NDArray[np.float64], s: float) -> NDArray[np.float64]:
+    """``geometry.pose.slerp`` at one parameter s."""
+    dot = float(qa @ qb)
+    if dot < 0.0:
+        qb = -qb
+        dot = -dot
+    if dot > 1.0 - 1e-12:
+        out = qa + s * (qb - qa)
+    else:
+        theta = math.acos(min(dot, 1.0))
+        st = math.sin(theta)
+        out = (math.sin((1.0 - s) * theta) / st) * qa + (math.sin(s * theta) / st) * qb
+    return out / math.sqrt(float(out @ out))
 
 
 @dataclass(frozen=True)
@@ -57,17 +109,31 @@ class SE3Space:
 
     def center(self, poses: ArrayLike) -> Array:
         """World position(s) of the reference point of pose(s): (7,) -> (3,), (N, 7) -> (N, 3)."""
-        return P.reference_point_world(poses, self.ref)
+        p = np.asarray(poses, dtype=np.float64)
+        if p.ndim == 1:
+            return p[:3] + rotate_vector(p[3:7], self.ref)
+        return p[:, :3] + rotate_vector(p[:, 3:7], self.ref)
 
     def from_center(self, c: ArrayLike, q: ArrayLike) -> Array:
         """Pose(s) whose reference point is at world ``c`` with orientation ``q``."""
-        return P.pose_from_reference(c, q, self.ref)
+        c = np.asarray(c, dtype=np.float64)
+        q = np.asarray(q, dtype=np.float64)
+        axis = 0 if q.ndim == 1 else 1
+        return np.concatenate([c - rotate_vector(q, self.ref), q], axis=axis)
 
     # -- metric ------------------------------------------------------------------------
 
-    def distance(self, a: ArrayLike, b: ArrayLike) -> float:
-        """Displacement bound (mm) between poses a and b: ``|delta c| + r * angle``."""
-        return P.displacement_bound(a, b, self.ref, self.radius)
+    def distance(self, a: ArrayLike, b: ArrayLike, ca: ArrayLike | None = None,
+                 cb: ArrayLike | None = None) -> float:
+        """Displacement bound (mm) between poses a and b: ``|delta c| + r * angle``
+        (``geometry.pose.displacement_bound``); the centres may be passed in."""
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        ca = self.center(a) if ca is None else np.asarray(ca)
+        cb = self.center(b) if cb is None else np.asarray(cb)
+        dc = cb - ca
+        dot = min(abs(float(a[3:7] @ b[3:7])), 1.0)
+        return math.sqrt(float(dc @ dc)) + self.radius * 2.0 * math.acos(dot)
 
     def distance_many(self, a: ArrayLike, poses: ArrayLike, centers: ArrayLike | None = None,
                       a_center: ArrayLike | None = None) -> Array:
@@ -81,9 +147,19 @@ class SE3Space:
 
     # -- motion -----------------------------------------------------------------------
 
-    def interpolate(self, a: ArrayLike, b: ArrayLike, s: ArrayLike) -> Array:
-        """Pose(s) at motion parameter(s) s of a -> b (``geometry.pose.interpolate``)."""
-        return P.interpolate(a, b, s, self.ref)
+    def interpolate(self, a: ArrayLike, b: ArrayLike, s: ArrayLike,
+                    ca: ArrayLike | None = None, cb: ArrayLike | None = None) -> Array:
+        """Pose(s) at motion parameter(s) s of a -> b: ``geometry.pose.interpolate`` (reference
+        point linear, orientation slerp); the end centres ``ca``/``cb`` may be passed in."""
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        ca = self.center(a) if ca is None else np.asarray(ca)
+        cb = self.center(b) if cb is None else np.asarray(cb)
+        if np.ndim(s) == 0:
+            sf = float(s)
+            return self.from_center(ca + sf * (cb - ca), slerp_one(a[3:7], b[3:7], sf))
+        ss = np.asarray(s, dtype=np.float64).reshape(-1)
+        return self.from_center(ca + ss[:, None] * (cb - ca), slerp_many(a[3:7], b[3:7], ss))
 
     # -- sampling -----------------------------------------------------------------------
 
@@ -99,6 +175,13 @@ class SE3Space:
         q = random_quaternions(rng, m)
         out = self.from_center(c, q)
         return out[0] if n is None else out
+
+    def sample_with_center(self, rng: np.random.Generator
+                           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """One uniform pose (as ``sample_uniform``) and its reference point."""
+        c = self.lo + (self.hi - self.lo) * rng.random(3)
+        q = random_quaternions(rng, 1)[0]
+        return self.from_center(c, q), c
 
     def sample_near(self, rng: np.random.Generator, pose: ArrayLike, sigma: float) -> Array:
         """A Gaussian perturbation of ``pose``, body-point scale ``sigma`` (mm), clipped to bounds.

@@ -11,16 +11,23 @@ __all__ = ["steer", "march"]
 
 
 def steer(space: SE3Space, a: ArrayLike, b: ArrayLike, step: float,
-          dist: float | None = None) -> tuple[NDArray[np.float64], bool]:
-    """Pose reached from a toward b after at most ``step`` mm of body displacement.
+          dist: float | None = None, ca: ArrayLike | None = None, cb: ArrayLike | None = None,
+          ) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, float]:
+    """The pose reached from a toward b after at most ``step`` mm of body displacement.
 
-    Returns ``(pose, reached)``; ``reached`` is True when b itself is within ``step``
-    (then ``pose`` is exactly b). ``dist`` may pass a precomputed ``space.distance(a, b)``.
+    Returns ``(pose, its reference point, reached, distance travelled)``; ``reached`` is
+    True when b itself is within ``step`` (then the pose is exactly b). ``dist`` (the
+    metric distance a-b) and the centres ``ca``/``cb`` may be passed in to save work.
     """
-    d = space.distance(a, b) if dist is None else dist
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    ca = space.center(a) if ca is None else np.asarray(ca, dtype=np.float64)
+    cb = space.center(b) if cb is None else np.asarray(cb, dtype=np.float64)
+    d = space.distance(a, b, ca, cb) if dist is None else float(dist)
     if d <= step:
-        return np.array(b, dtype=np.float64), True
-    return space.interpolate(a, b, step / d), False
+        return b.copy(), cb.copy(), True, d
+    f = step / d
+    return space.interpolate(a, b, f, ca, cb), ca + f * (cb - ca), False, step
 
 
 def march(space: SE3Space, a: ArrayLike, b: ArrayLike, step: float,
