@@ -36,8 +36,19 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-def time_ours(scad: str) -> tuple[float, dict[str, int]]:
-    """Seconds for one evaluate + build of every body; triangle counts."""
+def forget_parses() -> None:
+    """Drop the parser's in-memory AST cache, so a run parses every file like OpenSCAD does."""
+    from geometry import scad_parse
+
+    cache = getattr(scad_parse, "_memory_cache", None)
+    if isinstance(cache, dict):
+        cache.clear()
+
+
+def time_ours(scad: str, cold: bool = True) -> tuple[float, dict[str, int]]:
+    """Seconds for one parse + evaluate + build of every body; triangle counts."""
+    if cold:
+        forget_parses()
     start = time.perf_counter()
     result = evaluate(scad)
     built = build_bodies(result.nodes, scad)
@@ -65,13 +76,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     first, triangles = time_ours(args.scad)
     ours = [time_ours(args.scad)[0] for _ in range(max(args.repeats, 1))]
+    warm = [time_ours(args.scad, cold=False)[0] for _ in range(max(args.repeats, 1))]
     record: dict = {
         "scad": args.scad, "machine": platform.platform(), "python": platform.python_version(),
         "ours": {"first_s": first, "median_s": statistics.median(ours), "runs_s": ours,
-                 "triangles": triangles},
+                 "warm_parse_median_s": statistics.median(warm), "triangles": triangles},
     }
-    print(f"ours:     first {first * 1000:8.1f} ms, median of {len(ours)} "
-          f"{statistics.median(ours) * 1000:8.1f} ms (evaluate + build, in process)")
+    print(f"ours:     first {first * 1000:8.1f} ms (imports warming), median of {len(ours)} "
+          f"{statistics.median(ours) * 1000:8.1f} ms (parse + evaluate + build, in process); "
+          f"{statistics.median(warm) * 1000:.1f} ms with parses cached")
     binary = shutil.which("openscad")
     if binary is None:
         print("openscad: not installed, no comparison")
