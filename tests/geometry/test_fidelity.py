@@ -23,7 +23,7 @@ from tests.geometry.data import sm465_csg as S
 
 DATA = Path(__file__).parent / "data"
 FIXTURES = ["sphere", "rotate_extrude", "rotate_extrude_angle", "twisted", "clockwise",
-            "mirror", "hull_ops"]
+            "mirror", "hull_ops", "booleans_2d"]
 BODIES = ["primary_shaft_assembly", "secondary_shaft_assembly", "case"]
 HAUSDORFF_MM = 1e-3
 VOLUME_REL = 1e-6
