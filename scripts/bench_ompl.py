@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -55,11 +56,13 @@ def so3_weight(radius: float) -> float:
 
 def run_ompl(problem: BenchProblem, world: World, planner: str, seed: int,
              time_limit: float, resolution: float = RESOLUTION,
-             goal_bias: float = GOAL_BIAS) -> dict[str, Any]:
+             goal_bias: float = GOAL_BIAS,
+             after_solve: Callable[[], None] | None = None) -> dict[str, Any]:
     """Solve ``problem`` with one OMPL planner and return a run record (``RUN_FIELDS``).
 
     Call this once per process, before anything else touches OMPL: the seed must be set
-    before OMPL's random number generator starts.
+    before OMPL's random number generator starts. ``after_solve`` (profiling) is called
+    as soon as the solve returns.
     """
     from ompl import base as ob
     from ompl import geometric as og
@@ -132,6 +135,8 @@ def run_ompl(problem: BenchProblem, world: World, planner: str, seed: int,
     t0 = time.perf_counter()
     ss.solve(float(time_limit))
     t_path = time.perf_counter() - t0
+    if after_solve is not None:
+        after_solve()
     solved = bool(ss.haveExactSolutionPath())
     pd = ob.PlannerData(si)
     ss.getPlannerData(pd)
