@@ -131,6 +131,10 @@ def launch(problem_json: Path, planner: str, seed: int, time_limit: float, out: 
            "--planner", planner, "--seed", str(seed), "--time-limit", str(time_limit),
            "--result", str(result)]
     env = dict(os.environ, SM465_BENCH_PARALLEL_K=str(parallel_k))
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = None
     t0 = time.perf_counter()
     error = None
     with open(log, "w", encoding="utf-8") as fh:
@@ -150,6 +154,7 @@ def launch(problem_json: Path, planner: str, seed: int, time_limit: float, out: 
     if error and not run.get("error"):
         run["error"] = error
     run["process_wall_s"] = wall
+    run["load_average_1min_before"] = load
     _write_paths(run, out)
     return run
 
@@ -407,6 +412,13 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
                        if g.get("colliding_bodies") else "")
                     + (f", max intersection volume {vol:.3g} mm³" if vol is not None else "")
                     + (f", depth ≈ {depth:.3f} mm" if depth is not None else ""))
+    loads = [r["load_average_1min_before"] for r in runs
+             if r.get("load_average_1min_before") is not None]
+    if loads:
+        lines += ["", f"Machine load (1-min load average before each run, {machine.get('cores')} "
+                  f"cores): median {np.median(loads):.2f}, range {min(loads):.2f}–"
+                  f"{max(loads):.2f}. The machine is shared; a load above the core count "
+                  "slows every planner."]
     errors = [r for r in runs if r.get("error")]
     lines += ["", "## Certification failures", "", *fails]
     if errors:
