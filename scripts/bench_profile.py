@@ -77,6 +77,16 @@ def instrument(world: Any) -> tuple[dict[str, float], dict[str, int]]:
     return acc, calls
 
 
+def uninstrument() -> None:
+    """Undo :func:`instrument`'s module patch (coal wrappers die with their world)."""
+    import geometry.certify as certify
+    import geometry.collision as collision
+
+    collision.fcl = getattr(collision.fcl, "_real", collision.fcl)
+    if hasattr(certify, "fcl"):
+        certify.fcl = collision.fcl
+
+
 def _top(prof: cProfile.Profile, n: int) -> list[dict[str, Any]]:
     st = pstats.Stats(prof, stream=io.StringIO())
     rows = []
@@ -110,6 +120,7 @@ def profile_ours(problem_file: str, seed: int, time_limit: float, top: int) -> d
     out.update(solved=res.solved, time_to_path_s=res.time_to_path_s,
                time_to_certified_s=res.time_to_certified_s, counts=res.counts,
                timed=_split(total, acc, calls))
+    uninstrument()
     setup = _prepare(problem_file, seed=seed, time_limit=time_limit)
     prof = cProfile.Profile()
     prof.enable()
