@@ -84,8 +84,9 @@ def _conical_spiral_length(r0: float, r1: float, height: float, t: float) -> flo
     return abs(a) * (antiderivative(u1) - antiderivative(u0))
 
 
-def conical_helix_slices(r: float, height: float, twist: float, scale: float,
-                         fn: float, fs: float, fa: float) -> int:
+def conical_helix_slices(
+    r: float, height: float, twist: float, scale: float, fn: float, fs: float, fa: float
+) -> int:
     """Default slices of a twisted extrusion with a uniform top scale.
 
     Measured against OpenSCAD 2021.01: the length of the conical spiral a vertex traces,
@@ -192,8 +193,13 @@ class MeshBuilder:
 
     # -- leaves --
 
-    def leaf(self, verts: np.ndarray, tris: np.ndarray, color: csg.RGBA | None,
-             node: csg.Node | None = None) -> mf.Manifold | None:
+    def leaf(
+        self,
+        verts: np.ndarray,
+        tris: np.ndarray,
+        color: csg.RGBA | None,
+        node: csg.Node | None = None,
+    ) -> mf.Manifold | None:
         """A new original solid from an indexed mesh (outward CCW winding fixed by volume)."""
         if len(tris) == 0:
             return None
@@ -202,35 +208,57 @@ class MeshBuilder:
         if _signed_volume(verts, tris) < 0:
             tris = np.array(tris[:, ::-1], order="C")
         oid = mf.Manifold.reserve_ids(1)
-        mesh = mf.Mesh64(vert_properties=verts, tri_verts=tris,
-                         run_index=np.array([0, tris.size], dtype=np.uint64),
-                         run_original_id=np.array([oid], dtype=np.uint32))
+        mesh = mf.Mesh64(
+            vert_properties=verts,
+            tri_verts=tris,
+            run_index=np.array([0, tris.size], dtype=np.uint64),
+            run_original_id=np.array([oid], dtype=np.uint32),
+        )
         solid = mf.Manifold(mesh)
         if solid.status() != mf.Error.NoError:
-            raise ScadError(f"could not build a manifold solid ({solid.status().name})",
-                            *_where(node))
+            raise ScadError(
+                f"could not build a manifold solid ({solid.status().name})", *_where(node)
+            )
         self.colors.rgba[oid] = color
         return solid
 
-    def _retag(self, solid: mf.Manifold, color: csg.RGBA | None,
-               node: csg.Node) -> mf.Manifold | None:
+    def _retag(
+        self, solid: mf.Manifold, color: csg.RGBA | None, node: csg.Node
+    ) -> mf.Manifold | None:
         """Re-create ``solid`` as a new original of one colour (for hull results)."""
         if solid.is_empty():
             return None
         mesh = solid.to_mesh64()
-        return self.leaf(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts),
-                         color, node)
+        return self.leaf(
+            np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts), color, node
+        )
 
     def _build_Cube(self, node: csg.Cube, color: csg.RGBA | None) -> Shape:
         size = np.asarray(node.size, dtype=np.float64)
         if (size <= 0).any():
             return None
-        corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)],
-                           dtype=np.float64) * size
+        corners = (
+            np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=np.float64)
+            * size
+        )
         if node.center:
             corners -= size / 2
-        tris = np.array([[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-                         [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]])
+        tris = np.array(
+            [
+                [0, 2, 1],
+                [1, 2, 3],
+                [4, 5, 6],
+                [5, 7, 6],
+                [0, 1, 4],
+                [1, 5, 4],
+                [2, 6, 3],
+                [3, 6, 7],
+                [0, 4, 2],
+                [2, 4, 6],
+                [1, 3, 5],
+                [3, 7, 5],
+            ]
+        )
         return self.leaf(corners, tris, color, node)
 
     def _build_Cylinder(self, node: csg.Cylinder, color: csg.RGBA | None) -> Shape:
@@ -250,8 +278,9 @@ class MeshBuilder:
         rings = [(node.r * s[i], node.r * c[i]) for i in range(count)]
         return self._stacked_rings(rings, n, color, node)
 
-    def _stacked_rings(self, rings: list[tuple[float, float]], n: int,
-                       color: csg.RGBA | None, node: csg.Node) -> Shape:
+    def _stacked_rings(
+        self, rings: list[tuple[float, float]], n: int, color: csg.RGBA | None, node: csg.Node
+    ) -> Shape:
         """Solid of revolution from (radius, z) rings of n-gons (radius 0: an apex)."""
         verts: list[np.ndarray] = []
         index: list[np.ndarray] = []
@@ -286,8 +315,10 @@ class MeshBuilder:
             tris.extend(_triangulate_face(pts, list(face)[::-1]))  # OpenSCAD faces are CW
         if not tris:
             return None
-        mesh = mf.Mesh64(vert_properties=np.ascontiguousarray(pts),
-                         tri_verts=np.ascontiguousarray(np.array(tris), dtype=np.uint64))
+        mesh = mf.Mesh64(
+            vert_properties=np.ascontiguousarray(pts),
+            tri_verts=np.ascontiguousarray(np.array(tris), dtype=np.uint64),
+        )
         mesh.merge()
         verts = np.asarray(mesh.vert_properties)
         tri = np.asarray(mesh.tri_verts).astype(np.int64)
@@ -394,8 +425,9 @@ class MeshBuilder:
 
     # -- extrusions --
 
-    def _flat(self, node: csg.Node, children: Sequence[csg.Node],
-              what: str) -> mf.CrossSection | None:
+    def _flat(
+        self, node: csg.Node, children: Sequence[csg.Node], what: str
+    ) -> mf.CrossSection | None:
         shape = self._union(self._children(children, None), node)
         if shape is not None and not isinstance(shape, mf.CrossSection):
             raise ScadError(f"{what}() needs 2D children", *_where(node))
@@ -425,8 +457,9 @@ class MeshBuilder:
 # ---- extrusion meshes ------------------------------------------------------------------
 
 
-def linear_extrude_mesh(node: csg.LinearExtrude,
-                        outlines: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+def linear_extrude_mesh(
+    node: csg.LinearExtrude, outlines: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
     """Vertices and triangles of OpenSCAD 2021.01's linear_extrude of ``outlines``.
 
     Outlines are CCW (solid) or CW (hole). Layer j is the profile rotated *clockwise*
@@ -482,8 +515,9 @@ def linear_extrude_mesh(node: csg.LinearExtrude,
     return verts, np.vstack(parts)
 
 
-def rotate_extrude_mesh(node: csg.RotateExtrude,
-                        outlines: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+def rotate_extrude_mesh(
+    node: csg.RotateExtrude, outlines: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
     """Vertices and triangles of OpenSCAD 2021.01's rotate_extrude of ``outlines``.
 
     Fragments: ``max(floor(fragments_from_r(max_x - min_x) * |angle| / 360), 1)``. A full
@@ -493,8 +527,9 @@ def rotate_extrude_mesh(node: csg.RotateExtrude,
     profile = np.vstack(outlines)
     min_x, max_x = min(0.0, profile[:, 0].min()), max(0.0, profile[:, 0].max())
     if max_x - min_x > max_x and max_x - min_x > abs(min_x):
-        raise ScadError("rotate_extrude: all points must have the same X coordinate sign",
-                        *_where(node))
+        raise ScadError(
+            "rotate_extrude: all points must have the same X coordinate sign", *_where(node)
+        )
     full = abs(node.angle) >= 360.0  # OpenSCAD treats angles beyond a turn as 360
     turn = 360.0 if full else abs(node.angle)
     frags = max(int(fragments_from_r(max_x - min_x, node.fn, node.fs, node.fa) * turn / 360.0), 1)
@@ -507,8 +542,12 @@ def rotate_extrude_mesh(node: csg.RotateExtrude,
     c, s = _cos_sin_deg(thetas)
     n = len(profile)
     on_axis = profile[:, 0] == 0.0
-    ring_verts = np.stack([np.column_stack([profile[:, 0] * c[j], profile[:, 0] * s[j],
-                                            profile[:, 1]]) for j in range(rings)])
+    ring_verts = np.stack(
+        [
+            np.column_stack([profile[:, 0] * c[j], profile[:, 0] * s[j], profile[:, 1]])
+            for j in range(rings)
+        ]
+    )
     index = np.arange(rings * n).reshape(rings, n)
     index[:, on_axis] = index[0, on_axis]
     verts = ring_verts.reshape(-1, 3)
@@ -584,8 +623,9 @@ def _cross_section(contours: list[np.ndarray]) -> mf.CrossSection | None:
     """CrossSection of ``contours`` filled with the even-odd rule (either winding)."""
     if not contours:
         return None
-    section = mf.CrossSection([np.ascontiguousarray(c, dtype=np.float64) for c in contours],
-                              mf.FillRule.EvenOdd)
+    section = mf.CrossSection(
+        [np.ascontiguousarray(c, dtype=np.float64) for c in contours], mf.FillRule.EvenOdd
+    )
     return _nonempty(section)
 
 
@@ -652,8 +692,9 @@ class MeshArrays:
         return rgba_to_uint8(self.palette)[self.face_palette].reshape(-1, 4)
 
 
-def mesh_arrays(solid: mf.Manifold, colors: ColorTable,
-                default: csg.RGBA = DEFAULT_RGBA) -> MeshArrays:
+def mesh_arrays(
+    solid: mf.Manifold, colors: ColorTable, default: csg.RGBA = DEFAULT_RGBA
+) -> MeshArrays:
     """Vertices, triangles and per-triangle colours of ``solid`` (manifold's triangle order)."""
     mesh = solid.to_mesh64()
     verts = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
@@ -665,7 +706,7 @@ def mesh_arrays(solid: mf.Manifold, colors: ColorTable,
         rgba = tuple(colors.lookup(oid, default))
         if rgba not in palette:
             palette.append(rgba)
-        face[run_index[k] // 3:run_index[k + 1] // 3] = palette.index(rgba)
+        face[run_index[k] // 3 : run_index[k + 1] // 3] = palette.index(rgba)
     pal = np.array(palette or [default], dtype=np.float64).reshape(-1, 4)
     return MeshArrays(verts, tris, pal, face)
 
@@ -675,8 +716,9 @@ def rgba_to_uint8(rgba: Sequence[float] | np.ndarray) -> np.ndarray:
     return np.clip(np.round(np.asarray(rgba, dtype=np.float64) * 255.0), 0, 255).astype(np.uint8)
 
 
-def build(nodes: Sequence[csg.Node] | csg.Node,
-          color: csg.RGBA | None = None) -> tuple[Shape, ColorTable]:
+def build(
+    nodes: Sequence[csg.Node] | csg.Node, color: csg.RGBA | None = None
+) -> tuple[Shape, ColorTable]:
     """Build a node or the union of several; returns the shape and its colour table."""
     builder = MeshBuilder()
     if isinstance(nodes, csg.Node):

@@ -76,8 +76,11 @@ def is_rigid(matrix: csg.Matrix4 | np.ndarray) -> bool:
     """True for a rotation + translation (no scale, shear or mirror)."""
     m = np.asarray(matrix, dtype=np.float64)
     r = m[:3, :3]
-    return bool(np.allclose(r.T @ r, np.eye(3), atol=1e-12) and np.linalg.det(r) > 0
-                and np.allclose(m[3], (0, 0, 0, 1)))
+    return bool(
+        np.allclose(r.T @ r, np.eye(3), atol=1e-12)
+        and np.linalg.det(r) > 0
+        and np.allclose(m[3], (0, 0, 0, 1))
+    )
 
 
 def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
@@ -140,8 +143,9 @@ def build_body(body: Body, scad: str) -> BuiltBody:
     except RecursionError as exc:
         raise _body_error(body, scad, "has a CSG tree too deep to build") from exc
     except ScadError as exc:
-        raise ScadError(f"{exc.message} (in body {body.name!r})", exc.file or scad, exc.line,
-                        exc.column) from exc
+        raise ScadError(
+            f"{exc.message} (in body {body.name!r})", exc.file or scad, exc.line, exc.column
+        ) from exc
     if solid is None or solid.is_empty():
         raise _body_error(body, scad, "is empty (its CSG result has no volume)")
     if isinstance(solid, mf.CrossSection):
@@ -156,8 +160,14 @@ def build_body(body: Body, scad: str) -> BuiltBody:
         raise _body_error(body, scad, "has no volume")
     mesh = weld_float32(mesh_arrays(solid, builder.colors))
     color = body.color or main_color(mesh)
-    return BuiltBody(body, mesh, volume, tuple(float(c) for c in color),
-                     stl_bytes(mesh.vertices, mesh.triangles), npy_bytes(mesh.face_colors))
+    return BuiltBody(
+        body,
+        mesh,
+        volume,
+        tuple(float(c) for c in color),
+        stl_bytes(mesh.vertices, mesh.triangles),
+        npy_bytes(mesh.face_colors),
+    )
 
 
 def _is_closed_manifold(triangles: np.ndarray) -> bool:
@@ -186,8 +196,7 @@ def weld_float32(mesh: MeshArrays) -> MeshArrays:
     keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 2] != tris[:, 0])
     if not _is_closed_manifold(tris[keep]):
         return mesh
-    return MeshArrays(unique.astype(np.float64), tris[keep], mesh.palette,
-                      mesh.face_palette[keep])
+    return MeshArrays(unique.astype(np.float64), tris[keep], mesh.palette, mesh.face_palette[keep])
 
 
 def main_color(mesh: MeshArrays) -> csg.RGBA:
@@ -262,18 +271,19 @@ def scene_record(built: Sequence[BuiltBody], source: str, digest: str) -> dict:
     """The ``scene.json`` content for built bodies."""
     bodies = []
     for b in built:
-        bodies.append({
-            "name": b.body.name,
-            "mesh": f"meshes/{b.body.name}.stl",
-            "face_colors": f"meshes/{b.body.name}.colors.npy",
-            "placement": [[float(x) for x in row] for row in b.body.placement],
-            "color": [float(c) for c in b.color],
-            "triangles": int(len(b.mesh.triangles)),
-            "volume": b.volume,
-            "sha256": hashlib.sha256(b.stl).hexdigest(),
-        })
-    return {"format": SCENE_FORMAT, "source": source, "inputs_sha256": digest,
-            "bodies": bodies}
+        bodies.append(
+            {
+                "name": b.body.name,
+                "mesh": f"meshes/{b.body.name}.stl",
+                "face_colors": f"meshes/{b.body.name}.colors.npy",
+                "placement": [[float(x) for x in row] for row in b.body.placement],
+                "color": [float(c) for c in b.color],
+                "triangles": int(len(b.mesh.triangles)),
+                "volume": b.volume,
+                "sha256": hashlib.sha256(b.stl).hexdigest(),
+            }
+        )
+    return {"format": SCENE_FORMAT, "source": source, "inputs_sha256": digest, "bodies": bodies}
 
 
 def build_bodies(nodes: Sequence[csg.Node], scad: str) -> list[BuiltBody]:
@@ -297,8 +307,12 @@ def scene_json_text(record: dict) -> str:
     """``record`` as indented JSON with each list of numbers on one line."""
     text = json.dumps(record, indent=2)
     number_list = re.compile(r"\[\s*([-0-9.eE+]+(?:,\s*[-0-9.eE+]+)*)\s*\]")
-    return number_list.sub(lambda m: "[" + ", ".join(m.group(1).split()).replace(",,", ",")
-                           + "]", text) + "\n"
+    return (
+        number_list.sub(
+            lambda m: "[" + ", ".join(m.group(1).split()).replace(",,", ",") + "]", text
+        )
+        + "\n"
+    )
 
 
 def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: str) -> Path:

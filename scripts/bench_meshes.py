@@ -60,8 +60,12 @@ def time_openscad(binary: str, scad: str) -> float:
     """Seconds for ``openscad -o out.stl scad``."""
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        subprocess.run([binary, "-o", str(Path(tmp) / "out.stl"), scad], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(
+            [binary, "-o", str(Path(tmp) / "out.stl"), scad],
+            check=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         return time.perf_counter() - start
 
 
@@ -78,13 +82,22 @@ def main(argv: list[str] | None = None) -> int:
     ours = [time_ours(args.scad)[0] for _ in range(max(args.repeats, 1))]
     warm = [time_ours(args.scad, cold=False)[0] for _ in range(max(args.repeats, 1))]
     record: dict = {
-        "scad": args.scad, "machine": platform.platform(), "python": platform.python_version(),
-        "ours": {"first_s": first, "median_s": statistics.median(ours), "runs_s": ours,
-                 "warm_parse_median_s": statistics.median(warm), "triangles": triangles},
+        "scad": args.scad,
+        "machine": platform.platform(),
+        "python": platform.python_version(),
+        "ours": {
+            "first_s": first,
+            "median_s": statistics.median(ours),
+            "runs_s": ours,
+            "warm_parse_median_s": statistics.median(warm),
+            "triangles": triangles,
+        },
     }
-    print(f"ours:     first {first * 1000:8.1f} ms (imports warming), median of {len(ours)} "
-          f"{statistics.median(ours) * 1000:8.1f} ms (parse + evaluate + build, in process); "
-          f"{statistics.median(warm) * 1000:.1f} ms with parses cached")
+    print(
+        f"ours:     first {first * 1000:8.1f} ms (imports warming), median of {len(ours)} "
+        f"{statistics.median(ours) * 1000:8.1f} ms (parse + evaluate + build, in process); "
+        f"{statistics.median(warm) * 1000:.1f} ms with parses cached"
+    )
     binary = shutil.which("openscad")
     if binary is None:
         print("openscad: not installed, no comparison")
@@ -93,8 +106,11 @@ def main(argv: list[str] | None = None) -> int:
         runs = [time_openscad(binary, args.scad) for _ in range(max(args.openscad_repeats, 1))]
         median = statistics.median(runs)
         ratio = median / statistics.median(ours)
-        record["openscad"] = {"version": openscad_version(binary), "median_s": median,
-                              "runs_s": runs}
+        record["openscad"] = {
+            "version": openscad_version(binary),
+            "median_s": median,
+            "runs_s": runs,
+        }
         record["ratio"] = ratio
         print(f"openscad: median of {len(runs)} {median * 1000:8.1f} ms (openscad -o out.stl)")
         print(f"ratio:    {ratio:.1f}x faster (target >= 20x)")

@@ -22,14 +22,23 @@ from tests.conftest import SCAD_DIR
 from tests.geometry.data import sm465_csg as S
 
 DATA = Path(__file__).parent / "data"
-FIXTURES = ["sphere", "rotate_extrude", "rotate_extrude_angle", "twisted", "clockwise",
-            "mirror", "hull_ops", "booleans_2d"]
+FIXTURES = [
+    "sphere",
+    "rotate_extrude",
+    "rotate_extrude_angle",
+    "twisted",
+    "clockwise",
+    "mirror",
+    "hull_ops",
+    "booleans_2d",
+]
 BODIES = ["primary_shaft_assembly", "secondary_shaft_assembly", "case"]
 HAUSDORFF_MM = 1e-3
 VOLUME_REL = 1e-6
 OPENSCAD = shutil.which("openscad")
 needs_openscad = pytest.mark.skipif(
-    OPENSCAD is None, reason="the openscad binary (2021.01) is not installed: no reference")
+    OPENSCAD is None, reason="the openscad binary (2021.01) is not installed: no reference"
+)
 
 
 # ---- helpers -------------------------------------------------------------------------
@@ -91,8 +100,15 @@ def tooth_area(n: int, radii: list[float]) -> float:
     """Area of the tooth profile polygon as OpenSCAD 2021.01 keeps it (on its 2^-16 grid)."""
     from geometry.scad_eval import cos_degrees, sin_degrees
 
-    pts = np.array([[radii[i % len(radii)] * cos_degrees(360 * i / n),
-                     radii[i % len(radii)] * sin_degrees(360 * i / n)] for i in range(n)])
+    pts = np.array(
+        [
+            [
+                radii[i % len(radii)] * cos_degrees(360 * i / n),
+                radii[i % len(radii)] * sin_degrees(360 * i / n),
+            ]
+            for i in range(n)
+        ]
+    )
     return shoelace(snap_2d(pts))
 
 
@@ -122,8 +138,7 @@ SHAFT_AREA, HOLE_AREA = ngon_area(18, 30), ngon_area(9, 29)
 
 def test_case_volume_closed_form(sm465_scene: Path):
     bore = ngon_area(40, 30) * 25
-    plates = 280 * 210 * 25 + 2 * (25 * 210 * 325 - 2 * bore) + 2 * (280 * 25 * 300
-                                                                     - 98 * 25 * 135)
+    plates = 280 * 210 * 25 + 2 * (25 * 210 * 325 - 2 * bore) + 2 * (280 * 25 * 300 - 98 * 25 * 135)
     # the 0.01 overlaps: base/end 0.01x210x25, base/side 280x25x0.01, end/side 0.01x25x300,
     # base/end/side 0.01x25x0.01 (inclusion-exclusion)
     overlaps = 2 * 52.5 + 2 * 70 + 4 * 75 - 4 * 0.0025
@@ -132,8 +147,18 @@ def test_case_volume_closed_form(sm465_scene: Path):
 
 
 def test_mainshaft_volume_closed_form(sm465_scene: Path):
-    parts = (ring(45) + collar(60) + ring(45) + helical(45) + helical(53) + ring(48)
-             + straight(60) + collar(60) + ring(48) + helical(65))
+    parts = (
+        ring(45)
+        + collar(60)
+        + ring(45)
+        + helical(45)
+        + helical(53)
+        + ring(48)
+        + straight(60)
+        + collar(60)
+        + ring(48)
+        + helical(65)
+    )
     # parts cover z 20..212 of the shaft (and its holes there); holes are 0.1 L - 0.01 deep
     want = parts + SHAFT_AREA * (330 - 192) - HOLE_AREA * (20 + (330 - 297.01))
     got = scene_bodies(sm465_scene)["primary_shaft_assembly"]["volume"]
@@ -170,12 +195,30 @@ def _inside(mesh: trimesh.Trimesh, pts) -> np.ndarray:
 def test_case_walls_inside_and_open_top(sm465_scene: Path):
     case = world_mesh(sm465_scene, "case")
     # the inside x in [-140, 140], y in [-80, 80], z >= 12.5 is empty, up through the open top
-    g = np.array(np.meshgrid(np.linspace(-139.9, 139.9, 9), np.linspace(-79.9, 79.9, 7),
-                             np.linspace(12.6, 400, 9))).reshape(3, -1).T
+    g = (
+        np.array(
+            np.meshgrid(
+                np.linspace(-139.9, 139.9, 9),
+                np.linspace(-79.9, 79.9, 7),
+                np.linspace(12.6, 400, 9),
+            )
+        )
+        .reshape(3, -1)
+        .T
+    )
     assert not _inside(case, g).any()
     # the walls: end plates x = +-(140..165), side plates y = +-(80..105), base z -12.5..12.5
-    walls = [(150, 100, 200), (-150, -100, 250), (160, 50, 20), (-141, 0, 300),
-             (0, 90, 300), (0, -104, 20), (100, 85, 200), (0, 0, 0), (0, 0, -12)]
+    walls = [
+        (150, 100, 200),
+        (-150, -100, 250),
+        (160, 50, 20),
+        (-141, 0, 300),
+        (0, 90, 300),
+        (0, -104, 20),
+        (100, 85, 200),
+        (0, 0, 0),
+        (0, 0, -12),
+    ]
     assert _inside(case, walls).all()
     # top edges: end plates at z = 312.5, side plates at 312.49
     assert _inside(case, [(150, 0, 312.45), (0, 90, 312.45)]).all()
@@ -188,11 +231,15 @@ def test_bores(sm465_scene: Path, x: float, z: float):
     case = world_mesh(sm465_scene, "case")
     # radius 40 30-gon bores along X at y = 0: open inside r cos(6 deg), material beyond 40
     inner = 40 * math.cos(math.radians(6)) - 0.01
-    open_pts = [(x + dx, inner * math.cos(a), z + inner * math.sin(a))
-                for dx in (-12, 0, 12) for a in np.linspace(0, 2 * math.pi, 13)]
+    open_pts = [
+        (x + dx, inner * math.cos(a), z + inner * math.sin(a))
+        for dx in (-12, 0, 12)
+        for a in np.linspace(0, 2 * math.pi, 13)
+    ]
     assert not _inside(case, open_pts).any()
-    solid_pts = [(x, 40.5 * math.cos(a), z + 40.5 * math.sin(a))
-                 for a in np.linspace(0, 2 * math.pi, 13)]
+    solid_pts = [
+        (x, 40.5 * math.cos(a), z + 40.5 * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 13)
+    ]
     assert _inside(case, solid_pts).all()
 
 
@@ -201,8 +248,9 @@ def test_pto_windows(sm465_scene: Path, y: float):
     case = world_mesh(sm465_scene, "case")
     # window 98 x 135 centred at (-70, y, 102.49): x -119..-21, z 34.99..169.99
     assert not _inside(case, [(-70, y, 102.49), (-118.9, y, 35.1), (-21.1, y, 169.9)]).any()
-    assert _inside(case, [(-119.1, y, 102.49), (-20.9, y, 102.49), (-70, y, 34.9),
-                          (-70, y, 170.1)]).all()
+    assert _inside(
+        case, [(-119.1, y, 102.49), (-20.9, y, 102.49), (-70, y, 34.9), (-70, y, 170.1)]
+    ).all()
 
 
 def _radius_about(mesh: trimesh.Trimesh, z_axis: float, x0: float, x1: float) -> float:
@@ -236,8 +284,10 @@ def test_countershaft_at_start(sm465_scene: Path):
     assert _inside(counter, [(152.49, 0, 112.5 + 17.5), (-152.49, 0, 112.5 - 17.5)]).all()
 
 
-@pytest.mark.parametrize("main_z, main_r, counter_z, counter_r", [
-    (187, 65, 38, 50), (91, 53, 134, 62), (66, 45, 159, 70)])
+@pytest.mark.parametrize(
+    "main_z, main_r, counter_z, counter_r",
+    [(187, 65, 38, 50), (91, 53, 134, 62), (66, 45, 159, 70)],
+)
 def test_mated_gears_share_x_and_touch(sm465_scene: Path, main_z, main_r, counter_z, counter_r):
     # mainshaft local z -> world x = -85 + z; countershaft local z -> world x = 165 - z
     assert (-85 + main_z, -85 + main_z + 25) == (165 - counter_z - 25, 165 - counter_z)
@@ -246,16 +296,20 @@ def test_mated_gears_share_x_and_touch(sm465_scene: Path, main_z, main_r, counte
     main = world_mesh(sm465_scene, "primary_shaft_assembly")
     counter = world_mesh(sm465_scene, "secondary_shaft_assembly")
     assert _radius_about(main, 227.5, mid - 1e-6, mid + 1e-6) == pytest.approx(main_r, abs=1e-4)
-    assert _radius_about(counter, 112.5, mid - 1e-6, mid + 1e-6) == pytest.approx(counter_r,
-                                                                                 abs=1e-4)
+    assert _radius_about(counter, 112.5, mid - 1e-6, mid + 1e-6) == pytest.approx(
+        counter_r, abs=1e-4
+    )
 
 
 # ---- against OpenSCAD 2021.01 ----------------------------------------------------------
 
 
 def _export(wrapper: Path, target: Path) -> subprocess.Popen:
-    return subprocess.Popen([OPENSCAD, "-o", str(target), str(wrapper)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    return subprocess.Popen(
+        [OPENSCAD, "-o", str(target), str(wrapper)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
 
 
 @pytest.fixture(scope="session")
@@ -299,8 +353,9 @@ def test_body_matches_openscad(sm465_scene: Path, openscad_refs: dict[str, Path]
 
 @needs_openscad
 @pytest.mark.parametrize("name", FIXTURES)
-def test_fixture_matches_openscad(fixture_scenes: dict[str, Path],
-                                  openscad_refs: dict[str, Path], name: str):
+def test_fixture_matches_openscad(
+    fixture_scenes: dict[str, Path], openscad_refs: dict[str, Path], name: str
+):
     scene = fixture_scenes[name]
     (body,) = scene_bodies(scene)
     ours = world_mesh(scene, body)

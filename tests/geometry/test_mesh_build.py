@@ -40,8 +40,9 @@ def verts(shape: mf.Manifold) -> np.ndarray:
 
 def as_trimesh(shape: mf.Manifold) -> trimesh.Trimesh:
     mesh = shape.to_mesh64()
-    return trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3],
-                           np.asarray(mesh.tri_verts), process=False)
+    return trimesh.Trimesh(
+        np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts), process=False
+    )
 
 
 def ngon_area(r: float, n: int) -> float:
@@ -54,8 +55,13 @@ def shoelace(p: np.ndarray) -> float:
 
 
 def ngon_points(r: float, n: int, phase: float = 0.0) -> tuple[tuple[float, float], ...]:
-    return tuple((r * math.cos(math.radians(phase + 360 * i / n)),
-                  r * math.sin(math.radians(phase + 360 * i / n))) for i in range(n))
+    return tuple(
+        (
+            r * math.cos(math.radians(phase + 360 * i / n)),
+            r * math.sin(math.radians(phase + 360 * i / n)),
+        )
+        for i in range(n)
+    )
 
 
 def tooth_points(n: int, radii: list[float]) -> np.ndarray:
@@ -63,8 +69,15 @@ def tooth_points(n: int, radii: list[float]) -> np.ndarray:
     pts = []
     for i in range(n):
         a = 360 * i / n
-        c, s = (0.0, 1.0) if a == 90 else (-1.0, 0.0) if a == 180 else \
-            (0.0, -1.0) if a == 270 else (math.cos(math.radians(a)), math.sin(math.radians(a)))
+        c, s = (
+            (0.0, 1.0)
+            if a == 90
+            else (-1.0, 0.0)
+            if a == 180
+            else (0.0, -1.0)
+            if a == 270
+            else (math.cos(math.radians(a)), math.sin(math.radians(a)))
+        )
         r = radii[i % len(radii)]
         pts.append((r * c, r * s))
     return np.array(pts)
@@ -80,11 +93,20 @@ def assert_closed(shape: mf.Manifold) -> None:
 # ---- OpenSCAD's numeric rules ----------------------------------------------------------
 
 
-@pytest.mark.parametrize("r, fn, fs, fa, expected", [
-    (18, 0, 2, 12, 30), (9, 0, 2, 12, 29), (1, 0, 2, 12, 5), (5, 0, 2, 12, 16),
-    (40, 0, 2, 12, 30), (10, 0, 0.5, 1, 126), (10, 7, 2, 12, 7), (10, 2, 2, 12, 3),
-    (1e-7, 50, 2, 12, 3),
-])
+@pytest.mark.parametrize(
+    "r, fn, fs, fa, expected",
+    [
+        (18, 0, 2, 12, 30),
+        (9, 0, 2, 12, 29),
+        (1, 0, 2, 12, 5),
+        (5, 0, 2, 12, 16),
+        (40, 0, 2, 12, 30),
+        (10, 0, 0.5, 1, 126),
+        (10, 7, 2, 12, 7),
+        (10, 2, 2, 12, 3),
+        (1e-7, 50, 2, 12, 3),
+    ],
+)
 def test_fragments_from_r(r, fn, fs, fa, expected):
     assert fragments_from_r(r, fn, fs, fa) == expected
 
@@ -92,29 +114,45 @@ def test_fragments_from_r(r, fn, fs, fa, expected):
 def _extrude(r: float, **kw) -> tuple[csg.LinearExtrude, np.ndarray]:
     pts = np.array(ngon_points(r, 100))
     height = kw.pop("height", 10)
-    return csg.LinearExtrude(height=height, children=(csg.Polygon(tuple(map(tuple, pts))),),
-                             **kw), pts
+    return csg.LinearExtrude(
+        height=height, children=(csg.Polygon(tuple(map(tuple, pts))),), **kw
+    ), pts
 
 
 # Slice counts measured by exporting each case with the openscad 2021.01 binary and counting
 # the vertex layers (a 100-gon of radius r extruded 10 tall unless a height is given).
-@pytest.mark.parametrize("r, kw, expected", [
-    (45, dict(twist=15), 2), (70, dict(twist=15), 2), (5, dict(twist=15), 2),
-    (45, dict(twist=100), 9), (45, dict(twist=15, fn=100), 5), (1, dict(twist=15, fa=1), 6),
-    (45, dict(twist=360, fs=0.5), 30), (45, dict(twist=7), 1), (1, dict(twist=360), 6),
-    (1, dict(twist=100, fa=1), 6), (45, dict(twist=-15), 2),
-    (45, dict(slices=5), 5), (45, dict(scale=(2, 1)), 24), (45, dict(scale=(2, 2)), 1),
-    (45, dict(scale=(2, 2), twist=90), 8), (45, dict(scale=(0.5, 0.5), twist=90), 8),
-    (20, dict(scale=(0.5, 0.7), twist=30), 3), (45, dict(scale=(1.5, 1), fn=7), 7),
-    (45, dict(scale=(0, 0), twist=90), 8),
-    (10, dict(scale=(2, 2), twist=90, fa=0.5), 9),
-    (10, dict(scale=(0.5, 0.5), twist=90, fa=0.5), 9),
-    (10, dict(scale=(0.5, 0.7), twist=90, fa=0.5), 10),
-    (10, dict(scale=(0, 0), twist=90, fa=0.5), 9),
-    (10, dict(scale=(3, 1), height=5), 11), (10, dict(twist=90, fa=0.5), 10),
-    (10, dict(scale=(3, 3), twist=200, fa=0.5, height=30), 20),
-    (10, dict(scale=(2, 1), twist=20, fa=0.5), 6),
-])
+@pytest.mark.parametrize(
+    "r, kw, expected",
+    [
+        (45, dict(twist=15), 2),
+        (70, dict(twist=15), 2),
+        (5, dict(twist=15), 2),
+        (45, dict(twist=100), 9),
+        (45, dict(twist=15, fn=100), 5),
+        (1, dict(twist=15, fa=1), 6),
+        (45, dict(twist=360, fs=0.5), 30),
+        (45, dict(twist=7), 1),
+        (1, dict(twist=360), 6),
+        (1, dict(twist=100, fa=1), 6),
+        (45, dict(twist=-15), 2),
+        (45, dict(slices=5), 5),
+        (45, dict(scale=(2, 1)), 24),
+        (45, dict(scale=(2, 2)), 1),
+        (45, dict(scale=(2, 2), twist=90), 8),
+        (45, dict(scale=(0.5, 0.5), twist=90), 8),
+        (20, dict(scale=(0.5, 0.7), twist=30), 3),
+        (45, dict(scale=(1.5, 1), fn=7), 7),
+        (45, dict(scale=(0, 0), twist=90), 8),
+        (10, dict(scale=(2, 2), twist=90, fa=0.5), 9),
+        (10, dict(scale=(0.5, 0.5), twist=90, fa=0.5), 9),
+        (10, dict(scale=(0.5, 0.7), twist=90, fa=0.5), 10),
+        (10, dict(scale=(0, 0), twist=90, fa=0.5), 9),
+        (10, dict(scale=(3, 1), height=5), 11),
+        (10, dict(twist=90, fa=0.5), 10),
+        (10, dict(scale=(3, 3), twist=200, fa=0.5, height=30), 20),
+        (10, dict(scale=(2, 1), twist=20, fa=0.5), 6),
+    ],
+)
 def test_default_slices_match_openscad_2021(r, kw, expected):
     node, pts = _extrude(r, **kw)
     assert extrude_slices(node, pts) == expected
@@ -139,8 +177,12 @@ def test_cube_corner_and_centre():
 
 
 def test_degenerate_primitives_are_empty():
-    for node in (csg.Cube((0, 1, 1)), csg.Cylinder(0, 1, 1, 10), csg.Sphere(0, 10),
-                 csg.Cylinder(1, 0, 0, 10)):
+    for node in (
+        csg.Cube((0, 1, 1)),
+        csg.Cylinder(0, 1, 1, 10),
+        csg.Sphere(0, 10),
+        csg.Cylinder(1, 0, 0, 10),
+    ):
         assert build(node)[0] is None
 
 
@@ -179,8 +221,9 @@ def test_sphere_rings_like_openscad(n):
     rings = (n + 1) // 2
     phis = 180.0 * (np.arange(rings) + 0.5) / rings
     assert len(v) == rings * n
-    assert np.allclose(np.sort(np.unique(np.round(v[:, 2], 9))),
-                       np.sort(np.round(r * np.cos(np.radians(phis)), 9)))
+    assert np.allclose(
+        np.sort(np.unique(np.round(v[:, 2], 9))), np.sort(np.round(r * np.cos(np.radians(phis)), 9))
+    )
     # vertex 0 of each ring on +X
     top = v[np.isclose(v[:, 2], r * math.cos(math.radians(phis[0])))]
     assert np.any(np.isclose(top[:, 1], 0) & (top[:, 0] > 0))
@@ -195,10 +238,15 @@ def test_sphere_rings_like_openscad(n):
 
 
 def test_polyhedron_openscad_winding():
-    pts = ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1),
-           (0, 1, 1))
-    faces = ((0, 1, 2, 3), (4, 5, 1, 0), (7, 6, 5, 4), (5, 6, 2, 1), (6, 7, 3, 2),
-             (7, 4, 0, 3))  # the OpenSCAD manual's cube: clockwise seen from outside
+    pts = ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1))
+    faces = (
+        (0, 1, 2, 3),
+        (4, 5, 1, 0),
+        (7, 6, 5, 4),
+        (5, 6, 2, 1),
+        (6, 7, 3, 2),
+        (7, 4, 0, 3),
+    )  # the OpenSCAD manual's cube: clockwise seen from outside
     p = solid(csg.Polyhedron(pts, faces))
     assert p.volume() == pytest.approx(1.0, rel=REL)
     assert_closed(p)
@@ -251,10 +299,15 @@ def test_polygon_snapped_to_openscad_clipper_grid():
     assert np.allclose(snap_2d(p)[0], [-0.3333282470703125, -0.142852783203125])
 
 
-@pytest.mark.parametrize("n, radii, h", [
-    (100, [40.5, 45, 45, 40.5], 25), (100, [54, 60, 60, 54], 25),
-    (200, [45, 42.75, 42.75, 45], 8), (200, [48, 45.6, 45.6, 48], 8),
-])
+@pytest.mark.parametrize(
+    "n, radii, h",
+    [
+        (100, [40.5, 45, 45, 40.5], 25),
+        (100, [54, 60, 60, 54], 25),
+        (200, [45, 42.75, 42.75, 45], 8),
+        (200, [48, 45.6, 45.6, 48], 8),
+    ],
+)
 def test_tooth_profile_prism_closed_form(n, radii, h):
     pts = tooth_points(n, radii)
     s = solid(csg.LinearExtrude(height=h, children=(csg.Polygon(tuple(map(tuple, pts))),)))
@@ -288,8 +341,9 @@ def _twisted_volume(twist: float, diagonal: str | None = None) -> float:
     """Volume of the r 45 100-gon extruded 10 tall with ``twist``; ``diagonal`` forces every
     side quad's split: 'up' = bottom prev -> top curr, 'down' = bottom curr -> top prev."""
     pts = np.array(ngon_points(45, 100))
-    node = csg.LinearExtrude(height=10, children=(csg.Polygon(tuple(map(tuple, pts))),),
-                             twist=twist)
+    node = csg.LinearExtrude(
+        height=10, children=(csg.Polygon(tuple(map(tuple, pts))),), twist=twist
+    )
     outline = snap_2d(pts)
     v, t = linear_extrude_mesh(node, [outline])
     if diagonal is not None:
@@ -299,9 +353,12 @@ def _twisted_volume(twist: float, diagonal: str | None = None) -> float:
             for k in range(n):
                 p1, q1 = j * n + k, j * n + (k + 1) % n
                 p2, q2 = p1 + n, q1 + n
-                sides += [(p1, q1, q2), (p1, q2, p2)] if diagonal == "up" else \
-                    [(p1, q1, p2), (q1, q2, p2)]
-        t = np.vstack([np.array(sides), t[len(sides):]])
+                sides += (
+                    [(p1, q1, q2), (p1, q2, p2)]
+                    if diagonal == "up"
+                    else [(p1, q1, p2), (q1, q2, p2)]
+                )
+        t = np.vstack([np.array(sides), t[len(sides) :]])
     return abs(trimesh.Trimesh(v, t, process=False).volume)
 
 
@@ -359,8 +416,9 @@ def test_rotate_extrude_rejects_both_sides_of_the_axis():
 
 
 def _cube_at(x: float, size: float = 2.0) -> csg.Node:
-    return csg.Transform(((1, 0, 0, x), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1)),
-                         (csg.Cube((size, size, size)),))
+    return csg.Transform(
+        ((1, 0, 0, x), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1)), (csg.Cube((size, size, size)),)
+    )
 
 
 def test_booleans():
@@ -375,14 +433,23 @@ def test_booleans():
 def test_hull_3d_and_2d():
     h = solid(csg.Hull((csg.Cube((1, 1, 1)), _cube_at(3, 1))))
     assert h.volume() == pytest.approx(4)
-    flat, _ = build(csg.Hull((csg.Square((1, 1)), csg.Transform(
-        ((1, 0, 0, 3), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1)), (csg.Square((1, 1)),)))))
+    flat, _ = build(
+        csg.Hull(
+            (
+                csg.Square((1, 1)),
+                csg.Transform(
+                    ((1, 0, 0, 3), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1)), (csg.Square((1, 1)),)
+                ),
+            )
+        )
+    )
     assert flat.area() == pytest.approx(4)
 
 
 def test_projection():
-    box = csg.Transform(((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, -1), (0, 0, 0, 1)),
-                        (csg.Cube((2, 3, 4)),))
+    box = csg.Transform(
+        ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, -1), (0, 0, 0, 1)), (csg.Cube((2, 3, 4)),)
+    )
     shadow, _ = build(csg.Projection((box,)))
     assert shadow.area() == pytest.approx(6)
     cone = csg.Cylinder(h=2, r1=2, r2=0, fragments=4, center=True)

@@ -18,8 +18,7 @@ from tests.conftest import SCAD_DIR
 from tests.geometry.data import sm465_csg as S
 
 RED = (1.0, 0.0, 0.0, 1.0)
-BODY_KEYS = {"name", "mesh", "face_colors", "placement", "color", "triangles", "volume",
-             "sha256"}
+BODY_KEYS = {"name", "mesh", "face_colors", "placement", "color", "triangles", "volume", "sha256"}
 
 
 def module(name: str, *children: csg.Node) -> csg.Group:
@@ -35,8 +34,11 @@ def cube(size: float = 1.0) -> csg.Cube:
 
 def test_sm465_bodies_names_placements():
     bodies = extract_bodies(S.assembled())
-    assert [b.name for b in bodies] == ["primary_shaft_assembly", "secondary_shaft_assembly",
-                                        "case"]
+    assert [b.name for b in bodies] == [
+        "primary_shaft_assembly",
+        "secondary_shaft_assembly",
+        "case",
+    ]
     main, counter, case = bodies
     want = S.translate((-85, 0, 227.5)).matrix
     assert np.allclose(main.placement, np.asarray(want) @ S.rotation((0, 90, 0)))
@@ -54,8 +56,12 @@ def test_single_top_level_instance_is_unwrapped():
 
 
 def test_duplicate_names_and_unnamed_bodies():
-    nodes = [module("gear", cube()), S.translate((5, 0, 0), module("gear", cube())),
-             module("gear", cube()), S.translate((9, 0, 0), cube())]
+    nodes = [
+        module("gear", cube()),
+        S.translate((5, 0, 0), module("gear", cube())),
+        module("gear", cube()),
+        S.translate((9, 0, 0), cube()),
+    ]
     assert [b.name for b in extract_bodies(nodes)] == ["gear", "gear_2", "gear_3", "body"]
 
 
@@ -70,8 +76,9 @@ def test_colour_and_transforms_above_the_module():
     nodes = [S.translate((0, 0, 5), csg.Color(RED, (rot,))), module("other", cube())]
     body = extract_bodies(nodes)[0]
     assert body.color == RED
-    assert np.allclose(body.placement, np.asarray(S.translate((0, 0, 5)).matrix)
-                       @ S.rotation((0, 0, 90)))
+    assert np.allclose(
+        body.placement, np.asarray(S.translate((0, 0, 5)).matrix) @ S.rotation((0, 0, 90))
+    )
     built = build_bodies(nodes, "x.scad")[0]
     assert built.color == RED
     assert {tuple(c) for c in built.mesh.face_colors} == {(255, 0, 0, 255)}
@@ -100,8 +107,11 @@ def test_scene_json_format(sm465_scene: Path):
     assert data["format"] == "scene/1"
     assert data["source"].endswith("sm465_assembled.scad")
     assert len(data["inputs_sha256"]) == 64
-    assert [b["name"] for b in data["bodies"]] == ["primary_shaft_assembly",
-                                                   "secondary_shaft_assembly", "case"]
+    assert [b["name"] for b in data["bodies"]] == [
+        "primary_shaft_assembly",
+        "secondary_shaft_assembly",
+        "case",
+    ]
     for b in data["bodies"]:
         assert set(b) == BODY_KEYS
         assert b["mesh"] == f"meshes/{b['name']}.stl"
@@ -129,10 +139,16 @@ def test_scene_meshes_match_their_records(sm465_scene: Path, index: int):
 def test_scene_colours(sm465_scene: Path):
     data = {b["name"]: b for b in json.loads(sm465_scene.read_text())["bodies"]}
     assert data["case"]["color"] == pytest.approx([0.5, 0.5, 1.0, 0.45])
-    main = {tuple(int(x) for x in c)
-            for c in np.load(sm465_scene.parent / data["primary_shaft_assembly"]["face_colors"])}
-    gray, gear, collar, ring = (128, 128, 128, 255), (255, 255, 255, 242), (153, 153, 204, 217), \
-        (196, 186, 33, 255)
+    main = {
+        tuple(int(x) for x in c)
+        for c in np.load(sm465_scene.parent / data["primary_shaft_assembly"]["face_colors"])
+    }
+    gray, gear, collar, ring = (
+        (128, 128, 128, 255),
+        (255, 255, 255, 242),
+        (153, 153, 204, 217),
+        (196, 186, 33, 255),
+    )
     assert main == {gray, gear, collar, ring}
     counter = np.load(sm465_scene.parent / data["secondary_shaft_assembly"]["face_colors"])
     assert {tuple(int(x) for x in c) for c in counter} == {gray, gear}
@@ -160,9 +176,13 @@ def test_up_to_date_skips_and_changes_rebuild(scad_copy: Path, tmp_path: Path, c
     scene = build_scene(scad_copy / "sm465_assembled.scad", out)
     before = _mtimes(out)
     assert sorted(before) == sorted(
-        ["scene.json"] + [f"meshes/{n}{ext}" for n in ("case", "primary_shaft_assembly",
-                                                      "secondary_shaft_assembly")
-                          for ext in (".stl", ".colors.npy")])
+        ["scene.json"]
+        + [
+            f"meshes/{n}{ext}"
+            for n in ("case", "primary_shaft_assembly", "secondary_shaft_assembly")
+            for ext in (".stl", ".colors.npy")
+        ]
+    )
     capsys.readouterr()
     assert build_scene(scad_copy / "sm465_assembled.scad", out) == scene
     assert "up to date" in capsys.readouterr().out
@@ -185,9 +205,11 @@ def test_up_to_date_skips_and_changes_rebuild(scad_copy: Path, tmp_path: Path, c
 
 def test_error_writes_nothing(tmp_path: Path):
     scad = tmp_path / "two.scad"
-    scad.write_text("module a() cube(1);\n"
-                    "module b() difference() { cube(1); cube(3, center=true); }\n"
-                    "a();\nb();\n")
+    scad.write_text(
+        "module a() cube(1);\n"
+        "module b() difference() { cube(1); cube(3, center=true); }\n"
+        "a();\nb();\n"
+    )
     out = tmp_path / "out"
     with pytest.raises(InputError, match="body 'b' is empty"):
         build_scene(scad, out)

@@ -13,8 +13,13 @@ from tests.conftest import ASSEMBLED_SCAD, REPO
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "scripts.make_meshes", *args], cwd=REPO,
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "scripts.make_meshes", *args],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def files_in(folder: Path) -> list[Path]:
@@ -38,30 +43,49 @@ def test_builds_the_assembly_then_is_up_to_date(tmp_path: Path):
 BAD_CASES = {
     "syntax": ("cube(1;\n", r"syntax.scad:1:7: syntax error"),
     "unknown_module": ("nosuch();\n", "unknown_module.scad:1:1: unknown module 'nosuch'"),
-    "unknown_function": ("cube(nosuchf(1));\n",
-                         "unknown_function.scad:1:6: unknown function 'nosuchf'"),
-    "unknown_variable": ("cube(nosuchvar);\n",
-                         "unknown_variable.scad:1:6: unknown variable 'nosuchvar'"),
-    "missing_include": ("include <missing_lib.scad>\ncube(1);\n",
-                        "missing_include.scad:1:1: include file 'missing_lib.scad' not found"),
-    "missing_use": ("use <missing_lib.scad>\ncube(1);\n",
-                    "missing_use.scad:1:1: use file 'missing_lib.scad' not found"),
+    "unknown_function": (
+        "cube(nosuchf(1));\n",
+        "unknown_function.scad:1:6: unknown function 'nosuchf'",
+    ),
+    "unknown_variable": (
+        "cube(nosuchvar);\n",
+        "unknown_variable.scad:1:6: unknown variable 'nosuchvar'",
+    ),
+    "missing_include": (
+        "include <missing_lib.scad>\ncube(1);\n",
+        "missing_include.scad:1:1: include file 'missing_lib.scad' not found",
+    ),
+    "missing_use": (
+        "use <missing_lib.scad>\ncube(1);\n",
+        "missing_use.scad:1:1: use file 'missing_lib.scad' not found",
+    ),
     "import": ('import("part.stl");\n', "import.scad:1:1: unsupported construct 'import()'"),
-    "surface": ('surface(file = "h.dat");\n',
-                "surface.scad:1:1: unsupported construct 'surface()'"),
+    "surface": (
+        'surface(file = "h.dat");\n',
+        "surface.scad:1:1: unsupported construct 'surface()'",
+    ),
     "text": ('linear_extrude(1) text("hi");\n', "unsupported construct 'text()'"),
-    "recursive_module": ("module r(n) { r(n + 1); }\nr(0);\n",
-                         "recursive_module.scad:1:15: recursion too deep"),
-    "recursive_function": ("function f(x) = f(x + 1);\ncube(f(1));\n",
-                           "recursive_function.scad:1:17: recursion too deep"),
-    "empty_body": ("module hollow() difference() { cube(1); cube(3, center = true); }\n"
-                   "hollow();\n", "empty_body.scad: body 'hollow' is empty"),
-    "non_manifold_body": ("module pair() { cube(1); translate([1, 1, 0]) cube(1); }\n"
-                          "pair();\ncube(1);\n",
-                          "non_manifold_body.scad: body 'pair' is not one connected manifold"),
-    "open_polyhedron": ("polyhedron(points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],\n"
-                        "           faces = [[0, 1, 2], [0, 3, 1], [0, 2, 3]]);\n",
-                        "open_polyhedron.scad:1:1: could not build a manifold solid"),
+    "recursive_module": (
+        "module r(n) { r(n + 1); }\nr(0);\n",
+        "recursive_module.scad:1:15: recursion too deep",
+    ),
+    "recursive_function": (
+        "function f(x) = f(x + 1);\ncube(f(1));\n",
+        "recursive_function.scad:1:17: recursion too deep",
+    ),
+    "empty_body": (
+        "module hollow() difference() { cube(1); cube(3, center = true); }\nhollow();\n",
+        "empty_body.scad: body 'hollow' is empty",
+    ),
+    "non_manifold_body": (
+        "module pair() { cube(1); translate([1, 1, 0]) cube(1); }\npair();\ncube(1);\n",
+        "non_manifold_body.scad: body 'pair' is not one connected manifold",
+    ),
+    "open_polyhedron": (
+        "polyhedron(points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],\n"
+        "           faces = [[0, 1, 2], [0, 3, 1], [0, 2, 3]]);\n",
+        "open_polyhedron.scad:1:1: could not build a manifold solid",
+    ),
 }
 
 
