@@ -44,10 +44,11 @@ def _smoothstep(x: Array) -> Array:
     return x * x * (3.0 - 2.0 * x)
 
 
-def camera_track(n: int) -> tuple[Array, Array]:
-    """Per-frame camera azimuth and elevation (degrees): a slow eased orbit."""
+def camera_track(n: int, azimuth_deg: float = -62.0) -> tuple[Array, Array]:
+    """Per-frame camera azimuth and elevation (degrees): a slow eased 30° orbit around
+    ``azimuth_deg``."""
     s = _smoothstep(np.linspace(0.0, 1.0, n))
-    return -72.0 + 30.0 * s, 18.0 + 8.0 * np.sin(np.pi * s)
+    return azimuth_deg - 15.0 + 30.0 * s, 18.0 + 8.0 * np.sin(np.pi * s)
 
 
 def _even(v: int) -> int:
@@ -84,7 +85,7 @@ def frame_plan(meshes: SceneMeshes, settings: AnimationSettings) -> FramePlan:
     n = settings.frames
     ts = np.linspace(out.times[0], out.times[-1], n)
     poses = out.poses_at(ts)
-    az, el = camera_track(n)
+    az, el = camera_track(n, meshes.views.azimuth_deg)
     size = (_even(settings.size[0]), _even(settings.size[1]))
     fit = meshes.content_points(poses)
     centre, dist = _follow(meshes, poses, az, el, size[0] / size[1], settings.fps)

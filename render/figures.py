@@ -34,10 +34,9 @@ from render.scene3d import (
 )
 
 Array = NDArray[np.float64]
-PANEL = (1600, 900)
+FIG_WIDTH = 1600
 GHOST_COLORS = ((0.12, 0.47, 0.71), (0.58, 0.40, 0.74), (0.09, 0.62, 0.55), (0.85, 0.37, 0.01),
                 (0.84, 0.15, 0.16))
-SIDE_DIRECTION = np.array([0.0, -1.0, 0.0])
 
 
 def _dense_reference(meshes: SceneMeshes, n: int = 600) -> tuple[Array, Array]:
@@ -51,16 +50,42 @@ def _scale(meshes: SceneMeshes) -> float:
     return float(np.linalg.norm(np.ptp(pts, axis=0)))
 
 
-def _two_views(pl: pv.Plotter, fit: Array, titles: tuple[str, str],
-               margin: float = 0.06) -> None:
+#: the three panels of the path and key-pose figures: (subplot, camera direction, title)
+THREE_VIEWS = (
+    ((0, 0), None, "3D view"),
+    ((1, 0), np.array([0.0, -1.0, 0.0]), "side view x–z (orthographic)"),
+    ((1, 1), np.array([1.0, 0.0, 0.0]), "end view y–z (orthographic)"),
+)
+
+
+def _three_view_plotter() -> pv.Plotter:
+    """A 1600x1600 plotter: a wide 3D panel on top, two orthographic views below."""
+    import pyvista
+
+    size = (FIG_WIDTH, FIG_WIDTH)
+    pl = pyvista.Plotter(off_screen=True, window_size=list(size), shape=(2, 2),
+                         groups=[(0, np.s_[:])], border=False)
+    for (r, c), _, _ in THREE_VIEWS:
+        pl.subplot(r, c)
+        pl.set_background("white")
+        pl.enable_depth_peeling(number_of_peels=4, occlusion_ratio=0.0)
     pl.subplot(0, 0)
-    view_setup(pl, fit, direction=oblique_direction(), margin=margin)
-    pl.add_text(titles[0], position="upper_left", font_size=12, color="black")
-    pl.add_axes(line_width=3, labels_off=False)
-    pl.subplot(1, 0)
-    view_setup(pl, fit, direction=SIDE_DIRECTION, parallel=True, margin=margin)
-    pl.add_text(titles[1], position="upper_left", font_size=12, color="black")
-    pl.add_axes(line_width=3, labels_off=False)
+    pl.enable_anti_aliasing("ssaa")
+    return pl
+
+
+def _set_views(pl: pv.Plotter, meshes: SceneMeshes, fit: Array, title: str,
+               margin: float = 0.06) -> None:
+    for (r, c), direction, name in THREE_VIEWS:
+        pl.subplot(r, c)
+        if direction is None:
+            d = oblique_direction(azimuth_deg=meshes.views.azimuth_deg)
+            view_setup(pl, fit, direction=d, margin=margin)
+            pl.add_text(f"{title}: {name}", position="upper_left", font_size=12, color="black")
+        else:
+            view_setup(pl, fit, direction=direction, parallel=True, margin=margin)
+            pl.add_text(name, position="upper_left", font_size=10, color="black")
+        pl.add_axes(line_width=3, labels_off=False)
 
 
 def _screenshot(pl: pv.Plotter) -> NDArray[np.uint8]:
@@ -85,17 +110,17 @@ def path_figure(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     tube = line.tube(radius=scale * 0.004, n_sides=10)
     wps = reference_point_world(out.path, out.reference_point)
     fit = np.vstack([meshes.content_points(out.path), pts])
-    pl = new_plotter((PANEL[0], 2 * PANEL[1]), shape=(2, 1))
-    for col in range(2):
-        pl.subplot(col, 0)
+    pl = _three_view_plotter()
+    for (r, c), _, _ in THREE_VIEWS:
+        pl.subplot(r, c)
         meshes.add_static(pl)
         add_body(pl, meshes.moving, pose_to_matrix(out.path[0]), opacity=0.3)
         add_body(pl, meshes.moving, pose_to_matrix(out.path[-1]), opacity=0.3)
         pl.add_mesh(tube, scalars="time (s)", cmap="viridis", smooth_shading=True,
-                    show_scalar_bar=col == 1,
+                    show_scalar_bar=(r, c) == (0, 0),
                     scalar_bar_args={"title": "time (s)", "color": "black", "vertical": True,
-                                     "position_x": 0.9, "position_y": 0.2, "height": 0.6,
-                                     "width": 0.05})
+                                     "position_x": 0.92, "position_y": 0.15, "height": 0.7,
+                                     "width": 0.04})
         pl.add_mesh(pv.PolyData(wps).glyph(geom=pv.Sphere(radius=scale * 0.006), scale=False,
                                            orient=False), color="black")
         for p, colour in ((pts[0], START_MARK), (pts[-1], GOAL_MARK)):
@@ -104,7 +129,7 @@ def path_figure(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         pl.add_point_labels(np.array([pts[0], pts[-1]]), ["start", "goal"], font_size=20,
                             point_size=1, shape_color="white", shape_opacity=0.7,
                             always_visible=True, text_color="black")
-    _two_views(pl, fit, ("Reference-point path (3D)", "Side view x-z (orthographic)"))
+    _set_views(pl, meshes, fit, "Reference-point path")
     return _write_pair(_screenshot(pl), fig_dir, "path")
 
 
@@ -138,7 +163,7 @@ def tree_figure_3d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         ],
         bcolor="white", border=True, size=(0.28, 0.16), loc="upper right", face="line",
     )
-    view_setup(pl, fit, direction=oblique_direction())
+    view_setup(pl, fit, direction=oblique_direction(azimuth_deg=meshes.views.azimuth_deg))
     pl.add_text("RRT-Connect trees (reference point of each node)", position="upper_left",
                 font_size=12, color="black")
     pl.add_axes(line_width=3)
@@ -159,6 +184,18 @@ def _silhouette(ax: object, verts: Array, faces: NDArray[np.int64], axes: tuple[
     pc = PolyCollection(tri, facecolors=[color], edgecolors=[color], linewidths=0.4,
                         rasterized=True, zorder=zorder, label=label)
     ax.add_collection(pc)  # type: ignore[attr-defined]
+
+
+def _outline(ax: object, pts2d: Array, colour: tuple[float, ...]) -> None:
+    """The convex outline of projected points, drawn above the trees for scale."""
+    from scipy.spatial import ConvexHull
+
+    try:
+        hull = ConvexHull(pts2d)
+    except Exception:  # degenerate projection (flat body seen edge-on)
+        return
+    loop = pts2d[np.append(hull.vertices, hull.vertices[0])]
+    ax.plot(loop[:, 0], loop[:, 1], "-", color=colour, lw=1.0, zorder=3.5)  # type: ignore[attr-defined]
 
 
 def _static_label(name: str, is_case: bool) -> str:
@@ -205,23 +242,28 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     lo[2] = min(lo[2], out.bench_z)
     pad = 0.04 * float(np.max(hi - lo))
     lo, hi = lo - pad, hi + pad
-    xr, yr, zr = (hi - lo)
+    h = meshes.views.horizontal  # the axis the withdrawal mostly runs along
+    o = 1 - h
+    hr, orr, zr = (hi - lo)[h], (hi - lo)[o], (hi - lo)[2]
     width = 14.0
-    height = float(np.clip(width * 0.92 * (zr + yr) / xr + 2.2, 7.0, 22.0))
+    height = float(np.clip(width * 0.92 * (zr + orr) / hr + 2.2, 7.0, 22.0))
     fig, axs = plt.subplots(2, 1, figsize=(width, height), sharex=True,
-                            gridspec_kw={"height_ratios": [zr, yr]}, layout="constrained")
-    views = (((0, 2), "side view (x–z)", "z (mm)"), ((0, 1), "top view (x–y)", "y (mm)"))
+                            gridspec_kw={"height_ratios": [zr, orr]}, layout="constrained")
+    names = "xyz"
+    views = (((h, 2), f"side view ({names[h]}–z)", "z (mm)"),
+             ((h, o), "top view (x–y, from above)", f"{names[o]} (mm)"))
     for ax, (ij, title, ylabel) in zip(axs, views, strict=True):
         i, j = ij
         for v, faces, colour, z, lab in placed:
             _silhouette(ax, v, faces, ij, colour, z, lab)
+            _outline(ax, v[:, [i, j]], tuple(0.55 * c for c in colour))
         for pts, parents, colour, name in (
             (start_pts, tr.start_parents, START_TREE_COLOR, f"start tree ({len(start_pts)} nodes)"),
             (goal_pts, tr.goal_parents, GOAL_TREE_COLOR, f"goal tree ({len(goal_pts)} nodes)"),
         ):
             child = np.flatnonzero(parents >= 0)
             segs = np.stack([pts[parents[child]], pts[child]], axis=1)[:, :, [i, j]]
-            ax.add_collection(LineCollection(segs, colors=[colour], linewidths=0.6, alpha=0.85,
+            ax.add_collection(LineCollection(segs, colors=[colour], linewidths=0.5, alpha=0.55,
                                              zorder=2, label=name))
             ax.plot(pts[:, i], pts[:, j], ".", ms=1.5, color=colour, zorder=2)
         ax.plot(raw[:, i], raw[:, j], "-", color=RAW_PATH_COLOR, lw=1.2, zorder=3,
@@ -233,13 +275,16 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         if j == 2:
             ax.axhspan(lo[2] - pad, out.bench_z, color=BENCH_COLOR, alpha=0.5, zorder=0.5,
                        lw=0, label="workbench")
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[j], hi[j])
+        ax.set_xlim(lo[i], hi[i])
+        if j == 0:  # y to the right, seen from above: x points down
+            ax.set_ylim(hi[j], lo[j])
+        else:
+            ax.set_ylim(lo[j], hi[j])
         ax.set_aspect("equal", adjustable="box")
         ax.set_title(title)
         ax.set_ylabel(ylabel)
         ax.grid(True, lw=0.3, alpha=0.5)
-    axs[1].set_xlabel("x (mm)")
+    axs[1].set_xlabel(f"{names[h]} (mm)")
     handles, labels = axs[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=6, fontsize=9, frameon=False)
     fig.suptitle("RRT-Connect trees: every node at its reference point (orthographic projections)")
@@ -267,11 +312,11 @@ def keyposes_figure(meshes: SceneMeshes, fig_dir: Path,
     _, pts = _dense_reference(meshes)
     fit = np.vstack([meshes.content_points(np.array([k.pose for k in kps])), pts])
     n = len(kps)
-    pl = new_plotter((PANEL[0], 2 * PANEL[1]), shape=(2, 1))
+    pl = _three_view_plotter()
     labels = [f"{i + 1} {k.label}" for i, k in enumerate(kps)]
     anchors = np.array([_label_anchor(meshes, k.pose, i) for i, k in enumerate(kps)])
-    for col in range(2):
-        pl.subplot(col, 0)
+    for (r, c), _, _ in THREE_VIEWS:
+        pl.subplot(r, c)
         meshes.add_static(pl)
         pl.add_mesh(polyline(pts), color="black", line_width=2)
         for i, k in enumerate(kps):
@@ -285,7 +330,7 @@ def keyposes_figure(meshes: SceneMeshes, fig_dir: Path,
                                 point_size=6, point_color=colour, shape_color="white",
                                 shape_opacity=0.8, always_visible=True, text_color=colour,
                                 bold=True)
-    _two_views(pl, fit, ("Key poses (ghosted)", "Side view x-z (orthographic)"), margin=0.2)
+    _set_views(pl, meshes, fit, "Key poses, ghosted", margin=0.2)
     return _write_pair(_screenshot(pl), fig_dir, "keyposes")
 
 

@@ -87,13 +87,17 @@ def key_poses(outputs: PlanOutputs, samples: int = 400) -> list[KeyPose]:
 
     picks = [("start", 0), ("release", i_rel), ("lift", i_lift), (tilt_label, i_tilt),
              ("clear of the case", i_clear), ("at rest", last)]
-    out: list[KeyPose] = []
+    # Drop picks that come too soon after the previous one (the release is kept however
+    # short: it is the point of the figure), and any pick that crowds the final rest pose.
     min_gap = max(2, samples // 60)
+    kept: list[tuple[str, int]] = []
     for label, i in picks:
-        if out and label != "at rest" and i - int(np.searchsorted(ts, out[-1].t)) < min_gap:
+        if kept and i <= kept[-1][1]:
             continue
-        if out and out[-1].label != "start" and label == "at rest" and \
-                last - int(np.searchsorted(ts, out[-1].t)) < min_gap:
-            out.pop()
-        out.append(KeyPose(label, float(ts[i]), poses[i]))
-    return out
+        if kept and label not in ("release", "at rest") and i - kept[-1][1] < min_gap:
+            continue
+        if label == "at rest":
+            while len(kept) > 1 and kept[-1][0] != "release" and last - kept[-1][1] < min_gap:
+                kept.pop()
+        kept.append((label, i))
+    return [KeyPose(label, float(ts[i]), poses[i]) for label, i in kept]

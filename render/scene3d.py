@@ -48,6 +48,7 @@ class SceneMeshes:
         }
         self.bench = _bench(outputs)
         self.moving_hull = _hull_points(outputs.moving_body)
+        self.views = choose_views(outputs)
 
     @property
     def moving(self) -> BodyMesh:
@@ -236,6 +237,54 @@ def _perspective_distance(rel: Array, right: Array, upv: Array, d: Array, half_w
         else:
             lo_d = mid
     return hi_d
+
+
+@dataclass(frozen=True)
+class Views:
+    """Camera choices that follow the motion: where the body goes decides where we look from.
+
+    ``azimuth_deg``: the oblique camera, roughly perpendicular to the horizontal withdrawal
+    (which then runs to the right) and turned a little towards the goal side so the goal is
+    not hidden behind the case.
+    ``side_axis``: the world axis (0 = x, 1 = y) the orthographic side view looks along;
+    ``horizontal``: the other horizontal axis (the one the withdrawal mostly runs along).
+    """
+
+    azimuth_deg: float
+    side_axis: int
+    side_sign: float
+
+    @property
+    def horizontal(self) -> int:
+        """Index of the horizontal world axis shown in the side view."""
+        return 1 - self.side_axis
+
+    @property
+    def side_direction(self) -> Array:
+        """Unit vector from the scene towards the side-view camera."""
+        d = np.zeros(3)
+        d[self.side_axis] = self.side_sign
+        return d
+
+    @property
+    def side_label(self) -> str:
+        """E.g. 'y–z' for a view along x."""
+        return f"{'xy'[self.horizontal]}–z"
+
+
+def choose_views(outputs: PlanOutputs) -> Views:
+    """Pick the oblique azimuth and the side-view axis from the start-to-goal displacement."""
+    ref = outputs.reference_point
+    c = reference_point_world(outputs.trajectory, ref)
+    d = (c[-1] - c[0])[:2]
+    if np.linalg.norm(d) < 1e-6:
+        d = np.array([-1.0, 0.0])
+    d = d / np.linalg.norm(d)
+    p = np.array([d[1], -d[0]])  # horizontal, perpendicular: the withdrawal runs to the right
+    look = p + 0.5 * d
+    az = float(np.degrees(np.arctan2(look[1], look[0])))
+    axis = 0 if abs(p[0]) > abs(p[1]) else 1
+    return Views(az, axis, float(np.sign(p[axis]) or -1.0))
 
 
 def oblique_direction(elevation_deg: float = 22.0, azimuth_deg: float = -62.0) -> Array:
