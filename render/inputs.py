@@ -231,7 +231,7 @@ def load_scene(path: Path) -> Scene:
 
 def resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:
     """The scene.json a plan names: absolute, else relative to the working folder, the plan
-    folder or its parent (first that exists); ``override`` wins."""
+    folder, its parent or the repository (first that exists); ``override`` wins."""
     if override is not None:
         return Path(override)
     value = plan.get("scene")
@@ -240,7 +240,8 @@ def resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:
     p = Path(value)
     if p.is_absolute():
         return p
-    for base in (Path.cwd(), plan_path.parent, plan_path.parent.parent):
+    repo = Path(__file__).resolve().parents[1]
+    for base in (Path.cwd(), plan_path.parent, plan_path.parent.parent, repo):
         if (base / p).is_file():
             return base / p
     return Path.cwd() / p

@@ -92,23 +92,67 @@ def _label(key: str) -> str:
     return text
 
 
-def _table(rows: list[tuple[str, Any]]) -> list[str]:
-    out = ["| quantity | value |", "| --- | --- |"]
+def _table(rows: list[tuple[str, Any]], header: tuple[str, str] = ("quantity", "value")
+           ) -> list[str]:
+    out = [f"| {header[0]} | {header[1]} |", "| --- | --- |"]
     out += [f"| {k} | {_fmt(v)} |" for k, v in rows if v is not None]
     return out
 
 
-def _flat(prefix: str, d: Any) -> list[tuple[str, Any]]:
+def _flat(prefix: str, d: Any, skip: tuple[str, ...] = ()) -> list[tuple[str, Any]]:
     if not isinstance(d, dict):
         return [(prefix, d)]
     rows: list[tuple[str, Any]] = []
     for k, v in d.items():
+        if k in skip:
+            continue
         name = f"{prefix} {_label(str(k))}".strip()
         if isinstance(v, dict):
             rows += _flat(name, v)
         else:
             rows.append((name, v))
     return rows
+
+
+def _records(items: Any, keys: tuple[str, ...]) -> list[str]:
+    """A markdown table of a list of dicts (only the given keys)."""
+    if not isinstance(items, list) or not items or not all(isinstance(x, dict) for x in items):
+        return []
+    out = ["| " + " | ".join(_label(k) for k in keys) + " |",
+           "| " + " | ".join("---" for _ in keys) + " |"]
+    for it in items:
+        out.append("| " + " | ".join(_fmt(it.get(k)) if k in it else "" for k in keys) + " |")
+    return out
+
+
+def _summary(outputs: PlanOutputs) -> str:
+    plan = outputs.plan
+    opts = _get(plan, "options.planner", {}) or {}
+    planner = str(opts.get("planner", "rrtconnect")).replace("rrtconnect", "RRT-Connect")
+    t_cert = _get(plan, "timings.to_certified_path_s")
+    iters = _get(plan, "counts.iterations")
+    shortened = _get(plan, "lengths.shortened", {}) or {}
+    parts = [f"{planner} (seed {plan.get('seed')})"]
+    if t_cert is not None:
+        parts.append(f"found a {'certified' if plan.get('certified') else 'uncertified'} path "
+                     f"in **{_fmt(float(t_cert))} s**")
+    if iters is not None:
+        parts.append(f"after {_fmt(iters)} iterations")
+    text = " ".join(parts) + (
+        f"; the trees hold {len(outputs.trees.start_poses):,} (start) and "
+        f"{len(outputs.trees.goal_poses):,} (goal) vertices.")
+    if shortened:
+        text += (f" After shortcutting the path has {len(outputs.path)} waypoints, moves the "
+                 f"reference point {_fmt(shortened.get('translation_mm'))} mm and turns the "
+                 f"body {_fmt(shortened.get('rotation_deg'))}° in all")
+    else:
+        text += f" The path has {len(outputs.path)} waypoints"
+    clear = plan.get("min_clearance_mm")
+    if clear is not None:
+        text += f"; its smallest clearance (after the release) is {_fmt(clear)} mm"
+    text += (f". The time-parameterised trajectory lasts "
+             f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s.")
+    return text
 
 
 def build_report(outputs: PlanOutputs, files: list[Path], *,
@@ -136,6 +180,10 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
     for name, b in scene.bodies.items():
         mark = " (moving)" if name == outputs.moving else ""
         lines.append(f"| `{name}`{mark} | {len(b.mesh.faces):,} | {_fmt(list(b.color))} |")
+    goal_spec = _get(plan, "problem.goal_spec")
+    if isinstance(goal_spec, dict):
+        lines += ["", "Goal: " + ", ".join(f"{_label(k)} {_fmt(v)}" for k, v in goal_spec.items())
+                  + f"; goal pose {_fmt(plan.get('goal_pose'))}."]
     lines += ["", "## Method", "", "What we wrote:", ""]
     lines += [f"* **{a}** — {b}" for a, b in WROTE]
     lines += ["", "What we integrated:", ""]
@@ -143,43 +191,66 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
     versions = plan.get("versions")
     if isinstance(versions, dict) and versions:
         lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + "."]
-    opts = plan.get("options")
-    if isinstance(opts, dict) and opts:
-        lines += ["", "Planner options: " + ", ".join(f"`{k}` = {_fmt(v)}"
-                                                      for k, v in opts.items()) + "."]
 
-    lines += ["", "## Results", ""]
+    lines += ["", "## Results", "", _summary(outputs), "", "### Planning", ""]
+    opts = _get(plan, "options.planner")
     rows: list[tuple[str, Any]] = [
         ("certified (every segment re-checked)", plan.get("certified")),
+        ("solved", plan.get("solved")),
+        ("message", plan.get("message")),
         ("seed", plan.get("seed")),
-        ("time to the certified path (s)", _get(plan, "timings.to_certified_path_s")),
-        ("total planning time (s)", _get(plan, "timings.total_s")),
-        ("start tree nodes", len(outputs.trees.start_poses)),
-        ("goal tree nodes", len(outputs.trees.goal_poses)),
+        ("start tree vertices", len(outputs.trees.start_poses)),
+        ("goal tree vertices", len(outputs.trees.goal_poses)),
         ("raw path waypoints", len(outputs.trees.raw_path)),
         ("final path waypoints", len(outputs.path)),
-        ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
         ("minimum clearance along the path (mm)", plan.get("min_clearance_mm")),
         ("path starts with the release segment", plan.get("release_segment")),
+        ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
     ]
-    rows += _flat("count:", plan.get("counts") or {})
-    rows += _flat("length:", plan.get("lengths") or {})
-    timings = plan.get("timings") or {}
-    rows += [(f"time: {_label(k)}", v) for k, v in timings.items()
-             if k not in ("to_certified_path_s", "total_s") and not isinstance(v, dict)]
+    if isinstance(opts, dict):
+        rows += [(f"option: {_label(k)}", v) for k, v in opts.items()
+                 if k in ("planner", "step_size", "resolution", "goal_bias", "time_limit",
+                          "edge_policy", "sampler")]
+    elif isinstance(plan.get("options"), dict):
+        rows += _flat("option:", plan["options"])
     lines += _table(rows)
+    timings = plan.get("timings")
+    if isinstance(timings, dict) and timings:
+        lines += ["", "### Timings", ""] + _table(_flat("", timings), ("stage", "seconds"))
+    counts = plan.get("counts")
+    if isinstance(counts, dict) and counts:
+        lines += ["", "### Counts", ""] + _table(_flat("", counts), ("counter", "value"))
+    lengths = plan.get("lengths")
+    if isinstance(lengths, dict) and lengths:
+        lines += ["", "### Path length", ""]
+        if all(isinstance(v, dict) for v in lengths.values()):
+            keys = list(dict.fromkeys(k for v in lengths.values() for k in v))
+            lines += ["| | " + " | ".join(_label(k) for k in keys) + " |",
+                      "| --- | " + " | ".join("---" for _ in keys) + " |"]
+            for name, v in lengths.items():
+                lines.append(f"| {name} | " + " | ".join(_fmt(v.get(k)) for k in keys) + " |")
+        else:
+            lines += _table(_flat("", lengths))
+
     lines += ["", "### Start contact", ""]
     sc = plan.get("start_contact")
-    lines += _table(_flat("", sc)) if isinstance(sc, dict) else [_fmt(sc)]
+    if isinstance(sc, dict):
+        lines += _table(_flat("", sc, skip=("obstacles", "pose")))
+        obstacles = _records(sc.get("obstacles"), ("name", "in_collision", "distance_mm",
+                                                     "intersection_volume_mm3", "contact_count"))
+        if obstacles:
+            lines += ["", *obstacles]
+    else:
+        lines.append(_fmt(sc))
     lines += ["", "### Release", ""]
     rl = plan.get("release")
     if isinstance(rl, dict) and rl:
-        lines += _table(_flat("", rl))
+        lines += _table(_flat("", rl, skip=("candidates", "start", "end")))
+        cands = _records(rl.get("candidates"), ("direction", "ok", "reason"))
+        if cands:
+            lines += ["", "Directions tried:", "", *cands]
     else:
         lines.append("The start is free: no release segment was needed.")
-    goal = plan.get("goal_pose")
-    if goal is not None:
-        lines += ["", f"Goal pose (x, y, z, qw, qx, qy, qz): {_fmt(goal)}."]
 
     lines += ["", "## Figures", ""]
     for stem, title, caption in FIGURES:
@@ -196,11 +267,12 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
             lines += [f"![Animation preview]({rel[gif.name]})", ""]
         if mp4 is not None:
             lines += [f"The mainshaft moving along the trajectory: [{mp4.name}]({rel[mp4.name]}) "
-                      "(H.264, 1280×720). The preview above is a reduced GIF.", ""]
+                      "(H.264, 1280×720, the trajectory's time scaled to the video length). "
+                      "The preview above is a reduced GIF.", ""]
     if render_times:
         lines += ["## Rendering", "",
-                  "Off-screen on this machine: " + ", ".join(
-                      f"{k} {v:.1f} s" for k, v in render_times.items()) + ".", ""]
+                  "Off-screen (pyvista/VTK through EGL, Mesa llvmpipe) on this machine: " +
+                  ", ".join(f"{k} {v:.1f} s" for k, v in render_times.items()) + ".", ""]
     lines += ["## Reproduce", "", "```sh", "make plan        # meshes, plan, figures, animation",
               "make verify      # re-check the path independently",
               f"make render OUT={out_dir.name}  # figures and video from existing outputs",
