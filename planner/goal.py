@@ -31,7 +31,7 @@ class GoalSpec:
     side: str = "+y"
     distance: float = 300.0
     gap: float = 0.5
-    approach_height: float = 40.0
+    approach_height: float = 300.0
     yaw_step_deg: float = 1.0
 
     def __post_init__(self) -> None:

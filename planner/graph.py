@@ -24,7 +24,6 @@ class Tree:
         self._parents = np.empty(capacity, dtype=np.int64)
         self._certified = np.zeros(capacity, dtype=bool)
         self._alive = np.zeros(capacity, dtype=bool)
-        self.step = np.zeros(capacity)  # per-vertex step size (mm) for adaptive steering
         self._n = 0
         self.add(root, root_center, -1, certified=True)
 
@@ -58,7 +57,7 @@ class Tree:
 
     def _grow(self) -> None:
         cap = 2 * self._poses.shape[0]
-        for name in ("_poses", "_centers", "_parents", "_certified", "_alive", "step"):
+        for name in ("_poses", "_centers", "_parents", "_certified", "_alive"):
             old = getattr(self, name)
             new = np.zeros((cap,) + old.shape[1:], dtype=old.dtype)
             new[: self._n] = old[: self._n]

@@ -151,6 +151,15 @@ def prepare(problem: Problem) -> Setup:
                                  "goal_s": t_goal})
 
 
+def certify_kwargs(world: Any) -> dict[str, Any]:
+    """Options for ``world.motion_is_free``: the collision world's own discrete pre-check is
+    skipped (``precheck_resolution_mm = 0``: ends only) because every motion the planner
+    certifies has passed its discrete check at ``resolution`` already."""
+    from geometry.collision import CollisionWorld
+
+    return {"precheck_resolution_mm": 0.0} if isinstance(world, CollisionWorld) else {}
+
+
 def full_path(setup: Setup, middle: NDArray[np.float64]) -> NDArray[np.float64]:
     """Start, (release end ...) planned middle (... approach), goal: the output path."""
     parts = []
@@ -167,7 +176,8 @@ def run(setup: Setup, progress: Callable[[Progress], None] | None = None) -> Out
     opts = setup.problem.planner
     target = setup.approach if setup.approach is not None else setup.goal
     t0 = time.perf_counter()
-    res = solve(setup.world, setup.space, setup.plan_start, target, opts, progress)
+    res = solve(setup.world, setup.space, setup.plan_start, target, opts, progress,
+                certify_kwargs=certify_kwargs(setup.world))
     out = Outcome(result=res)
     out.timings["planning_s"] = res.elapsed_s
     if not res.solved or res.path is None:
@@ -175,7 +185,8 @@ def run(setup: Setup, progress: Callable[[Progress], None] | None = None) -> Out
     out.raw_path = full_path(setup, res.path)
 
     t1 = time.perf_counter()
-    mv = MotionValidator(setup.world, setup.space, opts.resolution)
+    mv = MotionValidator(setup.world, setup.space, opts.resolution,
+                         certify_kwargs=certify_kwargs(setup.world))
     rng = np.random.default_rng([opts.seed, 1])
     middle, out.shortcut_stats = shortcut(res.path, setup.space, mv, rng,
                                           setup.problem.shortcut)

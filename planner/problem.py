@@ -12,7 +12,7 @@ Layout (every section optional except the two top-level keys)::
     side = "+y"                        # which wall of the static bodies' box
     distance_mm = 300.0                # reference point to the wall's outer face
     gap_mm = 0.5                       # lowest point above the bench (0 < gap <= 1)
-    approach_height_mm = 40.0          # the set-down segment's length
+    approach_height_mm = 300.0         # the set-down segment's length
     # pose = [...] / position + rotation_deg: an explicit goal instead
 
     [bounds]                           # default: static bodies' box grown by the body length
@@ -23,13 +23,17 @@ Layout (every section optional except the two top-level keys)::
 
     [planner]
     planner = "rrtconnect"             # or "rrt"
-    step_size_mm = 120.0
+    step_size_mm = 60.0
     resolution_mm = 4.0
-    goal_bias = 0.05
+    goal_bias = 0.05                   # plain RRT only
     time_limit_s = 60.0
     seed = 1
     max_iterations = 10000000
     edge_policy = "lazy"               # or "certified"
+    balance = true                     # RRT-Connect grows the smaller tree
+    presmooth = true                   # shorten (discrete) before certifying a found path
+    gaussian_fraction = 0.0            # share of Gaussian obstacle-boundary samples
+    gaussian_sigma_mm = 30.0
 
     [shortcut]
     iterations = 60
@@ -71,9 +75,11 @@ BOUNDS_KEYS = {"lo", "hi", "around", "margin_mm"}
 PLANNER_KEYS = {
     "planner": "planner", "step_size_mm": "step_size", "resolution_mm": "resolution",
     "goal_bias": "goal_bias", "time_limit_s": "time_limit", "seed": "seed",
-    "max_iterations": "max_iterations", "edge_policy": "edge_policy", "sampler": "sampler",
+    "max_iterations": "max_iterations", "edge_policy": "edge_policy",
     "gaussian_fraction": "gaussian_fraction", "gaussian_sigma_mm": "gaussian_sigma",
+    "balance": "balance", "presmooth": "presmooth",
 }
+BOOLEAN = {"balance", "presmooth"}
 SHORTCUT_KEYS = {"iterations": "iterations", "partial_fraction": "partial_fraction"}
 TRAJECTORY_KEYS = {
     "max_velocity_mm_s": "max_velocity", "max_acceleration_mm_s2": "max_acceleration",
@@ -198,9 +204,12 @@ def _options(src: str, section: str, table: dict[str, Any], keys: dict[str, str]
     _check_keys(src, section, table, keys)
     out: dict[str, Any] = {}
     for k, v in table.items():
-        if k in ("planner", "edge_policy", "sampler"):
-            choices = {"planner": PLANNERS, "edge_policy": EDGE_POLICIES,
-                       "sampler": ("uniform",)}[k]
+        if k in BOOLEAN:
+            if not isinstance(v, bool):
+                raise InputError(f"{src}: {section}.{k} must be true or false, got {v!r}")
+            out[keys[k]] = v
+        elif k in ("planner", "edge_policy"):
+            choices = {"planner": PLANNERS, "edge_policy": EDGE_POLICIES}[k]
             if v not in choices:
                 raise InputError(f"{src}: {section}.{k} must be one of {choices}, got {v!r}")
             out[keys[k]] = v

@@ -21,7 +21,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from geometry import pose as P
 from planner.graph import Tree
 from planner.motion import MotionValidator
 from planner.nn import NearestNeighbors
@@ -37,27 +36,29 @@ EDGE_POLICIES = ("lazy", "certified")
 
 @dataclass(frozen=True)
 class PlannerOptions:
-    """Planner settings (lengths are body-point displacements in mm, times in s)."""
+    """Planner settings (lengths are body-point displacements in mm, times in s).
+
+    ``step_size``: longest tree edge; ``resolution``: spacing of the discrete checks;
+    ``goal_bias``: share of plain-RRT samples that are the goal; ``edge_policy``: "lazy"
+    (discrete while growing, certified when on a solution) or "certified" (every edge);
+    ``balance``: RRT-Connect extends the smaller tree (else it alternates);
+    ``presmooth``: shorten a found path under the discrete check before certifying it;
+    ``gaussian_fraction``/``gaussian_sigma``: share and scale (mm) of Gaussian
+    obstacle-boundary samples.
+    """
 
     planner: str = "rrtconnect"
-    step_size: float = 120.0
+    step_size: float = 60.0
     resolution: float = 4.0
     goal_bias: float = 0.05
     time_limit: float = 60.0
     seed: int = 1
     max_iterations: int = 10_000_000
     edge_policy: str = "lazy"
-    sampler: str = "uniform"
     gaussian_sigma: float = 30.0
     gaussian_fraction: float = 0.0
-    balance: bool = False
+    balance: bool = True
     presmooth: bool = True
-    orientation_fraction: float = 0.0
-    orientation_sigma: float = 0.3
-    adaptive_step: bool = False
-    min_step: float = 10.0
-    step_growth: float = 2.0
-    partial_extend: float = 0.0
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -128,7 +129,6 @@ class _Search:
         self.nns = [NearestNeighbors(space.radius), NearestNeighbors(space.radius)]
         for t, nn in zip(self.trees, self.nns, strict=True):
             nn.add(0, t.centers[0], t.poses[0][3:7])
-            t.step[0] = opts.step_size
         self.edges_removed = 0
         self.vertices_removed = 0
         self.certified_edges = 0
@@ -150,17 +150,6 @@ class _Search:
                 if fa != fb:
                     p = a if fa else b
                     return p, self.space.center(p)
-        if o.orientation_fraction > 0 and self.rng.random() < o.orientation_fraction:
-            # position uniform, orientation a small random turn of a tree root's
-            q0 = self.trees[int(self.rng.integers(2))].poses[0][3:7]
-            c = self.space.lo + (self.space.hi - self.space.lo) * self.rng.random(3)
-            axis = self.rng.normal(size=3)
-            axis /= np.linalg.norm(axis)
-            ang = abs(self.rng.normal(0.0, o.orientation_sigma))
-            dq = np.concatenate([[np.cos(ang / 2)], np.sin(ang / 2) * axis])
-            q = P.quat_multiply(dq, q0)
-            q = q / np.linalg.norm(q)
-            return self.space.from_center(c, q), c
         return self.space.sample_with_center(self.rng)
 
     # -- growth -----------------------------------------------------------------------
@@ -189,24 +178,11 @@ class _Search:
             return REACHED, i_near
         near = tree.poses[i_near]
         nc = tree.centers[i_near]
-        step = tree.step[i_near] if self.opts.adaptive_step else self.opts.step_size
+        step = self.opts.step_size
         new, newc, reached, dd = steer(self.space, near, target, step, d, nc, tc)
-        if self.opts.partial_extend > 0 and self.opts.edge_policy == "lazy":
-            n = self.motion.n_steps(dd)
-            poses = self.space.interpolate(near, new, np.arange(1, n + 1) / n, nc, newc)
-            m = self.motion.discrete_prefix(poses)
-            if m < n:
-                if m * dd / n < self.opts.partial_extend:
-                    return TRAPPED, -1
-                new, reached = poses[m - 1], False
-                newc = self.space.center(new)
-        elif not self._edge_ok(near, new, dd, nc, newc):
-            if self.opts.adaptive_step:
-                tree.step[i_near] = max(self.opts.min_step, 0.5 * step)
+        if not self._edge_ok(near, new, dd, nc, newc):
             return TRAPPED, -1
         i = self._add(k, np.array(new), np.array(newc), i_near)
-        if self.opts.adaptive_step:
-            tree.step[i] = min(self.opts.step_size, self.opts.step_growth * step)
         return (REACHED if reached else ADVANCED), i
 
     def connect(self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]

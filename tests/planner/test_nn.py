@@ -1,0 +1,55 @@
+"""Nearest neighbours: the KD-tree index answers exactly what a brute-force scan answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner.graph import Tree
+from planner.nn import NearestNeighbors
+from planner.se3 import SE3Space
+
+
+@pytest.mark.parametrize("brute_force_max", [0, 50, 10_000])
+def test_nearest_equals_brute_force(brute_force_max: int) -> None:
+    space = SE3Space([0.0, 0.0, 0.0], 150.0, [-500.0] * 3, [500.0] * 3)
+    rng = np.random.default_rng(4)
+    nn = NearestNeighbors(space.radius, brute_force_max=brute_force_max, min_buffer=16)
+    for i, p in enumerate(space.sample_uniform(rng, 1500)):
+        nn.add(i, space.center(p), p[3:])
+        if i % 7 == 0:  # query while the index grows (tree + buffer)
+            _check(nn, space, rng)
+    if brute_force_max < 1500:
+        assert nn.rebuilds > 0
+    for _ in range(300):
+        _check(nn, space, rng)
+
+
+def _check(nn: NearestNeighbors, space: SE3Space, rng: np.random.Generator) -> None:
+    q = space.sample_uniform(rng)
+    if rng.random() < 0.5:
+        q[3:] *= -1.0  # the same orientation with the other quaternion sign
+    got = nn.nearest(space.center(q), q[3:])
+    want = nn.brute_force(space.center(q), q[3:])
+    assert got[1] == pytest.approx(want[1], abs=1e-9)
+
+
+def test_nearest_is_the_true_metric_minimum_and_removal() -> None:
+    space = SE3Space([1.0, 2.0, 3.0], 80.0, [-200.0] * 3, [200.0] * 3)
+    rng = np.random.default_rng(5)
+    poses = space.sample_uniform(rng, 400)
+    tree = Tree(poses[0], space.center(poses[0]))
+    nn = NearestNeighbors(space.radius, brute_force_max=64, min_buffer=8)
+    nn.add(0, space.center(poses[0]), poses[0][3:])
+    for p in poses[1:]:
+        i = tree.add(p, space.center(p), int(rng.integers(len(tree))))
+        nn.add(i, space.center(p), p[3:])
+    tree.remove_edge(17)
+    nn.remove_where(tree.alive)
+    for _ in range(100):
+        q = space.sample_uniform(rng)
+        i, d = nn.nearest(space.center(q), q[3:])
+        alive = np.flatnonzero(tree.alive)
+        dists = space.distance_many(q, tree.poses[alive])
+        assert tree.alive[i]
+        assert d == pytest.approx(dists.min(), abs=1e-6)

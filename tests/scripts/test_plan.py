@@ -1,0 +1,218 @@
+"""scripts.plan end to end: small scenarios, the unsolvable case, the SM-465, determinism."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from geometry.pathio import read_path
+from scripts import plan as plan_cli
+from scripts import verify as verify_cli
+from tests.planner.scenes import box, write_scene
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _diff(a: trimesh.Trimesh, *cut: trimesh.Trimesh) -> trimesh.Trimesh:
+    return trimesh.boolean.difference([a, *cut], engine="manifold")
+
+
+def _problem(folder: Path, scene: Path, body: str, start: str, goal: str, lo: list[float],
+             hi: list[float], extra: str = "") -> Path:
+    text = f'''scene = "{scene}"
+moving = "{body}"
+[start]
+{start}
+[goal]
+{goal}
+[bounds]
+lo = {lo}
+hi = {hi}
+[planner]
+seed = 3
+time_limit_s = 20.0
+step_size_mm = 40.0
+resolution_mm = 1.0
+[shortcut]
+iterations = 20
+{extra}
+'''
+    p = folder / "problem.toml"
+    p.write_text(text)
+    return p
+
+
+def _run(problem: Path, out: Path, *extra: str) -> int:
+    return plan_cli.main(["--problem", str(problem), "--out", str(out), "--no-render",
+                          "--no-progress", *extra])
+
+
+def _verify(out: Path, scene: Path, body: str) -> int:
+    return verify_cli.main([str(out / "path.csv"), "--scene", str(scene), "--moving", body])
+
+
+def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
+    path = read_path(out / "path.csv")
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["certified"] is True
+    goal = np.array(plan["goal_pose"])
+    np.testing.assert_array_equal(path[-1], goal)
+    if start is not None:
+        np.testing.assert_array_equal(path[0], start)
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert (out / "trajectory.csv").read_text().startswith("t,x,y,z,qw,qx,qy,qz\n")
+    assert np.all(np.diff(traj[:, 0]) > 0) and traj[0, 0] == 0.0
+    np.testing.assert_array_equal(traj[0, 1:], path[0])
+    np.testing.assert_array_equal(traj[-1, 1:], path[-1])
+    tree = np.load(out / "tree.npz")
+    for key in ("start_tree_poses", "start_tree_parents", "goal_tree_poses",
+                "goal_tree_parents", "raw_path", "solution_path", "reference_point"):
+        assert key in tree.files
+    assert tree["start_tree_parents"][0] == -1 and tree["goal_tree_parents"][0] == -1
+    np.testing.assert_allclose(tree["solution_path"], path, rtol=0, atol=1e-12)
+    for key in ("to_certified_path_s", "total_s"):
+        assert plan["timings"][key] > 0
+    assert plan["interpolation"]["reference_point"] == pytest.approx(
+        tree["reference_point"].tolist())
+    assert "start_contact" in plan and "release_segment" in plan
+    return plan
+
+
+@pytest.fixture(scope="module")
+def peg_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A plate 10 mm thick with a hole of radius 16; a peg of radius 8 and length 80."""
+    folder = tmp_path_factory.mktemp("peg")
+    hole = trimesh.creation.cylinder(radius=16.0, height=40.0, sections=48)
+    hole.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    plate = _diff(box((10.0, 300.0, 300.0)), hole)
+    peg = trimesh.creation.cylinder(radius=8.0, height=80.0, sections=32)
+    return write_scene(folder, {"peg": (peg, np.eye(4)), "plate": (plate, np.eye(4))})
+
+
+def test_peg_through_a_hole(peg_scene: Path, tmp_path: Path) -> None:
+    # the peg starts and ends across the hole (axis along y): it must turn to pass
+    prob = _problem(tmp_path, peg_scene, "peg", "position = [-70.0, 0.0, 0.0]\n"
+                    "rotation_deg = [90.0, 0.0, 0.0]", "position = [70.0, 0.0, 0.0]\n"
+                    "rotation_deg = [90.0, 0.0, 0.0]", [-120.0, -100.0, -100.0],
+                    [120.0, 100.0, 100.0])
+    out = tmp_path / "out"
+    assert _run(prob, out) == 0
+    plan = _check_outputs(out)
+    assert plan["release_segment"] is False
+    assert _verify(out, peg_scene, "peg") == 0
+    path = read_path(out / "path.csv")
+    assert path[0][0] == -70.0 and path[-1][0] == 70.0
+
+
+@pytest.fixture(scope="module")
+def slot_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A wall with a vertical slot 12 wide and 110 tall; a bar 100 x 6 x 6 lying along y."""
+    folder = tmp_path_factory.mktemp("slot")
+    wall = _diff(box((10.0, 300.0, 300.0)), box((30.0, 12.0, 110.0)))
+    bar = box((6.0, 100.0, 6.0))
+    return write_scene(folder, {"bar": (bar, np.eye(4)), "wall": (wall, np.eye(4))})
+
+
+def test_bar_must_rotate_to_pass_a_slot(slot_scene: Path, tmp_path: Path) -> None:
+    prob = _problem(tmp_path, slot_scene, "bar", "position = [-60.0, 0.0, 0.0]",
+                    "position = [60.0, 0.0, 0.0]", [-100.0, -90.0, -90.0],
+                    [100.0, 90.0, 90.0])
+    out = tmp_path / "out"
+    assert _run(prob, out) == 0
+    _check_outputs(out)
+    assert _verify(out, slot_scene, "bar") == 0
+    # on the way the bar's long axis (local y) turns away from world y: 100 long, the
+    # slot 12 wide, so |R[1, 1]| must drop below 0.12 at the wall
+    from geometry import pose as P
+
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    along_y = [abs(P.quat_to_matrix(p[4:8])[1, 1]) for p in traj]
+    assert along_y[0] == pytest.approx(1.0) and min(along_y) < 0.12
+
+
+@pytest.fixture(scope="module")
+def closed_box_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A small box inside a closed hollow box: no way out."""
+    folder = tmp_path_factory.mktemp("closed")
+    shell = _diff(box((100.0, 100.0, 100.0)), box((80.0, 80.0, 80.0)))
+    inner = box((20.0, 20.0, 20.0))
+    return write_scene(folder, {"inner": (inner, np.eye(4)), "shell": (shell, np.eye(4))})
+
+
+def test_box_in_a_closed_box_is_refused_with_exit_3(closed_box_scene: Path,
+                                                     tmp_path: Path) -> None:
+    prob = _problem(tmp_path, closed_box_scene, "inner", "position = [0.0, 0.0, 0.0]",
+                    "position = [150.0, 0.0, 0.0]", [-200.0, -200.0, -40.0],
+                    [200.0, 200.0, 200.0])
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "path.csv").write_text("stale\n")  # a previous run's path must not survive
+    t0 = time.perf_counter()
+    rc = _run(prob, out, "--time-limit", "1.5")
+    elapsed = time.perf_counter() - t0
+    assert rc == 3
+    assert elapsed < 1.5 + 10.0
+    assert not (out / "path.csv").exists() and not (out / "trajectory.csv").exists()
+    tree = np.load(out / "tree.npz")
+    assert len(tree["start_tree_poses"]) >= 1 and len(tree["goal_tree_poses"]) > 1
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["certified"] is False and plan["timings"]["to_certified_path_s"] is None
+    assert "time limit" in plan["message"]
+    assert plan["timings"]["planning_s"] == pytest.approx(1.5, abs=0.5)
+
+
+# ---------------------------------------------------------------------------------------
+# the SM-465
+
+
+def _sm465(tmp: Path, scene: Path, seed: int = 2, *extra: str) -> tuple[int, Path]:
+    out = tmp / f"out{seed}-{len(list(tmp.iterdir()))}"
+    rc = plan_cli.main(["--problem", str(REPO / "problems" / "sm465.toml"), "--scene",
+                        str(scene), "--seed", str(seed), "--time-limit", "30", "--out",
+                        str(out), "--no-render", "--no-progress", *extra])
+    return rc, out
+
+
+def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path,
+                                                      tmp_path: Path) -> None:
+    rc, out = _sm465(tmp_path, sm465_scene)
+    assert rc == 0
+    from geometry.collision import CollisionWorld
+
+    world = CollisionWorld.from_scene(sm465_scene)
+    plan = _check_outputs(out, start=world.start_pose)
+    assert plan["release_segment"] is True
+    assert plan["start_contact"]["colliding"] == ["secondary_shaft_assembly"]
+    assert plan["release"]["direction"]
+    path = read_path(out / "path.csv")
+    np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
+    assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
+    rc2, out2 = _sm465(tmp_path, sm465_scene)
+    assert rc2 == 0
+    for name in ("path.csv", "trajectory.csv"):
+        assert (out / name).read_bytes() == (out2 / name).read_bytes()
+
+
+def test_sm465_rrt_option(sm465_scene: Path, tmp_path: Path) -> None:
+    rc, out = _sm465(tmp_path, sm465_scene, 1, "--planner", "rrt")
+    assert rc == 0
+    plan = _check_outputs(out)
+    assert plan["options"]["planner"]["planner"] == "rrt"
+
+
+def test_module_entry_point_bad_input_exit_2(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('scene = "nowhere.json"\nmoving = "x"\n[planner]\nstep_size_mm = 0\n')
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "scripts.plan", "--problem", str(bad), "--out",
+                        str(out), "--no-render"], capture_output=True, text=True, cwd=REPO)
+    assert r.returncode == 2
+    assert "planner.step_size_mm" in r.stderr and "0" in r.stderr
+    assert not out.exists()
