@@ -121,9 +121,10 @@ def _follow(meshes: SceneMeshes, poses: Array, az: Array, el: Array, aspect: flo
 
 
 def _title(meshes: SceneMeshes) -> str:
+    from render.report import planner_name
+
     plan = meshes.outputs.plan
-    opts = plan.get("options") if isinstance(plan.get("options"), dict) else {}
-    planner = str(opts.get("planner", "RRT-Connect")).replace("rrtconnect", "RRT-Connect")
+    planner = planner_name(plan)
     state = "certified" if plan.get("certified") else "uncertified"
     return f"Removing {meshes.outputs.moving.replace('_', ' ')} ({planner}, {state} path)"
 

@@ -125,10 +125,17 @@ def _records(items: Any, keys: tuple[str, ...]) -> list[str]:
     return out
 
 
+def planner_name(plan: dict) -> str:
+    """The planner's display name from plan.json (``options.planner[.planner]``)."""
+    opts = _get(plan, "options.planner", "rrtconnect")
+    if isinstance(opts, dict):
+        opts = opts.get("planner", "rrtconnect")
+    return {"rrtconnect": "RRT-Connect", "rrt": "RRT"}.get(str(opts), str(opts))
+
+
 def _summary(outputs: PlanOutputs) -> str:
     plan = outputs.plan
-    opts = _get(plan, "options.planner", {}) or {}
-    planner = str(opts.get("planner", "rrtconnect")).replace("rrtconnect", "RRT-Connect")
+    planner = planner_name(plan)
     t_cert = _get(plan, "timings.to_certified_path_s")
     iters = _get(plan, "counts.iterations")
     shortened = _get(plan, "lengths.shortened", {}) or {}

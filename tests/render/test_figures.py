@@ -167,5 +167,6 @@ def test_report_embeds_every_figure(rendered: dict) -> None:
     for link in links:
         assert (out / link).is_file(), link
     for needle in ("RRT-Connect", "manifold3d", "python-fcl", "pyvista", "trimesh",
-                   "minimum clearance", "Start contact", "Release", "start tree nodes"):
+                   "minimum clearance", "Start contact", "Release", "start tree vertices",
+                   "Directions tried", "| countershaft | yes |", "RRT-Connect (seed 1) found"):
         assert needle in text, needle
