@@ -23,12 +23,12 @@ from planner.bounds import body_length, default_bounds
 from planner.goal import approach_pose, goal_pose
 from planner.motion import MotionValidator
 from planner.problem import Problem
-from planner.rrt import PlanResult, Progress, solve
+from planner.rrt import PlannerOptions, PlanResult, Progress, solve
 from planner.se3 import SE3Space
 from planner.shortcut import ShortcutStats, path_length, shortcut
 from planner.trajectory import Trajectory, time_parameterize
 
-__all__ = ["Setup", "Outcome", "prepare", "run", "static_box"]
+__all__ = ["Setup", "Outcome", "prepare", "run", "plan_only", "post_process", "static_box"]
 
 
 @dataclass
@@ -171,13 +171,28 @@ def full_path(setup: Setup, middle: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.vstack(parts)
 
 
+def plan_only(setup: Setup, opts: PlannerOptions | None = None,
+              progress: Callable[[Progress], None] | None = None) -> PlanResult:
+    """Run the planner from the release end to the approach pose (or the goal)."""
+    opts = setup.problem.planner if opts is None else opts
+    target = setup.approach if setup.approach is not None else setup.goal
+    return solve(setup.world, setup.space, setup.plan_start, target, opts, progress,
+                 certify_kwargs=certify_kwargs(setup.world))
+
+
 def run(setup: Setup, progress: Callable[[Progress], None] | None = None) -> Outcome:
     """Plan, shorten, re-certify and time-parameterise; ``Outcome.path`` None if unsolved."""
-    opts = setup.problem.planner
-    target = setup.approach if setup.approach is not None else setup.goal
     t0 = time.perf_counter()
-    res = solve(setup.world, setup.space, setup.plan_start, target, opts, progress,
-                certify_kwargs=certify_kwargs(setup.world))
+    return post_process(setup, plan_only(setup, progress=progress), t0)
+
+
+def post_process(setup: Setup, res: PlanResult, t0: float | None = None,
+                 seed: int | None = None) -> Outcome:
+    """Shortcut (seeded by ``seed``, default the problem's), add release and set-down,
+    re-certify every segment, time-parameterise and re-check the dense poses."""
+    opts = setup.problem.planner
+    seed = opts.seed if seed is None else seed
+    t0 = time.perf_counter() if t0 is None else t0
     out = Outcome(result=res)
     out.timings["planning_s"] = res.elapsed_s
     if not res.solved or res.path is None:
@@ -187,7 +202,7 @@ def run(setup: Setup, progress: Callable[[Progress], None] | None = None) -> Out
     t1 = time.perf_counter()
     mv = MotionValidator(setup.world, setup.space, opts.resolution,
                          certify_kwargs=certify_kwargs(setup.world))
-    rng = np.random.default_rng([opts.seed, 1])
+    rng = np.random.default_rng([seed, 1])
     middle, out.shortcut_stats = shortcut(res.path, setup.space, mv, rng,
                                           setup.problem.shortcut)
     out.timings["shortcut_s"] = time.perf_counter() - t1
