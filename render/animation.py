@@ -169,7 +169,7 @@ def render_animation(meshes: SceneMeshes, mp4: Path, gif: Path | None,
         writer = imageio_ffmpeg.write_frames(
             str(tmp_mp4), (w, h), fps=settings.fps, codec="libx264", quality=None,
             macro_block_size=2, ffmpeg_log_level="error",
-            output_params=["-crf", str(settings.crf), "-preset", "veryfast",
+            output_params=["-crf", str(settings.crf), "-preset", "veryfast", "-threads", "1",
                            "-movflags", "+faststart", "-f", "mp4"],
         )
         writer.send(None)
@@ -185,7 +185,7 @@ def render_animation(meshes: SceneMeshes, mp4: Path, gif: Path | None,
                 writer.send(np.ascontiguousarray(frame[:, :, :3]))
                 if gif is not None and i % gif_every == 0:
                     gif_frames.append(Image.fromarray(frame[:, :, :3]).resize(
-                        (settings.gif_width, gif_h), Image.LANCZOS))
+                        (settings.gif_width, gif_h), Image.BOX))
         finally:
             writer.close()
             pl.close()

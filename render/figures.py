@@ -154,15 +154,15 @@ def tree_figure_3d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
                 smooth_shading=True)
     for p, colour in ((sol.points[0], START_MARK), (sol.points[-1], GOAL_MARK)):
         pl.add_mesh(pv.Sphere(radius=scale * 0.012, center=p), color=colour)
-    pl.add_legend(
-        labels=[
-            [f"start tree ({len(tr.start_poses)} nodes)", START_TREE_COLOR],
-            [f"goal tree ({len(tr.goal_poses)} nodes)", GOAL_TREE_COLOR],
-            ["raw path", RAW_PATH_COLOR],
-            ["solution (shortcut)", SOLUTION_COLOR],
-        ],
-        bcolor="white", border=True, size=(0.28, 0.16), loc="upper right", face="line",
-    )
+    legend = [
+        (f"start tree ({len(tr.start_poses):,} nodes)", START_TREE_COLOR),
+        (f"goal tree ({len(tr.goal_poses):,} nodes)", GOAL_TREE_COLOR),
+        ("raw path", RAW_PATH_COLOR),
+        ("solution (shortcut)", SOLUTION_COLOR),
+    ]
+    for k, (text, colour) in enumerate(legend):  # plain text actors: never clipped
+        pl.add_text(f"— {text}", position=(1600 - 430, 1200 - 60 - 34 * k), font_size=14,
+                    color=colour)
     view_setup(pl, fit, direction=oblique_direction(azimuth_deg=meshes.views.azimuth_deg))
     pl.add_text("RRT-Connect trees (reference point of each node)", position="upper_left",
                 font_size=12, color="black")
