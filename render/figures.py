@@ -256,7 +256,8 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         i, j = ij
         for v, faces, colour, z, lab in placed:
             _silhouette(ax, v, faces, ij, colour, z, lab)
-            _outline(ax, v[:, [i, j]], tuple(0.55 * c for c in colour))
+            if lab == "case":  # the case's convex outline is its true outline
+                _outline(ax, v[:, [i, j]], tuple(0.55 * c for c in colour))
         for pts, parents, colour, name in (
             (start_pts, tr.start_parents, START_TREE_COLOR, f"start tree ({len(start_pts)} nodes)"),
             (goal_pts, tr.goal_parents, GOAL_TREE_COLOR, f"goal tree ({len(goal_pts)} nodes)"),
