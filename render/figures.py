@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from geometry.pose import pose_to_matrix, reference_point_world
 from render.keyposes import KeyPose, case_body, key_poses
-from render.output import save_figure, save_pdf_from_image, save_png
+from render.output import save_figure, save_pdf_from_png, save_png
 from render.scene3d import (
     BENCH_COLOR,
     GOAL_MARK,
@@ -96,7 +96,7 @@ def _screenshot(pl: pv.Plotter) -> NDArray[np.uint8]:
 
 def _write_pair(img: NDArray[np.uint8], fig_dir: Path, stem: str) -> list[Path]:
     png = save_png(img, fig_dir / f"{stem}.png")
-    return [png, save_pdf_from_image(img, fig_dir / f"{stem}.pdf")]
+    return [png, save_pdf_from_png(png.read_bytes(), fig_dir / f"{stem}.pdf")]
 
 
 def path_figure(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
