@@ -117,6 +117,10 @@ def test_failure_mid_animation_leaves_no_video(out: Path, monkeypatch: pytest.Mo
     def boom(*args: object, **kwargs: object) -> None:
         raise RuntimeError("disk full")
 
+    from render import figures
+
+    for name in ("path_figure", "tree_figure_3d", "tree_figure_2d", "keyposes_figure"):
+        monkeypatch.setattr(figures, name, lambda *a, **k: [])  # only the video matters here
     monkeypatch.setattr(animation, "save_gif", boom)
     with pytest.raises(RuntimeError):
         render_all(out, duration_s=0.3, fps=10, progress=False)
