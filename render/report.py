@@ -19,21 +19,23 @@ WROTE = [
     ("mesh builder", "CSG tree → exact manifold meshes with OpenSCAD 2021.01's tessellation "
      "rules (`$fn`, `$fa`, `$fs`, twisted extrusions), one STL per body plus per-face colours"),
     ("collision world", "the moving body against the static bodies and an analytic workbench "
-     "half-space; distances, contacts and intersection volumes"),
-    ("certified motion checker", "tunnelling-free segment checks: a segment is free when the "
-     "clearance at sampled poses exceeds the displacement bound B = |Δc| + r·Δθ of the "
-     "sub-segment between them"),
-    ("release segment", "the short touching-to-free motion out of the assembled start, where the "
-     "gears' outer radii touch exactly"),
-    ("planner", "SE(3) space, RRT-Connect (and RRT) with certified edges, shortcutting, "
-     "re-certification of the final path, time parameterisation"),
+     "half-space; distances, contacts and exact intersection volumes"),
+    ("certified motion checker", "tunnelling-free segment checks: if the body is at least d "
+     "from every obstacle at motion parameter s and no body point moves more than "
+     "B = |Δc| + r·Δθ per unit of s, every pose in [s − d/B, s + d/B] is free; the segment "
+     "is covered with such intervals (conservative advancement or threshold tests)"),
+    ("release segment", "the shortest straight motion out of the touching assembled start "
+     "(the gears' outer radii touch exactly), verified by dense sampling with exact "
+     "intersection volumes and certified free runs"),
+    ("planner", "SE(3) space, RRT-Connect (and RRT) with lazily certified edges, "
+     "shortcutting, re-certification of the final path, quintic time parameterisation"),
     ("renders", "this report, the figures and the animation (off-screen pyvista, EGL)"),
 ]
 INTEGRATED = [
     ("openscad-parser", "OpenSCAD grammar → syntax tree"),
     ("manifold3d", "robust mesh booleans, extrusions, hulls"),
     ("trimesh", "mesh I/O and properties"),
-    ("python-fcl", "collision and distance queries (BVH of the meshes)"),
+    ("python-fcl / coal", "collision and distance queries on the meshes' BVHs"),
     ("numpy / scipy", "maths, rotations, KD-trees"),
     ("pyvista / VTK", "3D rendering off-screen through EGL + Mesa llvmpipe"),
     ("matplotlib", "2D tree projections"),
@@ -43,16 +45,18 @@ INTEGRATED = [
 FIGURES = [
     ("path", "Path of the reference point", "The reference point (centre of the mainshaft's "
      "bounding box) along the time-parameterised trajectory, coloured by time; black dots are "
-     "the path's waypoints. Top: 3D view; bottom: orthographic side view (x–z) showing the "
-     "lift, tilt and withdrawal. The mainshaft is ghosted at start and goal."),
+     "the path's waypoints. Top: 3D view; bottom: orthographic views along y (x–z) and along "
+     "x (y–z), which show the lift, tilt and withdrawal. The mainshaft is ghosted at start "
+     "and goal."),
     ("trees_3d", "RRT-Connect trees in 3D", "Every tree node drawn at its reference point, "
      "edges to its parent; start tree and goal tree in two colours, the raw path and the "
      "shortcut solution highlighted."),
     ("trees_2d", "RRT-Connect trees, orthographic projections", "The same trees projected on "
-     "x–z (side) and x–y (top), with the case, the countershaft and the mainshaft outlines "
-     "for scale."),
+     "a side view (the vertical plane along the withdrawal) and a top view, equal scales, "
+     "with the case, the countershaft and the mainshaft at start and goal for scale."),
     ("keyposes", "Key poses", "The mainshaft at about six configurations along the path "
-     "(start, release, lift, tilt, clear of the case, at rest), ghosted, in the case."),
+     "(start, release, lift, tilt, clear of the case, at rest): start and rest in the model's "
+     "colours, the poses between as tinted ghosts; same three views as the path figure."),
 ]
 
 
