@@ -93,12 +93,19 @@ class MotionValidator:
                 return i
         return len(poses)
 
-    def certify(self, a: ArrayLike, b: ArrayLike) -> Any:
-        """The world's certified check of a -> b; records counters and the minimum clearance."""
+    def certify(self, a: ArrayLike, b: ArrayLike, budget: int | None = None) -> Any:
+        """The world's certified check of a -> b; records counters and the minimum clearance.
+
+        ``budget`` caps the check's distance queries (``max_queries``): past it the motion
+        counts as not certified. Used for optional motions (shortcuts), never for tree edges.
+        """
         import time
 
+        kwargs = dict(self.certify_kwargs)
+        if budget is not None:
+            kwargs["max_queries"] = int(budget)
         t0 = time.perf_counter()
-        res = self.world.motion_is_free(a, b, **self.certify_kwargs)
+        res = self.world.motion_is_free(a, b, **kwargs)
         self.certify_time_s += time.perf_counter() - t0
         self.certify_calls += 1
         self.certify_distance_queries += int(getattr(res, "distance_queries", 0))

@@ -36,19 +36,27 @@ def format_trajectory(t: NDArray[np.float64], poses: NDArray[np.float64]) -> str
     return "\n".join(rows) + "\n"
 
 
+def _prepend(poses: NDArray[np.float64], parents: NDArray[np.int64], root: NDArray[np.float64]
+             ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """A new root joined to the old root (index 0)."""
+    parents = np.where(parents >= 0, parents + 1, 0)
+    return np.vstack([root[None, :], poses]), np.concatenate([[-1], parents])
+
+
 def _with_root(tree: Tree, extra_root: NDArray[np.float64] | None
                ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     poses, parents = tree.compact()
-    if extra_root is None:
-        return poses, parents
-    parents = np.where(parents >= 0, parents + 1, 0)
-    return np.vstack([extra_root[None, :], poses]), np.concatenate([[-1], parents])
+    return (poses, parents) if extra_root is None else _prepend(poses, parents, extra_root)
 
 
 def tree_arrays(setup: Setup, outcome: Outcome) -> dict[str, NDArray[Any]]:
     """The tree.npz arrays; the exact start (goal) is the root when a release (approach) exists."""
     r = outcome.result
-    sp, spar = _with_root(r.start_tree, setup.start if setup.release is not None else None)
+    sp, spar = r.start_tree.compact()
+    if setup.release is not None and setup.liftoff is not None:  # release end, then lift-off
+        sp, spar = _prepend(sp, spar, np.asarray(setup.release.end, dtype=np.float64))
+    if setup.release is not None:
+        sp, spar = _prepend(sp, spar, setup.start)
     gp, gpar = _with_root(r.goal_tree, setup.goal if setup.approach is not None else None)
     empty = np.zeros((0, 7))
     return {
@@ -142,6 +150,7 @@ def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
         "min_clearance_mm": outcome.min_clearance_mm,
         "start_pose": _l(setup.start),
         "plan_start_pose": _l(setup.plan_start),
+        "liftoff_pose": _l(setup.liftoff),
         "goal_pose": _l(setup.goal),
         "approach_pose": _l(setup.approach),
         "trajectory": traj,

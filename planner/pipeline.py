@@ -45,6 +45,7 @@ class Setup:
     goal: NDArray[np.float64]
     approach: NDArray[np.float64] | None
     box: tuple[NDArray[np.float64], NDArray[np.float64]]
+    liftoff: NDArray[np.float64] | None = None
     timings: dict[str, float] = field(default_factory=dict)
 
 
@@ -124,6 +125,11 @@ def prepare(problem: Problem) -> Setup:
         except ReleaseError as e:
             raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
         plan_start = np.asarray(release.end, dtype=np.float64)
+    liftoff = None
+    if release is not None and problem.liftoff_mm > 0:
+        liftoff = _liftoff(world, space, release, problem.liftoff_mm)
+        if liftoff is not None:
+            plan_start = liftoff
     t_release = time.perf_counter() - t1
 
     t2 = time.perf_counter()
@@ -147,8 +153,31 @@ def prepare(problem: Problem) -> Setup:
         raise InputError(f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides")
     t_goal = time.perf_counter() - t2
     return Setup(problem, world, space, start, start_contact, release, plan_start, goal,
-                 approach, box, {"load_world_s": t_world, "release_s": t_release,
-                                 "goal_s": t_goal})
+                 approach, box, liftoff, {"load_world_s": t_world, "release_s": t_release,
+                                          "goal_s": t_goal})
+
+
+def _liftoff(world: Any, space: SE3Space, release: Any, length: float
+             ) -> NDArray[np.float64] | None:
+    """The release motion continued by up to ``length`` mm past its free end, when that is
+    free and certified (halving the length until it is, down to 1/8 of it); else None.
+
+    The release ends at a small clearance (0.5 mm); every planner edge from there is slow
+    to certify and rarely free. Continuing the same motion a little gains clearance cheaply.
+    """
+    a = np.asarray(release.start, dtype=np.float64)
+    b = np.asarray(release.end, dtype=np.float64)
+    d = float(release.distance_mm)
+    if d <= 0.0:
+        return None
+    ext = length
+    while ext >= length / 8.0:
+        p = P.interpolate(a, b, 1.0 + ext / d, world.reference_point)
+        p[3:] /= np.linalg.norm(p[3:])
+        if space.contains(p) and world.is_free(p) and world.motion_is_free(b, p).free:
+            return p
+        ext /= 2.0
+    return None
 
 
 def certify_kwargs(world: Any) -> dict[str, Any]:
@@ -161,10 +190,13 @@ def certify_kwargs(world: Any) -> dict[str, Any]:
 
 
 def full_path(setup: Setup, middle: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Start, (release end ...) planned middle (... approach), goal: the output path."""
+    """Start, [release end, ] planned middle (from the release end or the lift-off pose
+    to the approach pose), goal: the output path."""
     parts = []
     if setup.release is not None:
         parts.append(setup.start[None, :])
+        if setup.liftoff is not None:
+            parts.append(np.asarray(setup.release.end, dtype=np.float64)[None, :])
     parts.append(middle)
     if setup.approach is not None:
         parts.append(setup.goal[None, :])

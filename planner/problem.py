@@ -7,6 +7,7 @@ Layout (every section optional except the two top-level keys)::
 
     [start]                            # default: the body's placement in the scene
     pose = [x, y, z, qw, qx, qy, qz]   # or: position = [x, y, z], rotation_deg = [rx, ry, rz]
+    liftoff_mm = 0.0                   # continue the release motion this far (0: off)
 
     [goal]                             # default: at rest on the bench beside the case
     side = "+y"                        # which wall of the static bodies' box
@@ -70,6 +71,7 @@ __all__ = ["Problem", "load_problem", "apply_overrides", "rotation_deg_to_quat"]
 
 TOP_KEYS = {"scene", "moving", "start", "goal", "bounds", "planner", "shortcut", "trajectory"}
 POSE_KEYS = {"pose", "position", "rotation_deg"}
+START_KEYS = POSE_KEYS | {"liftoff_mm"}
 GOAL_KEYS = POSE_KEYS | {"side", "distance_mm", "gap_mm", "approach_height_mm"}
 BOUNDS_KEYS = {"lo", "hi", "around", "margin_mm"}
 PLANNER_KEYS = {
@@ -108,6 +110,7 @@ class Problem:
     planner: PlannerOptions
     shortcut: ShortcutOptions
     trajectory: TrajectoryOptions
+    liftoff_mm: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """Plain-data summary for plan.json."""
@@ -116,7 +119,7 @@ class Problem:
 
         return {
             "file": str(self.source), "scene": str(self.scene), "moving": self.moving,
-            "start": _l(self.start), "goal": _l(self.goal),
+            "start": _l(self.start), "liftoff_mm": self.liftoff_mm, "goal": _l(self.goal),
             "goal_spec": {"side": self.goal_spec.side, "distance_mm": self.goal_spec.distance,
                           "gap_mm": self.goal_spec.gap,
                           "approach_height_mm": self.goal_spec.approach_height},
@@ -241,8 +244,14 @@ def load_problem(path: str | Path) -> Problem:
         scene = path.parent / scene
 
     start_t = data.get("start", {})
-    _check_keys(src, "start", start_t, POSE_KEYS)
+    _check_keys(src, "start", start_t, START_KEYS)
     start = _pose(src, "start", start_t)
+    liftoff = 0.0
+    if "liftoff_mm" in start_t:
+        liftoff = float(_number(src, "start", "liftoff_mm", start_t["liftoff_mm"]))
+        if liftoff < 0:
+            raise InputError(f"{src}: start.liftoff_mm must be >= 0, got "
+                             f"{start_t['liftoff_mm']!r}")
 
     goal_t = data.get("goal", {})
     _check_keys(src, "goal", goal_t, GOAL_KEYS)
@@ -284,7 +293,8 @@ def load_problem(path: str | Path) -> Problem:
     except ValueError as e:
         raise InputError(f"{src}: {e}") from None
     return Problem(path, scene, data["moving"], start, goal, goal_spec, lo, hi,
-                   None if around is None else tuple(around), margin, planner, short, traj)
+                   None if around is None else tuple(around), margin, planner, short, traj,
+                   liftoff)
 
 
 def apply_overrides(problem: Problem, seed: Any = None, time_limit: Any = None,

@@ -43,6 +43,7 @@ class PlannerOptions:
     (discrete while growing, certified when on a solution) or "certified" (every edge);
     ``balance``: RRT-Connect extends the smaller tree (else it alternates);
     ``presmooth``: shorten a found path under the discrete check before certifying it;
+    ``span_budget``: query budget of the certified check of such a shortened motion;
     ``gaussian_fraction``/``gaussian_sigma``: share and scale (mm) of Gaussian
     obstacle-boundary samples.
     """
@@ -59,6 +60,7 @@ class PlannerOptions:
     gaussian_fraction: float = 0.0
     balance: bool = True
     presmooth: bool = True
+    span_budget: int = 1000
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -133,6 +135,7 @@ class _Search:
         self.vertices_removed = 0
         self.certified_edges = 0
         self.paths_found = 0
+        self.span_rejections = 0
 
     # -- sampling ---------------------------------------------------------------------
 
@@ -255,23 +258,35 @@ class _Search:
     def certify_path(self, pairs: list[tuple[int, int]]) -> NDArray[np.float64] | None:
         """The certified path for a discrete start-to-goal path, or None after removing a
         failing tree edge. With ``presmooth`` the path is first shortened greedily under the
-        discrete check and the direct motions are certified (falling back to the tree edges
-        of a span whose direct motion fails)."""
+        discrete check; a direct motion that fails its certification (or its query budget:
+        motions grazing an obstacle are slow to prove) is split at its middle vertex, down to
+        the tree edges, which are certified without a budget."""
         poses, edges = self.edges_of(pairs)
         spans = (self.greedy_spans(poses) if self.opts.presmooth
                  else [(i, i + 1) for i in range(len(edges))])
         out = [poses[0]]
         for i, j in spans:
-            if j > i + 1:
-                if self.motion.certify(poses[i], poses[j]).free:
-                    self.certified_edges += 1
-                    out.append(poses[j])
-                    continue
-            for e in range(i, j):
-                if not self.certify_edge(*edges[e]):
-                    return None
-                out.append(poses[e + 1])
+            part = self._certify_span(poses, edges, i, j, direct_checked=True)
+            if part is None:
+                return None
+            out.extend(part)
         return np.array(out)
+
+    def _certify_span(self, poses: NDArray[np.float64], edges: list[tuple[int, int]], i: int,
+                      j: int, direct_checked: bool = False) -> list[NDArray[np.float64]] | None:
+        if j == i + 1:
+            return [poses[j]] if self.certify_edge(*edges[i]) else None
+        if direct_checked or self.motion.discrete(poses[i], poses[j]):
+            if self.motion.certify(poses[i], poses[j], self.opts.span_budget).free:
+                self.certified_edges += 1
+                return [poses[j]]
+            self.span_rejections += 1
+        m = (i + j) // 2
+        left = self._certify_span(poses, edges, i, m)
+        if left is None:
+            return None
+        right = self._certify_span(poses, edges, m, j)
+        return None if right is None else left + right
 
     def counts(self, iterations: int) -> dict[str, int]:
         """Counters for plan.json."""
@@ -288,6 +303,7 @@ class _Search:
             "edges_removed": self.edges_removed,
             "vertices_removed": self.vertices_removed,
             "paths_found": self.paths_found,
+            "span_rejections": self.span_rejections,
             "certify_time_ms": int(round(1000 * m.certify_time_s)),
         }
 

@@ -216,3 +216,21 @@ def test_module_entry_point_bad_input_exit_2(tmp_path: Path) -> None:
     assert r.returncode == 2
     assert "planner.step_size_mm" in r.stderr and "0" in r.stderr
     assert not out.exists()
+
+
+def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
+    text = (REPO / "problems" / "sm465.toml").read_text()
+    text = text.replace('scene = "../build/scene.json"', f'scene = "{sm465_scene}"')
+    text += "\n[start]\nliftoff_mm = 3.0\n"
+    prob = tmp_path / "lift.toml"
+    prob.write_text(text)
+    out = tmp_path / "out"
+    assert _run(prob, out, "--seed", "4") == 0
+    plan = _check_outputs(out)
+    path = read_path(out / "path.csv")
+    np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
+    np.testing.assert_allclose(path[2], np.array(plan["liftoff_pose"]), atol=1e-12)
+    assert path[2][2] > path[1][2]  # the +z release continued upwards
+    tree = np.load(out / "tree.npz")
+    assert tree["start_tree_parents"][:3].tolist() == [-1, 0, 1]
+    assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
