@@ -351,6 +351,16 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
         f"{limit:g} s per run; runs alternate ours and OMPL",
         f"- problem: {config.get('problem_file') or config.get('bench_problem')}; moving "
         f"{config.get('moving')}; OMPL starts at the release segment's free end",
+        f"- code: {config.get('code_version')}",
+    ]
+    loads = [r["load_average_1min_before"] for r in runs
+             if r.get("load_average_1min_before") is not None]
+    if loads:
+        lines.append(f"- machine load (1-min load average before each run, "
+                     f"{machine.get('cores')} cores): median {np.median(loads):.2f}, range "
+                     f"{min(loads):.2f}–{max(loads):.2f} (a shared machine: a load above the "
+                     "core count slows every planner, the 2-process race most)")
+    lines += [
         "",
         "Cells: median (min–max). Times count unsolved/uncertified runs as the time limit "
         "exceeded (`> T`); other metrics are over solved runs. The ratio columns divide our "
@@ -412,13 +422,6 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
                        if g.get("colliding_bodies") else "")
                     + (f", max intersection volume {vol:.3g} mm³" if vol is not None else "")
                     + (f", depth ≈ {depth:.3f} mm" if depth is not None else ""))
-    loads = [r["load_average_1min_before"] for r in runs
-             if r.get("load_average_1min_before") is not None]
-    if loads:
-        lines += ["", f"Machine load (1-min load average before each run, {machine.get('cores')} "
-                  f"cores): median {np.median(loads):.2f}, range {min(loads):.2f}–"
-                  f"{max(loads):.2f}. The machine is shared; a load above the core count "
-                  "slows every planner."]
     errors = [r for r in runs if r.get("error")]
     lines += ["", "## Certification failures", "", *fails]
     if errors:
