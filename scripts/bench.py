@@ -433,7 +433,15 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
               "start, is validated by `find_release` (zero intersection volume) instead. OMPL "
               "plans the pose of a frame at the body's reference point, so its interpolation "
               "is exactly the one certified. For OMPL, time to certified path = time to path + "
-              "certification time, when the raw path passes.", ""]
+              "certification time, when the raw path passes.", "",
+              "Setup: each run is a fresh worker process; loading the world, the release "
+              "search and goal resolution happen before the clock starts, for every planner. "
+              "Ours plans from the release's free end to the problem's approach pose above "
+              "the goal and appends the certified set-down (its own design); OMPL plans to the "
+              "goal pose itself. `ours-parallel` forks k workers (seeds s, s + 100003, ...); "
+              "its time to certified path is race wall time including the forks, its time to "
+              "first path the winner's own. Checks: discrete pose checks while planning (for "
+              "OMPL, state validity calls during the solve).", ""]
     return "\n".join(lines), {"targets": targets}
 
 
