@@ -15,7 +15,7 @@ import pyvista as pv
 from numpy.typing import NDArray
 from PIL import Image
 
-from geometry.pose import pose_to_matrix
+from geometry.pose import pose_to_matrix, reference_point_world
 from render.output import atomic_path
 from render.scene3d import SceneMeshes, add_body, fit_distance, new_plotter, oblique_direction
 
@@ -136,6 +136,9 @@ def animation_plotter(meshes: SceneMeshes, plan: FramePlan) -> tuple[pv.Plotter,
     pl = new_plotter((w, h), depth_peeling=False, ssaa=False)
     pl.set_background("white", top=(0.80, 0.86, 0.95))
     meshes.add_static(pl)
+    trail = reference_point_world(plan.poses, meshes.outputs.reference_point)
+    pl.add_mesh(pv.lines_from_points(trail), color=(0.25, 0.25, 0.3), line_width=2,
+                opacity=0.6, name="trail")
     actor = add_body(pl, meshes.moving, pose_to_matrix(plan.poses[0]))
     pl.add_text(_title(meshes), position="upper_left", font_size=11, color="black")
     label = pl.add_text("t = 0.00 s", position=(w - 150, 12), font_size=11, color="black")
