@@ -311,6 +311,7 @@ METRICS: tuple[tuple[str, str, str, int], ...] = (
     ("time_to_certified_s", "time to certified path (s)", "time", 2),
     ("checks", "discrete checks", "value", 0),
     ("vertices", "tree vertices", "value", 0),
+    ("first_path_length_mm", "path length, first found (mm)", "value", 0),
     ("length_mm", "path length, raw (mm)", "value", 0),
     ("rotation_deg", "rotation, raw (deg)", "value", 0),
     ("shortened_length_mm", "path length, shortened (mm)", "value", 0),
@@ -441,7 +442,10 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
               "goal pose itself. `ours-parallel` forks k workers (seeds s, s + 100003, ...); "
               "its time to certified path is race wall time including the forks, its time to "
               "first path the winner's own. Checks: discrete pose checks while planning (for "
-              "OMPL, state validity calls during the solve).", ""]
+              "OMPL, state validity calls during the solve). Lengths: 'first found' is the "
+              "tree path as first found; 'raw' is what the planner returns before shortening "
+              "(ours: greedily pre-smoothed while certifying lazily; OMPL: the same as first "
+              "found); 'shortened' is after our shortcutting / OMPL's simplifyMax.", ""]
     return "\n".join(lines), {"targets": targets}
 
 

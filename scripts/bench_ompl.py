@@ -166,6 +166,8 @@ def run_ompl(problem: BenchProblem, world: World, planner: str, seed: int,
 
     run["length_mm"], run["rotation_deg"] = path_lengths(raw_full, ref)
     run["shortened_length_mm"], run["shortened_rotation_deg"] = path_lengths(short_full, ref)
+    run["first_path_length_mm"] = run["length_mm"]
+    run["first_path_rotation_deg"] = run["rotation_deg"]
     run["path_vertices"] = len(raw_full)
     run["shortened_path_vertices"] = len(short_full)
     run["raw_path"] = raw_full.tolist()

@@ -89,7 +89,7 @@ def run_ours(problem: BenchProblem, world: Any, planner: str, seed: int,
         from planner.pipeline import run as pipeline_run
 
         outcome = pipeline_run(setup)
-        run.update(_outcome_fields(outcome))
+        run.update(_outcome_fields(setup, outcome))
     elif planner == "ours-parallel":
         run.update(_run_parallel(setup, seed, time_limit))
         outcome = run.pop("_outcome", None)
@@ -98,6 +98,10 @@ def run_ours(problem: BenchProblem, world: Any, planner: str, seed: int,
     run["run_s"] = time.perf_counter() - t0
     run["world_stats"] = {k: setup.world.stats.get(k, 0) - stats0.get(k, 0)
                           for k in setup.world.stats}
+    first = run.pop("_first", None)
+    if first is not None:
+        run["first_path_length_mm"], run["first_path_rotation_deg"] = path_lengths(
+            first, np.asarray(problem.reference_point, dtype=np.float64))
     raw = run.pop("_raw", None)
     short = run.pop("_short", None)
     if raw is None or short is None:
@@ -133,7 +137,7 @@ def run_ours(problem: BenchProblem, world: Any, planner: str, seed: int,
     return run
 
 
-def _outcome_fields(outcome: Any) -> dict[str, Any]:
+def _outcome_fields(setup: Any, outcome: Any) -> dict[str, Any]:
     """Run-record fields of a ``planner.pipeline.Outcome``."""
     res = outcome.result
     counts = dict(res.counts)
@@ -151,6 +155,14 @@ def _outcome_fields(outcome: Any) -> dict[str, Any]:
     if outcome.shortcut_stats is not None:
         st = outcome.shortcut_stats
         fields["shortcut_stats"] = asdict(st) if is_dataclass(st) else str(st)
+    first = getattr(res, "first_raw_path", None)
+    if first is not None and len(first) > 1:
+        # The tree path as first found, before pre-smoothing and lazy certification
+        # (comparable to OMPL's raw path; "length_mm" is the planner's returned path),
+        # with the release and set-down segments added as for the returned path.
+        from planner.pipeline import full_path
+
+        fields["_first"] = full_path(setup, np.asarray(first, dtype=np.float64))
     fields["_raw"] = outcome.raw_path
     fields["_short"] = outcome.path
     return fields
@@ -162,7 +174,7 @@ def _run_parallel(setup: Any, seed: int, time_limit: float) -> dict[str, Any]:
 
     k = int(os.environ.get("SM465_BENCH_PARALLEL_K", "2"))
     outcome = solve_parallel(setup, k=k, seed=seed, time_limit=time_limit)
-    fields = _outcome_fields(outcome)
+    fields = _outcome_fields(setup, outcome)
     fields["parallel_k"] = k
     winner = getattr(outcome, "winner_seed", None)
     if winner is not None:
