@@ -73,8 +73,15 @@ def is_statically_stable(mesh: trimesh.Trimesh, pose: ArrayLike, tol: float = 1e
 
 
 def goal_pose(mesh: trimesh.Trimesh, ref: ArrayLike, case_lo: ArrayLike, case_hi: ArrayLike,
-              bench_z: float, spec: GoalSpec = GoalSpec()) -> NDArray[np.float64]:
-    """The goal pose (7,): at rest on the bench ``spec.distance`` mm outside the case's wall."""
+              bench_z: float, spec: GoalSpec = GoalSpec(),
+              prefer: ArrayLike | None = None) -> NDArray[np.float64]:
+    """The goal pose (7,): at rest on the bench ``spec.distance`` mm outside the case's wall.
+
+    Among the turns about the vertical that make the footprint narrowest across the wall
+    (a shaft parallel to it, pointing either way), the one nearest to the orientation
+    ``prefer`` (a quaternion, e.g. the start's) is taken, so the body is not turned end over
+    end for nothing.
+    """
     ref = np.asarray(ref, dtype=np.float64)
     case_lo = np.asarray(case_lo, dtype=np.float64)
     case_hi = np.asarray(case_hi, dtype=np.float64)
@@ -82,17 +89,28 @@ def goal_pose(mesh: trimesh.Trimesh, ref: ArrayLike, case_lo: ArrayLike, case_hi
     hull_v = np.asarray(mesh.convex_hull.vertices, dtype=np.float64)
     rest_v = hull_v @ t_rest[:3, :3].T
     axis = 1 if spec.side[1] == "y" else 0
-    best_yaw, best_w = 0.0, np.inf
-    for yaw in np.radians(np.arange(0.0, 180.0, spec.yaw_step_deg)):
+    yaws = np.radians(np.arange(0.0, 360.0, spec.yaw_step_deg))
+    widths = []
+    for yaw in yaws:
         c, s = np.cos(yaw), np.sin(yaw)
         coord = (s * rest_v[:, 0] + c * rest_v[:, 1]) if axis == 1 else (
             c * rest_v[:, 0] - s * rest_v[:, 1])
-        w = float(coord.max() - coord.min())
-        if w < best_w - 1e-9:
-            best_yaw, best_w = yaw, w
-    rz = np.array([[np.cos(best_yaw), -np.sin(best_yaw), 0.0],
-                   [np.sin(best_yaw), np.cos(best_yaw), 0.0], [0.0, 0.0, 1.0]])
-    rot = rz @ t_rest[:3, :3]
+        widths.append(float(coord.max() - coord.min()))
+    w = np.array(widths)
+    best = np.flatnonzero(w <= w.min() + 1e-6)
+
+    def rot_of(yaw: float) -> NDArray[np.float64]:
+        rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0],
+                       [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+        return rz @ t_rest[:3, :3]
+
+    if prefer is None:
+        k = int(best[0])
+    else:
+        pq = np.asarray(prefer, dtype=np.float64)
+        k = int(min(best, key=lambda i: (float(P.quat_angle(P.matrix_to_quat(rot_of(yaws[i])),
+                                                            pq)), int(i))))
+    rot = rot_of(yaws[k])
     q = P.matrix_to_quat(rot)
     world_v = hull_v @ rot.T
     c_local_rot = rot @ ref

@@ -138,7 +138,7 @@ def prepare(problem: Problem) -> Setup:
         goal = problem.goal.copy()
     else:
         goal = goal_pose(world.moving_mesh, world.reference_point, box[0], box[1],
-                         world.bench_z, problem.goal_spec)
+                         world.bench_z, problem.goal_spec, prefer=start[3:7])
         approach = approach_pose(goal, problem.goal_spec.approach_height)
     for name, p in (("goal", goal), ("goal approach", approach)):
         if p is None:
