@@ -564,6 +564,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     out.mkdir(parents=True, exist_ok=True)
+    _clear_previous(out)
     problem_json = out / "problem.json"
     write_text_atomic(problem_json, json.dumps(problem.to_json(), indent=1) + "\n")
     from scripts.bench_ompl import GOAL_BIAS, RESOLUTION, so3_weight
@@ -609,6 +610,14 @@ def main(argv: list[str] | None = None) -> int:
     print((out / "summary.md").read_text(encoding="utf-8"))
     del targets
     return 0
+
+
+def _clear_previous(out: Path) -> None:
+    """Remove a previous run's per-run files (``runs/``, ``paths/``) so none are mixed in."""
+    for sub, patterns in (("runs", ("*-seed*.json", "*-seed*.log")), ("paths", ("*-seed*-*.csv",))):
+        for pattern in patterns:
+            for f in (out / sub).glob(pattern):
+                f.unlink(missing_ok=True)
 
 
 def _ours_config() -> dict[str, Any]:
