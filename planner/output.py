@@ -106,6 +106,7 @@ def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
         "to_first_path_s": r.time_to_path_s,
         "total_s": total_s,
         "planning_s": r.elapsed_s,
+        "certification_in_planning_s": r.counts.get("certify_time_ms", 0) / 1000.0,
         **setup.timings, **outcome.timings,
     }
     counts = dict(r.counts)
