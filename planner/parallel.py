@@ -49,9 +49,15 @@ def _worker(setup: Setup, seed: int, time_limit: float, out: Any) -> None:
 
 
 def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
-                   time_limit: float | None = None) -> ParallelOutcome:
+                   time_limit: float | None = None, stagger_s: float = 0.0
+                   ) -> ParallelOutcome:
     """Race ``k`` seeds (``worker_seeds(seed, k)``; default the problem's seed and time
-    limit) and post-process the first certified path; unsolved when none finds one."""
+    limit) and post-process the first certified path; unsolved when none finds one.
+
+    ``stagger_s`` > 0 starts the first worker alone and the others only if it has not
+    finished after that many seconds (on few cores a race slows the typical run; staggering
+    keeps the typical run alone and still cuts the heavy tail).
+    """
     if k < 1:
         raise ValueError(f"k must be >= 1, got {k}")
     opts = setup.problem.planner
@@ -63,8 +69,8 @@ def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
     t0 = time.perf_counter()
     procs = [ctx.Process(target=_worker, args=(setup, s, time_limit, results), daemon=True)
              for s in seeds]
-    for p in procs:
-        p.start()
+    procs[0].start()
+    started = 1
     winner: PlanResult | None = None
     winner_seed: int | None = None
     t_win: float | None = None
@@ -74,9 +80,18 @@ def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
     deadline = t0 + time_limit + 30.0
     try:
         while pending and winner is None:
+            if started < len(procs):
+                wait = max(0.0, t0 + stagger_s - time.perf_counter())
+            else:
+                wait = max(0.05, deadline - time.perf_counter())
             try:
-                s, solved, res = results.get(timeout=max(0.05, deadline - time.perf_counter()))
+                s, solved, res = results.get(timeout=wait) if wait > 0 else results.get_nowait()
             except queue_mod.Empty:
+                if started < len(procs):
+                    for p in procs[started:]:
+                        p.start()
+                    started = len(procs)
+                    continue
                 break
             pending -= 1
             if isinstance(res, PlanResult):
@@ -85,10 +100,10 @@ def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
                 if solved:
                     winner, winner_seed, t_win = res, s, time.perf_counter() - t0
     finally:
-        for p in procs:
+        for p in procs[:started]:
             if p.is_alive():
                 p.terminate()
-        for p in procs:
+        for p in procs[:started]:
             p.join(timeout=5.0)
         results.close()
     chosen = winner if winner is not None else last

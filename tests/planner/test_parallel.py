@@ -44,3 +44,5 @@ step_size_mm = 30.0
     np.testing.assert_array_equal(out.path[0], setup.start)
     np.testing.assert_array_equal(out.path[-1], setup.goal)
     assert worker_seeds(5, 1) == [5]
+    late = solve_parallel(setup, k=2, time_limit=20.0, stagger_s=0.01)
+    assert late.path is not None and late.winner_seed in worker_seeds(5, 2)
