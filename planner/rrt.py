@@ -44,6 +44,7 @@ class PlannerOptions:
     ``balance``: RRT-Connect extends the smaller tree (else it alternates);
     ``presmooth``: shorten a found path under the discrete check before certifying it;
     ``span_budget``: query budget of the certified check of such a shortened motion;
+    ``edge_budget``: query budget for a tree edge (past it the edge counts as failed);
     ``gaussian_fraction``/``gaussian_sigma``: share and scale (mm) of Gaussian
     obstacle-boundary samples.
     """
@@ -61,6 +62,7 @@ class PlannerOptions:
     balance: bool = True
     presmooth: bool = True
     span_budget: int = 1000
+    edge_budget: int = 5000
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -232,7 +234,8 @@ class _Search:
         tree = self.trees[t]
         if tree.is_certified(child):
             return True
-        res = self.motion.certify(tree.poses[int(tree.parents[child])], tree.poses[child])
+        res = self.motion.certify(tree.poses[int(tree.parents[child])], tree.poses[child],
+                                  self.opts.edge_budget)
         if res.free:
             tree.mark_certified(child)
             self.certified_edges += 1

@@ -7,7 +7,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.se3 import SE3Space
 
-__all__ = ["steer", "march"]
+__all__ = ["steer"]
 
 
 def steer(space: SE3Space, a: ArrayLike, b: ArrayLike, step: float,
@@ -28,14 +28,3 @@ def steer(space: SE3Space, a: ArrayLike, b: ArrayLike, step: float,
         return b.copy(), cb.copy(), True, d
     f = step / d
     return space.interpolate(a, b, f, ca, cb), ca + f * (cb - ca), False, step
-
-
-def march(space: SE3Space, a: ArrayLike, b: ArrayLike, step: float,
-          dist: float | None = None) -> NDArray[np.float64]:
-    """Poses every ``step`` mm along a -> b, ending exactly at b (a excluded): shape (k, 7)."""
-    d = space.distance(a, b) if dist is None else dist
-    k = max(1, int(np.ceil(d / step - 1e-9)))
-    s = np.arange(1, k + 1, dtype=np.float64) / k
-    out = space.interpolate(a, b, s)
-    out[-1] = b
-    return out
