@@ -58,3 +58,20 @@ def test_goal_spec_validation() -> None:
         GoalSpec(side="up")
     with pytest.raises(ValueError):
         GoalSpec(gap=1.5)
+
+
+def test_metric_bounds_the_mainshaft_vertices(setup) -> None:  # noqa: ANN001
+    """The space's metric uses the world's reference point and radius: it bounds how far
+    any vertex of the real mainshaft mesh moves along random motions."""
+    space, mesh = setup.space, setup.world.moving_mesh
+    rng = np.random.default_rng(3)
+    v = mesh.convex_hull.vertices
+    for _ in range(30):
+        a = space.sample_uniform(rng)
+        b = space.interpolate(a, space.sample_uniform(rng), rng.uniform(0.01, 1.0))
+        d = space.distance(a, b)
+        x0 = P.transform_points(a, v)
+        for s in (0.25, 0.5, 1.0):
+            moved = np.linalg.norm(P.transform_points(space.interpolate(a, b, s), v) - x0,
+                                   axis=1).max()
+            assert moved <= s * d + 1e-9
