@@ -14,7 +14,7 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from planner.se3 import SE3Space
 from planner.validity import WorldLike
@@ -83,15 +83,6 @@ class MotionValidator:
             if not is_free(poses[k - 1]):
                 return False
         return True
-
-    def discrete_prefix(self, poses: NDArray[np.float64]) -> int:
-        """Length of the free prefix of ``poses`` (checked in order, stops at the first hit)."""
-        is_free = self.world.is_free
-        for i in range(len(poses)):
-            self.discrete_checks += 1
-            if not is_free(poses[i]):
-                return i
-        return len(poses)
 
     def certify(self, a: ArrayLike, b: ArrayLike, budget: int | None = None) -> Any:
         """The world's certified check of a -> b; records counters and the minimum clearance.
