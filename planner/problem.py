@@ -25,6 +25,7 @@ Layout (every section optional except the two top-level keys)::
     [planner]
     planner = "rrtconnect"             # or "rrt"
     step_size_mm = 60.0
+    goal_step_size_mm = 200.0          # RRT-Connect's goal tree (mostly in open space)
     resolution_mm = 4.0
     goal_bias = 0.05                   # plain RRT only
     time_limit_s = 60.0
@@ -75,7 +76,8 @@ START_KEYS = POSE_KEYS | {"liftoff_mm"}
 GOAL_KEYS = POSE_KEYS | {"side", "distance_mm", "gap_mm", "approach_height_mm"}
 BOUNDS_KEYS = {"lo", "hi", "around", "margin_mm"}
 PLANNER_KEYS = {
-    "planner": "planner", "step_size_mm": "step_size", "resolution_mm": "resolution",
+    "planner": "planner", "step_size_mm": "step_size", "goal_step_size_mm": "goal_step_size",
+    "resolution_mm": "resolution",
     "goal_bias": "goal_bias", "time_limit_s": "time_limit", "seed": "seed",
     "max_iterations": "max_iterations", "edge_policy": "edge_policy",
     "gaussian_fraction": "gaussian_fraction", "gaussian_sigma_mm": "gaussian_sigma",
@@ -87,9 +89,9 @@ TRAJECTORY_KEYS = {
     "max_velocity_mm_s": "max_velocity", "max_acceleration_mm_s2": "max_acceleration",
     "dt_s": "dt", "max_step_mm": "max_step_mm",
 }
-POSITIVE = {"step_size_mm", "resolution_mm", "time_limit_s", "gaussian_sigma_mm",
-            "max_velocity_mm_s", "max_acceleration_mm_s2", "dt_s", "max_step_mm",
-            "distance_mm", "approach_height_mm", "margin_mm"}
+POSITIVE = {"step_size_mm", "goal_step_size_mm", "resolution_mm", "time_limit_s",
+            "gaussian_sigma_mm", "max_velocity_mm_s", "max_acceleration_mm_s2", "dt_s",
+            "max_step_mm", "distance_mm", "approach_height_mm", "margin_mm"}
 INTEGER = {"seed", "max_iterations", "iterations"}
 
 

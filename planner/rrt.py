@@ -38,7 +38,9 @@ EDGE_POLICIES = ("lazy", "certified")
 class PlannerOptions:
     """Planner settings (lengths are body-point displacements in mm, times in s).
 
-    ``step_size``: longest tree edge; ``resolution``: spacing of the discrete checks;
+    ``step_size``: longest tree edge; ``goal_step_size``: the same for RRT-Connect's goal
+    tree (None: ``step_size``; the goal tree mostly grows in open space);
+    ``resolution``: spacing of the discrete checks;
     ``goal_bias``: share of plain-RRT samples that are the goal; ``edge_policy``: "lazy"
     (discrete while growing, certified when on a solution) or "certified" (every edge);
     ``balance``: RRT-Connect extends the smaller tree (else it alternates);
@@ -51,6 +53,7 @@ class PlannerOptions:
 
     planner: str = "rrtconnect"
     step_size: float = 60.0
+    goal_step_size: float | None = 200.0
     resolution: float = 4.0
     goal_bias: float = 0.05
     time_limit: float = 60.0
@@ -70,6 +73,8 @@ class PlannerOptions:
         if self.edge_policy not in EDGE_POLICIES:
             raise ValueError(
                 f"edge_policy must be one of {EDGE_POLICIES}, got {self.edge_policy!r}")
+        if self.goal_step_size is not None and not float(self.goal_step_size) > 0:
+            raise ValueError(f"goal_step_size must be > 0, got {self.goal_step_size!r}")
         for name in ("step_size", "resolution", "time_limit", "gaussian_sigma"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
@@ -138,6 +143,8 @@ class _Search:
         self.certified_edges = 0
         self.paths_found = 0
         self.span_rejections = 0
+        gs = opts.goal_step_size if opts.goal_step_size is not None else opts.step_size
+        self.steps = (opts.step_size, gs)
 
     # -- sampling ---------------------------------------------------------------------
 
@@ -183,7 +190,7 @@ class _Search:
             return REACHED, i_near
         near = tree.poses[i_near]
         nc = tree.centers[i_near]
-        step = self.opts.step_size
+        step = self.steps[k]
         new, newc, reached, dd = steer(self.space, near, target, step, d, nc, tc)
         if not self._edge_ok(near, new, dd, nc, newc):
             return TRAPPED, -1
