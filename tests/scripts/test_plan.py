@@ -39,6 +39,7 @@ hi = {hi}
 seed = {seed}
 time_limit_s = 20.0
 step_size_mm = 40.0
+goal_step_size_mm = 40.0
 resolution_mm = 1.0
 [shortcut]
 iterations = 20
