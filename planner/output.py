@@ -124,6 +124,7 @@ def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
     if outcome.trajectory is not None:
         tr = outcome.trajectory
         traj = {"duration_s": tr.duration, "samples": int(len(tr.t)),
+                "recertified_sample_pairs": outcome.dense_certified,
                 "profile": "quintic rest-to-rest per segment", **p.trajectory.to_json()}
     return {
         "format": "plan/1",

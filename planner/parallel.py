@@ -116,5 +116,6 @@ def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
     return ParallelOutcome(result=base.result, raw_path=base.raw_path, path=base.path,
                            trajectory=base.trajectory, shortcut_stats=base.shortcut_stats,
                            min_clearance_mm=base.min_clearance_mm, timings=base.timings,
+                           dense_certified=base.dense_certified,
                            winner_seed=winner_seed, seeds=tuple(seeds),
                            worker_iterations=iters)

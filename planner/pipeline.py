@@ -60,6 +60,7 @@ class Outcome:
     shortcut_stats: ShortcutStats | None = None
     min_clearance_mm: float | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    dense_certified: int = 0
 
 
 def static_box(scene: Any, moving: str, around: tuple[str, ...] | None
@@ -254,11 +255,16 @@ def post_process(setup: Setup, res: PlanResult, t0: float | None = None,
 
     t3 = time.perf_counter()
     traj = time_parameterize(setup.space, path, setup.problem.trajectory)
-    # Dense poses off the touching release segment must be free (the release end is the
-    # first sample of segment 1); consecutive samples lie on one certified segment.
-    dense_ok = setup.world.is_free_batch(traj.poses[traj.segment >= first])
-    if not np.all(dense_ok):
-        raise RuntimeError("internal error: a dense trajectory pose is in collision")
+    # Re-certify the dense trajectory: every motion between consecutive samples off the
+    # touching release segment gets the certified check (they are sub-motions of certified
+    # segments, so this is a second proof, not a new search).
+    dense = traj.poses
+    kw = certify_kwargs(setup.world)
+    for i in np.flatnonzero(traj.segment[:-1] >= first):
+        if not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
+            raise RuntimeError(f"internal error: trajectory samples {i}-{i + 1} failed "
+                               "re-certification")
+        out.dense_certified += 1
     starts = np.searchsorted(traj.segment, np.arange(len(path) - 1))
     if not (np.array_equal(traj.poses[starts], path[:-1])
             and np.array_equal(traj.poses[-1], path[-1])):

@@ -83,6 +83,12 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
     assert plan["interpolation"]["reference_point"] == pytest.approx(
         tree["reference_point"].tolist())
     assert "start_contact" in plan and "release_segment" in plan
+    # every consecutive pair of dense samples off the release segment was re-certified
+    pairs = plan["trajectory"]["recertified_sample_pairs"]
+    if plan["release_segment"]:
+        assert 0 < pairs < len(traj) - 1
+    else:
+        assert pairs == len(traj) - 1
     return plan
 
 
