@@ -11,6 +11,8 @@ the interpolation used by the collision checks, the planner and every output.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -84,6 +86,15 @@ def quat_conjugate(q: ArrayLike) -> Array:
 def quat_to_matrix(q: ArrayLike) -> Array:
     """Return the 3x3 rotation matrix (or (N, 3, 3)) of unit quaternion(s) (w, x, y, z)."""
     q = np.asarray(q, dtype=np.float64)
+    if q.ndim == 1:  # scalar fast path: the certified check calls this once per pose
+        w, x, y, z = q.tolist()
+        return np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
     w, x, y, z = np.moveaxis(q, -1, 0)
     m = np.stack(
         [
@@ -174,11 +185,37 @@ def interpolate(a: ArrayLike, b: ArrayLike, s: ArrayLike, ref: ArrayLike) -> Arr
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     s_arr = np.asarray(s, dtype=np.float64)
+    if s_arr.ndim == 0:
+        return _interpolate_scalar(a, b, float(s_arr), np.asarray(ref, dtype=np.float64))
     ca = reference_point_world(a, ref)
     cb = reference_point_world(b, ref)
     c = ca + s_arr[..., None] * (cb - ca)
     q = slerp(a[3:7], b[3:7], s_arr)
     return pose_from_reference(c, q, ref)
+
+
+def _interpolate_scalar(a: Array, b: Array, s: float, ref: Array) -> Array:
+    """``interpolate`` for one parameter value, without array broadcasting overhead."""
+    ca = quat_to_matrix(a[3:7]) @ ref + a[:3]
+    cb = quat_to_matrix(b[3:7]) @ ref + b[:3]
+    qa = a[3:7]
+    qb = b[3:7]
+    dot = float(qa @ qb)
+    if dot < 0.0:
+        qb = -qb
+        dot = -dot
+    if dot > 1.0 - 1e-12:
+        q = qa + s * (qb - qa)
+    else:
+        theta = math.acos(min(dot, 1.0))
+        sin_t = math.sin(theta)
+        q = (math.sin((1.0 - s) * theta) / sin_t) * qa + (math.sin(s * theta) / sin_t) * qb
+    q = q / math.sqrt(float(q @ q))
+    c = ca + s * (cb - ca)
+    out = np.empty(7)
+    out[:3] = c - quat_to_matrix(q) @ ref
+    out[3:] = q
+    return out
 
 
 def displacement_bound(a: ArrayLike, b: ArrayLike, ref: ArrayLike, radius: float) -> float:

@@ -73,3 +73,20 @@ def test_displacement_bound_bounds_every_point() -> None:
         for s in np.linspace(0, 1, 9):
             ps = P.transform_points(P.interpolate(a, b, s, ref), pts)
             assert np.max(np.linalg.norm(ps - pa, axis=1)) <= s * bound + 1e-9
+
+
+def test_scalar_interpolation_equals_batched() -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        a, b = _random_pose(rng), _random_pose(rng)
+        ref = rng.normal(size=3) * 40.0
+        s = float(rng.uniform())
+        np.testing.assert_allclose(
+            P.interpolate(a, b, s, ref), P.interpolate(a, b, np.array([s]), ref)[0], atol=1e-10
+        )
+    # nearly identical orientations take the linear branch in both forms
+    a = P.make_pose([0, 0, 0], [1, 0, 0, 0])
+    b = P.make_pose([10, 0, 0], [1, 1e-9, 0, 0])
+    np.testing.assert_allclose(
+        P.interpolate(a, b, 0.5, [0, 0, 5]), P.interpolate(a, b, np.array([0.5]), [0, 0, 5])[0]
+    )
