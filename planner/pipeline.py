@@ -150,6 +150,9 @@ def prepare(problem: Problem) -> Setup:
         if not world.is_free(p):
             hit = world.contacts(p).colliding
             raise InputError(f"{name}: pose {_fmt(p)} is in collision with {', '.join(hit)}")
+        inside = _obstacles_enclosing(world, p)
+        if inside:
+            raise InputError(f"{name}: pose {_fmt(p)} puts the body inside {', '.join(inside)}")
     if approach is not None and not world.motion_is_free(approach, goal).free:
         raise InputError(f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides")
     t_goal = time.perf_counter() - t2
@@ -179,6 +182,19 @@ def _liftoff(world: Any, space: SE3Space, release: Any, length: float
             return p
         ext /= 2.0
     return None
+
+
+def _obstacles_enclosing(world: Any, pose: NDArray[np.float64]) -> list[str]:
+    """Names of the obstacles that overlap the body at a pose FCL calls free.
+
+    Surface-mesh checks see no contact when the body lies wholly inside an obstacle; an
+    exact intersection volume (manifold3d) catches that case for the start and goal poses.
+    """
+    from geometry.collision import WORKBENCH
+    from geometry.release import VOLUME_TOL_MM3
+
+    names = [n for n in world.obstacle_names if n != WORKBENCH]
+    return [n for n in names if world.intersection_volume(pose, [n]) > VOLUME_TOL_MM3]
 
 
 def certify_kwargs(world: Any) -> dict[str, Any]:

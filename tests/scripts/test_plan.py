@@ -241,3 +241,20 @@ def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     tree = np.load(out / "tree.npz")
     assert tree["start_tree_parents"][:3].tolist() == [-1, 0, 1]
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
+
+
+def test_goal_wholly_inside_an_obstacle_is_refused(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    # A surface-mesh check sees no contact here; the exact volume check must refuse it.
+    block = trimesh.creation.box((100.0, 100.0, 100.0))
+    block.apply_translation([200.0, 0.0, 0.0])
+    scene = write_scene(tmp_path / "scene", {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
+                                             "block": (block, np.eye(4))})
+    prob = _problem(tmp_path, scene, "cube", "position = [0.0, 0.0, 0.0]",
+                    "position = [200.0, 0.0, 0.0]", [-300.0, -300.0, -60.0],
+                    [300.0, 300.0, 300.0])
+    out = tmp_path / "out"
+    assert _run(prob, out) == 2
+    err = capsys.readouterr().err
+    assert "goal" in err and "inside block" in err
+    assert not out.exists() or not any(out.iterdir())
