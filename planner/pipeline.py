@@ -126,6 +126,8 @@ def prepare(problem: Problem) -> Setup:
         except ReleaseError as e:
             raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
         plan_start = np.asarray(release.end, dtype=np.float64)
+    elif inside := _obstacles_enclosing(world, start):
+        raise InputError(f"start: pose {_fmt(start)} puts the body inside {', '.join(inside)}")
     liftoff = None
     if release is not None and problem.liftoff_mm > 0:
         liftoff = _liftoff(world, space, release, problem.liftoff_mm)

@@ -258,3 +258,15 @@ def test_goal_wholly_inside_an_obstacle_is_refused(tmp_path: Path,
     err = capsys.readouterr().err
     assert "goal" in err and "inside block" in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_start_wholly_inside_an_obstacle_is_refused(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    block = trimesh.creation.box((100.0, 100.0, 100.0))
+    scene = write_scene(tmp_path / "scene", {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
+                                             "block": (block, np.eye(4))})
+    prob = _problem(tmp_path, scene, "cube", "position = [0.0, 0.0, 0.0]",
+                    "position = [200.0, 0.0, 0.0]", [-300.0, -300.0, -60.0],
+                    [300.0, 300.0, 300.0])
+    assert _run(prob, tmp_path / "out") == 2
+    assert "start" in (err := capsys.readouterr().err) and "inside block" in err
