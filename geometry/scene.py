@@ -29,6 +29,11 @@ from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arra
 
 SCENE_FORMAT = "scene/1"
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
+GENERATOR_SOURCES = tuple(
+    Path(__file__).with_name(name)
+    for name in ("scad_parse.py", "scad_eval.py", "colors.py", "csg.py", "mesh_build.py",
+                 "scene.py")
+)
 IDENTITY = np.eye(4)
 
 
@@ -233,6 +238,8 @@ def npy_bytes(array: np.ndarray) -> bytes:
 def inputs_sha256(files: Sequence[str | os.PathLike[str]]) -> str:
     """Hash over the generator version and every input file's bytes (sorted by path)."""
     h = hashlib.sha256(GENERATOR_VERSION.encode())
+    for code in GENERATOR_SOURCES:  # a change to the interpreter or builder rebuilds too
+        h.update(code.read_bytes())
     for f in sorted({str(Path(p).resolve()) for p in files}):
         data = Path(f).read_bytes()
         h.update(len(data).to_bytes(8, "little"))

@@ -36,7 +36,7 @@ def report(scene_path: Path, seconds: float) -> str:
             f"  {b['name']:<28} {b['triangles']:>7} triangles  "
             f"{b['volume']:>14.3f} mm^3  {b['mesh']}"
         )
-    lines.append(f"built in {seconds:.3f} s")
+    lines.append(f"done in {seconds:.3f} s")
     return "\n".join(lines)
 
 
