@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -33,7 +34,7 @@ def test_builds_the_assembly_then_is_up_to_date(tmp_path: Path):
     for name in ("primary_shaft_assembly", "secondary_shaft_assembly", "case"):
         line = next(x for x in first.stdout.splitlines() if x.strip().startswith(name))
         assert "triangles" in line and "mm^3" in line
-    assert "built in" in first.stdout
+    assert "done in" in first.stdout and "up to date" not in first.stdout
     assert (out / "scene.json").is_file()
     assert len(files_in(out / "meshes")) == 6
     second = run("--scad", str(ASSEMBLED_SCAD), "--out", str(out))
@@ -120,3 +121,15 @@ def test_error_keeps_an_existing_build(tmp_path: Path):
     bad.write_text("cube(1;\n")
     assert run("--scad", str(bad), "--out", str(out)).returncode == 2
     assert {p: p.read_bytes() for p in files_in(out)} == before
+
+
+def test_a_changed_model_file_rebuilds(tmp_path: Path):
+    src = tmp_path / "one.scad"
+    src.write_text("module part() cube(10);\npart();\n")
+    out = tmp_path / "build"
+    assert run("--scad", str(src), "--out", str(out)).returncode == 0
+    src.write_text("module part() cube(20);\npart();\n")
+    again = run("--scad", str(src), "--out", str(out))
+    assert again.returncode == 0 and "up to date" not in again.stdout
+    scene = json.loads((out / "scene.json").read_text())
+    assert scene["bodies"][0]["volume"] == pytest.approx(8000.0)
