@@ -53,6 +53,7 @@ inside is mm and radians. Every error is an ``InputError`` naming the key and va
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -243,7 +244,7 @@ def load_problem(path: str | Path) -> Problem:
             raise InputError(f"{src}: {key} must be a non-empty string, got {data[key]!r}")
     scene = Path(data["scene"])
     if not scene.is_absolute():
-        scene = path.parent / scene
+        scene = Path(os.path.normpath(path.parent / scene))
 
     start_t = data.get("start", {})
     _check_keys(src, "start", start_t, START_KEYS)
