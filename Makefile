@@ -11,7 +11,7 @@ TIME_LIMIT ?= 60
 PLANNER ?= rrtconnect
 N ?= 20
 SCENE ?= build/scene.json
-MOVING ?= primary_shaft_assembly
+MOVING ?=
 PATH_FILE ?= out/path.csv
 
 # Keep caches inside the tree so nothing writes to the home folder.
@@ -43,7 +43,7 @@ render: $(STAMP)
 	$(PY) -m scripts.render --out $(or $(OUT),out)
 
 verify: $(STAMP)
-	$(PY) -m scripts.verify $(PATH_FILE) --scene $(SCENE) --moving $(MOVING)
+	$(PY) -m scripts.verify $(PATH_FILE) --scene $(SCENE) $(if $(MOVING),--moving $(MOVING))
 
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[dev,bench]'
