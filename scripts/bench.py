@@ -414,11 +414,14 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
                 vol = g.get("max_intersection_volume_mm3")
                 depth = g.get("depth_estimate_mm")
                 which = "shortened" if g in (r.get("shortened_grazing") or []) else "raw"
+                spacing = g.get("sample_spacing_mm", 0.0)
+                length = g.get("colliding_length_mm",
+                               (g.get("colliding_samples") or 0) * spacing)
                 fails.append(
-                    f"  - seed {r['seed']}, {which} path, segment {g['segment']}: colliding "
-                    f"stretch {g.get('colliding_stretch_mm', 0):.2f} mm of body-point motion "
-                    f"({g.get('colliding_samples')} of {g.get('samples')} samples at "
-                    f"{g.get('sample_spacing_mm', 0):.2f} mm)"
+                    f"  - seed {r['seed']}, {which} path, segment {g['segment']}: in collision "
+                    f"over ≈ {length:.2f} mm of body-point motion ({g.get('colliding_samples')}"
+                    f" of {g.get('samples')} samples at {spacing:.2f} mm; first to last "
+                    f"{g.get('colliding_stretch_mm', 0):.2f} mm)"
                     + (f", into {', '.join(g['colliding_bodies'])}"
                        if g.get("colliding_bodies") else "")
                     + (f", max intersection volume {vol:.3g} mm³" if vol is not None else "")

@@ -174,13 +174,17 @@ def grazing_report(world: World, a: ArrayLike, b: ArrayLike, index: int,
     }
     if not hit.any():
         # The certified check refused, but no sample collides: a sub-resolution graze.
-        report.update({"s_first": None, "s_last": None, "colliding_stretch_mm": 0.0})
+        report.update({"s_first": None, "s_last": None, "colliding_stretch_mm": 0.0,
+                       "colliding_length_mm": 0.0})
         return report
     idx = np.flatnonzero(hit)
     report.update({
         "s_first": float(s[idx[0]]),
         "s_last": float(s[idx[-1]]),
+        # first to last colliding sample (the colliding parts need not be contiguous)
         "colliding_stretch_mm": float((s[idx[-1]] - s[idx[0]]) * bound),
+        # how much of the motion is in collision: colliding samples times their spacing
+        "colliding_length_mm": float(len(idx) * bound / max(n - 1, 1)),
         "pose_first": [float(v) for v in poses[idx[0]]],
     })
     picks = idx[np.linspace(0, len(idx) - 1, min(5, len(idx))).round().astype(int)]
