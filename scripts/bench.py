@@ -173,6 +173,19 @@ def _write_paths(run: dict[str, Any], out: Path) -> None:
     run["path_files"] = files
 
 
+def write_paths_sidecar(out: Path, problem: BenchProblem) -> None:
+    """Write ``paths/plan.json`` so ``make verify PATH_FILE=OUT/paths/X.csv`` re-checks any
+    benchmarked path on its own (reference point, release flag, moving body, scene)."""
+    side = {
+        "note": "sidecar for scripts.verify, written by scripts.bench (not a plan output)",
+        "scene": problem.scene,
+        "moving": problem.moving,
+        "interpolation": {"reference_point": list(problem.reference_point)},
+        "release_segment": bool(problem.release),
+    }
+    write_text_atomic(out / "paths" / "plan.json", json.dumps(side, indent=1) + "\n")
+
+
 def progress_line(i: int, total: int, run: dict[str, Any]) -> str:
     """One line per finished run."""
     head = f"[{i:>3}/{total}] {run['planner']:<16} seed {run['seed']:<4}"
@@ -594,6 +607,7 @@ def main(argv: list[str] | None = None) -> int:
         "problem": problem.to_json(),
         "run_fields": list(RUN_FIELDS),
     }
+    write_paths_sidecar(out, problem)
     order = run_order(args.planners, args.n, args.seed_base)
     print(f"bench: {len(order)} runs ({', '.join(args.planners)}; {args.n} seeds; "
           f"time limit {args.time_limit:g} s) -> {out}", flush=True)

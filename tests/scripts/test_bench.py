@@ -136,6 +136,20 @@ def test_smoke_outputs(smoke: tuple[Path, dict, str]) -> None:
     for run in results["runs"]:
         for rel in run["path_files"].values():
             assert (out / rel).read_text().startswith("x,y,z,qw,qx,qy,qz")
+    side = json.loads((out / "paths" / "plan.json").read_text(encoding="utf-8"))
+    assert side["interpolation"]["reference_point"] == results["config"]["problem"][
+        "reference_point"]
+
+
+def test_smoke_paths_pass_verify(smoke: tuple[Path, dict, str]) -> None:
+    """Our benchmarked paths re-check on their own with scripts.verify (exit 0)."""
+    out, results, _ = smoke
+    run = next(r for r in results["runs"] if r["planner"] == "ours")
+    scene = results["config"]["problem"]["scene"]
+    proc = subprocess.run([sys.executable, "-m", "scripts.verify",
+                           str(out / run["path_files"]["shortened"]), "--scene", scene],
+                          cwd=REPO, capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_run_order_alternates() -> None:
