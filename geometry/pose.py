@@ -143,7 +143,10 @@ def quat_angle(qa: ArrayLike, qb: ArrayLike) -> Array | float:
 
 
 def slerp(qa: ArrayLike, qb: ArrayLike, s: ArrayLike) -> Array:
-    """Spherical linear interpolation along the shorter arc; s scalar or (N,), returns (4,) or (N, 4)."""
+    """Spherical linear interpolation along the shorter arc.
+
+    ``s`` is a scalar or an (N,) array; returns (4,) or (N, 4).
+    """
     qa = np.asarray(qa, dtype=np.float64)
     qb = np.asarray(qb, dtype=np.float64)
     s_arr = np.asarray(s, dtype=np.float64)
@@ -162,7 +165,10 @@ def slerp(qa: ArrayLike, qb: ArrayLike, s: ArrayLike) -> Array:
 
 
 def reference_point_world(pose: ArrayLike, ref: ArrayLike) -> Array:
-    """Return the world position of local point ``ref`` under pose(s) ((7,) -> (3,), (N, 7) -> (N, 3))."""
+    """Return the world position of local point ``ref`` under pose(s).
+
+    (7,) -> (3,), (N, 7) -> (N, 3).
+    """
     pose = np.asarray(pose, dtype=np.float64)
     r = quat_to_matrix(pose[..., 3:7])
     return pose[..., :3] + np.einsum("...ij,j->...i", r, np.asarray(ref, dtype=np.float64))
@@ -225,7 +231,8 @@ def displacement_bound(a: ArrayLike, b: ArrayLike, ref: ArrayLike, radius: float
     """
     ca = reference_point_world(a, ref)
     cb = reference_point_world(b, ref)
-    return float(np.linalg.norm(cb - ca) + radius * quat_angle(np.asarray(a)[3:7], np.asarray(b)[3:7]))
+    angle = quat_angle(np.asarray(a)[3:7], np.asarray(b)[3:7])
+    return float(np.linalg.norm(cb - ca) + radius * angle)
 
 
 def transform_points(pose: ArrayLike, points: ArrayLike) -> Array:
