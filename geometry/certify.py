@@ -84,7 +84,8 @@ class MotionCheck:
         return {
             "free": self.free,
             "s_collision": self.s_collision,
-            "pose_collision": None if self.pose_collision is None
+            "pose_collision": None
+            if self.pose_collision is None
             else np.asarray(self.pose_collision).tolist(),
             "min_clearance": self.min_clearance,
             "checks": self.checks,
@@ -159,8 +160,9 @@ class CoalBackend:
         for mesh in world._obstacle_meshes.values():
             obs = _coal_bvh(coal, mesh.vertices, mesh.faces)
             self._models.append(obs)
-            self._pairs.append((coal.ComputeCollision(moving, obs),
-                                coal.ComputeDistance(moving, obs)))
+            self._pairs.append(
+                (coal.ComputeCollision(moving, obs), coal.ComputeDistance(moving, obs))
+            )
         self._dreq = coal.DistanceRequest(False, self.rel_err, math.inf if rel_err > 0 else 0.0)
         self._req = coal.CollisionRequest()
 
@@ -242,8 +244,9 @@ class _Motion:
         self.a = np.asarray(a, dtype=np.float64).reshape(7)
         self.b = np.asarray(b, dtype=np.float64).reshape(7)
         # a tiny relative pad keeps B an upper bound under rounding
-        self.bound = displacement_bound(self.a, self.b, world.reference_point,
-                                        world.radius * (1.0 + 1e-12)) * (1.0 + 1e-12)
+        self.bound = displacement_bound(
+            self.a, self.b, world.reference_point, world.radius * (1.0 + 1e-12)
+        ) * (1.0 + 1e-12)
         self.checks = 0
         self.queries = 0
         self.min_clearance = math.inf
@@ -276,14 +279,19 @@ class _Motion:
 
     def result(self, free: bool, s: float | None, margin: float = 0.0) -> MotionCheck:
         pose = None if s is None else self.pose(s).copy()
-        mc = 0.0 if not free and s is not None and math.isinf(self.min_clearance) \
+        mc = (
+            0.0
+            if not free and s is not None and math.isinf(self.min_clearance)
             else self.min_clearance
-        return MotionCheck(free, s, pose, float(mc), self.checks, self.queries,
-                           margin if free else 0.0)
+        )
+        return MotionCheck(
+            free, s, pose, float(mc), self.checks, self.queries, margin if free else 0.0
+        )
 
 
-def discrete_motion(world: CollisionWorld, a: ArrayLike, b: ArrayLike,
-                    resolution_mm: float) -> MotionCheck:
+def discrete_motion(
+    world: CollisionWorld, a: ArrayLike, b: ArrayLike, resolution_mm: float
+) -> MotionCheck:
     """Check poses at s = i/n in order, n chosen so that no body point moves more than
     ``resolution_mm`` (mm) between consecutive checks; stops at the first collision."""
     if not resolution_mm > 0.0:
@@ -328,16 +336,19 @@ def certify_motion(
     if method == "advance":
         s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
     elif method == "margin":
-        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries,
-                               getattr(backend, "slack_mm", 0.0))
+        s_fail = _margin_sweep(
+            m, backend.clear_by, margin, max_queries, getattr(backend, "slack_mm", 0.0)
+        )
     else:
         raise ValueError(f"unknown certification method {method!r}")
     return m.result(s_fail is None, s_fail, margin)
 
 
-def _advance(m: _Motion, dist: Callable[[Array], float], margin: float,
-             max_queries: int) -> float | None:
+def _advance(
+    m: _Motion, dist: Callable[[Array], float], margin: float, max_queries: int
+) -> float | None:
     """Conservative advancement from both ends; return the failing s or None (certified)."""
+
     def measure(s: float) -> float:
         m.queries += 1
         m.checks += 1
@@ -377,8 +388,13 @@ MARGIN_DELTA_MM = 8.0
 REFINE = 4.0
 
 
-def _margin_sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
-                  margin: float, max_queries: int, slack: float = 0.0) -> float | None:
+def _margin_sweep(
+    m: _Motion,
+    clear_by: Callable[[Array, float], tuple[bool, float]],
+    margin: float,
+    max_queries: int,
+    slack: float = 0.0,
+) -> float | None:
     """Sweep [0, 1] left to right with threshold tests.
 
     With certified reach r, the next test sits at c = r + rho (rho = (delta' - slack) / B,
@@ -392,13 +408,28 @@ def _margin_sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, flo
         m.queries += 1
         ok, _ = clear_by(m.a, margin + slack + CONTACT_TOL_MM)
         return None if ok else 0.0
-    return _sweep(m, clear_by, margin, max_queries, slack, 0.0, 1.0,
-                  min(MARGIN_DELTA_MM, max(m.bound / 2.0, 1e-3)))
+    return _sweep(
+        m,
+        clear_by,
+        margin,
+        max_queries,
+        slack,
+        0.0,
+        1.0,
+        min(MARGIN_DELTA_MM, max(m.bound / 2.0, 1e-3)),
+    )
 
 
-def _sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
-           margin: float, max_queries: int, slack: float, s0: float, s1: float,
-           excess: float) -> float | None:
+def _sweep(
+    m: _Motion,
+    clear_by: Callable[[Array, float], tuple[bool, float]],
+    margin: float,
+    max_queries: int,
+    slack: float,
+    s0: float,
+    s1: float,
+    excess: float,
+) -> float | None:
     """Certify [s0, s1] with threshold margin + ``excess``; see ``_margin_sweep``."""
     reach = s0
     rho = (excess - slack) / m.bound * STEP_SAFETY
@@ -414,11 +445,15 @@ def _sweep(m: _Motion, clear_by: Callable[[Array, float], tuple[bool, float]],
             reach = c + (lb - margin) / m.bound * STEP_SAFETY
             continue
         finer = excess / REFINE
-        if m.collides(c, pose) or finer <= max(CONTACT_TOL_MM, 2.0 * slack) \
-                or m.queries >= max_queries:
+        if (
+            m.collides(c, pose)
+            or finer <= max(CONTACT_TOL_MM, 2.0 * slack)
+            or m.queries >= max_queries
+        ):
             return c
-        fail = _sweep(m, clear_by, margin, max_queries, slack, reach,
-                      min(reach + 2 * rho, s1), finer)
+        fail = _sweep(
+            m, clear_by, margin, max_queries, slack, reach, min(reach + 2 * rho, s1), finer
+        )
         if fail is not None:
             return fail
         reach = min(reach + 2 * rho, s1)

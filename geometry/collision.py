@@ -66,6 +66,7 @@ class ObstacleContact:
 
     def to_json(self) -> dict[str, Any]:
         """Return a JSON-ready dict (contact points capped at a few dozen)."""
+
         def _list(a: Array | None) -> list[Any] | None:
             return None if a is None else np.asarray(a, dtype=float).round(6).tolist()
 
@@ -78,8 +79,10 @@ class ObstacleContact:
             "contact_points": _list(self.contact_points[:REPORT_POINTS]),
             "region_min": _list(self.region_min),
             "region_max": _list(self.region_max),
-            "regions": [{"min": _list(r["min"]), "max": _list(r["max"]), "count": r["count"]}
-                        for r in self.regions],
+            "regions": [
+                {"min": _list(r["min"]), "max": _list(r["max"]), "count": r["count"]}
+                for r in self.regions
+            ],
             "nearest_points": _list(self.nearest_points),
         }
 
@@ -169,8 +172,10 @@ def _bvh(vertices: Array, faces: NDArray[np.int64]) -> fcl.BVHModel:
     """Return an OBBRSS BVH of a triangle mesh (vertices float64)."""
     model = fcl.BVHModel()
     model.beginModel(len(vertices), len(faces))
-    model.addSubModel(np.ascontiguousarray(vertices, dtype=np.float64),
-                      np.ascontiguousarray(faces, dtype=np.int32))
+    model.addSubModel(
+        np.ascontiguousarray(vertices, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int32),
+    )
     model.endModel()
     return model
 
@@ -197,11 +202,13 @@ def _pose_transform(pose: ArrayLike) -> tuple[Array, Array]:
     if p.shape != (7,):
         raise ValueError(f"pose must have shape (7,), got {p.shape}")
     x, y, z, w, i, j, k = p.tolist()
-    rot = np.array([
-        [1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j)],
-        [2 * (i * j + w * k), 1 - 2 * (i * i + k * k), 2 * (j * k - w * i)],
-        [2 * (i * k - w * j), 2 * (j * k + w * i), 1 - 2 * (i * i + j * j)],
-    ])
+    rot = np.array(
+        [
+            [1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j)],
+            [2 * (i * j + w * k), 1 - 2 * (i * i + k * k), 2 * (j * k - w * i)],
+            [2 * (i * k - w * j), 2 * (j * k + w * i), 1 - 2 * (i * i + j * j)],
+        ]
+    )
     return rot, np.array([x, y, z])
 
 
@@ -243,13 +250,18 @@ class CollisionWorld:
         self.obstacle_names: list[str] = [*self._obstacle_meshes, WORKBENCH]
         verts = self.moving_mesh.vertices
         lo, hi = verts.min(axis=0), verts.max(axis=0)
-        self.reference_point: Array = ((lo + hi) / 2.0 if reference_point is None
-                                       else np.asarray(reference_point, float).reshape(3))
+        self.reference_point: Array = (
+            (lo + hi) / 2.0
+            if reference_point is None
+            else np.asarray(reference_point, float).reshape(3)
+        )
         self.radius = float(np.linalg.norm(verts - self.reference_point, axis=1).max())
         self._hull_vertices: Array = np.asarray(self.moving_mesh.convex_hull.vertices, float)
-        self.start_pose: Array = (np.array([0, 0, 0, 1, 0, 0, 0], dtype=np.float64)
-                                  if start_pose is None
-                                  else np.asarray(start_pose, dtype=np.float64).copy())
+        self.start_pose: Array = (
+            np.array([0, 0, 0, 1, 0, 0, 0], dtype=np.float64)
+            if start_pose is None
+            else np.asarray(start_pose, dtype=np.float64).copy()
+        )
         self._moving_obj = fcl.CollisionObject(_bvh(verts, self.moving_mesh.faces))
         self._obstacle_objs = {
             n: fcl.CollisionObject(_bvh(m.vertices, m.faces))
@@ -261,8 +273,12 @@ class CollisionWorld:
         self._manifolds: dict[str, manifold3d.Manifold] = {}
         self._moving_manifold: manifold3d.Manifold | None = None
         self.stats: dict[str, int] = {
-            "collide_calls": 0, "distance_calls": 0, "pose_checks": 0,
-            "clearance_queries": 0, "motion_checks": 0, "margin_checks": 0,
+            "collide_calls": 0,
+            "distance_calls": 0,
+            "pose_checks": 0,
+            "clearance_queries": 0,
+            "motion_checks": 0,
+            "margin_checks": 0,
         }
         self._backend_name = certify_backend
         self._backend: Any = None
@@ -292,8 +308,10 @@ class CollisionWorld:
         bodies = load_scene_bodies(scene_path)
         names = [b["name"] for b in bodies]
         if moving not in names:
-            raise InputError(f"{scene_path}: moving body {moving!r} is not in the scene; "
-                             f"bodies: {', '.join(names)}")
+            raise InputError(
+                f"{scene_path}: moving body {moving!r} is not in the scene; "
+                f"bodies: {', '.join(names)}"
+            )
         obstacles: dict[str, trimesh.Trimesh] = {}
         moving_mesh, start = None, None
         for b in bodies:
@@ -394,9 +412,15 @@ class CollisionWorld:
 
     def _scene_box(self) -> tuple[Array, Array]:
         """A big box standing for the workbench (top at bench_z) for volume booleans."""
-        span = 10.0 * (self.radius + max(
-            (float(np.abs(m.vertices).max()) for m in self._obstacle_meshes.values()),
-            default=0.0) + abs(self.bench_z) + 1.0)
+        span = 10.0 * (
+            self.radius
+            + max(
+                (float(np.abs(m.vertices).max()) for m in self._obstacle_meshes.values()),
+                default=0.0,
+            )
+            + abs(self.bench_z)
+            + 1.0
+        )
         lo = np.array([-span, -span, self.bench_z - span])
         hi = np.array([span, span, self.bench_z])
         return lo, hi
@@ -404,8 +428,7 @@ class CollisionWorld:
     def placed_moving_manifold(self, pose: ArrayLike) -> manifold3d.Manifold:
         """The moving body at ``pose`` as a manifold3d solid (double precision)."""
         if self._moving_manifold is None:
-            self._moving_manifold = to_manifold(self.moving_mesh.vertices,
-                                                self.moving_mesh.faces)
+            self._moving_manifold = to_manifold(self.moving_mesh.vertices, self.moving_mesh.faces)
         rot, t = _pose_transform(pose)
         return self._moving_manifold.transform(np.hstack([rot, t[:, None]]))
 
@@ -444,10 +467,17 @@ class CollisionWorld:
             return ObstacleContact(name, False, d, 0.0, nearest_points=nearest)
         pts = np.array([c.pos for c in res.contacts], dtype=np.float64).reshape(-1, 3)
         vol = self.intersection_volume(pose, [name])
-        return ObstacleContact(name, True, 0.0, vol, len(pts), pts,
-                               pts.min(axis=0) if len(pts) else None,
-                               pts.max(axis=0) if len(pts) else None,
-                               regions=contact_regions(pts))
+        return ObstacleContact(
+            name,
+            True,
+            0.0,
+            vol,
+            len(pts),
+            pts,
+            pts.min(axis=0) if len(pts) else None,
+            pts.max(axis=0) if len(pts) else None,
+            regions=contact_regions(pts),
+        )
 
     def _bench_contact(self, pose: Array) -> ObstacleContact:
         rot, t = _pose_transform(pose)
@@ -459,9 +489,17 @@ class CollisionWorld:
             return ObstacleContact(WORKBENCH, False, d, 0.0, nearest_points=np.stack([low, foot]))
         pts = z[z[:, 2] <= self.bench_z]
         vol = self.intersection_volume(pose, [WORKBENCH]) if d < 0.0 else 0.0
-        return ObstacleContact(WORKBENCH, True, 0.0, vol, len(pts), pts,
-                               pts.min(axis=0), pts.max(axis=0),
-                               regions=contact_regions(pts))
+        return ObstacleContact(
+            WORKBENCH,
+            True,
+            0.0,
+            vol,
+            len(pts),
+            pts,
+            pts.min(axis=0),
+            pts.max(axis=0),
+            regions=contact_regions(pts),
+        )
 
     # -- motions -----------------------------------------------------------------------
 
@@ -477,8 +515,9 @@ class CollisionWorld:
         self.stats["motion_checks"] += 1
         return certify_motion(self, a, b, backend=self.backend, **kwargs)
 
-    def motion_is_free_discrete(self, a: ArrayLike, b: ArrayLike,
-                                resolution_mm: float) -> MotionCheck:
+    def motion_is_free_discrete(
+        self, a: ArrayLike, b: ArrayLike, resolution_mm: float
+    ) -> MotionCheck:
         """Discrete check: poses spaced so no body point moves more than ``resolution_mm``
         between consecutive checks. Not a proof; ``min_clearance`` is NaN when free."""
         self.stats["motion_checks"] += 1
@@ -552,7 +591,14 @@ def pose_distance_bound(world: CollisionWorld, a: ArrayLike, b: ArrayLike) -> fl
 
 
 __all__ = [
-    "CollisionWorld", "ContactReport", "ObstacleContact", "MotionCheck", "WORKBENCH",
-    "DEFAULT_MOVING", "load_scene_bodies", "to_manifold", "pose_distance_bound",
+    "CollisionWorld",
+    "ContactReport",
+    "ObstacleContact",
+    "MotionCheck",
+    "WORKBENCH",
+    "DEFAULT_MOVING",
+    "load_scene_bodies",
+    "to_manifold",
+    "pose_distance_bound",
     "contact_regions",
 ]

@@ -13,8 +13,13 @@ class InputError(Exception):
 class ScadError(InputError):
     """An error in OpenSCAD source, located by file, 1-based line and column."""
 
-    def __init__(self, message: str, file: str | None = None, line: int | None = None,
-                 column: int | None = None) -> None:
+    def __init__(
+        self,
+        message: str,
+        file: str | None = None,
+        line: int | None = None,
+        column: int | None = None,
+    ) -> None:
         self.message = message
         self.file = file
         self.line = line

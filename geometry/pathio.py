@@ -49,20 +49,28 @@ def read_path(path: str | os.PathLike[str]) -> NDArray[np.float64]:
 
 def parse_path(text: str, name: str = "<path>") -> NDArray[np.float64]:
     """Parse path CSV text (see ``read_path``); ``name`` labels error messages."""
-    rows = [(i + 1, r) for i, r in enumerate(csv.reader(io.StringIO(text)))
-            if r and any(c.strip() for c in r)]
+    rows = [
+        (i + 1, r)
+        for i, r in enumerate(csv.reader(io.StringIO(text)))
+        if r and any(c.strip() for c in r)
+    ]
     if not rows:
         raise InputError(f"{name}: empty path file (expected header {','.join(HEADER)})")
     line, header = rows[0]
     cols = tuple(c.strip() for c in header)
     if cols != HEADER:
-        raise InputError(f"{name}: row {line}: header must be {','.join(HEADER)}, "
-                         f"got {','.join(cols)}")
+        raise InputError(
+            f"{name}: row {line}: header must be {','.join(HEADER)}, got {','.join(cols)}"
+        )
     parsed = [_parse_row(name, ln, r) for ln, r in rows[1:]]
     fixed = [ln for (ln, _), (_, changed) in zip(rows[1:], parsed, strict=True) if changed]
     if fixed:
-        warnings.warn(f"{name}: {len(fixed)} quaternion(s) normalised (first at row "
-                      f"{fixed[0]}; norms within {QUAT_TOL} of 1)", PathWarning, stacklevel=3)
+        warnings.warn(
+            f"{name}: {len(fixed)} quaternion(s) normalised (first at row "
+            f"{fixed[0]}; norms within {QUAT_TOL} of 1)",
+            PathWarning,
+            stacklevel=3,
+        )
     poses = np.array([v for v, _ in parsed], dtype=np.float64)
     if len(poses) < 2:
         raise InputError(f"{name}: a path needs at least 2 poses, found {len(poses)}")
@@ -78,16 +86,19 @@ def _parse_row(name: str, line: int, row: list[str]) -> tuple[list[float], bool]
         try:
             v = float(cell)
         except ValueError:
-            raise InputError(f"{name}: row {line}, column {col}: not a number: "
-                             f"{cell.strip()!r}") from None
+            raise InputError(
+                f"{name}: row {line}, column {col}: not a number: {cell.strip()!r}"
+            ) from None
         if not math.isfinite(v):
             raise InputError(f"{name}: row {line}, column {col}: not finite: {cell.strip()}")
         values.append(v)
     q = np.array(values[3:])
     norm = float(np.linalg.norm(q))
     if abs(norm - 1.0) > QUAT_TOL:
-        raise InputError(f"{name}: row {line}, columns qw..qz: quaternion norm {norm:.9g} "
-                         f"is not 1 (tolerance {QUAT_TOL})")
+        raise InputError(
+            f"{name}: row {line}, columns qw..qz: quaternion norm {norm:.9g} "
+            f"is not 1 (tolerance {QUAT_TOL})"
+        )
     values[3:] = (q / norm).tolist()
     return values, abs(norm - 1.0) > 1e-12
 

@@ -54,8 +54,12 @@ MAX_SEARCH_STEPS = 1000
 SAMPLE_SPACING_MM = 0.01
 
 TRANSLATIONS = {
-    "+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0),
-    "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1),
+    "+x": (1, 0, 0),
+    "-x": (-1, 0, 0),
+    "+y": (0, 1, 0),
+    "-y": (0, -1, 0),
+    "+z": (0, 0, 1),
+    "-z": (0, 0, -1),
 }
 
 
@@ -144,9 +148,14 @@ def _axis_radius(world: CollisionWorld, axis_point: Array, axis_dir: Array) -> f
     return float(np.linalg.norm(v - np.outer(along, axis_dir), axis=1).max())
 
 
-def _first_reaching(clear: Any, pose_at: Any, rate: float, target: float,
-                    limit: float, max_steps: int = MAX_SEARCH_STEPS
-                    ) -> tuple[float, float] | None:
+def _first_reaching(
+    clear: Any,
+    pose_at: Any,
+    rate: float,
+    target: float,
+    limit: float,
+    max_steps: int = MAX_SEARCH_STEPS,
+) -> tuple[float, float] | None:
     """Smallest t in [0, limit] with clearance(pose_at(t)) >= target, by Lipschitz steps
     (clearance changes by at most ``rate`` mm per unit t). Returns (t, clearance), or None
     when the limit or ``max_steps`` clearance queries are exhausted."""
@@ -165,8 +174,9 @@ def _first_reaching(clear: Any, pose_at: Any, rate: float, target: float,
 # verification of one candidate
 
 
-def verify_release_motion(world: CollisionWorld, start: ArrayLike, end: ArrayLike,
-                          spacing_mm: float = SAMPLE_SPACING_MM) -> dict[str, Any]:
+def verify_release_motion(
+    world: CollisionWorld, start: ArrayLike, end: ArrayLike, spacing_mm: float = SAMPLE_SPACING_MM
+) -> dict[str, Any]:
     """Check the standard-interpolation motion start -> end for a release segment.
 
     Poses are sampled so that no body point moves more than ``spacing_mm`` between
@@ -179,9 +189,15 @@ def verify_release_motion(world: CollisionWorld, start: ArrayLike, end: ArrayLik
     a = np.asarray(start, dtype=np.float64)
     b = np.asarray(end, dtype=np.float64)
     bound = displacement_bound(a, b, world.reference_point, world.radius)
-    out: dict[str, Any] = {"ok": False, "max_volume_mm3": 0.0, "volume_checks": 0,
-                           "samples": 0, "contact_samples": 0, "first_free_mm": None,
-                           "reason": ""}
+    out: dict[str, Any] = {
+        "ok": False,
+        "max_volume_mm3": 0.0,
+        "volume_checks": 0,
+        "samples": 0,
+        "contact_samples": 0,
+        "first_free_mm": None,
+        "reason": "",
+    }
     if bound == 0.0:
         out["reason"] = "zero-length motion"
         return out
@@ -219,8 +235,9 @@ def _volume_ok(world: CollisionWorld, pose: Array, s: float, out: dict[str, Any]
     return True
 
 
-def _certify_run(world: CollisionWorld, a: Array, b: Array, run: list[float],
-                 out: dict[str, Any]) -> bool:
+def _certify_run(
+    world: CollisionWorld, a: Array, b: Array, run: list[float], out: dict[str, Any]
+) -> bool:
     """Certify the sub-motion between the first and last sample of a free run."""
     if len(run) < 2:
         return True
@@ -260,38 +277,73 @@ def find_release(
     start = np.asarray(world.start_pose if start_pose is None else start_pose, float)
     d0 = world.clearance(start)
     if d0 >= target_clearance_mm:
-        return ReleaseSegment(start.copy(), start.copy(), "none", 0.0, 0.0, d0,
-                              target_clearance_mm=target_clearance_mm)
-    found = [_reach(world, *c, target_clearance_mm)
-             for c in _candidates(world, start, max_translation_mm, max_roll_rad,
-                                  roll_axis_local)]
+        return ReleaseSegment(
+            start.copy(),
+            start.copy(),
+            "none",
+            0.0,
+            0.0,
+            d0,
+            target_clearance_mm=target_clearance_mm,
+        )
+    found = [
+        _reach(world, *c, target_clearance_mm)
+        for c in _candidates(world, start, max_translation_mm, max_roll_rad, roll_axis_local)
+    ]
     for rec in sorted((f for f in found if "end" in f), key=lambda f: f["distance_mm"]):
         check = verify_release_motion(world, start, rec["end"], spacing_mm)
-        rec.update(ok=check["ok"], reason=check["reason"],
-                   **{k: check[k] for k in ("max_volume_mm3", "volume_checks", "samples",
-                                            "contact_samples", "first_free_mm")})
+        rec.update(
+            ok=check["ok"],
+            reason=check["reason"],
+            **{
+                k: check[k]
+                for k in (
+                    "max_volume_mm3",
+                    "volume_checks",
+                    "samples",
+                    "contact_samples",
+                    "first_free_mm",
+                )
+            },
+        )
         if rec["ok"]:
             return _segment(start, rec, found, target_clearance_mm, spacing_mm)
-    raise ReleaseError(f"no release motion reaches {target_clearance_mm} mm clearance: "
-                       + "; ".join(f"{f['direction']}: {f['reason']}" for f in found))
-
-
-def _segment(start: Array, rec: dict[str, Any], found: list[dict[str, Any]],
-             target: float, spacing_mm: float) -> ReleaseSegment:
-    table = [{k: v for k, v in f.items() if k != "end"} for f in found]
-    return ReleaseSegment(
-        start=start.copy(), end=rec["end"], direction=rec["direction"],
-        distance_mm=rec["distance_mm"], max_intersection_volume_mm3=rec["max_volume_mm3"],
-        end_clearance_mm=rec["end_clearance_mm"], angle_rad=rec["angle_rad"],
-        translation_mm=rec["translation_mm"], first_free_mm=rec["first_free_mm"],
-        volume_checks=rec["volume_checks"], samples=rec["samples"],
-        contact_samples=rec["contact_samples"], sample_spacing_mm=spacing_mm,
-        target_clearance_mm=target, candidates=table,
+    raise ReleaseError(
+        f"no release motion reaches {target_clearance_mm} mm clearance: "
+        + "; ".join(f"{f['direction']}: {f['reason']}" for f in found)
     )
 
 
-def _candidates(world: CollisionWorld, start: Array, max_t: float, max_roll: float,
-                axis: tuple[ArrayLike, ArrayLike]) -> list[tuple[Any, ...]]:
+def _segment(
+    start: Array, rec: dict[str, Any], found: list[dict[str, Any]], target: float, spacing_mm: float
+) -> ReleaseSegment:
+    table = [{k: v for k, v in f.items() if k != "end"} for f in found]
+    return ReleaseSegment(
+        start=start.copy(),
+        end=rec["end"],
+        direction=rec["direction"],
+        distance_mm=rec["distance_mm"],
+        max_intersection_volume_mm3=rec["max_volume_mm3"],
+        end_clearance_mm=rec["end_clearance_mm"],
+        angle_rad=rec["angle_rad"],
+        translation_mm=rec["translation_mm"],
+        first_free_mm=rec["first_free_mm"],
+        volume_checks=rec["volume_checks"],
+        samples=rec["samples"],
+        contact_samples=rec["contact_samples"],
+        sample_spacing_mm=spacing_mm,
+        target_clearance_mm=target,
+        candidates=table,
+    )
+
+
+def _candidates(
+    world: CollisionWorld,
+    start: Array,
+    max_t: float,
+    max_roll: float,
+    axis: tuple[ArrayLike, ArrayLike],
+) -> list[tuple[Any, ...]]:
     out: list[tuple[Any, ...]] = []
     for name, vec in TRANSLATIONS.items():
         d = np.asarray(vec, dtype=np.float64)
@@ -301,21 +353,36 @@ def _candidates(world: CollisionWorld, start: Array, max_t: float, max_roll: flo
     direction = direction / np.linalg.norm(direction)
     rate = _axis_radius(world, point, direction)
     for name, sign in (("roll+", 1.0), ("roll-", -1.0)):
-        out.append((name, lambda a, sg=sign: _rolled(start, point, direction, sg * a),
-                    rate, max_roll, "r"))
+        out.append(
+            (name, lambda a, sg=sign: _rolled(start, point, direction, sg * a), rate, max_roll, "r")
+        )
     return out
 
 
-def _reach(world: CollisionWorld, name: str, pose_at: Any, rate: float, limit: float,
-           kind: str, target: float) -> dict[str, Any]:
+def _reach(
+    world: CollisionWorld,
+    name: str,
+    pose_at: Any,
+    rate: float,
+    limit: float,
+    kind: str,
+    target: float,
+) -> dict[str, Any]:
     """Shortest extent of one candidate motion that reaches the target clearance."""
     rec: dict[str, Any] = {"direction": name, "ok": False, "reason": "not verified"}
     hit = _first_reaching(world.clearance, pose_at, rate, target, limit)
     if hit is None:
-        rec["reason"] = (f"clearance {target} mm not reached within {limit:.4g} "
-                         f"({'mm' if kind == 't' else 'rad'}) or {MAX_SEARCH_STEPS} steps")
+        rec["reason"] = (
+            f"clearance {target} mm not reached within {limit:.4g} "
+            f"({'mm' if kind == 't' else 'rad'}) or {MAX_SEARCH_STEPS} steps"
+        )
         return rec
     t, d = hit
-    rec.update(end=pose_at(t), distance_mm=t * rate, end_clearance_mm=d,
-               translation_mm=t if kind == "t" else 0.0, angle_rad=t if kind == "r" else 0.0)
+    rec.update(
+        end=pose_at(t),
+        distance_mm=t * rate,
+        end_clearance_mm=d,
+        translation_mm=t if kind == "t" else 0.0,
+        angle_rad=t if kind == "r" else 0.0,
+    )
     return rec

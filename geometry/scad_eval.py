@@ -529,8 +529,12 @@ def _compare(a: Value, b: Value, op: Callable[[Any, Any], bool]) -> Value:
 
 
 _BINARY_OPS: dict[type, Callable[[Value, Value], Value]] = {
-    ast.AdditionOp: op_add, ast.SubtractionOp: op_sub, ast.MultiplicationOp: op_mul,
-    ast.DivisionOp: op_div, ast.ModuloOp: op_mod, ast.ExponentOp: op_pow,
+    ast.AdditionOp: op_add,
+    ast.SubtractionOp: op_sub,
+    ast.MultiplicationOp: op_mul,
+    ast.DivisionOp: op_div,
+    ast.ModuloOp: op_mod,
+    ast.ExponentOp: op_pow,
     ast.LessThanOp: lambda a, b: _compare(a, b, lambda x, y: x < y),
     ast.LessThanOrEqualOp: lambda a, b: _compare(a, b, lambda x, y: x <= y),
     ast.GreaterThanOp: lambda a, b: _compare(a, b, lambda x, y: x > y),
@@ -542,20 +546,23 @@ _BINARY_OPS: dict[type, Callable[[Value, Value], Value]] = {
 
 # ---- matrices ------------------------------------------------------------------------
 
-IDENTITY: csg.Matrix4 = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0),
-                         (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+IDENTITY: csg.Matrix4 = (
+    (1.0, 0.0, 0.0, 0.0),
+    (0.0, 1.0, 0.0, 0.0),
+    (0.0, 0.0, 1.0, 0.0),
+    (0.0, 0.0, 0.0, 1.0),
+)
 
 
 def _matrix_from_3x3(m: Sequence[Sequence[float]]) -> csg.Matrix4:
-    return tuple(
-        (float(m[i][0]), float(m[i][1]), float(m[i][2]), 0.0) for i in range(3)
-    ) + ((0.0, 0.0, 0.0, 1.0),)
+    return tuple((float(m[i][0]), float(m[i][1]), float(m[i][2]), 0.0) for i in range(3)) + (
+        (0.0, 0.0, 0.0, 1.0),
+    )
 
 
 def translation_matrix(x: float, y: float, z: float) -> csg.Matrix4:
     """4x4 translation."""
-    return ((1.0, 0.0, 0.0, x), (0.0, 1.0, 0.0, y), (0.0, 0.0, 1.0, z),
-            (0.0, 0.0, 0.0, 1.0))
+    return ((1.0, 0.0, 0.0, x), (0.0, 1.0, 0.0, y), (0.0, 0.0, 1.0, z), (0.0, 0.0, 0.0, 1.0))
 
 
 def scale_matrix(x: float, y: float, z: float) -> csg.Matrix4:
@@ -572,11 +579,13 @@ def euler_matrix(angles: Sequence[float]) -> csg.Matrix4:
         sy, cy = sin_degrees(angles[1]), cos_degrees(angles[1])
     if len(angles) >= 1:
         sx, cx = sin_degrees(angles[0]), cos_degrees(angles[0])
-    return _matrix_from_3x3((
-        (cy * cz, cz * sx * sy - cx * sz, cx * cz * sy + sx * sz),
-        (cy * sz, cx * cz + sx * sy * sz, -cz * sx + cx * sy * sz),
-        (-sy, cy * sx, cx * cy),
-    ))
+    return _matrix_from_3x3(
+        (
+            (cy * cz, cz * sx * sy - cx * sz, cx * cz * sy + sx * sz),
+            (cy * sz, cx * cz + sx * sy * sz, -cz * sx + cx * sy * sz),
+            (-sy, cy * sx, cx * cy),
+        )
+    )
 
 
 def axis_angle_matrix(a: float, axis: Sequence[float]) -> csg.Matrix4:
@@ -609,10 +618,12 @@ def mirror_matrix(x: float, y: float, z: float) -> csg.Matrix4:
     if x != 0.0 or y != 0.0 or z != 0.0:
         sn = 1.0 / math.sqrt(x * x + y * y + z * z)
         x, y, z = x * sn, y * sn, z * sn
-    return ((1 - 2 * x * x, -2 * y * x, -2 * z * x, 0.0),
-            (-2 * x * y, 1 - 2 * y * y, -2 * z * y, 0.0),
-            (-2 * x * z, -2 * y * z, 1 - 2 * z * z, 0.0),
-            (0.0, 0.0, 0.0, 1.0))
+    return (
+        (1 - 2 * x * x, -2 * y * x, -2 * z * x, 0.0),
+        (-2 * x * y, 1 - 2 * y * y, -2 * z * y, 0.0),
+        (-2 * x * z, -2 * y * z, 1 - 2 * z * z, 0.0),
+        (0.0, 0.0, 0.0, 1.0),
+    )
 
 
 # ---- the evaluator -------------------------------------------------------------------
@@ -634,21 +645,53 @@ def _error(message: str, node: Any) -> ScadError:
 
 Args = list[tuple[str | None, Value, Any]]
 
-_UNSUPPORTED_MODULES = frozenset({
-    "import", "surface", "text", "offset", "minkowski", "resize", "parent_module",
-    "import_stl", "import_dxf", "import_off", "dxf_linear_extrude", "dxf_rotate_extrude",
-})
-_UNSUPPORTED_FUNCTIONS = frozenset({"rands", "search", "parent_module", "dxf_dim",
-                                    "dxf_cross", "import", "textmetrics", "fontmetrics"})
+_UNSUPPORTED_MODULES = frozenset(
+    {
+        "import",
+        "surface",
+        "text",
+        "offset",
+        "minkowski",
+        "resize",
+        "parent_module",
+        "import_stl",
+        "import_dxf",
+        "import_off",
+        "dxf_linear_extrude",
+        "dxf_rotate_extrude",
+    }
+)
+_UNSUPPORTED_FUNCTIONS = frozenset(
+    {
+        "rands",
+        "search",
+        "parent_module",
+        "dxf_dim",
+        "dxf_cross",
+        "import",
+        "textmetrics",
+        "fontmetrics",
+    }
+)
 
 
 def _root_scope() -> Scope:
     root = Scope()
-    root.vars.update({
-        "PI": math.pi, "$fn": 0.0, "$fa": 12.0, "$fs": 2.0, "$t": 0.0, "$preview": False,
-        "$vpr": (55.0, 0.0, 25.0), "$vpt": (0.0, 0.0, 0.0), "$vpd": 140.0, "$vpf": 22.5,
-        "$parent_modules": 0.0,
-    })
+    root.vars.update(
+        {
+            "PI": math.pi,
+            "$fn": 0.0,
+            "$fa": 12.0,
+            "$fs": 2.0,
+            "$t": 0.0,
+            "$preview": False,
+            "$vpr": (55.0, 0.0, 25.0),
+            "$vpt": (0.0, 0.0, 0.0),
+            "$vpd": 140.0,
+            "$vpf": 22.5,
+            "$parent_modules": 0.0,
+        }
+    )
     return root
 
 
@@ -688,8 +731,9 @@ class Evaluator:
         self._note_file(path)
         return parse_file(path, text)
 
-    def expand_includes(self, stmts: Sequence[Any], base_dir: Path,
-                        chain: tuple[Path, ...]) -> list[Any]:
+    def expand_includes(
+        self, stmts: Sequence[Any], base_dir: Path, chain: tuple[Path, ...]
+    ) -> list[Any]:
         """Statements with every ``include <f>`` replaced by f's statements (recursively)."""
         out: list[Any] = []
         for st in stmts:
@@ -726,8 +770,9 @@ class Evaluator:
                 if used not in scope.uses:
                     scope.uses.append(used)
 
-    def run_program(self, stmts: Sequence[Any], base_dir: Path,
-                    chain: tuple[Path, ...]) -> tuple[csg.Node, ...]:
+    def run_program(
+        self, stmts: Sequence[Any], base_dir: Path, chain: tuple[Path, ...]
+    ) -> tuple[csg.Node, ...]:
         """Evaluate a whole file's statements; the top-level geometry nodes."""
         stmts = self.expand_includes(stmts, base_dir, chain)
         top = Scope(parent=self.root)
@@ -768,8 +813,10 @@ class Evaluator:
             handler = dispatch.get(type(st))
             if handler is not None:
                 nodes.extend(handler(st, scope))
-            elif not isinstance(st, (ast.Assignment, ast.FunctionDeclaration,
-                                     ast.ModuleDeclaration, ast.UseStatement)):
+            elif not isinstance(
+                st,
+                (ast.Assignment, ast.FunctionDeclaration, ast.ModuleDeclaration, ast.UseStatement),
+            ):
                 raise _error(f"unsupported statement {type(st).__name__}", st)
         return nodes
 
@@ -886,8 +933,9 @@ class Evaluator:
         if builtin is not None:
             return self._call_builtin_module(builtin, st, scope)
         if name in _UNSUPPORTED_MODULES:
-            raise _error(f"unsupported construct '{name}()': not implemented by this "
-                         "interpreter", st)
+            raise _error(
+                f"unsupported construct '{name}()': not implemented by this interpreter", st
+            )
         raise _error(f"unknown module '{name}'", st)
 
     def _assign(self, st: Any, scope: Scope) -> list[csg.Node]:
@@ -919,8 +967,11 @@ class Evaluator:
         self.depth += 1
         if self.depth > MAX_CALL_DEPTH:
             self.depth -= 1
-            raise _error(f"recursion too deep: more than {MAX_CALL_DEPTH} nested module/"
-                         f"function calls (calling '{name}')", node)
+            raise _error(
+                f"recursion too deep: more than {MAX_CALL_DEPTH} nested module/"
+                f"function calls (calling '{name}')",
+                node,
+            )
 
     def _children(self, st: Any, scope: Scope) -> list[csg.Node]:
         s: Scope | None = scope
@@ -955,12 +1006,14 @@ class Evaluator:
 
     def _child_at(self, insts: list[Any], index: Value, scope: Scope, st: Any) -> list[csg.Node]:
         if type(index) is not float or not (0 <= index < len(insts)):
-            raise _error(f"children({value_repr(index)}): index out of range "
-                         f"(this instance has {len(insts)} children)", st)
+            raise _error(
+                f"children({value_repr(index)}): index out of range "
+                f"(this instance has {len(insts)} children)",
+                st,
+            )
         return self.instantiate(insts[int(index)], scope)
 
-    def _call_builtin_module(self, builtin: BuiltinModule, st: Any,
-                             scope: Scope) -> list[csg.Node]:
+    def _call_builtin_module(self, builtin: BuiltinModule, st: Any, scope: Scope) -> list[csg.Node]:
         args = self.eval_args(st.arguments, scope)
         inner = Scope(parent=scope)
         values = bind_builtin(builtin, args, inner, st)
@@ -984,8 +1037,9 @@ class Evaluator:
                 out.append((None, self.eval(arg.expr, scope), arg))
         return out
 
-    def bind_params(self, params: Sequence[Any], args: Args, target: Scope,
-                    def_scope: Scope, what: str) -> None:
+    def bind_params(
+        self, params: Sequence[Any], args: Args, target: Scope, def_scope: Scope, what: str
+    ) -> None:
         """Bind positional, named and ``$`` arguments; defaults in the definition scope."""
         names = [p.name.name for p in params]
         given: set[str] = set()
@@ -1005,8 +1059,7 @@ class Evaluator:
         for p in params:
             pname = p.name.name
             if pname not in given:
-                target.vars[pname] = None if p.default is None else self.eval(p.default,
-                                                                              def_scope)
+                target.vars[pname] = None if p.default is None else self.eval(p.default, def_scope)
 
     # -- echo / assert ------------------------------------------------------------------
 
@@ -1044,32 +1097,40 @@ class Evaluator:
             ast.Identifier: self._eval_identifier,
             ast.UnaryMinusOp: lambda e, s: op_neg(self.eval(e.expr, s)),
             ast.LogicalNotOp: lambda e, s: not truthy(self.eval(e.expr, s)),
-            ast.LogicalAndOp: lambda e, s: truthy(self.eval(e.left, s))
-            and truthy(self.eval(e.right, s)),
-            ast.LogicalOrOp: lambda e, s: truthy(self.eval(e.left, s))
-            or truthy(self.eval(e.right, s)),
+            ast.LogicalAndOp: lambda e, s: (
+                truthy(self.eval(e.left, s)) and truthy(self.eval(e.right, s))
+            ),
+            ast.LogicalOrOp: lambda e, s: (
+                truthy(self.eval(e.left, s)) or truthy(self.eval(e.right, s))
+            ),
             ast.TernaryOp: self._eval_ternary,
             ast.RangeLiteral: self._eval_range,
             ast.ListComprehension: self._eval_vector,
             ast.PrimaryCall: self._eval_call,
             ast.PrimaryIndex: self._eval_index,
             ast.PrimaryMember: self._eval_member,
-            ast.LetOp: lambda e, s: self.eval(e.body, self._sequential_scope(e.assignments,
-                                                                               s)),
+            ast.LetOp: lambda e, s: self.eval(e.body, self._sequential_scope(e.assignments, s)),
             ast.EchoOp: self._eval_echo,
             ast.AssertOp: self._eval_assert,
             ast.FunctionLiteral: lambda e, s: FunctionValue(tuple(e.parameters), e.body, s),
         }
         for cls, fn in _BINARY_OPS.items():
             table[cls] = self._binary(fn)
-        for cls in (ast.BitwiseAndOp, ast.BitwiseOrOp, ast.BitwiseNotOp,
-                    ast.BitwiseShiftLeftOp, ast.BitwiseShiftRightOp, ast.RenderExpression):
+        for cls in (
+            ast.BitwiseAndOp,
+            ast.BitwiseOrOp,
+            ast.BitwiseNotOp,
+            ast.BitwiseShiftLeftOp,
+            ast.BitwiseShiftRightOp,
+            ast.RenderExpression,
+        ):
             table[cls] = self._unsupported_expr
         return table
 
     def _binary(self, fn: Callable[[Value, Value], Value]) -> Callable[[Any, Scope], Value]:
         def run(e: Any, s: Scope) -> Value:
             return fn(self.eval(e.left, s), self.eval(e.right, s))
+
         return run
 
     def _unsupported_expr(self, e: Any, scope: Scope) -> Value:
@@ -1185,8 +1246,9 @@ class Evaluator:
             user = _lookup_def(scope, name, "funcs")
             if user is not None:
                 args = self.eval_args(e.arguments, scope)
-                return self.call_function(user.decl.parameters, user.decl.expr, user.scope,
-                                          args, scope, e, name)
+                return self.call_function(
+                    user.decl.parameters, user.decl.expr, user.scope, args, scope, e, name
+                )
             builtin = BUILTIN_FUNCTIONS.get(name)
             if builtin is not None:
                 return builtin(self, self.eval_args(e.arguments, scope), e)
@@ -1203,8 +1265,16 @@ class Evaluator:
         args = self.eval_args(e.arguments, scope)
         return self.call_function(value.params, value.body, value.scope, args, scope, e, name)
 
-    def call_function(self, params: Sequence[Any], body: Any, def_scope: Scope, args: Args,
-                      caller: Scope, node: Any, name: str) -> Value:
+    def call_function(
+        self,
+        params: Sequence[Any],
+        body: Any,
+        def_scope: Scope,
+        args: Args,
+        caller: Scope,
+        node: Any,
+        name: str,
+    ) -> Value:
         """Call a user function or function literal."""
         fscope = Scope(parent=def_scope, dyn=caller)
         self.bind_params(params, args, fscope, def_scope, f"function '{name}'")
@@ -1250,8 +1320,10 @@ def bind_builtin(builtin: BuiltinModule, args: Args, inner: Scope, st: Any) -> d
 
 
 def _arg_error(st: Any, what: str, expected: str, value: Value) -> ScadError:
-    return _error(f"{st.name.name}(): {what} must be {expected}, got {_type_name(value)} "
-                  f"{value_repr(value)}", st)
+    return _error(
+        f"{st.name.name}(): {what} must be {expected}, got {_type_name(value)} {value_repr(value)}",
+        st,
+    )
 
 
 def _number(st: Any, values: dict[str, Value], name: str, default: float | None) -> Any:
@@ -1279,8 +1351,9 @@ def _numbers(st: Any, what: str, v: Value, sizes: tuple[int, ...]) -> tuple[floa
     return v
 
 
-def _vec3(st: Any, values: dict[str, Value], name: str, fill: float,
-          scalar: bool = False) -> tuple[float, float, float] | None:
+def _vec3(
+    st: Any, values: dict[str, Value], name: str, fill: float, scalar: bool = False
+) -> tuple[float, float, float] | None:
     v = values.get(name)
     if v is None:
         return None
@@ -1309,8 +1382,9 @@ def _fragments(scope: Scope, st: Any, r: float) -> int:
     return get_fragments_from_r(r, fn, fs, fa)
 
 
-def _radius(st: Any, values: dict[str, Value], r_name: str, d_name: str,
-            default: float | None) -> float | None:
+def _radius(
+    st: Any, values: dict[str, Value], r_name: str, d_name: str, default: float | None
+) -> float | None:
     d = _number(st, values, d_name, None)
     if d is not None:
         return d / 2.0
@@ -1333,8 +1407,7 @@ def _sphere(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> l
     return [csg.Sphere(r, _fragments(scope, st, r), src=_src(st))]
 
 
-def _cylinder(ev: Evaluator, st: Any, scope: Scope,
-              values: dict[str, Value]) -> list[csg.Node]:
+def _cylinder(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
     h = _number(st, values, "h", 1.0)
     r = _radius(st, values, "r", "d", None)
     r1 = _radius(st, values, "r1", "d1", None)
@@ -1357,8 +1430,7 @@ def _index_lists(st: Any, v: Value, what: str) -> tuple[tuple[int, ...], ...]:
         raise _arg_error(st, what, "a vector of index vectors", v)
     out = []
     for item in v:
-        if type(item) is not tuple or not all(type(i) is float and i.is_integer()
-                                              for i in item):
+        if type(item) is not tuple or not all(type(i) is float and i.is_integer() for i in item):
             raise _arg_error(st, f"{what} element", "a vector of integer indices", item)
         out.append(tuple(int(i) for i in item))
     return tuple(out)
@@ -1371,8 +1443,7 @@ def _polygon(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> 
     return [csg.Polygon(points, index_paths, src=_src(st))]
 
 
-def _polyhedron(ev: Evaluator, st: Any, scope: Scope,
-                values: dict[str, Value]) -> list[csg.Node]:
+def _polyhedron(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
     points = _point_list(st, values.get("points"), (3,), "points")
     faces = values.get("faces")
     if faces is None:
@@ -1400,8 +1471,7 @@ def _transform(ev: Evaluator, st: Any, scope: Scope, matrix: csg.Matrix4) -> lis
     return [csg.Transform(matrix, ev.child_nodes(st, scope), src=_src(st))]
 
 
-def _translate(ev: Evaluator, st: Any, scope: Scope,
-               values: dict[str, Value]) -> list[csg.Node]:
+def _translate(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
     v = _vec3(st, values, "v", 0.0)
     return _transform(ev, st, scope, IDENTITY if v is None else translation_matrix(*v))
 
@@ -1430,8 +1500,7 @@ def _mirror(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> l
     return _transform(ev, st, scope, mirror_matrix(*v))
 
 
-def _multmatrix(ev: Evaluator, st: Any, scope: Scope,
-                values: dict[str, Value]) -> list[csg.Node]:
+def _multmatrix(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
     m = values.get("m")
     if m is None:
         return _transform(ev, st, scope, IDENTITY)
@@ -1468,6 +1537,7 @@ def _color(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> li
 def _boolean(op: str) -> Callable[[Evaluator, Any, Scope, dict[str, Value]], list[csg.Node]]:
     def run(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
         return [csg.Boolean(op, ev.child_nodes(st, scope), src=_src(st))]
+
     return run
 
 
@@ -1479,8 +1549,9 @@ def _group(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> li
     return [csg.Group(ev.child_nodes(st, scope), src=_src(st))]
 
 
-def _linear_extrude(ev: Evaluator, st: Any, scope: Scope,
-                    values: dict[str, Value]) -> list[csg.Node]:
+def _linear_extrude(
+    ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]
+) -> list[csg.Node]:
     if values.get("file") is not None:
         raise _error("unsupported construct: linear_extrude(file=...) (DXF import)", st)
     height = max(_number(st, values, "height", 100.0), 0.0)
@@ -1496,41 +1567,61 @@ def _linear_extrude(ev: Evaluator, st: Any, scope: Scope,
         nums = _numbers(st, "scale", scale_value, (2,))
         scale = (nums[0], nums[1])
     fn, fa, fs = _fn_fa_fs(scope, st)
-    return [csg.LinearExtrude(height, ev.child_nodes(st, scope), twist=twist, slices=slices,
-                              scale=scale, center=_flag(st, values, "center"),
-                              fn=fn, fa=fa, fs=fs, src=_src(st))]
+    return [
+        csg.LinearExtrude(
+            height,
+            ev.child_nodes(st, scope),
+            twist=twist,
+            slices=slices,
+            scale=scale,
+            center=_flag(st, values, "center"),
+            fn=fn,
+            fa=fa,
+            fs=fs,
+            src=_src(st),
+        )
+    ]
 
 
-def _rotate_extrude(ev: Evaluator, st: Any, scope: Scope,
-                    values: dict[str, Value]) -> list[csg.Node]:
+def _rotate_extrude(
+    ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]
+) -> list[csg.Node]:
     if values.get("file") is not None:
         raise _error("unsupported construct: rotate_extrude(file=...) (DXF import)", st)
     angle = _number(st, values, "angle", 360.0)
     if not math.isfinite(angle) or angle <= -360.0 or angle > 360.0:
         angle = 360.0
     fn, fa, fs = _fn_fa_fs(scope, st)
-    return [csg.RotateExtrude(ev.child_nodes(st, scope), angle=angle, fn=fn, fa=fa, fs=fs,
-                              src=_src(st))]
+    return [
+        csg.RotateExtrude(ev.child_nodes(st, scope), angle=angle, fn=fn, fa=fa, fs=fs, src=_src(st))
+    ]
 
 
-def _projection(ev: Evaluator, st: Any, scope: Scope,
-                values: dict[str, Value]) -> list[csg.Node]:
-    return [csg.Projection(ev.child_nodes(st, scope), _flag(st, values, "cut"),
-                           src=_src(st))]
+def _projection(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
+    return [csg.Projection(ev.child_nodes(st, scope), _flag(st, values, "cut"), src=_src(st))]
 
 
 def _make_builtin_modules() -> dict[str, BuiltinModule]:
     specs: list[BuiltinModule] = [
         BuiltinModule("cube", ("size", "center"), (), _cube, children=False),
         BuiltinModule("sphere", ("r",), ("d",), _sphere, children=False),
-        BuiltinModule("cylinder", ("h", "r1", "r2", "center"), ("r", "d", "d1", "d2"),
-                      _cylinder, children=False),
-        BuiltinModule("polyhedron", ("points", "faces", "convexity"), ("triangles",),
-                      _polyhedron, children=False),
+        BuiltinModule(
+            "cylinder",
+            ("h", "r1", "r2", "center"),
+            ("r", "d", "d1", "d2"),
+            _cylinder,
+            children=False,
+        ),
+        BuiltinModule(
+            "polyhedron",
+            ("points", "faces", "convexity"),
+            ("triangles",),
+            _polyhedron,
+            children=False,
+        ),
         BuiltinModule("square", ("size", "center"), (), _square, children=False),
         BuiltinModule("circle", ("r",), ("d",), _circle, children=False),
-        BuiltinModule("polygon", ("points", "paths", "convexity"), (), _polygon,
-                      children=False),
+        BuiltinModule("polygon", ("points", "paths", "convexity"), (), _polygon, children=False),
         BuiltinModule("translate", ("v",), (), _translate),
         BuiltinModule("rotate", ("a", "v"), (), _rotate),
         BuiltinModule("scale", ("v",), (), _scale),
@@ -1543,11 +1634,15 @@ def _make_builtin_modules() -> dict[str, BuiltinModule]:
         BuiltinModule("hull", (), (), _hull),
         BuiltinModule("render", ("convexity",), (), _group),
         BuiltinModule("group", (), (), _group),
-        BuiltinModule("linear_extrude", ("height",),
-                      ("center", "convexity", "twist", "slices", "scale", "file", "layer",
-                       "origin"), _linear_extrude),
-        BuiltinModule("rotate_extrude", (), ("angle", "convexity", "file", "layer", "origin"),
-                      _rotate_extrude),
+        BuiltinModule(
+            "linear_extrude",
+            ("height",),
+            ("center", "convexity", "twist", "slices", "scale", "file", "layer", "origin"),
+            _linear_extrude,
+        ),
+        BuiltinModule(
+            "rotate_extrude", (), ("angle", "convexity", "file", "layer", "origin"), _rotate_extrude
+        ),
         BuiltinModule("projection", ("cut",), ("convexity",), _projection),
     ]
     return {spec.name: spec for spec in specs}
@@ -1574,6 +1669,7 @@ def _math1(fn: Callable[[float], float], name: str) -> BuiltinFunction:
             return float(fn(values[0]))
         except (ValueError, OverflowError):
             return math.nan
+
     return run
 
 
@@ -1649,6 +1745,7 @@ def _min_max(pick: Callable[..., float], name: str) -> BuiltinFunction:
         if not values or not all(type(v) is float for v in values):
             return None
         return pick(values)
+
     return run
 
 
@@ -1716,8 +1813,11 @@ def _fn_lookup(ev: Evaluator, args: Args, node: Any) -> Value:
     if len(values) != 2 or type(values[0]) is not float or type(values[1]) is not tuple:
         return None
     key, table = values
-    rows = [r for r in table if type(r) is tuple and len(r) >= 2
-            and type(r[0]) is float and type(r[1]) is float]
+    rows = [
+        r
+        for r in table
+        if type(r) is tuple and len(r) >= 2 and type(r[0]) is float and type(r[1]) is float
+    ]
     if not rows:
         return None
     low = min(rows, key=lambda r: r[0])
@@ -1736,6 +1836,7 @@ def _type_test(check: Callable[[Value], bool], name: str) -> BuiltinFunction:
     def run(ev: Evaluator, args: Args, node: Any) -> Value:
         values = _positional(args, name, node)
         return len(values) == 1 and check(values[0])
+
     return run
 
 
@@ -1749,26 +1850,41 @@ def _fn_version_num(ev: Evaluator, args: Args, node: Any) -> Value:
 
 def _make_builtin_functions() -> dict[str, BuiltinFunction]:
     table: dict[str, BuiltinFunction] = {
-        "abs": _math1(abs, "abs"), "sign": _math1(_sign, "sign"),
+        "abs": _math1(abs, "abs"),
+        "sign": _math1(_sign, "sign"),
         "floor": _math1(lambda x: float(math.floor(x)) if math.isfinite(x) else x, "floor"),
         "ceil": _math1(lambda x: float(math.ceil(x)) if math.isfinite(x) else x, "ceil"),
-        "round": _math1(_round, "round"), "sqrt": _math1(_sqrt, "sqrt"),
-        "exp": _math1(_exp, "exp"), "ln": _math1(_ln, "ln"),
-        "sin": _math1(sin_degrees, "sin"), "cos": _math1(cos_degrees, "cos"),
-        "tan": _math1(tan_degrees, "tan"), "asin": _math1(_asin, "asin"),
-        "acos": _math1(_acos, "acos"), "atan": _math1(lambda x: math.degrees(math.atan(x)),
-                                                       "atan"),
-        "atan2": _fn_atan2, "pow": _fn_pow, "log": _fn_log,
-        "min": _min_max(min, "min"), "max": _min_max(max, "max"),
-        "len": _fn_len, "concat": _fn_concat, "norm": _fn_norm, "cross": _fn_cross,
-        "str": _fn_str, "chr": _fn_chr, "ord": _fn_ord, "lookup": _fn_lookup,
+        "round": _math1(_round, "round"),
+        "sqrt": _math1(_sqrt, "sqrt"),
+        "exp": _math1(_exp, "exp"),
+        "ln": _math1(_ln, "ln"),
+        "sin": _math1(sin_degrees, "sin"),
+        "cos": _math1(cos_degrees, "cos"),
+        "tan": _math1(tan_degrees, "tan"),
+        "asin": _math1(_asin, "asin"),
+        "acos": _math1(_acos, "acos"),
+        "atan": _math1(lambda x: math.degrees(math.atan(x)), "atan"),
+        "atan2": _fn_atan2,
+        "pow": _fn_pow,
+        "log": _fn_log,
+        "min": _min_max(min, "min"),
+        "max": _min_max(max, "max"),
+        "len": _fn_len,
+        "concat": _fn_concat,
+        "norm": _fn_norm,
+        "cross": _fn_cross,
+        "str": _fn_str,
+        "chr": _fn_chr,
+        "ord": _fn_ord,
+        "lookup": _fn_lookup,
         "is_undef": _type_test(lambda v: v is None, "is_undef"),
         "is_num": _type_test(lambda v: type(v) is float and not math.isnan(v), "is_num"),
         "is_bool": _type_test(lambda v: type(v) is bool, "is_bool"),
         "is_string": _type_test(lambda v: isinstance(v, str), "is_string"),
         "is_list": _type_test(lambda v: type(v) is tuple, "is_list"),
         "is_function": _type_test(lambda v: isinstance(v, FunctionValue), "is_function"),
-        "version": _fn_version, "version_num": _fn_version_num,
+        "version": _fn_version,
+        "version_num": _fn_version_num,
     }
     return table
 
@@ -1801,8 +1917,9 @@ def evaluate_file(path: str | Path) -> EvalResult:
     return _run(action)
 
 
-def evaluate_source(text: str, filename: str = "<string>",
-                    base_dir: str | Path | None = None) -> EvalResult:
+def evaluate_source(
+    text: str, filename: str = "<string>", base_dir: str | Path | None = None
+) -> EvalResult:
     """Evaluate OpenSCAD source text; includes/uses resolve against ``base_dir`` (default:
     the folder of ``filename``, or the current folder)."""
     if base_dir is None:

@@ -31,8 +31,14 @@ SCENE_FORMAT = "scene/1"
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
 GENERATOR_SOURCES = tuple(
     Path(__file__).with_name(name)
-    for name in ("scad_parse.py", "scad_eval.py", "colors.py", "csg.py", "mesh_build.py",
-                 "scene.py")
+    for name in (
+        "scad_parse.py",
+        "scad_eval.py",
+        "colors.py",
+        "csg.py",
+        "mesh_build.py",
+        "scene.py",
+    )
 )
 IDENTITY = np.eye(4)
 

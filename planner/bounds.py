@@ -14,8 +14,9 @@ def body_length(vertices: ArrayLike) -> float:
     return float(np.max(v.max(axis=0) - v.min(axis=0)))
 
 
-def default_bounds(case_lo: ArrayLike, case_hi: ArrayLike, length: float,
-                   bench_z: float | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def default_bounds(
+    case_lo: ArrayLike, case_hi: ArrayLike, length: float, bench_z: float | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The case's box grown by ``length`` (mm) on every side, never below the bench top.
 
     Returns ``(lo, hi)`` world bounds for the body's reference point.

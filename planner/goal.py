@@ -72,9 +72,15 @@ def is_statically_stable(mesh: trimesh.Trimesh, pose: ArrayLike, tol: float = 1e
     return bool(np.all(ch.equations[:, :2] @ com[:2] + ch.equations[:, 2] <= 1e-9))
 
 
-def goal_pose(mesh: trimesh.Trimesh, ref: ArrayLike, case_lo: ArrayLike, case_hi: ArrayLike,
-              bench_z: float, spec: GoalSpec = GoalSpec(),
-              prefer: ArrayLike | None = None) -> NDArray[np.float64]:
+def goal_pose(
+    mesh: trimesh.Trimesh,
+    ref: ArrayLike,
+    case_lo: ArrayLike,
+    case_hi: ArrayLike,
+    bench_z: float,
+    spec: GoalSpec = GoalSpec(),
+    prefer: ArrayLike | None = None,
+) -> NDArray[np.float64]:
     """The goal pose (7,): at rest on the bench ``spec.distance`` mm outside the case's wall.
 
     Among the turns about the vertical that make the footprint narrowest across the wall
@@ -93,23 +99,31 @@ def goal_pose(mesh: trimesh.Trimesh, ref: ArrayLike, case_lo: ArrayLike, case_hi
     widths = []
     for yaw in yaws:
         c, s = np.cos(yaw), np.sin(yaw)
-        coord = (s * rest_v[:, 0] + c * rest_v[:, 1]) if axis == 1 else (
-            c * rest_v[:, 0] - s * rest_v[:, 1])
+        coord = (
+            (s * rest_v[:, 0] + c * rest_v[:, 1])
+            if axis == 1
+            else (c * rest_v[:, 0] - s * rest_v[:, 1])
+        )
         widths.append(float(coord.max() - coord.min()))
     w = np.array(widths)
     best = np.flatnonzero(w <= w.min() + 1e-6)
 
     def rot_of(yaw: float) -> NDArray[np.float64]:
-        rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0],
-                       [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+        rz = np.array(
+            [[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]]
+        )
         return rz @ t_rest[:3, :3]
 
     if prefer is None:
         k = int(best[0])
     else:
         pq = np.asarray(prefer, dtype=np.float64)
-        k = int(min(best, key=lambda i: (float(P.quat_angle(P.matrix_to_quat(rot_of(yaws[i])),
-                                                            pq)), int(i))))
+        k = int(
+            min(
+                best,
+                key=lambda i: (float(P.quat_angle(P.matrix_to_quat(rot_of(yaws[i])), pq)), int(i)),
+            )
+        )
     rot = rot_of(yaws[k])
     q = P.matrix_to_quat(rot)
     world_v = hull_v @ rot.T

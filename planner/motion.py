@@ -62,8 +62,14 @@ class MotionValidator:
         """Number of checked poses for a motion of body displacement ``dist`` (mm)."""
         return max(1, int(np.ceil(dist / self.resolution - 1e-9)))
 
-    def discrete(self, a: ArrayLike, b: ArrayLike, dist: float | None = None,
-                 ca: ArrayLike | None = None, cb: ArrayLike | None = None) -> bool:
+    def discrete(
+        self,
+        a: ArrayLike,
+        b: ArrayLike,
+        dist: float | None = None,
+        ca: ArrayLike | None = None,
+        cb: ArrayLike | None = None,
+    ) -> bool:
         """True when every checked pose of a -> b (a excluded) is free, bisection order.
 
         ``dist`` (the metric distance) and the end centres ``ca``/``cb`` may be passed in.

@@ -22,8 +22,13 @@ from scipy.spatial import cKDTree
 __all__ = ["NearestNeighbors", "metric_to_many"]
 
 
-def metric_to_many(radius: float, c0: NDArray[np.float64], q0: NDArray[np.float64],
-                   cs: NDArray[np.float64], qs: NDArray[np.float64]) -> NDArray[np.float64]:
+def metric_to_many(
+    radius: float,
+    c0: NDArray[np.float64],
+    q0: NDArray[np.float64],
+    cs: NDArray[np.float64],
+    qs: NDArray[np.float64],
+) -> NDArray[np.float64]:
     """True metric distances (mm) from (c0, q0) to rows of (cs, qs)."""
     dq = np.abs(qs @ q0)
     return np.linalg.norm(cs - c0, axis=1) + radius * 2.0 * np.arccos(np.minimum(dq, 1.0))
@@ -32,8 +37,13 @@ def metric_to_many(radius: float, c0: NDArray[np.float64], q0: NDArray[np.float6
 class NearestNeighbors:
     """Exact nearest-neighbour index over poses, keyed by caller-chosen integer ids."""
 
-    def __init__(self, radius: float, brute_force_max: int = 1500,
-                 rebuild_fraction: float = 0.25, min_buffer: int = 256) -> None:
+    def __init__(
+        self,
+        radius: float,
+        brute_force_max: int = 1500,
+        rebuild_fraction: float = 0.25,
+        min_buffer: int = 256,
+    ) -> None:
         """Index for a body of ``radius`` (mm); brute force until ``brute_force_max`` points."""
         self.radius = float(radius)
         self.brute_force_max = int(brute_force_max)
@@ -66,8 +76,9 @@ class NearestNeighbors:
         self._ids[self._n] = ident
         self._n += 1
         buf = self._n - self._kd_n
-        if self._n > self.brute_force_max and buf > max(self.min_buffer,
-                                                         self.rebuild_fraction * self._kd_n):
+        if self._n > self.brute_force_max and buf > max(
+            self.min_buffer, self.rebuild_fraction * self._kd_n
+        ):
             self._build()
 
     def _embed(self, lo: int, hi: int) -> NDArray[np.float64]:
@@ -100,7 +111,7 @@ class NearestNeighbors:
         lo = self._kd_n if self._kd is not None else 0
         best_i, best_d = -1, np.inf
         if self._n > lo:  # brute-force part (everything when there is no kd-tree)
-            d = metric_to_many(self.radius, c0, q0, self._c[lo: self._n], self._q[lo: self._n])
+            d = metric_to_many(self.radius, c0, q0, self._c[lo : self._n], self._q[lo : self._n])
             j = int(np.argmin(d))
             best_i, best_d = lo + j, float(d[j])
         if self._kd is not None:
@@ -126,8 +137,12 @@ class NearestNeighbors:
 
     def brute_force(self, center: ArrayLike, quat: ArrayLike) -> tuple[int, float]:
         """Reference answer by a full linear scan (for tests)."""
-        d = metric_to_many(self.radius, np.asarray(center, dtype=np.float64),
-                           np.asarray(quat, dtype=np.float64), self._c[: self._n],
-                           self._q[: self._n])
+        d = metric_to_many(
+            self.radius,
+            np.asarray(center, dtype=np.float64),
+            np.asarray(quat, dtype=np.float64),
+            self._c[: self._n],
+            self._q[: self._n],
+        )
         j = int(np.argmin(d))
         return int(self._ids[j]), float(d[j])

@@ -22,8 +22,7 @@ from geometry.pathio import write_path
 from planner.graph import Tree
 from planner.pipeline import Outcome, Setup, lengths
 
-__all__ = ["format_trajectory", "write_success", "write_failure", "remove_stale",
-           "tree_arrays"]
+__all__ = ["format_trajectory", "write_success", "write_failure", "remove_stale", "tree_arrays"]
 
 TRAJECTORY_HEADER = "t,x,y,z,qw,qx,qy,qz"
 
@@ -36,15 +35,17 @@ def format_trajectory(t: NDArray[np.float64], poses: NDArray[np.float64]) -> str
     return "\n".join(rows) + "\n"
 
 
-def _prepend(poses: NDArray[np.float64], parents: NDArray[np.int64], root: NDArray[np.float64]
-             ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+def _prepend(
+    poses: NDArray[np.float64], parents: NDArray[np.int64], root: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """A new root joined to the old root (index 0)."""
     parents = np.where(parents >= 0, parents + 1, 0)
     return np.vstack([root[None, :], poses]), np.concatenate([[-1], parents])
 
 
-def _with_root(tree: Tree, extra_root: NDArray[np.float64] | None
-               ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+def _with_root(
+    tree: Tree, extra_root: NDArray[np.float64] | None
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     poses, parents = tree.compact()
     return (poses, parents) if extra_root is None else _prepend(poses, parents, extra_root)
 
@@ -60,8 +61,10 @@ def tree_arrays(setup: Setup, outcome: Outcome) -> dict[str, NDArray[Any]]:
     gp, gpar = _with_root(r.goal_tree, setup.goal if setup.approach is not None else None)
     empty = np.zeros((0, 7))
     return {
-        "start_tree_poses": sp, "start_tree_parents": spar.astype(np.int64),
-        "goal_tree_poses": gp, "goal_tree_parents": gpar.astype(np.int64),
+        "start_tree_poses": sp,
+        "start_tree_parents": spar.astype(np.int64),
+        "goal_tree_poses": gp,
+        "goal_tree_parents": gpar.astype(np.int64),
         "raw_path": outcome.raw_path if outcome.raw_path is not None else empty,
         "solution_path": outcome.path if outcome.path is not None else empty,
         "reference_point": np.asarray(setup.world.reference_point, dtype=np.float64),
@@ -77,16 +80,23 @@ def _write_npz(dest: Path, arrays: dict[str, NDArray[Any]]) -> None:
 
 def _versions() -> dict[str, str | None]:
     out: dict[str, str | None] = {"python": platform.python_version()}
-    for dist in ("sm465-planner", "numpy", "scipy", "trimesh", "python-fcl", "manifold3d",
-                 "coal"):
+    for dist in ("sm465-planner", "numpy", "scipy", "trimesh", "python-fcl", "manifold3d", "coal"):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
             out[dist] = None
     try:
-        out["git_commit"] = subprocess.run(
-            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-            cwd=Path(__file__).resolve().parent, check=True).stdout.strip() or None
+        out["git_commit"] = (
+            subprocess.run(
+                ["git", "rev-parse", "HEAD"],
+                capture_output=True,
+                text=True,
+                timeout=5,
+                cwd=Path(__file__).resolve().parent,
+                check=True,
+            ).stdout.strip()
+            or None
+        )
     except (OSError, subprocess.SubprocessError):
         out["git_commit"] = None
     return out
@@ -107,13 +117,16 @@ def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
         "total_s": total_s,
         "planning_s": r.elapsed_s,
         "certification_in_planning_s": r.counts.get("certify_time_ms", 0) / 1000.0,
-        **setup.timings, **outcome.timings,
+        **setup.timings,
+        **outcome.timings,
     }
     counts = dict(r.counts)
     if outcome.shortcut_stats is not None:
-        counts.update(shortcut_attempts=outcome.shortcut_stats.attempts,
-                      shortcut_accepted=outcome.shortcut_stats.accepted,
-                      shortcut_certify_calls=outcome.shortcut_stats.certify_calls)
+        counts.update(
+            shortcut_attempts=outcome.shortcut_stats.attempts,
+            shortcut_accepted=outcome.shortcut_stats.accepted,
+            shortcut_certify_calls=outcome.shortcut_stats.certify_calls,
+        )
     counts["world_stats"] = dict(getattr(setup.world, "stats", {}))
     lens: dict[str, Any] = {}
     if outcome.raw_path is not None:
@@ -123,30 +136,45 @@ def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
     traj = None
     if outcome.trajectory is not None:
         tr = outcome.trajectory
-        traj = {"duration_s": tr.duration, "samples": int(len(tr.t)),
-                "recertified_sample_pairs": outcome.dense_certified,
-                "profile": "quintic rest-to-rest per segment", **p.trajectory.to_json()}
+        traj = {
+            "duration_s": tr.duration,
+            "samples": int(len(tr.t)),
+            "recertified_sample_pairs": outcome.dense_certified,
+            "profile": "quintic rest-to-rest per segment",
+            **p.trajectory.to_json(),
+        }
     return {
         "format": "plan/1",
         "certified": certified,
         "solved": certified,
-        "message": ("certified path found" if certified else
-                    f"no path found within the time limit of {p.planner.time_limit:g} s"),
+        "message": (
+            "certified path found"
+            if certified
+            else f"no path found within the time limit of {p.planner.time_limit:g} s"
+        ),
         "timings": timings,
-        "interpolation": {"reference_point": _l(setup.world.reference_point),
-                          "radius_mm": float(setup.world.radius),
-                          "method": "reference point linear, orientation slerp"},
+        "interpolation": {
+            "reference_point": _l(setup.world.reference_point),
+            "radius_mm": float(setup.world.radius),
+            "method": "reference point linear, orientation slerp",
+        },
         "start_contact": setup.start_contact,
         "release_segment": setup.release is not None,
         "release": None if setup.release is None else setup.release.to_json(),
         "scene": str(p.scene),
         "moving": p.moving,
         "seed": p.planner.seed,
-        "options": {"planner": p.planner.to_json(), "shortcut": p.shortcut.to_json(),
-                    "trajectory": p.trajectory.to_json()},
+        "options": {
+            "planner": p.planner.to_json(),
+            "shortcut": p.shortcut.to_json(),
+            "trajectory": p.trajectory.to_json(),
+        },
         "problem": p.to_json(),
-        "bounds": {"lo": _l(setup.space.lo), "hi": _l(setup.space.hi),
-                   "applies_to": "reference point"},
+        "bounds": {
+            "lo": _l(setup.space.lo),
+            "hi": _l(setup.space.hi),
+            "applies_to": "reference point",
+        },
         "counts": counts,
         "lengths": lens,
         "min_clearance_mm": outcome.min_clearance_mm,
@@ -169,8 +197,9 @@ def remove_stale(out_dir: Path) -> None:
 
 
 def _write_json(dest: Path, doc: dict[str, Any]) -> None:
-    write_text_atomic(dest, json.dumps(doc, indent=2, allow_nan=False,
-                                       default=lambda o: None) + "\n")
+    write_text_atomic(
+        dest, json.dumps(doc, indent=2, allow_nan=False, default=lambda o: None) + "\n"
+    )
 
 
 def _finite(doc: Any) -> Any:

@@ -48,9 +48,13 @@ def _worker(setup: Setup, seed: int, time_limit: float, out: Any) -> None:
         out.put((seed, False, repr(e)))
 
 
-def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
-                   time_limit: float | None = None, stagger_s: float = 0.0
-                   ) -> ParallelOutcome:
+def solve_parallel(
+    setup: Setup,
+    k: int = 2,
+    seed: int | None = None,
+    time_limit: float | None = None,
+    stagger_s: float = 0.0,
+) -> ParallelOutcome:
     """Race ``k`` seeds (``worker_seeds(seed, k)``; default the problem's seed and time
     limit) and post-process the first certified path; unsolved when none finds one.
 
@@ -67,8 +71,10 @@ def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
     ctx = mp.get_context("fork")
     results: Any = ctx.Queue()
     t0 = time.perf_counter()
-    procs = [ctx.Process(target=_worker, args=(setup, s, time_limit, results), daemon=True)
-             for s in seeds]
+    procs = [
+        ctx.Process(target=_worker, args=(setup, s, time_limit, results), daemon=True)
+        for s in seeds
+    ]
     procs[0].start()
     started = 1
     winner: PlanResult | None = None
@@ -113,9 +119,16 @@ def solve_parallel(setup: Setup, k: int = 2, seed: int | None = None,
         chosen.time_to_certified_s = t_win
         chosen.elapsed_s = t_win
     base = post_process(setup, chosen, t0, seed=winner_seed if winner_seed is not None else seed)
-    return ParallelOutcome(result=base.result, raw_path=base.raw_path, path=base.path,
-                           trajectory=base.trajectory, shortcut_stats=base.shortcut_stats,
-                           min_clearance_mm=base.min_clearance_mm, timings=base.timings,
-                           dense_certified=base.dense_certified,
-                           winner_seed=winner_seed, seeds=tuple(seeds),
-                           worker_iterations=iters)
+    return ParallelOutcome(
+        result=base.result,
+        raw_path=base.raw_path,
+        path=base.path,
+        trajectory=base.trajectory,
+        shortcut_stats=base.shortcut_stats,
+        min_clearance_mm=base.min_clearance_mm,
+        timings=base.timings,
+        dense_certified=base.dense_certified,
+        winner_seed=winner_seed,
+        seeds=tuple(seeds),
+        worker_iterations=iters,
+    )

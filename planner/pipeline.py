@@ -63,8 +63,9 @@ class Outcome:
     dense_certified: int = 0
 
 
-def static_box(scene: Any, moving: str, around: tuple[str, ...] | None
-               ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def static_box(
+    scene: Any, moving: str, around: tuple[str, ...] | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
     from geometry.collision import load_scene_bodies
 
@@ -72,8 +73,10 @@ def static_box(scene: Any, moving: str, around: tuple[str, ...] | None
     names = list(bodies) if around is None else list(around)
     for n in names:
         if n not in bodies:
-            raise InputError(f"bounds.around: body {n!r} is not a static body of the scene; "
-                             f"bodies: {', '.join(bodies)}")
+            raise InputError(
+                f"bounds.around: body {n!r} is not a static body of the scene; "
+                f"bodies: {', '.join(bodies)}"
+            )
     if not names:
         raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
     pts = []
@@ -100,16 +103,21 @@ def prepare(problem: Problem) -> Setup:
     if problem.bounds_lo is not None and problem.bounds_hi is not None:
         lo, hi = problem.bounds_lo, problem.bounds_hi
     else:
-        margin = (problem.bounds_margin if problem.bounds_margin is not None
-                  else body_length(world.moving_mesh.vertices))
+        margin = (
+            problem.bounds_margin
+            if problem.bounds_margin is not None
+            else body_length(world.moving_mesh.vertices)
+        )
         lo, hi = default_bounds(box[0], box[1], margin, world.bench_z)
     space = SE3Space(world.reference_point, world.radius, lo, hi)
 
     start = world.start_pose.copy() if problem.start is None else problem.start.copy()
     if not space.contains(start):
-        raise InputError(f"start: pose {_fmt(start)} (reference point "
-                         f"{_fmt(space.center(start))}) is outside the bounds "
-                         f"{_fmt(lo)}..{_fmt(hi)}")
+        raise InputError(
+            f"start: pose {_fmt(start)} (reference point "
+            f"{_fmt(space.center(start))}) is outside the bounds "
+            f"{_fmt(lo)}..{_fmt(hi)}"
+        )
     t1 = time.perf_counter()
     report = world.contacts(start)
     start_contact = report.to_json()
@@ -119,8 +127,10 @@ def prepare(problem: Problem) -> Setup:
         from geometry.release import VOLUME_TOL_MM3, ReleaseError, find_release
 
         if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
-            raise InputError(f"start: the body penetrates {', '.join(report.colliding)} "
-                             f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)")
+            raise InputError(
+                f"start: the body penetrates {', '.join(report.colliding)} "
+                f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)"
+            )
         try:
             release = find_release(world, start)
         except ReleaseError as e:
@@ -140,15 +150,24 @@ def prepare(problem: Problem) -> Setup:
     if problem.goal is not None:
         goal = problem.goal.copy()
     else:
-        goal = goal_pose(world.moving_mesh, world.reference_point, box[0], box[1],
-                         world.bench_z, problem.goal_spec, prefer=start[3:7])
+        goal = goal_pose(
+            world.moving_mesh,
+            world.reference_point,
+            box[0],
+            box[1],
+            world.bench_z,
+            problem.goal_spec,
+            prefer=start[3:7],
+        )
         approach = approach_pose(goal, problem.goal_spec.approach_height)
     for name, p in (("goal", goal), ("goal approach", approach)):
         if p is None:
             continue
         if not space.contains(p):
-            raise InputError(f"{name}: pose {_fmt(p)} (reference point {_fmt(space.center(p))})"
-                             f" is outside the bounds {_fmt(lo)}..{_fmt(hi)}")
+            raise InputError(
+                f"{name}: pose {_fmt(p)} (reference point {_fmt(space.center(p))})"
+                f" is outside the bounds {_fmt(lo)}..{_fmt(hi)}"
+            )
         if not world.is_free(p):
             hit = world.contacts(p).colliding
             raise InputError(f"{name}: pose {_fmt(p)} is in collision with {', '.join(hit)}")
@@ -158,13 +177,25 @@ def prepare(problem: Problem) -> Setup:
     if approach is not None and not world.motion_is_free(approach, goal).free:
         raise InputError(f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides")
     t_goal = time.perf_counter() - t2
-    return Setup(problem, world, space, start, start_contact, release, plan_start, goal,
-                 approach, box, liftoff, {"load_world_s": t_world, "release_s": t_release,
-                                          "goal_s": t_goal})
+    return Setup(
+        problem,
+        world,
+        space,
+        start,
+        start_contact,
+        release,
+        plan_start,
+        goal,
+        approach,
+        box,
+        liftoff,
+        {"load_world_s": t_world, "release_s": t_release, "goal_s": t_goal},
+    )
 
 
-def _liftoff(world: Any, space: SE3Space, release: Any, length: float
-             ) -> NDArray[np.float64] | None:
+def _liftoff(
+    world: Any, space: SE3Space, release: Any, length: float
+) -> NDArray[np.float64] | None:
     """The release motion continued by up to ``length`` mm past its free end, when that is
     free and certified (halving the length until it is, down to 1/8 of it); else None.
 
@@ -222,13 +253,23 @@ def full_path(setup: Setup, middle: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.vstack(parts)
 
 
-def plan_only(setup: Setup, opts: PlannerOptions | None = None,
-              progress: Callable[[Progress], None] | None = None) -> PlanResult:
+def plan_only(
+    setup: Setup,
+    opts: PlannerOptions | None = None,
+    progress: Callable[[Progress], None] | None = None,
+) -> PlanResult:
     """Run the planner from the release end to the approach pose (or the goal)."""
     opts = setup.problem.planner if opts is None else opts
     target = setup.approach if setup.approach is not None else setup.goal
-    return solve(setup.world, setup.space, setup.plan_start, target, opts, progress,
-                 certify_kwargs=certify_kwargs(setup.world))
+    return solve(
+        setup.world,
+        setup.space,
+        setup.plan_start,
+        target,
+        opts,
+        progress,
+        certify_kwargs=certify_kwargs(setup.world),
+    )
 
 
 def run(setup: Setup, progress: Callable[[Progress], None] | None = None) -> Outcome:
@@ -237,8 +278,9 @@ def run(setup: Setup, progress: Callable[[Progress], None] | None = None) -> Out
     return post_process(setup, plan_only(setup, progress=progress), t0)
 
 
-def post_process(setup: Setup, res: PlanResult, t0: float | None = None,
-                 seed: int | None = None) -> Outcome:
+def post_process(
+    setup: Setup, res: PlanResult, t0: float | None = None, seed: int | None = None
+) -> Outcome:
     """Shortcut (seeded by ``seed``, default the problem's), add release and set-down,
     re-certify every segment, time-parameterise and re-check the dense poses."""
     opts = setup.problem.planner
@@ -251,11 +293,11 @@ def post_process(setup: Setup, res: PlanResult, t0: float | None = None,
     out.raw_path = full_path(setup, res.path)
 
     t1 = time.perf_counter()
-    mv = MotionValidator(setup.world, setup.space, opts.resolution,
-                         certify_kwargs=certify_kwargs(setup.world))
+    mv = MotionValidator(
+        setup.world, setup.space, opts.resolution, certify_kwargs=certify_kwargs(setup.world)
+    )
     rng = np.random.default_rng([seed, 1])
-    middle, out.shortcut_stats = shortcut(res.path, setup.space, mv, rng,
-                                          setup.problem.shortcut)
+    middle, out.shortcut_stats = shortcut(res.path, setup.space, mv, rng, setup.problem.shortcut)
     out.timings["shortcut_s"] = time.perf_counter() - t1
     path = full_path(setup, middle)
 
@@ -266,8 +308,10 @@ def post_process(setup: Setup, res: PlanResult, t0: float | None = None,
     for i in range(first, len(path) - 1):
         r = check.certify(path[i], path[i + 1])
         if not r.free:
-            raise RuntimeError(f"internal error: final path segment {i} failed re-certification "
-                               f"at s={r.s_collision}")
+            raise RuntimeError(
+                f"internal error: final path segment {i} failed re-certification "
+                f"at s={r.s_collision}"
+            )
     out.min_clearance_mm = float(check.min_clearance)
     out.timings["certify_final_s"] = time.perf_counter() - t2
 
@@ -280,12 +324,14 @@ def post_process(setup: Setup, res: PlanResult, t0: float | None = None,
     kw = certify_kwargs(setup.world)
     for i in np.flatnonzero(traj.segment[:-1] >= first):
         if not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
-            raise RuntimeError(f"internal error: trajectory samples {i}-{i + 1} failed "
-                               "re-certification")
+            raise RuntimeError(
+                f"internal error: trajectory samples {i}-{i + 1} failed re-certification"
+            )
         out.dense_certified += 1
     starts = np.searchsorted(traj.segment, np.arange(len(path) - 1))
-    if not (np.array_equal(traj.poses[starts], path[:-1])
-            and np.array_equal(traj.poses[-1], path[-1])):
+    if not (
+        np.array_equal(traj.poses[starts], path[:-1]) and np.array_equal(traj.poses[-1], path[-1])
+    ):
         raise RuntimeError("internal error: a waypoint is missing from the trajectory")
     out.timings["trajectory_s"] = time.perf_counter() - t3
     out.path = path
@@ -300,5 +346,9 @@ def lengths(space: SE3Space, path: NDArray[np.float64]) -> dict[str, float]:
     c = space.center(path)
     trans = float(np.sum(np.linalg.norm(np.diff(c, axis=0), axis=1)))
     rot = float(sum(P.quat_angle(path[i, 3:], path[i + 1, 3:]) for i in range(len(path) - 1)))
-    return {"translation_mm": trans, "rotation_deg": float(np.degrees(rot)),
-            "metric_mm": path_length(space, path), "waypoints": int(len(path))}
+    return {
+        "translation_mm": trans,
+        "rotation_deg": float(np.degrees(rot)),
+        "metric_mm": path_length(space, path),
+        "waypoints": int(len(path)),
+    }

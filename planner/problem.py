@@ -77,22 +77,42 @@ START_KEYS = POSE_KEYS | {"liftoff_mm"}
 GOAL_KEYS = POSE_KEYS | {"side", "distance_mm", "gap_mm", "approach_height_mm"}
 BOUNDS_KEYS = {"lo", "hi", "around", "margin_mm"}
 PLANNER_KEYS = {
-    "planner": "planner", "step_size_mm": "step_size", "goal_step_size_mm": "goal_step_size",
+    "planner": "planner",
+    "step_size_mm": "step_size",
+    "goal_step_size_mm": "goal_step_size",
     "resolution_mm": "resolution",
-    "goal_bias": "goal_bias", "time_limit_s": "time_limit", "seed": "seed",
-    "max_iterations": "max_iterations", "edge_policy": "edge_policy",
-    "gaussian_fraction": "gaussian_fraction", "gaussian_sigma_mm": "gaussian_sigma",
-    "balance": "balance", "presmooth": "presmooth",
+    "goal_bias": "goal_bias",
+    "time_limit_s": "time_limit",
+    "seed": "seed",
+    "max_iterations": "max_iterations",
+    "edge_policy": "edge_policy",
+    "gaussian_fraction": "gaussian_fraction",
+    "gaussian_sigma_mm": "gaussian_sigma",
+    "balance": "balance",
+    "presmooth": "presmooth",
 }
 BOOLEAN = {"balance", "presmooth"}
 SHORTCUT_KEYS = {"iterations": "iterations", "partial_fraction": "partial_fraction"}
 TRAJECTORY_KEYS = {
-    "max_velocity_mm_s": "max_velocity", "max_acceleration_mm_s2": "max_acceleration",
-    "dt_s": "dt", "max_step_mm": "max_step_mm",
+    "max_velocity_mm_s": "max_velocity",
+    "max_acceleration_mm_s2": "max_acceleration",
+    "dt_s": "dt",
+    "max_step_mm": "max_step_mm",
 }
-POSITIVE = {"step_size_mm", "goal_step_size_mm", "resolution_mm", "time_limit_s",
-            "gaussian_sigma_mm", "max_velocity_mm_s", "max_acceleration_mm_s2", "dt_s",
-            "max_step_mm", "distance_mm", "approach_height_mm", "margin_mm"}
+POSITIVE = {
+    "step_size_mm",
+    "goal_step_size_mm",
+    "resolution_mm",
+    "time_limit_s",
+    "gaussian_sigma_mm",
+    "max_velocity_mm_s",
+    "max_acceleration_mm_s2",
+    "dt_s",
+    "max_step_mm",
+    "distance_mm",
+    "approach_height_mm",
+    "margin_mm",
+}
 INTEGER = {"seed", "max_iterations", "iterations"}
 
 
@@ -117,18 +137,29 @@ class Problem:
 
     def to_json(self) -> dict[str, Any]:
         """Plain-data summary for plan.json."""
+
         def _l(a: NDArray[np.float64] | None) -> list[float] | None:
             return None if a is None else [float(x) for x in a]
 
         return {
-            "file": str(self.source), "scene": str(self.scene), "moving": self.moving,
-            "start": _l(self.start), "liftoff_mm": self.liftoff_mm, "goal": _l(self.goal),
-            "goal_spec": {"side": self.goal_spec.side, "distance_mm": self.goal_spec.distance,
-                          "gap_mm": self.goal_spec.gap,
-                          "approach_height_mm": self.goal_spec.approach_height},
-            "bounds": {"lo": _l(self.bounds_lo), "hi": _l(self.bounds_hi),
-                       "around": None if self.bounds_around is None else list(self.bounds_around),
-                       "margin_mm": self.bounds_margin},
+            "file": str(self.source),
+            "scene": str(self.scene),
+            "moving": self.moving,
+            "start": _l(self.start),
+            "liftoff_mm": self.liftoff_mm,
+            "goal": _l(self.goal),
+            "goal_spec": {
+                "side": self.goal_spec.side,
+                "distance_mm": self.goal_spec.distance,
+                "gap_mm": self.goal_spec.gap,
+                "approach_height_mm": self.goal_spec.approach_height,
+            },
+            "bounds": {
+                "lo": _l(self.bounds_lo),
+                "hi": _l(self.bounds_hi),
+                "around": None if self.bounds_around is None else list(self.bounds_around),
+                "margin_mm": self.bounds_margin,
+            },
         }
 
 
@@ -169,8 +200,11 @@ def _number(src: str, section: str, key: str, value: Any) -> float | int:
 
 
 def _vector(src: str, name: str, value: Any, n: int) -> NDArray[np.float64]:
-    if (not isinstance(value, list) or len(value) != n
-            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
+    if (
+        not isinstance(value, list)
+        or len(value) != n
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    ):
         raise InputError(f"{src}: {name} must be a list of {n} numbers, got {value!r}")
     arr = np.array(value, dtype=np.float64)
     if not np.all(np.isfinite(arr)):
@@ -183,8 +217,9 @@ def _check_keys(src: str, section: str, table: Any, allowed: set[str] | dict[str
         raise InputError(f"{src}: [{section}] must be a table, got {table!r}")
     for k in table:
         if k not in allowed:
-            raise InputError(f"{src}: unknown key {_where(section, k)!r} "
-                             f"(allowed: {', '.join(sorted(allowed))})")
+            raise InputError(
+                f"{src}: unknown key {_where(section, k)!r} (allowed: {', '.join(sorted(allowed))})"
+            )
 
 
 def _pose(src: str, section: str, table: dict[str, Any]) -> NDArray[np.float64] | None:
@@ -205,8 +240,7 @@ def _pose(src: str, section: str, table: dict[str, Any]) -> NDArray[np.float64] 
     return None
 
 
-def _options(src: str, section: str, table: dict[str, Any], keys: dict[str, str]
-             ) -> dict[str, Any]:
+def _options(src: str, section: str, table: dict[str, Any], keys: dict[str, str]) -> dict[str, Any]:
     _check_keys(src, section, table, keys)
     out: dict[str, Any] = {}
     for k, v in table.items():
@@ -253,8 +287,7 @@ def load_problem(path: str | Path) -> Problem:
     if "liftoff_mm" in start_t:
         liftoff = float(_number(src, "start", "liftoff_mm", start_t["liftoff_mm"]))
         if liftoff < 0:
-            raise InputError(f"{src}: start.liftoff_mm must be >= 0, got "
-                             f"{start_t['liftoff_mm']!r}")
+            raise InputError(f"{src}: start.liftoff_mm must be >= 0, got {start_t['liftoff_mm']!r}")
 
     goal_t = data.get("goal", {})
     _check_keys(src, "goal", goal_t, GOAL_KEYS)
@@ -263,8 +296,11 @@ def load_problem(path: str | Path) -> Problem:
     if side not in SIDES:
         raise InputError(f"{src}: goal.side must be one of {SIDES}, got {side!r}")
     gkw: dict[str, Any] = {"side": side}
-    for k, field_name in (("distance_mm", "distance"), ("gap_mm", "gap"),
-                          ("approach_height_mm", "approach_height")):
+    for k, field_name in (
+        ("distance_mm", "distance"),
+        ("gap_mm", "gap"),
+        ("approach_height_mm", "approach_height"),
+    ):
         if k in goal_t:
             gkw[field_name] = _number(src, "goal", k, goal_t[k])
     if "gap_mm" in goal_t and not 0.0 < gkw["gap"] <= 1.0:
@@ -274,34 +310,55 @@ def load_problem(path: str | Path) -> Problem:
     b = data.get("bounds", {})
     _check_keys(src, "bounds", b, BOUNDS_KEYS)
     if ("lo" in b) != ("hi" in b):
-        raise InputError(f"{src}: missing bounds.{'hi' if 'lo' in b else 'lo'} "
-                         "(bounds.lo and bounds.hi go together)")
+        raise InputError(
+            f"{src}: missing bounds.{'hi' if 'lo' in b else 'lo'} "
+            "(bounds.lo and bounds.hi go together)"
+        )
     lo = _vector(src, "bounds.lo", b["lo"], 3) if "lo" in b else None
     hi = _vector(src, "bounds.hi", b["hi"], 3) if "hi" in b else None
     if lo is not None and hi is not None and not np.all(hi > lo):
-        raise InputError(f"{src}: bounds.hi must exceed bounds.lo on every axis, "
-                         f"got lo={b['lo']!r} hi={b['hi']!r}")
+        raise InputError(
+            f"{src}: bounds.hi must exceed bounds.lo on every axis, "
+            f"got lo={b['lo']!r} hi={b['hi']!r}"
+        )
     around = b.get("around")
-    if around is not None and (not isinstance(around, list) or not around
-                               or not all(isinstance(x, str) for x in around)):
+    if around is not None and (
+        not isinstance(around, list) or not around or not all(isinstance(x, str) for x in around)
+    ):
         raise InputError(f"{src}: bounds.around must be a list of body names, got {around!r}")
     margin = _number(src, "bounds", "margin_mm", b["margin_mm"]) if "margin_mm" in b else None
 
     try:
         planner = PlannerOptions(**_options(src, "planner", data.get("planner", {}), PLANNER_KEYS))
-        short = ShortcutOptions(**_options(src, "shortcut", data.get("shortcut", {}),
-                                           SHORTCUT_KEYS))
-        traj = TrajectoryOptions(**_options(src, "trajectory", data.get("trajectory", {}),
-                                            TRAJECTORY_KEYS))
+        short = ShortcutOptions(
+            **_options(src, "shortcut", data.get("shortcut", {}), SHORTCUT_KEYS)
+        )
+        traj = TrajectoryOptions(
+            **_options(src, "trajectory", data.get("trajectory", {}), TRAJECTORY_KEYS)
+        )
     except ValueError as e:
         raise InputError(f"{src}: {e}") from None
-    return Problem(path, scene, data["moving"], start, goal, goal_spec, lo, hi,
-                   None if around is None else tuple(around), margin, planner, short, traj,
-                   liftoff)
+    return Problem(
+        path,
+        scene,
+        data["moving"],
+        start,
+        goal,
+        goal_spec,
+        lo,
+        hi,
+        None if around is None else tuple(around),
+        margin,
+        planner,
+        short,
+        traj,
+        liftoff,
+    )
 
 
-def apply_overrides(problem: Problem, seed: Any = None, time_limit: Any = None,
-                    planner: Any = None) -> Problem:
+def apply_overrides(
+    problem: Problem, seed: Any = None, time_limit: Any = None, planner: Any = None
+) -> Problem:
     """The problem with CLI overrides (``--seed``, ``--time-limit``, ``--planner``) applied."""
     kw: dict[str, Any] = {}
     if seed is not None:

@@ -72,7 +72,8 @@ class PlannerOptions:
             raise ValueError(f"planner must be one of {PLANNERS}, got {self.planner!r}")
         if self.edge_policy not in EDGE_POLICIES:
             raise ValueError(
-                f"edge_policy must be one of {EDGE_POLICIES}, got {self.edge_policy!r}")
+                f"edge_policy must be one of {EDGE_POLICIES}, got {self.edge_policy!r}"
+            )
         if self.goal_step_size is not None and not float(self.goal_step_size) > 0:
             raise ValueError(f"goal_step_size must be > 0, got {self.goal_step_size!r}")
         for name in ("step_size", "resolution", "time_limit", "gaussian_sigma"):
@@ -125,15 +126,22 @@ TRAPPED, ADVANCED, REACHED = 0, 1, 2
 class _Search:
     """The shared machinery of both planners: trees, indices, extension, lazy certification."""
 
-    def __init__(self, world: WorldLike, space: SE3Space, start: NDArray[np.float64],
-                 goal: NDArray[np.float64], opts: PlannerOptions,
-                 certify_kwargs: dict[str, Any] | None = None) -> None:
+    def __init__(
+        self,
+        world: WorldLike,
+        space: SE3Space,
+        start: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        opts: PlannerOptions,
+        certify_kwargs: dict[str, Any] | None = None,
+    ) -> None:
         self.world = world
         self.space = space
         self.opts = opts
         self.rng = np.random.default_rng(opts.seed)
-        self.motion = MotionValidator(world, space, opts.resolution,
-                                      certify_kwargs=dict(certify_kwargs or {}))
+        self.motion = MotionValidator(
+            world, space, opts.resolution, certify_kwargs=dict(certify_kwargs or {})
+        )
         self.trees = [Tree(start, space.center(start)), Tree(goal, space.center(goal))]
         self.nns = [NearestNeighbors(space.radius), NearestNeighbors(space.radius)]
         for t, nn in zip(self.trees, self.nns, strict=True):
@@ -166,8 +174,14 @@ class _Search:
 
     # -- growth -----------------------------------------------------------------------
 
-    def _edge_ok(self, a: NDArray[np.float64], b: NDArray[np.float64], d: float,
-                 ca: NDArray[np.float64], cb: NDArray[np.float64]) -> bool:
+    def _edge_ok(
+        self,
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        d: float,
+        ca: NDArray[np.float64],
+        cb: NDArray[np.float64],
+    ) -> bool:
         if not self.motion.discrete(a, b, d, ca, cb):
             return False
         if self.opts.edge_policy == "certified":
@@ -181,8 +195,9 @@ class _Search:
         self.nns[k].add(i, c, pose[3:7])
         return i
 
-    def extend(self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
-               ) -> tuple[int, int]:
+    def extend(
+        self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
+    ) -> tuple[int, int]:
         """One step of tree k toward ``target`` (centre ``tc``): ``(status, new vertex or -1)``."""
         tree = self.trees[k]
         i_near, d = self.nns[k].nearest(tc, target[3:7])
@@ -197,8 +212,9 @@ class _Search:
         i = self._add(k, np.array(new), np.array(newc), i_near)
         return (REACHED if reached else ADVANCED), i
 
-    def connect(self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
-                ) -> tuple[int, int]:
+    def connect(
+        self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
+    ) -> tuple[int, int]:
         """Extend tree k toward ``target`` (centre ``tc``) until it is reached or blocked."""
         status, last = ADVANCED, -1
         while status == ADVANCED:
@@ -224,8 +240,9 @@ class _Search:
                 keep.append(p)
         return np.array(keep)
 
-    def edges_of(self, pairs: list[tuple[int, int]]
-                 ) -> tuple[NDArray[np.float64], list[tuple[int, int]]]:
+    def edges_of(
+        self, pairs: list[tuple[int, int]]
+    ) -> tuple[NDArray[np.float64], list[tuple[int, int]]]:
         """Path poses (K+1, 7) and its K tree edges as (tree, child vertex), join skipped."""
         poses = [self.trees[pairs[0][0]].poses[pairs[0][1]]]
         edges: list[tuple[int, int]] = []
@@ -241,8 +258,9 @@ class _Search:
         tree = self.trees[t]
         if tree.is_certified(child):
             return True
-        res = self.motion.certify(tree.poses[int(tree.parents[child])], tree.poses[child],
-                                  self.opts.edge_budget)
+        res = self.motion.certify(
+            tree.poses[int(tree.parents[child])], tree.poses[child], self.opts.edge_budget
+        )
         if res.free:
             tree.mark_certified(child)
             self.certified_edges += 1
@@ -272,8 +290,11 @@ class _Search:
         motions grazing an obstacle are slow to prove) is split at its middle vertex, down to
         the tree edges, which are certified without a budget."""
         poses, edges = self.edges_of(pairs)
-        spans = (self.greedy_spans(poses) if self.opts.presmooth
-                 else [(i, i + 1) for i in range(len(edges))])
+        spans = (
+            self.greedy_spans(poses)
+            if self.opts.presmooth
+            else [(i, i + 1) for i in range(len(edges))]
+        )
         out = [poses[0]]
         for i, j in spans:
             part = self._certify_span(poses, edges, i, j, direct_checked=True)
@@ -282,8 +303,14 @@ class _Search:
             out.extend(part)
         return np.array(out)
 
-    def _certify_span(self, poses: NDArray[np.float64], edges: list[tuple[int, int]], i: int,
-                      j: int, direct_checked: bool = False) -> list[NDArray[np.float64]] | None:
+    def _certify_span(
+        self,
+        poses: NDArray[np.float64],
+        edges: list[tuple[int, int]],
+        i: int,
+        j: int,
+        direct_checked: bool = False,
+    ) -> list[NDArray[np.float64]] | None:
         if j == i + 1:
             return [poses[j]] if self.certify_edge(*edges[i]) else None
         if direct_checked or self.motion.discrete(poses[i], poses[j]):
@@ -318,10 +345,16 @@ class _Search:
         }
 
 
-def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
-          opts: PlannerOptions, progress: Callable[[Progress], None] | None = None,
-          progress_every: int = 25, certify_kwargs: dict[str, Any] | None = None
-          ) -> PlanResult:
+def solve(
+    world: WorldLike,
+    space: SE3Space,
+    start: ArrayLike,
+    goal: ArrayLike,
+    opts: PlannerOptions,
+    progress: Callable[[Progress], None] | None = None,
+    progress_every: int = 25,
+    certify_kwargs: dict[str, Any] | None = None,
+) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both free poses) with ``opts.planner``.
 
     Stops at the first certified path, at ``opts.max_iterations`` or at ``opts.time_limit``
@@ -357,8 +390,16 @@ def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
         it += 1
         if progress is not None and it % progress_every == 0:
             m = s.motion
-            progress(Progress(it, len(s.trees[0]), len(s.trees[1]), m.discrete_checks,
-                              m.certify_calls, time.perf_counter() - t0))
+            progress(
+                Progress(
+                    it,
+                    len(s.trees[0]),
+                    len(s.trees[1]),
+                    m.discrete_checks,
+                    m.certify_calls,
+                    time.perf_counter() - t0,
+                )
+            )
         if opts.planner == "rrtconnect":
             if opts.balance:
                 k = 0 if len(s.trees[0]) <= len(s.trees[1]) else 1
@@ -382,8 +423,15 @@ def solve(world: WorldLike, space: SE3Space, start: ArrayLike, goal: ArrayLike,
     elapsed = time.perf_counter() - t0
     solved = path is not None
     return PlanResult(
-        solved=solved, path=path, start_tree=s.trees[0], goal_tree=s.trees[1], iterations=it,
-        time_to_path_s=t_path, time_to_certified_s=elapsed if solved else None,
-        elapsed_s=elapsed, counts=s.counts(it), min_clearance_mm=s.motion.min_clearance,
+        solved=solved,
+        path=path,
+        start_tree=s.trees[0],
+        goal_tree=s.trees[1],
+        iterations=it,
+        time_to_path_s=t_path,
+        time_to_certified_s=elapsed if solved else None,
+        elapsed_s=elapsed,
+        counts=s.counts(it),
+        min_clearance_mm=s.motion.min_clearance,
         first_raw_path=first_raw,
     )

@@ -40,8 +40,13 @@ def rotate_vector(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.
         tx = 2.0 * (y * vz - z * vy)
         ty = 2.0 * (z * vx - x * vz)
         tz = 2.0 * (x * vy - y * vx)
-        return np.array([vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz),
-                         vz + w * tz + (x * ty - y * tx)])
+        return np.array(
+            [
+                vx + w * tx + (y * tz - z * ty),
+                vy + w * ty + (z * tx - x * tz),
+                vz + w * tz + (x * ty - y * tx),
+            ]
+        )
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     tx = 2.0 * (y * vz - z * vy)
     ty = 2.0 * (z * vx - x * vz)
@@ -53,8 +58,9 @@ def rotate_vector(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.
     return out
 
 
-def slerp_many(qa: NDArray[np.float64], qb: NDArray[np.float64],
-               s: NDArray[np.float64]) -> NDArray[np.float64]:
+def slerp_many(
+    qa: NDArray[np.float64], qb: NDArray[np.float64], s: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """``geometry.pose.slerp`` (shorter arc) for a (N,) array of parameters, batched."""
     dot = float(qa @ qb)
     if dot < 0.0:
@@ -123,8 +129,9 @@ class SE3Space:
 
     # -- metric ------------------------------------------------------------------------
 
-    def distance(self, a: ArrayLike, b: ArrayLike, ca: ArrayLike | None = None,
-                 cb: ArrayLike | None = None) -> float:
+    def distance(
+        self, a: ArrayLike, b: ArrayLike, ca: ArrayLike | None = None, cb: ArrayLike | None = None
+    ) -> float:
         """Displacement bound (mm) between poses a and b: ``|delta c| + r * angle``
         (``geometry.pose.displacement_bound``); the centres may be passed in."""
         a = np.asarray(a, dtype=np.float64)
@@ -135,8 +142,13 @@ class SE3Space:
         dot = min(abs(float(a[3:7] @ b[3:7])), 1.0)
         return math.sqrt(float(dc @ dc)) + self.radius * 2.0 * math.acos(dot)
 
-    def distance_many(self, a: ArrayLike, poses: ArrayLike, centers: ArrayLike | None = None,
-                      a_center: ArrayLike | None = None) -> Array:
+    def distance_many(
+        self,
+        a: ArrayLike,
+        poses: ArrayLike,
+        centers: ArrayLike | None = None,
+        a_center: ArrayLike | None = None,
+    ) -> Array:
         """Distances (mm) from pose ``a`` to each of ``poses`` (N, 7); centres may be passed in."""
         poses = np.asarray(poses, dtype=np.float64)
         ca = self.center(a) if a_center is None else np.asarray(a_center)
@@ -147,8 +159,14 @@ class SE3Space:
 
     # -- motion -----------------------------------------------------------------------
 
-    def interpolate(self, a: ArrayLike, b: ArrayLike, s: ArrayLike,
-                    ca: ArrayLike | None = None, cb: ArrayLike | None = None) -> Array:
+    def interpolate(
+        self,
+        a: ArrayLike,
+        b: ArrayLike,
+        s: ArrayLike,
+        ca: ArrayLike | None = None,
+        cb: ArrayLike | None = None,
+    ) -> Array:
         """Pose(s) at motion parameter(s) s of a -> b: ``geometry.pose.interpolate`` (reference
         point linear, orientation slerp); the end centres ``ca``/``cb`` may be passed in."""
         a = np.asarray(a, dtype=np.float64)
@@ -176,8 +194,9 @@ class SE3Space:
         out = self.from_center(c, q)
         return out[0] if n is None else out
 
-    def sample_with_center(self, rng: np.random.Generator
-                           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def sample_with_center(
+        self, rng: np.random.Generator
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """One uniform pose (as ``sample_uniform``) and its reference point."""
         c = self.lo + (self.hi - self.lo) * rng.random(3)
         q = random_quaternions(rng, 1)[0]

@@ -58,9 +58,13 @@ def _seg_lengths(space: SE3Space, path: NDArray[np.float64]) -> NDArray[np.float
     return np.array([space.distance(path[i], path[i + 1]) for i in range(len(path) - 1)])
 
 
-def shortcut(path: NDArray[np.float64], space: SE3Space, motion: MotionValidator,
-             rng: np.random.Generator, opts: ShortcutOptions = ShortcutOptions(),
-             ) -> tuple[NDArray[np.float64], ShortcutStats]:
+def shortcut(
+    path: NDArray[np.float64],
+    space: SE3Space,
+    motion: MotionValidator,
+    rng: np.random.Generator,
+    opts: ShortcutOptions = ShortcutOptions(),
+) -> tuple[NDArray[np.float64], ShortcutStats]:
     """Shorten ``path`` (its first and last poses fixed); every new edge is certified."""
     path = np.array(path, dtype=np.float64)
     stats = ShortcutStats()
@@ -84,7 +88,7 @@ def shortcut(path: NDArray[np.float64], space: SE3Space, motion: MotionValidator
             pb = path[ib + 1] if tb >= 1 else space.interpolate(path[ib], path[ib + 1], tb)
             old = (cum[ib] + tb * lens[ib]) - (cum[ia] + ta * lens[ia])
             head = list(path[: ia + 1]) + ([pa] if ta > 0 else [])
-            tail = ([pb] if tb < 1 else []) + list(path[ib + 1:])
+            tail = ([pb] if tb < 1 else []) + list(path[ib + 1 :])
         else:
             i, j = np.sort(rng.choice(n, size=2, replace=False))
             if j - i < 2:

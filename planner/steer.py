@@ -10,9 +10,15 @@ from planner.se3 import SE3Space
 __all__ = ["steer"]
 
 
-def steer(space: SE3Space, a: ArrayLike, b: ArrayLike, step: float,
-          dist: float | None = None, ca: ArrayLike | None = None, cb: ArrayLike | None = None,
-          ) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, float]:
+def steer(
+    space: SE3Space,
+    a: ArrayLike,
+    b: ArrayLike,
+    step: float,
+    dist: float | None = None,
+    ca: ArrayLike | None = None,
+    cb: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], bool, float]:
     """The pose reached from a toward b after at most ``step`` mm of body displacement.
 
     Returns ``(pose, its reference point, reached, distance travelled)``; ``reached`` is

@@ -24,8 +24,7 @@ from numpy.typing import NDArray
 from geometry import pose as P
 from planner.se3 import SE3Space
 
-__all__ = ["TrajectoryOptions", "Trajectory", "time_parameterize", "segment_duration",
-           "quintic"]
+__all__ = ["TrajectoryOptions", "Trajectory", "time_parameterize", "segment_duration", "quintic"]
 
 S1_MAX = 1.875
 S2_MAX = 10.0 / np.sqrt(3.0)
@@ -70,8 +69,9 @@ def quintic(tau: NDArray[np.float64]) -> NDArray[np.float64]:
     return tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
 
 
-def segment_duration(space: SE3Space, a: NDArray[np.float64], b: NDArray[np.float64],
-                     opts: TrajectoryOptions) -> float:
+def segment_duration(
+    space: SE3Space, a: NDArray[np.float64], b: NDArray[np.float64], opts: TrajectoryOptions
+) -> float:
     """Shortest quintic duration (s) of a -> b within the velocity and acceleration bounds."""
     bound = space.distance(a, b)
     theta = float(P.quat_angle(a[3:7], b[3:7]))
@@ -82,8 +82,9 @@ def segment_duration(space: SE3Space, a: NDArray[np.float64], b: NDArray[np.floa
     return float(max(t_v, t_a))
 
 
-def time_parameterize(space: SE3Space, path: NDArray[np.float64],
-                      opts: TrajectoryOptions = TrajectoryOptions()) -> Trajectory:
+def time_parameterize(
+    space: SE3Space, path: NDArray[np.float64], opts: TrajectoryOptions = TrajectoryOptions()
+) -> Trajectory:
     """Dense, time-stamped poses along ``path``; every waypoint appears exactly, in order.
 
     Within a segment, samples are spaced by at most ``opts.dt`` seconds and at most
@@ -100,8 +101,9 @@ def time_parameterize(space: SE3Space, path: NDArray[np.float64],
         dur = segment_duration(space, a, b, opts)
         durations[i] = dur
         bound = space.distance(a, b)
-        n = max(1, int(np.ceil(dur / opts.dt - 1e-9)),
-                int(np.ceil(S1_MAX * bound / opts.max_step_mm)))
+        n = max(
+            1, int(np.ceil(dur / opts.dt - 1e-9)), int(np.ceil(S1_MAX * bound / opts.max_step_mm))
+        )
         tau = np.arange(n, dtype=np.float64) / n
         s = quintic(tau)
         poses = space.interpolate(a, b, s)

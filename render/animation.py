@@ -92,8 +92,9 @@ def frame_plan(meshes: SceneMeshes, settings: AnimationSettings) -> FramePlan:
     return FramePlan(ts, poses, az, el, fit, size, centre, dist)
 
 
-def _follow(meshes: SceneMeshes, poses: Array, az: Array, el: Array, aspect: float,
-            fps: int) -> tuple[Array, Array]:
+def _follow(
+    meshes: SceneMeshes, poses: Array, az: Array, el: Array, aspect: float, fps: int
+) -> tuple[Array, Array]:
     """Per-frame focal point and distance that keep the case and the moving body in view.
 
     Raw per-frame fits are smoothed over about a second (the distance after a running
@@ -110,8 +111,14 @@ def _follow(meshes: SceneMeshes, poses: Array, az: Array, el: Array, aspect: flo
         m = pose_to_matrix(p)
         pts = np.vstack([static, hull @ m[:3, :3].T + m[:3, 3]])
         centres[i] = (pts.min(axis=0) + pts.max(axis=0)) / 2.0
-        dists[i] = fit_distance(pts, centres[i], oblique_direction(el[i], az[i]), aspect,
-                                view_angle_deg=VIEW_ANGLE_DEG, margin=0.12)
+        dists[i] = fit_distance(
+            pts,
+            centres[i],
+            oblique_direction(el[i], az[i]),
+            aspect,
+            view_angle_deg=VIEW_ANGLE_DEG,
+            margin=0.12,
+        )
     if n > 3:
         sigma = max(1.0, 0.8 * fps)
         centres = gaussian_filter1d(centres, sigma, axis=0, mode="nearest")
@@ -129,16 +136,20 @@ def _title(meshes: SceneMeshes) -> str:
     return f"Removing {meshes.outputs.moving.replace('_', ' ')} ({planner}, {state} path)"
 
 
-def animation_plotter(meshes: SceneMeshes, plan: FramePlan) -> tuple[pv.Plotter, pv.Actor,
-                                                                       object]:
+def animation_plotter(meshes: SceneMeshes, plan: FramePlan) -> tuple[pv.Plotter, pv.Actor, object]:
     """The one plotter of the animation: static bodies, bench, the moving actor, labels."""
     w, h = plan.size
     pl = new_plotter((w, h), depth_peeling=False, ssaa=False)
     pl.set_background("white", top=(0.80, 0.86, 0.95))
     meshes.add_static(pl)
     trail = reference_point_world(plan.poses, meshes.outputs.reference_point)
-    pl.add_mesh(pv.lines_from_points(trail), color=(0.25, 0.25, 0.3), line_width=2,
-                opacity=0.6, name="trail")
+    pl.add_mesh(
+        pv.lines_from_points(trail),
+        color=(0.25, 0.25, 0.3),
+        line_width=2,
+        opacity=0.6,
+        name="trail",
+    )
     actor = add_body(pl, meshes.moving, pose_to_matrix(plan.poses[0]))
     pl.add_text(_title(meshes), position="upper_left", font_size=11, color="black")
     label = pl.add_text("t = 0.00 s", position=(w - 150, 12), font_size=11, color="black")
@@ -146,9 +157,14 @@ def animation_plotter(meshes: SceneMeshes, plan: FramePlan) -> tuple[pv.Plotter,
     return pl, actor, label
 
 
-def render_animation(meshes: SceneMeshes, mp4: Path, gif: Path | None,
-                     settings: AnimationSettings = AnimationSettings(), *,
-                     progress: bool = True) -> list[Path]:
+def render_animation(
+    meshes: SceneMeshes,
+    mp4: Path,
+    gif: Path | None,
+    settings: AnimationSettings = AnimationSettings(),
+    *,
+    progress: bool = True,
+) -> list[Path]:
     """Render the trajectory to ``mp4`` (H.264, yuv420p) and a small ``gif``; returns the paths.
 
     Animation time maps linearly onto the trajectory's time range. Both files are written
@@ -170,10 +186,25 @@ def render_animation(meshes: SceneMeshes, mp4: Path, gif: Path | None,
     written: list[Path] = []
     with atomic_path(mp4) as tmp_mp4:
         writer = imageio_ffmpeg.write_frames(
-            str(tmp_mp4), (w, h), fps=settings.fps, codec="libx264", quality=None,
-            macro_block_size=2, ffmpeg_log_level="error",
-            output_params=["-crf", str(settings.crf), "-preset", "veryfast", "-threads", "1",
-                           "-movflags", "+faststart", "-f", "mp4"],
+            str(tmp_mp4),
+            (w, h),
+            fps=settings.fps,
+            codec="libx264",
+            quality=None,
+            macro_block_size=2,
+            ffmpeg_log_level="error",
+            output_params=[
+                "-crf",
+                str(settings.crf),
+                "-preset",
+                "veryfast",
+                "-threads",
+                "1",
+                "-movflags",
+                "+faststart",
+                "-f",
+                "mp4",
+            ],
         )
         writer.send(None)
         try:
@@ -187,8 +218,11 @@ def render_animation(meshes: SceneMeshes, mp4: Path, gif: Path | None,
                     raise RuntimeError(f"rendered frame {frame.shape} is not {w}x{h}")
                 writer.send(np.ascontiguousarray(frame[:, :, :3]))
                 if gif is not None and i % gif_every == 0:
-                    gif_frames.append(Image.fromarray(frame[:, :, :3]).resize(
-                        (settings.gif_width, gif_h), Image.BOX))
+                    gif_frames.append(
+                        Image.fromarray(frame[:, :, :3]).resize(
+                            (settings.gif_width, gif_h), Image.BOX
+                        )
+                    )
         finally:
             writer.close()
             pl.close()
@@ -204,6 +238,14 @@ def save_gif(frames: list[Image.Image], dest: Path, *, fps: float) -> Path:
     palette_src = frames[len(frames) // 2].quantize(colors=255, method=Image.Quantize.MEDIANCUT)
     pal = [f.quantize(palette=palette_src, dither=Image.Dither.NONE) for f in frames]
     with atomic_path(dest) as tmp:
-        pal[0].save(tmp, format="GIF", save_all=True, append_images=pal[1:],
-                    duration=int(round(1000.0 / fps)), loop=0, optimize=False, disposal=1)
+        pal[0].save(
+            tmp,
+            format="GIF",
+            save_all=True,
+            append_images=pal[1:],
+            duration=int(round(1000.0 / fps)),
+            loop=0,
+            optimize=False,
+            disposal=1,
+        )
     return dest

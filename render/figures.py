@@ -35,8 +35,13 @@ from render.scene3d import (
 
 Array = NDArray[np.float64]
 FIG_WIDTH = 1600
-GHOST_COLORS = ((0.12, 0.47, 0.71), (0.58, 0.40, 0.74), (0.09, 0.62, 0.55), (0.85, 0.37, 0.01),
-                (0.84, 0.15, 0.16))
+GHOST_COLORS = (
+    (0.12, 0.47, 0.71),
+    (0.58, 0.40, 0.74),
+    (0.09, 0.62, 0.55),
+    (0.85, 0.37, 0.01),
+    (0.84, 0.15, 0.16),
+)
 
 
 def _dense_reference(meshes: SceneMeshes, n: int = 600) -> tuple[Array, Array]:
@@ -63,8 +68,9 @@ def _three_view_plotter() -> pv.Plotter:
     import pyvista
 
     size = (FIG_WIDTH, FIG_WIDTH)
-    pl = pyvista.Plotter(off_screen=True, window_size=list(size), shape=(2, 2),
-                         groups=[(0, np.s_[:])], border=False)
+    pl = pyvista.Plotter(
+        off_screen=True, window_size=list(size), shape=(2, 2), groups=[(0, np.s_[:])], border=False
+    )
     for (r, c), _, _ in THREE_VIEWS:
         pl.subplot(r, c)
         pl.set_background("white")
@@ -74,8 +80,9 @@ def _three_view_plotter() -> pv.Plotter:
     return pl
 
 
-def _set_views(pl: pv.Plotter, meshes: SceneMeshes, fit: Array, title: str,
-               margin: float = 0.06) -> None:
+def _set_views(
+    pl: pv.Plotter, meshes: SceneMeshes, fit: Array, title: str, margin: float = 0.06
+) -> None:
     for (r, c), direction, name in THREE_VIEWS:
         pl.subplot(r, c)
         if direction is None:
@@ -116,19 +123,40 @@ def path_figure(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         meshes.add_static(pl)
         add_body(pl, meshes.moving, pose_to_matrix(out.path[0]), opacity=0.3)
         add_body(pl, meshes.moving, pose_to_matrix(out.path[-1]), opacity=0.3)
-        pl.add_mesh(tube, scalars="time (s)", cmap="viridis", smooth_shading=True,
-                    show_scalar_bar=(r, c) == (0, 0),
-                    scalar_bar_args={"title": "time (s)", "color": "black", "vertical": True,
-                                     "position_x": 0.92, "position_y": 0.15, "height": 0.7,
-                                     "width": 0.04})
-        pl.add_mesh(pv.PolyData(wps).glyph(geom=pv.Sphere(radius=scale * 0.006), scale=False,
-                                           orient=False), color="black")
+        pl.add_mesh(
+            tube,
+            scalars="time (s)",
+            cmap="viridis",
+            smooth_shading=True,
+            show_scalar_bar=(r, c) == (0, 0),
+            scalar_bar_args={
+                "title": "time (s)",
+                "color": "black",
+                "vertical": True,
+                "position_x": 0.92,
+                "position_y": 0.15,
+                "height": 0.7,
+                "width": 0.04,
+            },
+        )
+        pl.add_mesh(
+            pv.PolyData(wps).glyph(geom=pv.Sphere(radius=scale * 0.006), scale=False, orient=False),
+            color="black",
+        )
         for p, colour in ((pts[0], START_MARK), (pts[-1], GOAL_MARK)):
-            pl.add_mesh(pv.Sphere(radius=scale * 0.014, center=p), color=colour,
-                        smooth_shading=True)
-        pl.add_point_labels(np.array([pts[0], pts[-1]]), ["start", "goal"], font_size=20,
-                            point_size=1, shape_color="white", shape_opacity=0.7,
-                            always_visible=True, text_color="black")
+            pl.add_mesh(
+                pv.Sphere(radius=scale * 0.014, center=p), color=colour, smooth_shading=True
+            )
+        pl.add_point_labels(
+            np.array([pts[0], pts[-1]]),
+            ["start", "goal"],
+            font_size=20,
+            point_size=1,
+            shape_color="white",
+            shape_opacity=0.7,
+            always_visible=True,
+            text_color="black",
+        )
     _set_views(pl, meshes, fit, "Reference-point path")
     return _write_pair(_screenshot(pl), fig_dir, "path")
 
@@ -150,8 +178,9 @@ def tree_figure_3d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     pl.add_mesh(start_edges, color=START_TREE_COLOR, line_width=1.5, opacity=0.9)
     pl.add_mesh(goal_edges, color=GOAL_TREE_COLOR, line_width=1.5, opacity=0.9)
     pl.add_mesh(raw, color=RAW_PATH_COLOR, line_width=3)
-    pl.add_mesh(sol.tube(radius=scale * 0.004, n_sides=10), color=SOLUTION_COLOR,
-                smooth_shading=True)
+    pl.add_mesh(
+        sol.tube(radius=scale * 0.004, n_sides=10), color=SOLUTION_COLOR, smooth_shading=True
+    )
     for p, colour in ((sol.points[0], START_MARK), (sol.points[-1], GOAL_MARK)):
         pl.add_mesh(pv.Sphere(radius=scale * 0.012, center=p), color=colour)
     legend = [
@@ -161,11 +190,16 @@ def tree_figure_3d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         ("solution (shortcut)", SOLUTION_COLOR),
     ]
     for k, (text, colour) in enumerate(legend):  # plain text actors: never clipped
-        pl.add_text(f"— {text}", position=(1600 - 430, 1200 - 60 - 34 * k), font_size=14,
-                    color=colour)
+        pl.add_text(
+            f"— {text}", position=(1600 - 430, 1200 - 60 - 34 * k), font_size=14, color=colour
+        )
     view_setup(pl, fit, direction=oblique_direction(azimuth_deg=meshes.views.azimuth_deg))
-    pl.add_text("RRT-Connect trees (reference point of each node)", position="upper_left",
-                font_size=12, color="black")
+    pl.add_text(
+        "RRT-Connect trees (reference point of each node)",
+        position="upper_left",
+        font_size=12,
+        color="black",
+    )
     pl.add_axes(line_width=3)
     return _write_pair(_screenshot(pl), fig_dir, "trees_3d")
 
@@ -175,14 +209,28 @@ def _pale(rgb: tuple[float, ...], alpha: float) -> tuple[float, float, float]:
     return tuple(1.0 - alpha * (1.0 - float(c)) for c in rgb[:3])  # type: ignore[return-value]
 
 
-def _silhouette(ax: object, verts: Array, faces: NDArray[np.int64], axes: tuple[int, int],
-                color: tuple[float, ...], zorder: float, label: str | None) -> None:
+def _silhouette(
+    ax: object,
+    verts: Array,
+    faces: NDArray[np.int64],
+    axes: tuple[int, int],
+    color: tuple[float, ...],
+    zorder: float,
+    label: str | None,
+) -> None:
     """Fill the projection of every triangle (opaque, rasterised in the PDF): the outline."""
     from matplotlib.collections import PolyCollection
 
     tri = verts[faces][:, :, list(axes)]
-    pc = PolyCollection(tri, facecolors=[color], edgecolors=[color], linewidths=0.4,
-                        rasterized=True, zorder=zorder, label=label)
+    pc = PolyCollection(
+        tri,
+        facecolors=[color],
+        edgecolors=[color],
+        linewidths=0.4,
+        rasterized=True,
+        zorder=zorder,
+        label=label,
+    )
     ax.add_collection(pc)  # type: ignore[attr-defined]
 
 
@@ -229,14 +277,30 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         v = np.asarray(b.mesh.vertices) @ b.placement[:3, :3].T + b.placement[:3, 3]
         is_case = b is case
         colour = _pale(bm.rgb, 0.35) if is_case else (0.55, 0.55, 0.58)
-        placed.append((v, np.asarray(b.mesh.faces), colour, 1.0 if is_case else 1.1,
-                       _static_label(b.name, is_case)))
+        placed.append(
+            (
+                v,
+                np.asarray(b.mesh.faces),
+                colour,
+                1.0 if is_case else 1.1,
+                _static_label(b.name, is_case),
+            )
+        )
     mv = meshes.moving.body.mesh
-    for pose, colour, lab in ((out.path[0], (0.80, 0.78, 0.62), "mainshaft at start"),
-                              (out.path[-1], (0.86, 0.84, 0.72), "mainshaft at goal")):
+    for pose, colour, lab in (
+        (out.path[0], (0.80, 0.78, 0.62), "mainshaft at start"),
+        (out.path[-1], (0.86, 0.84, 0.72), "mainshaft at goal"),
+    ):
         m = pose_to_matrix(pose)
-        placed.append((np.asarray(mv.vertices) @ m[:3, :3].T + m[:3, 3], np.asarray(mv.faces),
-                       colour, 1.2, lab))
+        placed.append(
+            (
+                np.asarray(mv.vertices) @ m[:3, :3].T + m[:3, 3],
+                np.asarray(mv.faces),
+                colour,
+                1.2,
+                lab,
+            )
+        )
     every = np.vstack([start_pts, goal_pts, sol, raw] + [p[0] for p in placed])
     lo, hi = every.min(axis=0), every.max(axis=0)
     lo[2] = min(lo[2], out.bench_z)
@@ -247,11 +311,19 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     hr, orr, zr = (hi - lo)[h], (hi - lo)[o], (hi - lo)[2]
     width = 14.0
     height = float(np.clip(width * 0.92 * (zr + orr) / hr + 2.2, 7.0, 22.0))
-    fig, axs = plt.subplots(2, 1, figsize=(width, height), sharex=True,
-                            gridspec_kw={"height_ratios": [zr, orr]}, layout="constrained")
+    fig, axs = plt.subplots(
+        2,
+        1,
+        figsize=(width, height),
+        sharex=True,
+        gridspec_kw={"height_ratios": [zr, orr]},
+        layout="constrained",
+    )
     names = "xyz"
-    views = (((h, 2), f"side view ({names[h]}–z)", "z (mm)"),
-             ((h, o), "top view (x–y, from above)", f"{names[o]} (mm)"))
+    views = (
+        ((h, 2), f"side view ({names[h]}–z)", "z (mm)"),
+        ((h, o), "top view (x–y, from above)", f"{names[o]} (mm)"),
+    )
     for ax, (ij, title, ylabel) in zip(axs, views, strict=True):
         i, j = ij
         for v, faces, colour, z, lab in placed:
@@ -264,18 +336,35 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         ):
             child = np.flatnonzero(parents >= 0)
             segs = np.stack([pts[parents[child]], pts[child]], axis=1)[:, :, [i, j]]
-            ax.add_collection(LineCollection(segs, colors=[colour], linewidths=0.5, alpha=0.55,
-                                             zorder=2, label=name))
+            ax.add_collection(
+                LineCollection(
+                    segs, colors=[colour], linewidths=0.5, alpha=0.55, zorder=2, label=name
+                )
+            )
             ax.plot(pts[:, i], pts[:, j], ".", ms=1.5, color=colour, zorder=2)
-        ax.plot(raw[:, i], raw[:, j], "-", color=RAW_PATH_COLOR, lw=1.2, zorder=3,
-                label="raw path")
-        ax.plot(sol[:, i], sol[:, j], "-o", color=SOLUTION_COLOR, lw=2.4, ms=3.5, zorder=4,
-                label="solution (shortcut)")
+        ax.plot(raw[:, i], raw[:, j], "-", color=RAW_PATH_COLOR, lw=1.2, zorder=3, label="raw path")
+        ax.plot(
+            sol[:, i],
+            sol[:, j],
+            "-o",
+            color=SOLUTION_COLOR,
+            lw=2.4,
+            ms=3.5,
+            zorder=4,
+            label="solution (shortcut)",
+        )
         ax.plot(sol[0, i], sol[0, j], "o", ms=10, color=START_MARK, zorder=5, label="start")
         ax.plot(sol[-1, i], sol[-1, j], "s", ms=10, color=GOAL_MARK, zorder=5, label="goal")
         if j == 2:
-            ax.axhspan(lo[2] - pad, out.bench_z, color=BENCH_COLOR, alpha=0.5, zorder=0.5,
-                       lw=0, label="workbench")
+            ax.axhspan(
+                lo[2] - pad,
+                out.bench_z,
+                color=BENCH_COLOR,
+                alpha=0.5,
+                zorder=0.5,
+                lw=0,
+                label="workbench",
+            )
         ax.set_xlim(lo[i], hi[i])
         if j == 0:  # y to the right, seen from above: x points down
             ax.set_ylim(hi[j], lo[j])
@@ -305,8 +394,9 @@ def _label_anchor(meshes: SceneMeshes, pose: Array, k: int) -> Array:
     return m[:3, :3] @ local + m[:3, 3]
 
 
-def keyposes_figure(meshes: SceneMeshes, fig_dir: Path,
-                    poses: list[KeyPose] | None = None) -> list[Path]:
+def keyposes_figure(
+    meshes: SceneMeshes, fig_dir: Path, poses: list[KeyPose] | None = None
+) -> list[Path]:
     """The mainshaft ghosted at about six labelled configurations, in the case."""
     out = meshes.outputs
     kps = poses if poses is not None else key_poses(out)
@@ -327,10 +417,18 @@ def keyposes_figure(meshes: SceneMeshes, fig_dir: Path,
             else:  # in between: tinted ghosts, one colour per pose
                 colour = GHOST_COLORS[(i - 1) % len(GHOST_COLORS)]
                 add_body(pl, meshes.moving, pose_to_matrix(k.pose), opacity=0.38, color=colour)
-            pl.add_point_labels(anchors[i : i + 1], labels[i : i + 1], font_size=18,
-                                point_size=6, point_color=colour, shape_color="white",
-                                shape_opacity=0.8, always_visible=True, text_color=colour,
-                                bold=True)
+            pl.add_point_labels(
+                anchors[i : i + 1],
+                labels[i : i + 1],
+                font_size=18,
+                point_size=6,
+                point_color=colour,
+                shape_color="white",
+                shape_opacity=0.8,
+                always_visible=True,
+                text_color=colour,
+                bold=True,
+            )
     _set_views(pl, meshes, fit, "Key poses, ghosted", margin=0.2)
     return _write_pair(_screenshot(pl), fig_dir, "keyposes")
 

@@ -85,8 +85,14 @@ def key_poses(outputs: PlanOutputs, samples: int = 400) -> list[KeyPose]:
     half = np.flatnonzero(rise >= 0.5 * rise.max()) if rise.max() > 1e-6 else np.array([], int)
     i_lift = i_rel + int(half[0]) if len(half) else (i_rel + i_tilt) // 2
 
-    picks = [("start", 0), ("release", i_rel), ("lift", i_lift), (tilt_label, i_tilt),
-             ("clear of the case", i_clear), ("at rest", last)]
+    picks = [
+        ("start", 0),
+        ("release", i_rel),
+        ("lift", i_lift),
+        (tilt_label, i_tilt),
+        ("clear of the case", i_clear),
+        ("at rest", last),
+    ]
     # Drop picks that come too soon after the previous one (the release is kept however
     # short: it is the point of the figure), and any pick that crowds the final rest pose.
     min_gap = max(2, samples // 60)

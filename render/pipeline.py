@@ -24,9 +24,16 @@ def check_options(duration_s: float, fps: int) -> None:
         raise InputError(f"--duration/--fps: {duration_s} s at {fps} fps is too many frames")
 
 
-def render_all(out_dir: Path, *, duration_s: float = 10.0, fps: int = 30, progress: bool = True,
-               scene: Path | None = None, animation: bool = True,
-               timings: dict[str, float] | None = None) -> list[Path]:
+def render_all(
+    out_dir: Path,
+    *,
+    duration_s: float = 10.0,
+    fps: int = 30,
+    progress: bool = True,
+    scene: Path | None = None,
+    animation: bool = True,
+    timings: dict[str, float] | None = None,
+) -> list[Path]:
     """Render every figure, the animation and report.md for the plan outputs in ``out_dir``.
 
     Reads ``plan.json``, ``path.csv``, ``trajectory.csv``, ``tree.npz`` and the scene
@@ -57,8 +64,12 @@ def render_all(out_dir: Path, *, duration_s: float = 10.0, fps: int = 30, progre
     stage["load_s"] = time.perf_counter() - t0
     fig_dir = out_dir / FIGURE_DIR
     written: list[Path] = []
-    steps = [("path_figure_s", figures.path_figure), ("trees_3d_s", figures.tree_figure_3d),
-             ("trees_2d_s", figures.tree_figure_2d), ("keyposes_s", figures.keyposes_figure)]
+    steps = [
+        ("path_figure_s", figures.path_figure),
+        ("trees_3d_s", figures.tree_figure_3d),
+        ("trees_2d_s", figures.tree_figure_2d),
+        ("keyposes_s", figures.keyposes_figure),
+    ]
     for name, fn in steps:
         t = time.perf_counter()
         written += fn(meshes, fig_dir)
@@ -68,8 +79,9 @@ def render_all(out_dir: Path, *, duration_s: float = 10.0, fps: int = 30, progre
     if animation:
         t = time.perf_counter()
         settings = AnimationSettings(duration_s=float(duration_s), fps=int(fps))
-        written += render_animation(meshes, out_dir / MP4_NAME, out_dir / GIF_NAME, settings,
-                                    progress=progress)
+        written += render_animation(
+            meshes, out_dir / MP4_NAME, out_dir / GIF_NAME, settings, progress=progress
+        )
         stage["animation_s"] = time.perf_counter() - t
     stage["total_s"] = time.perf_counter() - t_all
     shown = {k[:-2].replace("_", " "): v for k, v in stage.items() if k != "load_s"}

@@ -14,21 +14,39 @@ from render.inputs import PlanOutputs
 from render.output import atomic_path
 
 WROTE = [
-    ("OpenSCAD interpreter", "parser wrapper with located errors, evaluator (scopes, include/use, "
-     "modules, functions, list comprehensions, special variables) to a CSG tree"),
-    ("mesh builder", "CSG tree → exact manifold meshes with OpenSCAD 2021.01's tessellation "
-     "rules (`$fn`, `$fa`, `$fs`, twisted extrusions), one STL per body plus per-face colours"),
-    ("collision world", "the moving body against the static bodies and an analytic workbench "
-     "half-space; distances, contacts and exact intersection volumes"),
-    ("certified motion checker", "tunnelling-free segment checks: if the body is at least d "
-     "from every obstacle at motion parameter s and no body point moves more than "
-     "B = |Δc| + r·Δθ per unit of s, every pose in [s − d/B, s + d/B] is free; the segment "
-     "is covered with such intervals (conservative advancement or threshold tests)"),
-    ("release segment", "the shortest straight motion out of the touching assembled start "
-     "(the gears' outer radii touch exactly), verified by dense sampling with exact "
-     "intersection volumes and certified free runs"),
-    ("planner", "SE(3) space, RRT-Connect (and RRT) with lazily certified edges, "
-     "shortcutting, re-certification of the final path, quintic time parameterisation"),
+    (
+        "OpenSCAD interpreter",
+        "parser wrapper with located errors, evaluator (scopes, include/use, "
+        "modules, functions, list comprehensions, special variables) to a CSG tree",
+    ),
+    (
+        "mesh builder",
+        "CSG tree → exact manifold meshes with OpenSCAD 2021.01's tessellation "
+        "rules (`$fn`, `$fa`, `$fs`, twisted extrusions), one STL per body plus per-face colours",
+    ),
+    (
+        "collision world",
+        "the moving body against the static bodies and an analytic workbench "
+        "half-space; distances, contacts and exact intersection volumes",
+    ),
+    (
+        "certified motion checker",
+        "tunnelling-free segment checks: if the body is at least d "
+        "from every obstacle at motion parameter s and no body point moves more than "
+        "B = |Δc| + r·Δθ per unit of s, every pose in [s − d/B, s + d/B] is free; the segment "
+        "is covered with such intervals (conservative advancement or threshold tests)",
+    ),
+    (
+        "release segment",
+        "the shortest straight motion out of the touching assembled start "
+        "(the gears' outer radii touch exactly), verified by dense sampling with exact "
+        "intersection volumes and certified free runs",
+    ),
+    (
+        "planner",
+        "SE(3) space, RRT-Connect (and RRT) with lazily certified edges, "
+        "shortcutting, re-certification of the final path, quintic time parameterisation",
+    ),
     ("renders", "this report, the figures and the animation (off-screen pyvista, EGL)"),
 ]
 INTEGRATED = [
@@ -43,20 +61,36 @@ INTEGRATED = [
 ]
 
 FIGURES = [
-    ("path", "Path of the reference point", "The reference point (centre of the mainshaft's "
-     "bounding box) along the time-parameterised trajectory, coloured by time; black dots are "
-     "the path's waypoints. Top: 3D view; bottom: orthographic views along y (x–z) and along "
-     "x (y–z), which show the lift, tilt and withdrawal. The mainshaft is ghosted at start "
-     "and goal."),
-    ("trees_3d", "RRT-Connect trees in 3D", "Every tree node drawn at its reference point, "
-     "edges to its parent; start tree and goal tree in two colours, the raw path and the "
-     "shortcut solution highlighted."),
-    ("trees_2d", "RRT-Connect trees, orthographic projections", "The same trees projected on "
-     "a side view (the vertical plane along the withdrawal) and a top view, equal scales, "
-     "with the case, the countershaft and the mainshaft at start and goal for scale."),
-    ("keyposes", "Key poses", "The mainshaft at about six configurations along the path "
-     "(start, release, lift, tilt, clear of the case, at rest): start and rest in the model's "
-     "colours, the poses between as tinted ghosts; same three views as the path figure."),
+    (
+        "path",
+        "Path of the reference point",
+        "The reference point (centre of the mainshaft's "
+        "bounding box) along the time-parameterised trajectory, coloured by time; black dots are "
+        "the path's waypoints. Top: 3D view; bottom: orthographic views along y (x–z) and along "
+        "x (y–z), which show the lift, tilt and withdrawal. The mainshaft is ghosted at start "
+        "and goal.",
+    ),
+    (
+        "trees_3d",
+        "RRT-Connect trees in 3D",
+        "Every tree node drawn at its reference point, "
+        "edges to its parent; start tree and goal tree in two colours, the raw path and the "
+        "shortcut solution highlighted.",
+    ),
+    (
+        "trees_2d",
+        "RRT-Connect trees, orthographic projections",
+        "The same trees projected on "
+        "a side view (the vertical plane along the withdrawal) and a top view, equal scales, "
+        "with the case, the countershaft and the mainshaft at start and goal for scale.",
+    ),
+    (
+        "keyposes",
+        "Key poses",
+        "The mainshaft at about six configurations along the path "
+        "(start, release, lift, tilt, clear of the case, at rest): start and rest in the model's "
+        "colours, the poses between as tinted ghosts; same three views as the path figure.",
+    ),
 ]
 
 
@@ -89,15 +123,21 @@ def _fmt(v: Any) -> str:
 
 def _label(key: str) -> str:
     text = key.replace("_", " ")
-    for unit, nice in ((" mm3", " (mm³)"), (" mm", " (mm)"), (" deg", " (°)"), (" s", " (s)"),
-                       (" rad", " (rad)")):
+    for unit, nice in (
+        (" mm3", " (mm³)"),
+        (" mm", " (mm)"),
+        (" deg", " (°)"),
+        (" s", " (s)"),
+        (" rad", " (rad)"),
+    ):
         if text.endswith(unit):
             return text[: -len(unit)] + nice
     return text
 
 
-def _table(rows: list[tuple[str, Any]], header: tuple[str, str] = ("quantity", "value")
-           ) -> list[str]:
+def _table(
+    rows: list[tuple[str, Any]], header: tuple[str, str] = ("quantity", "value")
+) -> list[str]:
     out = [f"| {header[0]} | {header[1]} |", "| --- | --- |"]
     out += [f"| {k} | {_fmt(v)} |" for k, v in rows if v is not None]
     return out
@@ -122,8 +162,10 @@ def _records(items: Any, keys: tuple[str, ...]) -> list[str]:
     """A markdown table of a list of dicts (only the given keys)."""
     if not isinstance(items, list) or not items or not all(isinstance(x, dict) for x in items):
         return []
-    out = ["| " + " | ".join(_label(k) for k in keys) + " |",
-           "| " + " | ".join("---" for _ in keys) + " |"]
+    out = [
+        "| " + " | ".join(_label(k) for k in keys) + " |",
+        "| " + " | ".join("---" for _ in keys) + " |",
+    ]
     for it in items:
         out.append("| " + " | ".join(_fmt(it.get(k)) if k in it else "" for k in keys) + " |")
     return out
@@ -145,29 +187,37 @@ def _summary(outputs: PlanOutputs) -> str:
     shortened = _get(plan, "lengths.shortened", {}) or {}
     parts = [f"{planner} (seed {plan.get('seed')})"]
     if t_cert is not None:
-        parts.append(f"found a {'certified' if plan.get('certified') else 'uncertified'} path "
-                     f"in **{_fmt(float(t_cert))} s**")
+        parts.append(
+            f"found a {'certified' if plan.get('certified') else 'uncertified'} path "
+            f"in **{_fmt(float(t_cert))} s**"
+        )
     if iters is not None:
         parts.append(f"after {_fmt(iters)} iterations")
     text = " ".join(parts) + (
         f"; the trees hold {len(outputs.trees.start_poses):,} (start) and "
-        f"{len(outputs.trees.goal_poses):,} (goal) vertices.")
+        f"{len(outputs.trees.goal_poses):,} (goal) vertices."
+    )
     if shortened:
-        text += (f" After shortcutting the path has {len(outputs.path)} waypoints, moves the "
-                 f"reference point {_fmt(shortened.get('translation_mm'))} mm and turns the "
-                 f"body {_fmt(shortened.get('rotation_deg'))}° in all")
+        text += (
+            f" After shortcutting the path has {len(outputs.path)} waypoints, moves the "
+            f"reference point {_fmt(shortened.get('translation_mm'))} mm and turns the "
+            f"body {_fmt(shortened.get('rotation_deg'))}° in all"
+        )
     else:
         text += f" The path has {len(outputs.path)} waypoints"
     clear = plan.get("min_clearance_mm")
     if clear is not None:
         text += f"; its smallest clearance (after the release) is {_fmt(clear)} mm"
-    text += (f". The time-parameterised trajectory lasts "
-             f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s.")
+    text += (
+        f". The time-parameterised trajectory lasts "
+        f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s."
+    )
     return text
 
 
-def build_report(outputs: PlanOutputs, files: list[Path], *,
-                 render_times: dict[str, float] | None = None) -> str:
+def build_report(
+    outputs: PlanOutputs, files: list[Path], *, render_times: dict[str, float] | None = None
+) -> str:
     """The markdown text of report.md; figure links are relative to the output folder."""
     plan = outputs.plan
     out_dir = outputs.out_dir
@@ -193,8 +243,12 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
         lines.append(f"| `{name}`{mark} | {len(b.mesh.faces):,} | {_fmt(list(b.color))} |")
     goal_spec = _get(plan, "problem.goal_spec")
     if isinstance(goal_spec, dict):
-        lines += ["", "Goal: " + ", ".join(f"{_label(k)} {_fmt(v)}" for k, v in goal_spec.items())
-                  + f"; goal pose {_fmt(plan.get('goal_pose'))}."]
+        lines += [
+            "",
+            "Goal: "
+            + ", ".join(f"{_label(k)} {_fmt(v)}" for k, v in goal_spec.items())
+            + f"; goal pose {_fmt(plan.get('goal_pose'))}.",
+        ]
     lines += ["", "## Method", "", "What we wrote:", ""]
     lines += [f"* **{a}** — {b}" for a, b in WROTE]
     lines += ["", "What we integrated:", ""]
@@ -219,9 +273,20 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
         ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
     ]
     if isinstance(opts, dict):
-        rows += [(f"option: {_label(k)}", v) for k, v in opts.items()
-                 if k in ("planner", "step_size", "resolution", "goal_bias", "time_limit",
-                          "edge_policy", "sampler")]
+        rows += [
+            (f"option: {_label(k)}", v)
+            for k, v in opts.items()
+            if k
+            in (
+                "planner",
+                "step_size",
+                "resolution",
+                "goal_bias",
+                "time_limit",
+                "edge_policy",
+                "sampler",
+            )
+        ]
     elif isinstance(plan.get("options"), dict):
         rows += _flat("option:", plan["options"])
     lines += _table(rows)
@@ -236,8 +301,10 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
         lines += ["", "### Path length", ""]
         if all(isinstance(v, dict) for v in lengths.values()):
             keys = list(dict.fromkeys(k for v in lengths.values() for k in v))
-            lines += ["| | " + " | ".join(_label(k) for k in keys) + " |",
-                      "| --- | " + " | ".join("---" for _ in keys) + " |"]
+            lines += [
+                "| | " + " | ".join(_label(k) for k in keys) + " |",
+                "| --- | " + " | ".join("---" for _ in keys) + " |",
+            ]
             for name, v in lengths.items():
                 lines.append(f"| {name} | " + " | ".join(_fmt(v.get(k)) for k in keys) + " |")
         else:
@@ -247,8 +314,10 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
     sc = plan.get("start_contact")
     if isinstance(sc, dict):
         lines += _table(_flat("", sc, skip=("obstacles", "pose")))
-        obstacles = _records(sc.get("obstacles"), ("name", "in_collision", "distance_mm",
-                                                     "intersection_volume_mm3", "contact_count"))
+        obstacles = _records(
+            sc.get("obstacles"),
+            ("name", "in_collision", "distance_mm", "intersection_volume_mm3", "contact_count"),
+        )
         if obstacles:
             lines += ["", *obstacles]
     else:
@@ -268,8 +337,14 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
         png, pdf = f"{stem}.png", f"{stem}.pdf"
         if png not in rel:
             continue
-        lines += [f"### {title}", "", f"![{title}]({rel[png]})", "", caption +
-                  (f" ([PDF]({rel[pdf]}))" if pdf in rel else ""), ""]
+        lines += [
+            f"### {title}",
+            "",
+            f"![{title}]({rel[png]})",
+            "",
+            caption + (f" ([PDF]({rel[pdf]}))" if pdf in rel else ""),
+            "",
+        ]
     mp4 = next((p for p in files if p.suffix == ".mp4"), None)
     gif = next((p for p in files if p.suffix == ".gif"), None)
     if mp4 is not None or gif is not None:
@@ -277,22 +352,41 @@ def build_report(outputs: PlanOutputs, files: list[Path], *,
         if gif is not None:
             lines += [f"![Animation preview]({rel[gif.name]})", ""]
         if mp4 is not None:
-            lines += [f"The mainshaft moving along the trajectory: [{mp4.name}]({rel[mp4.name]}) "
-                      "(H.264, 1280×720, the trajectory's time scaled to the video length). "
-                      "The preview above is a reduced GIF.", ""]
+            lines += [
+                f"The mainshaft moving along the trajectory: [{mp4.name}]({rel[mp4.name]}) "
+                "(H.264, 1280×720, the trajectory's time scaled to the video length). "
+                "The preview above is a reduced GIF.",
+                "",
+            ]
     if render_times:
-        lines += ["## Rendering", "",
-                  "Off-screen (pyvista/VTK through EGL, Mesa llvmpipe) on this machine: " +
-                  ", ".join(f"{k} {v:.1f} s" for k, v in render_times.items()) + ".", ""]
-    lines += ["## Reproduce", "", "```sh", "make plan        # meshes, plan, figures, animation",
-              "make verify      # re-check the path independently",
-              f"make render OUT={out_dir.name}  # figures and video from existing outputs",
-              "```", ""]
+        lines += [
+            "## Rendering",
+            "",
+            "Off-screen (pyvista/VTK through EGL, Mesa llvmpipe) on this machine: "
+            + ", ".join(f"{k} {v:.1f} s" for k, v in render_times.items())
+            + ".",
+            "",
+        ]
+    lines += [
+        "## Reproduce",
+        "",
+        "```sh",
+        "make plan        # meshes, plan, figures, animation",
+        "make verify      # re-check the path independently",
+        f"make render OUT={out_dir.name}  # figures and video from existing outputs",
+        "```",
+        "",
+    ]
     return "\n".join(lines)
 
 
-def write_report(outputs: PlanOutputs, files: list[Path], dest: Path, *,
-                 render_times: dict[str, float] | None = None) -> Path:
+def write_report(
+    outputs: PlanOutputs,
+    files: list[Path],
+    dest: Path,
+    *,
+    render_times: dict[str, float] | None = None,
+) -> Path:
     """Write report.md atomically; returns its path."""
     text = build_report(outputs, files, render_times=render_times)
     with atomic_path(dest) as tmp:

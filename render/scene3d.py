@@ -60,15 +60,21 @@ class SceneMeshes:
         """The static bodies."""
         return [b for n, b in self.bodies.items() if n != self.outputs.moving]
 
-    def add_static(self, pl: pv.Plotter, *, bench: bool = True, case_opacity: float | None = None,
-                   ) -> None:
+    def add_static(
+        self,
+        pl: pv.Plotter,
+        *,
+        bench: bool = True,
+        case_opacity: float | None = None,
+    ) -> None:
         """Add the static bodies at their placements (and the workbench) to a plotter."""
         for bm in self.static:
             op = bm.opacity if case_opacity is None or bm.opacity >= 1.0 else case_opacity
             add_body(pl, bm, bm.body.placement, opacity=op)
         if bench:
-            pl.add_mesh(self.bench, color=BENCH_COLOR, smooth_shading=False, ambient=0.25,
-                        name="workbench")
+            pl.add_mesh(
+                self.bench, color=BENCH_COLOR, smooth_shading=False, ambient=0.25, name="workbench"
+            )
 
     def content_points(self, poses: Array | None = None, max_poses: int = 60) -> Array:
         """Convex-hull vertices of the static bodies and of the moving body at the poses."""
@@ -119,18 +125,31 @@ def _bench(outputs: PlanOutputs) -> pv.PolyData:
     r = float(np.linalg.norm(outputs.moving_body.mesh.extents)) / 2.0
     margin = 0.6 * r + 40.0
     thick = 25.0
-    return pv.Box(bounds=(lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin,
-                          z - thick, z))
+    return pv.Box(
+        bounds=(lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin, z - thick, z)
+    )
 
 
-def add_body(pl: pv.Plotter, bm: BodyMesh, matrix: Array | None = None, *,
-             opacity: float | None = None, name: str | None = None,
-             color: tuple[float, float, float] | None = None) -> pv.Actor:
+def add_body(
+    pl: pv.Plotter,
+    bm: BodyMesh,
+    matrix: Array | None = None,
+    *,
+    opacity: float | None = None,
+    name: str | None = None,
+    color: tuple[float, float, float] | None = None,
+) -> pv.Actor:
     """Add a body's mesh with its colours (or one ``color``); ``matrix`` (4x4) becomes the
     actor's user_matrix."""
     op = bm.opacity if opacity is None else opacity
-    kw = dict(opacity=op, smooth_shading=False, specular=0.2, ambient=0.15, name=name,
-              show_scalar_bar=False)
+    kw = dict(
+        opacity=op,
+        smooth_shading=False,
+        specular=0.2,
+        ambient=0.15,
+        name=name,
+        show_scalar_bar=False,
+    )
     if color is not None:
         actor = pl.add_mesh(bm.poly, color=color, **kw)
     elif bm.has_cell_colors:
@@ -157,8 +176,16 @@ def tree_edges(poses: Array, parents: NDArray[np.int64], ref: Array) -> pv.PolyD
     return pv.PolyData(pts, lines=lines)
 
 
-def view_setup(pl: pv.Plotter, points: Array, *, direction: Array, up: Array = (0, 0, 1),
-               zoom: float = 1.0, parallel: bool = False, margin: float = 0.06) -> None:
+def view_setup(
+    pl: pv.Plotter,
+    points: Array,
+    *,
+    direction: Array,
+    up: Array = (0, 0, 1),
+    zoom: float = 1.0,
+    parallel: bool = False,
+    margin: float = 0.06,
+) -> None:
     """Fit the points (N, 3) tightly into the active view seen from ``direction``.
 
     ``direction`` points from the scene towards the camera. The points are projected on
@@ -180,8 +207,18 @@ def view_setup(pl: pv.Plotter, points: Array, *, direction: Array, up: Array = (
         cam.parallel_scale = half
         dist = (w.max() - w.min()) * 2 + 1.0
     else:
-        dist = _perspective_distance(corners - centre, right, upv, d, half_w, half_h, aspect,
-                                     np.radians(cam.view_angle), zoom, margin)
+        dist = _perspective_distance(
+            corners - centre,
+            right,
+            upv,
+            d,
+            half_w,
+            half_h,
+            aspect,
+            np.radians(cam.view_angle),
+            zoom,
+            margin,
+        )
     cam.position = tuple(centre + d * dist)
     pl.renderer.ResetCameraClippingRange()
 
@@ -204,21 +241,38 @@ def viewport_aspect(pl: pv.Plotter) -> float:
     return (x1 - x0) * width / max((y1 - y0) * height, 1)
 
 
-def fit_distance(points: Array, centre: Array, direction: Array, aspect: float, *,
-                 view_angle_deg: float = 30.0, margin: float = 0.05) -> float:
+def fit_distance(
+    points: Array,
+    centre: Array,
+    direction: Array,
+    aspect: float,
+    *,
+    view_angle_deg: float = 30.0,
+    margin: float = 0.05,
+) -> float:
     """Camera distance from ``centre`` along ``direction`` at which all points are in view."""
     d, right, upv = view_basis(direction)
     rel = np.asarray(points, dtype=np.float64) - np.asarray(centre, dtype=np.float64)
     u, v = rel @ right, rel @ upv
     half_w = float(np.abs(u).max())
     half_h = float(np.abs(v).max())
-    return _perspective_distance(rel, right, upv, d, half_w, half_h, aspect,
-                                 np.radians(view_angle_deg), 1.0, margin)
+    return _perspective_distance(
+        rel, right, upv, d, half_w, half_h, aspect, np.radians(view_angle_deg), 1.0, margin
+    )
 
 
-def _perspective_distance(rel: Array, right: Array, upv: Array, d: Array, half_w: float,
-                          half_h: float, aspect: float, view_angle: float, zoom: float,
-                          margin: float) -> float:
+def _perspective_distance(
+    rel: Array,
+    right: Array,
+    upv: Array,
+    d: Array,
+    half_w: float,
+    half_h: float,
+    aspect: float,
+    view_angle: float,
+    zoom: float,
+    margin: float,
+) -> float:
     """Smallest camera distance (bisection) at which every box corner is inside the frustum."""
     u, v, w = rel @ right, rel @ upv, rel @ d
     t = np.tan(view_angle / 2) * zoom / (1 + margin)
@@ -293,8 +347,13 @@ def oblique_direction(elevation_deg: float = 22.0, azimuth_deg: float = -62.0) -
     return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
 
 
-def new_plotter(size: tuple[int, int], shape: tuple[int, int] = (1, 1), *,
-                depth_peeling: bool = True, ssaa: bool = True) -> pv.Plotter:
+def new_plotter(
+    size: tuple[int, int],
+    shape: tuple[int, int] = (1, 1),
+    *,
+    depth_peeling: bool = True,
+    ssaa: bool = True,
+) -> pv.Plotter:
     """An off-screen plotter on a white background.
 
     Depth peeling orders overlapping translucent meshes (ghosts inside the case) correctly;

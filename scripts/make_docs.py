@@ -81,8 +81,9 @@ def make_docs(plan_dir: Path, docs: Path) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; returns the exit status."""
-    ap = argparse.ArgumentParser(prog="python -m scripts.make_docs",
-                                 description=(__doc__ or "").split("\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m scripts.make_docs", description=(__doc__ or "").split("\n")[0]
+    )
     ap.add_argument("--plan", type=Path, default=REPO / "out", help="plan folder (out)")
     ap.add_argument("--docs", type=Path, default=REPO / "docs", help="destination (docs)")
     args = ap.parse_args(argv)

@@ -25,8 +25,7 @@ from geometry.errors import InputError
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Parse the command line (values are validated later, with InputError messages)."""
-    ap = argparse.ArgumentParser(prog="python -m scripts.plan",
-                                 description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m scripts.plan", description=__doc__.split("\n")[0])
     ap.add_argument("--problem", default="problems/sm465.toml", help="problem file (TOML)")
     ap.add_argument("--seed", default=None, help="random seed (integer; overrides the file)")
     ap.add_argument("--time-limit", default=None, help="planning time limit in seconds")
@@ -46,8 +45,9 @@ class _Bar:
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(desc="planning", unit="it", file=sys.stderr, mininterval=0.2,
-                            dynamic_ncols=True)
+            self.bar = tqdm(
+                desc="planning", unit="it", file=sys.stderr, mininterval=0.2, dynamic_ncols=True
+            )
         self.last = 0
 
     def __call__(self, p: object) -> None:
@@ -55,9 +55,14 @@ class _Bar:
             return
         self.bar.update(p.iterations - self.last)  # type: ignore[attr-defined]
         self.last = p.iterations  # type: ignore[attr-defined]
-        self.bar.set_postfix(start=p.start_tree, goal=p.goal_tree,  # type: ignore[attr-defined]
-                             checks=p.checks, cert=p.certify_calls,  # type: ignore[attr-defined]
-                             t=f"{p.elapsed_s:.1f}s", refresh=False)  # type: ignore[attr-defined]
+        self.bar.set_postfix(
+            start=p.start_tree,
+            goal=p.goal_tree,  # type: ignore[attr-defined]
+            checks=p.checks,
+            cert=p.certify_calls,  # type: ignore[attr-defined]
+            t=f"{p.elapsed_s:.1f}s",
+            refresh=False,
+        )  # type: ignore[attr-defined]
 
     def close(self) -> None:
         if self.bar is not None:
@@ -80,8 +85,10 @@ def _render(out_dir: Path) -> None:
     try:
         fn(out_dir)
     except Exception as e:  # noqa: BLE001 - rendering must not lose the plan
-        print(f"plan: rendering failed ({type(e).__name__}: {e}); plan outputs are kept",
-              file=sys.stderr)
+        print(
+            f"plan: rendering failed ({type(e).__name__}: {e}); plan outputs are kept",
+            file=sys.stderr,
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -105,12 +112,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"plan: error: {e}", file=sys.stderr)
         return 2
     o = problem.planner
-    print(f"plan: {problem.moving} in {problem.scene}: {o.planner}, seed {o.seed}, "
-          f"time limit {o.time_limit:g} s", file=sys.stderr)
+    print(
+        f"plan: {problem.moving} in {problem.scene}: {o.planner}, seed {o.seed}, "
+        f"time limit {o.time_limit:g} s",
+        file=sys.stderr,
+    )
     if setup.release is not None:
-        print(f"plan: the start touches {', '.join(setup.start_contact['colliding'])}; "
-              f"release segment {setup.release.direction} {setup.release.distance_mm:.4g} mm",
-              file=sys.stderr)
+        print(
+            f"plan: the start touches {', '.join(setup.start_contact['colliding'])}; "
+            f"release segment {setup.release.direction} {setup.release.distance_mm:.4g} mm",
+            file=sys.stderr,
+        )
     bar = _Bar(not args.no_progress)
     try:
         outcome = run(setup, bar)
@@ -121,16 +133,21 @@ def main(argv: list[str] | None = None) -> int:
         remove_stale(out_dir)
         write_failure(out_dir, setup, outcome, total)
         r = outcome.result
-        print(f"plan: no path found within the time limit of {o.time_limit:g} s "
-              f"({r.iterations} iterations, trees {r.counts['start_tree_vertices']} + "
-              f"{r.counts['goal_tree_vertices']} vertices); trees written to {out_dir}",
-              file=sys.stderr)
+        print(
+            f"plan: no path found within the time limit of {o.time_limit:g} s "
+            f"({r.iterations} iterations, trees {r.counts['start_tree_vertices']} + "
+            f"{r.counts['goal_tree_vertices']} vertices); trees written to {out_dir}",
+            file=sys.stderr,
+        )
         return 3
     write_success(out_dir, setup, outcome, time.perf_counter() - t0)
     r = outcome.result
-    print(f"plan: certified path in {r.time_to_certified_s:.2f} s "
-          f"({r.iterations} iterations), {len(outcome.path)} waypoints, trajectory "
-          f"{outcome.trajectory.duration:.1f} s; wrote {out_dir}/", file=sys.stderr)
+    print(
+        f"plan: certified path in {r.time_to_certified_s:.2f} s "
+        f"({r.iterations} iterations), {len(outcome.path)} waypoints, trajectory "
+        f"{outcome.trajectory.duration:.1f} s; wrote {out_dir}/",
+        file=sys.stderr,
+    )
     if not args.no_render:
         _render(out_dir)
     return 0

@@ -15,14 +15,23 @@ from pathlib import Path
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; returns the exit status."""
-    ap = argparse.ArgumentParser(prog="python -m scripts.render",
-                                 description=(__doc__ or "").split("\n")[0])
-    ap.add_argument("--out", required=True, type=Path,
-                    help="plan folder (plan.json, path.csv, trajectory.csv, tree.npz)")
+    ap = argparse.ArgumentParser(
+        prog="python -m scripts.render", description=(__doc__ or "").split("\n")[0]
+    )
+    ap.add_argument(
+        "--out",
+        required=True,
+        type=Path,
+        help="plan folder (plan.json, path.csv, trajectory.csv, tree.npz)",
+    )
     ap.add_argument("--duration", type=float, default=10.0, help="animation length, s (10)")
     ap.add_argument("--fps", type=int, default=30, help="animation frame rate (30)")
-    ap.add_argument("--scene", type=Path, default=None,
-                    help="scene.json (default: the 'scene' named in plan.json)")
+    ap.add_argument(
+        "--scene",
+        type=Path,
+        default=None,
+        help="scene.json (default: the 'scene' named in plan.json)",
+    )
     ap.add_argument("--no-animation", action="store_true", help="figures and report only")
     ap.add_argument("--quiet", action="store_true", help="no progress output")
     args = ap.parse_args(argv)
@@ -32,9 +41,14 @@ def main(argv: list[str] | None = None) -> int:
     from render.pipeline import render_all
 
     try:
-        files = render_all(args.out, duration_s=args.duration, fps=args.fps,
-                           progress=not args.quiet, scene=args.scene,
-                           animation=not args.no_animation)
+        files = render_all(
+            args.out,
+            duration_s=args.duration,
+            fps=args.fps,
+            progress=not args.quiet,
+            scene=args.scene,
+            animation=not args.no_animation,
+        )
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

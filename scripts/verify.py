@@ -34,17 +34,28 @@ from geometry.release import verify_release_motion
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Parse the command line (argparse exits 2 on a bad option)."""
-    ap = argparse.ArgumentParser(prog="python -m scripts.verify", description=__doc__.split(
-        "\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m scripts.verify", description=__doc__.split("\n")[0]
+    )
     ap.add_argument("path_file", help="path.csv (header x,y,z,qw,qx,qy,qz)")
     ap.add_argument("--scene", default="build/scene.json", help="scene.json (default: %(default)s)")
-    ap.add_argument("--moving", default=None,
-                    help=f"moving body name (default: plan.json's 'moving', else {DEFAULT_MOVING})")
-    ap.add_argument("--reference-point", default=None,
-                    help="interpolation reference point x,y,z (local mm); default: plan.json "
-                    "or the centre of the moving mesh's bounding box")
-    ap.add_argument("--backend", default=None, choices=("fcl", "coal"),
-                    help="certification backend (default: the library default)")
+    ap.add_argument(
+        "--moving",
+        default=None,
+        help=f"moving body name (default: plan.json's 'moving', else {DEFAULT_MOVING})",
+    )
+    ap.add_argument(
+        "--reference-point",
+        default=None,
+        help="interpolation reference point x,y,z (local mm); default: plan.json "
+        "or the centre of the moving mesh's bounding box",
+    )
+    ap.add_argument(
+        "--backend",
+        default=None,
+        choices=("fcl", "coal"),
+        help="certification backend (default: the library default)",
+    )
     return ap.parse_args(argv)
 
 
@@ -72,14 +83,18 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise InputError(f"{plan}: top level is not an object")
     out: dict[str, Any] = {}
-    ref = (data.get("interpolation") or {}).get("reference_point") \
-        if isinstance(data.get("interpolation"), dict) else None
+    ref = (
+        (data.get("interpolation") or {}).get("reference_point")
+        if isinstance(data.get("interpolation"), dict)
+        else None
+    )
     if ref is not None:
         try:
             arr = np.asarray(ref, dtype=float).reshape(3)
         except (TypeError, ValueError) as exc:
-            raise InputError(f"{plan}: interpolation.reference_point is not 3 numbers: "
-                             f"{ref!r}") from exc
+            raise InputError(
+                f"{plan}: interpolation.reference_point is not 3 numbers: {ref!r}"
+            ) from exc
         out["reference_point"] = arr
     flag = data.get("release_segment", False)
     if not isinstance(flag, bool):
@@ -100,19 +115,31 @@ def check_path(world: CollisionWorld, poses: np.ndarray, release: bool) -> dict[
         a, b = poses[i], poses[i + 1]
         if i == 0 and release:
             rel = verify_release_motion(world, a, b)
-            print(f"segment 0 (release): max intersection volume "
-                  f"{rel['max_volume_mm3']:.3g} mm^3 over {rel['samples']} samples "
-                  f"({rel['contact_samples']} in contact), free from "
-                  f"{rel['first_free_mm']} mm: {'ok' if rel['ok'] else rel['reason']}")
+            print(
+                f"segment 0 (release): max intersection volume "
+                f"{rel['max_volume_mm3']:.3g} mm^3 over {rel['samples']} samples "
+                f"({rel['contact_samples']} in contact), free from "
+                f"{rel['first_free_mm']} mm: {'ok' if rel['ok'] else rel['reason']}"
+            )
             if not rel["ok"]:
-                return {"ok": False, "segment": 0, "pose": a, "min_clearance": 0.0,
-                        "reason": rel["reason"]}
+                return {
+                    "ok": False,
+                    "segment": 0,
+                    "pose": a,
+                    "min_clearance": 0.0,
+                    "reason": rel["reason"],
+                }
             continue
         check = world.motion_is_free(a, b)
         if not check.free:
-            return {"ok": False, "segment": i, "pose": check.pose_collision,
-                    "s": check.s_collision, "min_clearance": 0.0,
-                    "reason": "collision or not certifiable"}
+            return {
+                "ok": False,
+                "segment": i,
+                "pose": check.pose_collision,
+                "s": check.s_collision,
+                "min_clearance": 0.0,
+                "reason": "collision or not certifiable",
+            }
         min_clear = min(min_clear, check.min_clearance)
     return {"ok": True, "min_clearance": min_clear}
 
@@ -124,20 +151,26 @@ def main(argv: list[str] | None = None) -> int:
         path_file = Path(args.path_file)
         poses = read_path(path_file)
         side = read_sidecar(path_file)
-        ref = parse_point(args.reference_point) if args.reference_point else \
-            side.get("reference_point")
+        ref = (
+            parse_point(args.reference_point)
+            if args.reference_point
+            else side.get("reference_point")
+        )
         moving = args.moving or side.get("moving") or DEFAULT_MOVING
-        world = CollisionWorld.from_scene(args.scene, moving=moving,
-                                          certify_backend=args.backend, reference_point=ref)
+        world = CollisionWorld.from_scene(
+            args.scene, moving=moving, certify_backend=args.backend, reference_point=ref
+        )
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     release = bool(side.get("release_segment", False))
     t0 = time.perf_counter()
     ref_text = np.round(world.reference_point, 6).tolist()
-    print(f"verifying {len(poses) - 1} segments of {path_file} against {args.scene} "
-          f"(moving {world.moving_name}, reference point {ref_text} mm, "
-          f"backend {world.backend.name}, release segment: {release})")
+    print(
+        f"verifying {len(poses) - 1} segments of {path_file} against {args.scene} "
+        f"(moving {world.moving_name}, reference point {ref_text} mm, "
+        f"backend {world.backend.name}, release segment: {release})"
+    )
     if not np.allclose(poses[0], world.start_pose, atol=1e-9):
         print("note: the first pose is not the scene's start pose")
     out = check_path(world, poses, release)
@@ -146,16 +179,20 @@ def main(argv: list[str] | None = None) -> int:
         pose = np.asarray(out["pose"]).round(6).tolist()
         s = out.get("s")
         where = f" at s = {s:.6g}" if s is not None else ""
-        print(f"NOT certified free: segment {out['segment']}{where}, pose {pose} "
-              f"({out['reason']}) [{dt:.2f} s]")
+        print(
+            f"NOT certified free: segment {out['segment']}{where}, pose {pose} "
+            f"({out['reason']}) [{dt:.2f} s]"
+        )
         return 1
     mc = out["min_clearance"]
     note = " (excluding the touching release segment)" if release else ""
     text = f"{mc:.4f} mm" if np.isfinite(mc) else "n/a"
-    vertex = min(world.clearance(p) for p in poses[1 if release else 0:])
-    print(f"certified free: min clearance {text} (certified lower bound at the checked "
-          f"poses){note}; min exact clearance at the path's poses {vertex:.4f} mm "
-          f"[{dt:.2f} s]")
+    vertex = min(world.clearance(p) for p in poses[1 if release else 0 :])
+    print(
+        f"certified free: min clearance {text} (certified lower bound at the checked "
+        f"poses){note}; min exact clearance at the path's poses {vertex:.4f} mm "
+        f"[{dt:.2f} s]"
+    )
     return 0
 
 

@@ -19,8 +19,12 @@ from geometry.certify import (
 from geometry.collision import CollisionWorld
 from geometry.pose import displacement_bound, interpolate, make_pose
 
-BACKENDS = ["fcl", pytest.param("coal", marks=pytest.mark.skipif(
-    not coal_available(), reason="coal not installed"))]
+BACKENDS = [
+    "fcl",
+    pytest.param(
+        "coal", marks=pytest.mark.skipif(not coal_available(), reason="coal not installed")
+    ),
+]
 METHODS = ["advance", "margin"]
 
 
@@ -33,8 +37,7 @@ def _zrot(angle: float) -> np.ndarray:
 
 
 def _check(world: CollisionWorld, a, b, backend: str, method: str, **kw):
-    return certify_motion(world, a, b, backend=make_backend(world, backend), method=method,
-                          **kw)
+    return certify_motion(world, a, b, backend=make_backend(world, backend), method=method, **kw)
 
 
 # ---------------------------------------------------------------------------------------
@@ -45,14 +48,14 @@ def _check(world: CollisionWorld, a, b, backend: str, method: str, **kw):
 def plate_world() -> CollisionWorld:
     """A 2 mm cube (moving) and a 1 mm plate in the plane x = 0."""
     plate = _box((1.0, 100.0, 100.0))
-    return CollisionWorld.from_meshes(_box((2.0, 2.0, 2.0)), {"plate": plate},
-                                      bench_z=-200.0)
+    return CollisionWorld.from_meshes(_box((2.0, 2.0, 2.0)), {"plate": plate}, bench_z=-200.0)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("method", METHODS)
-def test_fast_motion_through_thin_plate(plate_world: CollisionWorld, backend: str,
-                                        method: str) -> None:
+def test_fast_motion_through_thin_plate(
+    plate_world: CollisionWorld, backend: str, method: str
+) -> None:
     """A coarse discrete check steps over the plate; the certified check does not."""
     a, b = make_pose((-47.0, 0.0, 0.0)), make_pose((53.0, 0.0, 0.0))
     coarse = plate_world.motion_is_free_discrete(a, b, resolution_mm=26.0)
@@ -69,15 +72,17 @@ def test_fast_motion_through_thin_plate(plate_world: CollisionWorld, backend: st
 @pytest.fixture(scope="module")
 def post_world() -> CollisionWorld:
     """A 100 mm bar along x (moving, centred) and a thin post at radius 45, angle 30 deg."""
-    post = _box((2.0, 2.0, 50.0), center=(45 * math.cos(math.pi / 6),
-                                          45 * math.sin(math.pi / 6), 0.0))
+    post = _box(
+        (2.0, 2.0, 50.0), center=(45 * math.cos(math.pi / 6), 45 * math.sin(math.pi / 6), 0.0)
+    )
     return CollisionWorld.from_meshes(_box((100.0, 2.0, 2.0)), {"post": post}, bench_z=-200.0)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("method", METHODS)
-def test_rotation_sweeps_through_post(post_world: CollisionWorld, backend: str,
-                                      method: str) -> None:
+def test_rotation_sweeps_through_post(
+    post_world: CollisionWorld, backend: str, method: str
+) -> None:
     """A quarter turn in place: the far end sweeps through the post between samples."""
     a, b = make_pose((0.0, 0.0, 0.0)), make_pose((0.0, 0.0, 0.0), _zrot(math.pi / 2))
     coarse = post_world.motion_is_free_discrete(a, b, resolution_mm=60.0)
@@ -95,8 +100,9 @@ def test_rotation_sweeps_through_post(post_world: CollisionWorld, backend: str,
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("method", METHODS)
-def test_motion_ending_or_starting_in_contact(plate_world: CollisionWorld, backend: str,
-                                              method: str) -> None:
+def test_motion_ending_or_starting_in_contact(
+    plate_world: CollisionWorld, backend: str, method: str
+) -> None:
     """Touching the plate face exactly (distance 0) at an end: not free, at that end."""
     touch, away = make_pose((-1.5, 0.0, 0.0)), make_pose((-20.0, 0.0, 0.0))
     assert plate_world.clearance(touch) == 0.0
@@ -108,8 +114,7 @@ def test_motion_ending_or_starting_in_contact(plate_world: CollisionWorld, backe
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("method", METHODS)
-def test_free_motion_and_margin(plate_world: CollisionWorld, backend: str,
-                                method: str) -> None:
+def test_free_motion_and_margin(plate_world: CollisionWorld, backend: str, method: str) -> None:
     """Sliding along the plate at 3 mm: free; with a 5 mm margin: not certified."""
     a, b = make_pose((-4.5, -40.0, 0.0)), make_pose((-4.5, 40.0, 0.0), _zrot(0.2))
     ok = _check(plate_world, a, b, backend, method)
@@ -117,7 +122,8 @@ def test_free_motion_and_margin(plate_world: CollisionWorld, backend: str,
     assert 0.0 < ok.min_clearance
     if method == "advance":
         assert ok.min_clearance == pytest.approx(
-            min(plate_world.clearance(a), plate_world.clearance(b)), abs=0.5)
+            min(plate_world.clearance(a), plate_world.clearance(b)), abs=0.5
+        )
     assert _check(plate_world, a, b, backend, method, margin=1.0).free
     assert not _check(plate_world, a, b, backend, method, margin=5.0).free
 
@@ -146,8 +152,9 @@ def test_discrete_resolution(plate_world: CollisionWorld) -> None:
 @pytest.fixture(scope="module")
 def clutter_world() -> CollisionWorld:
     """A small L-shaped body among three blocks."""
-    body = trimesh.util.concatenate([_box((8.0, 2.0, 2.0), (3.0, 0.0, 0.0)),
-                                     _box((2.0, 6.0, 2.0), (0.0, 2.0, 0.0))])
+    body = trimesh.util.concatenate(
+        [_box((8.0, 2.0, 2.0), (3.0, 0.0, 0.0)), _box((2.0, 6.0, 2.0), (0.0, 2.0, 0.0))]
+    )
     obstacles = {
         "a": _box((4.0, 30.0, 30.0), (10.0, 0.0, 0.0)),
         "b": _box((30.0, 4.0, 30.0), (0.0, -9.0, 0.0)),
@@ -162,8 +169,9 @@ def _random_pose(rng: np.random.Generator) -> np.ndarray:
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("method", METHODS)
-def test_soundness_by_dense_sampling(clutter_world: CollisionWorld, backend: str,
-                                     method: str) -> None:
+def test_soundness_by_dense_sampling(
+    clutter_world: CollisionWorld, backend: str, method: str
+) -> None:
     """Motions the certified check calls free have no colliding pose at 0.05 mm spacing;
     colliding verdicts point at a colliding or touching pose."""
     rng = np.random.default_rng(7)
@@ -182,8 +190,9 @@ def test_soundness_by_dense_sampling(clutter_world: CollisionWorld, backend: str
             assert dense.free, (a, b)
         else:
             n_hit += 1
-            assert clutter_world.clearance(res.pose_collision) < 1e-6 or \
-                not clutter_world.is_free(res.pose_collision)
+            assert clutter_world.clearance(res.pose_collision) < 1e-6 or not clutter_world.is_free(
+                res.pose_collision
+            )
 
 
 @pytest.fixture(scope="module")
@@ -196,8 +205,9 @@ def post_top_world() -> CollisionWorld:
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("gap", [0.01, 0.002, -0.002, -0.01])
-def test_grazing_motions(post_top_world: CollisionWorld, backend: str, method: str,
-                         gap: float) -> None:
+def test_grazing_motions(
+    post_top_world: CollisionWorld, backend: str, method: str, gap: float
+) -> None:
     """The cube passes over the post, turning about z, its bottom face ``gap`` mm above
     the post's top: free exactly when the gap is positive (coarse pre-check disabled)."""
     z = 1.0 + gap
@@ -255,8 +265,7 @@ def test_sm465_motions(sm465: CollisionWorld, backend: str) -> None:
     assert certify_motion(sm465, start, _lifted(sm465, 10.0), backend=be).s_collision == 0.0
     ok = certify_motion(sm465, _lifted(sm465, 6.0), _lifted(sm465, 10.0), backend=be)
     assert ok.free and ok.min_clearance > 0.0
-    hit = certify_motion(sm465, _lifted(sm465, 10.0), _lifted(sm465, 0.0, dx=-30.0),
-                         backend=be)
+    hit = certify_motion(sm465, _lifted(sm465, 10.0), _lifted(sm465, 0.0, dx=-30.0), backend=be)
     assert not hit.free and 0.0 < hit.s_collision <= 1.0
     assert not sm465.is_free(hit.pose_collision)
     s = np.linspace(0.0, 1.0, 201)

@@ -71,7 +71,8 @@ def test_prism_against_box_edge() -> None:
     corner = np.array([30.0, 20.0])
     expected = min(_seg_dist(corner, poly[i], poly[(i + 1) % N_SIDES]) for i in range(N_SIDES))
     assert world.clearance(make_pose((0.0, 0.0, 0.0), _zrot(angle))) == pytest.approx(
-        expected, abs=1e-6)
+        expected, abs=1e-6
+    )
 
 
 def test_box_against_bench() -> None:
@@ -93,7 +94,7 @@ def test_bench_defaults_to_lowest_obstacle_point() -> None:
     world = CollisionWorld.from_meshes(_box((2, 2, 2)), {"b": _box((4, 4, 4), (0, 0, 7))})
     assert world.bench_z == pytest.approx(5.0)
     assert world.obstacle_names == ["b", WORKBENCH]
-    assert not world.is_free(make_pose((20.0, 0.0, 5.5)))   # 0.5 below the bench top
+    assert not world.is_free(make_pose((20.0, 0.0, 5.5)))  # 0.5 below the bench top
     assert world.is_free(make_pose((20.0, 0.0, 6.5)))
 
 
@@ -105,8 +106,7 @@ def test_bench_defaults_to_lowest_obstacle_point() -> None:
 def plate_world() -> CollisionWorld:
     """A 10 mm cube (moving) and a plate whose top face is z = 0."""
     plate = _box((100.0, 100.0, 10.0), center=(0.0, 0.0, -5.0))
-    return CollisionWorld.from_meshes(_box((10.0, 10.0, 10.0)), {"plate": plate},
-                                      bench_z=-100.0)
+    return CollisionWorld.from_meshes(_box((10.0, 10.0, 10.0)), {"plate": plate}, bench_z=-100.0)
 
 
 def test_is_free_and_batch(plate_world: CollisionWorld) -> None:
@@ -185,7 +185,7 @@ def test_sm465_start_touches_countershaft(sm465: CollisionWorld) -> None:
     assert counter.distance_mm == 0.0
     assert counter.intersection_volume_mm3 == pytest.approx(0.0, abs=1e-9)
     assert np.any(np.abs(counter.contact_points[:, 0] - 6.0) < 1e-6)
-    face = counter.regions[0]              # the largest region: the coplanar faces
+    face = counter.regions[0]  # the largest region: the coplanar faces
     assert face["min"][0] == pytest.approx(6.0, abs=1e-6)
     assert face["max"][0] == pytest.approx(6.0, abs=1e-6)
     assert face["max"][1] - face["min"][1] > 10.0
@@ -246,9 +246,19 @@ def test_malformed_scene(tmp_path: Path) -> None:
     bad.write_text(json.dumps({"bodies": [{"name": "a"}]}))
     with pytest.raises(InputError, match="'mesh' missing"):
         CollisionWorld.from_scene(bad)
-    bad.write_text(json.dumps({"bodies": [{"name": "a", "mesh": "a.stl",
-                                           "placement": [[2, 0, 0, 0], [0, 1, 0, 0],
-                                                         [0, 0, 1, 0], [0, 0, 0, 1]]}]}))
+    bad.write_text(
+        json.dumps(
+            {
+                "bodies": [
+                    {
+                        "name": "a",
+                        "mesh": "a.stl",
+                        "placement": [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+                    }
+                ]
+            }
+        )
+    )
     with pytest.raises(InputError, match="rigid"):
         CollisionWorld.from_scene(bad)
 

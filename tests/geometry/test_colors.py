@@ -15,8 +15,16 @@ from geometry.colors import (
 
 def test_all_css_names_present() -> None:
     assert len(NAMED_COLORS) >= 147
-    for name in ("aliceblue", "gray", "grey", "darkslategrey", "rebeccapurple", "yellowgreen",
-                 "steelblue", "lightgoldenrodyellow"):
+    for name in (
+        "aliceblue",
+        "gray",
+        "grey",
+        "darkslategrey",
+        "rebeccapurple",
+        "yellowgreen",
+        "steelblue",
+        "lightgoldenrodyellow",
+    ):
         assert name in NAMED_COLORS
     assert all(all(0 <= c <= 255 for c in rgb) for rgb in NAMED_COLORS.values())
 
@@ -28,13 +36,16 @@ def test_names_case_insensitive() -> None:
     assert color_from_name("transparent") == (0.0, 0.0, 0.0, 0.0)
 
 
-@pytest.mark.parametrize(("text", "rgba"), [
-    ("#c4ba21", (196, 186, 33, 255)),
-    ("#C4BA21", (196, 186, 33, 255)),
-    ("#abc", (170, 187, 204, 255)),
-    ("#1234", (17, 34, 51, 68)),
-    ("#11223344", (17, 34, 51, 68)),
-])
+@pytest.mark.parametrize(
+    ("text", "rgba"),
+    [
+        ("#c4ba21", (196, 186, 33, 255)),
+        ("#C4BA21", (196, 186, 33, 255)),
+        ("#abc", (170, 187, 204, 255)),
+        ("#1234", (17, 34, 51, 68)),
+        ("#11223344", (17, 34, 51, 68)),
+    ],
+)
 def test_hex_forms(text: str, rgba: tuple[int, int, int, int]) -> None:
     assert color_from_name(text) == pytest.approx(tuple(c / 255 for c in rgba))
 

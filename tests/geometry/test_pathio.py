@@ -11,9 +11,13 @@ from geometry.errors import InputError
 from geometry.pathio import HEADER, PathWarning, format_path, read_path, write_path
 from geometry.pose import make_pose
 
-GOOD = np.array([make_pose((1.5, -2.0, 3.25), (1, 0, 0, 0)),
-                 make_pose((10.0, 0.1, -4.0), (0.3, -0.2, 0.5, 0.7)),
-                 make_pose((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))])
+GOOD = np.array(
+    [
+        make_pose((1.5, -2.0, 3.25), (1, 0, 0, 0)),
+        make_pose((10.0, 0.1, -4.0), (0.3, -0.2, 0.5, 0.7)),
+        make_pose((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)),
+    ]
+)
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -46,16 +50,19 @@ def test_missing_file(tmp_path: Path) -> None:
         read_path(tmp_path / "nope.csv")
 
 
-@pytest.mark.parametrize("text, pattern", [
-    ("", "empty path file"),
-    ("x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n0,0,0,0,0,0,1\n", r"row 1: header must be"),
-    (_rows("0,0,0,1,0,0,0"), "at least 2 poses, found 1"),
-    (_rows("0,0,0,1,0,0,0", "0,0,0,1,0,0"), "row 3: expected 7 values, got 6"),
-    (_rows("0,0,0,1,0,0,0", "0,abc,0,1,0,0,0"), "row 3, column y: not a number: 'abc'"),
-    (_rows("0,0,0,1,0,0,0", "0,0,nan,1,0,0,0"), "row 3, column z: not finite"),
-    (_rows("0,0,0,1,0,0,0", "0,0,0,1,0.01,0,0"), r"row 3, columns qw..qz: quaternion norm"),
-    (_rows("0,0,0,0,0,0,0", "0,0,0,1,0,0,0"), "row 2, columns qw..qz"),
-])
+@pytest.mark.parametrize(
+    "text, pattern",
+    [
+        ("", "empty path file"),
+        ("x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n0,0,0,0,0,0,1\n", r"row 1: header must be"),
+        (_rows("0,0,0,1,0,0,0"), "at least 2 poses, found 1"),
+        (_rows("0,0,0,1,0,0,0", "0,0,0,1,0,0"), "row 3: expected 7 values, got 6"),
+        (_rows("0,0,0,1,0,0,0", "0,abc,0,1,0,0,0"), "row 3, column y: not a number: 'abc'"),
+        (_rows("0,0,0,1,0,0,0", "0,0,nan,1,0,0,0"), "row 3, column z: not finite"),
+        (_rows("0,0,0,1,0,0,0", "0,0,0,1,0.01,0,0"), r"row 3, columns qw..qz: quaternion norm"),
+        (_rows("0,0,0,0,0,0,0", "0,0,0,1,0,0,0"), "row 2, columns qw..qz"),
+    ],
+)
 def test_bad_files(tmp_path: Path, text: str, pattern: str) -> None:
     """Each error names the file, the row and (where it applies) the column."""
     p = _write(tmp_path, text)

@@ -47,14 +47,22 @@ def test_sm465_release_end_clearance(sm465: CollisionWorld, release: ReleaseSegm
     """The end pose has the target clearance and the reported value is the measured one."""
     assert release.end_clearance_mm >= release.target_clearance_mm == 0.5
     assert sm465.clearance(release.end) == pytest.approx(release.end_clearance_mm, abs=1e-9)
-    assert release.end_clearance_mm < 0.5 + 1e-6       # the shortest such lift
+    assert release.end_clearance_mm < 0.5 + 1e-6  # the shortest such lift
 
 
 def test_sm465_release_json(release: ReleaseSegment) -> None:
     """to_json carries the architecture keys and is serialisable."""
     js = release.to_json()
-    for key in ("start", "end", "direction", "distance_mm", "max_intersection_volume_mm3",
-                "end_clearance_mm", "candidates", "verification"):
+    for key in (
+        "start",
+        "end",
+        "direction",
+        "distance_mm",
+        "max_intersection_volume_mm3",
+        "end_clearance_mm",
+        "candidates",
+        "verification",
+    ):
         assert key in js
     assert {c["direction"] for c in js["candidates"]} >= {"+x", "-x", "+z", "roll+"}
     json.dumps(js)
@@ -77,8 +85,9 @@ def test_release_from_resting_contact() -> None:
         "left": _box((10.0, 100.0, 20.0), (-10.001, 0.0, 10.0)),
         "right": _box((10.0, 100.0, 20.0), (10.001, 0.0, 10.0)),
     }
-    world = CollisionWorld.from_meshes(_box((10.0, 10.0, 10.0)), obstacles,
-                                       start_pose=make_pose((0.0, 0.0, 5.0)))
+    world = CollisionWorld.from_meshes(
+        _box((10.0, 10.0, 10.0)), obstacles, start_pose=make_pose((0.0, 0.0, 5.0))
+    )
     seg = find_release(world, target_clearance_mm=0.0005)
     assert seg.direction == "+z"
     assert seg.translation_mm == pytest.approx(0.0005, abs=1e-8)
@@ -87,8 +96,9 @@ def test_release_from_resting_contact() -> None:
 
 def test_release_of_a_free_start_is_empty() -> None:
     """A start already at the target clearance needs no release."""
-    world = CollisionWorld.from_meshes(_box((2, 2, 2)), {"b": _box((2, 2, 2), (10, 0, 0))},
-                                       bench_z=-50.0)
+    world = CollisionWorld.from_meshes(
+        _box((2, 2, 2)), {"b": _box((2, 2, 2), (10, 0, 0))}, bench_z=-50.0
+    )
     seg = find_release(world, make_pose((0.0, 0.0, 0.0)), target_clearance_mm=1.0)
     assert seg.direction == "none" and seg.distance_mm == 0.0
 
@@ -107,5 +117,6 @@ def test_release_impossible() -> None:
     world = CollisionWorld.from_meshes(_box((10.0, 10.0, 10.0)), walls, bench_z=-100.0)
     assert world.clearance(make_pose((0, 0, 0))) == pytest.approx(gap, abs=1e-9)
     with pytest.raises(ReleaseError):
-        find_release(world, make_pose((0.0, 0.0, 0.0)), target_clearance_mm=0.01,
-                     max_translation_mm=1.0)
+        find_release(
+            world, make_pose((0.0, 0.0, 0.0)), target_clearance_mm=0.01, max_translation_mm=1.0
+        )

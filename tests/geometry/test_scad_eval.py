@@ -37,8 +37,10 @@ REPO = HERE.parents[1]
 MODEL_FILES = [REPO / "scad" / "sm465_assembled.scad", REPO / "scad" / "sm465_apart.scad"]
 OPENSCAD = shutil.which("openscad")
 needs_openscad = pytest.mark.skipif(
-    OPENSCAD is None, reason="the OpenSCAD binary is not installed (apt: openscad); "
-    "the reference comparison needs it")
+    OPENSCAD is None,
+    reason="the OpenSCAD binary is not installed (apt: openscad); "
+    "the reference comparison needs it",
+)
 
 
 def run(src: str) -> EvalResult:
@@ -77,8 +79,11 @@ def tree_diff(a: object, b: object, path: str = "root") -> str | None:
         for f in dataclasses.fields(a):
             if f.name in ("src", "module"):
                 continue
-            if (isinstance(a, csg.LinearExtrude) and a.slices is not None
-                    and f.name in ("fn", "fa", "fs")):
+            if (
+                isinstance(a, csg.LinearExtrude)
+                and a.slices is not None
+                and f.name in ("fn", "fa", "fs")
+            ):
                 continue  # the export omits $fn/$fa/$fs when slices is given
             found = tree_diff(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}")
             if found:
@@ -101,8 +106,13 @@ def tree_diff(a: object, b: object, path: str = "root") -> str | None:
 def openscad_export(path: Path, suffix: str, tmp_path: Path) -> str:
     """Run the OpenSCAD binary on a file and return the exported text (.csg or .echo)."""
     out = tmp_path / f"{path.stem}{suffix}"
-    subprocess.run([OPENSCAD, "-o", str(out), str(path)], check=True, capture_output=True,
-                   timeout=120, cwd=path.parent)
+    subprocess.run(
+        [OPENSCAD, "-o", str(out), str(path)],
+        check=True,
+        capture_output=True,
+        timeout=120,
+        cwd=path.parent,
+    )
     return out.read_text()
 
 
@@ -120,169 +130,169 @@ def ident(matrix: csg.Matrix4) -> bool:
 
 
 ECHO_CASES = [
-    ('1 + 2 * 3', '7'),
-    ('7 / 2', '3.5'),
-    ('-7 % 3', '-1'),
-    ('7 % -3', '1'),
-    ('5.5 % 2', '1.5'),
-    ('2 ^ 10', '1024'),
-    ('2 ^ 0.5', '1.41421'),
-    ('1 / 0', 'inf'),
-    ('-1 / 0', '-inf'),
-    ('0 / 0', 'nan'),
-    ('[1, 2] + [10, 20]', '[11, 22]'),
-    ('[1, 2] + [1, 2, 3]', '[2, 4]'),
-    ('[1, 2, 3] - [1, 1, 1]', '[0, 1, 2]'),
-    ('-[1, [2, 3]]', '[-1, [-2, -3]]'),
-    ('[1, 2, 3] * 2', '[2, 4, 6]'),
-    ('2 * [1, 2, 3]', '[2, 4, 6]'),
-    ('[1, 2, 3] / 2', '[0.5, 1, 1.5]'),
-    ('6 / [1, 2, 3]', '[6, 3, 2]'),
-    ('[1, 2, 3] * [4, 5, 6]', '32'),
-    ('[[1, 2], [3, 4]] * [5, 6]', '[17, 39]'),
-    ('[5, 6] * [[1, 2], [3, 4]]', '[23, 34]'),
-    ('[[1, 2], [3, 4]] * [[5, 6], [7, 8]]', '[[19, 22], [43, 50]]'),
-    ('[1, 2] * [1, 2, 3]', 'undef'),
-    ('true + 1', 'undef'),
-    ('"a" + "b"', 'undef'),
-    ('undef + 1', 'undef'),
-    ('1 < 2', 'true'),
-    ('"abc" < "abd"', 'true'),
-    ('1 < "a"', 'undef'),
-    ('[1, 2] == [1, 2]', 'true'),
-    ('[1, 2] == [1, 2, 3]', 'false'),
-    ('1 == true', 'false'),
-    ('undef == undef', 'true'),
-    ('"a" == "a"', 'true'),
-    ('1 != 2', 'true'),
-    ('true && 0', 'false'),
-    ('1 || 0', 'true'),
-    ('!0', 'true'),
-    ('![]', 'true'),
-    ('!""', 'true'),
-    ('!"a"', 'false'),
+    ("1 + 2 * 3", "7"),
+    ("7 / 2", "3.5"),
+    ("-7 % 3", "-1"),
+    ("7 % -3", "1"),
+    ("5.5 % 2", "1.5"),
+    ("2 ^ 10", "1024"),
+    ("2 ^ 0.5", "1.41421"),
+    ("1 / 0", "inf"),
+    ("-1 / 0", "-inf"),
+    ("0 / 0", "nan"),
+    ("[1, 2] + [10, 20]", "[11, 22]"),
+    ("[1, 2] + [1, 2, 3]", "[2, 4]"),
+    ("[1, 2, 3] - [1, 1, 1]", "[0, 1, 2]"),
+    ("-[1, [2, 3]]", "[-1, [-2, -3]]"),
+    ("[1, 2, 3] * 2", "[2, 4, 6]"),
+    ("2 * [1, 2, 3]", "[2, 4, 6]"),
+    ("[1, 2, 3] / 2", "[0.5, 1, 1.5]"),
+    ("6 / [1, 2, 3]", "[6, 3, 2]"),
+    ("[1, 2, 3] * [4, 5, 6]", "32"),
+    ("[[1, 2], [3, 4]] * [5, 6]", "[17, 39]"),
+    ("[5, 6] * [[1, 2], [3, 4]]", "[23, 34]"),
+    ("[[1, 2], [3, 4]] * [[5, 6], [7, 8]]", "[[19, 22], [43, 50]]"),
+    ("[1, 2] * [1, 2, 3]", "undef"),
+    ("true + 1", "undef"),
+    ('"a" + "b"', "undef"),
+    ("undef + 1", "undef"),
+    ("1 < 2", "true"),
+    ('"abc" < "abd"', "true"),
+    ('1 < "a"', "undef"),
+    ("[1, 2] == [1, 2]", "true"),
+    ("[1, 2] == [1, 2, 3]", "false"),
+    ("1 == true", "false"),
+    ("undef == undef", "true"),
+    ('"a" == "a"', "true"),
+    ("1 != 2", "true"),
+    ("true && 0", "false"),
+    ("1 || 0", "true"),
+    ("!0", "true"),
+    ("![]", "true"),
+    ('!""', "true"),
+    ('!"a"', "false"),
     ('1 ? "y" : "n"', '"y"'),
     ('[] ? "y" : "n"', '"n"'),
     ('[0] ? "y" : "n"', '"y"'),
     ('undef ? "y" : "n"', '"n"'),
-    ('[0:3]', '[0 : 1 : 3]'),
-    ('[0:0.5:2]', '[0 : 0.5 : 2]'),
-    ('[3:1]', '[1 : 1 : 3]'),
-    ('[for (i = [0:3]) i * i]', '[0, 1, 4, 9]'),
-    ('[for (i = [3:1]) i]', '[1, 2, 3]'),
-    ('[for (i = [0:0.1:0.3]) i]', '[0, 0.1, 0.2, 0.3]'),
-    ('[for (i = [5:-2:0]) i]', '[5, 3, 1]'),
-    ('[for (i = [0:1:-1]) i]', '[]'),
-    ('[for (i = [0:2], j = [0:1]) [i, j]]', '[[0, 0], [0, 1], [1, 0], [1, 1], [2, 0], [2, 1]]'),
-    ('[for (i = [0:3], a = i * 10) a]', '[0, 10, 20, 30]'),
-    ('[for (i = [0:5]) if (i % 2 == 0) i]', '[0, 2, 4]'),
-    ('[for (i = [0:5]) if (i % 2 == 0) i else -i]', '[0, -1, 2, -3, 4, -5]'),
-    ('[for (i = [0:2]) let(a = i * 2, b = a + 1) [a, b]]', '[[0, 1], [2, 3], [4, 5]]'),
-    ('[for (i = [0:2]) each [i, i]]', '[0, 0, 1, 1, 2, 2]'),
-    ('[each [1, 2], each [0:2], 9]', '[1, 2, 0, 1, 2, 9]'),
+    ("[0:3]", "[0 : 1 : 3]"),
+    ("[0:0.5:2]", "[0 : 0.5 : 2]"),
+    ("[3:1]", "[1 : 1 : 3]"),
+    ("[for (i = [0:3]) i * i]", "[0, 1, 4, 9]"),
+    ("[for (i = [3:1]) i]", "[1, 2, 3]"),
+    ("[for (i = [0:0.1:0.3]) i]", "[0, 0.1, 0.2, 0.3]"),
+    ("[for (i = [5:-2:0]) i]", "[5, 3, 1]"),
+    ("[for (i = [0:1:-1]) i]", "[]"),
+    ("[for (i = [0:2], j = [0:1]) [i, j]]", "[[0, 0], [0, 1], [1, 0], [1, 1], [2, 0], [2, 1]]"),
+    ("[for (i = [0:3], a = i * 10) a]", "[0, 10, 20, 30]"),
+    ("[for (i = [0:5]) if (i % 2 == 0) i]", "[0, 2, 4]"),
+    ("[for (i = [0:5]) if (i % 2 == 0) i else -i]", "[0, -1, 2, -3, 4, -5]"),
+    ("[for (i = [0:2]) let(a = i * 2, b = a + 1) [a, b]]", "[[0, 1], [2, 3], [4, 5]]"),
+    ("[for (i = [0:2]) each [i, i]]", "[0, 0, 1, 1, 2, 2]"),
+    ("[each [1, 2], each [0:2], 9]", "[1, 2, 0, 1, 2, 9]"),
     ('[for (x = "abc") x]', '["a", "b", "c"]'),
-    ('[for (x = 5) x]', '[5]'),
-    ('[for (x = undef) x]', '[]'),
-    ('[for (i = 0; i < 4; i = i + 1) i]', '[0, 1, 2, 3]'),
-    ('[for (i = 0, j = 10; i < 3; i = i + 1, j = j - 1) [i, j]]', '[[0, 10], [1, 9], [2, 8]]'),
-    ('let(a = 2, b = a * 3) [a, b]', '[2, 6]'),
-    ('[1, 2, 3][1]', '2'),
-    ('[1, 2, 3][5]', 'undef'),
-    ('[1, 2, 3][-1]', 'undef'),
-    ('[1, 2, 3][1.7]', '2'),
+    ("[for (x = 5) x]", "[5]"),
+    ("[for (x = undef) x]", "[]"),
+    ("[for (i = 0; i < 4; i = i + 1) i]", "[0, 1, 2, 3]"),
+    ("[for (i = 0, j = 10; i < 3; i = i + 1, j = j - 1) [i, j]]", "[[0, 10], [1, 9], [2, 8]]"),
+    ("let(a = 2, b = a * 3) [a, b]", "[2, 6]"),
+    ("[1, 2, 3][1]", "2"),
+    ("[1, 2, 3][5]", "undef"),
+    ("[1, 2, 3][-1]", "undef"),
+    ("[1, 2, 3][1.7]", "2"),
     ('"hello"[1]', '"e"'),
-    ('[1, 2, 3].x', '1'),
-    ('[1, 2, 3].y', '2'),
-    ('[1, 2, 3].z', '3'),
-    ('[1, 2].z', 'undef'),
-    ('len([1, 2, 3])', '3'),
-    ('len("abcd")', '4'),
-    ('len(5)', 'undef'),
-    ('concat([1, 2], [3], 4, [[5]])', '[1, 2, 3, 4, [5]]'),
-    ('norm([3, 4])', '5'),
-    ('norm([1, 2, 2])', '3'),
-    ('cross([1, 0, 0], [0, 1, 0])', '[0, 0, 1]'),
-    ('cross([1, 2], [3, 4])', '-2'),
-    ('floor(-1.5)', '-2'),
-    ('ceil(-1.5)', '-1'),
-    ('round(-2.5)', '-3'),
-    ('round(2.5)', '3'),
-    ('round(0.49999999999999994)', '0'),
-    ('abs(-3)', '3'),
-    ('sign(-2)', '-1'),
-    ('sign(0)', '0'),
-    ('min(3, 1, 2)', '1'),
-    ('min([4, 2, 8])', '2'),
-    ('max(3, 1, 2)', '3'),
-    ('max([4, 2, 8])', '8'),
-    ('min(4)', '4'),
-    ('max([])', 'undef'),
-    ('sqrt(16)', '4'),
-    ('sqrt(-1)', 'nan'),
-    ('pow(2, 10)', '1024'),
-    ('exp(1)', '2.71828'),
-    ('ln(10)', '2.30259'),
-    ('log(1000)', '3'),
-    ('log(2, 8)', '3'),
-    ('sin(30)', '0.5'),
-    ('cos(60)', '0.5'),
-    ('sin(45) == sqrt(2) / 2', 'true'),
-    ('sin(10)', '0.173648'),
-    ('cos(10)', '0.984808'),
-    ('tan(45)', '1'),
-    ('tan(90)', 'inf'),
-    ('tan(30)', '0.57735'),
-    ('tan(135)', '-1'),
-    ('asin(0.5)', '30'),
-    ('acos(0.5)', '60'),
-    ('atan(1)', '45'),
-    ('atan2(1, 1)', '45'),
-    ('atan2(-1, 0)', '-90'),
-    ('sin(-90)', '-1'),
-    ('cos(180)', '-1'),
-    ('sin(1e10)', '-0.984808'),
+    ("[1, 2, 3].x", "1"),
+    ("[1, 2, 3].y", "2"),
+    ("[1, 2, 3].z", "3"),
+    ("[1, 2].z", "undef"),
+    ("len([1, 2, 3])", "3"),
+    ('len("abcd")', "4"),
+    ("len(5)", "undef"),
+    ("concat([1, 2], [3], 4, [[5]])", "[1, 2, 3, 4, [5]]"),
+    ("norm([3, 4])", "5"),
+    ("norm([1, 2, 2])", "3"),
+    ("cross([1, 0, 0], [0, 1, 0])", "[0, 0, 1]"),
+    ("cross([1, 2], [3, 4])", "-2"),
+    ("floor(-1.5)", "-2"),
+    ("ceil(-1.5)", "-1"),
+    ("round(-2.5)", "-3"),
+    ("round(2.5)", "3"),
+    ("round(0.49999999999999994)", "0"),
+    ("abs(-3)", "3"),
+    ("sign(-2)", "-1"),
+    ("sign(0)", "0"),
+    ("min(3, 1, 2)", "1"),
+    ("min([4, 2, 8])", "2"),
+    ("max(3, 1, 2)", "3"),
+    ("max([4, 2, 8])", "8"),
+    ("min(4)", "4"),
+    ("max([])", "undef"),
+    ("sqrt(16)", "4"),
+    ("sqrt(-1)", "nan"),
+    ("pow(2, 10)", "1024"),
+    ("exp(1)", "2.71828"),
+    ("ln(10)", "2.30259"),
+    ("log(1000)", "3"),
+    ("log(2, 8)", "3"),
+    ("sin(30)", "0.5"),
+    ("cos(60)", "0.5"),
+    ("sin(45) == sqrt(2) / 2", "true"),
+    ("sin(10)", "0.173648"),
+    ("cos(10)", "0.984808"),
+    ("tan(45)", "1"),
+    ("tan(90)", "inf"),
+    ("tan(30)", "0.57735"),
+    ("tan(135)", "-1"),
+    ("asin(0.5)", "30"),
+    ("acos(0.5)", "60"),
+    ("atan(1)", "45"),
+    ("atan2(1, 1)", "45"),
+    ("atan2(-1, 0)", "-90"),
+    ("sin(-90)", "-1"),
+    ("cos(180)", "-1"),
+    ("sin(1e10)", "-0.984808"),
     ('str("a", 1, [1, "b"], undef, true, 2.5)', '"a1[1, "b"]undeftrue2.5"'),
-    ('str(1/3)', '"0.333333"'),
-    ('str([0:2])', '"[0 : 1 : 2]"'),
+    ("str(1/3)", '"0.333333"'),
+    ("str([0:2])", '"[0 : 1 : 2]"'),
     ('str("x")', '"x"'),
-    ('chr(65)', '"A"'),
-    ('chr([72, 105])', '"Hi"'),
-    ('ord("A")', '65'),
-    ('lookup(1.5, [[1, 10], [2, 20]])', '15'),
-    ('lookup(0, [[1, 10], [2, 20]])', '10'),
-    ('lookup(5, [[1, 10], [2, 20]])', '20'),
-    ('lookup(2.5, [[1, 10], [2, 20], [3, 40]])', '30'),
-    ('is_undef(undef)', 'true'),
-    ('is_num(1)', 'true'),
-    ('is_num("1")', 'false'),
-    ('is_bool(false)', 'true'),
-    ('is_string("s")', 'true'),
-    ('is_list([])', 'true'),
-    ('version()', '[2021, 1, 0]'),
-    ('version_num()', '2.02101e+7'),
-    ('PI', '3.14159'),
-    ('1e-7', '1e-7'),
-    ('123456789', '1.23457e+8'),
-    ('1234567', '1.23457e+6'),
-    ('0.000123456', '0.000123456'),
-    ('100000', '100000'),
-    ('1000000', '1e+6'),
-    ('-0', '0'),
-    ('1.5e300 * 1e300', 'inf'),
+    ("chr(65)", '"A"'),
+    ("chr([72, 105])", '"Hi"'),
+    ('ord("A")', "65"),
+    ("lookup(1.5, [[1, 10], [2, 20]])", "15"),
+    ("lookup(0, [[1, 10], [2, 20]])", "10"),
+    ("lookup(5, [[1, 10], [2, 20]])", "20"),
+    ("lookup(2.5, [[1, 10], [2, 20], [3, 40]])", "30"),
+    ("is_undef(undef)", "true"),
+    ("is_num(1)", "true"),
+    ('is_num("1")', "false"),
+    ("is_bool(false)", "true"),
+    ('is_string("s")', "true"),
+    ("is_list([])", "true"),
+    ("version()", "[2021, 1, 0]"),
+    ("version_num()", "2.02101e+7"),
+    ("PI", "3.14159"),
+    ("1e-7", "1e-7"),
+    ("123456789", "1.23457e+8"),
+    ("1234567", "1.23457e+6"),
+    ("0.000123456", "0.000123456"),
+    ("100000", "100000"),
+    ("1000000", "1e+6"),
+    ("-0", "0"),
+    ("1.5e300 * 1e300", "inf"),
     ('"quote\\"d\\\\"', '"quote"d\\"'),
     ('"\\x41\\u00e9"', '"Aé"'),
-    ('undef', 'undef'),
-    ('true', 'true'),
-    ('false', 'false'),
-    ('[]', '[]'),
+    ("undef", "undef"),
+    ("true", "true"),
+    ("false", "false"),
+    ("[]", "[]"),
     ('[[1, [2]], "s"]', '[[1, [2]], "s"]'),
-    ('(function(x) x * 2)(21)', '42'),
-    ('let(f = function(x, y = 3) x + y) f(1)', '4'),
-    ('let(f = function(n) n <= 1 ? 1 : n * f(n - 1)) 0', '0'),
-    ('$fn', '0'),
-    ('$fa', '12'),
-    ('$fs', '2'),
-    ('$t', '0'),
+    ("(function(x) x * 2)(21)", "42"),
+    ("let(f = function(x, y = 3) x + y) f(1)", "4"),
+    ("let(f = function(n) n <= 1 ? 1 : n * f(n - 1)) 0", "0"),
+    ("$fn", "0"),
+    ("$fa", "12"),
+    ("$fs", "2"),
+    ("$t", "0"),
 ]
 
 
@@ -298,9 +308,11 @@ def test_expression_echo(expr: str, expected: str) -> None:
 def test_expression_table_matches_openscad(tmp_path: Path) -> None:
     src = tmp_path / "exprs.scad"
     src.write_text("".join(f"echo({expr});\n" for expr, _ in ECHO_CASES))
-    theirs = [line.removeprefix("ECHO: ")
-              for line in openscad_export(src, ".echo", tmp_path).splitlines()
-              if line.startswith("ECHO: ")]
+    theirs = [
+        line.removeprefix("ECHO: ")
+        for line in openscad_export(src, ".echo", tmp_path).splitlines()
+        if line.startswith("ECHO: ")
+    ]
     assert theirs == [expected for _, expected in ECHO_CASES]
 
 
@@ -330,7 +342,8 @@ def test_fragment_formula() -> None:
 
 def test_number_formatting() -> None:
     assert echoes("echo(1/3, 1e-7, 123456789, -0, 1e21, 2.5e-5);") == [
-        "0.333333, 1e-7, 1.23457e+8, 0, 1e+21, 2.5e-5"]
+        "0.333333, 1e-7, 1.23457e+8, 0, 1e+21, 2.5e-5"
+    ]
 
 
 def test_strings_escapes_and_indexing() -> None:
@@ -386,8 +399,12 @@ def test_lexical_variable_scope_in_modules() -> None:
 def test_module_arguments() -> None:
     src = """module m(a, b = 2, c = a0) echo(a = a, b = b, c = c);
              a0 = 9; m(1); m(1, 3); m(b = 5, a = 4); m();"""
-    assert echoes(src) == ["a = 1, b = 2, c = 9", "a = 1, b = 3, c = 9",
-                           "a = 4, b = 5, c = 9", "a = undef, b = 2, c = 9"]
+    assert echoes(src) == [
+        "a = 1, b = 2, c = 9",
+        "a = 1, b = 3, c = 9",
+        "a = 4, b = 5, c = 9",
+        "a = undef, b = 2, c = 9",
+    ]
 
 
 def test_defaults_evaluate_in_definition_scope() -> None:
@@ -471,8 +488,10 @@ def test_include_runs_top_level_and_use_imports_only_definitions() -> None:
              lib_m();"""
     result = run(src)
     assert result.echoes == ('ECHO: "include_lib top level"', "ECHO: 8, 3")
-    assert result.nodes == (csg.Cube((3.0, 3.0, 3.0)),
-                            csg.Group((csg.Cube((7.0, 7.0, 7.0)),), module="lib_m"))
+    assert result.nodes == (
+        csg.Cube((3.0, 3.0, 3.0)),
+        csg.Group((csg.Cube((7.0, 7.0, 7.0)),), module="lib_m"),
+    )
     names = {p.name for p in result.files}
     assert {"include_lib.scad", "use_lib.scad"} <= names
 
@@ -494,8 +513,13 @@ def test_evaluate_file_reports_every_file_read() -> None:
     result = evaluate_file(FIXTURES / "diff" / "include_use.scad")
     names = [p.name for p in result.files]
     assert names[0] == "include_use.scad"
-    assert set(names) == {"include_use.scad", "include_lib.scad", "use_lib.scad",
-                          "inner.scad", "deeper.scad"}
+    assert set(names) == {
+        "include_use.scad",
+        "include_lib.scad",
+        "use_lib.scad",
+        "inner.scad",
+        "deeper.scad",
+    }
     assert all(p.is_absolute() for p in result.files)
 
 
@@ -511,7 +535,11 @@ def test_for_makes_a_group_of_iterations() -> None:
 def test_for_with_several_variables_nests() -> None:
     (group,) = nodes("for (i = [0:1], j = [5, 6]) translate([i, j, 0]) cube(1);")
     assert [(t.matrix[0][3], t.matrix[1][3]) for t in group.children] == [
-        (0.0, 5.0), (0.0, 6.0), (1.0, 5.0), (1.0, 6.0)]
+        (0.0, 5.0),
+        (0.0, 6.0),
+        (1.0, 5.0),
+        (1.0, 6.0),
+    ]
 
 
 def test_for_over_empty_is_an_empty_group() -> None:
@@ -582,7 +610,8 @@ def test_cylinder_forms() -> None:
     assert one("cylinder(h = 2, d = 4);") == csg.Cylinder(2.0, 2.0, 2.0, 7)
     assert one("cylinder(h = 2, r = 3, d1 = 8);") == csg.Cylinder(2.0, 4.0, 3.0, 13)
     assert one("cylinder(h = 3, d1 = 2, d2 = 6, $fn = 5, center = true);") == csg.Cylinder(
-        3.0, 1.0, 3.0, 5, True)
+        3.0, 1.0, 3.0, 5, True
+    )
     assert one("cylinder(h = 1, r1 = 60, r2 = 54);").fragments == 30
 
 
@@ -597,12 +626,16 @@ def test_sphere_circle_square() -> None:
 
 def test_polygon_and_polyhedron() -> None:
     assert one("polygon([[0, 0], [1, 0], [0, 1]]);") == csg.Polygon(
-        ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0)))
-    poly = one("polygon(points = [[0,0],[4,0],[4,4],[1,1],[2,1],[1,2]], "
-               "paths = [[0,1,2],[3,4,5]]);")
+        ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))
+    )
+    poly = one(
+        "polygon(points = [[0,0],[4,0],[4,4],[1,1],[2,1],[1,2]], paths = [[0,1,2],[3,4,5]]);"
+    )
     assert poly.paths == ((0, 1, 2), (3, 4, 5))
-    ph = one("polyhedron(points = [[0,0,0],[1,0,0],[0,1,0],[0,0,1]], "
-             "faces = [[0,1,2],[0,3,1],[0,2,3],[1,3,2]]);")
+    ph = one(
+        "polyhedron(points = [[0,0,0],[1,0,0],[0,1,0],[0,0,1]], "
+        "faces = [[0,1,2],[0,3,1],[0,2,3],[1,3,2]]);"
+    )
     assert ph.faces[1] == (0, 3, 1) and ph.points[3] == (0.0, 0.0, 1.0)
     tri = one("polyhedron(points = [[0,0,0],[1,0,0],[0,1,0]], triangles = [[0,1,2]]);")
     assert tri.faces == ((0, 1, 2),)
@@ -613,8 +646,12 @@ def test_polygon_and_polyhedron() -> None:
 
 def test_translate_and_scale_matrices() -> None:
     t = one("translate([1, 2, 3]) cube(1);")
-    assert t.matrix == ((1.0, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0, 2.0), (0.0, 0.0, 1.0, 3.0),
-                        (0.0, 0.0, 0.0, 1.0))
+    assert t.matrix == (
+        (1.0, 0.0, 0.0, 1.0),
+        (0.0, 1.0, 0.0, 2.0),
+        (0.0, 0.0, 1.0, 3.0),
+        (0.0, 0.0, 0.0, 1.0),
+    )
     assert one("translate([1, 2]) cube(1);").matrix[2][3] == 0.0
     s = one("scale([2, 3]) cube(1);")
     assert [s.matrix[i][i] for i in range(4)] == [2.0, 3.0, 1.0, 1.0]
@@ -642,8 +679,12 @@ def test_rotate_vector_is_rz_ry_rx() -> None:
 
 def test_rotate_exact_quarter_turns() -> None:
     m = one("rotate([0, 90, 0]) cube(1);").matrix
-    assert m == ((0.0, 0.0, 1.0, 0.0), (0.0, 1.0, 0.0, 0.0), (-1.0, 0.0, 0.0, 0.0),
-                 (0.0, 0.0, 0.0, 1.0))
+    assert m == (
+        (0.0, 0.0, 1.0, 0.0),
+        (0.0, 1.0, 0.0, 0.0),
+        (-1.0, 0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0, 1.0),
+    )
 
 
 def test_rotate_scalar_and_axis_angle() -> None:
@@ -664,8 +705,9 @@ def test_mirror_and_multmatrix() -> None:
 
 def test_color_forms() -> None:
     assert one('color("red") cube(1);').rgba == (1.0, 0.0, 0.0, 1.0)
-    assert one('color("#c4ba21") cube(1);').rgba == pytest.approx((196 / 255, 186 / 255,
-                                                                   33 / 255, 1.0))
+    assert one('color("#c4ba21") cube(1);').rgba == pytest.approx(
+        (196 / 255, 186 / 255, 33 / 255, 1.0)
+    )
     assert one('color("green", 0.5) cube(1);').rgba == pytest.approx((0, 128 / 255, 0, 0.5))
     assert one("color([0.5, 0.5, 1.0, 0.45]) cube(1);").rgba == (0.5, 0.5, 1.0, 0.45)
     assert one("color(c = [1, 1, 0], alpha = 0.25) cube(1);").rgba == (1.0, 1.0, 0.0, 0.25)
@@ -685,13 +727,10 @@ def test_booleans_hull_render_group() -> None:
 
 def test_linear_extrude() -> None:
     e = one("linear_extrude(height = 25, twist = 15) circle(3);")
-    assert (e.height, e.twist, e.slices, e.scale, e.center) == (25.0, 15.0, None, (1.0, 1.0),
-                                                                 False)
+    assert (e.height, e.twist, e.slices, e.scale, e.center) == (25.0, 15.0, None, (1.0, 1.0), False)
     assert (e.fn, e.fa, e.fs) == (0.0, 12.0, 2.0)
-    e2 = one("linear_extrude(5, center = true, slices = 3.7, scale = 0.5, $fn = 16) "
-             "square(1);")
-    assert (e2.height, e2.center, e2.slices, e2.scale, e2.fn) == (5.0, True, 3, (0.5, 0.5),
-                                                                   16.0)
+    e2 = one("linear_extrude(5, center = true, slices = 3.7, scale = 0.5, $fn = 16) square(1);")
+    assert (e2.height, e2.center, e2.slices, e2.scale, e2.fn) == (5.0, True, 3, (0.5, 0.5), 16.0)
     assert one("linear_extrude() square(1);").height == 100.0
     assert one("linear_extrude(scale = [2, 3]) square(1);").scale == (2.0, 3.0)
 
@@ -759,11 +798,17 @@ def test_error_missing_top_file(tmp_path: Path) -> None:
         evaluate_file(tmp_path / "nope.scad")
 
 
-@pytest.mark.parametrize("src", [
-    'import("part.stl");', "surface(file = \"h.dat\");", 'text("hi");',
-    "offset(r = 1) square(1);", "minkowski() { cube(1); sphere(1); }",
-    "resize([1, 2, 3]) cube(1);",
-])
+@pytest.mark.parametrize(
+    "src",
+    [
+        'import("part.stl");',
+        'surface(file = "h.dat");',
+        'text("hi");',
+        "offset(r = 1) square(1);",
+        "minkowski() { cube(1); sphere(1); }",
+        "resize([1, 2, 3]) cube(1);",
+    ],
+)
 def test_error_unsupported_construct_named(src: str) -> None:
     err = located(src)
     name = src.split("(")[0]
@@ -785,22 +830,25 @@ def test_error_runaway_module_recursion() -> None:
     assert "recursion too deep" in err.message and (err.line, err.column) == (1, 12)
 
 
-@pytest.mark.parametrize(("src", "fragment"), [
-    ('cube(size = "a");', "size must be"),
-    ('cylinder(h = "x", r = 1);', "h must be a number"),
-    ("sphere(r = [1]);", "r must be a number"),
-    ('translate("a") cube(1);', "v must be a vector"),
-    ("polygon(points = 5);", "points must be a vector"),
-    ("cube(1, center = 1);", "center must be true or false"),
-    ('color("notacolour") cube(1);', "unknown colour name"),
-    ("cylinder(h = 1, radius = 5);", "unknown argument 'radius'"),
-    ("cube(1, true, 3);", "too many positional arguments"),
-    ("module m(a) cube(a); m(1, 2);", "too many arguments"),
-    ("module m(a) cube(a); m(b = 1);", "unknown argument 'b'"),
-    ("cube(1) sphere(1);", "does not take children"),
-    ("module m() children(2); m() cube(1);", "index out of range"),
-    ("for (i = [0:0:1]) cube(1);", "too many elements"),
-])
+@pytest.mark.parametrize(
+    ("src", "fragment"),
+    [
+        ('cube(size = "a");', "size must be"),
+        ('cylinder(h = "x", r = 1);', "h must be a number"),
+        ("sphere(r = [1]);", "r must be a number"),
+        ('translate("a") cube(1);', "v must be a vector"),
+        ("polygon(points = 5);", "points must be a vector"),
+        ("cube(1, center = 1);", "center must be true or false"),
+        ('color("notacolour") cube(1);', "unknown colour name"),
+        ("cylinder(h = 1, radius = 5);", "unknown argument 'radius'"),
+        ("cube(1, true, 3);", "too many positional arguments"),
+        ("module m(a) cube(a); m(1, 2);", "too many arguments"),
+        ("module m(a) cube(a); m(b = 1);", "unknown argument 'b'"),
+        ("cube(1) sphere(1);", "does not take children"),
+        ("module m() children(2); m() cube(1);", "index out of range"),
+        ("for (i = [0:0:1]) cube(1);", "too many elements"),
+    ],
+)
 def test_error_wrong_arguments(src: str, fragment: str) -> None:
     err = located(src)
     assert fragment in err.message and err.line == 1 and err.column is not None
@@ -835,8 +883,11 @@ def test_matches_openscad_csg_and_echo(path: Path, tmp_path: Path) -> None:
     csg_text = openscad_export(path, ".csg", tmp_path)
     reference = evaluate_source(csg_text, str(tmp_path / "ref.csg")).nodes
     assert tree_diff(ours.nodes, reference) is None
-    theirs = [line for line in openscad_export(path, ".echo", tmp_path).splitlines()
-              if line.startswith("ECHO: ")]
+    theirs = [
+        line
+        for line in openscad_export(path, ".echo", tmp_path).splitlines()
+        if line.startswith("ECHO: ")
+    ]
     assert list(ours.echoes) == theirs
 
 
@@ -858,12 +909,20 @@ def test_model_has_three_bodies(assembled: EvalResult) -> None:
 def test_model_mainshaft_placement(assembled: EvalResult) -> None:
     outer = assembled.nodes[0]
     assert isinstance(outer, csg.Transform)
-    assert outer.matrix == ((1.0, 0.0, 0.0, -85.0), (0.0, 1.0, 0.0, 0.0),
-                            (0.0, 0.0, 1.0, 227.5), (0.0, 0.0, 0.0, 1.0))
+    assert outer.matrix == (
+        (1.0, 0.0, 0.0, -85.0),
+        (0.0, 1.0, 0.0, 0.0),
+        (0.0, 0.0, 1.0, 227.5),
+        (0.0, 0.0, 0.0, 1.0),
+    )
     (inner,) = outer.children
     assert isinstance(inner, csg.Transform)
-    assert inner.matrix == ((0.0, 0.0, 1.0, 0.0), (0.0, 1.0, 0.0, 0.0),
-                            (-1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    assert inner.matrix == (
+        (0.0, 0.0, 1.0, 0.0),
+        (0.0, 1.0, 0.0, 0.0),
+        (-1.0, 0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0, 1.0),
+    )
     (group,) = inner.children
     assert isinstance(group, csg.Group) and group.module == "primary_shaft_assembly"
     assert group.src is not None and group.src.file.endswith("sm465_assembled.scad")
@@ -909,8 +968,11 @@ def test_model_fragment_counts(assembled: EvalResult) -> None:
     assert len(collars) == 2
     for collar in collars:
         cylinders = find_all(collar, csg.Cylinder)
-        assert [(c.r1, c.r2, c.h) for c in cylinders] == [(54.0, 60.0, 10.5), (48.0, 48.0, 9.0),
-                                                          (60.0, 54.0, 10.5)]
+        assert [(c.r1, c.r2, c.h) for c in cylinders] == [
+            (54.0, 60.0, 10.5),
+            (48.0, 48.0, 9.0),
+            (60.0, 54.0, 10.5),
+        ]
         assert all(c.fragments == 30 for c in cylinders)
     (shaft_group,) = [g for g in find_all(shaft, csg.Group) if g.module == "shaft"]
     body, hole1, hole2 = find_all(shaft_group, csg.Cylinder)
@@ -936,8 +998,9 @@ def test_model_apart_view_placement() -> None:
 @needs_openscad
 @pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: p.stem)
 def test_model_matches_openscad_csg(path: Path, tmp_path: Path) -> None:
-    reference = evaluate_source(openscad_export(path, ".csg", tmp_path),
-                                str(tmp_path / "ref.csg")).nodes
+    reference = evaluate_source(
+        openscad_export(path, ".csg", tmp_path), str(tmp_path / "ref.csg")
+    ).nodes
     assert tree_diff(evaluate_file(path).nodes, reference) is None
 
 
@@ -971,10 +1034,51 @@ def test_builtin_edge_cases() -> None:
 
 # ---- random expressions against the binary ---------------------------------------------------
 
-_LEAVES = ["0", "1", "2", "-3", "0.5", "2.5", "1e3", "7", "0.1", "360", "45", "90", "30",
-           "-0.25", "1/3", '"ab"', "true", "undef", "[1, 2, 3]", "[[1, 2], [3, 4]]", "[0:2]"]
-_FUN1 = ["floor", "ceil", "round", "abs", "sqrt", "sin", "cos", "tan", "asin", "acos", "atan",
-         "exp", "ln", "log", "sign", "len", "norm", "str", "is_num", "is_list"]
+_LEAVES = [
+    "0",
+    "1",
+    "2",
+    "-3",
+    "0.5",
+    "2.5",
+    "1e3",
+    "7",
+    "0.1",
+    "360",
+    "45",
+    "90",
+    "30",
+    "-0.25",
+    "1/3",
+    '"ab"',
+    "true",
+    "undef",
+    "[1, 2, 3]",
+    "[[1, 2], [3, 4]]",
+    "[0:2]",
+]
+_FUN1 = [
+    "floor",
+    "ceil",
+    "round",
+    "abs",
+    "sqrt",
+    "sin",
+    "cos",
+    "tan",
+    "asin",
+    "acos",
+    "atan",
+    "exp",
+    "ln",
+    "log",
+    "sign",
+    "len",
+    "norm",
+    "str",
+    "is_num",
+    "is_list",
+]
 _FUN2 = ["atan2", "pow", "max", "min", "concat", "cross", "log", "lookup"]
 _OPS = ["+", "-", "*", "/", "%", "^", "<", ">", "<=", ">=", "==", "!=", "&&", "||"]
 _ITERS = ["[0:3]", "[1, 2]", "[0:0.5:2]", '"xy"']
@@ -1010,8 +1114,11 @@ def test_random_expressions_match_openscad(seed: int, tmp_path: Path) -> None:
     exprs = [random_expression(rng, 4) for _ in range(300)]
     src = tmp_path / "random.scad"
     src.write_text("".join(f"echo({e});\n" for e in exprs))
-    theirs = [line for line in openscad_export(src, ".echo", tmp_path).splitlines()
-              if line.startswith("ECHO: ")]
+    theirs = [
+        line
+        for line in openscad_export(src, ".echo", tmp_path).splitlines()
+        if line.startswith("ECHO: ")
+    ]
     ours = evaluate_file(src).echoes
     mismatches = [(e, m, t) for e, m, t in zip(exprs, ours, theirs, strict=True) if m != t]
     assert mismatches == []
@@ -1033,8 +1140,14 @@ class _GeometryGen:
         return "[" + ", ".join(self.num(lo, hi) for _ in range(n)) + "]"
 
     def special(self) -> str:
-        return self.rng.choice(["", f", $fn = {self.rng.randint(0, 40)}",
-                                f", $fa = {self.num(1, 30)}", f", $fs = {self.num(0.1, 5)}"])
+        return self.rng.choice(
+            [
+                "",
+                f", $fn = {self.rng.randint(0, 40)}",
+                f", $fa = {self.num(1, 30)}",
+                f", $fs = {self.num(0.1, 5)}",
+            ]
+        )
 
     def flag(self) -> str:
         return self.rng.choice(["true", "false"])
@@ -1045,10 +1158,17 @@ class _GeometryGen:
             size = self.rng.choice([self.num(0.1, 20), self.vec(3, 0.1, 20)])
             return f"cube({size}, center = {self.flag()});"
         if kind == "cylinder":
-            radius = self.rng.choice([f"r = {self.num(0.1, 60)}", f"d = {self.num(0.1, 60)}",
-                                      f"r1 = {self.num(0.1, 60)}, r2 = {self.num(0, 60)}"])
-            return (f"cylinder(h = {self.num(0.1, 30)}, {radius}, center = {self.flag()}"
-                    f"{self.special()});")
+            radius = self.rng.choice(
+                [
+                    f"r = {self.num(0.1, 60)}",
+                    f"d = {self.num(0.1, 60)}",
+                    f"r1 = {self.num(0.1, 60)}, r2 = {self.num(0, 60)}",
+                ]
+            )
+            return (
+                f"cylinder(h = {self.num(0.1, 30)}, {radius}, center = {self.flag()}"
+                f"{self.special()});"
+            )
         return f"sphere({self.rng.choice(['r', 'd'])} = {self.num(0.1, 40)}{self.special()});"
 
     def prim2(self) -> str:
@@ -1062,17 +1182,26 @@ class _GeometryGen:
 
     def transform(self) -> str:
         rng = self.rng
-        return rng.choice([
-            f"translate({self.vec(rng.choice([2, 3]))})",
-            f"rotate({self.vec(rng.choice([1, 2, 3]), -400, 400)})",
-            f"rotate({self.num(-400, 400)}, {self.vec(3, -2, 2)})",
-            f"rotate({rng.choice(['90', '-90', '180', '45', '30', '60', self.num(-360, 360)])})",
-            f"scale({rng.choice([self.num(0.1, 3), self.vec(3, -3, 3)])})",
-            f"mirror({self.vec(3, -2, 2)})",
-            "multmatrix([" + ", ".join(self.vec(4, -3, 3) for _ in range(3)) + "])",
-            rng.choice(['color("red")', "color([0.2, 0.4, 0.6, 0.5])", 'color("#abcdef")',
-                        'color("Olive", 0.3)']),
-        ])
+        return rng.choice(
+            [
+                f"translate({self.vec(rng.choice([2, 3]))})",
+                f"rotate({self.vec(rng.choice([1, 2, 3]), -400, 400)})",
+                f"rotate({self.num(-400, 400)}, {self.vec(3, -2, 2)})",
+                "rotate("
+                f"{rng.choice(['90', '-90', '180', '45', '30', '60', self.num(-360, 360)])})",
+                f"scale({rng.choice([self.num(0.1, 3), self.vec(3, -3, 3)])})",
+                f"mirror({self.vec(3, -2, 2)})",
+                "multmatrix([" + ", ".join(self.vec(4, -3, 3) for _ in range(3)) + "])",
+                rng.choice(
+                    [
+                        'color("red")',
+                        "color([0.2, 0.4, 0.6, 0.5])",
+                        'color("#abcdef")',
+                        'color("Olive", 0.3)',
+                    ]
+                ),
+            ]
+        )
 
     def boolean(self, child: Callable[[int], str], depth: int) -> str:
         op = self.rng.choice(["union", "difference", "intersection", "hull"])
@@ -1088,21 +1217,38 @@ class _GeometryGen:
         if r < 0.75:
             return self.boolean(self.tree3, depth)
         if r < 0.9:
-            extra = self.rng.choice(["", f", twist = {self.num(-90, 90)}", ", slices = 4",
-                                     ", scale = 0.5", ", center = true"])
-            return (f"linear_extrude(height = {self.num(0.1, 30)}{extra}{self.special()}) "
-                    f"{self.tree2(depth - 1)}")
+            extra = self.rng.choice(
+                [
+                    "",
+                    f", twist = {self.num(-90, 90)}",
+                    ", slices = 4",
+                    ", scale = 0.5",
+                    ", center = true",
+                ]
+            )
+            return (
+                f"linear_extrude(height = {self.num(0.1, 30)}{extra}{self.special()}) "
+                f"{self.tree2(depth - 1)}"
+            )
         angle = self.rng.choice(["360", self.num(-360, 360)])
-        return (f"rotate_extrude(angle = {angle}{self.special()}) translate([30, 0]) "
-                f"{self.tree2(depth - 1)}")
+        return (
+            f"rotate_extrude(angle = {angle}{self.special()}) translate([30, 0]) "
+            f"{self.tree2(depth - 1)}"
+        )
 
     def tree2(self, depth: int) -> str:
         r = self.rng.random()
         if depth <= 0 or r < 0.4:
             return self.prim2()
         if r < 0.7:
-            t = self.rng.choice([f"translate({self.vec(2)})", f"rotate({self.num(-180, 180)})",
-                                 f"scale({self.vec(2, 0.1, 3)})", "mirror([1, 0])"])
+            t = self.rng.choice(
+                [
+                    f"translate({self.vec(2)})",
+                    f"rotate({self.num(-180, 180)})",
+                    f"scale({self.vec(2, 0.1, 3)})",
+                    "mirror([1, 0])",
+                ]
+            )
             return f"{t} {self.tree2(depth - 1)}"
         return self.boolean(self.tree2, depth)
 
@@ -1113,6 +1259,7 @@ def test_random_geometry_matches_openscad(seed: int, tmp_path: Path) -> None:
     gen = _GeometryGen(seed)
     src = tmp_path / "geometry.scad"
     src.write_text("\n".join(gen.tree3(4) for _ in range(40)) + "\n")
-    reference = evaluate_source(openscad_export(src, ".csg", tmp_path),
-                                str(tmp_path / "ref.csg")).nodes
+    reference = evaluate_source(
+        openscad_export(src, ".csg", tmp_path), str(tmp_path / "ref.csg")
+    ).nodes
     assert tree_diff(evaluate_file(src).nodes, reference) is None

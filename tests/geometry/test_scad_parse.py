@@ -30,13 +30,16 @@ def test_top_level_block_keeps_every_statement() -> None:
     assert [type(s) for s in stmts] == [ast.Assignment, ast.ModularCall, ast.ModularCall]
 
 
-@pytest.mark.parametrize(("src", "line", "column"), [
-    ("cube(1);\nfoo(;\n", 2, 5),
-    ("cube(1)", 1, 8),
-    ("x = [1, 2;", 1, 10),
-    ("module m() {\n  cube(1);\n", 3, 1),
-    ("a = 1 +;", 1, 8),
-])
+@pytest.mark.parametrize(
+    ("src", "line", "column"),
+    [
+        ("cube(1);\nfoo(;\n", 2, 5),
+        ("cube(1)", 1, 8),
+        ("x = [1, 2;", 1, 10),
+        ("module m() {\n  cube(1);\n", 3, 1),
+        ("a = 1 +;", 1, 8),
+    ],
+)
 def test_syntax_error_location(src: str, line: int, column: int) -> None:
     with pytest.raises(ScadError) as info:
         parse_source(src, "bad.scad")
@@ -70,8 +73,9 @@ def test_parse_file_reparses_changed_content(tmp_path: Path) -> None:
     assert len(parse_file(path)) == 2
 
 
-def test_disk_cache_only_where_the_env_var_says(tmp_path: Path,
-                                                monkeypatch: pytest.MonkeyPatch) -> None:
+def test_disk_cache_only_where_the_env_var_says(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     home = tmp_path / "home"
     home.mkdir()
     monkeypatch.setenv("HOME", str(home))
@@ -117,8 +121,9 @@ def test_deeply_nested_source_parses() -> None:
     assert isinstance(stmt, ast.Assignment)
 
 
-def test_deep_ast_with_disk_cache_does_not_crash(tmp_path: Path,
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_deep_ast_with_disk_cache_does_not_crash(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "cache"))
     monkeypatch.setattr(scad_parse, "_memory_cache", {})
     src = tmp_path / "deep.scad"

@@ -31,8 +31,10 @@ class FakeCheck:
 def _arrays(boxes: list[Box]) -> tuple[np.ndarray, np.ndarray]:
     if not boxes:
         return np.zeros((0, 3)), np.zeros((0, 3))
-    return (np.array([b[0] for b in boxes], dtype=float),
-            np.array([b[1] for b in boxes], dtype=float))
+    return (
+        np.array([b[0] for b in boxes], dtype=float),
+        np.array([b[1] for b in boxes], dtype=float),
+    )
 
 
 @dataclass

@@ -20,21 +20,27 @@ def write_scene(folder: Path, bodies: dict[str, tuple[trimesh.Trimesh, np.ndarra
         mesh.export(folder / rel)
         colors = np.tile(np.array([[128, 128, 128, 255]], dtype=np.uint8), (len(mesh.faces), 1))
         np.save(folder / f"meshes/{name}.colors.npy", colors)
-        out.append({
-            "name": name, "mesh": rel, "face_colors": f"meshes/{name}.colors.npy",
-            "placement": np.asarray(placement, dtype=float).tolist(),
-            "color": [0.5, 0.5, 0.5, 1.0], "triangles": int(len(mesh.faces)),
-            "volume": float(mesh.volume),
-            "sha256": hashlib.sha256((folder / rel).read_bytes()).hexdigest(),
-        })
+        out.append(
+            {
+                "name": name,
+                "mesh": rel,
+                "face_colors": f"meshes/{name}.colors.npy",
+                "placement": np.asarray(placement, dtype=float).tolist(),
+                "color": [0.5, 0.5, 0.5, 1.0],
+                "triangles": int(len(mesh.faces)),
+                "volume": float(mesh.volume),
+                "sha256": hashlib.sha256((folder / rel).read_bytes()).hexdigest(),
+            }
+        )
     doc = {"format": "scene/1", "source": "tests", "inputs_sha256": "test", "bodies": out}
     path = folder / "scene.json"
     path.write_text(json.dumps(doc, indent=2))
     return path
 
 
-def box(extents: tuple[float, float, float], center: tuple[float, float, float] = (0, 0, 0)
-        ) -> trimesh.Trimesh:
+def box(
+    extents: tuple[float, float, float], center: tuple[float, float, float] = (0, 0, 0)
+) -> trimesh.Trimesh:
     """An axis-aligned box mesh."""
     m = trimesh.creation.box(extents=extents)
     m.apply_translation(center)

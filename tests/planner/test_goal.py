@@ -72,6 +72,7 @@ def test_metric_bounds_the_mainshaft_vertices(setup) -> None:  # noqa: ANN001
         d = space.distance(a, b)
         x0 = P.transform_points(a, v)
         for s in (0.25, 0.5, 1.0):
-            moved = np.linalg.norm(P.transform_points(space.interpolate(a, b, s), v) - x0,
-                                   axis=1).max()
+            moved = np.linalg.norm(
+                P.transform_points(space.interpolate(a, b, s), v) - x0, axis=1
+            ).max()
             assert moved <= s * d + 1e-9

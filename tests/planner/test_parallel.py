@@ -14,10 +14,13 @@ from tests.planner.scenes import box, write_scene
 
 
 def test_race_returns_a_certified_winner(tmp_path: Path) -> None:
-    wall = trimesh.boolean.difference([box((10.0, 300.0, 300.0)), box((30.0, 40.0, 40.0))],
-                                      engine="manifold")
-    scene = write_scene(tmp_path / "scene", {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
-                                             "wall": (wall, np.eye(4))})
+    wall = trimesh.boolean.difference(
+        [box((10.0, 300.0, 300.0)), box((30.0, 40.0, 40.0))], engine="manifold"
+    )
+    scene = write_scene(
+        tmp_path / "scene",
+        {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)), "wall": (wall, np.eye(4))},
+    )
     prob = tmp_path / "p.toml"
     prob.write_text(f'''scene = "{scene}"
 moving = "cube"
@@ -39,8 +42,9 @@ step_size_mm = 30.0
     assert out.seeds == tuple(worker_seeds(5, 2))
     assert out.result.time_to_certified_s is not None and out.result.time_to_certified_s > 0
     w = setup.world
-    assert all(w.motion_is_free(out.path[i], out.path[i + 1]).free
-               for i in range(len(out.path) - 1))
+    assert all(
+        w.motion_is_free(out.path[i], out.path[i + 1]).free for i in range(len(out.path) - 1)
+    )
     np.testing.assert_array_equal(out.path[0], setup.start)
     np.testing.assert_array_equal(out.path[-1], setup.goal)
     assert worker_seeds(5, 1) == [5]

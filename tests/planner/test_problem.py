@@ -13,7 +13,7 @@ from planner.problem import apply_overrides, load_problem, rotation_deg_to_quat
 from scripts import plan as plan_cli
 from tests.planner.scenes import box, write_scene
 
-BASE = '''scene = "{scene}"
+BASE = """scene = "{scene}"
 moving = "mover"
 [start]
 position = [-100.0, 0.0, 0.0]
@@ -22,14 +22,19 @@ position = [100.0, 0.0, 0.0]
 [bounds]
 lo = [-200.0, -200.0, -200.0]
 hi = [200.0, 200.0, 200.0]
-'''
+"""
 
 
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("probscene")
-    return write_scene(folder, {"mover": (box((10.0, 10.0, 10.0)), np.eye(4)),
-                                "block": (box((20.0, 20.0, 20.0)), np.eye(4))})
+    return write_scene(
+        folder,
+        {
+            "mover": (box((10.0, 10.0, 10.0)), np.eye(4)),
+            "block": (box((20.0, 20.0, 20.0)), np.eye(4)),
+        },
+    )
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -47,20 +52,23 @@ def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None
     assert setup.approach is None  # an explicit goal is used as it is
 
 
-@pytest.mark.parametrize("extra, words", [
-    ("bogus = 1\n", ["unknown key", "bogus"]),
-    ("[planner]\nstep_size = 3\n", ["planner.step_size"]),
-    ("[planner]\ntime_limit_s = 0\n", ["planner.time_limit_s", "> 0", "0"]),
-    ("[planner]\ntime_limit_s = -5.0\n", ["planner.time_limit_s", "-5.0"]),
-    ("[planner]\nstep_size_mm = 0.0\n", ["planner.step_size_mm", "0.0"]),
-    ("[planner]\nresolution_mm = -1\n", ["planner.resolution_mm", "-1"]),
-    ("[planner]\nseed = 1.5\n", ["planner.seed", "integer", "1.5"]),
-    ("[planner]\nseed = \"one\"\n", ["planner.seed", "'one'"]),
-    ("[planner]\nplanner = \"prm\"\n", ["planner.planner", "'prm'"]),
-    ("[planner]\nbalance = 1\n", ["planner.balance", "true or false"]),
-    ("[goal.extra]\nx = 1\n", ["goal.extra"]),
-    ("[trajectory]\nmax_velocity_mm_s = 0\n", ["trajectory.max_velocity_mm_s"]),
-])
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        ("bogus = 1\n", ["unknown key", "bogus"]),
+        ("[planner]\nstep_size = 3\n", ["planner.step_size"]),
+        ("[planner]\ntime_limit_s = 0\n", ["planner.time_limit_s", "> 0", "0"]),
+        ("[planner]\ntime_limit_s = -5.0\n", ["planner.time_limit_s", "-5.0"]),
+        ("[planner]\nstep_size_mm = 0.0\n", ["planner.step_size_mm", "0.0"]),
+        ("[planner]\nresolution_mm = -1\n", ["planner.resolution_mm", "-1"]),
+        ("[planner]\nseed = 1.5\n", ["planner.seed", "integer", "1.5"]),
+        ('[planner]\nseed = "one"\n', ["planner.seed", "'one'"]),
+        ('[planner]\nplanner = "prm"\n', ["planner.planner", "'prm'"]),
+        ("[planner]\nbalance = 1\n", ["planner.balance", "true or false"]),
+        ("[goal.extra]\nx = 1\n", ["goal.extra"]),
+        ("[trajectory]\nmax_velocity_mm_s = 0\n", ["trajectory.max_velocity_mm_s"]),
+    ],
+)
 def test_bad_keys_and_values(scene: Path, tmp_path: Path, extra: str, words: list[str]) -> None:
     with pytest.raises(InputError) as e:
         load_problem(_write(tmp_path, BASE.format(scene=scene) + extra))
@@ -68,16 +76,23 @@ def test_bad_keys_and_values(scene: Path, tmp_path: Path, extra: str, words: lis
         assert w in str(e.value)
 
 
-@pytest.mark.parametrize("text, words", [
-    ('moving = "mover"\n', ["missing required key 'scene'"]),
-    ('scene = "x.json"\n', ["missing required key 'moving'"]),
-    ('scene = "x.json"\nmoving = "m"\n[bounds]\nlo = [0, 0, 0]\n', ["missing bounds.hi"]),
-    ('scene = "x.json"\nmoving = "m"\n[start]\nrotation_deg = [0, 0, 0]\n',
-     ["missing start.position"]),
-    ('scene = "x.json"\nmoving = "m"\n[start]\npose = [0, 0, 0, 2, 0, 0, 0]\n',
-     ["start.pose", "unit"]),
-    ('scene = = 1\n', ["not valid TOML"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ('moving = "mover"\n', ["missing required key 'scene'"]),
+        ('scene = "x.json"\n', ["missing required key 'moving'"]),
+        ('scene = "x.json"\nmoving = "m"\n[bounds]\nlo = [0, 0, 0]\n', ["missing bounds.hi"]),
+        (
+            'scene = "x.json"\nmoving = "m"\n[start]\nrotation_deg = [0, 0, 0]\n',
+            ["missing start.position"],
+        ),
+        (
+            'scene = "x.json"\nmoving = "m"\n[start]\npose = [0, 0, 0, 2, 0, 0, 0]\n',
+            ["start.pose", "unit"],
+        ),
+        ("scene = = 1\n", ["not valid TOML"]),
+    ],
+)
 def test_missing_fields_and_malformed_files(tmp_path: Path, text: str, words: list[str]) -> None:
     with pytest.raises(InputError) as e:
         load_problem(_write(tmp_path, text))
@@ -90,19 +105,31 @@ def test_missing_problem_file(tmp_path: Path) -> None:
         load_problem(tmp_path / "none.toml")
 
 
-@pytest.mark.parametrize("edit, words", [
-    (("moving = \"mover\"", "moving = \"ghost\""), ["ghost", "mover", "block"]),
-    (("position = [-100.0, 0.0, 0.0]", "position = [-300.0, 0.0, 0.0]"),
-     ["start", "outside the bounds"]),
-    (("position = [100.0, 0.0, 0.0]", "position = [100.0, 0.0, 250.0]"),
-     ["goal", "outside the bounds"]),
-    (("position = [100.0, 0.0, 0.0]", "position = [12.0, 0.0, 0.0]"),
-     ["goal", "in collision with block"]),
-    (("position = [-100.0, 0.0, 0.0]", "position = [0.0, 12.0, 0.0]"),
-     ["start", "penetrates block"]),
-])
-def test_errors_against_the_scene(scene: Path, tmp_path: Path, edit: tuple[str, str],
-                                  words: list[str]) -> None:
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        (('moving = "mover"', 'moving = "ghost"'), ["ghost", "mover", "block"]),
+        (
+            ("position = [-100.0, 0.0, 0.0]", "position = [-300.0, 0.0, 0.0]"),
+            ["start", "outside the bounds"],
+        ),
+        (
+            ("position = [100.0, 0.0, 0.0]", "position = [100.0, 0.0, 250.0]"),
+            ["goal", "outside the bounds"],
+        ),
+        (
+            ("position = [100.0, 0.0, 0.0]", "position = [12.0, 0.0, 0.0]"),
+            ["goal", "in collision with block"],
+        ),
+        (
+            ("position = [-100.0, 0.0, 0.0]", "position = [0.0, 12.0, 0.0]"),
+            ["start", "penetrates block"],
+        ),
+    ],
+)
+def test_errors_against_the_scene(
+    scene: Path, tmp_path: Path, edit: tuple[str, str], words: list[str]
+) -> None:
     text = BASE.format(scene=scene).replace(*edit)
     with pytest.raises(InputError) as e:
         prepare(load_problem(_write(tmp_path, text)))
@@ -114,34 +141,47 @@ def test_cli_overrides_are_validated(scene: Path, tmp_path: Path) -> None:
     prob = load_problem(_write(tmp_path, BASE.format(scene=scene)))
     assert apply_overrides(prob, seed="12").planner.seed == 12
     assert apply_overrides(prob, time_limit="2.5").planner.time_limit == 2.5
-    for kw, word in ((dict(seed="1.5"), "--seed"), (dict(seed="x"), "--seed"),
-                     (dict(time_limit="0"), "--time-limit"),
-                     (dict(time_limit="-1"), "--time-limit"),
-                     (dict(time_limit="soon"), "--time-limit"),
-                     (dict(planner="astar"), "--planner")):
+    for kw, word in (
+        (dict(seed="1.5"), "--seed"),
+        (dict(seed="x"), "--seed"),
+        (dict(time_limit="0"), "--time-limit"),
+        (dict(time_limit="-1"), "--time-limit"),
+        (dict(time_limit="soon"), "--time-limit"),
+        (dict(planner="astar"), "--planner"),
+    ):
         with pytest.raises(InputError, match=word):
             apply_overrides(prob, **kw)
 
 
-@pytest.mark.parametrize("args", [["--seed", "abc"], ["--time-limit", "0"],
-                                  ["--planner", "prm"]])
-def test_cli_bad_input_exits_2_and_writes_nothing(scene: Path, tmp_path: Path,
-                                                  args: list[str], capsys) -> None:  # noqa: ANN001
+@pytest.mark.parametrize("args", [["--seed", "abc"], ["--time-limit", "0"], ["--planner", "prm"]])
+def test_cli_bad_input_exits_2_and_writes_nothing(
+    scene: Path, tmp_path: Path, args: list[str], capsys
+) -> None:  # noqa: ANN001
     prob = _write(tmp_path, BASE.format(scene=scene))
     out = tmp_path / "out"
-    rc = plan_cli.main(["--problem", str(prob), "--out", str(out), "--no-render",
-                        "--no-progress", *args])
+    rc = plan_cli.main(
+        ["--problem", str(prob), "--out", str(out), "--no-render", "--no-progress", *args]
+    )
     assert rc == 2
     assert not out.exists()
     assert args[0] in capsys.readouterr().err
 
 
 def test_cli_goal_in_collision_exits_2(scene: Path, tmp_path: Path, capsys) -> None:  # noqa: ANN001
-    text = BASE.format(scene=scene).replace("position = [100.0, 0.0, 0.0]",
-                                            "position = [12.0, 0.0, 0.0]")
+    text = BASE.format(scene=scene).replace(
+        "position = [100.0, 0.0, 0.0]", "position = [12.0, 0.0, 0.0]"
+    )
     out = tmp_path / "out"
-    rc = plan_cli.main(["--problem", str(_write(tmp_path, text)), "--out", str(out),
-                        "--no-render", "--no-progress"])
+    rc = plan_cli.main(
+        [
+            "--problem",
+            str(_write(tmp_path, text)),
+            "--out",
+            str(out),
+            "--no-render",
+            "--no-progress",
+        ]
+    )
     assert rc == 2 and not out.exists()
     assert "in collision with block" in capsys.readouterr().err
 

@@ -68,10 +68,12 @@ def test_interpolation_matches_geometry_pose() -> None:
     for _ in range(100):
         a, b = space.sample_uniform(rng), space.sample_uniform(rng)
         s = rng.random(6)
-        np.testing.assert_allclose(space.interpolate(a, b, s), P.interpolate(a, b, s, ref),
-                                   atol=1e-10)
-        np.testing.assert_allclose(space.interpolate(a, b, 0.37),
-                                   P.interpolate(a, b, 0.37, ref), atol=1e-10)
+        np.testing.assert_allclose(
+            space.interpolate(a, b, s), P.interpolate(a, b, s, ref), atol=1e-10
+        )
+        np.testing.assert_allclose(
+            space.interpolate(a, b, 0.37), P.interpolate(a, b, 0.37, ref), atol=1e-10
+        )
         np.testing.assert_allclose(space.center(a), P.reference_point_world(a, ref), atol=1e-10)
     np.testing.assert_allclose(space.interpolate(a, b, 0.0), a, atol=1e-12)
     c = space.center(b)

@@ -53,8 +53,9 @@ def test_samples_stay_on_the_segments() -> None:
 
 def test_body_point_velocity_and_acceleration_are_bounded() -> None:
     mesh, space, path = _setup()
-    opts = TrajectoryOptions(max_velocity=80.0, max_acceleration=150.0, dt=0.002,
-                             max_step_mm=1000.0)
+    opts = TrajectoryOptions(
+        max_velocity=80.0, max_acceleration=150.0, dt=0.002, max_step_mm=1000.0
+    )
     tr = time_parameterize(space, path, opts)
     pts = mesh.convex_hull.vertices
     for i in range(len(path) - 1):

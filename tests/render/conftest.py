@@ -53,6 +53,7 @@ def rendered(synthetic_root: Path, tmp_path_factory: pytest.TempPathFactory) -> 
     root = tmp_path_factory.mktemp("rendered")
     _copy(synthetic_root, root)
     timings: dict[str, float] = {}
-    files = render_all(root / "out", duration_s=DURATION_S, fps=FPS, progress=False,
-                       timings=timings)
+    files = render_all(
+        root / "out", duration_s=DURATION_S, fps=FPS, progress=False, timings=timings
+    )
     return {"out": root / "out", "files": files, "timings": timings}

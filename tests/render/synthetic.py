@@ -42,8 +42,12 @@ def _cyl(r: float, z0: float, h: float, sections: int = 24) -> trimesh.Trimesh:
 
 def mainshaft() -> tuple[trimesh.Trimesh, np.ndarray]:
     """The moving body along local +z (0..330) and its per-face RGBA uint8 colours."""
-    parts = [(_cyl(18, 0, 330), SHAFT_GREY), (_cyl(65, 187, 25, 40), GEAR_WHITE),
-             (_cyl(45, 66, 25, 32), GEAR_WHITE), (_cyl(48, 116, 8), RING_YELLOW)]
+    parts = [
+        (_cyl(18, 0, 330), SHAFT_GREY),
+        (_cyl(65, 187, 25, 40), GEAR_WHITE),
+        (_cyl(45, 66, 25, 32), GEAR_WHITE),
+        (_cyl(48, 116, 8), RING_YELLOW),
+    ]
     mesh = trimesh.util.concatenate([p for p, _ in parts])
     colors = np.concatenate([np.tile(c, (len(p.faces), 1)) for p, c in parts]).astype(np.uint8)
     return mesh, colors
@@ -51,9 +55,13 @@ def mainshaft() -> tuple[trimesh.Trimesh, np.ndarray]:
 
 def case() -> trimesh.Trimesh:
     """Open-top case: base, two end plates, two side plates (world frame)."""
-    plates = [((280, 210, 25), (0, 0, 0)), ((25, 210, 325), (152.49, 0, 150)),
-              ((25, 210, 325), (-152.49, 0, 150)), ((280, 25, 300), (0, -92.5, 162.49)),
-              ((280, 25, 300), (0, 92.5, 162.49))]
+    plates = [
+        ((280, 210, 25), (0, 0, 0)),
+        ((25, 210, 325), (152.49, 0, 150)),
+        ((25, 210, 325), (-152.49, 0, 150)),
+        ((280, 25, 300), (0, -92.5, 162.49)),
+        ((280, 25, 300), (0, 92.5, 162.49)),
+    ]
     boxes = []
     for ext, centre in plates:
         b = trimesh.creation.box(extents=ext)
@@ -75,14 +83,16 @@ def key_path() -> np.ndarray:
     start = matrix_to_pose(START_PLACEMENT)
     q_start = start[3:]
     q_tilt = matrix_to_pose(_ry(115))[3:]
-    return np.array([
-        start,
-        make_pose((-125, 0, 227.5), q_start),
-        make_pose((-125, 0, 300), q_start),
-        make_pose((-60, 0, 380), q_tilt),
-        make_pose((-80, 0, 560), q_tilt),
-        make_pose((-600, 0, 52.5), q_start),
-    ])
+    return np.array(
+        [
+            start,
+            make_pose((-125, 0, 227.5), q_start),
+            make_pose((-125, 0, 300), q_start),
+            make_pose((-60, 0, 380), q_tilt),
+            make_pose((-80, 0, 560), q_tilt),
+            make_pose((-600, 0, 52.5), q_start),
+        ]
+    )
 
 
 def write_synthetic(root: Path, *, n_traj: int = 60) -> Path:
@@ -94,23 +104,38 @@ def write_synthetic(root: Path, *, n_traj: int = 60) -> Path:
     ms, ms_colors = mainshaft()
     bodies = [
         ("case", case(), np.eye(4), [0.5, 0.5, 1.0, 0.45], None),
-        ("countershaft", countershaft(), _translate(165, 0, 112.5) @ _ry(-90),
-         [0.5, 0.5, 0.5, 1.0], None),
+        (
+            "countershaft",
+            countershaft(),
+            _translate(165, 0, 112.5) @ _ry(-90),
+            [0.5, 0.5, 0.5, 1.0],
+            None,
+        ),
         (MOVING, ms, START_PLACEMENT, [0.5, 0.5, 0.5, 1.0], ms_colors),
     ]
     entries = []
     for name, mesh, placement, color, fc in bodies:
         stl = build / "meshes" / f"{name}.stl"
         mesh.export(stl)
-        entry = {"name": name, "mesh": f"meshes/{name}.stl", "placement": placement.tolist(),
-                 "color": color, "triangles": len(mesh.faces), "volume": float(mesh.volume),
-                 "sha256": "0" * 64}
+        entry = {
+            "name": name,
+            "mesh": f"meshes/{name}.stl",
+            "placement": placement.tolist(),
+            "color": color,
+            "triangles": len(mesh.faces),
+            "volume": float(mesh.volume),
+            "sha256": "0" * 64,
+        }
         if fc is not None:
             np.save(build / "meshes" / f"{name}.colors.npy", fc)
             entry["face_colors"] = f"meshes/{name}.colors.npy"
         entries.append(entry)
-    scene = {"format": "scene/1", "source": "synthetic", "inputs_sha256": "0" * 64,
-             "bodies": entries}
+    scene = {
+        "format": "scene/1",
+        "source": "synthetic",
+        "inputs_sha256": "0" * 64,
+        "bodies": entries,
+    }
     (build / "scene.json").write_text(json.dumps(scene, indent=1))
 
     ref = (ms.bounds[0] + ms.bounds[1]) / 2.0
@@ -119,8 +144,9 @@ def write_synthetic(root: Path, *, n_traj: int = 60) -> Path:
     return out
 
 
-def write_plan(out: Path, path: np.ndarray, ref: np.ndarray, *, n_traj: int = 60,
-               scene: str | None = None) -> None:
+def write_plan(
+    out: Path, path: np.ndarray, ref: np.ndarray, *, n_traj: int = 60, scene: str | None = None
+) -> None:
     """Write path.csv, trajectory.csv, tree.npz and plan.json for the given waypoints."""
     seg = np.linspace(0.0, 1.0, len(path))
     ts = np.linspace(0.0, 1.0, n_traj)
@@ -134,8 +160,14 @@ def write_plan(out: Path, path: np.ndarray, ref: np.ndarray, *, n_traj: int = 60
     times = ts * 6.0
     header = "x,y,z,qw,qx,qy,qz"
     np.savetxt(out / "path.csv", path, delimiter=",", header=header, comments="", fmt="%.9g")
-    np.savetxt(out / "trajectory.csv", np.column_stack([times, traj]), delimiter=",",
-               header="t," + header, comments="", fmt="%.9g")
+    np.savetxt(
+        out / "trajectory.csv",
+        np.column_stack([times, traj]),
+        delimiter=",",
+        header="t," + header,
+        comments="",
+        fmt="%.9g",
+    )
     rng = np.random.default_rng(0)
 
     def tree(root_pose: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -152,36 +184,65 @@ def write_plan(out: Path, path: np.ndarray, ref: np.ndarray, *, n_traj: int = 60
 
     sp, spar = tree(path[1], 30)
     gp, gpar = tree(path[-1], 20)
-    np.savez(out / "tree.npz", start_tree_poses=sp, start_tree_parents=spar,
-             goal_tree_poses=gp, goal_tree_parents=gpar, raw_path=path, solution_path=path,
-             reference_point=ref)
+    np.savez(
+        out / "tree.npz",
+        start_tree_poses=sp,
+        start_tree_parents=spar,
+        goal_tree_poses=gp,
+        goal_tree_parents=gpar,
+        raw_path=path,
+        solution_path=path,
+        reference_point=ref,
+    )
     plan = {
         "certified": True,
         "timings": {"to_certified_path_s": 1.25, "total_s": 2.5},
         "interpolation": {"reference_point": ref.tolist(), "rule": "linear+slerp"},
-        "start_contact": {"in_collision": True, "colliding": ["countershaft"],
-                          "touching_only": True, "intersection_volume_mm3": 0.0,
-                          "obstacles": [{"name": "countershaft", "in_collision": True,
-                                         "distance_mm": 0.0, "contact_count": 12},
-                                        {"name": "case", "in_collision": False,
-                                         "distance_mm": 13.0, "contact_count": 0}]},
+        "start_contact": {
+            "in_collision": True,
+            "colliding": ["countershaft"],
+            "touching_only": True,
+            "intersection_volume_mm3": 0.0,
+            "obstacles": [
+                {
+                    "name": "countershaft",
+                    "in_collision": True,
+                    "distance_mm": 0.0,
+                    "contact_count": 12,
+                },
+                {"name": "case", "in_collision": False, "distance_mm": 13.0, "contact_count": 0},
+            ],
+        },
         "release_segment": True,
         "scene": scene or str((out.parent / "build" / "scene.json").resolve()),
         "moving": MOVING,
         "seed": 1,
-        "options": {"planner": {"planner": "rrtconnect", "step_size": 120.0,
-                                "time_limit": 60.0}},
-        "counts": {"iterations": 99, "start_tree_vertices": 30, "goal_tree_vertices": 20,
-                   "discrete_checks": 1234, "world_stats": {"collide_calls": 2345}},
-        "lengths": {"raw": {"translation_mm": 1500.0, "rotation_deg": 30.0},
-                    "shortened": {"translation_mm": 1234.5, "rotation_deg": 25.0}},
+        "options": {"planner": {"planner": "rrtconnect", "step_size": 120.0, "time_limit": 60.0}},
+        "counts": {
+            "iterations": 99,
+            "start_tree_vertices": 30,
+            "goal_tree_vertices": 20,
+            "discrete_checks": 1234,
+            "world_stats": {"collide_calls": 2345},
+        },
+        "lengths": {
+            "raw": {"translation_mm": 1500.0, "rotation_deg": 30.0},
+            "shortened": {"translation_mm": 1234.5, "rotation_deg": 25.0},
+        },
         "min_clearance_mm": 0.5,
         "goal_pose": path[-1].tolist(),
-        "release": {"direction": "-x", "distance_mm": 40.0, "start": path[0].tolist(),
-                    "end": path[1].tolist(), "end_clearance_mm": 0.5,
-                    "max_intersection_volume_mm3": 0.0,
-                    "candidates": [{"direction": "+z", "ok": False, "reason": "blocked"},
-                                   {"direction": "-x", "ok": True}]},
+        "release": {
+            "direction": "-x",
+            "distance_mm": 40.0,
+            "start": path[0].tolist(),
+            "end": path[1].tolist(),
+            "end_clearance_mm": 0.5,
+            "max_intersection_volume_mm3": 0.0,
+            "candidates": [
+                {"direction": "+z", "ok": False, "reason": "blocked"},
+                {"direction": "-x", "ok": True},
+            ],
+        },
         "versions": {"python": "3.11"},
     }
     (out / "plan.json").write_text(json.dumps(plan, indent=1))

@@ -11,8 +11,12 @@ from PIL import Image
 
 from tests.render.conftest import DURATION_S, FPS
 
-PNGS = {"path": (1600, 1200), "trees_3d": (1600, 1200), "trees_2d": (1600, 1000),
-        "keyposes": (1600, 1200)}
+PNGS = {
+    "path": (1600, 1200),
+    "trees_3d": (1600, 1200),
+    "trees_2d": (1600, 1000),
+    "keyposes": (1600, 1200),
+}
 RING_YELLOW = np.array([196, 186, 33])
 
 
@@ -166,7 +170,18 @@ def test_report_embeds_every_figure(rendered: dict) -> None:
     assert "animation.mp4" in links and "animation.gif" in links
     for link in links:
         assert (out / link).is_file(), link
-    for needle in ("RRT-Connect", "manifold3d", "python-fcl", "pyvista", "trimesh",
-                   "minimum clearance", "Start contact", "Release", "start tree vertices",
-                   "Directions tried", "| countershaft | yes |", "RRT-Connect (seed 1) found"):
+    for needle in (
+        "RRT-Connect",
+        "manifold3d",
+        "python-fcl",
+        "pyvista",
+        "trimesh",
+        "minimum clearance",
+        "Start contact",
+        "Release",
+        "start tree vertices",
+        "Directions tried",
+        "| countershaft | yes |",
+        "RRT-Connect (seed 1) found",
+    ):
         assert needle in text, needle

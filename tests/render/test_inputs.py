@@ -27,8 +27,7 @@ def test_sample_trajectory_hits_rows_and_clamps(plan_copy: Path) -> None:
     o = load_outputs(plan_copy)
     np.testing.assert_allclose(o.poses_at(o.times[0]), o.trajectory[0], atol=1e-9)
     np.testing.assert_allclose(o.poses_at(o.times[-1] + 5.0), o.trajectory[-1], atol=1e-9)
-    mid = sample_trajectory(o.times, o.trajectory, (o.times[3] + o.times[4]) / 2,
-                            o.reference_point)
+    mid = sample_trajectory(o.times, o.trajectory, (o.times[3] + o.times[4]) / 2, o.reference_point)
     c = reference_point_world(mid, o.reference_point)
     c3, c4 = reference_point_world(o.trajectory[3:5], o.reference_point)
     np.testing.assert_allclose(c, (c3 + c4) / 2, atol=1e-6)
@@ -63,16 +62,16 @@ def test_empty_start_tree(plan_copy: Path) -> None:
 def test_trajectory_for_another_scene(plan_copy: Path) -> None:
     rows = np.loadtxt(plan_copy / "trajectory.csv", delimiter=",", skiprows=1)
     rows[:, 1] += 250.0
-    np.savetxt(plan_copy / "trajectory.csv", rows, delimiter=",", comments="",
-               header="t,x,y,z,qw,qx,qy,qz")
+    np.savetxt(
+        plan_copy / "trajectory.csv", rows, delimiter=",", comments="", header="t,x,y,z,qw,qx,qy,qz"
+    )
     _expect(plan_copy, "trajectory.csv", "another")
 
 
 def test_path_not_at_scene_start(plan_copy: Path) -> None:
     rows = np.loadtxt(plan_copy / "path.csv", delimiter=",", skiprows=1)
     rows[0, 2] += 10.0
-    np.savetxt(plan_copy / "path.csv", rows, delimiter=",", comments="",
-               header="x,y,z,qw,qx,qy,qz")
+    np.savetxt(plan_copy / "path.csv", rows, delimiter=",", comments="", header="x,y,z,qw,qx,qy,qz")
     _expect(plan_copy, "path.csv", "start")
 
 

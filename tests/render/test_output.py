@@ -38,7 +38,7 @@ def test_pdf_structure_and_stream() -> None:
     # the image stream is PNG scanlines: one filter byte + 3 bytes per pixel per row
     m = re.search(rb"/Length (\d+) >>\nstream\n", pdf)
     start = m.end()
-    raw = zlib.decompress(pdf[start:start + int(m.group(1))])
+    raw = zlib.decompress(pdf[start : start + int(m.group(1))])
     assert len(raw) == 37 * (1 + 53 * 3)
 
 

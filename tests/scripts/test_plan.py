@@ -24,8 +24,17 @@ def _diff(a: trimesh.Trimesh, *cut: trimesh.Trimesh) -> trimesh.Trimesh:
     return trimesh.boolean.difference([a, *cut], engine="manifold")
 
 
-def _problem(folder: Path, scene: Path, body: str, start: str, goal: str, lo: list[float],
-             hi: list[float], extra: str = "", seed: int = 3) -> Path:
+def _problem(
+    folder: Path,
+    scene: Path,
+    body: str,
+    start: str,
+    goal: str,
+    lo: list[float],
+    hi: list[float],
+    extra: str = "",
+    seed: int = 3,
+) -> Path:
     text = f'''scene = "{scene}"
 moving = "{body}"
 [start]
@@ -51,8 +60,9 @@ iterations = 20
 
 
 def _run(problem: Path, out: Path, *extra: str) -> int:
-    return plan_cli.main(["--problem", str(problem), "--out", str(out), "--no-render",
-                          "--no-progress", *extra])
+    return plan_cli.main(
+        ["--problem", str(problem), "--out", str(out), "--no-render", "--no-progress", *extra]
+    )
 
 
 def _verify(out: Path, scene: Path, body: str) -> int:
@@ -73,15 +83,23 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
     np.testing.assert_array_equal(traj[0, 1:], path[0])
     np.testing.assert_array_equal(traj[-1, 1:], path[-1])
     tree = np.load(out / "tree.npz")
-    for key in ("start_tree_poses", "start_tree_parents", "goal_tree_poses",
-                "goal_tree_parents", "raw_path", "solution_path", "reference_point"):
+    for key in (
+        "start_tree_poses",
+        "start_tree_parents",
+        "goal_tree_poses",
+        "goal_tree_parents",
+        "raw_path",
+        "solution_path",
+        "reference_point",
+    ):
         assert key in tree.files
     assert tree["start_tree_parents"][0] == -1 and tree["goal_tree_parents"][0] == -1
     np.testing.assert_allclose(tree["solution_path"], path, rtol=0, atol=1e-12)
     for key in ("to_certified_path_s", "total_s"):
         assert plan["timings"][key] > 0
     assert plan["interpolation"]["reference_point"] == pytest.approx(
-        tree["reference_point"].tolist())
+        tree["reference_point"].tolist()
+    )
     assert "start_contact" in plan and "release_segment" in plan
     # every consecutive pair of dense samples off the release segment was re-certified
     pairs = plan["trajectory"]["recertified_sample_pairs"]
@@ -105,10 +123,16 @@ def peg_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_peg_through_a_hole(peg_scene: Path, tmp_path: Path) -> None:
     # the peg starts and ends across the hole (axis along y): it must turn to pass
-    prob = _problem(tmp_path, peg_scene, "peg", "position = [-70.0, 0.0, 0.0]\n"
-                    "rotation_deg = [90.0, 0.0, 0.0]", "position = [70.0, 0.0, 0.0]\n"
-                    "rotation_deg = [90.0, 0.0, 0.0]", [-120.0, -100.0, -100.0],
-                    [120.0, 100.0, 100.0], seed=1)
+    prob = _problem(
+        tmp_path,
+        peg_scene,
+        "peg",
+        "position = [-70.0, 0.0, 0.0]\nrotation_deg = [90.0, 0.0, 0.0]",
+        "position = [70.0, 0.0, 0.0]\nrotation_deg = [90.0, 0.0, 0.0]",
+        [-120.0, -100.0, -100.0],
+        [120.0, 100.0, 100.0],
+        seed=1,
+    )
     out = tmp_path / "out"
     assert _run(prob, out) == 0
     plan = _check_outputs(out)
@@ -128,9 +152,15 @@ def slot_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_bar_must_rotate_to_pass_a_slot(slot_scene: Path, tmp_path: Path) -> None:
-    prob = _problem(tmp_path, slot_scene, "bar", "position = [-60.0, 0.0, 0.0]",
-                    "position = [60.0, 0.0, 0.0]", [-100.0, -90.0, -90.0],
-                    [100.0, 90.0, 90.0])
+    prob = _problem(
+        tmp_path,
+        slot_scene,
+        "bar",
+        "position = [-60.0, 0.0, 0.0]",
+        "position = [60.0, 0.0, 0.0]",
+        [-100.0, -90.0, -90.0],
+        [100.0, 90.0, 90.0],
+    )
     out = tmp_path / "out"
     assert _run(prob, out) == 0
     _check_outputs(out)
@@ -153,11 +183,16 @@ def closed_box_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_scene(folder, {"inner": (inner, np.eye(4)), "shell": (shell, np.eye(4))})
 
 
-def test_box_in_a_closed_box_is_refused_with_exit_3(closed_box_scene: Path,
-                                                     tmp_path: Path) -> None:
-    prob = _problem(tmp_path, closed_box_scene, "inner", "position = [0.0, 0.0, 0.0]",
-                    "position = [150.0, 0.0, 0.0]", [-200.0, -200.0, -40.0],
-                    [200.0, 200.0, 200.0])
+def test_box_in_a_closed_box_is_refused_with_exit_3(closed_box_scene: Path, tmp_path: Path) -> None:
+    prob = _problem(
+        tmp_path,
+        closed_box_scene,
+        "inner",
+        "position = [0.0, 0.0, 0.0]",
+        "position = [150.0, 0.0, 0.0]",
+        [-200.0, -200.0, -40.0],
+        [200.0, 200.0, 200.0],
+    )
     out = tmp_path / "out"
     out.mkdir()
     (out / "path.csv").write_text("stale\n")  # a previous run's path must not survive
@@ -181,14 +216,27 @@ def test_box_in_a_closed_box_is_refused_with_exit_3(closed_box_scene: Path,
 
 def _sm465(tmp: Path, scene: Path, seed: int = 2, *extra: str) -> tuple[int, Path]:
     out = tmp / f"out{seed}-{len(list(tmp.iterdir()))}"
-    rc = plan_cli.main(["--problem", str(REPO / "problems" / "sm465.toml"), "--scene",
-                        str(scene), "--seed", str(seed), "--time-limit", "30", "--out",
-                        str(out), "--no-render", "--no-progress", *extra])
+    rc = plan_cli.main(
+        [
+            "--problem",
+            str(REPO / "problems" / "sm465.toml"),
+            "--scene",
+            str(scene),
+            "--seed",
+            str(seed),
+            "--time-limit",
+            "30",
+            "--out",
+            str(out),
+            "--no-render",
+            "--no-progress",
+            *extra,
+        ]
+    )
     return rc, out
 
 
-def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path,
-                                                      tmp_path: Path) -> None:
+def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_path: Path) -> None:
     rc, out = _sm465(tmp_path, sm465_scene)
     assert rc == 0
     from geometry.collision import CollisionWorld
@@ -218,8 +266,21 @@ def test_module_entry_point_bad_input_exit_2(tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text('scene = "nowhere.json"\nmoving = "x"\n[planner]\nstep_size_mm = 0\n')
     out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "scripts.plan", "--problem", str(bad), "--out",
-                        str(out), "--no-render"], capture_output=True, text=True, cwd=REPO)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "scripts.plan",
+            "--problem",
+            str(bad),
+            "--out",
+            str(out),
+            "--no-render",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
     assert r.returncode == 2
     assert "planner.step_size_mm" in r.stderr and "0" in r.stderr
     assert not out.exists()
@@ -243,16 +304,25 @@ def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
 
 
-def test_goal_wholly_inside_an_obstacle_is_refused(tmp_path: Path,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:
+def test_goal_wholly_inside_an_obstacle_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     # A surface-mesh check sees no contact here; the exact volume check must refuse it.
     block = trimesh.creation.box((100.0, 100.0, 100.0))
     block.apply_translation([200.0, 0.0, 0.0])
-    scene = write_scene(tmp_path / "scene", {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
-                                             "block": (block, np.eye(4))})
-    prob = _problem(tmp_path, scene, "cube", "position = [0.0, 0.0, 0.0]",
-                    "position = [200.0, 0.0, 0.0]", [-300.0, -300.0, -60.0],
-                    [300.0, 300.0, 300.0])
+    scene = write_scene(
+        tmp_path / "scene",
+        {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)), "block": (block, np.eye(4))},
+    )
+    prob = _problem(
+        tmp_path,
+        scene,
+        "cube",
+        "position = [0.0, 0.0, 0.0]",
+        "position = [200.0, 0.0, 0.0]",
+        [-300.0, -300.0, -60.0],
+        [300.0, 300.0, 300.0],
+    )
     out = tmp_path / "out"
     assert _run(prob, out) == 2
     err = capsys.readouterr().err
@@ -260,13 +330,22 @@ def test_goal_wholly_inside_an_obstacle_is_refused(tmp_path: Path,
     assert not out.exists() or not any(out.iterdir())
 
 
-def test_start_wholly_inside_an_obstacle_is_refused(tmp_path: Path,
-                                                    capsys: pytest.CaptureFixture[str]) -> None:
+def test_start_wholly_inside_an_obstacle_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     block = trimesh.creation.box((100.0, 100.0, 100.0))
-    scene = write_scene(tmp_path / "scene", {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
-                                             "block": (block, np.eye(4))})
-    prob = _problem(tmp_path, scene, "cube", "position = [0.0, 0.0, 0.0]",
-                    "position = [200.0, 0.0, 0.0]", [-300.0, -300.0, -60.0],
-                    [300.0, 300.0, 300.0])
+    scene = write_scene(
+        tmp_path / "scene",
+        {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)), "block": (block, np.eye(4))},
+    )
+    prob = _problem(
+        tmp_path,
+        scene,
+        "cube",
+        "position = [0.0, 0.0, 0.0]",
+        "position = [200.0, 0.0, 0.0]",
+        [-300.0, -300.0, -60.0],
+        [300.0, 300.0, 300.0],
+    )
     assert _run(prob, tmp_path / "out") == 2
     assert "start" in (err := capsys.readouterr().err) and "inside block" in err

@@ -31,8 +31,14 @@ def out(pristine: Path, tmp_path: Path) -> Path:
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, MPLCONFIGDIR=str(REPO / ".cache" / "matplotlib"))
-    return subprocess.run([sys.executable, "-m", "scripts.render", *args], cwd=REPO, env=env,
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "scripts.render", *args],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def _main(capsys: pytest.CaptureFixture[str], *args: str) -> subprocess.CompletedProcess[str]:
@@ -48,8 +54,11 @@ def _main(capsys: pytest.CaptureFixture[str], *args: str) -> subprocess.Complete
 
 
 def _outputs(out: Path) -> list[Path]:
-    made = [p for p in out.rglob("*") if p.is_file()
-            and p.name not in ("plan.json", "path.csv", "trajectory.csv", "tree.npz")]
+    made = [
+        p
+        for p in out.rglob("*")
+        if p.is_file() and p.name not in ("plan.json", "path.csv", "trajectory.csv", "tree.npz")
+    ]
     return sorted(made)
 
 
@@ -82,12 +91,12 @@ def test_empty_tree_exit_2(out: Path, capsys: pytest.CaptureFixture[str]) -> Non
     _assert_rejected(out, _main(capsys, "--out", str(out), "--quiet"), "tree.npz")
 
 
-def test_trajectory_for_another_scene_exit_2(out: Path, capsys: pytest.CaptureFixture[str]
-                                             ) -> None:
+def test_trajectory_for_another_scene_exit_2(out: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rows = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
     rows[:, 3] += 500.0  # z of every pose: a different start
-    np.savetxt(out / "trajectory.csv", rows, delimiter=",", comments="",
-               header="t,x,y,z,qw,qx,qy,qz")
+    np.savetxt(
+        out / "trajectory.csv", rows, delimiter=",", comments="", header="t,x,y,z,qw,qx,qy,qz"
+    )
     _assert_rejected(out, _main(capsys, "--out", str(out), "--quiet"), "trajectory.csv")
 
 
@@ -100,8 +109,9 @@ def test_scene_missing_mesh_exit_2(out: Path, capsys: pytest.CaptureFixture[str]
 
 def test_bad_option_exit_2(out: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _assert_rejected(out, _main(capsys, "--out", str(out), "--fps", "0", "--quiet"), "--fps")
-    _assert_rejected(out, _main(capsys, "--out", str(out), "--duration", "-1",
-                                      "--quiet"), "--duration")
+    _assert_rejected(
+        out, _main(capsys, "--out", str(out), "--duration", "-1", "--quiet"), "--duration"
+    )
 
 
 def test_failure_mid_animation_leaves_no_video(out: Path, monkeypatch: pytest.MonkeyPatch) -> None:

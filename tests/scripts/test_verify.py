@@ -21,8 +21,13 @@ MOVING = "primary_shaft_assembly"
 
 def run_verify(*args: str | Path) -> subprocess.CompletedProcess[str]:
     """Run ``python -m scripts.verify`` from the repo root."""
-    return subprocess.run([sys.executable, "-m", "scripts.verify", *map(str, args)],
-                          cwd=REPO, capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "scripts.verify", *map(str, args)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -78,8 +83,7 @@ def test_unflagged_touching_start_exits_1(good_path: Path, sm465_scene: Path) ->
     assert "NOT certified free: segment 0" in res.stdout
 
 
-def test_colliding_segment_exits_1(tmp_path: Path, start: np.ndarray,
-                                   sm465_scene: Path) -> None:
+def test_colliding_segment_exits_1(tmp_path: Path, start: np.ndarray, sm465_scene: Path) -> None:
     """Lifted, then 30 mm along -x back at the assembled height: segment 2 fails."""
     p = tmp_path / "path.csv"
     write_path(p, [start, _up(start, 5.4), _up(start, 10.0), _up(start, 0.0, dx=-30.0)])
@@ -124,12 +128,15 @@ def test_unknown_moving_body(good_path: Path, sm465_scene: Path) -> None:
     assert "'flywheel' is not in the scene" in res.stderr and "case" in res.stderr
 
 
-@pytest.mark.parametrize("text, pattern", [
-    ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n", "at least 2 poses"),
-    ("a,b,c\n1,2,3\n", "header must be"),
-    ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n0,0,zz,1,0,0,0\n", "row 3, column z"),
-    ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n0,0,0,2,0,0,0\n", "quaternion norm"),
-])
+@pytest.mark.parametrize(
+    "text, pattern",
+    [
+        ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n", "at least 2 poses"),
+        ("a,b,c\n1,2,3\n", "header must be"),
+        ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n0,0,zz,1,0,0,0\n", "row 3, column z"),
+        ("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n0,0,0,2,0,0,0\n", "quaternion norm"),
+    ],
+)
 def test_bad_path_file(tmp_path: Path, sm465_scene: Path, text: str, pattern: str) -> None:
     """Malformed path files."""
     p = tmp_path / "path.csv"
