@@ -30,6 +30,7 @@ __all__ = [
     "matrix_to_pose",
     "quat_angle",
     "slerp",
+    "slerp_one",
     "reference_point_world",
     "pose_from_reference",
     "interpolate",
@@ -170,6 +171,21 @@ def slerp(qa: ArrayLike, qb: ArrayLike, s: ArrayLike) -> Array:
     return quat_normalize(out)
 
 
+def slerp_one(qa: Array, qb: Array, s: float) -> Array:
+    """``slerp`` of two unit quaternions (4,) at one parameter s, without broadcasting."""
+    dot = float(qa @ qb)
+    if dot < 0.0:
+        qb = -qb
+        dot = -dot
+    if dot > 1.0 - 1e-12:
+        out = qa + s * (qb - qa)
+    else:
+        theta = math.acos(min(dot, 1.0))
+        sin_t = math.sin(theta)
+        out = (math.sin((1.0 - s) * theta) / sin_t) * qa + (math.sin(s * theta) / sin_t) * qb
+    return out / math.sqrt(float(out @ out))
+
+
 def reference_point_world(pose: ArrayLike, ref: ArrayLike) -> Array:
     """Return the world position of local point ``ref`` under pose(s).
 
@@ -210,19 +226,7 @@ def _interpolate_scalar(a: Array, b: Array, s: float, ref: Array) -> Array:
     """``interpolate`` for one parameter value, without array broadcasting overhead."""
     ca = quat_to_matrix(a[3:7]) @ ref + a[:3]
     cb = quat_to_matrix(b[3:7]) @ ref + b[:3]
-    qa = a[3:7]
-    qb = b[3:7]
-    dot = float(qa @ qb)
-    if dot < 0.0:
-        qb = -qb
-        dot = -dot
-    if dot > 1.0 - 1e-12:
-        q = qa + s * (qb - qa)
-    else:
-        theta = math.acos(min(dot, 1.0))
-        sin_t = math.sin(theta)
-        q = (math.sin((1.0 - s) * theta) / sin_t) * qa + (math.sin(s * theta) / sin_t) * qb
-    q = q / math.sqrt(float(q @ q))
+    q = slerp_one(a[3:7], b[3:7], s)
     c = ca + s * (cb - ca)
     out = np.empty(7)
     out[:3] = c - quat_to_matrix(q) @ ref

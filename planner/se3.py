@@ -19,7 +19,7 @@ from geometry import pose as P
 
 Array = NDArray[np.float64]
 
-__all__ = ["SE3Space", "random_quaternions", "rotate_vector", "slerp_many", "slerp_one"]
+__all__ = ["SE3Space", "random_quaternions", "rotate_vector", "slerp_many"]
 
 
 def random_quaternions(rng: np.random.Generator, n: int) -> Array:
@@ -73,21 +73,6 @@ def slerp_many(
         theta = math.acos(min(dot, 1.0))
         out = (np.sin((1.0 - ss) * theta) * qa + np.sin(ss * theta) * qb) / math.sin(theta)
     return out / np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
-
-
-def slerp_one(qa: NDArray[np.float64], qb: NDArray[np.float64], s: float) -> NDArray[np.float64]:
-    """``geometry.pose.slerp`` at one parameter s."""
-    dot = float(qa @ qb)
-    if dot < 0.0:
-        qb = -qb
-        dot = -dot
-    if dot > 1.0 - 1e-12:
-        out = qa + s * (qb - qa)
-    else:
-        theta = math.acos(min(dot, 1.0))
-        st = math.sin(theta)
-        out = (math.sin((1.0 - s) * theta) / st) * qa + (math.sin(s * theta) / st) * qb
-    return out / math.sqrt(float(out @ out))
 
 
 @dataclass(frozen=True)
@@ -175,7 +160,7 @@ class SE3Space:
         cb = self.center(b) if cb is None else np.asarray(cb)
         if np.ndim(s) == 0:
             sf = float(s)
-            return self.from_center(ca + sf * (cb - ca), slerp_one(a[3:7], b[3:7], sf))
+            return self.from_center(ca + sf * (cb - ca), P.slerp_one(a[3:7], b[3:7], sf))
         ss = np.asarray(s, dtype=np.float64).reshape(-1)
         return self.from_center(ca + ss[:, None] * (cb - ca), slerp_many(a[3:7], b[3:7], ss))
 
