@@ -239,16 +239,19 @@ def certify_kwargs(world: Any) -> dict[str, Any]:
     return {"precheck_resolution_mm": 0.0} if isinstance(world, CollisionWorld) else {}
 
 
-def full_path(setup: Setup, middle: NDArray[np.float64]) -> NDArray[np.float64]:
+def full_path(
+    setup: Setup, middle: NDArray[np.float64], with_goal: bool = True
+) -> NDArray[np.float64]:
     """Start, [release end, ] planned middle (from the release end or the lift-off pose
-    to the approach pose), goal: the output path."""
+    to the approach pose), goal: the output path. ``with_goal=False`` when ``middle``
+    already ends at the goal (the shortened path, whose set-down may be cut short)."""
     parts = []
     if setup.release is not None:
         parts.append(setup.start[None, :])
         if setup.liftoff is not None:
             parts.append(np.asarray(setup.release.end, dtype=np.float64)[None, :])
     parts.append(middle)
-    if setup.approach is not None:
+    if setup.approach is not None and with_goal:
         parts.append(setup.goal[None, :])
     return np.vstack(parts)
 
@@ -297,9 +300,12 @@ def post_process(
         setup.world, setup.space, opts.resolution, certify_kwargs=certify_kwargs(setup.world)
     )
     rng = np.random.default_rng([seed, 1])
-    middle, out.shortcut_stats = shortcut(res.path, setup.space, mv, rng, setup.problem.shortcut)
+    # The set-down joins the shortcut domain: the planner's target is the approach pose in
+    # open air, but the shortened path may come down to the goal on a diagonal.
+    to_shorten = res.path if setup.approach is None else np.vstack([res.path, setup.goal[None]])
+    middle, out.shortcut_stats = shortcut(to_shorten, setup.space, mv, rng, setup.problem.shortcut)
     out.timings["shortcut_s"] = time.perf_counter() - t1
-    path = full_path(setup, middle)
+    path = full_path(setup, middle, with_goal=False)
 
     # Re-certify every segment of the final path (the release is verified by find_release).
     t2 = time.perf_counter()

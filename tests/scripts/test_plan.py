@@ -248,6 +248,14 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     assert plan["release"]["direction"]
     path = read_path(out / "path.csv")
     np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
+    # the last segment sets the shaft down: it ends at the goal, coming down onto the bench
+    from geometry import pose as P
+
+    ref = np.array(plan["interpolation"]["reference_point"])
+    c_before, c_goal = P.reference_point_world(path[-2:], ref)
+    assert c_before[2] > c_goal[2] + 50.0
+    low = world.moving_mesh.vertices @ P.quat_to_matrix(path[-1][3:]).T + path[-1][:3]
+    assert 0.0 < low[:, 2].min() - world.bench_z <= 1.0
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
     rc2, out2 = _sm465(tmp_path, sm465_scene)
     assert rc2 == 0
