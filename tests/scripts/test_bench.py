@@ -35,8 +35,9 @@ def _write_peg_problem(root: Path) -> Path:
     inner = trimesh.creation.box(extents=(80, 80, 60))
     inner.apply_translation((0, 0, 40))
 
-    diff = (to_manifold(outer.vertices, outer.faces)
-            - to_manifold(inner.vertices, inner.faces)).to_mesh()
+    diff = (
+        to_manifold(outer.vertices, outer.faces) - to_manifold(inner.vertices, inner.faces)
+    ).to_mesh()
     box = trimesh.Trimesh(np.asarray(diff.vert_properties)[:, :3], np.asarray(diff.tri_verts))
     peg = trimesh.creation.box(extents=(20, 20, 40))
     peg.apply_translation((0, 0, 20))
@@ -46,13 +47,17 @@ def _write_peg_problem(root: Path) -> Path:
     peg.export(meshes / "peg.stl")
     place = np.eye(4)
     place[:3, 3] = (0, 0, 12)
-    scene = {"format": "scene/1", "bodies": [
-        {"name": "peg", "mesh": "meshes/peg.stl", "placement": place.tolist()},
-        {"name": "box", "mesh": "meshes/box.stl", "placement": np.eye(4).tolist()},
-    ]}
+    scene = {
+        "format": "scene/1",
+        "bodies": [
+            {"name": "peg", "mesh": "meshes/peg.stl", "placement": place.tolist()},
+            {"name": "box", "mesh": "meshes/box.stl", "placement": np.eye(4).tolist()},
+        ],
+    }
     (root / "scene.json").write_text(json.dumps(scene), encoding="utf-8")
     problem = root / "peg.toml"
-    problem.write_text(textwrap.dedent("""\
+    problem.write_text(
+        textwrap.dedent("""\
         scene = "scene.json"
         moving = "peg"
 
@@ -66,7 +71,9 @@ def _write_peg_problem(root: Path) -> Path:
         [planner]
         step_size_mm = 40.0
         resolution_mm = 2.0
-        """), encoding="utf-8")
+        """),
+        encoding="utf-8",
+    )
     return problem
 
 
@@ -78,9 +85,27 @@ def smoke(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, str]:
     planners = ["ours", "ours-parallel"] + (list(bench.THEIRS) if HAVE_OMPL else [])
     out = root / "out"
     proc = subprocess.run(
-        [sys.executable, "-m", "scripts.bench", "--n", "1", "--time-limit", "20",
-         "--out", str(out), "--problem", str(problem), "--planners", ",".join(planners)],
-        cwd=REPO, capture_output=True, text=True, timeout=300, check=False)
+        [
+            sys.executable,
+            "-m",
+            "scripts.bench",
+            "--n",
+            "1",
+            "--time-limit",
+            "20",
+            "--out",
+            str(out),
+            "--problem",
+            str(problem),
+            "--planners",
+            ",".join(planners),
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     results = json.loads((out / "results.json").read_text(encoding="utf-8"))
     return out, results, proc.stdout
@@ -137,8 +162,9 @@ def test_smoke_outputs(smoke: tuple[Path, dict, str]) -> None:
         for rel in run["path_files"].values():
             assert (out / rel).read_text().startswith("x,y,z,qw,qx,qy,qz")
     side = json.loads((out / "paths" / "plan.json").read_text(encoding="utf-8"))
-    assert side["interpolation"]["reference_point"] == results["config"]["problem"][
-        "reference_point"]
+    assert (
+        side["interpolation"]["reference_point"] == results["config"]["problem"]["reference_point"]
+    )
 
 
 def test_smoke_paths_pass_verify(smoke: tuple[Path, dict, str]) -> None:
@@ -146,22 +172,43 @@ def test_smoke_paths_pass_verify(smoke: tuple[Path, dict, str]) -> None:
     out, results, _ = smoke
     run = next(r for r in results["runs"] if r["planner"] == "ours")
     scene = results["config"]["problem"]["scene"]
-    proc = subprocess.run([sys.executable, "-m", "scripts.verify",
-                           str(out / run["path_files"]["shortened"]), "--scene", scene],
-                          cwd=REPO, capture_output=True, text=True, timeout=120, check=False)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "scripts.verify",
+            str(out / run["path_files"]["shortened"]),
+            "--scene",
+            scene,
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_run_order_alternates() -> None:
     order = bench.run_order(list(bench.PLANNERS), 2, 5)
-    assert [p for p, s in order if s == 5] == ["ours", "ompl-rrtconnect", "ours-parallel",
-                                               "ompl-rrt"]
-    assert [p for p, s in order if s == 6] == ["ompl-rrt", "ours-parallel", "ompl-rrtconnect",
-                                               "ours"]
+    assert [p for p, s in order if s == 5] == [
+        "ours",
+        "ompl-rrtconnect",
+        "ours-parallel",
+        "ompl-rrt",
+    ]
+    assert [p for p, s in order if s == 6] == [
+        "ompl-rrt",
+        "ours-parallel",
+        "ompl-rrtconnect",
+        "ours",
+    ]
 
 
-@pytest.mark.parametrize("argv", [["--n", "0"], ["--time-limit", "-1"], ["--planners", "foo"],
-                                  ["--seed-base", "0"]])
+@pytest.mark.parametrize(
+    "argv", [["--n", "0"], ["--time-limit", "-1"], ["--planners", "foo"], ["--seed-base", "0"]]
+)
 def test_bad_options_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     assert bench.main(argv) == 2
     assert "error:" in capsys.readouterr().err
@@ -217,8 +264,14 @@ def test_ompl_interpolation_is_ours_in_the_reference_frame() -> None:
         print(err, derr, flush=True)
         os._exit(0)
     """)
-    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
-                          text=True, timeout=120, check=True)
+    proc = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
     err, derr = map(float, proc.stdout.split())
     assert err < 1e-9  # same poses along every motion
     assert derr < 1e-6  # OMPL's distance with weight 2r is our displacement bound
@@ -227,13 +280,28 @@ def test_ompl_interpolation_is_ours_in_the_reference_frame() -> None:
 def test_summary_counts_unsolved_as_slow() -> None:
     def run(p: str, seed: int, t: float | None, length: float = 800.0) -> dict:
         r = {f: None for f in RUN_FIELDS}
-        r.update(planner=p, seed=seed, solved=t is not None, certified=t is not None,
-                 shortened_certified=t is not None, time_to_path_s=t, time_to_certified_s=t,
-                 shortened_length_mm=length if t else None, grazing=[], shortened_grazing=[])
+        r.update(
+            planner=p,
+            seed=seed,
+            solved=t is not None,
+            certified=t is not None,
+            shortened_certified=t is not None,
+            time_to_path_s=t,
+            time_to_certified_s=t,
+            shortened_length_mm=length if t else None,
+            grazing=[],
+            shortened_grazing=[],
+        )
         return r
 
-    runs = [run("ours", 1, 0.2), run("ours", 2, 0.3), run("ours", 3, None),
-            run("ompl-rrt", 1, 1.0), run("ompl-rrt", 2, 2.0, 900.0), run("ompl-rrt", 3, 3.0)]
+    runs = [
+        run("ours", 1, 0.2),
+        run("ours", 2, 0.3),
+        run("ours", 3, None),
+        run("ompl-rrt", 1, 1.0),
+        run("ompl-rrt", 2, 2.0, 900.0),
+        run("ompl-rrt", 3, 3.0),
+    ]
     cfg = {"n": 3, "time_limit_s": 5.0, "seed_base": 1, "problem_file": "x", "moving": "m"}
     text, data = bench.summarize(runs, cfg, {"cpu": "c", "cores": 2}, "today")
     assert "0.30 (0.20–> 5)" in text  # the unsolved run counts as beyond the limit
