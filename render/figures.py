@@ -309,20 +309,23 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     h = meshes.views.horizontal  # the axis the withdrawal mostly runs along
     o = 1 - h
     hr, orr, zr = (hi - lo)[h], (hi - lo)[o], (hi - lo)[2]
-    width = 14.0
-    height = float(np.clip(width * 0.92 * (zr + orr) / hr + 2.2, 7.0, 22.0))
-    fig, axs = plt.subplots(
-        2,
-        1,
-        figsize=(width, height),
-        sharex=True,
-        gridspec_kw={"height_ratios": [zr, orr]},
-        layout="constrained",
-    )
     names = "xyz"
-    views = (
+    views = [
         ((h, 2), f"side view ({names[h]}–z)", "z (mm)"),
         ((h, o), "top view (x–y, from above)", f"{names[o]} (mm)"),
+    ]
+    ratios = [zr, orr]
+    if h != 0:  # the x–z side view too, along the shafts' axis
+        views.append(((0, 2), "side view (x–z), along the shafts", "z (mm)"))
+        ratios.append(zr * hr / (hi - lo)[0])
+    width = 14.0
+    height = float(np.clip(width * 0.92 * sum(ratios[1:] + [zr]) / hr + 2.2, 7.0, 30.0))
+    fig, axs = plt.subplots(
+        len(views),
+        1,
+        figsize=(width, height),
+        gridspec_kw={"height_ratios": ratios},
+        layout="constrained",
     )
     for ax, (ij, title, ylabel) in zip(axs, views, strict=True):
         i, j = ij
@@ -373,8 +376,8 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         ax.set_aspect("equal", adjustable="box")
         ax.set_title(title)
         ax.set_ylabel(ylabel)
+        ax.set_xlabel(f"{names[i]} (mm)")
         ax.grid(True, lw=0.3, alpha=0.5)
-    axs[1].set_xlabel(f"{names[h]} (mm)")
     handles, labels = axs[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=6, fontsize=9, frameon=False)
     fig.suptitle("RRT-Connect trees: every node at its reference point (orthographic projections)")
