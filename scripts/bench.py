@@ -55,35 +55,50 @@ def _planner_list(text: str) -> list[str]:
     names = [t.strip() for t in text.split(",") if t.strip()]
     bad = [n for n in names if n not in PLANNERS]
     if bad or not names:
-        raise InputError(f"--planners: unknown planner(s) {', '.join(bad) or repr(text)}; "
-                         f"choose from {', '.join(PLANNERS)}")
+        raise InputError(
+            f"--planners: unknown planner(s) {', '.join(bad) or repr(text)}; "
+            f"choose from {', '.join(PLANNERS)}"
+        )
     return list(dict.fromkeys(names))
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Parse and validate the command line; raises InputError on a bad value."""
-    ap = argparse.ArgumentParser(prog="python -m scripts.bench",
-                                 description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m scripts.bench", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--n", type=int, default=20, help="seeds per planner (default 20)")
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per run (default 60)")
     ap.add_argument("--out", default="bench", help="output folder (default bench)")
-    ap.add_argument("--planners", default=",".join(PLANNERS),
-                    help=f"comma-separated subset of {','.join(PLANNERS)}")
+    ap.add_argument(
+        "--planners",
+        default=",".join(PLANNERS),
+        help=f"comma-separated subset of {','.join(PLANNERS)}",
+    )
     ap.add_argument("--seed-base", type=int, default=1, help="first seed (default 1)")
-    ap.add_argument("--problem", default=DEFAULT_PROBLEM,
-                    help=f"problem file (default {DEFAULT_PROBLEM})")
-    ap.add_argument("--bench-problem", default=None,
-                    help="a ready problem.json (as this script writes) instead of --problem")
-    ap.add_argument("--parallel-k", type=int, default=2,
-                    help="processes racing in the ours-parallel row (default 2)")
+    ap.add_argument(
+        "--problem", default=DEFAULT_PROBLEM, help=f"problem file (default {DEFAULT_PROBLEM})"
+    )
+    ap.add_argument(
+        "--bench-problem",
+        default=None,
+        help="a ready problem.json (as this script writes) instead of --problem",
+    )
+    ap.add_argument(
+        "--parallel-k",
+        type=int,
+        default=2,
+        help="processes racing in the ours-parallel row (default 2)",
+    )
     args = ap.parse_args(argv)
     if args.n < 1:
         raise InputError(f"--n must be >= 1, got {args.n}")
     if not (math.isfinite(args.time_limit) and args.time_limit > 0):
         raise InputError(f"--time-limit must be > 0, got {args.time_limit}")
     if args.seed_base < 1:
-        raise InputError("--seed-base must be >= 1 (OMPL seeds are positive), "
-                         f"got {args.seed_base}")
+        raise InputError(
+            f"--seed-base must be >= 1 (OMPL seeds are positive), got {args.seed_base}"
+        )
     if args.parallel_k < 1:
         raise InputError(f"--parallel-k must be >= 1, got {args.parallel_k}")
     args.planners = _planner_list(args.planners)
@@ -96,7 +111,7 @@ def run_order(planners: list[str], n: int, seed_base: int) -> list[tuple[str, in
     theirs = [p for p in planners if p in THEIRS]
     per_seed: list[str] = []
     for i in range(max(len(ours), len(theirs))):
-        per_seed += ours[i:i + 1] + theirs[i:i + 1]
+        per_seed += ours[i : i + 1] + theirs[i : i + 1]
     order = []
     for k in range(n):
         seq = per_seed if k % 2 == 0 else per_seed[::-1]
@@ -119,17 +134,30 @@ def build_problem(problem_file: str) -> BenchProblem:
 # running
 
 
-def launch(problem_json: Path, planner: str, seed: int, time_limit: float, out: Path,
-           parallel_k: int) -> dict[str, Any]:
+def launch(
+    problem_json: Path, planner: str, seed: int, time_limit: float, out: Path, parallel_k: int
+) -> dict[str, Any]:
     """Run one (planner, seed) in a worker process and return its record (every field present)."""
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     result = runs_dir / f"{planner}-seed{seed}.json"
     log = runs_dir / f"{planner}-seed{seed}.log"
     result.unlink(missing_ok=True)
-    cmd = [sys.executable, "-m", "scripts.bench_worker", "--problem", str(problem_json),
-           "--planner", planner, "--seed", str(seed), "--time-limit", str(time_limit),
-           "--result", str(result)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "scripts.bench_worker",
+        "--problem",
+        str(problem_json),
+        "--planner",
+        planner,
+        "--seed",
+        str(seed),
+        "--time-limit",
+        str(time_limit),
+        "--result",
+        str(result),
+    ]
     env = dict(os.environ, SM465_BENCH_PARALLEL_K=str(parallel_k))
     try:
         load = os.getloadavg()[0]
@@ -139,8 +167,14 @@ def launch(problem_json: Path, planner: str, seed: int, time_limit: float, out: 
     error = None
     with open(log, "w", encoding="utf-8") as fh:
         try:
-            proc = subprocess.run(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env,
-                                  timeout=time_limit + WORKER_MARGIN_S, check=False)
+            proc = subprocess.run(
+                cmd,
+                stdout=fh,
+                stderr=subprocess.STDOUT,
+                env=env,
+                timeout=time_limit + WORKER_MARGIN_S,
+                check=False,
+            )
             if proc.returncode != 0:
                 error = f"worker exited with {proc.returncode} (see {log})"
         except subprocess.TimeoutExpired:
@@ -192,16 +226,20 @@ def progress_line(i: int, total: int, run: dict[str, Any]) -> str:
     if run.get("error"):
         return f"{head} ERROR {run['error']}"
     if not run["solved"]:
-        return (f"{head} not solved (checks {run.get('checks')}, vertices {run.get('vertices')},"
-                f" wall {run.get('process_wall_s', 0):.1f} s)")
+        return (
+            f"{head} not solved (checks {run.get('checks')}, vertices {run.get('vertices')},"
+            f" wall {run.get('process_wall_s', 0):.1f} s)"
+        )
     tc = run.get("time_to_certified_s")
     cert = f"certified {tc:.2f} s" if tc is not None else "NOT certified"
     if run.get("shortened_certified") is False:
         cert += ", shortened NOT certified"
-    return (f"{head} path {run['time_to_path_s']:.2f} s, {cert}, checks {run.get('checks')},"
-            f" vertices {run.get('vertices')}, length {run.get('length_mm') or 0:.0f} ->"
-            f" {run.get('shortened_length_mm') or 0:.0f} mm"
-            f" (wall {run.get('process_wall_s', 0):.1f} s)")
+    return (
+        f"{head} path {run['time_to_path_s']:.2f} s, {cert}, checks {run.get('checks')},"
+        f" vertices {run.get('vertices')}, length {run.get('length_mm') or 0:.0f} ->"
+        f" {run.get('shortened_length_mm') or 0:.0f} mm"
+        f" (wall {run.get('process_wall_s', 0):.1f} s)"
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -247,18 +285,28 @@ def code_version() -> str | None:
     Outside a git checkout (e.g. an exported snapshot) ``SM465_BENCH_COMMIT`` names it.
     """
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                              timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10,
-                               check=True).stdout.strip()
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
         return head + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return os.environ.get("SM465_BENCH_COMMIT")
 
 
-def write_results(out: Path, machine: dict[str, Any], date: str, config: dict[str, Any],
-                  runs: list[dict[str, Any]]) -> None:
+def write_results(
+    out: Path,
+    machine: dict[str, Any],
+    date: str,
+    config: dict[str, Any],
+    runs: list[dict[str, Any]],
+) -> None:
     """Write ``results.json`` atomically."""
     doc = {"machine": machine, "date": date, "config": config, "runs": runs}
     write_text_atomic(out / "results.json", json.dumps(doc, indent=1, default=_jsonable) + "\n")
@@ -333,8 +381,9 @@ METRICS: tuple[tuple[str, str, str, int], ...] = (
 )
 
 
-def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[str, Any],
-              date: str) -> tuple[str, dict[str, Any]]:
+def summarize(
+    runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[str, Any], date: str
+) -> tuple[str, dict[str, Any]]:
     """Return the Markdown summary and the targets as data."""
     limit = float(config["time_limit_s"])
     planners = [p for p in PLANNERS if any(r["planner"] == p for r in runs)]
@@ -367,13 +416,16 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
         f"{config.get('moving')}; OMPL starts at the release segment's free end",
         f"- code: {config.get('code_version')}",
     ]
-    loads = [r["load_average_1min_before"] for r in runs
-             if r.get("load_average_1min_before") is not None]
+    loads = [
+        r["load_average_1min_before"] for r in runs if r.get("load_average_1min_before") is not None
+    ]
     if loads:
-        lines.append(f"- machine load (1-min load average before each run, "
-                     f"{machine.get('cores')} cores): median {np.median(loads):.2f}, range "
-                     f"{min(loads):.2f}–{max(loads):.2f} (a shared machine: a load above the "
-                     "core count slows every planner, the 2-process race most)")
+        lines.append(
+            f"- machine load (1-min load average before each run, "
+            f"{machine.get('cores')} cores): median {np.median(loads):.2f}, range "
+            f"{min(loads):.2f}–{max(loads):.2f} (a shared machine: a load above the "
+            "core count slows every planner, the 2-process race most)"
+        )
     lines += [
         "",
         "Cells: median (min–max). Times count unsolved/uncertified runs as the time limit "
@@ -385,14 +437,23 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
         "| --- | " + " | ".join("---" for _ in cols) + " |",
     ]
     counts = {p: sum(1 for r in by[p] if r.get("solved")) for p in planners}
-    lines.append("| solved | " + " | ".join(
-        [f"{counts[p]}/{len(by[p])}" for p in planners] + ["" for p in ours if theirs]) + " |")
+    lines.append(
+        "| solved | "
+        + " | ".join([f"{counts[p]}/{len(by[p])}" for p in planners] + ["" for p in ours if theirs])
+        + " |"
+    )
     cert = {p: sum(1 for r in by[p] if r.get("certified")) for p in planners}
-    lines.append("| certified (raw path) | " + " | ".join(
-        [f"{cert[p]}/{counts[p]}" for p in planners] + ["" for p in ours if theirs]) + " |")
+    lines.append(
+        "| certified (raw path) | "
+        + " | ".join([f"{cert[p]}/{counts[p]}" for p in planners] + ["" for p in ours if theirs])
+        + " |"
+    )
     scert = {p: sum(1 for r in by[p] if r.get("shortened_certified")) for p in planners}
-    lines.append("| certified (shortened path) | " + " | ".join(
-        [f"{scert[p]}/{counts[p]}" for p in planners] + ["" for p in ours if theirs]) + " |")
+    lines.append(
+        "| certified (shortened path) | "
+        + " | ".join([f"{scert[p]}/{counts[p]}" for p in planners] + ["" for p in ours if theirs])
+        + " |"
+    )
     for key, label, kind, digits in METRICS:
         row = []
         for p in planners:
@@ -411,62 +472,81 @@ def summarize(runs: list[dict[str, Any]], config: dict[str, Any], machine: dict[
         lines.append(f"| {label} | " + " | ".join(row) + " |")
 
     targets = _targets(by, ours, theirs, config)
-    lines += ["", "## Targets (issue 6)", "", "| target | row | result | met |",
-              "| --- | --- | --- | --- |"]
+    lines += [
+        "",
+        "## Targets (issue 6)",
+        "",
+        "| target | row | result | met |",
+        "| --- | --- | --- | --- |",
+    ]
     for t in targets:
-        lines.append(f"| {t['target']} | {t['planner']} | {t['result']} | "
-                     f"{'yes' if t['met'] else 'no' if t['met'] is not None else 'n/a'} |")
+        lines.append(
+            f"| {t['target']} | {t['planner']} | {t['result']} | "
+            f"{'yes' if t['met'] else 'no' if t['met'] is not None else 'n/a'} |"
+        )
     fails = []
     for p in planners:
         bad = [r for r in by[p] if r.get("solved") and not r.get("certified")]
         sbad = [r for r in by[p] if r.get("solved") and r.get("shortened_certified") is False]
-        fails.append(f"- {p}: {len(bad)}/{counts[p]} raw paths and {len(sbad)}/{counts[p]} "
-                     "shortened paths fail our certified check")
+        fails.append(
+            f"- {p}: {len(bad)}/{counts[p]} raw paths and {len(sbad)}/{counts[p]} "
+            "shortened paths fail our certified check"
+        )
         for r in sorted({id(x): x for x in bad + sbad}.values(), key=lambda x: x["seed"]):
             for g in (r.get("grazing") or []) + (r.get("shortened_grazing") or []):
                 vol = g.get("max_intersection_volume_mm3")
                 depth = g.get("depth_estimate_mm")
                 which = "shortened" if g in (r.get("shortened_grazing") or []) else "raw"
                 spacing = g.get("sample_spacing_mm", 0.0)
-                length = g.get("colliding_length_mm",
-                               (g.get("colliding_samples") or 0) * spacing)
+                length = g.get("colliding_length_mm", (g.get("colliding_samples") or 0) * spacing)
                 fails.append(
                     f"  - seed {r['seed']}, {which} path, segment {g['segment']}: in collision "
                     f"over ≈ {length:.2f} mm of body-point motion ({g.get('colliding_samples')}"
                     f" of {g.get('samples')} samples at {spacing:.2f} mm; first to last "
                     f"{g.get('colliding_stretch_mm', 0):.2f} mm)"
-                    + (f", into {', '.join(g['colliding_bodies'])}"
-                       if g.get("colliding_bodies") else "")
+                    + (
+                        f", into {', '.join(g['colliding_bodies'])}"
+                        if g.get("colliding_bodies")
+                        else ""
+                    )
                     + (f", max intersection volume {vol:.3g} mm³" if vol is not None else "")
-                    + (f", depth ≈ {depth:.3f} mm" if depth is not None else ""))
+                    + (f", depth ≈ {depth:.3f} mm" if depth is not None else "")
+                )
     errors = [r for r in runs if r.get("error")]
     lines += ["", "## Certification failures", "", *fails]
     if errors:
-        lines += ["", "## Errors", ""] + [f"- {r['planner']} seed {r['seed']}: {r['error']}"
-                                          for r in errors]
-    lines += ["", "How certified: every path (ours and OMPL's, raw and shortened) is re-checked "
-              "segment by segment with `CollisionWorld.motion_is_free` (the certified, "
-              "tunnelling-free check); the first segment, the release out of the touching "
-              "start, is validated by `find_release` (zero intersection volume) instead. OMPL "
-              "plans the pose of a frame at the body's reference point, so its interpolation "
-              "is exactly the one certified. For OMPL, time to certified path = time to path + "
-              "certification time, when the raw path passes.", "",
-              "Setup: each run is a fresh worker process; loading the world, the release "
-              "search and goal resolution happen before the clock starts, for every planner. "
-              "Ours plans from the release's free end to the problem's approach pose above "
-              "the goal and appends the certified set-down (its own design); OMPL plans to the "
-              "goal pose itself. `ours-parallel` forks k workers (seeds s, s + 100003, ...); "
-              "its time to certified path is race wall time including the forks, its time to "
-              "first path the winner's own. Checks: discrete pose checks while planning (for "
-              "OMPL, state validity calls during the solve). Lengths: 'first found' is the "
-              "tree path as first found; 'raw' is what the planner returns before shortening "
-              "(ours: greedily pre-smoothed while certifying lazily; OMPL: the same as first "
-              "found); 'shortened' is after our shortcutting / OMPL's simplifyMax.", ""]
+        lines += ["", "## Errors", ""] + [
+            f"- {r['planner']} seed {r['seed']}: {r['error']}" for r in errors
+        ]
+    lines += [
+        "",
+        "How certified: every path (ours and OMPL's, raw and shortened) is re-checked "
+        "segment by segment with `CollisionWorld.motion_is_free` (the certified, "
+        "tunnelling-free check); the first segment, the release out of the touching "
+        "start, is validated by `find_release` (zero intersection volume) instead. OMPL "
+        "plans the pose of a frame at the body's reference point, so its interpolation "
+        "is exactly the one certified. For OMPL, time to certified path = time to path + "
+        "certification time, when the raw path passes.",
+        "",
+        "Setup: each run is a fresh worker process; loading the world, the release "
+        "search and goal resolution happen before the clock starts, for every planner. "
+        "Ours plans from the release's free end to the problem's approach pose above "
+        "the goal and appends the certified set-down (its own design); OMPL plans to the "
+        "goal pose itself. `ours-parallel` forks k workers (seeds s, s + 100003, ...); "
+        "its time to certified path is race wall time including the forks, its time to "
+        "first path the winner's own. Checks: discrete pose checks while planning (for "
+        "OMPL, state validity calls during the solve). Lengths: 'first found' is the "
+        "tree path as first found; 'raw' is what the planner returns before shortening "
+        "(ours: greedily pre-smoothed while certifying lazily; OMPL: the same as first "
+        "found); 'shortened' is after our shortcutting / OMPL's simplifyMax.",
+        "",
+    ]
     return "\n".join(lines), {"targets": targets}
 
 
-def _targets(by: dict[str, list[dict[str, Any]]], ours: list[str], theirs: list[str],
-             config: dict[str, Any]) -> list[dict[str, Any]]:
+def _targets(
+    by: dict[str, list[dict[str, Any]]], ours: list[str], theirs: list[str], config: dict[str, Any]
+) -> list[dict[str, Any]]:
     """The issue's four targets, evaluated for each of our rows."""
     out: list[dict[str, Any]] = []
     best_t = None
@@ -485,28 +565,64 @@ def _targets(by: dict[str, list[dict[str, Any]]], ours: list[str], theirs: list[
         mt = _median(_times(by[p], "time_to_certified_s"))
         if best_t is not None and mt is not None:
             met = bool(math.isfinite(mt) and (math.isinf(best_t) or mt <= 0.5 * best_t))
-            res = (f"median {_fmt(mt, 2, config['time_limit_s'])} s vs 0.5 × "
-                   f"{_fmt(best_t, 2, config['time_limit_s'])} s ({best_p})")
+            res = (
+                f"median {_fmt(mt, 2, config['time_limit_s'])} s vs 0.5 × "
+                f"{_fmt(best_t, 2, config['time_limit_s'])} s ({best_p})"
+            )
         else:
             met, res = None, "no OMPL rows"
-        out.append({"target": "median time to certified path ≤ 0.5× faster OMPL median time "
-                    "to any path", "planner": p, "result": res, "met": met})
-        within = sum(1 for r in by[p] if r.get("time_to_certified_s") is not None
-                     and r["time_to_certified_s"] <= SOLVE_WITHIN_S)
-        out.append({"target": f"{n}/{n} solved within {SOLVE_WITHIN_S:g} s", "planner": p,
-                    "result": f"{within}/{len(by[p])}",
-                    "met": within == len(by[p]) == n})
+        out.append(
+            {
+                "target": "median time to certified path ≤ 0.5× faster OMPL median time "
+                "to any path",
+                "planner": p,
+                "result": res,
+                "met": met,
+            }
+        )
+        within = sum(
+            1
+            for r in by[p]
+            if r.get("time_to_certified_s") is not None
+            and r["time_to_certified_s"] <= SOLVE_WITHIN_S
+        )
+        out.append(
+            {
+                "target": f"{n}/{n} solved within {SOLVE_WITHIN_S:g} s",
+                "planner": p,
+                "result": f"{within}/{len(by[p])}",
+                "met": within == len(by[p]) == n,
+            }
+        )
         bad = sum(1 for r in by[p] if r.get("solved") and not r.get("certified"))
         sbad = sum(1 for r in by[p] if r.get("solved") and r.get("shortened_certified") is False)
-        out.append({"target": "0 paths fail certification", "planner": p,
-                    "result": f"{bad} raw, {sbad} shortened", "met": bad == 0 and sbad == 0})
+        out.append(
+            {
+                "target": "0 paths fail certification",
+                "planner": p,
+                "result": f"{bad} raw, {sbad} shortened",
+                "met": bad == 0 and sbad == 0,
+            }
+        )
         ml = _median(_values(by[p], "shortened_length_mm"))
         if best_len is not None and ml is not None:
-            out.append({"target": "shortened length ≤ OMPL simplifyMax median", "planner": p,
-                        "result": f"{ml:.0f} mm vs {best_len:.0f} mm", "met": ml <= best_len})
+            out.append(
+                {
+                    "target": "shortened length ≤ OMPL simplifyMax median",
+                    "planner": p,
+                    "result": f"{ml:.0f} mm vs {best_len:.0f} mm",
+                    "met": ml <= best_len,
+                }
+            )
         else:
-            out.append({"target": "shortened length ≤ OMPL simplifyMax median", "planner": p,
-                        "result": "–", "met": None})
+            out.append(
+                {
+                    "target": "shortened length ≤ OMPL simplifyMax median",
+                    "planner": p,
+                    "result": "–",
+                    "met": None,
+                }
+            )
     return out
 
 
@@ -519,8 +635,10 @@ def plot_times(runs: list[dict[str, Any]], dest: Path, time_limit: float) -> Non
 
     planners = [p for p in PLANNERS if any(r["planner"] == p for r in runs)]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
-    for ax, key, title in ((axes[0], "time_to_path_s", "time to first path"),
-                           (axes[1], "time_to_certified_s", "time to certified path")):
+    for ax, key, title in (
+        (axes[0], "time_to_path_s", "time to first path"),
+        (axes[1], "time_to_certified_s", "time to certified path"),
+    ):
         data = []
         for j, p in enumerate(planners):
             vals = [r.get(key) for r in runs if r["planner"] == p]
@@ -530,8 +648,14 @@ def plot_times(runs: list[dict[str, Any]], dest: Path, time_limit: float) -> Non
             rng = np.random.default_rng(j)
             ax.scatter(j + 1 + rng.uniform(-0.12, 0.12, len(ok)), ok, s=14, alpha=0.7, zorder=3)
             if miss:
-                ax.scatter([j + 1] * miss, [time_limit] * miss, marker="x", color="red",
-                           zorder=4, label="not solved / not certified" if j == 0 else None)
+                ax.scatter(
+                    [j + 1] * miss,
+                    [time_limit] * miss,
+                    marker="x",
+                    color="red",
+                    zorder=4,
+                    label="not solved / not certified" if j == 0 else None,
+                )
                 ax.annotate(f"{miss}×", (j + 1.15, time_limit), color="red", fontsize=8)
         ax.boxplot(data, showfliers=False)
         ax.set_xticks(range(1, len(planners) + 1), planners, rotation=15)
@@ -547,8 +671,13 @@ def plot_times(runs: list[dict[str, Any]], dest: Path, time_limit: float) -> Non
     plt.close(fig)
 
 
-def write_outputs(out: Path, runs: list[dict[str, Any]], config: dict[str, Any],
-                  machine: dict[str, Any], date: str) -> dict[str, Any]:
+def write_outputs(
+    out: Path,
+    runs: list[dict[str, Any]],
+    config: dict[str, Any],
+    machine: dict[str, Any],
+    date: str,
+) -> dict[str, Any]:
     """Write summary.md and times.png; return the targets."""
     text, targets = summarize(runs, config, machine, date)
     write_text_atomic(out / "summary.md", text)
@@ -569,8 +698,10 @@ def main(argv: list[str] | None = None) -> int:
 
             ok, why = ompl_available()
             if not ok:
-                raise InputError(f"--planners: {why}; install the bench extra "
-                                 "(pip install -e '.[bench]') or leave the OMPL rows out")
+                raise InputError(
+                    f"--planners: {why}; install the bench extra "
+                    "(pip install -e '.[bench]') or leave the OMPL rows out"
+                )
         out = Path(args.out)
         if args.bench_problem:
             problem = BenchProblem.load(args.bench_problem)
@@ -597,11 +728,14 @@ def main(argv: list[str] | None = None) -> int:
         "scene": problem.scene,
         "moving": problem.moving,
         "parallel_k": args.parallel_k,
-        "ompl": {"state_space": "SE3StateSpace (frame at the reference point)",
-                 "so3_weight": so3_weight(problem.radius),
-                 "state_validity_checking_resolution": RESOLUTION,
-                 "rrt_goal_bias": GOAL_BIAS, "simplifier": "PathSimplifier.simplifyMax",
-                 "validity_checker": "CollisionWorld.is_free (python-fcl)"},
+        "ompl": {
+            "state_space": "SE3StateSpace (frame at the reference point)",
+            "so3_weight": so3_weight(problem.radius),
+            "state_validity_checking_resolution": RESOLUTION,
+            "rrt_goal_bias": GOAL_BIAS,
+            "simplifier": "PathSimplifier.simplifyMax",
+            "validity_checker": "CollisionWorld.is_free (python-fcl)",
+        },
         "ours": _ours_config(),
         "code_version": code_version(),
         "problem": problem.to_json(),
@@ -609,8 +743,11 @@ def main(argv: list[str] | None = None) -> int:
     }
     write_paths_sidecar(out, problem)
     order = run_order(args.planners, args.n, args.seed_base)
-    print(f"bench: {len(order)} runs ({', '.join(args.planners)}; {args.n} seeds; "
-          f"time limit {args.time_limit:g} s) -> {out}", flush=True)
+    print(
+        f"bench: {len(order)} runs ({', '.join(args.planners)}; {args.n} seeds; "
+        f"time limit {args.time_limit:g} s) -> {out}",
+        flush=True,
+    )
     runs: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     try:

@@ -60,8 +60,7 @@ def sample_poses(world: CollisionWorld, n: int, seed: int = 1) -> dict[str, list
     free above the case (random orientation), colliding (random in the case)."""
     rng = np.random.default_rng(seed)
     c0 = reference_point_world(world.start_pose, world.reference_point)
-    sets: dict[str, list] = {"free in the case": [], "free above the case": [],
-                             "colliding": []}
+    sets: dict[str, list] = {"free in the case": [], "free above the case": [], "colliding": []}
     for _ in range(100 * n):
         if all(len(v) >= n for v in sets.values()):
             break
@@ -70,18 +69,25 @@ def sample_poses(world: CollisionWorld, n: int, seed: int = 1) -> dict[str, list
             c = c0 + rng.uniform((-5.0, -5.0, 5.0), (5.0, 5.0, 20.0))
             axis = rng.normal(size=3)
             ang = rng.uniform(0.0, math.radians(3.0))
-            dq = np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * axis
-                                 / np.linalg.norm(axis)])
+            dq = np.concatenate(
+                [[math.cos(ang / 2)], math.sin(ang / 2) * axis / np.linalg.norm(axis)]
+            )
             q = quat_multiply(dq, world.start_pose[3:7])
         else:
-            lo, hi = ((-100, -60, 500), (100, 60, 700)) if kind == 1 else \
-                ((-120, -70, 60), (120, 70, 300))
+            lo, hi = (
+                ((-100, -60, 500), (100, 60, 700))
+                if kind == 1
+                else ((-120, -70, 60), (120, 70, 300))
+            )
             c = rng.uniform(lo, hi)
             q = rng.normal(size=4)
         p = pose_from_reference(c, q / np.linalg.norm(q), world.reference_point)
         free = world.is_free(p)
-        name = "colliding" if not free else (
-            "free in the case" if kind == 0 else "free above the case" if kind == 1 else None)
+        name = (
+            "colliding"
+            if not free
+            else ("free in the case" if kind == 0 else "free above the case" if kind == 1 else None)
+        )
         if name is not None and len(sets[name]) < n:
             sets[name].append(p)
     return sets
@@ -113,27 +119,33 @@ def bench(scene: Path, repeat: int, n_poses: int) -> dict[str, Any]:
     world = CollisionWorld.from_scene(scene, certify_backend="fcl")
     sets = sample_poses(world, n_poses)
     out: dict[str, Any] = {
-        "scene": str(scene), "python": platform.python_version(),
-        "machine": platform.machine(), "cpus": os.cpu_count(),
+        "scene": str(scene),
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "cpus": os.cpu_count(),
         "load_average": os.getloadavg()[0],
         "poses": {k: len(v) for k, v in sets.items()},
     }
-    obs = world._obstacle_objs["case"] if "case" in world._obstacle_objs else \
-        next(iter(world._obstacle_objs.values()))
+    obs = (
+        world._obstacle_objs["case"]
+        if "case" in world._obstacle_objs
+        else next(iter(world._obstacle_objs.values()))
+    )
     req = fcl.CollisionRequest()
 
     def raw_collide(p: np.ndarray) -> None:
         world._place(p)
         fcl.collide(world._moving_obj, obs, req, fcl.CollisionResult())
 
-    out["discrete_us"] = {f"is_free, {k}": per_call_us(world.is_free, v)
-                          for k, v in sets.items()}
-    out["discrete_us"].update({f"raw fcl.collide (case only), {k}": per_call_us(raw_collide, v)
-                               for k, v in sets.items()})
+    out["discrete_us"] = {f"is_free, {k}": per_call_us(world.is_free, v) for k, v in sets.items()}
+    out["discrete_us"].update(
+        {f"raw fcl.collide (case only), {k}": per_call_us(raw_collide, v) for k, v in sets.items()}
+    )
     free_sets = {k: v for k, v in sets.items() if k != "colliding"}
     fb = FclBackend(world)
-    q: dict[str, float] = {f"fcl distance (exact), {k}": per_call_us(fb.clearance_lb, v)
-                           for k, v in free_sets.items()}
+    q: dict[str, float] = {
+        f"fcl distance (exact), {k}": per_call_us(fb.clearance_lb, v) for k, v in free_sets.items()
+    }
     backends: dict[str, Any] = {"fcl": fb}
     if coal_available():
         cb = CoalBackend(world)
@@ -142,14 +154,14 @@ def bench(scene: Path, repeat: int, n_poses: int) -> dict[str, Any]:
             q[f"coal distance (exact), {k}"] = per_call_us(cb.clearance_lb, v)
             for delta in (1.0, 5.0):
                 q[f"coal clear_by {delta} mm, {k}"] = per_call_us(
-                    lambda p, d=delta: cb.clear_by(p, d), v)
+                    lambda p, d=delta: cb.clear_by(p, d), v
+                )
     out["clearance_us"] = q
     out["motion_us"] = bench_motions(world, backends, repeat)
     return out
 
 
-def bench_motions(world: CollisionWorld, backends: dict[str, Any],
-                  repeat: int) -> dict[str, Any]:
+def bench_motions(world: CollisionWorld, backends: dict[str, Any], repeat: int) -> dict[str, Any]:
     """µs per certified motion for every backend x method, plus the discrete check."""
     res: dict[str, Any] = {}
     for name, (a, b) in transmission_motions(world).items():
@@ -157,16 +169,24 @@ def bench_motions(world: CollisionWorld, backends: dict[str, Any],
         for bname, be in backends.items():
             for method in ("advance", "margin"):
                 check = certify_motion(world, a, b, backend=be, method=method)
-                us = time_us(lambda a=a, b=b, be=be, m=method: certify_motion(
-                    world, a, b, backend=be, method=m), repeat)
-                row[f"{bname}/{method}"] = {"us": us, "free": check.free,
-                                            "queries": check.distance_queries,
-                                            "checks": check.checks}
+                us = time_us(
+                    lambda a=a, b=b, be=be, m=method: certify_motion(
+                        world, a, b, backend=be, method=m
+                    ),
+                    repeat,
+                )
+                row[f"{bname}/{method}"] = {
+                    "us": us,
+                    "free": check.free,
+                    "queries": check.distance_queries,
+                    "checks": check.checks,
+                }
         disc = world.motion_is_free_discrete(a, b, 1.0)
-        row["discrete 1 mm"] = {"us": time_us(
-            lambda a=a, b=b: world.motion_is_free_discrete(a, b, 1.0), repeat),
+        row["discrete 1 mm"] = {
+            "us": time_us(lambda a=a, b=b: world.motion_is_free_discrete(a, b, 1.0), repeat),
             "free": disc.free,
-            "checks": disc.checks}
+            "checks": disc.checks,
+        }
         res[name] = row
     return res
 
@@ -181,8 +201,10 @@ def print_report(out: dict[str, Any]) -> None:
     for name, row in out["motion_us"].items():
         print(f"  {name}")
         for k, v in row.items():
-            print(f"    {k:16s} {v['us']:10.0f} µs  {v.get('queries', v['checks']):5d} "
-                  f"{'free' if v['free'] else 'hit'}")
+            print(
+                f"    {k:16s} {v['us']:10.0f} µs  {v.get('queries', v['checks']):5d} "
+                f"{'free' if v['free'] else 'hit'}"
+            )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -150,8 +150,14 @@ class Certification:
     grazing: list[dict[str, Any]]
 
 
-def grazing_report(world: World, a: ArrayLike, b: ArrayLike, index: int,
-                   spacing_mm: float = 0.25, max_samples: int = 4000) -> dict[str, Any]:
+def grazing_report(
+    world: World,
+    a: ArrayLike,
+    b: ArrayLike,
+    index: int,
+    spacing_mm: float = 0.25,
+    max_samples: int = 4000,
+) -> dict[str, Any]:
     """Describe how a failing segment touches the meshes, by a dense discrete re-check.
 
     Samples the motion so that no body point moves more than ``spacing_mm`` between samples
@@ -174,19 +180,27 @@ def grazing_report(world: World, a: ArrayLike, b: ArrayLike, index: int,
     }
     if not hit.any():
         # The certified check refused, but no sample collides: a sub-resolution graze.
-        report.update({"s_first": None, "s_last": None, "colliding_stretch_mm": 0.0,
-                       "colliding_length_mm": 0.0})
+        report.update(
+            {
+                "s_first": None,
+                "s_last": None,
+                "colliding_stretch_mm": 0.0,
+                "colliding_length_mm": 0.0,
+            }
+        )
         return report
     idx = np.flatnonzero(hit)
-    report.update({
-        "s_first": float(s[idx[0]]),
-        "s_last": float(s[idx[-1]]),
-        # first to last colliding sample (the colliding parts need not be contiguous)
-        "colliding_stretch_mm": float((s[idx[-1]] - s[idx[0]]) * bound),
-        # how much of the motion is in collision: colliding samples times their spacing
-        "colliding_length_mm": float(len(idx) * bound / max(n - 1, 1)),
-        "pose_first": [float(v) for v in poses[idx[0]]],
-    })
+    report.update(
+        {
+            "s_first": float(s[idx[0]]),
+            "s_last": float(s[idx[-1]]),
+            # first to last colliding sample (the colliding parts need not be contiguous)
+            "colliding_stretch_mm": float((s[idx[-1]] - s[idx[0]]) * bound),
+            # how much of the motion is in collision: colliding samples times their spacing
+            "colliding_length_mm": float(len(idx) * bound / max(n - 1, 1)),
+            "pose_first": [float(v) for v in poses[idx[0]]],
+        }
+    )
     picks = idx[np.linspace(0, len(idx) - 1, min(5, len(idx))).round().astype(int)]
     try:
         report.update(overlap_report(world, poses[picks]))
@@ -243,12 +257,20 @@ def overlap_report(world: Any, poses: ArrayLike) -> dict[str, Any]:
         if below > 0.0:
             hit.add("workbench")
             depth = max(depth, below)
-    return {"max_intersection_volume_mm3": max_vol, "depth_estimate_mm": depth,
-            "colliding_bodies": sorted(hit)}
+    return {
+        "max_intersection_volume_mm3": max_vol,
+        "depth_estimate_mm": depth,
+        "colliding_bodies": sorted(hit),
+    }
 
 
-def certify_path(world: World, poses: ArrayLike, skip_first: bool = False,
-                 stop_at_first: bool = False, describe: bool = True) -> Certification:
+def certify_path(
+    world: World,
+    poses: ArrayLike,
+    skip_first: bool = False,
+    stop_at_first: bool = False,
+    describe: bool = True,
+) -> Certification:
     """Certify every segment of ``poses`` with ``world.motion_is_free``.
 
     ``skip_first`` leaves out segment 0 (the flagged release segment out of the touching
@@ -287,20 +309,49 @@ def certify_path(world: World, poses: ArrayLike, skip_first: bool = False,
     )
 
 
+def record_paths(
+    run: dict[str, Any], world: World, raw: Array, short: Array, ref: ArrayLike, skip_first: bool
+) -> Any:
+    """Fill a run record's lengths, paths and certification fields for the raw and the
+    shortened path (both re-certified with our check); returns the raw path's result."""
+    run["length_mm"], run["rotation_deg"] = path_lengths(raw, ref)
+    run["shortened_length_mm"], run["shortened_rotation_deg"] = path_lengths(short, ref)
+    run["path_vertices"] = len(raw)
+    run["shortened_path_vertices"] = len(short)
+    run["raw_path"] = raw.tolist()
+    run["shortened_path"] = short.tolist()
+    cert = certify_path(world, raw, skip_first=skip_first)
+    run["certified"] = cert.certified
+    run["certification_s"] = cert.seconds
+    run["certification_checks"] = cert.checks
+    run["distance_queries"] = cert.distance_queries
+    run["min_clearance_mm"] = cert.min_clearance_mm
+    run["failed_segments"] = cert.failed_segments
+    run["grazing"] = cert.grazing
+    scert = certify_path(world, short, skip_first=skip_first)
+    run["shortened_certified"] = scert.certified
+    run["shortened_min_clearance_mm"] = scert.min_clearance_mm
+    run["shortened_failed_segments"] = scert.failed_segments
+    run["shortened_grazing"] = scert.grazing
+    return cert
+
+
 def empty_run(planner: str, seed: int) -> dict[str, Any]:
     """Return a run record with every field present (unsolved defaults)."""
     run: dict[str, Any] = dict.fromkeys(RUN_FIELDS)
-    run.update({
-        "planner": planner,
-        "seed": seed,
-        "solved": False,
-        "certified": False,
-        "shortened_certified": None,
-        "failed_segments": [],
-        "grazing": [],
-        "shortened_failed_segments": [],
-        "shortened_grazing": [],
-    })
+    run.update(
+        {
+            "planner": planner,
+            "seed": seed,
+            "solved": False,
+            "certified": False,
+            "shortened_certified": None,
+            "failed_segments": [],
+            "grazing": [],
+            "shortened_failed_segments": [],
+            "shortened_grazing": [],
+        }
+    )
     return run
 
 
@@ -312,8 +363,9 @@ def load_world(problem: BenchProblem) -> Any:
     """
     from geometry.collision import CollisionWorld
 
-    world = CollisionWorld.from_scene(problem.scene, moving=problem.moving,
-                                      reference_point=problem.reference_point)
+    world = CollisionWorld.from_scene(
+        problem.scene, moving=problem.moving, reference_point=problem.reference_point
+    )
     if not np.allclose(world.reference_point, problem.reference_point, atol=1e-9):
         raise ValueError("world reference point differs from the problem's")
     return world

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from scripts.bench_common import BenchProblem, World, certify_path, empty_run, path_lengths
+from scripts.bench_common import BenchProblem, World, empty_run, record_paths
 
 #: Benchmark planner name -> OMPL geometric planner class name.
 OMPL_PLANNERS: dict[str, str] = {"ompl-rrtconnect": "RRTConnect", "ompl-rrt": "RRT"}
@@ -54,10 +54,16 @@ def so3_weight(radius: float) -> float:
     return 2.0 * float(radius)
 
 
-def run_ompl(problem: BenchProblem, world: World, planner: str, seed: int,
-             time_limit: float, resolution: float = RESOLUTION,
-             goal_bias: float = GOAL_BIAS,
-             after_solve: Callable[[], None] | None = None) -> dict[str, Any]:
+def run_ompl(
+    problem: BenchProblem,
+    world: World,
+    planner: str,
+    seed: int,
+    time_limit: float,
+    resolution: float = RESOLUTION,
+    goal_bias: float = GOAL_BIAS,
+    after_solve: Callable[[], None] | None = None,
+) -> dict[str, Any]:
     """Solve ``problem`` with one OMPL planner and return a run record (``RUN_FIELDS``).
 
     Call this once per process, before anything else touches OMPL: the seed must be set
@@ -93,12 +99,15 @@ def run_ompl(problem: BenchProblem, world: World, planner: str, seed: int,
         w, x, y, z = q.w, q.x, q.y, q.z
         n = math.sqrt(w * w + x * x + y * y + z * z)
         w, x, y, z = w / n, x / n, y / n, z / n
-        ox = s.getX() - ((1 - 2 * (y * y + z * z)) * rx + 2 * (x * y - w * z) * ry
-                         + 2 * (x * z + w * y) * rz)
-        oy = s.getY() - (2 * (x * y + w * z) * rx + (1 - 2 * (x * x + z * z)) * ry
-                         + 2 * (y * z - w * x) * rz)
-        oz = s.getZ() - (2 * (x * z - w * y) * rx + 2 * (y * z + w * x) * ry
-                         + (1 - 2 * (x * x + y * y)) * rz)
+        ox = s.getX() - (
+            (1 - 2 * (y * y + z * z)) * rx + 2 * (x * y - w * z) * ry + 2 * (x * z + w * y) * rz
+        )
+        oy = s.getY() - (
+            2 * (x * y + w * z) * rx + (1 - 2 * (x * x + z * z)) * ry + 2 * (y * z - w * x) * rz
+        )
+        oz = s.getZ() - (
+            2 * (x * z - w * y) * rx + 2 * (y * z + w * x) * ry + (1 - 2 * (x * x + y * y)) * rz
+        )
         return np.array([ox, oy, oz, w, x, y, z])
 
     def valid(s: Any) -> bool:
@@ -164,28 +173,8 @@ def run_ompl(problem: BenchProblem, world: World, planner: str, seed: int,
     short = np.array([state_to_pose(s) for s in shortened.getStates()])
     short_full = np.vstack([start_pose, short])
 
-    run["length_mm"], run["rotation_deg"] = path_lengths(raw_full, ref)
-    run["shortened_length_mm"], run["shortened_rotation_deg"] = path_lengths(short_full, ref)
+    cert = record_paths(run, world, raw_full, short_full, ref, skip_first=True)
     run["first_path_length_mm"] = run["length_mm"]
     run["first_path_rotation_deg"] = run["rotation_deg"]
-    run["path_vertices"] = len(raw_full)
-    run["shortened_path_vertices"] = len(short_full)
-    run["raw_path"] = raw_full.tolist()
-    run["shortened_path"] = short_full.tolist()
-
-    cert = certify_path(world, raw_full, skip_first=True)
-    run["certified"] = cert.certified
-    run["certification_s"] = cert.seconds
-    run["certification_checks"] = cert.checks
-    run["distance_queries"] = cert.distance_queries
-    run["min_clearance_mm"] = cert.min_clearance_mm
-    run["failed_segments"] = cert.failed_segments
-    run["grazing"] = cert.grazing
     run["time_to_certified_s"] = t_path + cert.seconds if cert.certified else None
-
-    scert = certify_path(world, short_full, skip_first=True)
-    run["shortened_certified"] = scert.certified
-    run["shortened_min_clearance_mm"] = scert.min_clearance_mm
-    run["shortened_failed_segments"] = scert.failed_segments
-    run["shortened_grazing"] = scert.grazing
     return run

@@ -19,11 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from scripts.bench_common import BenchProblem, certify_path, empty_run, path_lengths
+from scripts.bench_common import BenchProblem, empty_run, path_lengths, record_paths
 
 
-def _prepare(problem_file: str, seed: int | None = None, time_limit: float | None = None
-             ) -> Any:
+def _prepare(problem_file: str, seed: int | None = None, time_limit: float | None = None) -> Any:
     from planner.pipeline import prepare
     from planner.problem import apply_overrides, load_problem
 
@@ -55,24 +54,29 @@ def ours_config() -> dict[str, Any]:
     """Our default planner options (from ``planner.rrt.PlannerOptions``)."""
     from planner.rrt import PlannerOptions
 
-    return {"options": PlannerOptions().to_json(),
-            "parallel_k": int(os.environ.get("SM465_BENCH_PARALLEL_K", "2"))}
+    return {
+        "options": PlannerOptions().to_json(),
+        "parallel_k": int(os.environ.get("SM465_BENCH_PARALLEL_K", "2")),
+    }
 
 
 def _check_same_problem(problem: BenchProblem, setup: Any) -> None:
     """The planner must solve the very problem OMPL gets; refuse to bench anything else."""
-    for name, a, b in (("start", problem.start_pose, setup.start),
-                       ("release end", problem.release_end, setup.plan_start),
-                       ("goal", problem.goal_pose, setup.goal),
-                       ("bounds low", problem.bounds_low, setup.space.lo),
-                       ("bounds high", problem.bounds_high, setup.space.hi),
-                       ("reference point", problem.reference_point, setup.world.reference_point)):
+    for name, a, b in (
+        ("start", problem.start_pose, setup.start),
+        ("release end", problem.release_end, setup.plan_start),
+        ("goal", problem.goal_pose, setup.goal),
+        ("bounds low", problem.bounds_low, setup.space.lo),
+        ("bounds high", problem.bounds_high, setup.space.hi),
+        ("reference point", problem.reference_point, setup.world.reference_point),
+    ):
         if not np.allclose(np.asarray(a, float), np.asarray(b, float), atol=1e-9):
             raise ValueError(f"benchmark problem and planner setup differ in the {name}")
 
 
-def run_ours(problem: BenchProblem, world: Any, planner: str, seed: int,
-             time_limit: float) -> dict[str, Any]:
+def run_ours(
+    problem: BenchProblem, world: Any, planner: str, seed: int, time_limit: float
+) -> dict[str, Any]:
     """Run ``ours`` or ``ours-parallel`` on ``problem`` and return a run record.
 
     ``world`` is unused for the planning itself (the pipeline loads its own from the same
@@ -96,12 +100,14 @@ def run_ours(problem: BenchProblem, world: Any, planner: str, seed: int,
     else:
         raise ValueError(f"unknown planner {planner!r}")
     run["run_s"] = time.perf_counter() - t0
-    run["world_stats"] = {k: setup.world.stats.get(k, 0) - stats0.get(k, 0)
-                          for k in setup.world.stats}
+    run["world_stats"] = {
+        k: setup.world.stats.get(k, 0) - stats0.get(k, 0) for k in setup.world.stats
+    }
     first = run.pop("_first", None)
     if first is not None:
         run["first_path_length_mm"], run["first_path_rotation_deg"] = path_lengths(
-            first, np.asarray(problem.reference_point, dtype=np.float64))
+            first, np.asarray(problem.reference_point, dtype=np.float64)
+        )
     raw = run.pop("_raw", None)
     short = run.pop("_short", None)
     if raw is None or short is None:
@@ -111,25 +117,7 @@ def run_ours(problem: BenchProblem, world: Any, planner: str, seed: int,
         return run
     skip = bool(problem.release)
     ref = np.asarray(problem.reference_point, dtype=np.float64)
-    run["length_mm"], run["rotation_deg"] = path_lengths(raw, ref)
-    run["shortened_length_mm"], run["shortened_rotation_deg"] = path_lengths(short, ref)
-    run["path_vertices"] = len(raw)
-    run["shortened_path_vertices"] = len(short)
-    run["raw_path"] = raw.tolist()
-    run["shortened_path"] = short.tolist()
-    cert = certify_path(world, raw, skip_first=skip)
-    run["certified"] = cert.certified
-    run["certification_s"] = cert.seconds
-    run["certification_checks"] = cert.checks
-    run["distance_queries"] = cert.distance_queries
-    run["min_clearance_mm"] = cert.min_clearance_mm
-    run["failed_segments"] = cert.failed_segments
-    run["grazing"] = cert.grazing
-    scert = certify_path(world, short, skip_first=skip)
-    run["shortened_certified"] = scert.certified
-    run["shortened_min_clearance_mm"] = scert.min_clearance_mm
-    run["shortened_failed_segments"] = scert.failed_segments
-    run["shortened_grazing"] = scert.grazing
+    cert = record_paths(run, world, raw, short, ref, skip_first=skip)
     if not cert.certified:
         # The planner said certified; our re-check disagrees: that is a failure, not a pass.
         run["time_to_certified_s"] = None

@@ -72,8 +72,10 @@ def instrument(world: Any) -> tuple[dict[str, float], dict[str, int]]:
     backend = world.backend
     pairs = getattr(backend, "_pairs", None)
     if pairs is not None:
-        backend._pairs = [(_Timed(c, "coal.collide", acc, calls),
-                           _Timed(d, "coal.distance", acc, calls)) for c, d in pairs]
+        backend._pairs = [
+            (_Timed(c, "coal.collide", acc, calls), _Timed(d, "coal.distance", acc, calls))
+            for c, d in pairs
+        ]
     return acc, calls
 
 
@@ -91,18 +93,30 @@ def _top(prof: cProfile.Profile, n: int) -> list[dict[str, Any]]:
     st = pstats.Stats(prof, stream=io.StringIO())
     rows = []
     for (file, line, fn), (_cc, nc, tt, ct, _callers) in st.stats.items():  # type: ignore[attr-defined]
-        rows.append({"function": f"{os.path.relpath(file) if file.startswith('/') else file}"
-                                 f":{line}({fn})", "calls": nc, "self_s": tt, "cumulative_s": ct})
+        rows.append(
+            {
+                "function": f"{os.path.relpath(file) if file.startswith('/') else file}"
+                f":{line}({fn})",
+                "calls": nc,
+                "self_s": tt,
+                "cumulative_s": ct,
+            }
+        )
     rows.sort(key=lambda r: r["self_s"], reverse=True)
     return rows[:n]
 
 
 def _split(total: float, acc: dict[str, float], calls: dict[str, int]) -> dict[str, Any]:
     lib = sum(acc.values())
-    return {"total_s": total, "collision_library_s": lib, "other_s": total - lib,
-            "collision_fraction": lib / total if total > 0 else None,
-            "library_calls": dict(calls), "library_s": dict(acc),
-            "us_per_library_call": {k: 1e6 * acc[k] / calls[k] for k in calls if calls[k]}}
+    return {
+        "total_s": total,
+        "collision_library_s": lib,
+        "other_s": total - lib,
+        "collision_fraction": lib / total if total > 0 else None,
+        "library_calls": dict(calls),
+        "library_s": dict(acc),
+        "us_per_library_call": {k: 1e6 * acc[k] / calls[k] for k in calls if calls[k]},
+    }
 
 
 def profile_ours(problem_file: str, seed: int, time_limit: float, top: int) -> dict[str, Any]:
@@ -117,9 +131,13 @@ def profile_ours(problem_file: str, seed: int, time_limit: float, top: int) -> d
     t0 = time.perf_counter()
     res = solve(setup.world, setup.space, setup.plan_start, target, setup.problem.planner)
     total = time.perf_counter() - t0
-    out.update(solved=res.solved, time_to_path_s=res.time_to_path_s,
-               time_to_certified_s=res.time_to_certified_s, counts=res.counts,
-               timed=_split(total, acc, calls))
+    out.update(
+        solved=res.solved,
+        time_to_path_s=res.time_to_path_s,
+        time_to_certified_s=res.time_to_certified_s,
+        counts=res.counts,
+        timed=_split(total, acc, calls),
+    )
     uninstrument()
     setup = _prepare(problem_file, seed=seed, time_limit=time_limit)
     prof = cProfile.Profile()
@@ -130,8 +148,9 @@ def profile_ours(problem_file: str, seed: int, time_limit: float, top: int) -> d
     return out
 
 
-def profile_ompl(problem_file: str, planner: str, seed: int, time_limit: float,
-                 top: int, mode: str) -> dict[str, Any]:
+def profile_ompl(
+    problem_file: str, planner: str, seed: int, time_limit: float, top: int, mode: str
+) -> dict[str, Any]:
     """Profile one OMPL peer solve: ``mode`` "timed" (collision calls timed) or "cprofile".
 
     OMPL can be seeded once per process only, so each mode runs in its own process.
@@ -153,8 +172,13 @@ def profile_ompl(problem_file: str, planner: str, seed: int, time_limit: float,
     if mode == "cprofile":
         prof.enable()
     run = run_ompl(problem, world, planner, seed, time_limit, after_solve=snapshot)
-    out: dict[str, Any] = {"planner": planner, "seed": seed, "solved": run["solved"],
-                           "time_to_path_s": run.get("time_to_path_s"), "checks": run["checks"]}
+    out: dict[str, Any] = {
+        "planner": planner,
+        "seed": seed,
+        "solved": run["solved"],
+        "time_to_path_s": run.get("time_to_path_s"),
+        "checks": run["checks"],
+    }
     if mode == "timed":
         # Only the solve counts: the timers are read when it returns (before simplifying).
         t = run.get("time_to_path_s") or time_limit
@@ -164,16 +188,27 @@ def profile_ompl(problem_file: str, planner: str, seed: int, time_limit: float,
     return out
 
 
-def _in_subprocess(args: argparse.Namespace, planner: str, seed: int, mode: str
-                   ) -> dict[str, Any]:
+def _in_subprocess(args: argparse.Namespace, planner: str, seed: int, mode: str) -> dict[str, Any]:
     import subprocess
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
         dest = os.path.join(tmp, "row.json")
-        cmd = [sys.executable, "-m", "scripts.bench_profile", "--problem", args.problem,
-               "--time-limit", str(args.time_limit), "--top", str(args.top),
-               "--one", f"{planner}:{seed}:{mode}", "--out", dest]
+        cmd = [
+            sys.executable,
+            "-m",
+            "scripts.bench_profile",
+            "--problem",
+            args.problem,
+            "--time-limit",
+            str(args.time_limit),
+            "--top",
+            str(args.top),
+            "--one",
+            f"{planner}:{seed}:{mode}",
+            "--out",
+            dest,
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0 or not os.path.exists(dest):
             raise RuntimeError(f"profiling {planner} seed {seed} failed: {proc.stderr[-2000:]}")
@@ -183,8 +218,9 @@ def _in_subprocess(args: argparse.Namespace, planner: str, seed: int, mode: str
 
 def main(argv: list[str] | None = None) -> int:
     """Profile the requested rows; print a short table and write the JSON."""
-    ap = argparse.ArgumentParser(prog="python -m scripts.bench_profile",
-                                 description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m scripts.bench_profile", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--problem", default="problems/sm465.toml")
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--planners", default="ours,ompl-rrt")
@@ -201,8 +237,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
     except ValueError:
-        print(f"error: --seeds must be comma-separated integers, got {args.seeds!r}",
-              file=sys.stderr)
+        print(
+            f"error: --seeds must be comma-separated integers, got {args.seeds!r}", file=sys.stderr
+        )
         return 2
     rows = []
     try:
@@ -212,16 +249,20 @@ def main(argv: list[str] | None = None) -> int:
                     r = profile_ours(args.problem, seed, args.time_limit, args.top)
                 elif planner.startswith("ompl-"):
                     r = _in_subprocess(args, planner, seed, "timed")
-                    r["cprofile_top"] = _in_subprocess(args, planner, seed,
-                                                       "cprofile")["cprofile_top"]
+                    r["cprofile_top"] = _in_subprocess(args, planner, seed, "cprofile")[
+                        "cprofile_top"
+                    ]
                 else:
                     raise InputError(f"--planners: unknown planner {planner!r}")
                 rows.append(r)
                 tm = r["timed"]
-                print(f"{planner:<16} seed {seed:<3} solve {tm['total_s']:7.2f} s  collision "
-                      f"library {tm['collision_library_s']:6.2f} s "
-                      f"({100 * (tm['collision_fraction'] or 0):4.1f} %)  calls "
-                      f"{sum(tm['library_calls'].values()):>8}", flush=True)
+                print(
+                    f"{planner:<16} seed {seed:<3} solve {tm['total_s']:7.2f} s  collision "
+                    f"library {tm['collision_library_s']:6.2f} s "
+                    f"({100 * (tm['collision_fraction'] or 0):4.1f} %)  calls "
+                    f"{sum(tm['library_calls'].values()):>8}",
+                    flush=True,
+                )
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -65,17 +65,33 @@ def main(argv: list[str] | None = None) -> int:
                 timings: dict[str, float] = {}
                 load_before = os.getloadavg()
                 t0 = time.perf_counter()
-                files = render_all(work, duration_s=args.duration, fps=args.fps,
-                                   progress=True, scene=scene, timings=timings)
+                files = render_all(
+                    work,
+                    duration_s=args.duration,
+                    fps=args.fps,
+                    progress=True,
+                    scene=scene,
+                    timings=timings,
+                )
                 wall = time.perf_counter() - t0
                 frames = max(2, int(round(args.duration * args.fps)))
                 sizes = {p.name: p.stat().st_size for p in files}
-                runs.append({"wall_s": wall, "stages_s": timings, "frames": frames,
-                             "s_per_frame": timings.get("animation_s", 0.0) / frames,
-                             "load_avg_before": load_before, "load_avg_after": os.getloadavg(),
-                             "bytes": sizes})
-                print(f"bench_render: {wall:.1f} s (animation {timings.get('animation_s', 0):.1f}"
-                      f" s, {frames} frames)", flush=True)
+                runs.append(
+                    {
+                        "wall_s": wall,
+                        "stages_s": timings,
+                        "frames": frames,
+                        "s_per_frame": timings.get("animation_s", 0.0) / frames,
+                        "load_avg_before": load_before,
+                        "load_avg_after": os.getloadavg(),
+                        "bytes": sizes,
+                    }
+                )
+                print(
+                    f"bench_render: {wall:.1f} s (animation {timings.get('animation_s', 0):.1f}"
+                    f" s, {frames} frames)",
+                    flush=True,
+                )
     except (InputError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -85,11 +101,18 @@ def main(argv: list[str] | None = None) -> int:
     walls = [r["wall_s"] for r in runs]
     result = {
         "what": "render_all: 4 figures (PNG+PDF), MP4 + GIF, report.md",
-        "plan": str(plan_dir), "scene": str(scene),
-        "duration_s": args.duration, "fps": args.fps, "target_s": 60.0,
-        "median_wall_s": statistics.median(walls), "runs": runs,
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
-                    "python": platform.python_version()},
+        "plan": str(plan_dir),
+        "scene": str(scene),
+        "duration_s": args.duration,
+        "fps": args.fps,
+        "target_s": 60.0,
+        "median_wall_s": statistics.median(walls),
+        "runs": runs,
+        "machine": {
+            "cpus": os.cpu_count(),
+            "platform": platform.platform(),
+            "python": platform.python_version(),
+        },
         "versions": {"pyvista": pyvista.__version__, "vtk": vtk.vtkVersion.GetVTKVersion()},
     }
     write_text_atomic(args.out, json.dumps(result, indent=2) + "\n")
