@@ -23,7 +23,7 @@ import manifold3d as mf
 import numpy as np
 
 from geometry import csg
-from geometry.atomic import atomic_path
+from geometry.atomic import write_bytes_atomic, write_text_atomic
 from geometry.errors import InputError, ScadError
 from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arrays
 
@@ -307,15 +307,6 @@ def build_bodies(nodes: Sequence[csg.Node], scad: str) -> list[BuiltBody]:
     return [build_body(b, scad) for b in bodies]
 
 
-def _write(dest: Path, data: bytes) -> None:
-    """Write ``data`` atomically, readable like a normally created file."""
-    umask = os.umask(0)
-    os.umask(umask)
-    with atomic_path(dest) as tmp:
-        tmp.write_bytes(data)
-        tmp.chmod(0o666 & ~umask)
-
-
 def scene_json_text(record: dict) -> str:
     """``record`` as indented JSON with each list of numbers on one line."""
     text = json.dumps(record, indent=2)
@@ -332,10 +323,10 @@ def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: 
     """Write every mesh, colour array and finally scene.json atomically; returns its path."""
     meshes = out_dir / "meshes"
     for b in built:
-        _write(meshes / f"{b.body.name}.stl", b.stl)
-        _write(meshes / f"{b.body.name}.colors.npy", b.colors_npy)
+        write_bytes_atomic(meshes / f"{b.body.name}.stl", b.stl)
+        write_bytes_atomic(meshes / f"{b.body.name}.colors.npy", b.colors_npy)
     scene_path = out_dir / "scene.json"
-    _write(scene_path, scene_json_text(scene_record(built, source, digest)).encode("utf-8"))
+    write_text_atomic(scene_path, scene_json_text(scene_record(built, source, digest)))
     return scene_path
 
 

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import io
-import os
 import struct
 from collections.abc import Iterator
 from pathlib import Path
@@ -13,20 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image
 
-from geometry.atomic import atomic_path as _atomic_path
-
-
-@contextlib.contextmanager
-def atomic_path(dest: Path) -> Iterator[Path]:
-    """``geometry.atomic.atomic_path`` that also gives the file normal permissions (0644 & umask).
-
-    ``tempfile.mkstemp`` creates files readable by the owner only; figures are for sharing.
-    """
-    with _atomic_path(dest) as tmp:
-        yield tmp
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
+from geometry.atomic import atomic_path
 
 
 def save_png(image: NDArray[np.uint8], dest: Path) -> Path:
