@@ -17,7 +17,6 @@ never get there without crossing a surface, which is caught.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from geometry.certify import MotionCheck, certify_motion, discrete_motion, make_backend
 from geometry.errors import InputError
+from geometry.jsonio import read_json_object
 from geometry.pose import matrix_to_pose
 
 WORKBENCH = "workbench"
@@ -534,13 +534,8 @@ def load_scene_bodies(scene_path: str | Path) -> list[dict[str, Any]]:
     Raises InputError naming the file for anything missing or malformed.
     """
     path = Path(scene_path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise InputError(f"{path}: scene file not found") from exc
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: not a readable scene.json ({exc})") from exc
-    if not isinstance(data, dict) or not isinstance(data.get("bodies"), list):
+    data = read_json_object(path, "scene file")
+    if not isinstance(data.get("bodies"), list):
         raise InputError(f"{path}: key 'bodies' missing or not a list")
     bodies = [_load_body(path, i, b) for i, b in enumerate(data["bodies"])]
     if not bodies:

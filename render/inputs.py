@@ -6,7 +6,6 @@ before anything is rendered, so a bad plan folder never leaves partial figures b
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import trimesh
 from numpy.typing import NDArray
 
 from geometry.errors import InputError
+from geometry.jsonio import read_json_object
 from geometry.pose import interpolate, matrix_to_pose, quat_angle, reference_point_world
 
 Array = NDArray[np.float64]
@@ -133,13 +133,7 @@ def sample_trajectory(times: Array, poses: Array, t: ArrayLikeFloat, ref: Array)
 def _read_json(path: Path) -> dict:
     if not path.is_file():
         raise InputError(f"{path}: file not found (run `make plan` first)")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: not valid JSON: {exc}") from exc
-    if not isinstance(data, dict):
-        raise InputError(f"{path}: expected a JSON object")
-    return data
+    return read_json_object(path)
 
 
 def _read_csv(path: Path, header: list[str]) -> Array:

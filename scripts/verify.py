@@ -18,7 +18,6 @@ Exit codes: 0 certified free, 1 not certified free, 2 bad input.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -28,6 +27,7 @@ import numpy as np
 
 from geometry.collision import DEFAULT_MOVING, CollisionWorld
 from geometry.errors import InputError
+from geometry.jsonio import read_json_object
 from geometry.pathio import read_path
 from geometry.release import verify_release_motion
 
@@ -76,12 +76,7 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
     plan = path_file.parent / "plan.json"
     if not plan.is_file():
         return {}
-    try:
-        data = json.loads(plan.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"{plan}: not readable JSON ({exc})") from exc
-    if not isinstance(data, dict):
-        raise InputError(f"{plan}: top level is not an object")
+    data = read_json_object(plan)
     out: dict[str, Any] = {}
     ref = (
         (data.get("interpolation") or {}).get("reference_point")

@@ -1,0 +1,29 @@
+"""read_json_object: every failure is an InputError naming the file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from geometry.errors import InputError
+from geometry.jsonio import read_json_object
+
+
+def test_reads_an_object(tmp_path: Path) -> None:
+    p = tmp_path / "a.json"
+    p.write_text('{"k": [1, 2]}')
+    assert read_json_object(p) == {"k": [1, 2]}
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [(None, "plan not found"), ("{nope", "not readable JSON"), ("[1]", "not a JSON object")],
+)
+def test_errors_name_the_file(tmp_path: Path, text: str | None, message: str) -> None:
+    p = tmp_path / "plan.json"
+    if text is not None:
+        p.write_text(text)
+    with pytest.raises(InputError, match=message) as err:
+        read_json_object(p, "plan")
+    assert str(p) in str(err.value)
