@@ -312,12 +312,13 @@ def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
 
 
-def test_goal_wholly_inside_an_obstacle_is_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+@pytest.mark.parametrize(("which", "block_x"), [("goal", 200.0), ("start", 0.0)])
+def test_pose_wholly_inside_an_obstacle_is_refused(
+    which: str, block_x: float, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # A surface-mesh check sees no contact here; the exact volume check must refuse it.
+    # A surface-mesh check sees no contact there; the exact volume check must refuse it.
     block = trimesh.creation.box((100.0, 100.0, 100.0))
-    block.apply_translation([200.0, 0.0, 0.0])
+    block.apply_translation([block_x, 0.0, 0.0])
     scene = write_scene(
         tmp_path / "scene",
         {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)), "block": (block, np.eye(4))},
@@ -334,26 +335,6 @@ def test_goal_wholly_inside_an_obstacle_is_refused(
     out = tmp_path / "out"
     assert _run(prob, out) == 2
     err = capsys.readouterr().err
-    assert "goal" in err and "inside block" in err
+    assert err.startswith(f"plan: {which}") or f"{which}:" in err
+    assert "inside block" in err
     assert not out.exists() or not any(out.iterdir())
-
-
-def test_start_wholly_inside_an_obstacle_is_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    block = trimesh.creation.box((100.0, 100.0, 100.0))
-    scene = write_scene(
-        tmp_path / "scene",
-        {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)), "block": (block, np.eye(4))},
-    )
-    prob = _problem(
-        tmp_path,
-        scene,
-        "cube",
-        "position = [0.0, 0.0, 0.0]",
-        "position = [200.0, 0.0, 0.0]",
-        [-300.0, -300.0, -60.0],
-        [300.0, 300.0, 300.0],
-    )
-    assert _run(prob, tmp_path / "out") == 2
-    assert "start" in (err := capsys.readouterr().err) and "inside block" in err
