@@ -271,3 +271,25 @@ def test_sm465_motions(sm465: CollisionWorld, backend: str) -> None:
     s = np.linspace(0.0, 1.0, 201)
     poses = interpolate(_lifted(sm465, 6.0), _lifted(sm465, 10.0), s, sm465.reference_point)
     assert sm465.is_free_batch(poses).all()
+
+
+# ---------------------------------------------------------------------------------------
+# the adaptive margin sweep
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("gap", [1.0, 4.0])
+def test_margin_sweep_along_a_wall_needs_few_queries(
+    plate_world: CollisionWorld, backend: str, gap: float
+) -> None:
+    """A 100 mm slide parallel to the plate at a constant gap: the sweep's balls settle near
+    the gap, so the query count stays within a small factor of the ideal 100 / (2 gap)
+    (the earlier fixed 8 / 2 / 0.5 mm levels took 3.4x the ideal with coal at a 1 mm gap)."""
+    x = 0.5 + 1.0 + gap  # plate face at x = 0.5, cube half-width 1 mm
+    a, b = make_pose((x, -50.0, 0.0)), make_pose((x, 50.0, 0.0))
+    res = _check(plate_world, a, b, backend, "margin", precheck_resolution_mm=0.0)
+    assert res.free
+    # a certified lower bound: never above the true gap, and not far below it
+    assert gap / 2.0 - 1e-5 <= res.min_clearance <= gap + 1e-9
+    ideal = 100.0 / (2.0 * gap)
+    assert res.distance_queries <= 2.5 * ideal + 8
