@@ -69,16 +69,19 @@ class MotionValidator:
         dist: float | None = None,
         ca: ArrayLike | None = None,
         cb: ArrayLike | None = None,
+        end_known_free: bool = False,
     ) -> bool:
         """True when every checked pose of a -> b (a excluded) is free, bisection order.
 
-        ``dist`` (the metric distance) and the end centres ``ca``/``cb`` may be passed in.
+        ``dist`` (the metric distance) and the end centres ``ca``/``cb`` may be passed in;
+        ``end_known_free`` skips the check of b (a tree vertex, checked when it was added).
         """
         d = self.space.distance(a, b, ca, cb) if dist is None else dist
         is_free = self.world.is_free
-        self.discrete_checks += 1
-        if not is_free(b):  # the end first: most failing motions fail there
-            return False
+        if not end_known_free:
+            self.discrete_checks += 1
+            if not is_free(b):  # the end first: most failing motions fail there
+                return False
         n = self.n_steps(d)
         if n == 1:
             return True

@@ -26,7 +26,7 @@ Layout (every section optional except the two top-level keys)::
     planner = "rrtconnect"             # or "rrt"
     step_size_mm = 60.0
     goal_step_size_mm = 200.0          # RRT-Connect's goal tree (mostly in open space)
-    resolution_mm = 4.0
+    resolution_mm = 8.0
     goal_bias = 0.05                   # plain RRT only
     time_limit_s = 60.0
     seed = 1

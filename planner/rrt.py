@@ -54,7 +54,7 @@ class PlannerOptions:
     planner: str = "rrtconnect"
     step_size: float = 60.0
     goal_step_size: float | None = 200.0
-    resolution: float = 4.0
+    resolution: float = 8.0
     goal_bias: float = 0.05
     time_limit: float = 60.0
     seed: int = 1
@@ -277,7 +277,7 @@ class _Search:
         i, n = 0, len(poses) - 1
         while i < n:
             j = n
-            while j > i + 1 and not self.motion.discrete(poses[i], poses[j]):
+            while j > i + 1 and not self.motion.discrete(poses[i], poses[j], end_known_free=True):
                 j -= 1
             spans.append((i, j))
             i = j
@@ -313,7 +313,7 @@ class _Search:
     ) -> list[NDArray[np.float64]] | None:
         if j == i + 1:
             return [poses[j]] if self.certify_edge(*edges[i]) else None
-        if direct_checked or self.motion.discrete(poses[i], poses[j]):
+        if direct_checked or self.motion.discrete(poses[i], poses[j], end_known_free=True):
             if self.motion.certify(poses[i], poses[j], self.opts.span_budget).free:
                 self.certified_edges += 1
                 return [poses[j]]
