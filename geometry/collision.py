@@ -29,8 +29,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from geometry.certify import MotionCheck, certify_motion, discrete_motion, make_backend
 from geometry.errors import InputError
-from geometry.jsonio import read_json_object
 from geometry.pose import matrix_to_pose
+from geometry.scene import read_scene
 
 WORKBENCH = "workbench"
 DEFAULT_MOVING = "primary_shaft_assembly"
@@ -303,22 +303,22 @@ class CollisionWorld:
     ) -> CollisionWorld:
         """Load ``scene.json`` and its STLs; ``moving`` names the moving body.
 
-        Raises InputError for a missing or malformed scene/STL or an unknown body name.
+        Raises InputError for a missing or malformed scene/STL (the checks of
+        ``geometry.scene.read_scene``) or an unknown body name.
         """
-        bodies = load_scene_bodies(scene_path)
-        names = [b["name"] for b in bodies]
-        if moving not in names:
+        scene = read_scene(scene_path)
+        if moving not in scene.names:
             raise InputError(
                 f"{scene_path}: moving body {moving!r} is not in the scene; "
-                f"bodies: {', '.join(names)}"
+                f"bodies: {', '.join(scene.names)}"
             )
         obstacles: dict[str, trimesh.Trimesh] = {}
         moving_mesh, start = None, None
-        for b in bodies:
-            if b["name"] == moving:
-                moving_mesh, start = b["mesh"], matrix_to_pose(b["placement"])
+        for b in scene.bodies:
+            if b.name == moving:
+                moving_mesh, start = b.mesh, matrix_to_pose(b.placement)
             else:
-                obstacles[b["name"]] = b["mesh"].copy().apply_transform(b["placement"])
+                obstacles[b.name] = b.mesh.copy().apply_transform(b.placement)
         assert moving_mesh is not None
         world = cls(moving_mesh, obstacles, start_pose=start, moving_name=moving, **kwargs)
         world.scene_path = Path(scene_path)
@@ -524,60 +524,6 @@ class CollisionWorld:
         return discrete_motion(self, a, b, resolution_mm)
 
 
-# ---------------------------------------------------------------------------------------
-# scene loading
-
-
-def load_scene_bodies(scene_path: str | Path) -> list[dict[str, Any]]:
-    """Read ``scene.json``: a list of {name, mesh (trimesh, local), placement (4x4)}.
-
-    Raises InputError naming the file for anything missing or malformed.
-    """
-    path = Path(scene_path)
-    data = read_json_object(path, "scene file")
-    if not isinstance(data.get("bodies"), list):
-        raise InputError(f"{path}: key 'bodies' missing or not a list")
-    bodies = [_load_body(path, i, b) for i, b in enumerate(data["bodies"])]
-    if not bodies:
-        raise InputError(f"{path}: 'bodies' is empty")
-    return bodies
-
-
-def _load_body(path: Path, index: int, body: Any) -> dict[str, Any]:
-    where = f"{path}: bodies[{index}]"
-    if not isinstance(body, dict):
-        raise InputError(f"{where} is not an object")
-    for key in ("name", "mesh", "placement"):
-        if key not in body:
-            raise InputError(f"{where}: key {key!r} missing")
-    try:
-        placement = np.asarray(body["placement"], dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{where}: 'placement' is not a 4x4 number matrix") from exc
-    if placement.shape != (4, 4) or not np.all(np.isfinite(placement)):
-        raise InputError(f"{where}: 'placement' is not a finite 4x4 matrix")
-    try:
-        matrix_to_pose(placement)
-    except ValueError as exc:
-        raise InputError(f"{where}: 'placement' is not a rigid transform") from exc
-    stl = path.parent / str(body["mesh"])
-    return {"name": str(body["name"]), "mesh": _load_stl(stl), "placement": placement}
-
-
-def _load_stl(stl: Path) -> trimesh.Trimesh:
-    if not stl.is_file():
-        raise InputError(f"{stl}: mesh file not found")
-    try:
-        mesh = trimesh.load(stl, process=False, force="mesh")
-    except Exception as exc:  # noqa: BLE001 - trimesh raises many types on bad files
-        raise InputError(f"{stl}: not a readable mesh ({exc})") from exc
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise InputError(f"{stl}: no triangles")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise InputError(f"{stl}: non-finite vertex coordinates")
-    return mesh
-
-
 def pose_distance_bound(world: CollisionWorld, a: ArrayLike, b: ArrayLike) -> float:
     """Displacement bound B (mm) of the motion a -> b for this world's body."""
     from geometry.pose import displacement_bound
@@ -592,7 +538,6 @@ __all__ = [
     "MotionCheck",
     "WORKBENCH",
     "DEFAULT_MOVING",
-    "load_scene_bodies",
     "to_manifold",
     "pose_distance_bound",
     "contact_regions",

@@ -67,9 +67,9 @@ def static_box(
     scene: Any, moving: str, around: tuple[str, ...] | None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
-    from geometry.collision import load_scene_bodies
+    from geometry.scene import read_scene
 
-    bodies = {b["name"]: b for b in load_scene_bodies(scene) if b["name"] != moving}
+    bodies = {b.name: b for b in read_scene(scene).bodies if b.name != moving}
     names = list(bodies) if around is None else list(around)
     for n in names:
         if n not in bodies:
@@ -81,8 +81,8 @@ def static_box(
         raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
     pts = []
     for n in names:
-        v = np.asarray(bodies[n]["mesh"].vertices, dtype=np.float64)
-        m = np.asarray(bodies[n]["placement"], dtype=np.float64)
+        v = np.asarray(bodies[n].mesh.vertices, dtype=np.float64)
+        m = bodies[n].placement
         pts.append(v @ m[:3, :3].T + m[:3, 3])
     allp = np.vstack(pts)
     return allp.min(axis=0), allp.max(axis=0)

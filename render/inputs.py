@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from geometry.errors import InputError
 from geometry.jsonio import read_json_object
 from geometry.pose import interpolate, matrix_to_pose, quat_angle, reference_point_world
+from geometry.scene import read_scene
 
 Array = NDArray[np.float64]
 
@@ -176,51 +177,19 @@ def same_pose(a: Array, b: Array, ref: Array) -> bool:
 
 
 def load_scene(path: Path) -> Scene:
-    """Load scene.json and its meshes and colours; raises InputError naming the bad file."""
-    data = _read_json(path)
-    if data.get("format") != "scene/1":
-        raise InputError(f"{path}: format {data.get('format')!r}, expected 'scene/1'")
+    """Load scene.json with its meshes and face colours for rendering.
+
+    The checks are ``geometry.scene.read_scene``'s (InputError naming the bad file).
+    Each body's mesh is a copy with duplicate vertices merged (face order kept, so the
+    face colours still line up) so that shading shares normals across triangles.
+    """
+    scene = read_scene(path, with_face_colors=True)
     bodies: dict[str, Body] = {}
-    raw = data.get("bodies")
-    if not isinstance(raw, list) or not raw:
-        raise InputError(f"{path}: 'bodies' must be a non-empty list")
-    for i, entry in enumerate(raw):
-        try:
-            name = str(entry["name"])
-            mesh_path = path.parent / entry["mesh"]
-            placement = np.asarray(entry["placement"], dtype=np.float64).reshape(4, 4)
-            color = tuple(float(c) for c in entry.get("color", (0.7, 0.7, 0.7, 1.0)))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"{path}: bodies[{i}]: bad or missing key: {exc}") from exc
-        if len(color) == 3:
-            color = (*color, 1.0)
-        if len(color) != 4 or not all(0.0 <= c <= 1.0 for c in color):
-            raise InputError(f"{path}: bodies[{i}] ({name}): color {color} not RGBA floats 0..1")
-        if not mesh_path.is_file():
-            raise InputError(f"{mesh_path}: mesh of body {name!r} not found (named in {path})")
-        try:
-            mesh = trimesh.load(mesh_path, process=False, force="mesh")
-        except Exception as exc:  # trimesh raises many kinds
-            raise InputError(f"{mesh_path}: cannot read mesh: {exc}") from exc
-        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-            raise InputError(f"{mesh_path}: empty or unreadable mesh")
-        face_colors = None
-        if entry.get("face_colors"):
-            fc_path = path.parent / entry["face_colors"]
-            if not fc_path.is_file():
-                raise InputError(f"{fc_path}: face colours of {name!r} not found (named in {path})")
-            try:
-                face_colors = np.load(fc_path, allow_pickle=False)
-            except (OSError, ValueError) as exc:
-                raise InputError(f"{fc_path}: cannot read face colours: {exc}") from exc
-            if face_colors.shape != (len(mesh.faces), 4):
-                raise InputError(
-                    f"{fc_path}: shape {face_colors.shape}, expected ({len(mesh.faces)}, 4)"
-                )
-            face_colors = face_colors.astype(np.uint8)
-        mesh.merge_vertices()  # keeps face order; lets shading share normals
-        bodies[name] = Body(name, mesh, placement, color, face_colors)  # type: ignore[arg-type]
-    return Scene(path=path, bodies=bodies, data=data)
+    for b in scene.bodies:
+        mesh = b.mesh.copy()
+        mesh.merge_vertices()
+        bodies[b.name] = Body(b.name, mesh, b.placement, b.color, b.face_colors)
+    return Scene(path=Path(path), bodies=bodies, data=scene.data)
 
 
 def resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:

@@ -216,15 +216,16 @@ def _obstacle_solids(world: Any) -> list[tuple[str, Any]]:
     """manifold3d solids of the scene's static bodies (world frame), cached per world."""
     key = id(world)
     if key not in _SOLIDS:
-        from geometry.collision import load_scene_bodies, to_manifold
+        from geometry.collision import to_manifold
+        from geometry.scene import read_scene
 
         solids = []
-        for b in load_scene_bodies(world.scene_path):
-            if b["name"] == world.moving_name:
+        for b in read_scene(world.scene_path).bodies:
+            if b.name == world.moving_name:
                 continue
-            m = b["mesh"].copy().apply_transform(b["placement"])
+            m = b.mesh.copy().apply_transform(b.placement)
             m.merge_vertices()
-            solids.append((b["name"], to_manifold(m.vertices, m.faces)))
+            solids.append((b.name, to_manifold(m.vertices, m.faces)))
         _SOLIDS[key] = solids
     return _SOLIDS[key]
 

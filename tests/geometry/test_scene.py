@@ -13,7 +13,7 @@ import trimesh
 
 from geometry import csg
 from geometry.errors import InputError
-from geometry.scene import build_bodies, build_scene, extract_bodies, load_scene
+from geometry.scene import SceneBody, build_bodies, build_scene, extract_bodies, read_scene
 from tests.conftest import SCAD_DIR
 from tests.geometry.data import sm465_csg as S
 
@@ -118,7 +118,7 @@ def test_scene_json_format(sm465_scene: Path):
         assert b["face_colors"] == f"meshes/{b['name']}.colors.npy"
         assert np.asarray(b["placement"]).shape == (4, 4)
         assert len(b["color"]) == 4
-    assert load_scene(sm465_scene)["bodies"] == data["bodies"]
+    assert read_scene(sm465_scene).data == data
 
 
 @pytest.mark.parametrize("index", [0, 1, 2])
@@ -154,6 +154,167 @@ def test_scene_colours(sm465_scene: Path):
     assert {tuple(int(x) for x in c) for c in counter} == {gray, gear}
     case = np.load(sm465_scene.parent / data["case"]["face_colors"])
     assert {tuple(int(x) for x in c) for c in case} == {(128, 128, 255, 115)}
+
+
+# ---- reading scene.json back (the one reader: collision, planner, benchmarks, render) ----
+
+
+def test_read_scene_keeps_the_stored_meshes(sm465_scene: Path):
+    data = json.loads(sm465_scene.read_text())
+    scene = read_scene(sm465_scene)
+    assert scene.path == sm465_scene and scene.data == data
+    assert scene.names == [b["name"] for b in data["bodies"]]
+    for body, record in zip(scene.bodies, data["bodies"], strict=True):
+        assert isinstance(body, SceneBody)
+        stored = trimesh.load(sm465_scene.parent / record["mesh"], process=False)
+        np.testing.assert_array_equal(body.mesh.vertices, stored.vertices)  # nothing merged
+        np.testing.assert_array_equal(body.mesh.faces, stored.faces)
+        assert len(body.mesh.faces) == record["triangles"]
+        np.testing.assert_array_equal(body.placement, record["placement"])
+        assert body.color == tuple(record["color"])
+        assert body.face_colors_path == sm465_scene.parent / record["face_colors"]
+        assert body.face_colors is None  # only read when asked for
+    for body in read_scene(sm465_scene, with_face_colors=True).bodies:
+        assert body.face_colors is not None and body.face_colors.dtype == np.uint8
+        assert body.face_colors.shape == (len(body.mesh.faces), 4)
+
+
+def _tiny_scene(folder: Path, **changes) -> Path:
+    """A one-body scene (a 2 mm cube with face colours) with ``changes`` to that body."""
+    (folder / "meshes").mkdir(parents=True, exist_ok=True)
+    cube_mesh = trimesh.creation.box((2.0, 2.0, 2.0))
+    cube_mesh.export(folder / "meshes" / "cube.stl")
+    np.save(folder / "meshes" / "cube.colors.npy", np.full((12, 4), 200, dtype=np.uint8))
+    body = {
+        "name": "cube",
+        "mesh": "meshes/cube.stl",
+        "face_colors": "meshes/cube.colors.npy",
+        "placement": [[0, -1, 0, 5], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+        "color": [0.2, 0.4, 0.6, 1.0],
+    }
+    body.update(changes)
+    body = {k: v for k, v in body.items() if v is not ...}  # ``key=...`` drops a key
+    path = folder / "scene.json"
+    path.write_text(json.dumps({"format": "scene/1", "bodies": [body]}))
+    return path
+
+
+def _error(path: Path, **kwargs) -> str:
+    with pytest.raises(InputError) as info:
+        read_scene(path, **kwargs)
+    return str(info.value)
+
+
+def test_tiny_scene_reads_and_colour_defaults(tmp_path: Path):
+    (body,) = read_scene(_tiny_scene(tmp_path), with_face_colors=True).bodies
+    assert body.name == "cube" and len(body.mesh.faces) == 12
+    assert body.placement[0, 3] == 5 and body.color == (0.2, 0.4, 0.6, 1.0)
+    assert body.face_colors is not None and body.face_colors.shape == (12, 4)
+    (body,) = read_scene(_tiny_scene(tmp_path, color=[1, 0, 0], face_colors=...)).bodies
+    assert body.color == (1.0, 0.0, 0.0, 1.0)  # RGB: opaque
+    assert body.face_colors_path is None and body.face_colors is None
+    (body,) = read_scene(_tiny_scene(tmp_path, color=...)).bodies
+    assert body.color == (0.7, 0.7, 0.7, 1.0)
+
+
+def test_missing_and_unreadable_scene_file(tmp_path: Path):
+    missing = tmp_path / "nope" / "scene.json"
+    assert _error(missing) == f"{missing}: scene file not found"
+    bad = tmp_path / "scene.json"
+    bad.write_text("{not json")
+    assert _error(bad).startswith(f"{bad}: not readable JSON (")
+    bad.write_text("[1, 2]")
+    assert _error(bad) == f"{bad}: top level is not a JSON object"
+
+
+@pytest.mark.parametrize(
+    ("document", "message"),
+    [
+        ({"format": "scene/2", "bodies": []}, "format 'scene/2', expected 'scene/1'"),
+        ({"format": "scene/1"}, "key 'bodies' missing or not a list"),
+        ({"format": "scene/1", "bodies": {"a": 1}}, "key 'bodies' missing or not a list"),
+        ({"format": "scene/1", "bodies": []}, "'bodies' is empty"),
+        ({"format": "scene/1", "bodies": [7]}, "bodies[0] is not an object"),
+    ],
+)
+def test_malformed_scene_document(tmp_path: Path, document: dict, message: str):
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(document))
+    assert _error(path) == f"{path}: {message}"
+
+
+NOT_RIGID = "'placement' is not a rigid transform"
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"mesh": ...}, "bodies[0]: key 'mesh' missing"),
+        ({"name": ...}, "bodies[0]: key 'name' missing"),
+        ({"placement": ...}, "bodies[0]: key 'placement' missing"),
+        ({"name": ""}, "bodies[0]: 'name' '' is not a non-empty string"),
+        ({"name": 3}, "bodies[0]: 'name' 3 is not a non-empty string"),
+        ({"mesh": 5}, "bodies[0] ('cube'): 'mesh' 5 is not a file path"),
+        ({"face_colors": ["x"]}, "bodies[0] ('cube'): 'face_colors' ['x'] is not a file path"),
+        ({"placement": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}, "'placement' is not a 4x4 number"),
+        ({"placement": "identity"}, "'placement' is not a 4x4 number matrix"),
+        ({"placement": [[1, 0, 0, "5"], *np.eye(4)[1:].tolist()]}, "is not a 4x4 number"),
+        ({"placement": [[1, 0, 0, float("nan")], *np.eye(4)[1:].tolist()]}, "not a finite 4x4"),
+        ({"placement": (2 * np.eye(4)).tolist()}, NOT_RIGID),  # a scale
+        ({"placement": np.diag([1.0, 1, -1, 1]).tolist()}, NOT_RIGID),  # a mirror
+        ({"placement": [*np.eye(4)[:3].tolist(), [0, 0, 1, 1]]}, NOT_RIGID),  # projective
+        ({"color": [0.5, 0.5]}, "bodies[0] ('cube'): 'color' [0.5, 0.5] is not RGBA floats 0..1"),
+        ({"color": [0.5, 0.5, 2.0, 1.0]}, "'color' [0.5, 0.5, 2.0, 1.0] is not RGBA floats 0..1"),
+        ({"color": "red"}, "'color' 'red' is not RGBA floats 0..1"),
+        ({"color": [0.5, 0.5, 0.5, True]}, "is not RGBA floats 0..1"),
+    ],
+)
+def test_malformed_body_entry_names_the_scene(tmp_path: Path, changes: dict, message: str):
+    path = _tiny_scene(tmp_path, **changes)
+    text = _error(path)
+    assert text.startswith(f"{path}: bodies[0]") and message in text, text
+
+
+def test_non_rigid_placement_is_refused_before_any_mesh_is_read(tmp_path: Path):
+    path = _tiny_scene(tmp_path, placement=(2 * np.eye(4)).tolist())
+    (tmp_path / "meshes" / "cube.stl").unlink()
+    assert _error(path) == f"{path}: bodies[0] ('cube'): {NOT_RIGID} (rotation + translation)"
+
+
+def test_duplicate_body_name(tmp_path: Path):
+    path = _tiny_scene(tmp_path)
+    data = json.loads(path.read_text())
+    data["bodies"].append(dict(data["bodies"][0]))
+    path.write_text(json.dumps(data))
+    assert _error(path) == f"{path}: bodies[1] ('cube'): name 'cube' is already used by bodies[0]"
+
+
+def test_missing_and_bad_stl_names_the_stl(tmp_path: Path):
+    path = _tiny_scene(tmp_path)
+    stl = tmp_path / "meshes" / "cube.stl"
+    stl.unlink()
+    assert _error(path) == f"{stl}: mesh file not found (body 'cube' of {path})"
+    stl.write_bytes(b"")
+    assert _error(path).startswith(f"{stl}: ")
+    stl.write_bytes(b"solid x\nthis is not an stl\n")
+    assert _error(path).startswith(f"{stl}: ")
+
+
+def test_face_colours_are_checked_only_when_read(tmp_path: Path):
+    path = _tiny_scene(tmp_path)
+    npy = tmp_path / "meshes" / "cube.colors.npy"
+    np.save(npy, np.zeros((3, 4), dtype=np.uint8))
+    assert _error(path, with_face_colors=True) == f"{npy}: shape (3, 4), expected (12, 4)"
+    assert read_scene(path).bodies[0].face_colors is None  # collision never reads them
+    np.save(npy, np.zeros((12, 4), dtype=np.float64))
+    assert _error(path, with_face_colors=True) == f"{npy}: dtype float64, expected uint8"
+    npy.write_bytes(b"not an array")
+    assert _error(path, with_face_colors=True).startswith(f"{npy}: not a readable .npy array (")
+    npy.unlink()
+    assert (
+        _error(path, with_face_colors=True)
+        == f"{npy}: face colours file not found (body 'cube' of {path})"
+    )
 
 
 # ---- up to date, rebuilds, atomicity ----------------------------------------------------

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from geometry.collision import load_scene_bodies
 from geometry.pathio import write_path
 from geometry.pose import matrix_to_pose
+from geometry.scene import read_scene
 
 REPO = Path(__file__).resolve().parents[2]
 MOVING = "primary_shaft_assembly"
@@ -33,8 +33,8 @@ def run_verify(*args: str | Path) -> subprocess.CompletedProcess[str]:
 @pytest.fixture(scope="module")
 def start(sm465_scene: Path) -> np.ndarray:
     """The mainshaft's assembled pose."""
-    body = next(b for b in load_scene_bodies(sm465_scene) if b["name"] == MOVING)
-    return matrix_to_pose(body["placement"])
+    body = next(b for b in read_scene(sm465_scene).bodies if b.name == MOVING)
+    return matrix_to_pose(body.placement)
 
 
 def _up(pose: np.ndarray, dz: float, dx: float = 0.0) -> np.ndarray:
