@@ -175,9 +175,11 @@ class CoalBackend:
         result's ``distance_lower_bound`` (>= delta when clear) is returned as the bonus."""
         stats = self.world.stats
         stats["margin_checks"] += 1
-        lb = self.world.bench_distance(pose)
-        if lb < delta:
-            return False, lb
+        lb = self.world.bench_distance_lb(pose)
+        if lb < delta:  # the cheap bound is not enough: the exact distance decides
+            lb = self.world.bench_distance(pose)
+            if lb < delta:
+                return False, lb
         tf = self._tf(pose)
         self._req.security_margin = float(delta)
         for collide, _ in self._pairs:

@@ -256,6 +256,7 @@ class CollisionWorld:
             else np.asarray(reference_point, float).reshape(3)
         )
         self.radius = float(np.linalg.norm(verts - self.reference_point, axis=1).max())
+        self._radius_pad = self.radius * (1.0 + 1e-12) + 1e-9  # rounding-safe radius
         self._hull_vertices: Array = np.asarray(self.moving_mesh.convex_hull.vertices, float)
         self.start_pose: Array = (
             np.array([0, 0, 0, 1, 0, 0, 0], dtype=np.float64)
@@ -341,6 +342,19 @@ class CollisionWorld:
     def _bench_distance_rt(self, rot: Array, t: Array) -> float:
         return float((self._hull_vertices @ rot[2]).min() + t[2] - self.bench_z)
 
+    def bench_distance_lb(self, pose: ArrayLike) -> float:
+        """A cheap lower bound (mm) on ``bench_distance``: the reference point's height above
+        the bench minus the body radius (may be far below the exact value, or negative)."""
+        rot, t = _pose_transform(pose)
+        return float(t[2] + rot[2] @ self.reference_point) - self._radius_pad - self.bench_z
+
+    def _clear_of_bench(self, rot: Array, t: Array) -> bool:
+        # every body point lies within ``radius`` of the reference point: when that point is
+        # higher than the radius above the bench, the hull test is not needed
+        if float(t[2] + rot[2] @ self.reference_point) - self._radius_pad > self.bench_z:
+            return True
+        return self._bench_distance_rt(rot, t) > 0.0
+
     # -- discrete queries --------------------------------------------------------------
 
     def _collides_obstacle(self, name: str) -> bool:
@@ -352,7 +366,7 @@ class CollisionWorld:
         """True when the body at ``pose`` neither touches nor penetrates any obstacle."""
         self.stats["pose_checks"] += 1
         rot, t = self._place(pose)
-        if self._bench_distance_rt(rot, t) <= 0.0:
+        if not self._clear_of_bench(rot, t):
             return False
         order = self._check_order
         for i, name in enumerate(order):

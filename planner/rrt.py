@@ -121,6 +121,8 @@ class PlanResult:
 
 
 TRAPPED, ADVANCED, REACHED = 0, 1, 2
+#: uniform samples drawn per vectorised call (15 us one at a time, 0.25 us each in a batch)
+SAMPLE_BATCH = 256
 
 
 class _Search:
@@ -153,6 +155,10 @@ class _Search:
         self.span_rejections = 0
         gs = opts.goal_step_size if opts.goal_step_size is not None else opts.step_size
         self.steps = (opts.step_size, gs)
+        # uniform samples are drawn SAMPLE_BATCH at a time (one vectorised call)
+        self._samples = np.empty((0, 7))
+        self._sample_centers = np.empty((0, 3))
+        self._next_sample = 0
 
     # -- sampling ---------------------------------------------------------------------
 
@@ -170,7 +176,13 @@ class _Search:
                 if fa != fb:
                     p = a if fa else b
                     return p, self.space.center(p)
-        return self.space.sample_with_center(self.rng)
+        if self._next_sample == len(self._samples):
+            self._samples = self.space.sample_uniform(self.rng, SAMPLE_BATCH)
+            self._sample_centers = self.space.center(self._samples)
+            self._next_sample = 0
+        i = self._next_sample
+        self._next_sample += 1
+        return self._samples[i], self._sample_centers[i]
 
     # -- growth -----------------------------------------------------------------------
 

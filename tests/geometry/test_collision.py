@@ -89,6 +89,29 @@ def test_box_against_bench() -> None:
     assert world.contacts(pose).get(WORKBENCH).distance_mm == pytest.approx(expected, abs=1e-9)
 
 
+def test_bench_quick_bound_never_decides_wrongly() -> None:
+    """The radius-based bound is below the exact bench distance, and is_free (which skips
+    the hull test when that bound is positive) agrees with the exact distance everywhere,
+    including the tilted poses just touching or just clearing the bench."""
+    far = _box((1.0, 1.0, 1.0), center=(500.0, 500.0, 500.0))
+    world = CollisionWorld.from_meshes(_box((10.0, 20.0, 30.0)), {"far": far}, bench_z=-12.5)
+    rng = np.random.default_rng(5)
+    decided_by_bound = 0
+    for _ in range(400):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        pose = make_pose((0.0, 0.0, 0.0), q)
+        exact0 = world.bench_distance(pose)
+        # heights from 3 mm into the bench to 25 mm above its exact contact height
+        pose[2] += -exact0 + rng.uniform(-3.0, 25.0)
+        exact = world.bench_distance(pose)
+        lb = world.bench_distance_lb(pose)
+        assert lb <= exact + 1e-9
+        decided_by_bound += lb > 0.0
+        assert world.is_free(pose) == (exact > 0.0)
+    assert decided_by_bound > 20  # the quick path was exercised
+
+
 def test_bench_defaults_to_lowest_obstacle_point() -> None:
     """Without bench_z the workbench top is the lowest obstacle vertex."""
     world = CollisionWorld.from_meshes(_box((2, 2, 2)), {"b": _box((4, 4, 4), (0, 0, 7))})
