@@ -64,7 +64,7 @@ class PlannerOptions:
     gaussian_fraction: float = 0.0
     balance: bool = True
     presmooth: bool = True
-    span_budget: int = 1000
+    span_budget: int = 200
     edge_budget: int = 5000
 
     def __post_init__(self) -> None:
