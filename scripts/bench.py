@@ -35,7 +35,7 @@ import numpy as np
 
 from geometry.atomic import atomic_path, write_text_atomic
 from geometry.errors import InputError
-from scripts.bench_common import RUN_FIELDS, BenchProblem, empty_run
+from scripts.bench_common import RUN_FIELDS, BenchProblem, empty_run, jsonable
 
 PLANNERS: tuple[str, ...] = ("ours", "ours-parallel", "ompl-rrtconnect", "ompl-rrt")
 OURS: tuple[str, ...] = ("ours", "ours-parallel")
@@ -309,15 +309,7 @@ def write_results(
 ) -> None:
     """Write ``results.json`` atomically."""
     doc = {"machine": machine, "date": date, "config": config, "runs": runs}
-    write_text_atomic(out / "results.json", json.dumps(doc, indent=1, default=_jsonable) + "\n")
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+    write_text_atomic(out / "results.json", json.dumps(doc, indent=1, default=jsonable) + "\n")
 
 
 # ---------------------------------------------------------------------------------------

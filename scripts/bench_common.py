@@ -78,6 +78,16 @@ class World(Protocol):
         """Certified motion check; returns an object with ``free``, ``min_clearance``, ..."""
 
 
+def jsonable(obj: Any) -> Any:
+    """``json.dumps(default=...)`` fallback: numpy arrays to lists, numpy scalars to Python
+    numbers; anything else raises TypeError."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
 @dataclass
 class BenchProblem:
     """The single problem definition handed to every planner of the benchmark.

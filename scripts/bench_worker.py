@@ -19,7 +19,7 @@ import traceback
 from typing import Any
 
 from geometry.atomic import write_text_atomic
-from scripts.bench_common import BenchProblem, empty_run, load_world
+from scripts.bench_common import BenchProblem, empty_run, jsonable, load_world
 
 
 def run_one(problem: BenchProblem, planner: str, seed: int, time_limit: float) -> dict[str, Any]:
@@ -52,19 +52,8 @@ def main(argv: list[str] | None = None) -> int:
         run = empty_run(args.planner, args.seed)
         run["error"] = f"{type(exc).__name__}: {exc}"
     run["wall_s"] = time.perf_counter() - t0
-    write_text_atomic(args.result, json.dumps(run, default=_jsonable))
+    write_text_atomic(args.result, json.dumps(run, default=jsonable))
     return 0
-
-
-def _jsonable(obj: Any) -> Any:
-    """JSON fallback for numpy scalars and arrays."""
-    import numpy as np
-
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
 if __name__ == "__main__":
