@@ -396,6 +396,12 @@ class CollisionWorld:
         d = fcl.distance(self._moving_obj, self._obstacle_objs[name], self._dreq, res)
         return max(0.0, float(d)), np.array(res.nearest_points, dtype=np.float64)
 
+    def is_clear_by(self, pose: ArrayLike, delta: float) -> bool:
+        """True when the body at ``pose`` is at least ``delta`` mm from every obstacle (the
+        certification backend's threshold test: coal's security margin, or an exact
+        python-fcl distance; verdicts within the backend's ``slack_mm`` of delta may err)."""
+        return bool(self.backend.clear_by(np.asarray(pose, dtype=np.float64), float(delta))[0])
+
     def clearance(self, pose: ArrayLike) -> float:
         """Minimum distance (mm) from the body to any obstacle; 0.0 when touching/colliding."""
         self.stats["clearance_queries"] += 1

@@ -36,6 +36,11 @@ Layout (every section optional except the two top-level keys)::
     presmooth = true                   # shorten (discrete) before certifying a found path
     gaussian_fraction = 0.0            # share of Gaussian obstacle-boundary samples
     gaussian_sigma_mm = 30.0
+    escape = true                      # straight escape moves out of a tight start/goal
+    escape_after = 2000                # ... when no path after this many iterations
+    escape_clearance_mm = 2.0          # ... for a root closer than this to an obstacle
+    escape_step_mm = 10.0
+    # escape_length_mm = ...           # longest escape chain (default: 2 x body radius)
 
     [shortcut]
     iterations = 60
@@ -90,8 +95,13 @@ PLANNER_KEYS = {
     "gaussian_sigma_mm": "gaussian_sigma",
     "balance": "balance",
     "presmooth": "presmooth",
+    "escape": "escape",
+    "escape_after": "escape_after",
+    "escape_clearance_mm": "escape_clearance",
+    "escape_step_mm": "escape_step",
+    "escape_length_mm": "escape_length",
 }
-BOOLEAN = {"balance", "presmooth"}
+BOOLEAN = {"balance", "presmooth", "escape"}
 SHORTCUT_KEYS = {"iterations": "iterations", "partial_fraction": "partial_fraction"}
 TRAJECTORY_KEYS = {
     "max_velocity_mm_s": "max_velocity",
@@ -112,8 +122,13 @@ POSITIVE = {
     "distance_mm",
     "approach_height_mm",
     "margin_mm",
+    "escape_step_mm",
+    "escape_length_mm",
 }
-INTEGER = {"seed", "max_iterations", "iterations"}
+INTEGER = {"seed", "max_iterations", "iterations", "escape_after"}
+#: integers that may be 0
+ZERO_OK = {"iterations", "escape_after"}
+NONNEGATIVE = {"escape_clearance_mm"}
 
 
 @dataclass(frozen=True)
@@ -186,7 +201,7 @@ def _number(src: str, section: str, key: str, value: Any) -> float | int:
     if key in INTEGER:
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{src}: {name} must be an integer, got {value!r}")
-        if key != "seed" and value < (0 if key == "iterations" else 1):
+        if key != "seed" and value < (0 if key in ZERO_OK else 1):
             raise InputError(f"{src}: {name} must be positive, got {value!r}")
         return value
     if isinstance(value, bool) or not isinstance(value, int | float):
@@ -196,6 +211,8 @@ def _number(src: str, section: str, key: str, value: Any) -> float | int:
         raise InputError(f"{src}: {name} must be finite, got {value!r}")
     if key in POSITIVE and v <= 0:
         raise InputError(f"{src}: {name} must be > 0, got {value!r}")
+    if key in NONNEGATIVE and v < 0:
+        raise InputError(f"{src}: {name} must be >= 0, got {value!r}")
     return v
 
 

@@ -48,7 +48,10 @@ class PlannerOptions:
     ``span_budget``: query budget of the certified check of such a shortened motion;
     ``edge_budget``: query budget for a tree edge (past it the edge counts as failed);
     ``gaussian_fraction``/``gaussian_sigma``: share and scale (mm) of Gaussian
-    obstacle-boundary samples.
+    obstacle-boundary samples; ``escape``: when no path has been found after
+    ``escape_after`` iterations, a root whose clearance is below ``escape_clearance`` mm
+    gets straight escape chains (``planner.escape``) of ``escape_step`` mm steps, up to
+    ``escape_length`` mm (None: twice the body radius).
     """
 
     planner: str = "rrtconnect"
@@ -66,6 +69,11 @@ class PlannerOptions:
     presmooth: bool = True
     span_budget: int = 200
     edge_budget: int = 5000
+    escape: bool = True
+    escape_after: int = 2000
+    escape_clearance: float = 2.0
+    escape_step: float = 10.0
+    escape_length: float | None = None
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -76,13 +84,19 @@ class PlannerOptions:
             )
         if self.goal_step_size is not None and not float(self.goal_step_size) > 0:
             raise ValueError(f"goal_step_size must be > 0, got {self.goal_step_size!r}")
-        for name in ("step_size", "resolution", "time_limit", "gaussian_sigma"):
+        if self.escape_length is not None and not float(self.escape_length) > 0:
+            raise ValueError(f"escape_length must be > 0, got {self.escape_length!r}")
+        if not float(self.escape_clearance) >= 0:
+            raise ValueError(f"escape_clearance must be >= 0, got {self.escape_clearance!r}")
+        for name in ("step_size", "resolution", "time_limit", "gaussian_sigma", "escape_step"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.goal_bias <= 1.0:
             raise ValueError(f"goal_bias must be in [0, 1], got {self.goal_bias!r}")
         if not 0.0 <= self.gaussian_fraction <= 1.0:
             raise ValueError(f"gaussian_fraction must be in [0, 1], got {self.gaussian_fraction!r}")
+        if self.escape_after < 0:
+            raise ValueError(f"escape_after must be >= 0, got {self.escape_after!r}")
         if self.max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations!r}")
 
@@ -150,6 +164,7 @@ class _Search:
             nn.add(0, t.centers[0], t.poses[0][3:7])
         self.edges_removed = 0
         self.vertices_removed = 0
+        self.escape_vertices = 0
         self.certified_edges = 0
         self.paths_found = 0
         self.span_rejections = 0
@@ -159,6 +174,31 @@ class _Search:
         self._samples = np.empty((0, 7))
         self._sample_centers = np.empty((0, 3))
         self._next_sample = 0
+
+    def add_escape_chains(self, k: int) -> None:
+        """Seed tree k with straight escape chains when its root is tight (see
+        ``planner.escape``); the tightness test is one threshold query."""
+        from geometry.pose import quat_to_matrix
+        from planner.escape import escape_chain, escape_directions
+
+        o = self.opts
+        root = self.trees[k].poses[0]
+        clear_by = getattr(self.world, "is_clear_by", None)
+        roomy = (
+            clear_by(root, o.escape_clearance)
+            if clear_by is not None
+            else self.world.clearance(root) >= o.escape_clearance
+        )
+        if roomy:
+            return
+        body = getattr(getattr(self.world, "moving_mesh", None), "vertices", None)
+        length = o.escape_length if o.escape_length is not None else 2.0 * self.space.radius
+        for d in escape_directions(quat_to_matrix(root[3:7]), body):
+            parent = 0
+            chain = escape_chain(self.space, root, d, o.escape_step, length, self._motion_ok)
+            for pose in chain:
+                parent = self._add(k, pose, self.space.center(pose), parent)
+                self.escape_vertices += 1
 
     # -- sampling ---------------------------------------------------------------------
 
@@ -201,6 +241,12 @@ class _Search:
                 return False
             self.certified_edges += 1
         return True
+
+    def _motion_ok(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+        """The edge check of the edge policy for a -> b (metric and centres computed here)."""
+        sp = self.space
+        ca, cb = sp.center(a), sp.center(b)
+        return self._edge_ok(a, b, sp.distance(a, b, ca, cb), ca, cb)
 
     def _add(self, k: int, pose: NDArray[np.float64], c: NDArray[np.float64], parent: int) -> int:
         i = self.trees[k].add(pose, c, parent, certified=self.opts.edge_policy == "certified")
@@ -353,6 +399,7 @@ class _Search:
             "vertices_removed": self.vertices_removed,
             "paths_found": self.paths_found,
             "span_rejections": self.span_rejections,
+            "escape_vertices": self.escape_vertices,
             "certify_time_ms": int(round(1000 * m.certify_time_s)),
         }
 
@@ -400,6 +447,10 @@ def solve(
         if time.perf_counter() - t0 > opts.time_limit:
             break
         it += 1
+        if opts.escape and it == opts.escape_after + 1:
+            # a tight start (or goal) that random sampling has not got out of yet
+            for kk in (0, 1):
+                s.add_escape_chains(kk)
         if progress is not None and it % progress_every == 0:
             m = s.motion
             progress(

@@ -46,6 +46,7 @@ def _write(tmp_path: Path, text: str) -> Path:
 def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None:
     prob = load_problem(_write(tmp_path, BASE.format(scene=scene) + "[planner]\nseed = 7\n"))
     assert prob.planner.seed == 7 and prob.moving == "mover"
+    assert prob.planner.escape and prob.planner.escape_after == 2000  # the defaults
     setup = prepare(prob)
     assert setup.release is None  # a free start needs no release segment
     np.testing.assert_array_equal(setup.plan_start, prob.start)
@@ -65,6 +66,12 @@ def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None
         ('[planner]\nseed = "one"\n', ["planner.seed", "'one'"]),
         ('[planner]\nplanner = "prm"\n', ["planner.planner", "'prm'"]),
         ("[planner]\nbalance = 1\n", ["planner.balance", "true or false"]),
+        ("[planner]\nescape = 0\n", ["planner.escape", "true or false"]),
+        ("[planner]\nescape_after = -1\n", ["planner.escape_after", "-1"]),
+        ("[planner]\nescape_after = 2.5\n", ["planner.escape_after", "integer"]),
+        ("[planner]\nescape_clearance_mm = -0.5\n", ["planner.escape_clearance_mm", ">= 0"]),
+        ("[planner]\nescape_step_mm = 0\n", ["planner.escape_step_mm", "> 0"]),
+        ("[planner]\nescape_length_mm = -10\n", ["planner.escape_length_mm", "-10"]),
         ("[goal.extra]\nx = 1\n", ["goal.extra"]),
         ("[trajectory]\nmax_velocity_mm_s = 0\n", ["trajectory.max_velocity_mm_s"]),
     ],
