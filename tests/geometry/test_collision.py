@@ -112,6 +112,21 @@ def test_bench_quick_bound_never_decides_wrongly() -> None:
     assert decided_by_bound > 20  # the quick path was exercised
 
 
+@pytest.mark.parametrize("backend", ["fcl", "coal"])
+def test_is_clear_by_matches_the_exact_distance(backend: str) -> None:
+    """The threshold test agrees with the exact distance on both sides of it, for the
+    obstacle and for the bench."""
+    wall = _box((2.0, 50.0, 50.0), center=(10.0, 0.0, 0.0))  # face at x = 9
+    world = CollisionWorld.from_meshes(
+        _box((2.0, 2.0, 2.0)), {"wall": wall}, bench_z=-20.0, certify_backend=backend
+    )
+    pose = make_pose((5.0, 0.0, 0.0))  # body face at x = 6: 3 mm from the wall
+    assert world.clearance(pose) == pytest.approx(3.0, abs=1e-9)
+    assert world.is_clear_by(pose, 2.99) and not world.is_clear_by(pose, 3.01)
+    low = make_pose((0.0, 0.0, -18.0))  # 1 mm above the bench, 8 mm from the wall
+    assert world.is_clear_by(low, 0.99) and not world.is_clear_by(low, 1.01)
+
+
 def test_bench_defaults_to_lowest_obstacle_point() -> None:
     """Without bench_z the workbench top is the lowest obstacle vertex."""
     world = CollisionWorld.from_meshes(_box((2, 2, 2)), {"b": _box((4, 4, 4), (0, 0, 7))})
