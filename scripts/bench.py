@@ -340,6 +340,31 @@ def _inf_median(vals: list[float]) -> float:
     return s[n // 2] if n % 2 else 0.5 * (s[n // 2 - 1] + s[n // 2])
 
 
+def ratio_interval(
+    ours: list[float], theirs: list[float], n_boot: int = 2000, seed: int = 0
+) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of median(ours) / median(theirs).
+
+    Both samples are resampled with replacement, independently, ``n_boot`` times (fixed
+    ``seed``: the same runs give the same interval). Unsolved runs (+inf) stay in the
+    samples, as in the medians; a resample whose ratio is not finite counts as +inf.
+    """
+    a = np.asarray(ours, dtype=np.float64)
+    b = np.asarray(theirs, dtype=np.float64)
+    if a.size == 0 or b.size == 0:
+        raise ValueError("ratio_interval needs two non-empty samples")
+    rng = np.random.default_rng(seed)
+    ia = rng.integers(0, a.size, size=(n_boot, a.size))
+    ib = rng.integers(0, b.size, size=(n_boot, b.size))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.median(a[ia], axis=1) / np.median(b[ib], axis=1)
+    r = np.where(np.isfinite(r), r, np.inf)
+    # order statistics, no interpolation (an interpolation between inf and inf is nan)
+    lo = np.quantile(r, 0.025, method="lower")
+    hi = np.quantile(r, 0.975, method="higher")
+    return float(lo), float(hi)
+
+
 def _fmt(v: float | None, digits: int = 2, limit: float | None = None) -> str:
     if v is None:
         return "–"
@@ -561,6 +586,11 @@ def _targets(
                 f"median {_fmt(mt, 2, config['time_limit_s'])} s vs 0.5 × "
                 f"{_fmt(best_t, 2, config['time_limit_s'])} s ({best_p})"
             )
+            if math.isfinite(mt) and math.isfinite(best_t) and best_t > 0:
+                lo, hi = ratio_interval(
+                    _times(by[p], "time_to_certified_s"), _times(by[best_p], "time_to_path_s")
+                )
+                res += f"; ratio {mt / best_t:.2f}× (95 % bootstrap interval {lo:.2f}–{hi:.2f}×)"
         else:
             met, res = None, "no OMPL rows"
         out.append(

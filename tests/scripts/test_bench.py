@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import subprocess
 import sys
 import textwrap
@@ -312,3 +313,23 @@ def test_summary_counts_unsolved_as_slow() -> None:
     assert solved["met"] is False and solved["result"] == "2/3"
     length = next(v for k, v in targets.items() if k.startswith("shortened length"))
     assert length["met"] is True
+    # 0.3 / 2.0 = 0.15, with its bootstrap interval in the target's text
+    assert "ratio 0.15×" in t_time["result"] and "bootstrap interval" in t_time["result"]
+
+
+def test_ratio_interval_brackets_the_ratio_and_narrows_with_more_runs() -> None:
+    rng = np.random.default_rng(7)
+    ours_small, theirs_small = rng.lognormal(-2.0, 0.3, 10), rng.lognormal(-1.0, 0.3, 10)
+    ours_big, theirs_big = rng.lognormal(-2.0, 0.3, 400), rng.lognormal(-1.0, 0.3, 400)
+    lo, hi = bench.ratio_interval(list(ours_small), list(theirs_small))
+    point = np.median(ours_small) / np.median(theirs_small)
+    assert lo < point < hi
+    assert (lo, hi) == bench.ratio_interval(list(ours_small), list(theirs_small))  # seeded
+    blo, bhi = bench.ratio_interval(list(ours_big), list(theirs_big))
+    assert bhi - blo < 0.5 * (hi - lo)
+    assert blo < np.exp(-1.0) < bhi  # the true ratio of medians, e^-2 / e^-1
+    # unsolved runs (+inf) count as slow: a sample mostly unsolved has an infinite bound
+    _, inf_hi = bench.ratio_interval([0.1, math.inf, math.inf], [1.0, 1.0, 1.0])
+    assert math.isinf(inf_hi)
+    with pytest.raises(ValueError):
+        bench.ratio_interval([], [1.0])
