@@ -78,10 +78,14 @@ def bore_world() -> CollisionWorld:
     return CollisionWorld.from_meshes(shaft, {"block": block}, bench_z=-300.0)
 
 
-def test_a_shaft_in_a_tight_bore_gets_out_with_escape_moves(bore_world: CollisionWorld) -> None:
+@pytest.mark.parametrize("policy", ["lazy", "certified"])
+def test_a_shaft_in_a_tight_bore_gets_out_with_escape_moves(
+    bore_world: CollisionWorld, policy: str
+) -> None:
     """55 mm of the shaft sit in the bore with 0.5 mm of radial clearance: uniform sampling
     does not find the way out in 4,000 iterations; the escape chains (added after 2,000)
-    slide it out along its axis, and every edge of the path is certified."""
+    slide it out along its axis, and every edge of the path is certified, whether edges are
+    certified lazily or as they are added (chain edges included)."""
     q = [math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0]  # shaft axis along x
     start = make_pose((-50.0, 0.0, 0.0), q)
     goal = make_pose((0.0, 150.0, 0.0), q)
@@ -90,7 +94,7 @@ def test_a_shaft_in_a_tight_bore_gets_out_with_escape_moves(bore_world: Collisio
         bore_world.reference_point, bore_world.radius, [-250, -150, -150], [150, 250, 150]
     )
     kw = {"precheck_resolution_mm": 0.0}
-    base = dict(seed=3, max_iterations=4000, time_limit=60.0)
+    base = dict(seed=3, max_iterations=4000, time_limit=60.0, edge_policy=policy)
     without = solve(bore_world, space, start, goal, PlannerOptions(escape=False, **base), None)
     assert not without.solved and without.counts["escape_vertices"] == 0
     res = solve(bore_world, space, start, goal, PlannerOptions(**base), None, certify_kwargs=kw)
