@@ -43,7 +43,7 @@ render: $(STAMP)
 	$(PY) -m scripts.render --out $(or $(OUT),out)
 
 verify: $(STAMP)
-	$(PY) -m scripts.verify $(PATH_FILE) --scene $(SCENE) $(if $(MOVING),--moving $(MOVING))
+	$(PY) -m scripts.verify $(PATH_FILE) --scene $(SCENE) $(if $(MOVING),--moving $(MOVING)) $(if $(CLEARANCE),--clearance-mm $(CLEARANCE))
 
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[dev,bench]'

@@ -140,7 +140,7 @@ def prepare(problem: Problem) -> Setup:
         raise InputError(f"start: pose {_fmt(start)} puts the body inside {', '.join(inside)}")
     liftoff = None
     if release is not None and problem.liftoff_mm > 0:
-        liftoff = _liftoff(world, space, release, problem.liftoff_mm)
+        liftoff = _liftoff(world, space, release, problem.liftoff_mm, problem.planner.clearance)
         if liftoff is not None:
             plan_start = liftoff
     t_release = time.perf_counter() - t1
@@ -174,8 +174,27 @@ def prepare(problem: Problem) -> Setup:
         inside = _obstacles_enclosing(world, p)
         if inside:
             raise InputError(f"{name}: pose {_fmt(p)} puts the body inside {', '.join(inside)}")
-    if approach is not None and not world.motion_is_free(approach, goal).free:
-        raise InputError(f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides")
+    margin = problem.planner.clearance
+    if margin > 0.0:
+        _check_clearance(
+            world,
+            margin,
+            "the start"
+            if release is None
+            else "the start's release end"
+            if liftoff is None
+            else "the lift-off pose",
+            plan_start,
+        )
+        _check_clearance(world, margin, "the goal", goal)
+        if approach is not None:
+            _check_clearance(world, margin, "the goal approach", approach)
+    kw = {"margin": margin} if margin > 0.0 else {}
+    if approach is not None and not world.motion_is_free(approach, goal, **kw).free:
+        raise InputError(
+            f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides"
+            + (f" or comes closer than planner.clearance_mm = {margin:g} mm" if kw else "")
+        )
     t_goal = time.perf_counter() - t2
     return Setup(
         problem,
@@ -193,8 +212,20 @@ def prepare(problem: Problem) -> Setup:
     )
 
 
+def _check_clearance(world: Any, margin: float, what: str, pose: NDArray[np.float64]) -> None:
+    """InputError naming ``planner.clearance_mm`` when ``pose`` is not farther than
+    ``margin`` mm from every obstacle (no path could keep that clearance from it)."""
+    d = world.obstacle_distances(pose)
+    name, dist = min(d.items(), key=lambda kv: kv[1])
+    if dist <= margin:
+        raise InputError(
+            f"planner.clearance_mm = {margin:g}: {what} is only {dist:.4g} mm from {name}; "
+            f"use a clearance below {dist:.4g} mm"
+        )
+
+
 def _liftoff(
-    world: Any, space: SE3Space, release: Any, length: float
+    world: Any, space: SE3Space, release: Any, length: float, margin: float = 0.0
 ) -> NDArray[np.float64] | None:
     """The release motion continued by up to ``length`` mm past its free end, when that is
     free and certified (halving the length until it is, down to 1/8 of it); else None.
@@ -211,7 +242,11 @@ def _liftoff(
     while ext >= length / 8.0:
         p = P.interpolate(a, b, 1.0 + ext / d, world.reference_point)
         p[3:] /= np.linalg.norm(p[3:])
-        if space.contains(p) and world.is_free(p) and world.motion_is_free(b, p).free:
+        if (
+            space.contains(p)
+            and world.is_free(p)
+            and world.motion_is_free(b, p, margin=margin).free
+        ):
             return p
         ext /= 2.0
     return None
@@ -230,13 +265,19 @@ def _obstacles_enclosing(world: Any, pose: NDArray[np.float64]) -> list[str]:
     return [n for n in names if world.intersection_volume(pose, [n]) > VOLUME_TOL_MM3]
 
 
-def certify_kwargs(world: Any) -> dict[str, Any]:
+def certify_kwargs(world: Any, clearance: float = 0.0) -> dict[str, Any]:
     """Options for ``world.motion_is_free``: the collision world's own discrete pre-check is
     skipped (``precheck_resolution_mm = 0``: ends only) because every motion the planner
-    certifies has passed its discrete check at ``resolution`` already."""
+    certifies has passed its discrete check at ``resolution`` already; ``clearance`` (mm,
+    the planner's ``clearance`` option) becomes the certificate's ``margin``."""
     from geometry.collision import CollisionWorld
 
-    return {"precheck_resolution_mm": 0.0} if isinstance(world, CollisionWorld) else {}
+    if not isinstance(world, CollisionWorld):
+        return {}
+    kw: dict[str, Any] = {"precheck_resolution_mm": 0.0}
+    if clearance > 0.0:
+        kw["margin"] = float(clearance)
+    return kw
 
 
 def full_path(
@@ -271,7 +312,7 @@ def plan_only(
         target,
         opts,
         progress,
-        certify_kwargs=certify_kwargs(setup.world),
+        certify_kwargs=certify_kwargs(setup.world, opts.clearance),
     )
 
 
@@ -297,7 +338,10 @@ def post_process(
 
     t1 = time.perf_counter()
     mv = MotionValidator(
-        setup.world, setup.space, opts.resolution, certify_kwargs=certify_kwargs(setup.world)
+        setup.world,
+        setup.space,
+        opts.resolution,
+        certify_kwargs=certify_kwargs(setup.world, opts.clearance),
     )
     rng = np.random.default_rng([seed, 1])
     # The set-down joins the shortcut domain: the planner's target is the approach pose in
@@ -309,7 +353,8 @@ def post_process(
 
     # Re-certify every segment of the final path (the release is verified by find_release).
     t2 = time.perf_counter()
-    check = MotionValidator(setup.world, setup.space, opts.resolution)
+    margin = {"margin": opts.clearance} if opts.clearance > 0 else {}
+    check = MotionValidator(setup.world, setup.space, opts.resolution, certify_kwargs=margin)
     first = 1 if setup.release is not None else 0
     for i in range(first, len(path) - 1):
         r = check.certify(path[i], path[i + 1])
@@ -327,7 +372,7 @@ def post_process(
     # touching release segment gets the certified check (they are sub-motions of certified
     # segments, so this is a second proof, not a new search).
     dense = traj.poses
-    kw = certify_kwargs(setup.world)
+    kw = certify_kwargs(setup.world, opts.clearance)
     for i in np.flatnonzero(traj.segment[:-1] >= first):
         if not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
             raise RuntimeError(

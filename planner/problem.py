@@ -41,6 +41,7 @@ Layout (every section optional except the two top-level keys)::
     escape_clearance_mm = 2.0          # ... for a root closer than this to an obstacle
     escape_step_mm = 10.0
     # escape_length_mm = ...           # longest escape chain (default: 2 x body radius)
+    clearance_mm = 0.0                 # keep at least this far from everything (0: off)
 
     [shortcut]
     iterations = 60
@@ -100,6 +101,7 @@ PLANNER_KEYS = {
     "escape_clearance_mm": "escape_clearance",
     "escape_step_mm": "escape_step",
     "escape_length_mm": "escape_length",
+    "clearance_mm": "clearance",
 }
 BOOLEAN = {"balance", "presmooth", "escape"}
 SHORTCUT_KEYS = {"iterations": "iterations", "partial_fraction": "partial_fraction"}
@@ -128,7 +130,7 @@ POSITIVE = {
 INTEGER = {"seed", "max_iterations", "iterations", "escape_after"}
 #: integers that may be 0
 ZERO_OK = {"iterations", "escape_after"}
-NONNEGATIVE = {"escape_clearance_mm"}
+NONNEGATIVE = {"escape_clearance_mm", "clearance_mm"}
 
 
 @dataclass(frozen=True)

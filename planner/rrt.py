@@ -51,7 +51,9 @@ class PlannerOptions:
     obstacle-boundary samples; ``escape``: when no path has been found after
     ``escape_after`` iterations, a root whose clearance is below ``escape_clearance`` mm
     gets straight escape chains (``planner.escape``) of ``escape_step`` mm steps, up to
-    ``escape_length`` mm (None: twice the body radius).
+    ``escape_length`` mm (None: twice the body radius); ``clearance``: every certified
+    motion keeps at least this distance (mm) from every obstacle and the bench (0:
+    touching-free is enough), applied by the pipeline through the certificate's margin.
     """
 
     planner: str = "rrtconnect"
@@ -74,6 +76,7 @@ class PlannerOptions:
     escape_clearance: float = 2.0
     escape_step: float = 10.0
     escape_length: float | None = None
+    clearance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -86,6 +89,8 @@ class PlannerOptions:
             raise ValueError(f"goal_step_size must be > 0, got {self.goal_step_size!r}")
         if self.escape_length is not None and not float(self.escape_length) > 0:
             raise ValueError(f"escape_length must be > 0, got {self.escape_length!r}")
+        if not float(self.clearance) >= 0:
+            raise ValueError(f"clearance must be >= 0, got {self.clearance!r}")
         if not float(self.escape_clearance) >= 0:
             raise ValueError(f"escape_clearance must be >= 0, got {self.escape_clearance!r}")
         for name in ("step_size", "resolution", "time_limit", "gaussian_sigma", "escape_step"):

@@ -4,13 +4,16 @@ Usage::
 
     python -m scripts.verify PATH_FILE [--scene build/scene.json] [--moving NAME]
                              [--reference-point x,y,z] [--backend fcl|coal]
+                             [--clearance-mm D]
 
 The interpolation reference point and the release flag come from a sidecar
 ``plan.json`` next to the path file when present (keys ``interpolation.reference_point``
 and ``release_segment``); ``--reference-point`` overrides the former. A flagged release
 segment (the first) may touch: it is checked for zero intersection volume along it and
 certified free where it is not in contact (``geometry.release.verify_release_motion``).
-Every other segment gets the certified motion check.
+Every other segment gets the certified motion check; with ``--clearance-mm D`` it must
+also keep at least D mm from every obstacle and the bench (the planner's
+``planner.clearance_mm``).
 
 Exit codes: 0 certified free, 1 not certified free, 2 bad input.
 """
@@ -56,7 +59,24 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         choices=("fcl", "coal"),
         help="certification backend (default: the library default)",
     )
+    ap.add_argument(
+        "--clearance-mm",
+        type=_nonnegative,
+        default=0.0,
+        help="required clearance in mm along every segment after the release (default: 0)",
+    )
     return ap.parse_args(argv)
+
+
+def _nonnegative(text: str) -> float:
+    """argparse type: a finite number >= 0 (else the option and value are named)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (np.isfinite(v) and v >= 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return v
 
 
 def parse_point(text: str) -> np.ndarray:
@@ -103,8 +123,11 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
     return out
 
 
-def check_path(world: CollisionWorld, poses: np.ndarray, release: bool) -> dict[str, Any]:
-    """Check every segment; stop at the first failure. Returns a summary dict."""
+def check_path(
+    world: CollisionWorld, poses: np.ndarray, release: bool, clearance: float = 0.0
+) -> dict[str, Any]:
+    """Check every segment (those after the release keeping ``clearance`` mm); stop at the
+    first failure. Returns a summary dict."""
     min_clear = float("inf")
     for i in range(len(poses) - 1):
         a, b = poses[i], poses[i + 1]
@@ -125,7 +148,7 @@ def check_path(world: CollisionWorld, poses: np.ndarray, release: bool) -> dict[
                     "reason": rel["reason"],
                 }
             continue
-        check = world.motion_is_free(a, b)
+        check = world.motion_is_free(a, b, margin=clearance)
         if not check.free:
             return {
                 "ok": False,
@@ -133,7 +156,9 @@ def check_path(world: CollisionWorld, poses: np.ndarray, release: bool) -> dict[
                 "pose": check.pose_collision,
                 "s": check.s_collision,
                 "min_clearance": 0.0,
-                "reason": "collision or not certifiable",
+                "reason": "collision or not certifiable"
+                if clearance == 0.0
+                else f"closer than {clearance:g} mm, or not certifiable",
             }
         min_clear = min(min_clear, check.min_clearance)
     return {"ok": True, "min_clearance": min_clear}
@@ -168,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     if not np.allclose(poses[0], world.start_pose, atol=1e-9):
         print("note: the first pose is not the scene's start pose")
-    out = check_path(world, poses, release)
+    out = check_path(world, poses, release, args.clearance_mm)
     dt = time.perf_counter() - t0
     if not out["ok"]:
         pose = np.asarray(out["pose"]).round(6).tolist()

@@ -72,6 +72,8 @@ def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None
         ("[planner]\nescape_clearance_mm = -0.5\n", ["planner.escape_clearance_mm", ">= 0"]),
         ("[planner]\nescape_step_mm = 0\n", ["planner.escape_step_mm", "> 0"]),
         ("[planner]\nescape_length_mm = -10\n", ["planner.escape_length_mm", "-10"]),
+        ("[planner]\nclearance_mm = -0.1\n", ["planner.clearance_mm", ">= 0"]),
+        ('[planner]\nclearance_mm = "1"\n', ["planner.clearance_mm", "number"]),
         ("[goal.extra]\nx = 1\n", ["goal.extra"]),
         ("[trajectory]\nmax_velocity_mm_s = 0\n", ["trajectory.max_velocity_mm_s"]),
     ],

@@ -142,6 +142,47 @@ def test_peg_through_a_hole(peg_scene: Path, tmp_path: Path) -> None:
     assert path[0][0] == -70.0 and path[-1][0] == 70.0
 
 
+def test_required_clearance_is_kept_and_checked(
+    peg_scene: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """planner.clearance_mm: the plan keeps 1 mm from the plate (the hole leaves 12 mm
+    around the peg), the dense trajectory's exact clearances say so, verify agrees with
+    --clearance-mm 1; a clearance the start cannot have is refused, naming the key."""
+    prob = _problem(
+        tmp_path,
+        peg_scene,
+        "peg",
+        "position = [-70.0, 0.0, 0.0]\nrotation_deg = [90.0, 0.0, 0.0]",
+        "position = [70.0, 0.0, 0.0]\nrotation_deg = [90.0, 0.0, 0.0]",
+        [-120.0, -100.0, -100.0],
+        [120.0, 100.0, 100.0],
+        seed=1,
+    )
+    text = prob.read_text().replace("[planner]\n", "[planner]\nclearance_mm = 1.0\n")
+    prob.write_text(text)
+    out = tmp_path / "out"
+    assert _run(prob, out) == 0
+    plan = _check_outputs(out)
+    assert plan["options"]["planner"]["clearance"] == 1.0
+    assert plan["min_clearance_mm"] >= 1.0
+    from geometry.collision import CollisionWorld
+
+    world = CollisionWorld.from_scene(peg_scene, moving="peg")
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:]
+    assert min(world.clearance(p) for p in traj[:: max(1, len(traj) // 200)]) >= 1.0 - 1e-9
+    path = out / "path.csv"
+    args = [str(path), "--scene", str(peg_scene), "--moving", "peg"]
+    assert verify_cli.main([*args, "--clearance-mm", "1"]) == 0
+    assert verify_cli.main([*args, "--clearance-mm", "30"]) == 1  # nothing is that far
+    # the start is 50 mm from the plate: asking for 60 mm cannot be met from there
+    prob.write_text(text.replace("clearance_mm = 1.0", "clearance_mm = 60.0"))
+    bad = tmp_path / "bad"
+    capsys.readouterr()
+    assert _run(prob, bad) == 2
+    assert "planner.clearance_mm = 60" in capsys.readouterr().err
+    assert not bad.exists()
+
+
 @pytest.fixture(scope="module")
 def slot_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A wall with a vertical slot 12 wide and 110 tall; a bar 100 x 6 x 6 lying along y."""
