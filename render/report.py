@@ -285,6 +285,7 @@ def build_report(
                 "time_limit",
                 "edge_policy",
                 "sampler",
+                "clearance",
             )
         ]
     elif isinstance(plan.get("options"), dict):
