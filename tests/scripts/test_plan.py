@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from geometry.collision import CollisionWorld
 from geometry.pathio import read_path
 from scripts import plan as plan_cli
 from scripts import verify as verify_cli
@@ -121,9 +122,9 @@ def peg_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_scene(folder, {"peg": (peg, np.eye(4)), "plate": (plate, np.eye(4))})
 
 
-def test_peg_through_a_hole(peg_scene: Path, tmp_path: Path) -> None:
-    # the peg starts and ends across the hole (axis along y): it must turn to pass
-    prob = _problem(
+def _peg_problem(tmp_path: Path, peg_scene: Path) -> Path:
+    """The peg starts and ends across the hole (axis along y): it must turn to pass."""
+    return _problem(
         tmp_path,
         peg_scene,
         "peg",
@@ -133,6 +134,10 @@ def test_peg_through_a_hole(peg_scene: Path, tmp_path: Path) -> None:
         [120.0, 100.0, 100.0],
         seed=1,
     )
+
+
+def test_peg_through_a_hole(peg_scene: Path, tmp_path: Path) -> None:
+    prob = _peg_problem(tmp_path, peg_scene)
     out = tmp_path / "out"
     assert _run(prob, out) == 0
     plan = _check_outputs(out)
@@ -148,16 +153,7 @@ def test_required_clearance_is_kept_and_checked(
     """planner.clearance_mm: the plan keeps 1 mm from the plate (the hole leaves 12 mm
     around the peg), the dense trajectory's exact clearances say so, verify agrees with
     --clearance-mm 1; a clearance the start cannot have is refused, naming the key."""
-    prob = _problem(
-        tmp_path,
-        peg_scene,
-        "peg",
-        "position = [-70.0, 0.0, 0.0]\nrotation_deg = [90.0, 0.0, 0.0]",
-        "position = [70.0, 0.0, 0.0]\nrotation_deg = [90.0, 0.0, 0.0]",
-        [-120.0, -100.0, -100.0],
-        [120.0, 100.0, 100.0],
-        seed=1,
-    )
+    prob = _peg_problem(tmp_path, peg_scene)
     text = prob.read_text().replace("[planner]\n", "[planner]\nclearance_mm = 1.0\n")
     prob.write_text(text)
     out = tmp_path / "out"
@@ -165,8 +161,6 @@ def test_required_clearance_is_kept_and_checked(
     plan = _check_outputs(out)
     assert plan["options"]["planner"]["clearance"] == 1.0
     assert plan["min_clearance_mm"] >= 1.0
-    from geometry.collision import CollisionWorld
-
     world = CollisionWorld.from_scene(peg_scene, moving="peg")
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:]
     assert min(world.clearance(p) for p in traj[:: max(1, len(traj) // 200)]) >= 1.0 - 1e-9
