@@ -345,15 +345,15 @@ class CollisionWorld:
     def bench_distance_lb(self, pose: ArrayLike) -> float:
         """A cheap lower bound (mm) on ``bench_distance``: the reference point's height above
         the bench minus the body radius (may be far below the exact value, or negative)."""
-        rot, t = _pose_transform(pose)
+        return self._bench_distance_lb_rt(*_pose_transform(pose))
+
+    def _bench_distance_lb_rt(self, rot: Array, t: Array) -> float:
+        # every body point lies within ``radius`` of the reference point
         return float(t[2] + rot[2] @ self.reference_point) - self._radius_pad - self.bench_z
 
     def _clear_of_bench(self, rot: Array, t: Array) -> bool:
-        # every body point lies within ``radius`` of the reference point: when that point is
-        # higher than the radius above the bench, the hull test is not needed
-        if float(t[2] + rot[2] @ self.reference_point) - self._radius_pad > self.bench_z:
-            return True
-        return self._bench_distance_rt(rot, t) > 0.0
+        # the hull test only when the cheap bound cannot decide
+        return self._bench_distance_lb_rt(rot, t) > 0.0 or self._bench_distance_rt(rot, t) > 0.0
 
     # -- discrete queries --------------------------------------------------------------
 

@@ -189,11 +189,10 @@ def prepare(problem: Problem) -> Setup:
         _check_clearance(world, margin, "the goal", goal)
         if approach is not None:
             _check_clearance(world, margin, "the goal approach", approach)
-    kw = {"margin": margin} if margin > 0.0 else {}
-    if approach is not None and not world.motion_is_free(approach, goal, **kw).free:
+    if approach is not None and not world.motion_is_free(approach, goal, margin=margin).free:
         raise InputError(
             f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides"
-            + (f" or comes closer than planner.clearance_mm = {margin:g} mm" if kw else "")
+            + (f" or comes closer than planner.clearance_mm = {margin:g} mm" if margin else "")
         )
     t_goal = time.perf_counter() - t2
     return Setup(
@@ -274,10 +273,7 @@ def certify_kwargs(world: Any, clearance: float = 0.0) -> dict[str, Any]:
 
     if not isinstance(world, CollisionWorld):
         return {}
-    kw: dict[str, Any] = {"precheck_resolution_mm": 0.0}
-    if clearance > 0.0:
-        kw["margin"] = float(clearance)
-    return kw
+    return {"precheck_resolution_mm": 0.0, "margin": float(clearance)}
 
 
 def full_path(
@@ -353,8 +349,9 @@ def post_process(
 
     # Re-certify every segment of the final path (the release is verified by find_release).
     t2 = time.perf_counter()
-    margin = {"margin": opts.clearance} if opts.clearance > 0 else {}
-    check = MotionValidator(setup.world, setup.space, opts.resolution, certify_kwargs=margin)
+    check = MotionValidator(
+        setup.world, setup.space, opts.resolution, certify_kwargs={"margin": opts.clearance}
+    )
     first = 1 if setup.release is not None else 0
     for i in range(first, len(path) - 1):
         r = check.certify(path[i], path[i + 1])

@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from geometry.pose import quat_to_matrix
+from planner.escape import escape_chain, escape_directions
 from planner.graph import Tree
 from planner.motion import MotionValidator
 from planner.nn import NearestNeighbors
@@ -183,18 +185,9 @@ class _Search:
     def add_escape_chains(self, k: int) -> None:
         """Seed tree k with straight escape chains when its root is tight (see
         ``planner.escape``); the tightness test is one threshold query."""
-        from geometry.pose import quat_to_matrix
-        from planner.escape import escape_chain, escape_directions
-
         o = self.opts
         root = self.trees[k].poses[0]
-        clear_by = getattr(self.world, "is_clear_by", None)
-        roomy = (
-            clear_by(root, o.escape_clearance)
-            if clear_by is not None
-            else self.world.clearance(root) >= o.escape_clearance
-        )
-        if roomy:
+        if self.world.is_clear_by(root, o.escape_clearance):
             return
         body = getattr(getattr(self.world, "moving_mesh", None), "vertices", None)
         length = o.escape_length if o.escape_length is not None else 2.0 * self.space.radius

@@ -179,14 +179,6 @@ class SE3Space:
         out = self.from_center(c, q)
         return out[0] if n is None else out
 
-    def sample_with_center(
-        self, rng: np.random.Generator
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """One uniform pose (as ``sample_uniform``) and its reference point."""
-        c = self.lo + (self.hi - self.lo) * rng.random(3)
-        q = random_quaternions(rng, 1)[0]
-        return self.from_center(c, q), c
-
     def sample_near(self, rng: np.random.Generator, pose: ArrayLike, sigma: float) -> Array:
         """A Gaussian perturbation of ``pose``, body-point scale ``sigma`` (mm), clipped to bounds.
 

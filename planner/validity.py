@@ -44,3 +44,6 @@ class WorldLike(Protocol):
 
     def clearance(self, pose: ArrayLike) -> float:
         """Minimum distance (mm) to any obstacle, 0 when touching."""
+
+    def is_clear_by(self, pose: ArrayLike, delta: float) -> bool:
+        """True when the body at ``pose`` is at least ``delta`` mm from every obstacle."""

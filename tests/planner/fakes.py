@@ -64,6 +64,9 @@ class FakeWorld:
     def clearance(self, pose: np.ndarray) -> float:
         return max(0.0, float(self._gap(np.asarray(pose)[None, :3], True)[0]))
 
+    def is_clear_by(self, pose: np.ndarray, delta: float) -> bool:
+        return self.clearance(pose) >= delta
+
     def motion_is_free(self, a: np.ndarray, b: np.ndarray, **_: object) -> FakeCheck:
         self.certify_calls += 1
         s = np.linspace(0.0, 1.0, 2001)
