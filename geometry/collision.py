@@ -418,7 +418,9 @@ class CollisionWorld:
 
     # -- contacts and volumes ----------------------------------------------------------
 
-    def _obstacle_manifold(self, name: str) -> manifold3d.Manifold:
+    def obstacle_manifold(self, name: str) -> manifold3d.Manifold:
+        """The obstacle ``name`` (world frame) as a manifold3d solid, built once; for the
+        workbench a large box whose top is the bench."""
         if name not in self._manifolds:
             if name == WORKBENCH:
                 lo, hi = self._scene_box()
@@ -457,7 +459,7 @@ class CollisionWorld:
         body = self.placed_moving_manifold(pose)
         total = 0.0
         for name in names if names is not None else self.obstacle_names:
-            total += (body ^ self._obstacle_manifold(name)).volume()
+            total += (body ^ self.obstacle_manifold(name)).volume()
         return float(total)
 
     def penetrating_volume(self, pose: ArrayLike) -> float:

@@ -219,27 +219,6 @@ def grazing_report(
     return report
 
 
-_SOLIDS: dict[int, list[tuple[str, Any]]] = {}
-
-
-def _obstacle_solids(world: Any) -> list[tuple[str, Any]]:
-    """manifold3d solids of the scene's static bodies (world frame), cached per world."""
-    key = id(world)
-    if key not in _SOLIDS:
-        from geometry.collision import to_manifold
-        from geometry.scene import read_scene
-
-        solids = []
-        for b in read_scene(world.scene_path).bodies:
-            if b.name == world.moving_name:
-                continue
-            m = b.mesh.copy().apply_transform(b.placement)
-            m.merge_vertices()
-            solids.append((b.name, to_manifold(m.vertices, m.faces)))
-        _SOLIDS[key] = solids
-    return _SOLIDS[key]
-
-
 def overlap_report(world: Any, poses: ArrayLike) -> dict[str, Any]:
     """How deep colliding poses overlap the obstacles: exact volumes and a thickness estimate.
 
@@ -248,7 +227,9 @@ def overlap_report(world: Any, poses: ArrayLike) -> dict[str, Any]:
     area (exact for a thin slab); the workbench depth is how far the body's lowest point is
     below the bench top. Returns the largest of each over ``poses`` and the bodies hit.
     """
-    solids = _obstacle_solids(world)
+    from geometry.collision import WORKBENCH
+
+    solids = [(n, world.obstacle_manifold(n)) for n in world.obstacle_names if n != WORKBENCH]
     max_vol = 0.0
     depth = 0.0
     hit: set[str] = set()
