@@ -10,9 +10,14 @@ Touching counts as colliding everywhere: ``is_free`` is False and ``clearance`` 
 at a pose where the body touches an obstacle (distance 0), even when the intersection
 volume is 0 mm^3 (see ``contacts``).
 
-Like every mesh-surface checker, a pose with the body wholly inside an obstacle (no
-surfaces crossing) reads as free; certified motions starting from a genuine pose can
-never get there without crossing a surface, which is caught.
+A body may be several disjoint pieces moving as one (``geometry.pieces``): every query
+covers all of them (one BVH over all their triangles, one hull, one reference point).
+
+Like every mesh-surface checker, a pose with a piece of the body wholly inside an
+obstacle, or a piece of an obstacle wholly inside the body (no surfaces crossing), reads
+as free; ``piece_overlaps`` finds such pieces by exact volume, and certified motions
+starting from a genuine pose can never get there without crossing a surface, which is
+caught.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from geometry.certify import MotionCheck, certify_motion, discrete_motion, make_backend
 from geometry.errors import InputError
+from geometry.pieces import PieceOverlap, piece_overlaps, solid_pieces
 from geometry.pose import matrix_to_pose
 from geometry.scene import read_scene
 
@@ -273,6 +279,7 @@ class CollisionWorld:
         self._dreq = fcl.DistanceRequest(enable_nearest_points=True)
         self._manifolds: dict[str, manifold3d.Manifold] = {}
         self._moving_manifold: manifold3d.Manifold | None = None
+        self._pieces: dict[str | None, list[manifold3d.Manifold]] = {}  # None: the body
         self.stats: dict[str, int] = {
             "collide_calls": 0,
             "distance_calls": 0,
@@ -447,12 +454,35 @@ class CollisionWorld:
         hi = np.array([span, span, self.bench_z])
         return lo, hi
 
-    def placed_moving_manifold(self, pose: ArrayLike) -> manifold3d.Manifold:
-        """The moving body at ``pose`` as a manifold3d solid (double precision)."""
+    def _moving_solid(self) -> manifold3d.Manifold:
         if self._moving_manifold is None:
             self._moving_manifold = to_manifold(self.moving_mesh.vertices, self.moving_mesh.faces)
+        return self._moving_manifold
+
+    def placed_moving_manifold(self, pose: ArrayLike) -> manifold3d.Manifold:
+        """The moving body at ``pose`` as a manifold3d solid (double precision)."""
         rot, t = _pose_transform(pose)
-        return self._moving_manifold.transform(np.hstack([rot, t[:, None]]))
+        return self._moving_solid().transform(np.hstack([rot, t[:, None]]))
+
+    def pieces(self, name: str | None = None) -> list[manifold3d.Manifold]:
+        """The disjoint solids (``geometry.pieces.solid_pieces``, built once) of obstacle
+        ``name`` (world frame) or, for None, of the moving body (local frame)."""
+        if name not in self._pieces:
+            solid = self._moving_solid() if name is None else self.obstacle_manifold(name)
+            self._pieces[name] = solid_pieces(solid)
+        return self._pieces[name]
+
+    def piece_overlaps(
+        self, pose: ArrayLike, tol_mm3: float, names: list[str] | None = None
+    ) -> list[PieceOverlap]:
+        """Every (body piece, obstacle piece) pair sharing more than ``tol_mm3`` mm^3 at
+        ``pose`` (exact volumes), over the obstacles ``names`` (default: all but the
+        workbench, which the hull test sees exactly): a piece wholly inside an obstacle,
+        or an obstacle's piece wholly inside the body, included."""
+        names = list(self._obstacle_meshes) if names is None else names
+        rot, t = _pose_transform(pose)
+        obstacles = {n: self.pieces(n) for n in names}
+        return piece_overlaps(self.pieces(), np.hstack([rot, t[:, None]]), obstacles, tol_mm3)
 
     def intersection_volume(self, pose: ArrayLike, names: list[str] | None = None) -> float:
         """Exact volume (mm^3) of body ∩ obstacles at ``pose`` (manifold3d booleans)."""

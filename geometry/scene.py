@@ -4,6 +4,8 @@ An assembly's bodies are its top-level children (when the top level is a single 
 instance: that instance's children). Each is named after the first user module
 instantiated in it; its placement is the product of the transforms above that module
 instance, and its mesh is the module's geometry in the module's own (local) frame.
+A body may be several disjoint solids (its *pieces*, see ``geometry.pieces``): one mesh,
+one rigid body. Only an empty or 2D body is refused, located at its top-level child.
 See docs/architecture.md for the ``scene.json`` format.
 """
 
@@ -29,6 +31,7 @@ from geometry.atomic import write_bytes_atomic, write_text_atomic
 from geometry.errors import InputError, ScadError
 from geometry.jsonio import read_json_object
 from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arrays
+from geometry.pieces import solid_pieces
 
 if TYPE_CHECKING:  # trimesh is imported when a scene is read (make meshes never needs it)
     import trimesh
@@ -43,6 +46,7 @@ GENERATOR_SOURCES = tuple(
         "colors.py",
         "csg.py",
         "mesh_build.py",
+        "pieces.py",
         "scene.py",
     )
 )
@@ -51,12 +55,14 @@ IDENTITY = np.eye(4)
 
 @dataclass(frozen=True)
 class Body:
-    """One body of an assembly: its CSG subtree in its local frame, placement and colour."""
+    """One body of an assembly: its CSG subtree in its local frame, placement and colour;
+    ``src`` is where its top-level child stands in the source (None for hand-built nodes)."""
 
     name: str
     node: csg.Node
     placement: np.ndarray
     color: csg.RGBA | None
+    src: csg.SourceRef | None = None
 
 
 @dataclass(frozen=True)
@@ -69,6 +75,7 @@ class BuiltBody:
     color: csg.RGBA
     stl: bytes
     colors_npy: bytes
+    pieces: int = 1
 
 
 # ---- bodies --------------------------------------------------------------------------
@@ -144,7 +151,7 @@ def extract_bodies(nodes: Sequence[csg.Node]) -> list[Body]:
         base = _first_module(root) or fallback
         seen[base] = seen.get(base, 0) + 1
         name = base if seen[base] == 1 else f"{base}_{seen[base]}"
-        bodies.append(Body(name, root, placement, color))
+        bodies.append(Body(name, root, placement, color, child.src or root.src))
     return bodies
 
 
@@ -152,11 +159,16 @@ def extract_bodies(nodes: Sequence[csg.Node]) -> list[Body]:
 
 
 def _body_error(body: Body, scad: str, what: str) -> InputError:
-    return InputError(f"{scad}: body {body.name!r} {what}")
+    """The error for an unusable body, located at its top-level child when known."""
+    message = f"body {body.name!r} {what}"
+    if body.src is None:
+        return InputError(f"{scad}: {message}")
+    return ScadError(message, body.src.file, body.src.line, body.src.column)
 
 
 def build_body(body: Body, scad: str) -> BuiltBody:
-    """Mesh one body; InputError (naming body and file) if empty, 2D or not one volume."""
+    """Mesh one body, whose CSG result may be several disjoint solids (its pieces, moved
+    as one); InputError naming the body and where it stands if it is empty or 2D."""
     builder = MeshBuilder()
     try:
         solid = builder.build(body.node, body.color)
@@ -172,9 +184,11 @@ def build_body(body: Body, scad: str) -> BuiltBody:
         raise _body_error(body, scad, "is 2D, not a solid")
     if solid.status() != mf.Error.NoError:
         raise _body_error(body, scad, f"is not a manifold ({solid.status().name})")
-    pieces = len(solid.decompose())
-    if pieces != 1:
-        raise _body_error(body, scad, f"is not one connected manifold volume ({pieces} pieces)")
+    pieces = solid_pieces(solid)
+    for k, piece in enumerate(pieces):
+        if not piece.volume() > 0:
+            which = f"piece {k + 1} of {len(pieces)}" if len(pieces) > 1 else "it"
+            raise _body_error(body, scad, f"has no volume ({which} is inside out)")
     volume = float(solid.volume())
     if not volume > 0:
         raise _body_error(body, scad, "has no volume")
@@ -187,6 +201,7 @@ def build_body(body: Body, scad: str) -> BuiltBody:
         tuple(float(c) for c in color),
         stl_bytes(mesh.vertices, mesh.triangles),
         npy_bytes(mesh.face_colors),
+        len(pieces),
     )
 
 
@@ -302,6 +317,7 @@ def scene_record(built: Sequence[BuiltBody], source: str, digest: str) -> dict:
                 "color": [float(c) for c in b.color],
                 "triangles": int(len(b.mesh.triangles)),
                 "volume": b.volume,
+                "pieces": b.pieces,
                 "sha256": hashlib.sha256(b.stl).hexdigest(),
             }
         )

@@ -123,6 +123,9 @@ def prepare(problem: Problem) -> Setup:
     start_contact = report.to_json()
     release = None
     plan_start = start
+    # per piece, before the release: a piece may sit inside an obstacle the body does not touch
+    if inside := _obstacles_enclosing(world, start):
+        raise InputError(f"start: pose {_fmt(start)}: {'; '.join(inside)}")
     if not world.is_free(start):
         from geometry.release import VOLUME_TOL_MM3, ReleaseError, find_release
 
@@ -136,8 +139,6 @@ def prepare(problem: Problem) -> Setup:
         except ReleaseError as e:
             raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
         plan_start = np.asarray(release.end, dtype=np.float64)
-    elif inside := _obstacles_enclosing(world, start):
-        raise InputError(f"start: pose {_fmt(start)} puts the body inside {', '.join(inside)}")
     liftoff = None
     if release is not None and problem.liftoff_mm > 0:
         liftoff = _liftoff(world, space, release, problem.liftoff_mm, problem.planner.clearance)
@@ -171,9 +172,8 @@ def prepare(problem: Problem) -> Setup:
         if not world.is_free(p):
             hit = world.contacts(p).colliding
             raise InputError(f"{name}: pose {_fmt(p)} is in collision with {', '.join(hit)}")
-        inside = _obstacles_enclosing(world, p)
-        if inside:
-            raise InputError(f"{name}: pose {_fmt(p)} puts the body inside {', '.join(inside)}")
+        if inside := _obstacles_enclosing(world, p):
+            raise InputError(f"{name}: pose {_fmt(p)}: {'; '.join(inside)}")
     margin = problem.planner.clearance
     if margin > 0.0:
         _check_clearance(
@@ -252,16 +252,15 @@ def _liftoff(
 
 
 def _obstacles_enclosing(world: Any, pose: NDArray[np.float64]) -> list[str]:
-    """Names of the obstacles that overlap the body at a pose FCL calls free.
+    """One clause per body piece and obstacle piece sharing volume at ``pose``.
 
-    Surface-mesh checks see no contact when the body lies wholly inside an obstacle; an
-    exact intersection volume (manifold3d) catches that case for the start and goal poses.
+    Surface-mesh checks see no contact when a piece of the body lies wholly inside an
+    obstacle (or an obstacle's piece inside the body); exact per-piece intersection
+    volumes (manifold3d) catch that for the start and goal poses and name the piece.
     """
-    from geometry.collision import WORKBENCH
     from geometry.release import VOLUME_TOL_MM3
 
-    names = [n for n in world.obstacle_names if n != WORKBENCH]
-    return [n for n in names if world.intersection_volume(pose, [n]) > VOLUME_TOL_MM3]
+    return [o.describe() for o in world.piece_overlaps(pose, VOLUME_TOL_MM3)]
 
 
 def certify_kwargs(world: Any, clearance: float = 0.0) -> dict[str, Any]:

@@ -32,9 +32,11 @@ def report(scene_path: Path, seconds: float) -> str:
     data = json.loads(scene_path.read_text(encoding="utf-8"))
     lines = [f"{scene_path} ({data['source']})"]
     for b in data["bodies"]:
+        pieces = b.get("pieces", 1)
         lines.append(
             f"  {b['name']:<28} {b['triangles']:>7} triangles  "
             f"{b['volume']:>14.3f} mm^3  {b['mesh']}"
+            + (f"  ({pieces} pieces)" if pieces > 1 else "")
         )
     lines.append(f"done in {seconds:.3f} s")
     return "\n".join(lines)

@@ -11,6 +11,8 @@ The interpolation reference point and the release flag come from a sidecar
 and ``release_segment``); ``--reference-point`` overrides the former. A flagged release
 segment (the first) may touch: it is checked for zero intersection volume along it and
 certified free where it is not in contact (``geometry.release.verify_release_motion``).
+The first pose must not hold a piece of the body wholly inside an obstacle, nor a piece
+of an obstacle wholly inside the body (exact volumes, piece by piece).
 Every other segment gets the certified motion check; with ``--clearance-mm D`` it must
 also keep at least D mm from every obstacle and the bench (the planner's
 ``planner.clearance_mm``).
@@ -32,7 +34,7 @@ from geometry.collision import DEFAULT_MOVING, CollisionWorld
 from geometry.errors import InputError
 from geometry.jsonio import read_json_object
 from geometry.pathio import read_path
-from geometry.release import verify_release_motion
+from geometry.release import VOLUME_TOL_MM3, verify_release_motion
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -126,8 +128,12 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
 def check_path(
     world: CollisionWorld, poses: np.ndarray, release: bool, clearance: float = 0.0
 ) -> dict[str, Any]:
-    """Check every segment (those after the release keeping ``clearance`` mm); stop at the
-    first failure. Returns a summary dict."""
+    """Check the first pose for pieces wholly inside something (surface checks cannot see
+    them, and every later pose inherits them), then every segment (those after the
+    release keeping ``clearance`` mm); stop at the first failure. Returns a summary dict."""
+    if overlaps := world.piece_overlaps(poses[0], VOLUME_TOL_MM3):
+        reason = "; ".join(o.describe() for o in overlaps)
+        return {"ok": False, "segment": 0, "pose": poses[0], "min_clearance": 0.0, "reason": reason}
     min_clear = float("inf")
     for i in range(len(poses) - 1):
         a, b = poses[i], poses[i + 1]

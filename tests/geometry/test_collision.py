@@ -185,6 +185,97 @@ def test_stats_count_calls(plate_world: CollisionWorld) -> None:
 
 
 # ---------------------------------------------------------------------------------------
+# a body of several pieces
+
+
+def _two_cubes() -> trimesh.Trimesh:
+    """Two 10 mm cubes, centres at x = -20 and x = +20: one body, nothing joining them."""
+    return trimesh.util.concatenate(
+        [_box((10.0,) * 3, (-20.0, 0, 0)), _box((10.0,) * 3, (20.0, 0, 0))]
+    )
+
+
+@pytest.fixture(scope="module")
+def pieces_world() -> CollisionWorld:
+    """The two cubes; a thin fin (x -2..2, y 20..200) that fits between them; a block
+    (x 60..160) and a pin (a 2 mm cube) far off, both obstacles."""
+    obstacles = {
+        "fin": _box((4.0, 180.0, 100.0), (0.0, 110.0, 0.0)),
+        "block": _box((100.0, 100.0, 100.0), (110.0, 0.0, 0.0)),
+        "pins": trimesh.util.concatenate(
+            [_box((2.0,) * 3, (-300.0, 0.0, 0.0)), _box((2.0,) * 3, (-300.0, 100.0, 0.0))]
+        ),
+    }
+    return CollisionWorld.from_meshes(_two_cubes(), obstacles, bench_z=-200.0)
+
+
+def test_every_query_covers_every_piece(pieces_world: CollisionWorld) -> None:
+    """One reference point and radius for both; clearance, bench and contacts from the
+    nearer piece; no piece is the body on its own."""
+    w = pieces_world
+    np.testing.assert_allclose(w.reference_point, (0.0, 0.0, 0.0), atol=1e-12)
+    assert w.radius == pytest.approx(math.sqrt(25.0**2 + 2 * 5.0**2))
+    assert len(w.pieces()) == 2
+    # inner corners of the cubes (+-15, 5) to the fin's end corners (+-2, 20)
+    assert w.clearance(make_pose((0.0, 0.0, 0.0))) == pytest.approx(math.hypot(13.0, 15.0))
+    assert w.clearance(make_pose((30.0, 0.0, 0.0))) == pytest.approx(5.0)  # cube 2 to block
+    tilt = make_pose((0.0, -100.0, 0.0), np.array([math.cos(0.25), 0.0, math.sin(0.25), 0.0]))
+    low = 20.0 * math.sin(0.5) + 5.0 * (math.cos(0.5) + math.sin(0.5))
+    assert w.bench_distance(tilt) == pytest.approx(200.0 - low, abs=1e-9)
+    hit = w.contacts(make_pose((35.0, 0.0, 0.0)))
+    assert hit.colliding == ["block"] and hit.get("block").intersection_volume_mm3 == 0.0
+    sunk = w.contacts(make_pose((37.0, 0.0, 0.0))).get("block")
+    assert sunk.intersection_volume_mm3 == pytest.approx(200.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("backend", ["fcl", "coal"])
+def test_certificate_over_the_pieces_not_their_hull(
+    pieces_world: CollisionWorld, backend: str
+) -> None:
+    """Sliding along y the fin passes between the cubes (certified free, though it cuts
+    their hull); shifted 20 mm in x, cube 1 runs into it and the motion is refused."""
+    world = CollisionWorld.from_meshes(
+        pieces_world.moving_mesh,
+        {n: m for n, m in pieces_world._obstacle_meshes.items()},
+        bench_z=-200.0,
+        certify_backend=backend,
+    )
+    a, b = make_pose((0.0, -30.0, 0.0)), make_pose((0.0, 250.0, 0.0))
+    check = world.motion_is_free(a, b)
+    assert check.free and 0.0 < check.min_clearance <= 13.0 + 1e-9  # fin to the inner faces
+    shifted = world.motion_is_free(make_pose((20.0, -30.0, 0.0)), make_pose((20.0, 250.0, 0.0)))
+    assert not shifted.free and 0.0 < shifted.s_collision < 1.0
+
+
+def test_a_piece_wholly_inside_an_obstacle_is_found_per_piece(pieces_world: CollisionWorld) -> None:
+    """Cube 2 deep inside the block, cube 1 out in the open: the surface checks see
+    nothing, the per-piece volumes name cube 2."""
+    w = pieces_world
+    pose = make_pose((50.0, 0.0, 0.0))  # cube 2 at x 65..75 inside x 60..160, cube 1 at 25..35
+    assert w.is_free(pose) and w.clearance(pose) == pytest.approx(5.0)  # from inside
+    assert not w.contacts(pose).in_collision
+    (hit,) = w.piece_overlaps(pose, 1e-6)
+    assert (hit.obstacle, hit.kind, hit.body_piece, hit.body_pieces) == ("block", "inside", 2, 2)
+    assert hit.volume_mm3 == pytest.approx(1000.0, rel=1e-9)
+    assert "piece 2 of 2 of the body (centre [20, 0, 0] mm, local)" in hit.describe()
+    # the whole body's volume says something is inside, not which piece
+    assert w.intersection_volume(pose, ["block"]) == pytest.approx(1000.0, rel=1e-9)
+    assert w.piece_overlaps(make_pose((0.0, -100.0, 0.0)), 1e-6) == []
+
+
+def test_an_obstacle_piece_wholly_inside_the_body(pieces_world: CollisionWorld) -> None:
+    """The second pin sits inside cube 1: named as that obstacle's piece."""
+    pose = make_pose((-280.0, 100.0, 0.0))  # cube 1 centred on the pin at (-300, 100, 0)
+    assert pieces_world.is_free(pose)
+    (hit,) = pieces_world.piece_overlaps(pose, 1e-6)
+    assert (hit.obstacle, hit.kind, hit.obstacle_piece, hit.body_piece) == ("pins", "around", 2, 1)
+    assert hit.describe() == (
+        "piece 2 of 2 of pins lies wholly inside piece 1 of 2 of the body "
+        "(centre [-20, 0, 0] mm, local)"
+    )
+
+
+# ---------------------------------------------------------------------------------------
 # the SM-465
 
 

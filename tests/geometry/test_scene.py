@@ -18,7 +18,17 @@ from tests.conftest import SCAD_DIR
 from tests.geometry.data import sm465_csg as S
 
 RED = (1.0, 0.0, 0.0, 1.0)
-BODY_KEYS = {"name", "mesh", "face_colors", "placement", "color", "triangles", "volume", "sha256"}
+BODY_KEYS = {
+    "name",
+    "mesh",
+    "face_colors",
+    "placement",
+    "color",
+    "triangles",
+    "volume",
+    "pieces",
+    "sha256",
+}
 
 
 def module(name: str, *children: csg.Node) -> csg.Group:
@@ -84,18 +94,78 @@ def test_colour_and_transforms_above_the_module():
     assert {tuple(c) for c in built.mesh.face_colors} == {(255, 0, 0, 255)}
 
 
-def test_empty_and_disconnected_bodies_are_errors():
+def test_empty_and_2d_bodies_are_errors():
     empty = module("hole", csg.Boolean("difference", (cube(1), csg.Cube((3, 3, 3), center=True))))
     with pytest.raises(InputError, match=r"x\.scad: body 'hole' is empty"):
         build_bodies([module("ok", cube()), empty], "x.scad")
-    apart = module("pair", cube(), S.translate((5, 0, 0), cube()))
-    with pytest.raises(InputError, match=r"body 'pair' is not one connected manifold volume"):
-        build_bodies([apart, module("ok", cube())], "x.scad")
-    edge = module("edge", cube(), S.translate((1, 1, 0), cube()))  # touching along an edge
-    with pytest.raises(InputError, match="2 pieces"):
-        build_bodies([edge, module("ok", cube())], "x.scad")
+    flat = module("sheet", csg.Square((2.0, 2.0)))
+    with pytest.raises(InputError, match=r"x\.scad: body 'sheet' is 2D, not a solid"):
+        build_bodies([module("ok", cube()), flat], "x.scad")
     with pytest.raises(InputError, match="no bodies"):
         build_bodies([csg.Empty()], "x.scad")
+
+
+def test_body_errors_name_the_top_level_child(tmp_path: Path):
+    """From a file, the error points at the body's top-level statement (file:line:col)."""
+    scad = tmp_path / "flat.scad"
+    scad.write_text(
+        "module ok() cube(1);\nok();\nmodule sheet() square(5);\n  translate([9, 0, 0]) sheet();\n"
+    )
+    with pytest.raises(InputError) as err:
+        build_scene(scad, tmp_path / "out")
+    assert str(err.value) == f"{scad}:4:3: body 'sheet' is 2D, not a solid"
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("children", "pieces", "volume"),
+    [
+        ((cube(), S.translate((5, 0, 0), cube())), 2, 2.0),  # apart
+        ((cube(), S.translate((1, 1, 0), cube())), 2, 2.0),  # touching along an edge
+        ((cube(), S.translate((1, 1, 1), cube())), 2, 2.0),  # touching at a corner
+        ((cube(), S.translate((1, 0, 0), cube())), 1, 2.0),  # sharing a face: one solid
+        ((csg.Boolean("difference", (cube(4), S.translate((1, 1, 1), cube(2)))),), 1, 56.0),
+        (
+            (  # a hollow cube with a loose cube in its cavity, and a third cube apart
+                csg.Boolean("difference", (cube(4), S.translate((1, 1, 1), cube(2)))),
+                S.translate((1.5, 1.5, 1.5), cube(1)),
+                S.translate((10, 0, 0), cube(1)),
+            ),
+            3,
+            58.0,
+        ),
+    ],
+)
+def test_disjoint_pieces_make_one_body(children: tuple, pieces: int, volume: float):
+    """A body of several disjoint solids is one body: one closed mesh holding every piece."""
+    built, _ = build_bodies([module("part", *children), module("ok", cube())], "x.scad")
+    assert built.pieces == pieces
+    assert built.volume == pytest.approx(volume, rel=1e-12)
+    mesh = trimesh.Trimesh(built.mesh.vertices, built.mesh.triangles, process=False)
+    assert mesh.volume == pytest.approx(volume, rel=1e-12)
+    assert len(mesh.split(only_watertight=False)) >= pieces
+    assert len(built.mesh.face_colors) == len(built.mesh.triangles)
+
+
+def test_a_scene_of_several_piece_bodies(tmp_path: Path):
+    """make meshes writes one STL per body holding all its pieces, and their count."""
+    scad = tmp_path / "lugs.scad"
+    scad.write_text(
+        "module lugs() for (i = [0:2]) rotate([0, 0, 120 * i]) translate([20, 0, 0])"
+        " cylinder(r = 4, h = 6, $fn = 16);\n"
+        "module bracket() { cube([30, 4, 20]); translate([0, 16, 0]) cube([30, 4, 20]); }\n"
+        "lugs();\ntranslate([0, 60, 0]) rotate([0, 0, 30]) bracket();\n"
+    )
+    scene = read_scene(build_scene(scad, tmp_path / "out"))
+    records = {b["name"]: b for b in scene.data["bodies"]}
+    assert {n: r["pieces"] for n, r in records.items()} == {"lugs": 3, "bracket": 2}
+    assert records["bracket"]["volume"] == pytest.approx(2 * 30 * 4 * 20, rel=1e-12)
+    for body in scene.bodies:
+        mesh = body.mesh.copy()
+        mesh.merge_vertices()
+        assert mesh.is_watertight and mesh.is_winding_consistent
+        assert len(mesh.split()) == records[body.name]["pieces"]
+        assert mesh.volume == pytest.approx(records[body.name]["volume"], rel=1e-6)
 
 
 # ---- the written scene -------------------------------------------------------------

@@ -76,11 +76,15 @@ BAD_CASES = {
     ),
     "empty_body": (
         "module hollow() difference() { cube(1); cube(3, center = true); }\nhollow();\n",
-        "empty_body.scad: body 'hollow' is empty",
+        "empty_body.scad:1:17: body 'hollow' is empty",
     ),
-    "non_manifold_body": (
-        "module pair() { cube(1); translate([1, 1, 0]) cube(1); }\npair();\ncube(1);\n",
-        "non_manifold_body.scad: body 'pair' is not one connected manifold",
+    "flat_body": (
+        "module lug() cube(1);\nlug();\nmodule sheet() square(5);\n  sheet();\n",
+        "flat_body.scad:4:3: body 'sheet' is 2D, not a solid",
+    ),
+    "flat_pieces": (
+        "module lug() cube(1);\nlug();\nfor (i = [0:2]) translate([3 * i, 9, 0]) circle(1);\n",
+        "flat_pieces.scad:3:1: body 'body' is 2D, not a solid",
     ),
     "open_polyhedron": (
         "polyhedron(points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],\n"
@@ -103,6 +107,33 @@ def test_bad_input_exit_2_one_line_no_output(tmp_path: Path, case: str):
     assert message in lines[0]
     assert "Traceback" not in result.stderr
     assert files_in(out) == []
+
+
+def test_bodies_of_several_pieces_build(tmp_path: Path):
+    """Disjoint solids in one body (a for loop of lugs, cubes touching along an edge) are
+    one body: exit 0, one STL holding every piece, the count in scene.json and the report."""
+    scad = tmp_path / "pieces.scad"
+    scad.write_text(
+        "module lugs() for (i = [0:2]) translate([10 * i, 0, 0]) cube(2);\nlugs();\n"
+        "module pair() { cube(1); translate([1, 1, 0]) cube(1); }\n"
+        "translate([0, 20, 0]) pair();\n"
+    )
+    out = tmp_path / "build"
+    result = run("--scad", str(scad), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    bodies = {b["name"]: b for b in json.loads((out / "scene.json").read_text())["bodies"]}
+    assert {n: (b["pieces"], b["volume"]) for n, b in bodies.items()} == {
+        "lugs": (3, pytest.approx(24.0)),
+        "pair": (2, pytest.approx(2.0)),
+    }
+    assert sorted(p.name for p in files_in(out / "meshes")) == [
+        "lugs.colors.npy",
+        "lugs.stl",
+        "pair.colors.npy",
+        "pair.stl",
+    ]
+    line = next(x for x in result.stdout.splitlines() if x.strip().startswith("lugs"))
+    assert line.endswith("(3 pieces)")
 
 
 def test_missing_scad_path(tmp_path: Path):
