@@ -1,7 +1,9 @@
 """The goal: the moving body at rest on the workbench beside the case, plus its approach pose.
 
 The resting orientation is the most probable of trimesh's ``compute_stable_poses`` (the
-body's convex hull on a plane, centre of mass over the support). It is turned about the
+body's convex hull on a plane, centre of mass over the support). For a body of several
+disjoint pieces that is the hull of all of them, and the centre of mass of all of them
+(it may lie between the pieces): they rest together, as one rigid body. It is turned about the
 vertical so that the body's footprint is narrowest across the chosen side wall (a shaft
 lies parallel to the wall), its reference point put ``distance`` mm outside that wall, and
 lowered until its lowest vertex is ``gap`` mm above the bench: free, and resting within

@@ -1,5 +1,6 @@
 """Mesh fidelity: the built SM-465 scene against closed forms, the spec's world-space bounds
-and OpenSCAD 2021.01's own export of the same files."""
+and OpenSCAD 2021.01's own export of the same files (and of a file of several-piece
+bodies)."""
 
 from __future__ import annotations
 
@@ -22,6 +23,8 @@ from tests.conftest import SCAD_DIR
 from tests.geometry.data import sm465_csg as S
 
 DATA = Path(__file__).parent / "data"
+#: in the interpreter's OpenSCAD corpus too (its CSG tree and echo are diffed there)
+PIECES_SCAD = Path(__file__).parent / "scad" / "diff" / "pieces.scad"
 FIXTURES = [
     "sphere",
     "rotate_extrude",
@@ -33,6 +36,8 @@ FIXTURES = [
     "booleans_2d",
 ]
 BODIES = ["primary_shaft_assembly", "secondary_shaft_assembly", "case"]
+#: a file of several bodies, each of several disjoint pieces: body -> pieces
+PIECES = {"lugs": 3, "bracket": 2, "split_plate": 2, "rattle": 2, "body": 2}
 HAUSDORFF_MM = 1e-3
 VOLUME_REL = 1e-6
 OPENSCAD = shutil.which("openscad")
@@ -326,6 +331,7 @@ def openscad_refs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         jobs[body] = (_export(wrapper, out / f"{body}.3mf"), out / f"{body}.3mf")
     for name in FIXTURES:
         jobs[name] = (_export(DATA / f"{name}.scad", out / f"{name}.3mf"), out / f"{name}.3mf")
+    jobs["pieces"] = (_export(PIECES_SCAD, out / "pieces.3mf"), out / "pieces.3mf")
     refs = {}
     for name, (proc, target) in jobs.items():
         _, err = proc.communicate(timeout=300)
@@ -364,6 +370,44 @@ def test_fixture_matches_openscad(
     assert hausdorff(ours, ref) <= HAUSDORFF_MM
     volume = scene_bodies(scene)[body]["volume"]
     assert abs(volume - ref.volume) / ref.volume <= VOLUME_REL
+
+
+@pytest.fixture(scope="session")
+def pieces_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Our build of tests/geometry/scad/diff/pieces.scad."""
+    return build_scene(PIECES_SCAD, tmp_path_factory.mktemp("pieces_scene"))
+
+
+def test_bodies_of_several_pieces(pieces_scene: Path):
+    """Each body is one closed mesh holding all its pieces, counted in scene.json."""
+    bodies = scene_bodies(pieces_scene)
+    assert {n: b["pieces"] for n, b in bodies.items()} == PIECES
+    for name, body in bodies.items():
+        ours = world_mesh(pieces_scene, name)
+        assert ours.is_watertight and ours.is_winding_consistent
+        assert ours.volume == pytest.approx(body["volume"], rel=1e-6)
+    assert bodies["bracket"]["volume"] == pytest.approx(2 * 30 * 4 * 20, rel=1e-12)
+    assert bodies["split_plate"]["volume"] == pytest.approx(36 * 20 * 5, rel=1e-12)
+
+
+@needs_openscad
+def test_pieces_match_openscad(pieces_scene: Path, openscad_refs: dict[str, Path]):
+    """OpenSCAD exports the file as one mesh: our bodies (disjoint from each other) together
+    match it, and each body matches the reference's pieces inside its box."""
+    ref = load_3mf(openscad_refs["pieces"])
+    bodies = scene_bodies(pieces_scene)
+    meshes = {name: world_mesh(pieces_scene, name) for name in bodies}
+    ours = trimesh.util.concatenate(list(meshes.values()))
+    assert hausdorff(ours, ref) <= HAUSDORFF_MM
+    assert abs(sum(b["volume"] for b in bodies.values()) - ref.volume) / ref.volume <= VOLUME_REL
+    surfaces = ref.split(only_watertight=False)
+    assert len(surfaces) == 12  # 3 + 2 + 2 + (shell, cavity, ball) + 2
+    for name, mesh in meshes.items():
+        lo, hi = mesh.bounds
+        mine = [c for c in surfaces if np.all((c.centroid > lo) & (c.centroid < hi))]
+        theirs = trimesh.util.concatenate(mine)
+        assert hausdorff(mesh, theirs) <= HAUSDORFF_MM, name
+        assert abs(bodies[name]["volume"] - theirs.volume) / theirs.volume <= VOLUME_REL, name
 
 
 def test_fixture_bodies_are_single_rigid_bodies(fixture_scenes: dict[str, Path]):

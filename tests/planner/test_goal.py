@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from geometry import pose as P
-from planner.goal import GoalSpec, is_statically_stable, rest_orientation
+from planner.goal import GoalSpec, goal_pose, is_statically_stable, rest_orientation
 from planner.pipeline import prepare
 from planner.problem import load_problem
 
@@ -51,6 +51,27 @@ def test_approach_is_above_the_goal_and_the_set_down_is_certified(setup) -> None
     np.testing.assert_allclose(a[:2], g[:2])
     assert a[2] - g[2] == pytest.approx(setup.problem.goal_spec.approach_height)
     assert setup.world.motion_is_free(a, g).free
+
+
+def test_a_body_of_two_pieces_rests_on_both() -> None:
+    """Two posts 60 mm apart, nothing joining them: the rest uses the hull of both, so the
+    body lies with both posts on the bench, its centre of mass (between them, in empty
+    space) over their joint support."""
+    import trimesh
+
+    posts = trimesh.util.concatenate(
+        [
+            trimesh.creation.box((4.0, 4.0, 40.0)).apply_translation((x, 0.0, 0.0))
+            for x in (-30.0, 30.0)
+        ]
+    )
+    lo, hi = np.array([-100.0, -100.0, 0.0]), np.array([100.0, 100.0, 100.0])
+    goal = goal_pose(posts, np.zeros(3), lo, hi, 0.0, GoalSpec())
+    assert is_statically_stable(posts, goal)
+    placed = P.transform_points(goal, posts.vertices)
+    for piece in (placed[:8], placed[8:]):  # each post's lowest corner 0.5 mm up
+        assert piece[:, 2].min() == pytest.approx(0.5, abs=1e-9)
+    assert np.ptp(placed[:, 2]) == pytest.approx(4.0, abs=1e-9)  # lying flat, 4 mm high
 
 
 def test_goal_spec_validation() -> None:

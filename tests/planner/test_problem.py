@@ -146,6 +146,63 @@ def test_errors_against_the_scene(
         assert w in str(e.value)
 
 
+@pytest.fixture(scope="module")
+def pieces_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A mover of two 10 mm cubes (centres x = -20 and +20, nothing joining them): at the
+    origin cube 1 rests on a plate (touching) while cube 2 lies inside a vault."""
+    import trimesh
+
+    folder = tmp_path_factory.mktemp("pieces")
+    mover = trimesh.util.concatenate(
+        [box((10.0,) * 3, (-20.0, 0, 0)), box((10.0,) * 3, (20.0, 0, 0))]
+    )
+    return write_scene(
+        folder,
+        {
+            "mover": (mover, np.eye(4)),
+            "plate": (box((30.0, 30.0, 10.0), (-25.0, 0.0, -10.0)), np.eye(4)),
+            "vault": (box((40.0, 40.0, 40.0), (20.0, 0.0, 0.0)), np.eye(4)),
+        },
+    )
+
+
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        (  # the release would lift cube 1 off the plate and carry cube 2 inside the vault
+            ("position = [-100.0, 0.0, 0.0]", "position = [0.0, 0.0, 0.0]"),
+            [
+                "start: pose",
+                "piece 2 of 2 of the body (centre [20, 0, 0] mm, local)",
+                "inside vault",
+            ],
+        ),
+        (
+            ("position = [100.0, 0.0, 0.0]", "position = [40.0, 0.0, 0.0]"),
+            [
+                "goal: pose",
+                "piece 1 of 2 of the body (centre [-20, 0, 0] mm, local)",
+                "inside vault",
+            ],
+        ),
+    ],
+)
+def test_a_piece_inside_an_obstacle_is_refused(
+    pieces_scene: Path, tmp_path: Path, edit: tuple[str, str], words: list[str]
+) -> None:
+    text = BASE.format(scene=pieces_scene).replace(*edit)
+    with pytest.raises(InputError) as e:
+        prepare(load_problem(_write(tmp_path, text)))
+    for w in words:
+        assert w in str(e.value)
+    assert "\n" not in str(e.value)
+
+
+def test_a_body_of_pieces_prepares(pieces_scene: Path, tmp_path: Path) -> None:
+    setup = prepare(load_problem(_write(tmp_path, BASE.format(scene=pieces_scene))))
+    assert len(setup.world.pieces()) == 2 and setup.release is None
+
+
 def test_cli_overrides_are_validated(scene: Path, tmp_path: Path) -> None:
     prob = load_problem(_write(tmp_path, BASE.format(scene=scene)))
     assert apply_overrides(prob, seed="12").planner.seed == 12

@@ -209,6 +209,53 @@ def test_bar_must_rotate_to_pass_a_slot(slot_scene: Path, tmp_path: Path) -> Non
     assert along_y[0] == pytest.approx(1.0) and min(along_y) < 0.12
 
 
+PIECES_SCAD = """// a wall with a vertical slot 12 wide and 110 tall, and a body of two 6 mm blocks
+// 60 mm apart along y, joined by nothing: it must turn upright to pass, both blocks at once
+module wall() difference() {
+    translate([-5, -150, -150]) cube([10, 300, 300]);
+    translate([-15, -6, -55]) cube([30, 12, 110]);
+}
+module pair() for (y = [-30, 30]) translate([-3, y - 3, -3]) cube(6);
+wall();
+translate([-60, 0, 0]) pair();
+"""
+
+
+def test_a_body_of_two_pieces_through_a_slot(tmp_path: Path) -> None:
+    """meshes -> world -> plan -> verify for a body of two disjoint blocks."""
+    from geometry.scene import build_scene
+
+    scad = tmp_path / "pieces.scad"
+    scad.write_text(PIECES_SCAD)
+    scene = build_scene(scad, tmp_path / "build")
+    record = {b["name"]: b for b in json.loads(scene.read_text())["bodies"]}["pair"]
+    assert record["pieces"] == 2 and record["volume"] == pytest.approx(2 * 6.0**3)
+    world = CollisionWorld.from_scene(scene, moving="pair")
+    np.testing.assert_allclose(world.start_pose, [-60, 0, 0, 1, 0, 0, 0], atol=1e-12)
+    assert len(world.pieces()) == 2
+    prob = _problem(
+        tmp_path,
+        scene,
+        "pair",
+        "position = [-60.0, 0.0, 0.0]",
+        "position = [60.0, 0.0, 0.0]",
+        [-100.0, -90.0, -90.0],
+        [100.0, 90.0, 90.0],
+    )
+    prob.write_text(prob.read_text().replace("[planner]\n", "[planner]\nmax_iterations = 20000\n"))
+    out = tmp_path / "out"
+    assert _run(prob, out) == 0
+    plan = _check_outputs(out)
+    assert plan["moving"] == "pair" and plan["counts"]["iterations"] <= 20000
+    assert _verify(out, scene, "pair") == 0
+    # the blocks' axis (local y, 66 mm over both) turns upright to fit the 12 mm slot
+    from geometry import pose as P
+
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    along_y = [abs(P.quat_to_matrix(p[4:8])[1, 1]) for p in traj]
+    assert along_y[0] == pytest.approx(1.0) and min(along_y) < 0.1
+
+
 @pytest.fixture(scope="module")
 def closed_box_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A small box inside a closed hollow box: no way out."""

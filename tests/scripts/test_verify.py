@@ -93,6 +93,31 @@ def test_colliding_segment_exits_1(tmp_path: Path, start: np.ndarray, sm465_scen
     assert "NOT certified free: segment 2" in res.stdout and "pose [" in res.stdout
 
 
+def test_a_piece_inside_an_obstacle_exits_1(tmp_path: Path) -> None:
+    """Two cubes, the second inside a vault: every segment certifies (no surface is ever
+    near), so only the per-piece volume check at the first pose can refuse the path."""
+    import trimesh
+
+    from tests.planner.scenes import box, write_scene
+
+    pair = trimesh.util.concatenate(
+        [box((10.0,) * 3, (-20.0, 0, 0)), box((10.0,) * 3, (20.0, 0, 0))]
+    )
+    scene = write_scene(
+        tmp_path / "scene",
+        {"pair": (pair, np.eye(4)), "vault": (box((60.0,) * 3, (20.0, 0.0, 0.0)), np.eye(4))},
+    )
+    p = tmp_path / "path.csv"
+    start = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    write_path(p, [start, start + [0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    res = run_verify(p, "--scene", scene, "--moving", "pair")
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "NOT certified free: segment 0" in res.stdout
+    assert "piece 2 of 2 of the body (centre [20, 0, 0] mm, local) lies wholly inside vault" in (
+        res.stdout
+    )
+
+
 # ---------------------------------------------------------------------------------------
 # bad input: exit 2 with a message naming the problem
 
