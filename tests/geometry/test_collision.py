@@ -14,6 +14,7 @@ import trimesh
 from geometry.collision import WORKBENCH, CollisionWorld
 from geometry.errors import InputError
 from geometry.pose import make_pose, pose_from_reference, quat_multiply, reference_point_world
+from tests.planner.scenes import cubes
 
 N_SIDES = 24
 R_CYL = 10.0
@@ -188,25 +189,19 @@ def test_stats_count_calls(plate_world: CollisionWorld) -> None:
 # a body of several pieces
 
 
-def _two_cubes() -> trimesh.Trimesh:
-    """Two 10 mm cubes, centres at x = -20 and x = +20: one body, nothing joining them."""
-    return trimesh.util.concatenate(
-        [_box((10.0,) * 3, (-20.0, 0, 0)), _box((10.0,) * 3, (20.0, 0, 0))]
-    )
-
-
 @pytest.fixture(scope="module")
 def pieces_world() -> CollisionWorld:
-    """The two cubes; a thin fin (x -2..2, y 20..200) that fits between them; a block
-    (x 60..160) and a pin (a 2 mm cube) far off, both obstacles."""
+    """Two 10 mm cubes (centres x = -20 and +20, nothing joining them) moving; obstacles:
+    a thin fin (x -2..2, y 20..200) that fits between them, a block (x 60..160) and two
+    2 mm pins far off (one obstacle)."""
     obstacles = {
         "fin": _box((4.0, 180.0, 100.0), (0.0, 110.0, 0.0)),
         "block": _box((100.0, 100.0, 100.0), (110.0, 0.0, 0.0)),
-        "pins": trimesh.util.concatenate(
-            [_box((2.0,) * 3, (-300.0, 0.0, 0.0)), _box((2.0,) * 3, (-300.0, 100.0, 0.0))]
-        ),
+        "pins": cubes(2.0, (-300.0, 0.0, 0.0), (-300.0, 100.0, 0.0)),
     }
-    return CollisionWorld.from_meshes(_two_cubes(), obstacles, bench_z=-200.0)
+    return CollisionWorld.from_meshes(
+        cubes(10.0, (-20.0, 0.0, 0.0), (20.0, 0.0, 0.0)), obstacles, bench_z=-200.0
+    )
 
 
 def test_every_query_covers_every_piece(pieces_world: CollisionWorld) -> None:

@@ -45,3 +45,8 @@ def box(
     m = trimesh.creation.box(extents=extents)
     m.apply_translation(center)
     return m
+
+
+def cubes(size: float, *centres: tuple[float, float, float]) -> trimesh.Trimesh:
+    """One mesh of disjoint cubes (a body of several pieces, nothing joining them)."""
+    return trimesh.util.concatenate([box((size,) * 3, c) for c in centres])

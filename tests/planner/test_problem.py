@@ -11,7 +11,7 @@ from geometry.errors import InputError
 from planner.pipeline import prepare
 from planner.problem import apply_overrides, load_problem, rotation_deg_to_quat
 from scripts import plan as plan_cli
-from tests.planner.scenes import box, write_scene
+from tests.planner.scenes import box, cubes, write_scene
 
 BASE = """scene = "{scene}"
 moving = "mover"
@@ -114,6 +114,16 @@ def test_missing_problem_file(tmp_path: Path) -> None:
         load_problem(tmp_path / "none.toml")
 
 
+def _assert_refused(scene: Path, tmp_path: Path, edit: tuple[str, str], words: list[str]) -> None:
+    """Preparing BASE with ``edit`` raises a one-line InputError holding every word."""
+    text = BASE.format(scene=scene).replace(*edit)
+    with pytest.raises(InputError) as e:
+        prepare(load_problem(_write(tmp_path, text)))
+    for w in words:
+        assert w in str(e.value)
+    assert "\n" not in str(e.value)
+
+
 @pytest.mark.parametrize(
     "edit, words",
     [
@@ -139,23 +149,15 @@ def test_missing_problem_file(tmp_path: Path) -> None:
 def test_errors_against_the_scene(
     scene: Path, tmp_path: Path, edit: tuple[str, str], words: list[str]
 ) -> None:
-    text = BASE.format(scene=scene).replace(*edit)
-    with pytest.raises(InputError) as e:
-        prepare(load_problem(_write(tmp_path, text)))
-    for w in words:
-        assert w in str(e.value)
+    _assert_refused(scene, tmp_path, edit, words)
 
 
 @pytest.fixture(scope="module")
 def pieces_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A mover of two 10 mm cubes (centres x = -20 and +20, nothing joining them): at the
     origin cube 1 rests on a plate (touching) while cube 2 lies inside a vault."""
-    import trimesh
-
     folder = tmp_path_factory.mktemp("pieces")
-    mover = trimesh.util.concatenate(
-        [box((10.0,) * 3, (-20.0, 0, 0)), box((10.0,) * 3, (20.0, 0, 0))]
-    )
+    mover = cubes(10.0, (-20.0, 0.0, 0.0), (20.0, 0.0, 0.0))
     return write_scene(
         folder,
         {
@@ -190,12 +192,7 @@ def pieces_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_a_piece_inside_an_obstacle_is_refused(
     pieces_scene: Path, tmp_path: Path, edit: tuple[str, str], words: list[str]
 ) -> None:
-    text = BASE.format(scene=pieces_scene).replace(*edit)
-    with pytest.raises(InputError) as e:
-        prepare(load_problem(_write(tmp_path, text)))
-    for w in words:
-        assert w in str(e.value)
-    assert "\n" not in str(e.value)
+    _assert_refused(pieces_scene, tmp_path, edit, words)
 
 
 def test_a_body_of_pieces_prepares(pieces_scene: Path, tmp_path: Path) -> None:

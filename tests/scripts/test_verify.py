@@ -96,13 +96,9 @@ def test_colliding_segment_exits_1(tmp_path: Path, start: np.ndarray, sm465_scen
 def test_a_piece_inside_an_obstacle_exits_1(tmp_path: Path) -> None:
     """Two cubes, the second inside a vault: every segment certifies (no surface is ever
     near), so only the per-piece volume check at the first pose can refuse the path."""
-    import trimesh
+    from tests.planner.scenes import box, cubes, write_scene
 
-    from tests.planner.scenes import box, write_scene
-
-    pair = trimesh.util.concatenate(
-        [box((10.0,) * 3, (-20.0, 0, 0)), box((10.0,) * 3, (20.0, 0, 0))]
-    )
+    pair = cubes(10.0, (-20.0, 0.0, 0.0), (20.0, 0.0, 0.0))
     scene = write_scene(
         tmp_path / "scene",
         {"pair": (pair, np.eye(4)), "vault": (box((60.0,) * 3, (20.0, 0.0, 0.0)), np.eye(4))},
