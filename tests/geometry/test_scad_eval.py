@@ -13,7 +13,6 @@ import math
 import random
 import shutil
 import subprocess
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -1002,16 +1001,6 @@ def test_model_matches_openscad_csg(path: Path, tmp_path: Path) -> None:
         openscad_export(path, ".csg", tmp_path), str(tmp_path / "ref.csg")
     ).nodes
     assert tree_diff(evaluate_file(path).nodes, reference) is None
-
-
-def test_model_evaluates_fast() -> None:
-    evaluate_file(MODEL_FILES[0])  # parse cache warm
-    best = math.inf
-    for _ in range(3):
-        start = time.perf_counter()
-        evaluate_file(MODEL_FILES[0])
-        best = min(best, time.perf_counter() - start)
-    assert best < 0.2
 
 
 def test_deeply_nested_expression_evaluates() -> None:

@@ -35,7 +35,10 @@ def _problem(
     hi: list[float],
     extra: str = "",
     seed: int = 3,
+    max_iterations: int = 40_000,
 ) -> Path:
+    """A problem file for a scenario scene; the run is bounded by ``max_iterations``
+    (deterministic), with a time limit far above it so that machine load cannot decide."""
     text = f'''scene = "{scene}"
 moving = "{body}"
 [start]
@@ -47,7 +50,8 @@ lo = {lo}
 hi = {hi}
 [planner]
 seed = {seed}
-time_limit_s = 20.0
+time_limit_s = 600.0
+max_iterations = {max_iterations}
 step_size_mm = 40.0
 goal_step_size_mm = 40.0
 resolution_mm = 1.0
@@ -241,8 +245,8 @@ def test_a_body_of_two_pieces_through_a_slot(tmp_path: Path) -> None:
         "position = [60.0, 0.0, 0.0]",
         [-100.0, -90.0, -90.0],
         [100.0, 90.0, 90.0],
+        max_iterations=20_000,
     )
-    prob.write_text(prob.read_text().replace("[planner]\n", "[planner]\nmax_iterations = 20000\n"))
     out = tmp_path / "out"
     assert _run(prob, out) == 0
     plan = _check_outputs(out)
