@@ -189,6 +189,24 @@ class CoalBackend:
             lb = min(lb, float(res.distance_lower_bound))
         return True, max(lb, delta)
 
+    def near_pairs(self, pose: Array, margin: float, max_pairs: int) -> list[NDArray[np.int64]]:
+        """Triangle pairs (moving index, obstacle index) closer than ``margin`` mm, one
+        (K, 2) array per obstacle in the world's order (coal collision with
+        ``security_margin`` and contacts). ValueError when an obstacle has ``max_pairs``
+        or more (the list would be cut short)."""
+        req = self._coal.CollisionRequest(self._coal.CollisionRequestFlag.CONTACT, max_pairs)
+        req.security_margin = float(margin)
+        tf = self._tf(pose)
+        out = []
+        for collide, _ in self._pairs:
+            res = self._coal.CollisionResult()
+            collide(tf, self._identity, req, res)
+            found = [(c.b1, c.b2) for c in res.getContacts()]
+            if len(found) >= max_pairs:
+                raise ValueError(f"{len(found)} triangle pairs within {margin} mm (limit)")
+            out.append(np.array(found, dtype=np.int64).reshape(-1, 2))
+        return out
+
     def clearance_lb(self, pose: Array) -> float:
         """coal distance (with ``rel_err``: d / (1 + rel_err), a lower bound); 0 in contact."""
         stats = self.world.stats

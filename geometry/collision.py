@@ -27,7 +27,13 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
 
-from geometry.certify import MotionCheck, certify_motion, discrete_motion, make_backend
+from geometry.certify import (
+    CoalBackend,
+    MotionCheck,
+    certify_motion,
+    discrete_motion,
+    make_backend,
+)
 from geometry.errors import InputError
 from geometry.pose import matrix_to_pose
 from geometry.scene import read_scene
@@ -168,7 +174,7 @@ def _clean_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return m
 
 
-def _bvh(vertices: Array, faces: NDArray[np.int64]) -> fcl.BVHModel:
+def bvh_model(vertices: Array, faces: NDArray[np.int64]) -> fcl.BVHModel:
     """Return an OBBRSS BVH of a triangle mesh (vertices float64)."""
     model = fcl.BVHModel()
     model.beginModel(len(vertices), len(faces))
@@ -263,9 +269,9 @@ class CollisionWorld:
             if start_pose is None
             else np.asarray(start_pose, dtype=np.float64).copy()
         )
-        self._moving_obj = fcl.CollisionObject(_bvh(verts, self.moving_mesh.faces))
+        self._moving_obj = fcl.CollisionObject(bvh_model(verts, self.moving_mesh.faces))
         self._obstacle_objs = {
-            n: fcl.CollisionObject(_bvh(m.vertices, m.faces))
+            n: fcl.CollisionObject(bvh_model(m.vertices, m.faces))
             for n, m in self._obstacle_meshes.items()
         }
         self._check_order: list[str] = list(self._obstacle_objs)
@@ -283,6 +289,7 @@ class CollisionWorld:
         }
         self._backend_name = certify_backend
         self._backend: Any = None
+        self._coal: CoalBackend | None = None
 
     # -- construction ------------------------------------------------------------------
 
@@ -532,6 +539,28 @@ class CollisionWorld:
             self._backend = make_backend(self, self._backend_name)
         return self._backend
 
+    def near_triangle_pairs(
+        self, pose: ArrayLike, margin: float, max_pairs: int = 100_000
+    ) -> dict[str, NDArray[np.int64]]:
+        """Triangle pairs (moving face index, obstacle face index) closer than ``margin`` mm
+        at ``pose``, per obstacle (the workbench excluded): coal's security-margin
+        collision, whatever the certification backend is."""
+        if self._coal is None:
+            self._coal = (
+                self.backend if isinstance(self.backend, CoalBackend) else CoalBackend(self)
+            )
+        found = self._coal.near_pairs(np.asarray(pose, dtype=np.float64), margin, max_pairs)
+        return dict(zip(self._obstacle_objs, found, strict=True))
+
+    @property
+    def hull_vertices(self) -> Array:
+        """The moving body's convex-hull vertices (local frame, mm)."""
+        return self._hull_vertices
+
+    def obstacle_mesh(self, name: str) -> trimesh.Trimesh:
+        """The obstacle ``name``'s mesh in world coordinates (not the workbench)."""
+        return self._obstacle_meshes[name]
+
     def motion_is_free(self, a: ArrayLike, b: ArrayLike, **kwargs: Any) -> MotionCheck:
         """Certified check of the motion a -> b (see ``geometry.certify.certify_motion``)."""
         self.stats["motion_checks"] += 1
@@ -561,6 +590,7 @@ __all__ = [
     "WORKBENCH",
     "DEFAULT_MOVING",
     "to_manifold",
+    "bvh_model",
     "pose_distance_bound",
     "contact_regions",
 ]
