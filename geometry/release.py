@@ -1,23 +1,26 @@
-"""The release segment: the smallest explicit motion out of a touching start pose.
+"""The release: the motion out of the touching assembled start that leaves every contact
+at once.
 
-The assembled start touches (distance 0, intersection volume 0 mm^3). ``find_release``
-tries small straight motions from the exact start: translations along +-x, +-y, +-z
-(world) and a roll (+-) about the body's axis (local z through the local origin by
-default), and for each finds the shortest one whose end pose has clearance at least
-``target_clearance_mm``. The search is exact by Lipschitz stepping: clearance changes
-by at most the body-point displacement, so from a pose with clearance d no shorter
-motion than (target - d) / (displacement per unit) can reach the target.
+The assembled start touches (distance 0, intersection volume 0 mm^3); after that instant
+every pose must have distance > 0 (sliding along a face is scratching). ``find_release``
+lists the feature pairs within the target clearance of the start, solves the LP of
+``geometry.separation`` for the twist (rotations allowed) that leaves every touching pair
+at first order with the best predicted clearance, and follows it, straight under the
+standard interpolation, until the target clearance is reached. Should that straight move
+stall (something else comes near first), it stops where the clearance peaks and a second
+straight segment (the LP twist there, or a world translation) reaches the target from
+that free pose.
 
-Reachable candidates are then verified, shortest first, along the standard
-interpolation (``geometry.pose.interpolate``) from the start to the end pose
-(``verify_release_motion``): poses are sampled densely (every ``SAMPLE_SPACING_MM`` of
-body-point displacement, plus 1e-6..1e-3 mm from the start); every sample FCL reports
-in contact must have exact intersection volume <= ``VOLUME_TOL_MM3`` (manifold3d
-booleans), and every run of free samples is certified free (exact python-fcl distances,
-conservative advancement). So the motion may slide along touching faces (the SM-465 lift slides on
-the coplanar gear faces at x = 6 mm for about 4.4 mm) but is never seen to interpenetrate;
-only the gaps between a contact sample and its free neighbour (one sample spacing) are
-sampled rather than certified. The first candidate that verifies is returned.
+``certify_release_motion`` is the proof, used by the search, the pipeline's final checks
+and ``scripts.verify`` alike. For the motion's first ``FIRST_PART_MM`` of body-point
+travel: the first-order argument (every listed pair's normal speeds and the concave lower
+bound of ``geometry.separation.lower_bound``, > 0 at the end of the first part, hence on
+all of it) plus exact python-fcl distances > 0 at dense samples there, between the listed
+triangles (everything else is farther than the first part can close). After the first
+part: the standard certificate
+(``CollisionWorld.motion_is_free``). A motion stated to touch for ``contact_travel_mm``
+instead gets exact intersection volumes <= VOLUME_TOL_MM3 at dense samples of that travel
+and the exact certificate from there on.
 """
 
 from __future__ import annotations
@@ -30,13 +33,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from geometry.certify import FclBackend, certify_motion
-from geometry.pose import (
-    displacement_bound,
-    interpolate,
-    pose_from_reference,
-    quat_multiply,
-    quat_to_matrix,
-    reference_point_world,
+from geometry.pose import displacement_bound, interpolate, reference_point_world
+from geometry.separation import (
+    GAP_TOL_MM,
+    FeaturePairs,
+    NearDistance,
+    SeparationError,
+    Twist,
+    feature_pairs,
+    lower_bound,
+    normal_speeds,
+    prove_separation,
+    separating_twist,
 )
 
 if TYPE_CHECKING:
@@ -46,210 +54,263 @@ Array = NDArray[np.float64]
 
 #: intersection volumes at or below this (mm^3) count as "touching, not penetrating"
 VOLUME_TOL_MM3 = 1e-6
-#: body-point displacements (mm) sampled between the touching start and the certified rest
-NEAR_START_MM = (1e-6, 1e-5, 1e-4, 1e-3)
-#: clearance queries allowed per candidate direction in the search
-MAX_SEARCH_STEPS = 1000
-#: body-point spacing (mm) of the dense samples along a release motion
-SAMPLE_SPACING_MM = 0.01
-
-TRANSLATIONS = {
-    "+x": (1, 0, 0),
-    "-x": (-1, 0, 0),
-    "+y": (0, 1, 0),
-    "-y": (0, -1, 0),
-    "+z": (0, 0, 1),
-    "-z": (0, 0, -1),
+#: clearance (mm) the release reaches by default
+TARGET_CLEARANCE_MM = 0.5
+#: body-point travel (mm) shown to separate by the first-order argument; certified after
+FIRST_PART_MM = 0.01
+#: where the dense exact-distance samples sit, as fractions of the first part
+DENSE_FRACTIONS = (1e-4, 1e-3, 1e-2, *(i / 20 for i in range(1, 21)))
+#: horizon (mm) of the LP's predicted clearance (``geometry.separation.separating_twist``)
+LP_HORIZON_MM = 0.05
+#: longest release segment searched (mm of body-point travel)
+MAX_TRAVEL_MM = 20.0
+#: a segment that misses the target clearance is tried this much longer
+GROWTH = 1.25
+#: a passing extent is bisected back towards the last failing one to this relative width
+REFINE = 0.01
+#: body-point spacing (mm) of the samples while a motion is stated (or found) to touch
+CONTACT_SPACING_MM = 0.01
+#: world translations tried for the second segment after a stalled first one
+AXES = {
+    "+x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "+z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
 }
 
 
 class ReleaseError(RuntimeError):
-    """No candidate motion releases the start within the search limits."""
+    """No motion leaves the start's contacts and reaches the target clearance."""
 
 
 @dataclass(frozen=True)
 class ReleaseSegment:
-    """The release motion start -> end (poses), touching but never interpenetrating.
+    """The release: ``waypoints`` start, [intermediate,] end; the first segment leaves
+    every contact at once, the second (if any) starts free.
 
-    ``direction``: "+x".."-z" (world translation) or "roll+"/"roll-" (about the body
-    axis); ``distance_mm``: largest body-point displacement (translation length, or
-    roll angle times the largest vertex distance from the axis);
-    ``angle_rad``: the roll angle (0 for translations).
+    ``twist``: the first segment's motion per mm of travel; ``distance_mm``: body-point
+    travel (displacement bound) of all segments; ``contact_travel_mm``: travel while
+    still touching (0: separating from the first instant); ``separation`` and
+    ``certificate``: the proof of the first segment (``certify_release_motion``).
     """
 
     start: Array
     end: Array
-    direction: str
+    waypoints: tuple[Array, ...]
+    twist: Twist | None
     distance_mm: float
-    max_intersection_volume_mm3: float
     end_clearance_mm: float
-    angle_rad: float = 0.0
-    translation_mm: float = 0.0
-    first_free_mm: float = 0.0
-    volume_checks: int = 0
-    samples: int = 0
-    contact_samples: int = 0
-    sample_spacing_mm: float = 0.0
-    target_clearance_mm: float = 0.0
-    candidates: list[dict[str, Any]] = field(default_factory=list)
+    target_clearance_mm: float
+    contact_travel_mm: float = 0.0
+    separation: dict[str, Any] = field(default_factory=dict)
+    certificate: dict[str, Any] = field(default_factory=dict)
+    second: dict[str, Any] | None = None
+
+    @property
+    def direction(self) -> str:
+        """A one-line description of the separating motion."""
+        return "none" if self.twist is None else self.twist.describe()
 
     def to_json(self) -> dict[str, Any]:
-        """Return a JSON-ready dict of the segment and how it was verified."""
+        """Return a JSON-ready dict of the release and its proof."""
         return {
             "start": np.asarray(self.start).tolist(),
             "end": np.asarray(self.end).tolist(),
+            "waypoints": [np.asarray(p).tolist() for p in self.waypoints],
+            "segments": len(self.waypoints) - 1,
             "direction": self.direction,
+            "twist": None if self.twist is None else self.twist.to_json(),
             "distance_mm": self.distance_mm,
-            "translation_mm": self.translation_mm,
-            "angle_rad": self.angle_rad,
-            "max_intersection_volume_mm3": self.max_intersection_volume_mm3,
+            "contact_travel_mm": self.contact_travel_mm,
             "end_clearance_mm": self.end_clearance_mm,
             "target_clearance_mm": self.target_clearance_mm,
-            "first_free_mm": self.first_free_mm,
-            "volume_checks": self.volume_checks,
-            "samples": self.samples,
-            "contact_samples": self.contact_samples,
-            "sample_spacing_mm": self.sample_spacing_mm,
+            "separation": self.separation,
+            "certificate": self.certificate,
+            "second_segment": self.second,
             "verification": (
-                f"poses sampled every {self.sample_spacing_mm} mm of body-point displacement "
-                "(plus 1e-6..1e-3 mm from the start); exact intersection volume "
-                "(manifold3d) <= 1e-6 mm^3 at every sample in contact; every run of free "
-                "samples certified free (python-fcl exact distances, conservative advancement)"
+                "first part: every feature pair within the listed distance moves apart at "
+                "first order (smallest normal speed > 0) and the concave lower bound on the "
+                "distance is > 0 at its end, so on all of it; exact python-fcl distances > 0 "
+                "at dense samples there; after it: the standard certificate"
             ),
-            "candidates": self.candidates,
         }
 
 
 # ---------------------------------------------------------------------------------------
-# candidate motions
+# the proof of one release motion
 
 
-def _translated(start: Array, direction: Array, t: float) -> Array:
-    pose = start.copy()
-    pose[:3] += direction * t
-    return pose
-
-
-def _rolled(start: Array, axis_point: Array, axis_dir: Array, angle: float) -> Array:
-    """Start pose turned by ``angle`` (rad) about the local axis (point, unit direction)."""
-    rot = quat_to_matrix(start[3:7])
-    w_dir = rot @ axis_dir
-    w_point = reference_point_world(start, axis_point)
-    q = np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * w_dir])
-    new_q = quat_multiply(q, start[3:7])
-    # the axis point stays put: pose whose local axis_point sits at w_point
-    return pose_from_reference(w_point, new_q / np.linalg.norm(new_q), axis_point)
-
-
-def _axis_radius(world: CollisionWorld, axis_point: Array, axis_dir: Array) -> float:
-    """Largest distance (mm) of a body vertex from the local axis line."""
-    v = world.moving_mesh.vertices - axis_point
-    along = v @ axis_dir
-    return float(np.linalg.norm(v - np.outer(along, axis_dir), axis=1).max())
-
-
-def _first_reaching(
-    clear: Any,
-    pose_at: Any,
-    rate: float,
-    target: float,
-    limit: float,
-    max_steps: int = MAX_SEARCH_STEPS,
-) -> tuple[float, float] | None:
-    """Smallest t in [0, limit] with clearance(pose_at(t)) >= target, by Lipschitz steps
-    (clearance changes by at most ``rate`` mm per unit t). Returns (t, clearance), or None
-    when the limit or ``max_steps`` clearance queries are exhausted."""
-    t = 0.0
-    for _ in range(max_steps):
-        if t > limit:
-            return None
-        d = clear(pose_at(t))
-        if d >= target:
-            return t, d
-        t += max((target - d) / rate, 1e-9)
-    return None
-
-
-# ---------------------------------------------------------------------------------------
-# verification of one candidate
-
-
-def verify_release_motion(
-    world: CollisionWorld, start: ArrayLike, end: ArrayLike, spacing_mm: float = SAMPLE_SPACING_MM
+def certify_release_motion(
+    world: CollisionWorld,
+    start: ArrayLike,
+    end: ArrayLike,
+    contact_travel_mm: float = 0.0,
+    first_part_mm: float = FIRST_PART_MM,
+    eps_mm: float = TARGET_CLEARANCE_MM,
+    pairs: FeaturePairs | None = None,
 ) -> dict[str, Any]:
-    """Check the standard-interpolation motion start -> end for a release segment.
-
-    Poses are sampled so that no body point moves more than ``spacing_mm`` between
-    neighbours, plus the near-start displacements ``NEAR_START_MM``. Every sample FCL
-    reports in contact must have exact intersection volume <= VOLUME_TOL_MM3; every run
-    of consecutive free samples is certified free between its first and last sample.
-    Returns {"ok", "max_volume_mm3", "volume_checks", "samples", "contact_samples",
-    "first_free_mm", "reason"}.
+    """Prove that the interpolated motion start -> end has distance > 0 to every obstacle
+    at every pose after ``contact_travel_mm`` of body-point travel (mm), and no
+    interpenetration before. Feature pairs within ``eps_mm`` of the start (or ``pairs``,
+    listed there already) carry the first-order argument. Returns a JSON-ready dict:
+    ``ok``, ``reason``, ``travel_mm``, ``separation`` (the argument and the dense
+    samples) and ``certificate``.
     """
     a = np.asarray(start, dtype=np.float64)
     b = np.asarray(end, dtype=np.float64)
-    bound = displacement_bound(a, b, world.reference_point, world.radius)
+    travel = displacement_bound(a, b, world.reference_point, world.radius)
     out: dict[str, Any] = {
         "ok": False,
-        "max_volume_mm3": 0.0,
-        "volume_checks": 0,
-        "samples": 0,
-        "contact_samples": 0,
-        "first_free_mm": None,
         "reason": "",
+        "travel_mm": travel,
+        "contact_travel_mm": float(contact_travel_mm),
     }
-    if bound == 0.0:
+    if travel <= 0.0:
         out["reason"] = "zero-length motion"
         return out
-    n = max(1, math.ceil(bound / spacing_mm))
-    grid = {i / n for i in range(n + 1)} | {d / bound for d in NEAR_START_MM if d < bound}
-    run: list[float] = []
-    for s in sorted(grid):
-        pose = interpolate(a, b, s, world.reference_point) if s > 0 else a
-        out["samples"] += 1
-        if world.is_free(pose):
-            if out["first_free_mm"] is None:
-                out["first_free_mm"] = s * bound
-            run.append(s)
-            continue
-        if not _certify_run(world, a, b, run, out):
-            return out
-        run = []
-        out["contact_samples"] += 1
-        if not _volume_ok(world, pose, s, out):
-            return out
-    if not run or run[-1] != 1.0:
-        out["reason"] = "still in contact at the end"
+    twist = Twist.of_motion(a, b, world.reference_point, world.radius)
+    first = min(first_part_mm, travel)
+    try:
+        if pairs is None or pairs.eps_mm < 2.0 * first:
+            pairs = feature_pairs(world, a, max(eps_mm, 2.0 * first))
+    except SeparationError as exc:
+        out["reason"] = str(exc)
         return out
-    out["ok"] = _certify_run(world, a, b, run, out)
+    center = reference_point_world(a, world.reference_point)
+    proof = prove_separation(pairs, twist, center, first)
+    out["separation"] = proof
+    if proof["ok"] and proof["contact_travel_mm"] <= contact_travel_mm * (1.0 + 1e-9) + 1e-12:
+        speeds = normal_speeds(pairs, twist, center)
+        dense = _dense_distances(
+            world, a, b, travel, first, pairs, lambda t: lower_bound(pairs, speeds, twist, t)
+        )
+        proof["dense"] = dense
+        out["contact_travel_mm"] = proof["contact_travel_mm"]
+        if dense["reason"]:
+            out["reason"] = dense["reason"]
+            return out
+        return _certify_rest(world, a, b, first / travel, out)
+    if contact_travel_mm > 0.0:
+        return _certify_after_contact(world, a, b, travel, float(contact_travel_mm), out)
+    if proof["ok"]:
+        out["reason"] = (
+            f"touches for up to {proof['contact_travel_mm']:.3g} mm (a gap of "
+            f"{-proof['start_bound_mm']:.3g} mm below 0 at the start), more than the stated 0 mm"
+        )
+        return out
+    touched = measure_contact_travel(world, a, b, travel)
+    out["measured_contact_travel_mm"] = touched
+    speed = proof["min_normal_speed"]
+    out["reason"] = (
+        "does not leave every contact at once: smallest normal speed "
+        + ("n/a" if speed is None else f"{speed:.3g}")
+        + f" over {proof['touching']} touching feature pairs, lower bound "
+        f"{proof['lower_bound_mm']:.3g} mm after {first:g} mm"
+        + (f"; still touching at {touched:.4g} mm" if touched > 0 else "")
+    )
     return out
 
 
-def _volume_ok(world: CollisionWorld, pose: Array, s: float, out: dict[str, Any]) -> bool:
-    vol = world.penetrating_volume(pose)
-    out["volume_checks"] += 1
-    out["max_volume_mm3"] = max(out["max_volume_mm3"], vol)
-    if vol > VOLUME_TOL_MM3:
-        out["reason"] = f"interpenetration {vol:.3g} mm^3 at s = {s:.6g}"
-        return False
-    return True
+def _dense_distances(
+    world: CollisionWorld,
+    a: Array,
+    b: Array,
+    travel: float,
+    first: float,
+    pairs: FeaturePairs,
+    bound: Any,
+) -> dict[str, Any]:
+    """Exact python-fcl distances between the listed pairs' triangles at the
+    DENSE_FRACTIONS of the first part (everything else stays >= reach - travel away): each
+    must be > 0 and at least the proven ``bound(t)``."""
+    near = NearDistance(world, pairs)
+    rec: dict[str, Any] = {
+        "samples": 0,
+        "min_distance_mm": math.inf,
+        "others_at_least_mm": pairs.reach_mm - first,
+        "reason": "",
+    }
+    for frac in DENSE_FRACTIONS:
+        t = first * frac
+        d = near(interpolate(a, b, t / travel, world.reference_point))
+        rec["samples"] += 1
+        if d < bound(t) - 1e-9:
+            rec["reason"] = f"exact distance {d:.6g} mm below the proven bound at {t:.3g} mm"
+            break
+        if bound(t) > 0.0:  # past the stated contact travel
+            rec["min_distance_mm"] = min(rec["min_distance_mm"], d)
+            if not d > 0.0:
+                rec["reason"] = f"touching at {t:.3g} mm of travel (exact distance 0)"
+                break
+    return rec
 
 
-def _certify_run(
-    world: CollisionWorld, a: Array, b: Array, run: list[float], out: dict[str, Any]
-) -> bool:
-    """Certify the sub-motion between the first and last sample of a free run."""
-    if len(run) < 2:
-        return True
-    p0 = interpolate(a, b, run[0], world.reference_point)
-    p1 = interpolate(a, b, run[-1], world.reference_point)
-    # exact distances (python-fcl, no verdict slack): the run may start micrometres from
-    # the contact, where a threshold backend's tolerance would stop the certificate
-    check = certify_motion(world, p0, p1, backend=FclBackend(world), method="advance")
+def _certify_rest(
+    world: CollisionWorld, a: Array, b: Array, s0: float, out: dict[str, Any]
+) -> dict[str, Any]:
+    """The standard certificate of the motion from parameter s0 to 1 (the world's backend,
+    then exact python-fcl distances if that one cannot decide so close to contact)."""
+    p0 = interpolate(a, b, s0, world.reference_point) if s0 > 0.0 else a
+    check = world.motion_is_free(p0, b)
+    backend = world.backend.name
     if not check.free:
-        s_fail = run[0] + (run[-1] - run[0]) * float(check.s_collision or 0.0)
-        out["reason"] = f"not certified free at s = {s_fail:.6g}"
-    return check.free
+        check = certify_motion(world, p0, b, backend=FclBackend(world), method="advance")
+        backend = "fcl"
+    out["certificate"] = {
+        "from_mm": s0 * out["travel_mm"],
+        "to_mm": out["travel_mm"],
+        "backend": backend,
+        "free": check.free,
+        "min_clearance_mm": check.min_clearance if check.free else 0.0,
+        "queries": check.distance_queries,
+    }
+    if not check.free:
+        s = s0 + (1.0 - s0) * float(check.s_collision or 0.0)
+        out["reason"] = (
+            f"not certified free after the first part (at {s * out['travel_mm']:.4g} mm)"
+        )
+        return out
+    out["ok"] = True
+    return out
+
+
+def _certify_after_contact(
+    world: CollisionWorld, a: Array, b: Array, travel: float, contact: float, out: dict[str, Any]
+) -> dict[str, Any]:
+    """A motion stated to touch for ``contact`` mm: no interpenetration at samples of that
+    travel, distance > 0 at its end, the exact certificate from there on."""
+    contact = min(contact, travel)
+    spacing = min(CONTACT_SPACING_MM, contact / 10.0)
+    n = max(1, math.ceil(contact / spacing))
+    worst = 0.0
+    for i in range(n + 1):
+        pose = interpolate(a, b, contact * i / n / travel, world.reference_point)
+        if not world.is_free(pose):
+            worst = max(worst, world.penetrating_volume(pose))
+            if worst > VOLUME_TOL_MM3:
+                out["reason"] = f"interpenetration {worst:.3g} mm^3 at {contact * i / n:.4g} mm"
+                return out
+    out["separation"] = {"contact_samples": n + 1, "max_intersection_volume_mm3": worst}
+    s0 = contact / travel
+    if not world.is_free(interpolate(a, b, s0, world.reference_point)):
+        out["reason"] = f"still touching after the stated contact travel of {contact:g} mm"
+        return out
+    return _certify_rest(world, a, b, s0, out)
+
+
+def measure_contact_travel(
+    world: CollisionWorld, a: Array, b: Array, travel: float, limit: int = 2000
+) -> float:
+    """Body-point travel (mm) along a -> b up to which it is seen touching: the last sample
+    in contact before the first free one, sampled every CONTACT_SPACING_MM (at most
+    ``limit`` samples; ``travel`` if none is free)."""
+    n = min(limit, max(1, math.ceil(travel / CONTACT_SPACING_MM)))
+    for i in range(1, n + 1):
+        if world.is_free(interpolate(a, b, i / n, world.reference_point)):
+            return travel * (i - 1) / n
+    return travel
 
 
 # ---------------------------------------------------------------------------------------
@@ -259,130 +320,140 @@ def _certify_run(
 def find_release(
     world: CollisionWorld,
     start_pose: ArrayLike | None = None,
-    target_clearance_mm: float = 0.5,
-    max_translation_mm: float = 20.0,
-    max_roll_rad: float = math.radians(20.0),
-    roll_axis_local: tuple[ArrayLike, ArrayLike] = ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
-    spacing_mm: float = SAMPLE_SPACING_MM,
+    target_clearance_mm: float = TARGET_CLEARANCE_MM,
+    max_travel_mm: float = MAX_TRAVEL_MM,
+    rotation: bool = True,
+    first_part_mm: float = FIRST_PART_MM,
 ) -> ReleaseSegment:
-    """Return the smallest verified release motion from ``start_pose`` (default: the
-    world's start) to a pose with clearance >= ``target_clearance_mm`` (mm).
-
-    Candidates: world translations +-x, +-y, +-z up to ``max_translation_mm`` and rolls
-    +- about ``roll_axis_local`` (local point, local direction) up to ``max_roll_rad``.
-    If the start is already at the target clearance, a zero-length segment is returned.
-    Candidates are verified (``verify_release_motion`` at ``spacing_mm``) shortest first.
-    Raises ReleaseError if no candidate verifies.
+    """Return a release from ``start_pose`` (default: the world's start) that leaves every
+    contact at once and ends at clearance >= ``target_clearance_mm`` (mm), within
+    ``max_travel_mm`` of body-point travel per segment; ``rotation=False`` allows
+    translations only. A start already that clear gets a zero-length release. Raises
+    ReleaseError when no twist separates or the target cannot be reached.
     """
     start = np.asarray(world.start_pose if start_pose is None else start_pose, float)
-    d0 = world.clearance(start)
-    if d0 >= target_clearance_mm:
-        return ReleaseSegment(
-            start.copy(),
-            start.copy(),
-            "none",
-            0.0,
-            0.0,
-            d0,
-            target_clearance_mm=target_clearance_mm,
+    target = float(target_clearance_mm)
+    if world.is_free(start) and (d0 := world.clearance(start)) >= target:
+        return ReleaseSegment(start.copy(), start.copy(), (start.copy(),), None, 0.0, d0, target)
+    center = reference_point_world(start, world.reference_point)
+    try:
+        pairs = feature_pairs(world, start, max(target, 2.0 * first_part_mm))
+    except SeparationError as exc:
+        raise ReleaseError(str(exc)) from None
+    found = separating_twist(pairs, center, world.radius, LP_HORIZON_MM, rotation)
+    if found is None:
+        raise ReleaseError(
+            f"no rigid motion leaves all {int(pairs.touching.sum())} touching feature pairs "
+            "at once (the contacts lock the body at first order)"
         )
-    found = [
-        _reach(world, *c, target_clearance_mm)
-        for c in _candidates(world, start, max_translation_mm, max_roll_rad, roll_axis_local)
-    ]
-    for rec in sorted((f for f in found if "end" in f), key=lambda f: f["distance_mm"]):
-        check = verify_release_motion(world, start, rec["end"], spacing_mm)
-        rec.update(
-            ok=check["ok"],
-            reason=check["reason"],
-            **{
-                k: check[k]
-                for k in (
-                    "max_volume_mm3",
-                    "volume_checks",
-                    "samples",
-                    "contact_samples",
-                    "first_free_mm",
-                )
-            },
-        )
-        if rec["ok"]:
-            return _segment(start, rec, found, target_clearance_mm, spacing_mm)
-    raise ReleaseError(
-        f"no release motion reaches {target_clearance_mm} mm clearance: "
-        + "; ".join(f"{f['direction']}: {f['reason']}" for f in found)
+    twist = found[0]
+    speeds = normal_speeds(pairs, twist, center)
+    rate = float(speeds[pairs.gaps <= GAP_TOL_MM].min()) if pairs.touching.any() else 1.0
+    guess = target * (1.0 + 1e-3) / max(rate, 1e-3)
+    travel = _reach(world, start, twist, target, guess, max_travel_mm)
+    second = None
+    if travel is None:  # the straight move stalls: stop at its best pose, then a second one
+        travel = _best_travel(world, start, twist, first_part_mm, max_travel_mm)
+        mid = twist.pose(start, world.reference_point, travel)
+        second = _second_segment(world, mid, target, max_travel_mm, rotation)
+        if second is None:
+            raise ReleaseError(
+                f"the separating motion ({twist.describe()}) stalls and no second straight "
+                f"segment reaches {target:g} mm clearance within {max_travel_mm:g} mm"
+            )
+    first_end = twist.pose(start, world.reference_point, travel)
+    # the proof states the contact travel (0 unless rounding left a gap just below 0)
+    check = certify_release_motion(
+        world, start, first_end, first_part_mm, first_part_mm, target, pairs
     )
-
-
-def _segment(
-    start: Array, rec: dict[str, Any], found: list[dict[str, Any]], target: float, spacing_mm: float
-) -> ReleaseSegment:
-    table = [{k: v for k, v in f.items() if k != "end"} for f in found]
+    if not check["ok"]:
+        raise ReleaseError(f"the separating motion ({twist.describe()}) {check['reason']}")
+    waypoints = (start.copy(), first_end) + (() if second is None else (second["end"],))
+    end = waypoints[-1]
+    total = travel + (0.0 if second is None else second["travel_mm"])
     return ReleaseSegment(
         start=start.copy(),
-        end=rec["end"],
-        direction=rec["direction"],
-        distance_mm=rec["distance_mm"],
-        max_intersection_volume_mm3=rec["max_volume_mm3"],
-        end_clearance_mm=rec["end_clearance_mm"],
-        angle_rad=rec["angle_rad"],
-        translation_mm=rec["translation_mm"],
-        first_free_mm=rec["first_free_mm"],
-        volume_checks=rec["volume_checks"],
-        samples=rec["samples"],
-        contact_samples=rec["contact_samples"],
-        sample_spacing_mm=spacing_mm,
+        end=end,
+        waypoints=waypoints,
+        twist=twist,
+        distance_mm=total,
+        end_clearance_mm=world.clearance(end),
         target_clearance_mm=target,
-        candidates=table,
+        contact_travel_mm=check["contact_travel_mm"],
+        separation=check["separation"],
+        certificate=check["certificate"],
+        second=None if second is None else {k: v for k, v in second.items() if k != "end"},
     )
-
-
-def _candidates(
-    world: CollisionWorld,
-    start: Array,
-    max_t: float,
-    max_roll: float,
-    axis: tuple[ArrayLike, ArrayLike],
-) -> list[tuple[Any, ...]]:
-    out: list[tuple[Any, ...]] = []
-    for name, vec in TRANSLATIONS.items():
-        d = np.asarray(vec, dtype=np.float64)
-        out.append((name, lambda t, d=d: _translated(start, d, t), 1.0, max_t, "t"))
-    point = np.asarray(axis[0], dtype=np.float64)
-    direction = np.asarray(axis[1], dtype=np.float64)
-    direction = direction / np.linalg.norm(direction)
-    rate = _axis_radius(world, point, direction)
-    for name, sign in (("roll+", 1.0), ("roll-", -1.0)):
-        out.append(
-            (name, lambda a, sg=sign: _rolled(start, point, direction, sg * a), rate, max_roll, "r")
-        )
-    return out
 
 
 def _reach(
     world: CollisionWorld,
-    name: str,
-    pose_at: Any,
-    rate: float,
-    limit: float,
-    kind: str,
+    start: Array,
+    twist: Twist,
     target: float,
-) -> dict[str, Any]:
-    """Shortest extent of one candidate motion that reaches the target clearance."""
-    rec: dict[str, Any] = {"direction": name, "ok": False, "reason": "not verified"}
-    hit = _first_reaching(world.clearance, pose_at, rate, target, limit)
-    if hit is None:
-        rec["reason"] = (
-            f"clearance {target} mm not reached within {limit:.4g} "
-            f"({'mm' if kind == 't' else 'rad'}) or {MAX_SEARCH_STEPS} steps"
-        )
-        return rec
-    t, d = hit
-    rec.update(
-        end=pose_at(t),
-        distance_mm=t * rate,
-        end_clearance_mm=d,
-        translation_mm=t if kind == "t" else 0.0,
-        angle_rad=t if kind == "r" else 0.0,
+    guess: float,
+    limit: float,
+) -> float | None:
+    """The travel (mm) along ``twist`` from ``start`` whose pose is at least ``target`` mm
+    from everything (the backend's threshold test, its slack added): ``guess`` grown by
+    GROWTH until it passes (None past ``limit``), then bisected back towards the last
+    failing extent (to within REFINE)."""
+    ref = world.reference_point
+    delta = target + float(getattr(world.backend, "slack_mm", 0.0))
+
+    def clear(t: float) -> bool:
+        return world.is_clear_by(twist.pose(start, ref, t), delta)
+
+    lo, t = 0.0, max(guess, 1e-6)
+    while not clear(t):
+        lo, t = t, t * GROWTH
+        if t > limit:
+            return None
+    while lo > 0.0 and t - lo > REFINE * t:
+        mid = (lo + t) / 2.0
+        lo, t = (lo, mid) if clear(mid) else (mid, t)
+    return t
+
+
+def _best_travel(
+    world: CollisionWorld, start: Array, twist: Twist, first: float, limit: float
+) -> float:
+    """The travel, among first·2^k up to ``limit``, with the largest exact clearance."""
+    ref = world.reference_point
+    ts = [first * 2.0**k for k in range(1, 64) if first * 2.0**k <= limit]
+    ds = [world.clearance(twist.pose(start, ref, t)) for t in ts]
+    return ts[int(np.argmax(ds))]
+
+
+def _second_segment(
+    world: CollisionWorld, mid: Array, target: float, limit: float, rotation: bool
+) -> dict[str, Any] | None:
+    """A certified straight segment from the free pose ``mid`` to clearance >= target: the
+    LP twist at ``mid`` and the world translations, shortest first. Returns {"end",
+    "direction", "travel_mm", "start_clearance_mm"} or None."""
+    ref = world.reference_point
+    center = reference_point_world(mid, ref)
+    d_mid = world.clearance(mid)
+    options: list[tuple[str, Twist]] = []
+    found = separating_twist(
+        feature_pairs(world, mid, target), center, world.radius, target, rotation
     )
-    return rec
+    if found is not None:
+        options.append(("lp", found[0]))
+    for name, vec in AXES.items():
+        options.append((name, Twist(np.asarray(vec), np.zeros(3), world.radius)))
+    reached = []
+    for name, tw in options:
+        t = _reach(world, mid, tw, target, max(target - d_mid, 1e-3) * (1.0 + 1e-3), limit)
+        if t is not None:
+            reached.append((t, name, tw))
+    for t, name, tw in sorted(reached, key=lambda r: r[0]):
+        end = tw.pose(mid, ref, t)
+        if world.motion_is_free(mid, end).free:
+            return {
+                "end": end,
+                "direction": name if name != "lp" else tw.describe(),
+                "travel_mm": t,
+                "start_clearance_mm": d_mid,
+            }
+    return None

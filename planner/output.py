@@ -54,10 +54,10 @@ def tree_arrays(setup: Setup, outcome: Outcome) -> dict[str, NDArray[Any]]:
     """The tree.npz arrays; the exact start (goal) is the root when a release (approach) exists."""
     r = outcome.result
     sp, spar = r.start_tree.compact()
-    if setup.release is not None and setup.liftoff is not None:  # release end, then lift-off
-        sp, spar = _prepend(sp, spar, np.asarray(setup.release.end, dtype=np.float64))
-    if setup.release is not None:
-        sp, spar = _prepend(sp, spar, setup.start)
+    if setup.release is not None:  # the release's waypoints (its end too, before a lift-off)
+        waypoints = setup.release.waypoints[: None if setup.liftoff is not None else -1]
+        for p in reversed(waypoints):
+            sp, spar = _prepend(sp, spar, np.asarray(p, dtype=np.float64))
     gp, gpar = _with_root(r.goal_tree, setup.goal if setup.approach is not None else None)
     empty = np.zeros((0, 7))
     return {

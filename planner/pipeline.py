@@ -98,6 +98,7 @@ def prepare(problem: Problem) -> Setup:
 
     t0 = time.perf_counter()
     world = CollisionWorld.from_scene(problem.scene, moving=problem.moving)
+    world.backend  # noqa: B018 -- build the certification backend's BVHs with the world
     box = static_box(problem.scene, problem.moving, problem.bounds_around)
     t_world = time.perf_counter() - t0
     if problem.bounds_lo is not None and problem.bounds_hi is not None:
@@ -121,10 +122,12 @@ def prepare(problem: Problem) -> Setup:
     t1 = time.perf_counter()
     report = world.contacts(start)
     start_contact = report.to_json()
+    t_contact = time.perf_counter() - t1
+    t1 = time.perf_counter()
     release = None
     plan_start = start
     if not world.is_free(start):
-        from geometry.release import VOLUME_TOL_MM3, ReleaseError, find_release
+        from geometry.release import TARGET_CLEARANCE_MM, VOLUME_TOL_MM3, ReleaseError, find_release
 
         if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
             raise InputError(
@@ -132,7 +135,9 @@ def prepare(problem: Problem) -> Setup:
                 f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)"
             )
         try:
-            release = find_release(world, start)
+            # the release ends TARGET_CLEARANCE_MM beyond the required clearance
+            target = TARGET_CLEARANCE_MM + problem.planner.clearance
+            release = find_release(world, start, target_clearance_mm=target)
         except ReleaseError as e:
             raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
         plan_start = np.asarray(release.end, dtype=np.float64)
@@ -207,7 +212,12 @@ def prepare(problem: Problem) -> Setup:
         approach,
         box,
         liftoff,
-        {"load_world_s": t_world, "release_s": t_release, "goal_s": t_goal},
+        {
+            "load_world_s": t_world,
+            "start_contact_s": t_contact,
+            "release_s": t_release,
+            "goal_s": t_goal,
+        },
     )
 
 
@@ -226,16 +236,16 @@ def _check_clearance(world: Any, margin: float, what: str, pose: NDArray[np.floa
 def _liftoff(
     world: Any, space: SE3Space, release: Any, length: float, margin: float = 0.0
 ) -> NDArray[np.float64] | None:
-    """The release motion continued by up to ``length`` mm past its free end, when that is
-    free and certified (halving the length until it is, down to 1/8 of it); else None.
+    """The release's last segment continued by up to ``length`` mm past its free end, when
+    that is free and certified (halving the length until it is, down to 1/8 of it); else None.
 
     The release ends at a small clearance (0.5 mm); every planner edge from there is slow
     to certify and rarely free. Continuing the same motion a little gains clearance cheaply.
     """
-    a = np.asarray(release.start, dtype=np.float64)
+    a = np.asarray(release.waypoints[-2], dtype=np.float64) if len(release.waypoints) > 1 else None
     b = np.asarray(release.end, dtype=np.float64)
-    d = float(release.distance_mm)
-    if d <= 0.0:
+    d = 0.0 if a is None else P.displacement_bound(a, b, world.reference_point, world.radius)
+    if a is None or d <= 0.0:
         return None
     ext = length
     while ext >= length / 8.0:
@@ -279,12 +289,13 @@ def certify_kwargs(world: Any, clearance: float = 0.0) -> dict[str, Any]:
 def full_path(
     setup: Setup, middle: NDArray[np.float64], with_goal: bool = True
 ) -> NDArray[np.float64]:
-    """Start, [release end, ] planned middle (from the release end or the lift-off pose
-    to the approach pose), goal: the output path. ``with_goal=False`` when ``middle``
-    already ends at the goal (the shortened path, whose set-down may be cut short)."""
+    """Start, [the release's intermediate waypoint, release end, ] planned middle (from the
+    release end or the lift-off pose to the approach pose), goal: the output path.
+    ``with_goal=False`` when ``middle`` already ends at the goal (the shortened path, whose
+    set-down may be cut short)."""
     parts = []
     if setup.release is not None:
-        parts.append(setup.start[None, :])
+        parts.append(np.asarray(setup.release.waypoints[:-1], dtype=np.float64))
         if setup.liftoff is not None:
             parts.append(np.asarray(setup.release.end, dtype=np.float64)[None, :])
     parts.append(middle)
@@ -347,13 +358,18 @@ def post_process(
     out.timings["shortcut_s"] = time.perf_counter() - t1
     path = full_path(setup, middle, with_goal=False)
 
-    # Re-certify every segment of the final path (the release is verified by find_release).
+    # Re-certify every segment of the final path: the release's first segment by its proof
+    # (it leaves the touching start), its other segments without the required clearance
+    # (they start closer than that), everything after it with the clearance.
     t2 = time.perf_counter()
     check = MotionValidator(
         setup.world, setup.space, opts.resolution, certify_kwargs={"margin": opts.clearance}
     )
-    first = 1 if setup.release is not None else 0
-    for i in range(first, len(path) - 1):
+    first = 0 if setup.release is None else len(setup.release.waypoints) - 1
+    for i in range(len(path) - 1):
+        if i < first:
+            _recertify_release(setup, path[i], path[i + 1], i, f"final path segment {i}")
+            continue
         r = check.certify(path[i], path[i + 1])
         if not r.free:
             raise RuntimeError(
@@ -365,13 +381,18 @@ def post_process(
 
     t3 = time.perf_counter()
     traj = time_parameterize(setup.space, path, setup.problem.trajectory)
-    # Re-certify the dense trajectory: every motion between consecutive samples off the
-    # touching release segment gets the certified check (they are sub-motions of certified
-    # segments, so this is a second proof, not a new search).
+    # Re-certify the dense trajectory: every motion between consecutive samples gets the
+    # certified check (they are sub-motions of certified segments, so this is a second
+    # proof, not a new search), the release's as in the final re-check above.
     dense = traj.poses
     kw = certify_kwargs(setup.world, opts.clearance)
-    for i in np.flatnonzero(traj.segment[:-1] >= first):
-        if not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
+    for i in range(len(dense) - 1):
+        seg = int(traj.segment[i])
+        if seg < first:
+            _recertify_release(
+                setup, dense[i], dense[i + 1], seg, f"trajectory samples {i}-{i + 1}"
+            )
+        elif not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
             raise RuntimeError(
                 f"internal error: trajectory samples {i}-{i + 1} failed re-certification"
             )
@@ -387,6 +408,25 @@ def post_process(
     out.timings["post_s"] = time.perf_counter() - t1
     out.timings["total_run_s"] = time.perf_counter() - t0
     return out
+
+
+def _recertify_release(
+    setup: Setup, a: NDArray[np.float64], b: NDArray[np.float64], segment: int, what: str
+) -> None:
+    """Re-check a (sub-)motion of release segment ``segment``: from the touching start by
+    the release proof (``geometry.release.certify_release_motion``), otherwise by the
+    standard certificate without the required clearance; RuntimeError if it fails."""
+    from geometry.release import certify_release_motion
+
+    rel = setup.release
+    if np.array_equal(a, rel.start):
+        ok = certify_release_motion(setup.world, a, b, rel.contact_travel_mm)["ok"]
+    else:
+        ok = setup.world.motion_is_free(a, b).free
+    if not ok:
+        raise RuntimeError(
+            f"internal error: {what} (release segment {segment}) failed re-certification"
+        )
 
 
 def lengths(space: SE3Space, path: NDArray[np.float64]) -> dict[str, float]:

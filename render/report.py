@@ -38,9 +38,10 @@ WROTE = [
     ),
     (
         "release segment",
-        "the shortest straight motion out of the touching assembled start "
-        "(the gears' outer radii touch exactly), verified by dense sampling with exact "
-        "intersection volumes and certified free runs",
+        "the motion out of the touching assembled start (the gears' outer radii and two "
+        "gear faces touch exactly) that leaves every contact at once: the twist from a "
+        "small LP over the contacts' normals, a first-order proof with exact distances "
+        "for its first 0.01 mm, the certificate after",
     ),
     (
         "planner",
@@ -215,6 +216,54 @@ def _summary(outputs: PlanOutputs) -> str:
     return text
 
 
+def _release(plan: dict) -> list[str]:
+    """The release section: contact travel, direction, clearance, and how it is proven."""
+    rl = plan.get("release")
+    if not isinstance(rl, dict) or not rl:
+        return ["The start is free: no release segment was needed."]
+    sep = rl.get("separation") if isinstance(rl.get("separation"), dict) else {}
+    cert = rl.get("certificate") if isinstance(rl.get("certificate"), dict) else {}
+    dense = sep.get("dense") if isinstance(sep.get("dense"), dict) else {}
+    second = rl.get("second_segment") if isinstance(rl.get("second_segment"), dict) else None
+    travel = rl.get("contact_travel_mm")
+    lines = [
+        f"The release leaves every contact at once: it touches for **{_fmt(travel)} mm** of "
+        "body-point travel (the distance to every obstacle is > 0 at every pose after the "
+        "exact start).",
+        "",
+    ]
+    rows: list[tuple[str, Any]] = [
+        ("contact travel (mm)", travel),
+        ("separating direction", rl.get("direction")),
+        (
+            "then",
+            None
+            if second is None
+            else f"{second.get('direction')}, {_fmt(second.get('travel_mm'))} mm",
+        ),
+        ("release length, body-point travel (mm)", rl.get("distance_mm")),
+        ("clearance reached (mm)", rl.get("end_clearance_mm")),
+        ("target clearance (mm)", rl.get("target_clearance_mm")),
+        (f"feature pairs within {_fmt(sep.get('within_mm'))} mm", sep.get("pairs")),
+        ("of them touching", sep.get("touching")),
+        ("smallest normal speed at the contacts (mm per mm)", sep.get("min_normal_speed")),
+        ("first part, shown to separate (mm)", sep.get("first_part_mm")),
+        ("proven distance at its end (mm)", sep.get("lower_bound_mm")),
+        ("exact distance samples in it", dense.get("samples")),
+        ("smallest exact distance there (mm)", dense.get("min_distance_mm")),
+        (
+            "certified after it, from / to (mm)",
+            [cert.get("from_mm"), cert.get("to_mm")] if cert else None,
+        ),
+        ("certificate backend", cert.get("backend")),
+        ("release time (s)", _get(plan, "timings.release_s")),
+    ]
+    lines += _table(rows)
+    if rl.get("verification"):
+        lines += ["", f"How it is shown: {rl['verification']}."]
+    return lines
+
+
 def build_report(
     outputs: PlanOutputs, files: list[Path], *, render_times: dict[str, float] | None = None
 ) -> str:
@@ -323,15 +372,7 @@ def build_report(
             lines += ["", *obstacles]
     else:
         lines.append(_fmt(sc))
-    lines += ["", "### Release", ""]
-    rl = plan.get("release")
-    if isinstance(rl, dict) and rl:
-        lines += _table(_flat("", rl, skip=("candidates", "start", "end")))
-        cands = _records(rl.get("candidates"), ("direction", "ok", "reason"))
-        if cands:
-            lines += ["", "Directions tried:", "", *cands]
-    else:
-        lines.append("The start is free: no release segment was needed.")
+    lines += ["", "### Release", "", *_release(plan)]
 
     lines += ["", "## Figures", ""]
     for stem, title, caption in FIGURES:

@@ -118,9 +118,12 @@ def main(argv: list[str] | None = None) -> int:
         file=sys.stderr,
     )
     if setup.release is not None:
+        rel = setup.release
         print(
-            f"plan: the start touches {', '.join(setup.start_contact['colliding'])}; "
-            f"release segment {setup.release.direction} {setup.release.distance_mm:.4g} mm",
+            f"plan: the start touches {', '.join(setup.start_contact['colliding'])}; the "
+            f"release leaves every contact at once ({rel.contact_travel_mm:g} mm of contact "
+            f"travel): {rel.direction}, {rel.distance_mm:.4g} mm to "
+            f"{rel.end_clearance_mm:.4g} mm clearance in {setup.timings['release_s']:.3f} s",
             file=sys.stderr,
         )
     bar = _Bar(not args.no_progress)

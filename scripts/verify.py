@@ -4,15 +4,18 @@ Usage::
 
     python -m scripts.verify PATH_FILE [--scene build/scene.json] [--moving NAME]
                              [--reference-point x,y,z] [--backend fcl|coal]
-                             [--clearance-mm D]
+                             [--clearance-mm D] [--max-contact-travel-mm T]
 
-The interpolation reference point and the release flag come from a sidecar
-``plan.json`` next to the path file when present (keys ``interpolation.reference_point``
-and ``release_segment``); ``--reference-point`` overrides the former. A flagged release
-segment (the first) may touch: it is checked for zero intersection volume along it and
-certified free where it is not in contact (``geometry.release.verify_release_motion``).
-Every other segment gets the certified motion check; with ``--clearance-mm D`` it must
-also keep at least D mm from every obstacle and the bench (the planner's
+The interpolation reference point and the release come from a sidecar ``plan.json`` next
+to the path file when present (keys ``interpolation.reference_point``,
+``release_segment`` and ``release.contact_travel_mm`` / ``release.segments``);
+``--reference-point`` overrides the former. A flagged release (the first segment) starts
+touching: it may touch only within its stated contact travel (0 when not stated, at most
+``--max-contact-travel-mm``, default 0.01 mm), and must have distance > 0 everywhere after
+it (``geometry.release.certify_release_motion``: the first-order separation argument and
+exact distances for its first 0.01 mm, the standard certificate after). Every other
+segment gets the certified motion check; with ``--clearance-mm D`` the segments after the
+release must also keep at least D mm from every obstacle and the bench (the planner's
 ``planner.clearance_mm``).
 
 Exit codes: 0 certified free, 1 not certified free, 2 bad input.
@@ -32,7 +35,7 @@ from geometry.collision import DEFAULT_MOVING, CollisionWorld
 from geometry.errors import InputError
 from geometry.jsonio import read_json_object
 from geometry.pathio import read_path
-from geometry.release import verify_release_motion
+from geometry.release import FIRST_PART_MM, certify_release_motion
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -64,6 +67,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         type=_nonnegative,
         default=0.0,
         help="required clearance in mm along every segment after the release (default: 0)",
+    )
+    ap.add_argument(
+        "--max-contact-travel-mm",
+        type=_nonnegative,
+        default=FIRST_PART_MM,
+        help="largest contact travel a release may state (default: %(default)s mm)",
     )
     return ap.parse_args(argv)
 
@@ -115,6 +124,15 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
     if not isinstance(flag, bool):
         raise InputError(f"{plan}: release_segment must be true or false, got {flag!r}")
     out["release_segment"] = flag
+    release = data.get("release") if isinstance(data.get("release"), dict) else {}
+    travel = release.get("contact_travel_mm", 0.0)
+    if isinstance(travel, bool) or not isinstance(travel, int | float) or not travel >= 0.0:
+        raise InputError(f"{plan}: release.contact_travel_mm must be a number >= 0, got {travel!r}")
+    out["contact_travel_mm"] = float(travel)
+    segments = release.get("segments", 1)
+    if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
+        raise InputError(f"{plan}: release.segments must be an integer >= 1, got {segments!r}")
+    out["release_segments"] = segments
     moving = data.get("moving")
     if moving is not None:
         if not isinstance(moving, str):
@@ -124,21 +142,23 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
 
 
 def check_path(
-    world: CollisionWorld, poses: np.ndarray, release: bool, clearance: float = 0.0
+    world: CollisionWorld,
+    poses: np.ndarray,
+    release: bool,
+    clearance: float = 0.0,
+    contact_travel: float = 0.0,
+    release_segments: int = 1,
 ) -> dict[str, Any]:
     """Check every segment (those after the release keeping ``clearance`` mm); stop at the
-    first failure. Returns a summary dict."""
+    first failure. The release's first segment may touch for ``contact_travel`` mm.
+    Returns a summary dict."""
     min_clear = float("inf")
+    n_release = release_segments if release else 0
     for i in range(len(poses) - 1):
         a, b = poses[i], poses[i + 1]
         if i == 0 and release:
-            rel = verify_release_motion(world, a, b)
-            print(
-                f"segment 0 (release): max intersection volume "
-                f"{rel['max_volume_mm3']:.3g} mm^3 over {rel['samples']} samples "
-                f"({rel['contact_samples']} in contact), free from "
-                f"{rel['first_free_mm']} mm: {'ok' if rel['ok'] else rel['reason']}"
-            )
+            rel = certify_release_motion(world, a, b, contact_travel)
+            print(f"segment 0 (release): {_release_text(rel)}")
             if not rel["ok"]:
                 return {
                     "ok": False,
@@ -148,7 +168,8 @@ def check_path(
                     "reason": rel["reason"],
                 }
             continue
-        check = world.motion_is_free(a, b, margin=clearance)
+        margin = clearance if i >= n_release else 0.0
+        check = world.motion_is_free(a, b, margin=margin)
         if not check.free:
             return {
                 "ok": False,
@@ -157,11 +178,31 @@ def check_path(
                 "s": check.s_collision,
                 "min_clearance": 0.0,
                 "reason": "collision or not certifiable"
-                if clearance == 0.0
-                else f"closer than {clearance:g} mm, or not certifiable",
+                if margin == 0.0
+                else f"closer than {margin:g} mm, or not certifiable",
             }
-        min_clear = min(min_clear, check.min_clearance)
+        if i >= n_release:
+            min_clear = min(min_clear, check.min_clearance)
     return {"ok": True, "min_clearance": min_clear}
+
+
+def _release_text(rel: dict[str, Any]) -> str:
+    """One line on a release check: how it separates, then ok or the reason."""
+    sep = rel.get("separation") or {}
+    if rel["contact_travel_mm"] > 0.0:
+        head = (
+            f"touches for {rel['contact_travel_mm']:g} mm (max intersection volume "
+            f"{sep.get('max_intersection_volume_mm3', 0.0):.3g} mm^3)"
+        )
+    elif sep.get("min_normal_speed") is not None:
+        head = (
+            f"{sep['touching']} touching of {sep['pairs']} feature pairs within "
+            f"{sep['within_mm']:g} mm, smallest normal speed {sep['min_normal_speed']:.4g} "
+            f"mm/mm, distance >= {sep['lower_bound_mm']:.3g} mm after {sep['first_part_mm']:g} mm"
+        )
+    else:
+        head = f"{sep.get('pairs', 0)} feature pairs within {sep.get('within_mm', 0):g} mm"
+    return f"{head}: {'ok' if rel['ok'] else rel['reason']}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -184,6 +225,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     release = bool(side.get("release_segment", False))
+    travel = float(side.get("contact_travel_mm", 0.0))
+    if release and travel > args.max_contact_travel_mm:
+        print(
+            f"NOT certified free: segment 0, the release states {travel:g} mm of contact "
+            f"travel (more than --max-contact-travel-mm {args.max_contact_travel_mm:g})"
+        )
+        return 1
     t0 = time.perf_counter()
     ref_text = np.round(world.reference_point, 6).tolist()
     print(
@@ -193,7 +241,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     if not np.allclose(poses[0], world.start_pose, atol=1e-9):
         print("note: the first pose is not the scene's start pose")
-    out = check_path(world, poses, release, args.clearance_mm)
+    out = check_path(
+        world, poses, release, args.clearance_mm, travel, int(side.get("release_segments", 1))
+    )
     dt = time.perf_counter() - t0
     if not out["ok"]:
         pose = np.asarray(out["pose"]).round(6).tolist()
@@ -205,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 1
     mc = out["min_clearance"]
-    note = " (excluding the touching release segment)" if release else ""
+    note = " (after the release, which starts touching)" if release else ""
     text = f"{mc:.4f} mm" if np.isfinite(mc) else "n/a"
     vertex = min(world.clearance(p) for p in poses[1 if release else 0 :])
     print(

@@ -180,7 +180,8 @@ def test_report_embeds_every_figure(rendered: dict) -> None:
         "Start contact",
         "Release",
         "start tree vertices",
-        "Directions tried",
+        "it touches for **0 mm**",
+        "smallest normal speed at the contacts",
         "| countershaft | yes |",
         "RRT-Connect (seed 1) found",
     ):

@@ -102,12 +102,8 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
         tree["reference_point"].tolist()
     )
     assert "start_contact" in plan and "release_segment" in plan
-    # every consecutive pair of dense samples off the release segment was re-certified
-    pairs = plan["trajectory"]["recertified_sample_pairs"]
-    if plan["release_segment"]:
-        assert 0 < pairs < len(traj) - 1
-    else:
-        assert pairs == len(traj) - 1
+    # every consecutive pair of dense samples was re-certified, the release's included
+    assert plan["trajectory"]["recertified_sample_pairs"] == len(traj) - 1
     return plan
 
 
@@ -280,9 +276,12 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     plan = _check_outputs(out, start=world.start_pose)
     assert plan["release_segment"] is True
     assert plan["start_contact"]["colliding"] == ["secondary_shaft_assembly"]
-    assert plan["release"]["direction"]
+    rel = plan["release"]
+    assert rel["contact_travel_mm"] <= 0.01 and rel["separation"]["ok"]
+    assert rel["direction"].startswith("translation") and rel["end_clearance_mm"] >= 0.5
+    assert plan["timings"]["release_s"] > 0.0
     path = read_path(out / "path.csv")
-    np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
+    np.testing.assert_array_equal(path[1], np.array(rel["end"]))
     # the last segment sets the shaft down: it ends at the goal, coming down onto the bench
     from geometry import pose as P
 
@@ -332,7 +331,7 @@ def test_module_entry_point_bad_input_exit_2(tmp_path: Path) -> None:
 def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     text = (REPO / "problems" / "sm465.toml").read_text()
     text = text.replace('scene = "../build/scene.json"', f'scene = "{sm465_scene}"')
-    text += "\n[start]\nliftoff_mm = 3.0\n"
+    text += "\n[start]\nliftoff_mm = 6.0\n"
     prob = tmp_path / "lift.toml"
     prob.write_text(text)
     out = tmp_path / "out"
@@ -341,7 +340,9 @@ def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     path = read_path(out / "path.csv")
     np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
     np.testing.assert_allclose(path[2], np.array(plan["liftoff_pose"]), atol=1e-12)
-    assert path[2][2] > path[1][2]  # the +z release continued upwards
+    step = path[2][:3] - path[1][:3]  # the release's translation, continued for 6 mm
+    assert np.linalg.norm(step) == pytest.approx(6.0, rel=1e-9)
+    np.testing.assert_allclose(step / 6.0, plan["release"]["twist"]["translation"], atol=1e-9)
     tree = np.load(out / "tree.npz")
     assert tree["start_tree_parents"][:3].tolist() == [-1, 0, 1]
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0

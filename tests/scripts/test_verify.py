@@ -44,32 +44,63 @@ def _up(pose: np.ndarray, dz: float, dx: float = 0.0) -> np.ndarray:
     return p
 
 
-def _plan(folder: Path, release: bool = True, ref=None) -> None:
-    data = {"release_segment": release}
+def _plan(folder: Path, release: bool = True, ref=None, contact=None) -> None:
+    data: dict = {"release_segment": release}
     if ref is not None:
         data["interpolation"] = {"reference_point": ref}
+    if contact is not None:
+        data["release"] = {"contact_travel_mm": contact}
     (folder / "plan.json").write_text(json.dumps(data))
 
 
+@pytest.fixture(scope="module")
+def release_end(sm465_scene: Path) -> np.ndarray:
+    """The end of the planner's release out of the assembled pose."""
+    from geometry.collision import CollisionWorld
+    from geometry.release import find_release
+
+    return find_release(CollisionWorld.from_scene(sm465_scene)).end
+
+
 @pytest.fixture()
-def good_path(tmp_path: Path, start: np.ndarray) -> Path:
-    """Start -> lift 5.4 mm (the release) -> lift 12 mm, with a plan.json flagging it."""
+def good_path(tmp_path: Path, start: np.ndarray, release_end: np.ndarray) -> Path:
+    """Start -> the release (leaving every contact at once) -> lift 12 mm, with a
+    plan.json flagging it."""
     p = tmp_path / "out" / "path.csv"
-    write_path(p, [start, _up(start, 5.4), _up(start, 12.0)])
-    _plan(p.parent)
+    write_path(p, [start, release_end, _up(release_end, 12.0)])
+    _plan(p.parent, contact=0.0)
     return p
 
 
 def test_certified_path_exits_0(good_path: Path, sm465_scene: Path) -> None:
-    """The flagged release plus a free lift: certified, min clearance printed."""
+    """The flagged release plus a free lift: certified, min clearance printed, the release
+    line names the separation."""
     res = run_verify(good_path, "--scene", sm465_scene)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "certified free" in res.stdout and "min clearance" in res.stdout
-    assert "segment 0 (release)" in res.stdout
+    line = next(x for x in res.stdout.splitlines() if x.startswith("segment 0 (release)"))
+    assert "smallest normal speed" in line and line.endswith(": ok")
+
+
+def test_sliding_release_exits_1(tmp_path: Path, start: np.ndarray, sm465_scene: Path) -> None:
+    """The old release, a +z lift of 5.4 mm that slides on the gear faces at x = 6 mm, is
+    refused even though it never interpenetrates; stating 4.5 mm of contact travel does
+    not help past --max-contact-travel-mm."""
+    p = tmp_path / "path.csv"
+    write_path(p, [start, _up(start, 5.4), _up(start, 12.0)])
+    _plan(tmp_path)  # no contact travel stated: 0
+    res = run_verify(p, "--scene", sm465_scene)
+    assert res.returncode == 1
+    assert "NOT certified free: segment 0" in res.stdout
+    assert "does not leave every contact at once" in res.stdout
+    assert "still touching at 4.3" in res.stdout
+    _plan(tmp_path, contact=4.5)
+    res = run_verify(p, "--scene", sm465_scene)
+    assert res.returncode == 1 and "--max-contact-travel-mm" in res.stdout
 
 
 def test_reference_point_option(good_path: Path, sm465_scene: Path) -> None:
-    """--reference-point overrides plan.json (pure lifts are the same motion)."""
+    """--reference-point overrides plan.json (translations are the same motion for any)."""
     res = run_verify(good_path, "--scene", sm465_scene, "--reference-point", "0,0,100")
     assert res.returncode == 0, res.stdout + res.stderr
     assert "[0.0, 0.0, 100.0]" in res.stdout
@@ -83,11 +114,14 @@ def test_unflagged_touching_start_exits_1(good_path: Path, sm465_scene: Path) ->
     assert "NOT certified free: segment 0" in res.stdout
 
 
-def test_colliding_segment_exits_1(tmp_path: Path, start: np.ndarray, sm465_scene: Path) -> None:
-    """Lifted, then 30 mm along -x back at the assembled height: segment 2 fails."""
+def test_colliding_segment_exits_1(
+    tmp_path: Path, start: np.ndarray, release_end: np.ndarray, sm465_scene: Path
+) -> None:
+    """Released, lifted, then 30 mm along -x back at the assembled height: segment 2
+    fails."""
     p = tmp_path / "path.csv"
-    write_path(p, [start, _up(start, 5.4), _up(start, 10.0), _up(start, 0.0, dx=-30.0)])
-    _plan(tmp_path)
+    write_path(p, [start, release_end, _up(start, 10.0), _up(start, 0.0, dx=-30.0)])
+    _plan(tmp_path, contact=0.0)
     res = run_verify(p, "--scene", sm465_scene)
     assert res.returncode == 1
     assert "NOT certified free: segment 2" in res.stdout and "pose [" in res.stdout
@@ -158,3 +192,6 @@ def test_bad_reference_point_and_plan(good_path: Path, sm465_scene: Path) -> Non
     (good_path.parent / "plan.json").write_text("[not json")
     res = run_verify(good_path, "--scene", sm465_scene)
     assert res.returncode == 2 and "plan.json" in res.stderr
+    _plan(good_path.parent, contact="none")
+    res = run_verify(good_path, "--scene", sm465_scene)
+    assert res.returncode == 2 and "release.contact_travel_mm" in res.stderr

@@ -1,0 +1,109 @@
+"""The pipeline around a touching start: the release, the lift-off, the required clearance,
+and the final checks that now cover the release too."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geometry.pose import displacement_bound
+from planner.pipeline import prepare, run
+from planner.problem import load_problem
+from tests.planner.scenes import box, write_scene
+
+PROBLEM = """scene = "{scene}"
+moving = "cube"
+[start]
+position = [0.0, 0.0, 5.0]
+{start}
+[goal]
+position = [60.0, 0.0, 30.0]
+[bounds]
+lo = [-80.0, -80.0, -20.0]
+hi = [80.0, 80.0, 80.0]
+[planner]
+seed = 2
+time_limit_s = 20.0
+step_size_mm = 30.0
+resolution_mm = 1.0
+{planner}
+[shortcut]
+iterations = 10
+"""
+
+
+@pytest.fixture(scope="module")
+def resting(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 10 mm cube resting on a plate (face contact at z = 0), a post beside it."""
+    folder = tmp_path_factory.mktemp("resting")
+    return write_scene(
+        folder,
+        {
+            "cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
+            "plate": (box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0)), np.eye(4)),
+            "post": (box((10.0, 10.0, 40.0), (30.0, 0.0, 20.0)), np.eye(4)),
+        },
+    )
+
+
+def _setup(tmp_path: Path, scene: Path, start: str = "", planner: str = ""):
+    p = tmp_path / "p.toml"
+    p.write_text(PROBLEM.format(scene=scene, start=start, planner=planner))
+    return prepare(load_problem(p))
+
+
+def test_touching_start_gets_a_release_the_final_checks_cover(
+    resting: Path, tmp_path: Path
+) -> None:
+    """The cube lifts off the plate leaving the contact at once; the final re-check and the
+    dense trajectory check go over every sample pair, the release's included."""
+    setup = _setup(tmp_path, resting)
+    rel = setup.release
+    assert rel is not None and rel.contact_travel_mm == 0.0
+    np.testing.assert_allclose(rel.twist.v, [0.0, 0.0, 1.0], atol=1e-12)
+    assert "release_s" in setup.timings and "start_contact_s" in setup.timings
+    out = run(setup)
+    assert out.path is not None
+    np.testing.assert_array_equal(out.path[0], setup.start)
+    np.testing.assert_array_equal(out.path[1], rel.end)
+    assert out.dense_certified == len(out.trajectory.poses) - 1
+    assert np.any(out.trajectory.segment == 0)
+
+
+def test_a_failing_release_proof_is_caught(
+    resting: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """post_process re-proves the release: a proof that fails there is an internal error."""
+    import geometry.release as release
+
+    setup = _setup(tmp_path, resting)
+    monkeypatch.setattr(
+        release, "certify_release_motion", lambda *a, **k: {"ok": False, "reason": "test"}
+    )
+    with pytest.raises(RuntimeError, match="release segment 0"):
+        run(setup)
+
+
+def test_liftoff_continues_the_release(resting: Path, tmp_path: Path) -> None:
+    """start.liftoff_mm continues the release's motion by that much, certified."""
+    setup = _setup(tmp_path, resting, start="liftoff_mm = 4.0")
+    rel = setup.release
+    assert setup.liftoff is not None
+    b = displacement_bound(rel.end, setup.liftoff, setup.world.reference_point, 1.0)
+    assert b == pytest.approx(4.0, rel=1e-9)
+    np.testing.assert_allclose(setup.liftoff[:2], rel.end[:2], atol=1e-12)
+    out = run(setup)
+    assert out.path is not None
+    np.testing.assert_array_equal(out.path[2], setup.liftoff)
+
+
+def test_required_clearance_with_a_release(resting: Path, tmp_path: Path) -> None:
+    """planner.clearance_mm = 1: the release ends 0.5 mm beyond it (1.5 mm), everything
+    after the release keeps 1 mm."""
+    setup = _setup(tmp_path, resting, planner="clearance_mm = 1.0")
+    assert setup.release.target_clearance_mm == 1.5
+    assert setup.world.clearance(setup.plan_start) >= 1.5
+    out = run(setup)
+    assert out.path is not None and out.min_clearance_mm >= 1.0
