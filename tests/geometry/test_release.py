@@ -19,10 +19,7 @@ from geometry.release import (
     certify_release_motion,
     find_release,
 )
-
-
-def _box(extents, center=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
-    return trimesh.creation.box(extents=extents).apply_translation(center)
+from tests.planner.scenes import box
 
 
 def _up(pose: np.ndarray, dz: float, dx: float = 0.0) -> np.ndarray:
@@ -136,12 +133,12 @@ def test_cube_resting_between_walls_lifts_straight_up() -> None:
     the face contact, and clears 0.5 mm once past the walls' tops (12 mm high): after
     12 + sqrt(0.5^2 - 0.2^2) = 12.458 mm."""
     obstacles = {
-        "plate": _box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0)),
-        "left": _box((10.0, 100.0, 12.0), (-10.2, 0.0, 6.0)),
-        "right": _box((10.0, 100.0, 12.0), (10.2, 0.0, 6.0)),
+        "plate": box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0)),
+        "left": box((10.0, 100.0, 12.0), (-10.2, 0.0, 6.0)),
+        "right": box((10.0, 100.0, 12.0), (10.2, 0.0, 6.0)),
     }
     world = CollisionWorld.from_meshes(
-        _box((10.0, 10.0, 10.0)), obstacles, start_pose=make_pose((0.0, 0.0, 5.0))
+        box((10.0, 10.0, 10.0)), obstacles, start_pose=make_pose((0.0, 0.0, 5.0))
     )
     seg = find_release(world)
     np.testing.assert_allclose(seg.twist.v, [0.0, 0.0, 1.0], atol=1e-12)
@@ -159,7 +156,7 @@ def test_peg_touching_the_side_of_a_bore_moves_away_from_it() -> None:
     n = 32
     turn = trimesh.transformations.rotation_matrix(np.pi / n, [0, 0, 1])  # faces at +-x
     hole = trimesh.creation.cylinder(radius=10.0, height=40.0, sections=n).apply_transform(turn)
-    plate = trimesh.boolean.difference([_box((60.0, 60.0, 10.0)), hole], engine="manifold")
+    plate = trimesh.boolean.difference([box((60.0, 60.0, 10.0)), hole], engine="manifold")
     peg = trimesh.creation.cylinder(radius=8.0, height=30.0, sections=n).apply_transform(turn)
     offset = 2.0 * np.cos(np.pi / n)
     world = CollisionWorld.from_meshes(
@@ -179,8 +176,8 @@ def test_resting_on_the_workbench() -> None:
     """A cube standing on the workbench half-space: the bench's hull-vertex pairs carry
     the contact, the release lifts it."""
     world = CollisionWorld.from_meshes(
-        _box((10.0, 10.0, 10.0)),
-        {"far": _box((5.0, 5.0, 5.0), (100.0, 0.0, 50.0))},
+        box((10.0, 10.0, 10.0)),
+        {"far": box((5.0, 5.0, 5.0), (100.0, 0.0, 50.0))},
         bench_z=0.0,
         start_pose=make_pose((0.0, 0.0, 5.0)),
     )
@@ -196,11 +193,11 @@ def test_a_straight_move_that_stalls_gets_a_second_segment() -> None:
     the cube slides out +x, past the pedestal's and the ceiling's edges (x = 5): 10 mm
     plus about 0.49 mm to be 0.5 mm from both."""
     obstacles = {
-        "pedestal": _box((10.0, 10.0, 10.0), (0.0, 0.0, -5.0)),
-        "ceiling": _box((60.0, 100.0, 10.0), (-25.0, 0.0, 15.2)),
+        "pedestal": box((10.0, 10.0, 10.0), (0.0, 0.0, -5.0)),
+        "ceiling": box((60.0, 100.0, 10.0), (-25.0, 0.0, 15.2)),
     }
     world = CollisionWorld.from_meshes(
-        _box((10.0, 10.0, 10.0)), obstacles, bench_z=-50.0, start_pose=make_pose((0, 0, 5.0))
+        box((10.0, 10.0, 10.0)), obstacles, bench_z=-50.0, start_pose=make_pose((0, 0, 5.0))
     )
     seg = find_release(world)
     assert len(seg.waypoints) == 3
@@ -218,11 +215,11 @@ def test_a_plank_pinned_at_opposite_ends_must_turn() -> None:
     """A plank pressed down at its left end and up at its right end: no translation leaves
     both contacts, a turn about y does (rotations are candidates)."""
     obstacles = {
-        "above_left": _box((1.0, 4.0, 2.0), (-4.5, 0.0, 2.0)),
-        "below_right": _box((1.0, 4.0, 2.0), (4.5, 0.0, -2.0)),
+        "above_left": box((1.0, 4.0, 2.0), (-4.5, 0.0, 2.0)),
+        "below_right": box((1.0, 4.0, 2.0), (4.5, 0.0, -2.0)),
     }
     world = CollisionWorld.from_meshes(
-        _box((10.0, 2.0, 2.0)), obstacles, bench_z=-50.0, start_pose=make_pose((0, 0, 0))
+        box((10.0, 2.0, 2.0)), obstacles, bench_z=-50.0, start_pose=make_pose((0, 0, 0))
     )
     with pytest.raises(ReleaseError, match="lock"):
         find_release(world, rotation=False)
@@ -243,13 +240,13 @@ def test_locked_and_penetrating_starts_are_refused() -> None:
             centre[axis] = sign * 10.0
             size = np.full(3, 40.0)
             size[axis] = 10.0
-            walls[f"w{axis}{int(sign)}"] = _box(size, centre)
-    locked = CollisionWorld.from_meshes(_box((10.0, 10.0, 10.0)), walls, bench_z=-100.0)
+            walls[f"w{axis}{int(sign)}"] = box(size, centre)
+    locked = CollisionWorld.from_meshes(box((10.0, 10.0, 10.0)), walls, bench_z=-100.0)
     with pytest.raises(ReleaseError, match="lock"):
         find_release(locked, make_pose((0.0, 0.0, 0.0)))
     sunk = CollisionWorld.from_meshes(
-        _box((10.0, 10.0, 10.0)),
-        {"plate": _box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0))},
+        box((10.0, 10.0, 10.0)),
+        {"plate": box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0))},
         bench_z=-50.0,
         start_pose=make_pose((0.0, 0.0, 4.99)),
     )
@@ -260,7 +257,7 @@ def test_locked_and_penetrating_starts_are_refused() -> None:
 def test_release_of_a_free_start_is_empty() -> None:
     """A start already at the target clearance needs no release."""
     world = CollisionWorld.from_meshes(
-        _box((2, 2, 2)), {"b": _box((2, 2, 2), (10, 0, 0))}, bench_z=-50.0
+        box((2, 2, 2)), {"b": box((2, 2, 2), (10, 0, 0))}, bench_z=-50.0
     )
     seg = find_release(world, make_pose((0.0, 0.0, 0.0)), target_clearance_mm=1.0)
     assert seg.direction == "none" and seg.distance_mm == 0.0 and len(seg.waypoints) == 1
@@ -272,8 +269,8 @@ def test_stated_contact_travel() -> None:
     travel covers the slide (no interpenetration along it, certified after); a push down
     into the ridge is refused either way."""
     world = CollisionWorld.from_meshes(
-        _box((10.0, 10.0, 10.0)),
-        {"ridge": _box((0.01, 20.0, 5.0), (-4.995, 0.0, -2.5))},
+        box((10.0, 10.0, 10.0)),
+        {"ridge": box((0.01, 20.0, 5.0), (-4.995, 0.0, -2.5))},
         bench_z=-50.0,
         start_pose=make_pose((0.0, 0.0, 5.0)),
     )

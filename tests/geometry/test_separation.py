@@ -21,10 +21,7 @@ from geometry.separation import (
     separating_planes,
     separating_twist,
 )
-
-
-def _box(extents, center=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
-    return trimesh.creation.box(extents=extents).apply_translation(center)
+from tests.planner.scenes import box
 
 
 def test_separating_planes_face_to_face_and_side_by_side() -> None:
@@ -100,11 +97,11 @@ def test_twist_of_a_motion_and_back() -> None:
 def resting() -> CollisionWorld:
     """A cube resting on a plate, a block 0.3 mm off its +x side."""
     obstacles = {
-        "plate": _box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0)),
-        "block": _box((10.0, 10.0, 10.0), (10.3, 0.0, 5.0)),
+        "plate": box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0)),
+        "block": box((10.0, 10.0, 10.0), (10.3, 0.0, 5.0)),
     }
     return CollisionWorld.from_meshes(
-        _box((10.0, 10.0, 10.0)), obstacles, bench_z=-40.0, start_pose=make_pose((0, 0, 5.0))
+        box((10.0, 10.0, 10.0)), obstacles, bench_z=-40.0, start_pose=make_pose((0, 0, 5.0))
     )
 
 
