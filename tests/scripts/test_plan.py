@@ -282,6 +282,7 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     assert plan["timings"]["release_s"] > 0.0
     path = read_path(out / "path.csv")
     np.testing.assert_array_equal(path[1], np.array(rel["end"]))
+    np.testing.assert_allclose(path[2], np.array(plan["liftoff_pose"]), atol=1e-12)
     # the last segment sets the shaft down: it ends at the goal, coming down onto the bench
     from geometry import pose as P
 
@@ -331,7 +332,8 @@ def test_module_entry_point_bad_input_exit_2(tmp_path: Path) -> None:
 def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     text = (REPO / "problems" / "sm465.toml").read_text()
     text = text.replace('scene = "../build/scene.json"', f'scene = "{sm465_scene}"')
-    text += "\n[start]\nliftoff_mm = 6.0\n"
+    assert "\nliftoff_mm = 3.0\n" in text  # the default problem's lift-off
+    text = text.replace("\nliftoff_mm = 3.0\n", "\nliftoff_mm = 6.0\n")
     prob = tmp_path / "lift.toml"
     prob.write_text(text)
     out = tmp_path / "out"
