@@ -107,3 +107,28 @@ def test_required_clearance_with_a_release(resting: Path, tmp_path: Path) -> Non
     assert setup.world.clearance(setup.plan_start) >= 1.5
     out = run(setup)
     assert out.path is not None and out.min_clearance_mm >= 1.0
+
+
+def test_a_two_segment_release_through_the_pipeline_and_verify(tmp_path: Path) -> None:
+    """A cube on a pedestal under a ceiling 0.2 mm above it: the release goes up 0.08 mm,
+    then out +x; both segments start the path, the final checks cover them, and
+    scripts.verify accepts the path with the release's two segments stated."""
+    from scripts.verify import check_path
+
+    scene = write_scene(
+        tmp_path / "scene",
+        {
+            "cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
+            "pedestal": (box((10.0, 10.0, 10.0), (0.0, 0.0, -5.0)), np.eye(4)),
+            "ceiling": (box((60.0, 100.0, 10.0), (-25.0, 0.0, 15.2)), np.eye(4)),
+        },
+    )
+    setup = _setup(tmp_path, scene)
+    rel = setup.release
+    assert len(rel.waypoints) == 3 and rel.second["direction"] == "+x"
+    out = run(setup)
+    assert out.path is not None
+    np.testing.assert_array_equal(out.path[:3], np.asarray(rel.waypoints))
+    assert out.dense_certified == len(out.trajectory.poses) - 1
+    res = check_path(setup.world, out.path, True, 0.0, rel.contact_travel_mm, 2)
+    assert res["ok"]
