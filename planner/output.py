@@ -19,20 +19,11 @@ from numpy.typing import NDArray
 
 from geometry.atomic import atomic_path, write_text_atomic
 from geometry.pathio import write_path
+from geometry.trajio import write_trajectory
 from planner.graph import Tree
 from planner.pipeline import Outcome, Setup, lengths
 
-__all__ = ["format_trajectory", "write_success", "write_failure", "remove_stale", "tree_arrays"]
-
-TRAJECTORY_HEADER = "t,x,y,z,qw,qx,qy,qz"
-
-
-def format_trajectory(t: NDArray[np.float64], poses: NDArray[np.float64]) -> str:
-    """trajectory.csv text: header, then one ``t,x,y,z,qw,qx,qy,qz`` row per sample."""
-    rows = [TRAJECTORY_HEADER]
-    for ti, p in zip(t, poses, strict=True):
-        rows.append(",".join(repr(float(v)) for v in (ti, *p)))
-    return "\n".join(rows) + "\n"
+__all__ = ["write_success", "write_failure", "remove_stale", "tree_arrays", "trajectory_json"]
 
 
 def _prepend(
@@ -106,6 +97,43 @@ def _l(a: Any) -> Any:
     return None if a is None else [float(x) for x in np.asarray(a).ravel()]
 
 
+def trajectory_json(setup: Setup, outcome: Outcome) -> dict[str, Any]:
+    """plan.json's ``trajectory``: the profile, limits, duration, largest values reached,
+    rests, blends and their certificates, and the clearances along the executed motion."""
+    tr = outcome.trajectory
+    assert tr is not None
+    o = setup.problem.trajectory
+    sm = outcome.smooth
+    return {
+        "profile": "cruise per segment, jerk-limited S-curve speed changes and corner blends (C2)",
+        "duration_s": tr.duration,
+        "rest_to_rest_duration_s": outcome.rest_to_rest_s,
+        "samples": int(len(tr.t)),
+        "recertified_sample_pairs": outcome.dense_certified,
+        "release_segments": outcome.release_segments,
+        "limits": {
+            "applies_to": "any body point within interpolation.radius_mm of the reference point",
+            "max_velocity_mm_s": o.max_velocity,
+            "max_acceleration_mm_s2": o.max_acceleration,
+            "max_jerk_mm_s3": o.max_jerk,
+        },
+        "reached": {
+            "velocity_mm_s": tr.reached.get("velocity"),
+            "acceleration_mm_s2": tr.reached.get("acceleration"),
+            "jerk_mm_s3": tr.reached.get("jerk"),
+            "time_scale": tr.time_scale,
+        },
+        "rest_waypoints": list(tr.rest),
+        "blends": [] if sm is None else sm.blends,
+        "blends_shrunk": [] if sm is None else sm.shrunk,
+        "blends_stopped": [] if sm is None else sm.stopped,
+        "blend_certificates": 0 if sm is None else sm.certificates,
+        "min_clearance_mm": outcome.motion_min_clearance_mm,
+        "dense_min_clearance_mm": outcome.dense_min_clearance_mm,
+        **o.to_json(),
+    }
+
+
 def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
     """The plan.json document (fixed keys per the architecture contract, plus details)."""
     r = outcome.result
@@ -133,16 +161,7 @@ def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
         lens["raw"] = lengths(setup.space, outcome.raw_path)
     if outcome.path is not None:
         lens["shortened"] = lengths(setup.space, outcome.path)
-    traj = None
-    if outcome.trajectory is not None:
-        tr = outcome.trajectory
-        traj = {
-            "duration_s": tr.duration,
-            "samples": int(len(tr.t)),
-            "recertified_sample_pairs": outcome.dense_certified,
-            "profile": "quintic rest-to-rest per segment",
-            **p.trajectory.to_json(),
-        }
+    traj = None if outcome.trajectory is None else trajectory_json(setup, outcome)
     return {
         "format": "plan/1",
         "certified": certified,
@@ -220,7 +239,7 @@ def write_success(out_dir: Path, setup: Setup, outcome: Outcome, total_s: float)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_path(out_dir / "path.csv", outcome.path)
     tr = outcome.trajectory
-    write_text_atomic(out_dir / "trajectory.csv", format_trajectory(tr.t, tr.poses))
+    write_trajectory(out_dir / "trajectory.csv", tr.t, tr.poses, tr.velocity)
     _write_npz(out_dir / "tree.npz", tree_arrays(setup, outcome))
     _write_json(out_dir / "plan.json", _finite(plan_json(setup, outcome, total_s)))
 

@@ -26,7 +26,8 @@ from planner.problem import Problem
 from planner.rrt import PlannerOptions, PlanResult, Progress, solve
 from planner.se3 import SE3Space
 from planner.shortcut import ShortcutStats, path_length, shortcut
-from planner.trajectory import Trajectory, time_parameterize
+from planner.smooth import SmoothReport, smooth_trajectory
+from planner.trajectory import Trajectory, rest_to_rest_duration
 
 __all__ = ["Setup", "Outcome", "prepare", "run", "plan_only", "post_process", "static_box"]
 
@@ -61,6 +62,13 @@ class Outcome:
     min_clearance_mm: float | None = None
     timings: dict[str, float] = field(default_factory=dict)
     dense_certified: int = 0
+    smooth: SmoothReport | None = None
+    #: smallest certified clearance along the executed motion (the traversed segments and
+    #: the blends) and along the dense samples joined by the standard interpolation
+    motion_min_clearance_mm: float | None = None
+    dense_min_clearance_mm: float | None = None
+    release_segments: int = 0
+    rest_to_rest_s: float | None = None
 
 
 def static_box(
@@ -352,7 +360,8 @@ def post_process(
     check = MotionValidator(
         setup.world, setup.space, opts.resolution, certify_kwargs={"margin": opts.clearance}
     )
-    first = 1 if setup.release is not None else 0
+    first = 1 if setup.release is not None else 0  # the touching release segment
+    seg_clear = []
     for i in range(first, len(path) - 1):
         r = check.certify(path[i], path[i + 1])
         if not r.free:
@@ -360,33 +369,67 @@ def post_process(
                 f"internal error: final path segment {i} failed re-certification "
                 f"at s={r.s_collision}"
             )
+        seg_clear.append(float(r.min_clearance))
     out.min_clearance_mm = float(check.min_clearance)
+    out.release_segments = release_segment_count(setup)
     out.timings["certify_final_s"] = time.perf_counter() - t2
-
-    t3 = time.perf_counter()
-    traj = time_parameterize(setup.space, path, setup.problem.trajectory)
-    # Re-certify the dense trajectory: every motion between consecutive samples off the
-    # touching release segment gets the certified check (they are sub-motions of certified
-    # segments, so this is a second proof, not a new search).
-    dense = traj.poses
-    kw = certify_kwargs(setup.world, opts.clearance)
-    for i in np.flatnonzero(traj.segment[:-1] >= first):
-        if not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
-            raise RuntimeError(
-                f"internal error: trajectory samples {i}-{i + 1} failed re-certification"
-            )
-        out.dense_certified += 1
-    starts = np.searchsorted(traj.segment, np.arange(len(path) - 1))
-    if not (
-        np.array_equal(traj.poses[starts], path[:-1]) and np.array_equal(traj.poses[-1], path[-1])
-    ):
-        raise RuntimeError("internal error: a waypoint is missing from the trajectory")
-    out.timings["trajectory_s"] = time.perf_counter() - t3
+    traj = _trajectory(setup, path, first, out, seg_clear)
     out.path = path
     out.trajectory = traj
     out.timings["post_s"] = time.perf_counter() - t1
     out.timings["total_run_s"] = time.perf_counter() - t0
     return out
+
+
+def release_segment_count(setup: Setup) -> int:
+    """How many leading segments of the output path belong to the release out of the start:
+    the release itself and its lift-off continuation (0 without a release)."""
+    if setup.release is None:
+        return 0
+    return 2 if setup.liftoff is not None else 1
+
+
+def _trajectory(
+    setup: Setup, path: NDArray[np.float64], first: int, out: Outcome, seg_clear: list[float]
+) -> Trajectory:
+    """Smooth (the release segments and the last one kept exactly), certify the blends,
+    then re-certify the dense trajectory pair by pair: every motion between consecutive
+    samples, except those starting on the first ``first`` (touching) segments, gets the
+    certified check (a second proof, over the standard interpolation)."""
+    opts = setup.problem.planner
+    t3 = time.perf_counter()
+    margin = max(opts.clearance, out.min_clearance_mm or 0.0)
+    traj, out.smooth = smooth_trajectory(
+        setup.world,
+        setup.space,
+        path,
+        setup.problem.trajectory,
+        head=out.release_segments,
+        tail=1,
+        margin=margin,
+    )
+    out.timings["trajectory_s"] = time.perf_counter() - t3
+    out.rest_to_rest_s = rest_to_rest_duration(setup.space, path, setup.problem.trajectory)
+    out.motion_min_clearance_mm = min([*seg_clear, out.smooth.min_clearance], default=None)
+    t4 = time.perf_counter()
+    dense = traj.poses
+    kw = certify_kwargs(setup.world, opts.clearance)
+    dense_min = np.inf
+    on_release = (traj.segment >= 0) & (traj.segment < first)
+    for i in np.flatnonzero(~on_release[:-1]):
+        r = setup.world.motion_is_free(dense[i], dense[i + 1], **kw)
+        if not r.free:
+            raise RuntimeError(
+                f"internal error: trajectory samples {i}-{i + 1} failed re-certification"
+            )
+        dense_min = min(dense_min, float(r.min_clearance))
+        out.dense_certified += 1
+    out.dense_min_clearance_mm = float(dense_min) if np.isfinite(dense_min) else None
+    missing = [k for k in traj.rest if not (dense == path[k]).all(axis=1).any()]
+    if missing or not np.array_equal(dense[0], path[0]) or not np.array_equal(dense[-1], path[-1]):
+        raise RuntimeError(f"internal error: rest waypoints {missing} missing from the trajectory")
+    out.timings["trajectory_recertify_s"] = time.perf_counter() - t4
+    return traj
 
 
 def lengths(space: SE3Space, path: NDArray[np.float64]) -> dict[str, float]:

@@ -47,10 +47,12 @@ Layout (every section optional except the two top-level keys)::
     iterations = 60
     partial_fraction = 0.5
 
-    [trajectory]
+    [trajectory]                       # limits on any body point (within the radius)
     max_velocity_mm_s = 100.0
     max_acceleration_mm_s2 = 200.0
-    dt_s = 0.0333
+    max_jerk_mm_s3 = 1000.0
+    dt_s = 0.0333                      # sample spacing of trajectory.csv
+    max_step_mm = 5.0                  # ... and at most this much body-point motion
 
 Angles in the file are degrees (OpenSCAD's ``rotate([rx, ry, rz])`` order); everything
 inside is mm and radians. Every error is an ``InputError`` naming the key and value.
@@ -108,6 +110,7 @@ SHORTCUT_KEYS = {"iterations": "iterations", "partial_fraction": "partial_fracti
 TRAJECTORY_KEYS = {
     "max_velocity_mm_s": "max_velocity",
     "max_acceleration_mm_s2": "max_acceleration",
+    "max_jerk_mm_s3": "max_jerk",
     "dt_s": "dt",
     "max_step_mm": "max_step_mm",
 }
@@ -119,6 +122,7 @@ POSITIVE = {
     "gaussian_sigma_mm",
     "max_velocity_mm_s",
     "max_acceleration_mm_s2",
+    "max_jerk_mm_s3",
     "dt_s",
     "max_step_mm",
     "distance_mm",

@@ -1,80 +1,209 @@
-"""Time parameterisation: on the path, waypoints exact, body-point speed/acceleration bounded."""
+"""Time parameterisation: blended corners without stopping, rests where required, body-point
+speed, acceleration and jerk within their limits (measured independently), C^2 motion."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 import trimesh
 
 from geometry import pose as P
+from planner.blend import SCurve, quat_exp, right_jacobian_apply
 from planner.se3 import SE3Space
-from planner.trajectory import TrajectoryOptions, quintic, segment_duration, time_parameterize
+from planner.trajectory import (
+    TrajectoryOptions,
+    rest_to_rest_duration,
+    segment_duration,
+    time_parameterize,
+)
+from render.kinematics import body_point_kinematics
+
+FINE = TrajectoryOptions(dt=0.002, max_step_mm=1e9)
 
 
-def _setup() -> tuple[trimesh.Trimesh, SE3Space, np.ndarray]:
+def _bar() -> tuple[np.ndarray, SE3Space]:
+    """A 300 x 40 x 20 bar (its hull vertices) and its state space."""
     mesh = trimesh.creation.box(extents=(300.0, 40.0, 20.0))
     mesh.apply_translation([150.0, 0.0, 0.0])
     ref = mesh.bounds.mean(axis=0)
     radius = float(np.linalg.norm(mesh.vertices - ref, axis=1).max())
-    space = SE3Space(ref, radius, [-1000.0] * 3, [1000.0] * 3)
-    rng = np.random.default_rng(11)
-    path = space.sample_uniform(rng, 5) * np.array([0.3, 0.3, 0.3, 1, 1, 1, 1])
-    path[:, 3:] /= np.linalg.norm(path[:, 3:], axis=1, keepdims=True)
-    return mesh, space, path
+    return np.asarray(mesh.vertices), SE3Space(ref, radius, [-2000.0] * 3, [2000.0] * 3)
 
 
-def test_waypoints_exact_times_increasing_deterministic() -> None:
-    _, space, path = _setup()
-    opts = TrajectoryOptions()
-    tr = time_parameterize(space, path, opts)
-    assert tr.t[0] == 0.0 and np.all(np.diff(tr.t) > 0)
-    starts = np.searchsorted(tr.segment, np.arange(len(path) - 1))
-    np.testing.assert_array_equal(tr.poses[starts], path[:-1])
-    np.testing.assert_array_equal(tr.poses[-1], path[-1])
-    assert tr.duration == pytest.approx(tr.durations.sum())
-    assert np.all(np.diff(tr.t) <= opts.dt + 1e-12)
-    tr2 = time_parameterize(space, path, opts)
-    np.testing.assert_array_equal(tr.t, tr2.t)
-    np.testing.assert_array_equal(tr.poses, tr2.poses)
+def _pose(space: SE3Space, c: tuple[float, float, float], deg: float = 0.0) -> np.ndarray:
+    """Pose with reference point c, turned ``deg`` degrees about z."""
+    h = math.radians(deg) / 2.0
+    return space.from_center(np.array(c, dtype=float), np.array([math.cos(h), 0, 0, math.sin(h)]))
 
 
-def test_samples_stay_on_the_segments() -> None:
-    _, space, path = _setup()
-    tr = time_parameterize(space, path)
-    last = len(path) - 2
-    for i in range(len(path) - 1):
-        pts = tr.poses[tr.segment == i]
-        n = len(pts) - (1 if i == last else 0)  # the final pose is labelled with the last one
-        # each sample equals the interpolation at s = quintic(k / n) (monotone in [0, 1])
-        s = quintic(np.arange(len(pts)) / n)
-        np.testing.assert_allclose(pts, space.interpolate(path[i], path[i + 1], s), atol=1e-9)
-    assert np.all(np.diff(quintic(np.linspace(0, 1, 1001))) >= 0)
+def _assert_limits(tr, pts: np.ndarray, opts: TrajectoryOptions, tol: float = 1.01) -> dict:
+    """Measured (divided differences of the body's vertices) within the limits."""
+    kin = body_point_kinematics(tr.t, tr.poses, pts)
+    got = {k: float(v[1].max()) for k, v in kin.items()}
+    assert got["velocity"] <= opts.max_velocity * tol
+    assert got["acceleration"] <= opts.max_acceleration * tol
+    assert got["jerk"] <= opts.max_jerk * tol
+    for key, lim in (("velocity", opts.max_velocity), ("acceleration", opts.max_acceleration)):
+        assert tr.reached[key] <= lim * (1 + 1e-9)
+    assert tr.reached["jerk"] <= opts.max_jerk * (1 + 1e-9)
+    return got
 
 
-def test_body_point_velocity_and_acceleration_are_bounded() -> None:
-    mesh, space, path = _setup()
-    opts = TrajectoryOptions(
-        max_velocity=80.0, max_acceleration=150.0, dt=0.002, max_step_mm=1000.0
+def test_right_angle_corner_in_free_space_is_blended_without_stopping() -> None:
+    pts, space = _bar()
+    path = np.array(
+        [_pose(space, (0, 0, 0)), _pose(space, (400, 0, 0)), _pose(space, (400, 400, 0))]
     )
+    tr = time_parameterize(space, path, FINE)
+    assert tr.rest == (0, 2) and len(tr.blends) == 1
+    got = _assert_limits(tr, pts, FINE)
+    assert got["velocity"] > 0.9 * FINE.max_velocity  # it does use the limits
+    assert got["acceleration"] > 0.5 * FINE.max_acceleration
+    # no stop: the speed stays up through the corner (away from the two ends)
+    speed = np.linalg.norm(tr.velocity[:, :3], axis=1)
+    inner = (tr.t > 1.5) & (tr.t < tr.duration - 1.5)
+    assert speed[inner].min() > 0.3 * FINE.max_velocity
+    # the corner is cut: the reference point never reaches it
+    c = space.center(tr.poses)
+    assert np.linalg.norm(c - [400, 0, 0], axis=1).min() > 1.0
+    # and it beats stopping there
+    stop = time_parameterize(space, path, FINE, rest={1})
+    assert stop.rest == (0, 1, 2) and tr.duration < stop.duration - 0.3
+    assert tr.duration < 0.75 * rest_to_rest_duration(space, path, FINE)
+
+
+def test_a_corner_blend_keeps_within_its_allowance() -> None:
+    _, space = _bar()
+    path = np.array(
+        [_pose(space, (0, 0, 0)), _pose(space, (300, 0, 0)), _pose(space, (300, 300, 0))]
+    )
+    free = time_parameterize(space, path, FINE)
+    tight = time_parameterize(space, path, FINE, allow=np.array([0.0, 2.0, 0.0]))
+    c = space.center(tight.poses)
+    # distance of the reference point from the two segments (translation only: exact)
+    off = np.minimum(np.abs(c[:, 1]), np.abs(c[:, 0] - 300.0))
+    assert off.max() <= 2.0 + 1e-6
+    free_off = np.minimum(
+        np.abs(space.center(free.poses)[:, 1]), 300 - space.center(free.poses)[:, 0]
+    )
+    assert free_off.max() > 5.0 and tight.duration > free.duration
+
+
+def test_reversal_rests_there() -> None:
+    pts, space = _bar()
+    a, b = _pose(space, (0, 0, 0)), _pose(space, (200, 0, 0), 10.0)
+    back = _pose(space, (20, 5, 0))
+    tr = time_parameterize(space, np.array([a, b, back]), FINE)
+    assert tr.rest == (0, 1, 2) and not tr.blends
+    k = int(np.flatnonzero((tr.poses == b).all(axis=1))[0])  # the turning point, exactly
+    assert np.abs(tr.velocity[k]).max() < 1e-9
+    _assert_limits(tr, pts, FINE)
+
+
+def test_inflections_with_rotation_keep_every_limit() -> None:
+    """A zig-zag whose turns alternate in sign while the bar rotates back and forth (the
+    inflections where time-optimal parameterisations have overshot their acceleration)."""
+    pts, space = _bar()
+    path = np.array(
+        [_pose(space, (60.0 * i, 40.0 * (-1) ** i, 0.0), 25.0 * (-1) ** i) for i in range(7)]
+    )
+    opts = TrajectoryOptions(max_velocity=120.0, max_acceleration=150.0, max_jerk=600.0, dt=0.002)
     tr = time_parameterize(space, path, opts)
-    pts = mesh.convex_hull.vertices
-    for i in range(len(path) - 1):
-        sel = np.flatnonzero(tr.segment == i)
-        if sel[-1] + 1 < len(tr.t):
-            sel = np.append(sel, sel[-1] + 1)  # up to the next waypoint
-        t = tr.t[sel]
-        x = np.stack([P.transform_points(p, pts) for p in tr.poses[sel]])  # (n, v, 3)
-        v = np.diff(x, axis=0) / np.diff(t)[:, None, None]
-        a = np.diff(v, axis=0) / (0.5 * (t[2:] - t[:-2]))[:, None, None]
-        vmax = np.linalg.norm(v, axis=2).max()
-        amax = np.linalg.norm(a, axis=2).max()
-        assert vmax <= opts.max_velocity * 1.01
-        assert amax <= opts.max_acceleration * 1.02
-        assert vmax > 0.3 * opts.max_velocity or amax > 0.3 * opts.max_acceleration
+    assert tr.rest == (0, 6) and len(tr.blends) == 5
+    _assert_limits(tr, pts, opts)
 
 
-def test_segment_duration_zero_for_a_standstill() -> None:
-    _, space, path = _setup()
-    assert segment_duration(space, path[0], path[0], TrajectoryOptions()) == 0.0
-    with pytest.raises(ValueError):
-        TrajectoryOptions(max_velocity=0.0)
+def test_motion_is_c2_and_velocity_columns_are_the_derivative() -> None:
+    _, space = _bar()
+    path = np.array(
+        [
+            _pose(space, (0, 0, 0)),
+            _pose(space, (200, 50, 20), 30.0),
+            _pose(space, (250, 250, 0), -20.0),
+        ]
+    )
+    tr = time_parameterize(space, path, FINE)
+    c = space.center(tr.poses)
+    v_fd = np.diff(c, axis=0) / np.diff(tr.t)[:, None]
+    v_mid = 0.5 * (tr.velocity[1:, :3] + tr.velocity[:-1, :3])
+    np.testing.assert_allclose(v_fd, v_mid, atol=0.05)
+    # angular velocity: q(t + dt) = exp(w dt) q(t) in the world frame
+    dq = P.quat_multiply(tr.poses[1:, 3:], P.quat_conjugate(tr.poses[:-1, 3:]))
+    dq *= np.sign(dq[:, :1])
+    w_fd = 2.0 * dq[:, 1:] / np.diff(tr.t)[:, None]
+    np.testing.assert_allclose(w_fd, 0.5 * (tr.velocity[1:, 3:] + tr.velocity[:-1, 3:]), atol=2e-4)
+    # acceleration continuous: consecutive accelerations differ by at most jerk * dt
+    acc = np.diff(tr.velocity[:, :3], axis=0) / np.diff(tr.t)[:, None]
+    jumps = np.linalg.norm(np.diff(acc, axis=0), axis=1)
+    assert jumps.max() <= FINE.max_jerk * 3 * FINE.dt
+
+
+def test_protected_segments_keep_their_geometry_and_rest_at_their_ends() -> None:
+    _, space = _bar()
+    path = np.array(
+        [
+            _pose(space, (0, 0, 0)),
+            _pose(space, (0, 0, 8)),
+            _pose(space, (150, 30, 40), 20.0),
+            _pose(space, (300, 0, 60), 40.0),
+            _pose(space, (300, 0, 0), 40.0),
+        ]
+    )
+    tr = time_parameterize(space, path, FINE, head=1, tail=1)
+    assert tr.rest == (0, 1, 3, 4) and len(tr.blends) == 1
+    for seg in (0, 3):
+        a, b = path[seg], path[seg + 1]
+        pts = tr.poses[tr.segment == seg]
+        ca, cb = space.center(a), space.center(b)
+        s = (space.center(pts) - ca) @ (cb - ca) / ((cb - ca) @ (cb - ca))
+        assert s.min() >= -1e-12 and s.max() <= 1.0 + 1e-12
+        np.testing.assert_allclose(pts, space.interpolate(a, b, s), atol=1e-9)
+    for k in tr.rest:
+        assert (tr.poses == path[k]).all(axis=1).any()
+
+
+def test_deterministic_and_endpoints_exact() -> None:
+    _, space = _bar()
+    rng = np.random.default_rng(11)
+    path = space.sample_uniform(rng, 5) * np.array([0.2, 0.2, 0.2, 1, 1, 1, 1])
+    path[:, 3:] /= np.linalg.norm(path[:, 3:], axis=1, keepdims=True)
+    a = time_parameterize(space, path)
+    b = time_parameterize(space, path)
+    for x, y in ((a.t, b.t), (a.poses, b.poses), (a.velocity, b.velocity)):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(a.poses[0], path[0])
+    np.testing.assert_array_equal(a.poses[-1], path[-1])
+    assert a.t[0] == 0.0 and np.all(np.diff(a.t) > 0)
+    assert np.all(np.diff(a.t) <= TrajectoryOptions().dt + 1e-12)
+
+
+@pytest.mark.parametrize("name", ["max_velocity", "max_acceleration", "max_jerk", "dt"])
+@pytest.mark.parametrize("value", [0.0, -1.0, math.inf, math.nan])
+def test_bad_limits_are_refused_naming_the_option(name: str, value: float) -> None:
+    with pytest.raises(ValueError, match=name):
+        TrajectoryOptions(**{name: value})
+
+
+def test_rest_to_rest_reference_kept() -> None:
+    _, space = _bar()
+    a = _pose(space, (0, 0, 0))
+    assert segment_duration(space, a, a, TrajectoryOptions()) == 0.0
+    b = _pose(space, (100, 0, 0))
+    # 100 mm at 100 mm/s: the quintic needs 1.875 s, the acceleration sqrt(5.7735 / 2) s
+    assert segment_duration(space, a, b, TrajectoryOptions()) == pytest.approx(1.875)
+
+
+def test_s_curve_and_chart_helpers() -> None:
+    prof = SCurve.fastest(100.0, 200.0, 1000.0)
+    assert prof.tj == pytest.approx(0.2) and prof.ta == pytest.approx(0.3)
+    u = np.linspace(-0.1, prof.duration + 0.1, 20001)
+    sigma, g, d1 = prof.evaluate(u)
+    assert sigma[0] == 0.0 and sigma[-1] == 1.0 and 100.0 * d1.max() == pytest.approx(200.0)
+    np.testing.assert_allclose(np.gradient(g, u), sigma, atol=1e-3)
+    assert prof.half_integral == pytest.approx(float(prof.evaluate(np.array([0.35]))[1][0]))
+    rng = np.random.default_rng(0)
+    phi, v = rng.normal(size=(4, 3)), rng.normal(size=(4, 3))
+    dq = P.quat_multiply(P.quat_conjugate(quat_exp(phi)), quat_exp(phi + 1e-7 * v))
+    np.testing.assert_allclose(2e7 * dq[:, 1:], right_jacobian_apply(phi, v), atol=1e-5)

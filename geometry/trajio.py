@@ -1,0 +1,116 @@
+"""Reading and writing ``trajectory.csv``: the time-parameterised motion, one sample per row.
+
+Header ``t,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz``: time (s), the pose as in ``path.csv``,
+the reference point's linear velocity (world mm/s) and the angular velocity (world rad/s).
+Files of the earlier format (without the six velocity columns) are read too, with zero
+velocities. Floats are written with ``repr`` (round-trip exact), so equal runs give
+byte-identical files. Reading validates everything and raises
+``geometry.errors.InputError`` naming the file, the row (1-based line) and the column.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from geometry.atomic import write_text_atomic
+from geometry.errors import InputError
+from geometry.pathio import HEADER as POSE_HEADER
+from geometry.pathio import parse_path
+
+VELOCITY_HEADER = ("vx", "vy", "vz", "wx", "wy", "wz")
+HEADER = ("t", *POSE_HEADER, *VELOCITY_HEADER)
+POSE_ONLY_HEADER = ("t", *POSE_HEADER)
+
+__all__ = ["HEADER", "TrajectoryFile", "format_trajectory", "write_trajectory", "read_trajectory"]
+
+
+@dataclass(frozen=True)
+class TrajectoryFile:
+    """A trajectory file's samples: times (M,), poses (M, 7), velocities (M, 6) (zeros
+    when the file has none: ``has_velocity`` False)."""
+
+    t: NDArray[np.float64]
+    poses: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    has_velocity: bool
+
+
+def format_trajectory(t: ArrayLike, poses: ArrayLike, velocity: ArrayLike) -> str:
+    """trajectory.csv text: the header, then one row per sample (t, pose, velocity)."""
+    t = np.asarray(t, dtype=np.float64).reshape(-1)
+    rows = np.column_stack([t, np.asarray(poses, np.float64), np.asarray(velocity, np.float64)])
+    if rows.shape[1] != len(HEADER):
+        raise ValueError(f"expected {len(HEADER)} columns, got {rows.shape[1]}")
+    lines = [",".join(HEADER)]
+    lines += [",".join(repr(float(v)) for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_trajectory(
+    path: str | os.PathLike[str], t: ArrayLike, poses: ArrayLike, velocity: ArrayLike
+) -> None:
+    """Write a trajectory file atomically."""
+    write_text_atomic(path, format_trajectory(t, poses, velocity))
+
+
+def read_trajectory(path: str | os.PathLike[str]) -> TrajectoryFile:
+    """Read a trajectory file (either header); InputError for a missing file, a wrong
+    header or row, a non-finite value, a quaternion that is not unit, fewer than two
+    samples, or times that do not increase."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError as exc:
+        raise InputError(f"{p}: trajectory file not found") from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{p}: cannot read trajectory file ({exc})") from exc
+    lines = text.splitlines()
+    first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
+    if first is None:
+        raise InputError(f"{p}: empty trajectory file (expected header {','.join(HEADER)})")
+    cols = tuple(c.strip() for c in lines[first].split(","))
+    if cols not in (HEADER, POSE_ONLY_HEADER):
+        raise InputError(
+            f"{p}: row {first + 1}: header must be {','.join(HEADER)}, got {lines[first]}"
+        )
+    n_vel = len(cols) - len(POSE_ONLY_HEADER)
+    # the pose columns go through the path reader (same checks, same located errors)
+    body = []
+    times, vels = [], []
+    for i, ln in enumerate(lines[first + 1 :], start=first + 2):
+        if not ln.strip():
+            body.append("")
+            continue
+        cells = ln.split(",")
+        if len(cells) != len(cols):
+            raise InputError(f"{p}: row {i}: expected {len(cols)} values, got {len(cells)}")
+        vals = []
+        for name, cell in zip(cols[:1] + cols[8:], [cells[0], *cells[8:]], strict=True):
+            try:
+                v = float(cell)
+            except ValueError:
+                raise InputError(
+                    f"{p}: row {i}, column {name}: not a number: {cell.strip()!r}"
+                ) from None
+            if not np.isfinite(v):
+                raise InputError(f"{p}: row {i}, column {name}: not finite: {cell.strip()}")
+            vals.append(v)
+        times.append(vals[0])
+        vels.append(vals[1:])
+        body.append(",".join(cells[1:8]))
+    pose_text = "\n".join([",".join(POSE_HEADER), *body]) + "\n"
+    # rows keep their line numbers: the path parser counts from its own header line
+    poses = parse_path("\n" * first + pose_text, str(p))
+    t = np.array(times, dtype=np.float64)
+    if np.any(np.diff(t) <= 0.0):
+        i = int(np.flatnonzero(np.diff(t) <= 0.0)[0])
+        raise InputError(f"{p}: row {first + 3 + i}, column t: times must increase")
+    vel = (
+        np.array(vels, dtype=np.float64).reshape(len(t), n_vel) if n_vel else np.zeros((len(t), 6))
+    )
+    return TrajectoryFile(t, poses, vel, bool(n_vel))

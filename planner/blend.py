@@ -1,0 +1,270 @@
+"""The pieces of a smooth motion along a waypoint path: straight cruises and jerk-limited blends.
+
+Chart. Near waypoint k a pose is ``(c, q_k * exp(phi))``: the reference point c (world mm)
+and a rotation vector phi (rad) in the body frame at q_k. Both path segments that meet at
+waypoint k are straight lines through ``(c_k, 0)`` in this chart, traversed at a constant
+rate: the incoming one as ``(c_k + (s - 1) dc_{k-1}, (s - 1) Omega_{k-1})``, the outgoing one
+as ``(c_k + s dc_k, s Omega_k)``, with ``Omega_i = log(q_i^-1 q_{i+1})`` the segment's constant
+body-frame rotation (slerp along the shorter arc, as ``geometry.pose.interpolate``).
+
+Norm. ``|(dc, dphi)|_w = |dc| + r |dphi|`` bounds how far any body point within r of the
+reference point moves between two chart poses, and ``|x'|_w`` bounds its speed (the right
+Jacobian of SO(3) has norm <= 1): the bound family of ``geometry.pose.displacement_bound``.
+
+Blend. Around waypoint k the chart velocity changes from ``V_in`` to ``V_out``:
+``x'(u) = V_in + (V_out - V_in) sigma(u)``, u in [0, 2T], with ``sigma`` a jerk-limited S-curve
+from 0 to 1, point-symmetric about its midpoint (``sigma(u) + sigma(2T - u) = 1``). Then
+``x(u) = x_k + V_in (u - T - G(u)) + V_out G(u)`` with ``G = int sigma`` and ``G(2T) = T``: the
+blend leaves the incoming line at ``x_k - V_in T`` and joins the outgoing one at
+``x_k + V_out T`` exactly, with the cruise velocity and zero acceleration on either side, so
+the motion is C^2 and its chart jerk is ``(V_out - V_in) sigma''`` (bounded). By convexity
+``|x'|_w <= max(|V_in|_w, |V_out|_w)`` along it. A ramp from or to rest is a blend with
+``V_in = 0`` or ``V_out = 0``; it stays on its segment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from geometry import pose as P
+from planner.se3 import SE3Space
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "SCurve",
+    "Blend",
+    "Cruise",
+    "quat_exp",
+    "quat_log",
+    "right_jacobian_apply",
+    "wnorm",
+]
+
+
+def wnorm(v: Array, radius: float) -> float:
+    """The weighted chart norm ``|v[:3]| + radius |v[3:]|`` of a chart vector (6,)."""
+    return float(math.hypot(*v[:3]) + radius * math.hypot(*v[3:]))
+
+
+def quat_exp(phi: Array) -> Array:
+    """Unit quaternions (N, 4) (w, x, y, z) of rotation vectors phi (N, 3) (rad)."""
+    theta = np.linalg.norm(phi, axis=-1)
+    half = 0.5 * theta
+    small = theta < 1e-6
+    k = np.where(small, 0.5 - theta**2 / 48.0, np.sin(half) / np.where(small, 1.0, theta))
+    return np.concatenate([np.cos(half)[..., None], k[..., None] * phi], axis=-1)
+
+
+def quat_log(q: Array) -> Array:
+    """The rotation vector (3,) (rad, angle <= pi) of a unit quaternion (4,) (w, x, y, z)."""
+    q = np.asarray(q, dtype=np.float64)
+    if q[0] < 0.0:
+        q = -q
+    n = float(np.linalg.norm(q[1:]))
+    if n < 1e-12:
+        return 2.0 * q[1:] / max(q[0], 1e-300)
+    return 2.0 * math.atan2(n, q[0]) * q[1:] / n
+
+
+def right_jacobian_apply(phi: Array, v: Array) -> Array:
+    """``J_r(phi) v`` row by row (N, 3): the body angular velocity of ``q0 exp(phi(t))``
+    when ``phi' = v``. ``J_r = I - (1 - cos t)/t^2 [phi]x + (t - sin t)/t^3 [phi]x^2``."""
+    theta = np.linalg.norm(phi, axis=-1)
+    small = theta < 1e-4
+    ts = np.where(small, 1.0, theta)
+    a = np.where(small, 0.5 - theta**2 / 24.0, (1.0 - np.cos(theta)) / ts**2)
+    b = np.where(small, 1.0 / 6.0 - theta**2 / 120.0, (theta - np.sin(theta)) / ts**3)
+    pv = np.cross(phi, v)
+    return v - a[:, None] * pv + b[:, None] * np.cross(phi, pv)
+
+
+@dataclass(frozen=True)
+class SCurve:
+    """A jerk-limited rise of sigma from 0 to 1: jerk phases of ``tj`` s, a constant-rate
+    phase of ``ta`` s between them (duration ``2 tj + ta``), point-symmetric in time."""
+
+    tj: float
+    ta: float
+
+    @property
+    def duration(self) -> float:
+        """Total duration (s)."""
+        return 2.0 * self.tj + self.ta
+
+    @staticmethod
+    def fastest(size: float, acc: float, jerk: float) -> SCurve:
+        """The shortest rise for a change of ``size`` (chart units) keeping ``size * sigma'``
+        <= ``acc`` and ``size * |sigma''|`` <= ``jerk``."""
+        if size <= 0.0:
+            return SCurve(0.0, 0.0)
+        if size >= acc * acc / jerk:
+            return SCurve(acc / jerk, size / acc - acc / jerk)
+        return SCurve(math.sqrt(size / jerk), 0.0)
+
+    def scaled(self, k: float) -> SCurve:
+        """The same rise stretched in time by ``k``."""
+        return SCurve(self.tj * k, self.ta * k)
+
+    @property
+    def peak_rate(self) -> float:
+        """Largest sigma' (1/s)."""
+        d = self.tj + self.ta
+        return 0.0 if d <= 0.0 else 1.0 / d
+
+    @property
+    def peak_jerk(self) -> float:
+        """Largest |sigma''| (1/s^2)."""
+        return 0.0 if self.tj <= 0.0 else self.peak_rate / self.tj
+
+    @property
+    def half_integral(self) -> float:
+        """G at the midpoint: the integral of sigma over the first half (s)."""
+        tj, v = self.tj, self.ta / 2.0
+        if tj <= 0.0:
+            return 0.0
+        j = self.peak_jerk
+        return j * tj**3 / 6.0 + (j * tj * tj / 2.0) * v + self.peak_rate * v * v / 2.0
+
+    def evaluate(self, u: Array) -> tuple[Array, Array, Array]:
+        """sigma, its integral G and sigma' at times u (s from the start; clamped outside:
+        sigma = 0, G = 0 before, sigma = 1, G = u - duration / 2 after)."""
+        u = np.asarray(u, dtype=np.float64)
+        dur = self.duration
+        if dur <= 0.0:
+            s = (u >= 0.0).astype(np.float64)
+            return s, np.maximum(u, 0.0), np.zeros_like(u)
+        a = self.peak_rate
+        j = self.peak_jerk
+        tj = self.tj
+        w = np.clip(u, 0.0, dur)
+        # the second half mirrors the first: sigma(w) = 1 - sigma(dur - w) and
+        # G(w) = w - dur / 2 + G(dur - w); ``first`` is the time from the nearer end
+        first = np.minimum(w, dur - w)
+        mirror = w > 0.5 * dur
+        x = np.minimum(first, tj)  # time inside the jerk phase
+        v = np.clip(first - tj, 0.0, None)  # time inside the constant-rate phase
+        s_half = j * x * x / 2.0 + a * v
+        g_half = j * x**3 / 6.0 + (j * tj * tj / 2.0) * v + a * v * v / 2.0
+        d1 = np.where(first < tj, j * x, a)
+        sigma = np.where(mirror, 1.0 - s_half, s_half)
+        g = np.where(mirror, w - dur / 2.0 + g_half, g_half) + np.clip(u - dur, 0.0, None)
+        d1 = np.where((u <= 0.0) | (u >= dur), 0.0, d1)
+        return sigma, g, d1
+
+
+@dataclass(frozen=True)
+class Blend:
+    """A change of chart velocity v_in -> v_out (6,) about waypoint ``pose`` (its chart
+    origin, reference point ``center``), starting at time ``t0``; ``seg_in``/``seg_out``
+    the segments it leaves and joins, ``waypoint`` the waypoint's index in the path."""
+
+    t0: float
+    pose: Array
+    center: Array
+    v_in: Array
+    v_out: Array
+    profile: SCurve
+    seg_in: int
+    seg_out: int
+    waypoint: int = -1
+    #: upper bound (body-point mm) on how far it strays from the path
+    deviation: float = 0.0
+
+    @property
+    def duration(self) -> float:
+        """Duration (s)."""
+        return self.profile.duration
+
+    @property
+    def half(self) -> float:
+        """Half its duration, T (s): it consumes ``T |v|`` of each adjacent segment."""
+        return 0.5 * self.profile.duration
+
+    def chart(self, t: Array) -> tuple[Array, Array]:
+        """Chart positions x (N, 6) relative to the origin and chart velocities x' (N, 6)."""
+        u = np.asarray(t, dtype=np.float64) - self.t0
+        sigma, g, _ = self.profile.evaluate(u)
+        x = np.outer(u - self.half - g, self.v_in) + np.outer(g, self.v_out)
+        xd = self.v_in + np.outer(sigma, self.v_out - self.v_in)
+        return x, xd
+
+    def poses(self, space: SE3Space, t: Array) -> Array:
+        """Poses (N, 7) at times t."""
+        x, _ = self.chart(t)
+        q = P.quat_multiply(self.pose[3:7], quat_exp(x[:, 3:]))
+        return space.from_center(self.center + x[:, :3], q)
+
+    def evaluate(self, space: SE3Space, t: Array) -> tuple[Array, Array]:
+        """Poses (N, 7) and world velocities (N, 6): reference point (mm/s), angular (rad/s)."""
+        x, xd = self.chart(t)
+        q = P.quat_multiply(self.pose[3:7], quat_exp(x[:, 3:]))
+        poses = space.from_center(self.center + x[:, :3], q)
+        wb = right_jacobian_apply(x[:, 3:], xd[:, 3:])
+        w = np.einsum("nij,nj->ni", P.quat_to_matrix(q), wb)
+        return poses, np.concatenate([xd[:, :3], w], axis=1)
+
+    def scaled(self, k: float, t0: float) -> Blend:
+        """The same blend k times slower, starting at ``t0``."""
+        return Blend(
+            t0,
+            self.pose,
+            self.center,
+            self.v_in / k,
+            self.v_out / k,
+            self.profile.scaled(k),
+            self.seg_in,
+            self.seg_out,
+            self.waypoint,
+            self.deviation,
+        )
+
+
+@dataclass(frozen=True)
+class Cruise:
+    """Motion along segment ``seg`` (a -> b, body rotation ``omega`` (3,)) from motion
+    parameter ``s0`` at time ``t0``: its rate (1/s) goes from ``u_a`` to ``u_b`` by the S-curve
+    ``profile`` (``s = s0 + u_a tau + (u_b - u_a) G(tau)``), or stays constant for
+    ``duration`` s when ``u_a == u_b``. Every pose lies on the segment."""
+
+    t0: float
+    duration: float
+    a: Array
+    b: Array
+    omega: Array
+    s0: float
+    u_a: float
+    u_b: float
+    profile: SCurve
+    seg: int
+
+    def evaluate(self, space: SE3Space, t: Array) -> tuple[Array, Array]:
+        """Poses (N, 7) on the segment and world velocities (N, 6), as ``Blend.evaluate``."""
+        tau = np.asarray(t, dtype=np.float64) - self.t0
+        sigma, g, _ = self.profile.evaluate(tau)
+        s = self.s0 + self.u_a * tau + (self.u_b - self.u_a) * g
+        rate = self.u_a + (self.u_b - self.u_a) * sigma
+        poses = space.interpolate(self.a, self.b, s)
+        dc = space.center(self.b) - space.center(self.a)
+        wb = np.outer(rate, self.omega)
+        w = np.einsum("nij,nj->ni", P.quat_to_matrix(poses[:, 3:7]), wb)
+        return poses, np.concatenate([np.outer(rate, dc), w], axis=1)
+
+    def scaled(self, k: float, t0: float) -> Cruise:
+        """The same motion k times slower, starting at ``t0``."""
+        return Cruise(
+            t0,
+            self.duration * k,
+            self.a,
+            self.b,
+            self.omega,
+            self.s0,
+            self.u_a / k,
+            self.u_b / k,
+            self.profile.scaled(k),
+            self.seg,
+        )

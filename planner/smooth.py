@@ -1,0 +1,219 @@
+"""Certified smoothing: the jerk-limited motion of ``planner.trajectory`` with every corner
+blend proven free, shrunk where the world is close, and a stop where it cannot be proven.
+
+Tube. The blend at waypoint k may stray at most ``allow_k = TUBE_FRACTION * d_k`` from the
+path (body-point mm; ``planner.trajectory`` bounds the deviation), with d_k a certified lower
+bound on the clearance above the margin m at the waypoint, from a few threshold tests
+(``CLEARANCE_LADDER``; below the clearance itself). That is the plan, a guess that the
+path near the corner is about as clear as the corner; the certificate is the proof:
+
+Certificate. A blend is a curve, not a straight motion, but the interval argument of
+``geometry.certify`` needs only a bound on how fast body points move along it: no point
+moves faster than ``B = max(|V_in|_w, |V_out|_w)`` (convexity, ``planner.blend``), so the
+blend's time window is certified by the same threshold sweep (or conservative
+advancement) with bound ``B * duration`` per unit of the curve's parameter. A blend that
+fails gets a tube half as wide; after ``MAX_SHRINKS`` failures the body stops at that
+waypoint instead (the motion into and out of it lies on the certified segments). Every
+other piece lies on the path's segments, which the caller has certified.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from geometry.certify import (
+    PRECHECK_RESOLUTION_MM,
+    MotionCheck,
+    _advance,
+    _margin_sweep,
+    _Motion,
+    _precheck,
+)
+from planner.blend import Blend, wnorm
+from planner.se3 import SE3Space
+from planner.trajectory import Motion, Trajectory, TrajectoryOptions, plan_motion, sample_motion
+
+__all__ = ["SmoothReport", "certify_blend", "smooth_trajectory", "TUBE_FRACTION"]
+
+Array = NDArray[np.float64]
+#: share of a waypoint's clearance lower bound (above the margin) its blend may stray.
+#: Measured on seeds 1-20 (median duration / rest-to-rest): 0.8 -> 0.605, 0.9 -> 0.601,
+#: 1.0 -> 0.599, 1.2 -> 0.598: larger tubes fail their certificates more often (slower)
+TUBE_FRACTION = 1.0
+#: failed certificates at one waypoint before the body stops there instead
+MAX_SHRINKS = 3
+#: query budget of one blend certificate
+BLEND_MAX_QUERIES = 20_000
+
+
+class _BlendMotion(_Motion):
+    """A blend as the curve ``s -> pose(t0 + s * duration)``, s in [0, 1], with the
+    certificate's displacement bound per unit of s (``geometry.certify._Motion``'s role)."""
+
+    def __init__(self, world: Any, space: SE3Space, blend: Blend) -> None:
+        self.world = world
+        self.space = space
+        self.blend = blend
+        speed = max(wnorm(blend.v_in, space.radius), wnorm(blend.v_out, space.radius))
+        self.bound = speed * blend.duration * (1.0 + 1e-9)
+        self.a = self.poses(np.array([0.0]))[0]
+        self.b = self.poses(np.array([1.0]))[0]
+        self.checks = 0
+        self.queries = 0
+        self.min_clearance = math.inf
+
+    def pose(self, s: float) -> Array:
+        return self.poses(np.array([s]))[0]
+
+    def poses(self, s: NDArray[np.float64]) -> Array:
+        t = self.blend.t0 + self.blend.duration * np.clip(np.asarray(s, dtype=np.float64), 0, 1)
+        return self.blend.poses(self.space, t)
+
+
+def certify_blend(
+    world: Any,
+    space: SE3Space,
+    blend: Blend,
+    margin: float = 0.0,
+    max_queries: int = BLEND_MAX_QUERIES,
+) -> MotionCheck:
+    """Prove every pose of ``blend`` farther than ``margin`` (mm) from every obstacle and
+    the bench (the world's certification backend and method), or return the first
+    colliding or uncertifiable parameter found."""
+    backend = world.backend
+    m = _BlendMotion(world, space, blend)
+    hit = _precheck(m, PRECHECK_RESOLUTION_MM)
+    if hit is not None:
+        return m.result(False, hit)
+    if backend.methods[0] == "margin":
+        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries, backend.slack_mm)
+    else:
+        s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
+    return m.result(s_fail is None, s_fail, margin)
+
+
+@dataclass
+class SmoothReport:
+    """What smoothing did: rounds of plan-and-certify, the blends (waypoint, tube and
+    deviation in mm, certified lower bound on the clearance), the waypoints whose blend had
+    to shrink or became a stop, queries made and seconds spent."""
+
+    rounds: int = 0
+    blends: list[dict[str, Any]] = field(default_factory=list)
+    shrunk: list[int] = field(default_factory=list)
+    stopped: list[int] = field(default_factory=list)
+    certificates: int = 0
+    distance_queries: int = 0
+    seconds: float = 0.0
+
+    @property
+    def min_clearance(self) -> float:
+        """Smallest certified clearance lower bound over the blends (inf: no blend)."""
+        return min((b["min_clearance_mm"] for b in self.blends), default=math.inf)
+
+
+#: clearances (mm above the margin) tried at each waypoint, by bisection over the ladder
+#: (1/16 mm to 64 mm in steps of 2^(1/4))
+CLEARANCE_LADDER = tuple(float(2.0 ** (k / 4.0)) for k in range(-16, 25))
+
+
+def _clearance_above(world: Any, pose: Array, margin: float) -> tuple[float, int]:
+    """A certified lower bound on the clearance above ``margin`` at ``pose`` (mm; 0 when
+    not even the ladder's first rung clears) from a few cheap threshold tests, and the
+    number of tests made."""
+    lo, hi, best, tests = 0, len(CLEARANCE_LADDER) - 1, 0.0, 0
+    while lo <= hi:
+        mid = (lo + hi) // 2
+        ok, lb = world.backend.clear_by(pose, margin + CLEARANCE_LADDER[mid])
+        tests += 1
+        if ok:
+            best = max(best, float(lb) - margin)
+            lo = mid + 1
+        else:
+            hi = mid - 1
+    return best, tests
+
+
+def _corner_allowances(world: Any, path: Array, margin: float) -> tuple[Array, int]:
+    """``TUBE_FRACTION`` of each interior waypoint's certified clearance above the margin,
+    and the threshold tests made."""
+    allow = np.zeros(len(path))
+    tests = 0
+    for k in range(1, len(path) - 1):
+        d, n = _clearance_above(world, path[k], margin)
+        allow[k] = TUBE_FRACTION * d
+        tests += n
+    return allow, tests
+
+
+def smooth_trajectory(
+    world: Any,
+    space: SE3Space,
+    path: Array,
+    opts: TrajectoryOptions,
+    *,
+    head: int = 0,
+    tail: int = 0,
+    margin: float = 0.0,
+) -> tuple[Trajectory, SmoothReport]:
+    """The certified smooth trajectory along ``path`` (whose segments are certified free by
+    the caller): ``head``/``tail`` protected segments as ``planner.trajectory.plan_motion``;
+    every blend proven farther than ``margin`` mm from everything."""
+    t0 = time.perf_counter()
+    path = np.asarray(path, dtype=np.float64)
+    report = SmoothReport()
+    allow, tests = _corner_allowances(world, path, margin)
+    report.distance_queries += tests
+    shrinks = np.zeros(len(path), dtype=np.int64)
+    rest: set[int] = set()
+    cache: dict[tuple[Any, ...], MotionCheck] = {}
+    motion: Motion | None = None
+    results: list[tuple[Blend, MotionCheck]] = []
+    for rounds in range(1, len(path) * (MAX_SHRINKS + 1) + 2):
+        report.rounds = rounds
+        motion = plan_motion(space, path, opts, head=head, tail=tail, rest=rest, allow=allow)
+        results = []
+        failed = []
+        for b in motion.blends:
+            key = (b.waypoint, b.v_in.tobytes(), b.v_out.tobytes(), b.profile)
+            if key not in cache:
+                cache[key] = certify_blend(world, space, b, margin)
+                report.certificates += 1
+                report.distance_queries += cache[key].distance_queries
+            results.append((b, cache[key]))
+            if not cache[key].free:
+                failed.append(b.waypoint)
+        if not failed:
+            break
+        for k in failed:
+            shrinks[k] += 1
+            if k not in report.shrunk:
+                report.shrunk.append(k)
+            if shrinks[k] > MAX_SHRINKS:
+                rest.add(k)
+                report.stopped.append(k)
+            else:
+                allow[k] /= 2.0
+    assert motion is not None
+    for b, res in results:
+        if not res.free:  # cannot happen: the loop ends only when every blend certified
+            raise RuntimeError(f"internal error: the blend at waypoint {b.waypoint} failed")
+        report.blends.append(
+            {
+                "waypoint": b.waypoint,
+                "tube_mm": float(allow[b.waypoint]),
+                "deviation_bound_mm": float(b.deviation),
+                "speed_mm_s": float(wnorm(b.v_in, space.radius)),
+                "duration_s": float(b.duration),
+                "min_clearance_mm": float(res.min_clearance),
+            }
+        )
+    traj = sample_motion(space, path, motion, opts)
+    report.seconds = time.perf_counter() - t0
+    return traj, report

@@ -1,0 +1,252 @@
+"""Benchmark the smooth trajectory against the earlier rest-to-rest profile, seed by seed.
+
+Usage::
+
+    python -m scripts.bench_trajectory [--seeds 1-20] [--problem problems/sm465.toml]
+                                       [--out bench] [--time-limit 60]
+
+For every seed the planner runs as ``make plan`` does (one ``prepare``, then plan, shortcut,
+re-certify, smooth, re-certify the dense samples). On the same path it records the smooth
+trajectory's duration and the rest-to-rest duration under the same velocity and
+acceleration limits (their ratio is paired per seed, in one run), the time to compute the
+trajectory (smoothing with the blend certificates; the dense re-certification apart), the
+smallest certified clearances (path, executed motion, dense samples), and the largest
+speed, acceleration and jerk of any body point measured by divided differences of the
+convex hull's vertices over the dense samples (``render.kinematics``), independently of
+the generator, and again over a 2 ms resampling of the same motion. Writes
+``OUT/trajectory.json`` and ``OUT/trajectory.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from geometry.atomic import write_text_atomic
+from geometry.errors import InputError
+
+FINE_DT = 0.002
+BOOTSTRAP = 10_000
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``a-b`` or ``a,b,c`` into a list of seeds; InputError naming --seeds otherwise."""
+    try:
+        if "-" in text:
+            a, b = (int(x) for x in text.split("-", 1))
+            seeds = list(range(a, b + 1))
+        else:
+            seeds = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise InputError(f"--seeds: expected a-b or a,b,c, got {text!r}") from None
+    if not seeds:
+        raise InputError(f"--seeds: no seeds in {text!r}")
+    return seeds
+
+
+def median_interval(values: list[float], seed: int = 0) -> tuple[float, float, float]:
+    """Median and its 95 % percentile-bootstrap interval."""
+    v = np.asarray(values, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    meds = np.median(v[rng.integers(0, len(v), (BOOTSTRAP, len(v)))], axis=1)
+    return float(np.median(v)), float(np.percentile(meds, 2.5)), float(np.percentile(meds, 97.5))
+
+
+def measure(traj: Any, hull: np.ndarray) -> dict[str, float]:
+    """Largest measured body-point speed, acceleration and jerk over a trajectory's samples."""
+    from render.kinematics import body_point_kinematics
+
+    kin = body_point_kinematics(traj.t, traj.poses, hull)
+    return {k: float(v[1].max()) for k, v in kin.items()}
+
+
+def run_seed(setup: Any, seed: int, hull: np.ndarray) -> dict[str, Any]:
+    """Plan one seed and measure its trajectory."""
+    from planner.pipeline import plan_only, post_process
+    from planner.trajectory import TrajectoryOptions, resample
+
+    opts = replace(setup.problem.planner, seed=seed)
+    t0 = time.perf_counter()
+    res = plan_only(setup, opts)
+    row: dict[str, Any] = {"seed": seed, "solved": bool(res.solved)}
+    if not res.solved:
+        return row
+    try:
+        out = post_process(setup, res, t0, seed=seed)
+    except RuntimeError as exc:  # a failed certificate: counted, not hidden
+        row.update(certified=False, error=str(exc))
+        return row
+    tr = out.trajectory
+    lim: TrajectoryOptions = setup.problem.trajectory
+    fine = resample(setup.space, out.path, tr, replace(lim, dt=FINE_DT, max_step_mm=1e9))
+    sm = out.smooth
+    row.update(
+        certified=True,
+        waypoints=int(len(out.path)),
+        duration_s=tr.duration,
+        rest_to_rest_s=out.rest_to_rest_s,
+        ratio=tr.duration / out.rest_to_rest_s,
+        compute_s=out.timings["trajectory_s"],
+        recertify_s=out.timings["trajectory_recertify_s"],
+        rests=len(tr.rest),
+        blends=len(sm.blends),
+        shrunk=len(sm.shrunk),
+        stopped=len(sm.stopped),
+        path_min_clearance_mm=out.min_clearance_mm,
+        motion_min_clearance_mm=out.motion_min_clearance_mm,
+        dense_min_clearance_mm=out.dense_min_clearance_mm,
+        reached=dict(tr.reached),
+        measured_dense=measure(tr, hull),
+        measured_fine=measure(fine, hull),
+    )
+    return row
+
+
+def _git() -> str | None:
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def summary(rows: list[dict[str, Any]], limits: dict[str, float], meta: dict[str, Any]) -> str:
+    """The results as Markdown."""
+    ok = [r for r in rows if r.get("certified")]
+    lines = [
+        "# Smooth trajectory vs rest-to-rest (SM-465)",
+        "",
+        f"{meta['when']}, code {meta['commit']}, {meta['machine']}; seeds {meta['seeds']}.",
+        "",
+        f"- solved {sum(r['solved'] for r in rows)}/{len(rows)}, "
+        f"trajectories certified {len(ok)}/{len(rows)}",
+    ]
+    if ok:
+        med, lo, hi = median_interval([r["ratio"] for r in ok])
+        lines.append(
+            f"- duration / rest-to-rest duration (paired per seed): median **{med:.3f}×** "
+            f"(95 % bootstrap {lo:.3f}–{hi:.3f}), min {min(r['ratio'] for r in ok):.3f}, "
+            f"max {max(r['ratio'] for r in ok):.3f}"
+        )
+        lines.append(
+            f"- duration: median {np.median([r['duration_s'] for r in ok]):.2f} s vs "
+            f"{np.median([r['rest_to_rest_s'] for r in ok]):.2f} s rest-to-rest"
+        )
+        cs = [r["compute_s"] for r in ok]
+        med, lo, hi = median_interval(cs)
+        lines.append(
+            f"- time to compute (smoothing + blend certificates): median {med:.3f} s "
+            f"({lo:.3f}–{hi:.3f}), max {max(cs):.3f} s; dense re-certification median "
+            f"{np.median([r['recertify_s'] for r in ok]):.2f} s"
+        )
+        lines.append("")
+        lines.append(
+            "| limit | value | largest bound (generator) | measured, dense | measured, 2 ms |"
+        )
+        lines.append("| --- | --- | --- | --- | --- |")
+        for key, name in (
+            ("velocity", "speed"),
+            ("acceleration", "acceleration"),
+            ("jerk", "jerk"),
+        ):
+            lines.append(
+                f"| {name} | {limits[key]:g} | {max(r['reached'][key] for r in ok):.2f} | "
+                f"{max(r['measured_dense'][key] for r in ok):.2f} | "
+                f"{max(r['measured_fine'][key] for r in ok):.2f} |"
+            )
+        below = sum(r["motion_min_clearance_mm"] < r["path_min_clearance_mm"] for r in ok)
+        lines += [
+            "",
+            f"- executed motion's smallest certified clearance below the path's: {below}/{len(ok)}"
+            f" (median path {np.median([r['path_min_clearance_mm'] for r in ok]):.4f} mm, "
+            f"motion {np.median([r['motion_min_clearance_mm'] for r in ok]):.4f} mm, dense "
+            f"{np.median([r['dense_min_clearance_mm'] for r in ok]):.4f} mm)",
+            f"- blends {sum(r['blends'] for r in ok)}, shrunk {sum(r['shrunk'] for r in ok)}, "
+            f"turned into stops {sum(r['stopped'] for r in ok)}; rests per plan median "
+            f"{np.median([r['rests'] for r in ok]):.0f}",
+            "",
+            "| seed | waypoints | duration (s) | rest-to-rest (s) | ratio | compute (s) | rests | blends |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in ok:
+            lines.append(
+                f"| {r['seed']} | {r['waypoints']} | {r['duration_s']:.2f} | "
+                f"{r['rest_to_rest_s']:.2f} | {r['ratio']:.3f} | {r['compute_s']:.3f} | "
+                f"{r['rests']} | {r['blends']} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; 0 when every seed's trajectory certified, 1 otherwise, 2 bad input."""
+    ap = argparse.ArgumentParser(
+        prog="python -m scripts.bench_trajectory", description=__doc__.split("\n")[0]
+    )
+    ap.add_argument("--seeds", default="1-20")
+    ap.add_argument("--problem", default="problems/sm465.toml")
+    ap.add_argument("--out", default="bench")
+    ap.add_argument("--time-limit", default="60")
+    args = ap.parse_args(argv)
+    from planner.pipeline import prepare
+    from planner.problem import apply_overrides, load_problem
+
+    try:
+        seeds = parse_seeds(args.seeds)
+        problem = apply_overrides(load_problem(args.problem), time_limit=args.time_limit)
+        setup = prepare(problem)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    hull = np.asarray(setup.world.moving_mesh.convex_hull.vertices, dtype=np.float64)
+    rows = []
+    for seed in seeds:
+        row = run_seed(setup, seed, hull)
+        rows.append(row)
+        print(
+            f"seed {seed}: "
+            + (
+                f"{row['duration_s']:.2f} s vs {row['rest_to_rest_s']:.2f} s "
+                f"({row['ratio']:.3f}x), compute {row['compute_s']:.3f} s"
+                if row.get("certified")
+                else "not certified"
+                if row["solved"]
+                else "unsolved"
+            ),
+            flush=True,
+        )
+    lim = setup.problem.trajectory
+    limits = {
+        "velocity": lim.max_velocity,
+        "acceleration": lim.max_acceleration,
+        "jerk": lim.max_jerk,
+    }
+    meta = {
+        "when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "commit": _git(),
+        "machine": f"{platform.processor() or platform.machine()}, load {Path('/proc/loadavg').read_text().split()[0] if Path('/proc/loadavg').exists() else '?'}",
+        "seeds": args.seeds,
+    }
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(
+        out / "trajectory.json",
+        json.dumps({"meta": meta, "limits": limits, "rows": rows}, indent=2) + "\n",
+    )
+    text = summary(rows, limits, meta)
+    write_text_atomic(out / "trajectory.md", text)
+    print(text)
+    return 0 if all(r.get("certified") for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
