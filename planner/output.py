@@ -111,6 +111,7 @@ def trajectory_json(setup: Setup, outcome: Outcome) -> dict[str, Any]:
         "samples": int(len(tr.t)),
         "recertified_sample_pairs": outcome.dense_certified,
         "release_segments": outcome.release_segments,
+        "release_samples": outcome.release_samples or None,
         "limits": {
             "applies_to": "any body point within interpolation.radius_mm of the reference point",
             "max_velocity_mm_s": o.max_velocity,

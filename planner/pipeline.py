@@ -69,6 +69,8 @@ class Outcome:
     dense_min_clearance_mm: float | None = None
     release_segments: int = 0
     rest_to_rest_s: float | None = None
+    #: index of the trajectory sample where the touching release segment ends (0: none)
+    release_samples: int = 0
 
 
 def static_box(
@@ -416,6 +418,7 @@ def _trajectory(
     kw = certify_kwargs(setup.world, opts.clearance)
     dense_min = np.inf
     on_release = (traj.segment >= 0) & (traj.segment < first)
+    out.release_samples = int(np.argmin(on_release)) if first else 0
     for i in np.flatnonzero(~on_release[:-1]):
         r = setup.world.motion_is_free(dense[i], dense[i + 1], **kw)
         if not r.free:

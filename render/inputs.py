@@ -6,6 +6,7 @@ before anything is rendered, so a bad plan folder never leaves partial figures b
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,13 +16,14 @@ from numpy.typing import NDArray
 
 from geometry.errors import InputError
 from geometry.jsonio import read_json_object
+from geometry.pathio import PathWarning
 from geometry.pose import interpolate, matrix_to_pose, quat_angle, reference_point_world
 from geometry.scene import read_scene
+from geometry.trajio import read_trajectory
 
 Array = NDArray[np.float64]
 
 PATH_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-TRAJ_HEADER = ["t", *PATH_HEADER]
 TREE_KEYS = (
     "start_tree_poses",
     "start_tree_parents",
@@ -87,6 +89,8 @@ class PlanOutputs:
     trees: Trees
     reference_point: Array
     files: dict[str, Path]
+    #: (M, 6) reference-point and angular velocities from trajectory.csv (None: older file)
+    velocity: Array | None = None
 
     @property
     def moving_body(self) -> Body:
@@ -285,13 +289,12 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
             f"{bbox_centre.tolist()} of {moving!r} in {files['scene']} (plan for another scene?)"
         )
     path = _check_quats(files["path"], _read_csv(files["path"], PATH_HEADER))
-    traj_rows = _read_csv(files["trajectory"], TRAJ_HEADER)
-    times = traj_rows[:, 0].copy()
-    traj = _check_quats(files["trajectory"], traj_rows[:, 1:])
-    if np.any(np.diff(times) < 0) or times[-1] <= times[0]:
-        raise InputError(
-            f"{files['trajectory']}: column t must increase (got {times[0]}..{times[-1]})"
-        )
+    if not files["trajectory"].is_file():
+        raise InputError(f"{files['trajectory']}: file not found (run `make plan` first)")
+    with warnings.catch_warnings():  # quaternions within tolerance are normalised
+        warnings.simplefilter("ignore", PathWarning)
+        tf = read_trajectory(files["trajectory"])
+    times, traj, velocity = tf.t, tf.poses, (tf.velocity if tf.has_velocity else None)
     trees = _load_trees(files["tree"])
     if np.linalg.norm(trees.reference_point - ref) > 1e-6 * max(1.0, float(np.abs(ref).max())):
         raise InputError(
@@ -327,6 +330,7 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
         trees=trees,
         reference_point=ref,
         files=files,
+        velocity=velocity,
     )
 
 

@@ -57,6 +57,7 @@ def render_all(
 
     from render import figures
     from render.animation import AnimationSettings, render_animation
+    from render.kinematics import kinematics_figure
     from render.report import write_report
     from render.scene3d import SceneMeshes
 
@@ -69,6 +70,7 @@ def render_all(
         ("trees_3d_s", figures.tree_figure_3d),
         ("trees_2d_s", figures.tree_figure_2d),
         ("keyposes_s", figures.keyposes_figure),
+        ("kinematics_s", kinematics_figure),
     ]
     for name, fn in steps:
         t = time.perf_counter()

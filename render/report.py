@@ -45,7 +45,13 @@ WROTE = [
     (
         "planner",
         "SE(3) space, RRT-Connect (and RRT) with lazily certified edges, "
-        "shortcutting, re-certification of the final path, quintic time parameterisation",
+        "shortcutting, re-certification of the final path",
+    ),
+    (
+        "smooth trajectory",
+        "constant-speed cruises, jerk-limited S-curve speed changes and corner "
+        "blends (C², bounded jerk), speed, acceleration and jerk limited on every body point; "
+        "each blend certified as a curve, shrunk or turned into a stop where the case is close",
     ),
     ("renders", "this report, the figures and the animation (off-screen pyvista, EGL)"),
 ]
@@ -90,6 +96,14 @@ FIGURES = [
         "The mainshaft at about six configurations along the path "
         "(start, release, lift, tilt, clear of the case, at rest): start and rest in the model's "
         "colours, the poses between as tinted ghosts; same three views as the path figure.",
+    ),
+    (
+        "kinematics",
+        "Speed, acceleration and jerk",
+        "The largest speed, acceleration and jerk over the mainshaft's convex-hull vertices "
+        "(its fastest point at each instant), measured by divided differences of the samples "
+        "in trajectory.csv, with the limits dashed. The motion stops only where it must: at "
+        "the start, at the ends of the release and of the set-down, at the goal.",
     ),
 ]
 
@@ -210,9 +224,12 @@ def _summary(outputs: PlanOutputs) -> str:
         text += f"; its smallest clearance (after the release) is {_fmt(clear)} mm"
     text += (
         f". The time-parameterised trajectory lasts "
-        f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s."
+        f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s"
     )
-    return text
+    r2r = _get(plan, "trajectory.rest_to_rest_duration_s")
+    if r2r:
+        text += f" (stopping at every waypoint would take {_fmt(float(r2r))} s)"
+    return text + "."
 
 
 def build_report(
@@ -272,6 +289,30 @@ def build_report(
         ("path starts with the release segment", plan.get("release_segment")),
         ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
     ]
+    traj = plan.get("trajectory") if isinstance(plan.get("trajectory"), dict) else {}
+    rows += [
+        (f"trajectory: {label}", _get(traj, key))
+        for label, key in (
+            ("rest-to-rest duration on the same path (s)", "rest_to_rest_duration_s"),
+            ("stops at waypoints", "rest_waypoints"),
+            ("corner blends (each certified)", "blend_certificates"),
+            ("smallest clearance along the executed motion (mm)", "min_clearance_mm"),
+            ("smallest clearance between the dense samples (mm)", "dense_min_clearance_mm"),
+        )
+        if _get(traj, key) is not None
+    ]
+    for name, lim, got in (
+        ("speed (mm/s)", "limits.max_velocity_mm_s", "reached.velocity_mm_s"),
+        ("acceleration (mm/s²)", "limits.max_acceleration_mm_s2", "reached.acceleration_mm_s2"),
+        ("jerk (mm/s³)", "limits.max_jerk_mm_s3", "reached.jerk_mm_s3"),
+    ):
+        if _get(traj, lim) is not None:
+            rows.append(
+                (
+                    f"trajectory: {name}, limit / largest bound reached",
+                    f"{_fmt(_get(traj, lim))} / {_fmt(_get(traj, got))}",
+                )
+            )
     if isinstance(opts, dict):
         rows += [
             (f"option: {_label(k)}", v)

@@ -111,6 +111,11 @@ def run_seed(setup: Any, seed: int, hull: np.ndarray) -> dict[str, Any]:
     return row
 
 
+def _load() -> str:
+    p = Path("/proc/loadavg")
+    return p.read_text().split()[0] if p.exists() else "?"
+
+
 def _git() -> str | None:
     try:
         return subprocess.run(
@@ -175,7 +180,8 @@ def summary(rows: list[dict[str, Any]], limits: dict[str, float], meta: dict[str
             f"turned into stops {sum(r['stopped'] for r in ok)}; rests per plan median "
             f"{np.median([r['rests'] for r in ok]):.0f}",
             "",
-            "| seed | waypoints | duration (s) | rest-to-rest (s) | ratio | compute (s) | rests | blends |",
+            "| seed | waypoints | duration (s) | rest-to-rest (s) | ratio | compute (s) "
+            "| rests | blends |",
             "| --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for r in ok:
@@ -233,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     meta = {
         "when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "commit": _git(),
-        "machine": f"{platform.processor() or platform.machine()}, load {Path('/proc/loadavg').read_text().split()[0] if Path('/proc/loadavg').exists() else '?'}",
+        "machine": f"{platform.processor() or platform.machine()}, 1-min load {_load()}",
         "seeds": args.seeds,
     }
     out = Path(args.out)

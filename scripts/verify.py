@@ -1,4 +1,4 @@
-"""Re-check a path file on its own: every segment certified free, or the first failure.
+"""Re-check a path or trajectory file on its own: every motion certified, or the first failure.
 
 Usage::
 
@@ -6,14 +6,20 @@ Usage::
                              [--reference-point x,y,z] [--backend fcl|coal]
                              [--clearance-mm D]
 
+``PATH_FILE`` is a ``path.csv`` (header ``x,y,z,...``: every segment is checked) or a
+``trajectory.csv`` (header ``t,x,y,z,...``: every pair of consecutive samples is checked,
+joined by the same standard interpolation).
+
 The interpolation reference point and the release flag come from a sidecar
 ``plan.json`` next to the path file when present (keys ``interpolation.reference_point``
 and ``release_segment``); ``--reference-point`` overrides the former. A flagged release
 segment (the first) may touch: it is checked for zero intersection volume along it and
 certified free where it is not in contact (``geometry.release.verify_release_motion``).
-Every other segment gets the certified motion check; with ``--clearance-mm D`` it must
-also keep at least D mm from every obstacle and the bench (the planner's
-``planner.clearance_mm``).
+In a trajectory file the release is the first pair of samples, or the first
+``trajectory.release_samples`` pairs when plan.json says so (they must lie on one straight
+motion, which is then checked as the release). Every other segment or pair gets the
+certified motion check; with ``--clearance-mm D`` it must also keep at least D mm from
+every obstacle and the bench (the planner's ``planner.clearance_mm``).
 
 Exit codes: 0 certified free, 1 not certified free, 2 bad input.
 """
@@ -32,7 +38,9 @@ from geometry.collision import DEFAULT_MOVING, CollisionWorld
 from geometry.errors import InputError
 from geometry.jsonio import read_json_object
 from geometry.pathio import read_path
+from geometry.pose import interpolate, reference_point_world
 from geometry.release import verify_release_motion
+from geometry.trajio import read_trajectory
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -40,7 +48,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         prog="python -m scripts.verify", description=__doc__.split("\n")[0]
     )
-    ap.add_argument("path_file", help="path.csv (header x,y,z,qw,qx,qy,qz)")
+    ap.add_argument(
+        "path_file",
+        help="path.csv (header x,y,z,qw,qx,qy,qz) or trajectory.csv (header t,x,y,z,...)",
+    )
     ap.add_argument("--scene", default="build/scene.json", help="scene.json (default: %(default)s)")
     ap.add_argument(
         "--moving",
@@ -115,6 +126,12 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
     if not isinstance(flag, bool):
         raise InputError(f"{plan}: release_segment must be true or false, got {flag!r}")
     out["release_segment"] = flag
+    traj = data.get("trajectory")
+    n = traj.get("release_samples") if isinstance(traj, dict) else None
+    if n is not None:
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise InputError(f"{plan}: trajectory.release_samples must be >= 1, got {n!r}")
+        out["release_samples"] = n
     moving = data.get("moving")
     if moving is not None:
         if not isinstance(moving, str):
@@ -164,12 +181,43 @@ def check_path(
     return {"ok": True, "min_clearance": min_clear}
 
 
+def read_poses(path_file: Path) -> tuple[np.ndarray, str]:
+    """The poses of a path or trajectory file (by its header) and what its rows are."""
+    try:
+        with path_file.open(encoding="utf-8") as fh:
+            first = fh.readline()
+    except OSError:
+        first = ""  # the reader below reports it
+    if first.split(",")[0].strip() == "t":
+        return read_trajectory(path_file).poses, "sample pairs"
+    return read_path(path_file), "segments"
+
+
+def release_span(world: CollisionWorld, poses: np.ndarray, m: int, name: Path) -> np.ndarray:
+    """Trajectory samples 0..m are the straight release motion: check that samples 1..m-1
+    lie on ``poses[0] -> poses[m]`` (standard interpolation), and return the poses with
+    them dropped (the release becomes one motion, checked as a release segment)."""
+    if m >= len(poses):
+        raise InputError(f"{name}: release_samples = {m} but only {len(poses)} samples")
+    a, b = poses[0], poses[m]
+    ref = world.reference_point
+    ca, cb = reference_point_world(a, ref), reference_point_world(b, ref)
+    d = cb - ca
+    for i in range(1, m):
+        s = float((reference_point_world(poses[i], ref) - ca) @ d / max(d @ d, 1e-300))
+        if not 0.0 <= s <= 1.0 or not np.allclose(interpolate(a, b, s, ref), poses[i], atol=1e-6):
+            raise InputError(
+                f"{name}: sample {i} is not on the release motion from sample 0 to sample {m}"
+            )
+    return np.vstack([poses[:1], poses[m:]])
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the verification; return the exit code."""
     args = parse_args(argv)
     try:
         path_file = Path(args.path_file)
-        poses = read_path(path_file)
+        poses, what = read_poses(path_file)
         side = read_sidecar(path_file)
         ref = (
             parse_point(args.reference_point)
@@ -184,10 +232,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     release = bool(side.get("release_segment", False))
+    offset = 0
+    if release and what == "sample pairs" and side.get("release_samples", 1) > 1:
+        try:
+            poses = release_span(world, poses, side["release_samples"], path_file)
+        except InputError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        offset = side["release_samples"] - 1
     t0 = time.perf_counter()
     ref_text = np.round(world.reference_point, 6).tolist()
     print(
-        f"verifying {len(poses) - 1} segments of {path_file} against {args.scene} "
+        f"verifying {len(poses) - 1} {what} of {path_file} against {args.scene} "
         f"(moving {world.moving_name}, reference point {ref_text} mm, "
         f"backend {world.backend.name}, release segment: {release})"
     )
@@ -199,9 +255,9 @@ def main(argv: list[str] | None = None) -> int:
         pose = np.asarray(out["pose"]).round(6).tolist()
         s = out.get("s")
         where = f" at s = {s:.6g}" if s is not None else ""
+        seg = out["segment"] + (offset if out["segment"] > 0 else 0)
         print(
-            f"NOT certified free: segment {out['segment']}{where}, pose {pose} "
-            f"({out['reason']}) [{dt:.2f} s]"
+            f"NOT certified free: segment {seg}{where}, pose {pose} ({out['reason']}) [{dt:.2f} s]"
         )
         return 1
     mc = out["min_clearance"]

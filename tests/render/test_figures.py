@@ -16,6 +16,7 @@ PNGS = {
     "trees_3d": (1600, 1200),
     "trees_2d": (1600, 1000),
     "keyposes": (1600, 1200),
+    "kinematics": (1600, 1400),
 }
 RING_YELLOW = np.array([196, 186, 33])
 

@@ -66,8 +66,8 @@ def test_cli_renders(out: Path) -> None:
     r = _run("--out", str(out), "--duration", "0.5", "--fps", "8", "--quiet")
     assert r.returncode == 0, r.stderr
     assert (out / "animation.mp4").is_file() and (out / "report.md").is_file()
-    assert len(list((out / "figures").glob("*.png"))) == 4
-    assert len(list((out / "figures").glob("*.pdf"))) == 4
+    assert len(list((out / "figures").glob("*.png"))) == 5
+    assert len(list((out / "figures").glob("*.pdf"))) == 5
     assert not list(out.rglob("*.tmp"))
 
 

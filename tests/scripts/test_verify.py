@@ -14,6 +14,7 @@ import pytest
 from geometry.pathio import write_path
 from geometry.pose import matrix_to_pose
 from geometry.scene import read_scene
+from geometry.trajio import write_trajectory
 
 REPO = Path(__file__).resolve().parents[2]
 MOVING = "primary_shaft_assembly"
@@ -91,6 +92,47 @@ def test_colliding_segment_exits_1(tmp_path: Path, start: np.ndarray, sm465_scen
     res = run_verify(p, "--scene", sm465_scene)
     assert res.returncode == 1
     assert "NOT certified free: segment 2" in res.stdout and "pose [" in res.stdout
+
+
+def _trajectory(folder: Path, poses: list[np.ndarray]) -> Path:
+    """A trajectory file through ``poses`` (1 s apart), beside a plan.json flagging the release."""
+    p = folder / "trajectory.csv"
+    write_trajectory(
+        p, np.arange(len(poses), dtype=float), np.array(poses), np.zeros((len(poses), 6))
+    )
+    (folder / "plan.json").write_text(
+        json.dumps({"release_segment": True, "trajectory": {"release_samples": 2}})
+    )
+    return p
+
+
+def test_trajectory_file_is_checked_pair_by_pair(
+    tmp_path: Path, start: np.ndarray, sm465_scene: Path
+) -> None:
+    """A trajectory.csv: the release pair, then every pair of samples certified; a sample
+    moved back into the case makes its pairs fail, named by index."""
+    poses = [start, _up(start, 2.7), _up(start, 5.4), _up(start, 9.0), _up(start, 12.0)]
+    good = _trajectory(tmp_path / "good", poses)
+    res = run_verify(good, "--scene", sm465_scene)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "sample pairs" in res.stdout and "segment 0 (release)" in res.stdout
+    poses[3] = _up(start, 0.0, dx=-30.0)
+    bad = _trajectory(tmp_path / "bad", poses)
+    res = run_verify(bad, "--scene", sm465_scene)
+    assert res.returncode == 1
+    assert "NOT certified free: segment 2" in res.stdout  # samples 2-3
+    poses[3] = _up(start, 9.0)
+    poses[1] = _up(start, 2.0, dx=1.0)  # off the straight release
+    off = _trajectory(tmp_path / "off", poses)
+    res = run_verify(off, "--scene", sm465_scene)
+    assert res.returncode == 2 and "sample 1 is not on the release motion" in res.stderr
+
+
+def test_bad_trajectory_file_exit_2(tmp_path: Path, sm465_scene: Path) -> None:
+    p = tmp_path / "trajectory.csv"
+    p.write_text("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n0,1,0,0,1,0,0,0\n")
+    res = run_verify(p, "--scene", sm465_scene)
+    assert res.returncode == 2 and "times must increase" in res.stderr
 
 
 # ---------------------------------------------------------------------------------------
