@@ -79,10 +79,22 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
     if start is not None:
         np.testing.assert_array_equal(path[0], start)
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
-    assert (out / "trajectory.csv").read_text().startswith("t,x,y,z,qw,qx,qy,qz\n")
+    header = "t,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz\n"
+    assert (out / "trajectory.csv").read_text().startswith(header)
     assert np.all(np.diff(traj[:, 0]) > 0) and traj[0, 0] == 0.0
-    np.testing.assert_array_equal(traj[0, 1:], path[0])
-    np.testing.assert_array_equal(traj[-1, 1:], path[-1])
+    np.testing.assert_array_equal(traj[0, 1:8], path[0])
+    np.testing.assert_array_equal(traj[-1, 1:8], path[-1])
+    np.testing.assert_array_equal(traj[[0, -1], 8:], 0.0)  # at rest at both ends
+    tj = plan["trajectory"]
+    assert tj["duration_s"] == pytest.approx(traj[-1, 0])
+    assert tj["duration_s"] < tj["rest_to_rest_duration_s"]
+    for key, lim in (
+        ("velocity_mm_s", "max_velocity_mm_s"),
+        ("acceleration_mm_s2", "max_acceleration_mm_s2"),
+        ("jerk_mm_s3", "max_jerk_mm_s3"),
+    ):
+        assert 0.0 < tj["reached"][key] <= tj["limits"][lim] * (1 + 1e-9)
+    assert tj["min_clearance_mm"] >= plan["min_clearance_mm"]
     tree = np.load(out / "tree.npz")
     for key in (
         "start_tree_poses",
@@ -162,7 +174,7 @@ def test_required_clearance_is_kept_and_checked(
     assert plan["options"]["planner"]["clearance"] == 1.0
     assert plan["min_clearance_mm"] >= 1.0
     world = CollisionWorld.from_scene(peg_scene, moving="peg")
-    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:]
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:8]
     assert min(world.clearance(p) for p in traj[:: max(1, len(traj) // 200)]) >= 1.0 - 1e-9
     path = out / "path.csv"
     args = [str(path), "--scene", str(peg_scene), "--moving", "peg"]
@@ -292,10 +304,58 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     low = world.moving_mesh.vertices @ P.quat_to_matrix(path[-1][3:]).T + path[-1][:3]
     assert 0.0 < low[:, 2].min() - world.bench_z <= 1.0
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
+    # the body's fastest point keeps every limit, measured from the samples (hull vertices)
+    from render.kinematics import body_point_kinematics
+
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    hull = world.moving_mesh.convex_hull.vertices
+    kin = body_point_kinematics(traj[:, 0], traj[:, 1:8], hull)
+    lim = plan["trajectory"]["limits"]
+    assert kin["velocity"][1].max() <= lim["max_velocity_mm_s"] * 1.01
+    assert kin["acceleration"][1].max() <= lim["max_acceleration_mm_s2"] * 1.01
+    assert kin["jerk"][1].max() <= lim["max_jerk_mm_s3"] * 1.01
+    assert kin["velocity"][1].max() > 0.9 * lim["max_velocity_mm_s"]
+    # it stops only at the start, the release end, the top of the set-down and the goal
+    assert plan["trajectory"]["rest_waypoints"] == [0, 1, len(path) - 2, len(path) - 1]
+    assert plan["trajectory"]["blend_certificates"] >= 1
     rc2, out2 = _sm465(tmp_path, sm465_scene)
     assert rc2 == 0
     for name in ("path.csv", "trajectory.csv"):
         assert (out / name).read_bytes() == (out2 / name).read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("max_jerk_mm_s3", "0.0"),
+        ("max_jerk_mm_s3", "-5.0"),
+        ("max_jerk_mm_s3", "inf"),
+        ("max_jerk_mm_s3", "nan"),
+        ("max_velocity_mm_s", "0"),
+        ("max_acceleration_mm_s2", "-1.0"),
+    ],
+)
+def test_bad_trajectory_limits_exit_2_naming_the_key(
+    tmp_path: Path, key: str, value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = (REPO / "problems" / "sm465.toml").read_text()
+    text = text.replace(
+        'scene = "../build/scene.json"', f'scene = "{REPO / "build" / "scene.json"}"'
+    )
+    text = text.replace("[trajectory]\n", f"[trajectory]\n{key} = {value}\n", 1)
+    text = "\n".join(
+        ln
+        for ln in text.splitlines()
+        if not (ln.startswith(f"{key} =") and ln != f"{key} = {value}")
+    )
+    prob = tmp_path / "bad.toml"
+    prob.write_text(text)
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert _run(prob, out) == 2
+    err = capsys.readouterr().err
+    assert f"trajectory.{key}" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
 
 
 def test_sm465_rrt_option(sm465_scene: Path, tmp_path: Path) -> None:
