@@ -129,8 +129,9 @@ def trajectory_json(setup: Setup, outcome: Outcome) -> dict[str, Any]:
         "blends_shrunk": [] if sm is None else sm.shrunk,
         "blends_stopped": [] if sm is None else sm.stopped,
         "blend_certificates": 0 if sm is None else sm.certificates,
+        "compute_s": None if sm is None else sm.seconds,
+        "compute_cpu_s": None if sm is None else sm.cpu_seconds,
         "min_clearance_mm": outcome.motion_min_clearance_mm,
-        "dense_min_clearance_mm": outcome.dense_min_clearance_mm,
         **o.to_json(),
     }
 

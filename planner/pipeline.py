@@ -63,10 +63,9 @@ class Outcome:
     timings: dict[str, float] = field(default_factory=dict)
     dense_certified: int = 0
     smooth: SmoothReport | None = None
-    #: smallest certified clearance along the executed motion (the traversed segments and
-    #: the blends) and along the dense samples joined by the standard interpolation
+    #: smallest certified clearance along the executed motion (the path's segments after
+    #: the release, which the motion follows except where it blends, and the blends)
     motion_min_clearance_mm: float | None = None
-    dense_min_clearance_mm: float | None = None
     release_segments: int = 0
     rest_to_rest_s: float | None = None
     #: index of the trajectory sample where the touching release segment ends (0: none)
@@ -416,7 +415,6 @@ def _trajectory(
     t4 = time.perf_counter()
     dense = traj.poses
     kw = certify_kwargs(setup.world, opts.clearance)
-    dense_min = np.inf
     on_release = (traj.segment >= 0) & (traj.segment < first)
     out.release_samples = int(np.argmin(on_release)) if first else 0
     for i in np.flatnonzero(~on_release[:-1]):
@@ -425,9 +423,7 @@ def _trajectory(
             raise RuntimeError(
                 f"internal error: trajectory samples {i}-{i + 1} failed re-certification"
             )
-        dense_min = min(dense_min, float(r.min_clearance))
         out.dense_certified += 1
-    out.dense_min_clearance_mm = float(dense_min) if np.isfinite(dense_min) else None
     missing = [k for k in traj.rest if not (dense == path[k]).all(axis=1).any()]
     if missing or not np.array_equal(dense[0], path[0]) or not np.array_equal(dense[-1], path[-1]):
         raise RuntimeError(f"internal error: rest waypoints {missing} missing from the trajectory")

@@ -28,7 +28,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from geometry.certify import (
-    PRECHECK_RESOLUTION_MM,
     MotionCheck,
     _advance,
     _margin_sweep,
@@ -88,7 +87,7 @@ def certify_blend(
     colliding or uncertifiable parameter found."""
     backend = world.backend
     m = _BlendMotion(world, space, blend)
-    hit = _precheck(m, PRECHECK_RESOLUTION_MM)
+    hit = _precheck(m, BLEND_PRECHECK_MM)
     if hit is not None:
         return m.result(False, hit)
     if backend.methods[0] == "margin":
@@ -111,6 +110,7 @@ class SmoothReport:
     certificates: int = 0
     distance_queries: int = 0
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
     @property
     def min_clearance(self) -> float:
@@ -119,8 +119,12 @@ class SmoothReport:
 
 
 #: clearances (mm above the margin) tried at each waypoint, by bisection over the ladder
-#: (1/16 mm to 64 mm in steps of 2^(1/4))
-CLEARANCE_LADDER = tuple(float(2.0 ** (k / 4.0)) for k in range(-16, 25))
+#: (1/16 mm to 16 mm in steps of 2^(1/4); a wider tube is never needed at these limits,
+#: and threshold tests at large margins cost the most)
+CLEARANCE_LADDER = tuple(float(2.0 ** (k / 4.0)) for k in range(-16, 17))
+#: body-point spacing (mm) of the discrete pre-check before a blend's certificate (a
+#: filter only: the planner's discrete resolution)
+BLEND_PRECHECK_MM = 8.0
 
 
 def _clearance_above(world: Any, pose: Array, margin: float) -> tuple[float, int]:
@@ -165,7 +169,7 @@ def smooth_trajectory(
     """The certified smooth trajectory along ``path`` (whose segments are certified free by
     the caller): ``head``/``tail`` protected segments as ``planner.trajectory.plan_motion``;
     every blend proven farther than ``margin`` mm from everything."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     path = np.asarray(path, dtype=np.float64)
     report = SmoothReport()
     allow, tests = _corner_allowances(world, path, margin)
@@ -216,4 +220,5 @@ def smooth_trajectory(
         )
     traj = sample_motion(space, path, motion, opts)
     report.seconds = time.perf_counter() - t0
+    report.cpu_seconds = time.process_time() - c0
     return traj, report

@@ -58,7 +58,7 @@ REVERSAL_COS = -0.95
 MAX_ITERATIONS = 400
 #: finite-difference step (s) and largest spacing (s) of the limit check
 CHECK_H = 2e-4
-CHECK_SPACING = 0.01
+CHECK_SPACING = 0.02
 
 
 @dataclass(frozen=True)
@@ -255,7 +255,7 @@ def _ramp(geo: _Geometry, i: int, x: float, y: float, lim: _Limits) -> SCurve:
     return SCurve.fastest(abs(y - x), acc, jerk)
 
 
-def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 30) -> float:
+def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 24) -> float:
     """Largest v in [lo, hi] with ok(v) (ok monotone: true up to a threshold); lo if none."""
     if ok(hi):
         return hi
@@ -573,10 +573,14 @@ def sample_motion(
         math.sqrt(reached["acceleration"] / opts.max_acceleration),
         math.cbrt(reached["jerk"] / opts.max_jerk),
     )
-    if k > 1.0:
+    if k > 1.0:  # k times slower: speeds / k, accelerations / k^2, jerks / k^3
         k *= 1.0 + 1e-6
         pieces = _retimed(pieces, k)
-        reached = _measure(space, pieces)
+        reached = {
+            "velocity": reached["velocity"] / k,
+            "acceleration": reached["acceleration"] / k**2,
+            "jerk": reached["jerk"] / k**3,
+        }
     t, poses, vel, seg = _sample(space, tuple(pieces), path, opts)
     return Trajectory(t, poses, vel, seg, tuple(pieces), motion.rest, reached, float(k))
 

@@ -297,7 +297,6 @@ def build_report(
             ("stops at waypoints", "rest_waypoints"),
             ("corner blends (each certified)", "blend_certificates"),
             ("smallest clearance along the executed motion (mm)", "min_clearance_mm"),
-            ("smallest clearance between the dense samples (mm)", "dense_min_clearance_mm"),
         )
         if _get(traj, key) is not None
     ]

@@ -10,7 +10,7 @@ re-certify, smooth, re-certify the dense samples). On the same path it records t
 trajectory's duration and the rest-to-rest duration under the same velocity and
 acceleration limits (their ratio is paired per seed, in one run), the time to compute the
 trajectory (smoothing with the blend certificates; the dense re-certification apart), the
-smallest certified clearances (path, executed motion, dense samples), and the largest
+smallest certified clearances (the path, the executed motion), and the largest
 speed, acceleration and jerk of any body point measured by divided differences of the
 convex hull's vertices over the dense samples (``render.kinematics``), independently of
 the generator, and again over a 2 ms resampling of the same motion. Writes
@@ -96,6 +96,7 @@ def run_seed(setup: Any, seed: int, hull: np.ndarray) -> dict[str, Any]:
         rest_to_rest_s=out.rest_to_rest_s,
         ratio=tr.duration / out.rest_to_rest_s,
         compute_s=out.timings["trajectory_s"],
+        compute_cpu_s=sm.cpu_seconds,
         recertify_s=out.timings["trajectory_recertify_s"],
         rests=len(tr.rest),
         blends=len(sm.blends),
@@ -103,7 +104,6 @@ def run_seed(setup: Any, seed: int, hull: np.ndarray) -> dict[str, Any]:
         stopped=len(sm.stopped),
         path_min_clearance_mm=out.min_clearance_mm,
         motion_min_clearance_mm=out.motion_min_clearance_mm,
-        dense_min_clearance_mm=out.dense_min_clearance_mm,
         reached=dict(tr.reached),
         measured_dense=measure(tr, hull),
         measured_fine=measure(fine, hull),
@@ -148,11 +148,14 @@ def summary(rows: list[dict[str, Any]], limits: dict[str, float], meta: dict[str
             f"{np.median([r['rest_to_rest_s'] for r in ok]):.2f} s rest-to-rest"
         )
         cs = [r["compute_s"] for r in ok]
+        cpu = [r["compute_cpu_s"] for r in ok]
         med, lo, hi = median_interval(cs)
+        mc, lc, hc = median_interval(cpu)
         lines.append(
-            f"- time to compute (smoothing + blend certificates): median {med:.3f} s "
-            f"({lo:.3f}–{hi:.3f}), max {max(cs):.3f} s; dense re-certification median "
-            f"{np.median([r['recertify_s'] for r in ok]):.2f} s"
+            f"- time to compute (smoothing + blend certificates): median {med:.3f} s wall "
+            f"({lo:.3f}–{hi:.3f}), max {max(cs):.3f} s; CPU time median {mc:.3f} s "
+            f"({lc:.3f}–{hc:.3f}), max {max(cpu):.3f} s; dense re-certification median "
+            f"{np.median([r['recertify_s'] for r in ok]):.2f} s wall"
         )
         lines.append("")
         lines.append(
@@ -174,21 +177,20 @@ def summary(rows: list[dict[str, Any]], limits: dict[str, float], meta: dict[str
             "",
             f"- executed motion's smallest certified clearance below the path's: {below}/{len(ok)}"
             f" (median path {np.median([r['path_min_clearance_mm'] for r in ok]):.4f} mm, "
-            f"motion {np.median([r['motion_min_clearance_mm'] for r in ok]):.4f} mm, dense "
-            f"{np.median([r['dense_min_clearance_mm'] for r in ok]):.4f} mm)",
+            f"motion {np.median([r['motion_min_clearance_mm'] for r in ok]):.4f} mm)",
             f"- blends {sum(r['blends'] for r in ok)}, shrunk {sum(r['shrunk'] for r in ok)}, "
             f"turned into stops {sum(r['stopped'] for r in ok)}; rests per plan median "
             f"{np.median([r['rests'] for r in ok]):.0f}",
             "",
             "| seed | waypoints | duration (s) | rest-to-rest (s) | ratio | compute (s) "
-            "| rests | blends |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- |",
+            "| CPU (s) | rests | blends |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for r in ok:
             lines.append(
                 f"| {r['seed']} | {r['waypoints']} | {r['duration_s']:.2f} | "
                 f"{r['rest_to_rest_s']:.2f} | {r['ratio']:.3f} | {r['compute_s']:.3f} | "
-                f"{r['rests']} | {r['blends']} |"
+                f"{r['compute_cpu_s']:.3f} | {r['rests']} | {r['blends']} |"
             )
     return "\n".join(lines) + "\n"
 
