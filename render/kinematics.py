@@ -62,7 +62,8 @@ def _limits(plan: dict[str, Any]) -> dict[str, float | None]:
 
 def kinematics_figure(meshes: Any, fig_dir: Path) -> list[Path]:
     """Three panels over time: speed, acceleration and jerk of the fastest body point
-    (measured from trajectory.csv), each with its limit drawn; rests marked. Writes
+    (measured from trajectory.csv), each with its limit drawn, and the speed bound the
+    limits apply to (|v| + r|w| from the velocity columns). Writes
     ``kinematics.png`` and ``.pdf``; returns their paths."""
     import matplotlib
 
@@ -75,12 +76,17 @@ def kinematics_figure(meshes: Any, fig_dir: Path) -> list[Path]:
     hull = np.asarray(outputs.moving_body.mesh.convex_hull.vertices, dtype=np.float64)
     kin = body_point_kinematics(outputs.times, outputs.trajectory, hull)
     limits = _limits(outputs.plan)
+    radius = (outputs.plan.get("interpolation") or {}).get("radius_mm")
     units = {"velocity": "mm/s", "acceleration": "mm/s²", "jerk": "mm/s³"}
     titles = {"velocity": "speed", "acceleration": "acceleration", "jerk": "jerk"}
     fig, axes = plt.subplots(3, 1, figsize=(9.0, 7.5), sharex=True)
     for ax, name in zip(axes, ("velocity", "acceleration", "jerk"), strict=True):
         ts, vals = kin[name]
         ax.plot(ts, vals, color="#1f5fa8", lw=1.2, label="fastest body point (measured)")
+        if name == "velocity" and outputs.velocity is not None and radius is not None:
+            v = outputs.velocity
+            bound = np.linalg.norm(v[:, :3], axis=1) + radius * np.linalg.norm(v[:, 3:], axis=1)
+            ax.plot(outputs.times, bound, color="#7f8c8d", lw=0.8, label="bound |v| + r|ω|")
         lim = limits[name]
         if lim is not None:
             ax.axhline(lim, color="#c0392b", lw=1.0, ls="--", label=f"limit {lim:g} {units[name]}")

@@ -300,6 +300,7 @@ def build_report(
         )
         if _get(traj, key) is not None
     ]
+    rows = [(k, ", ".join(map(str, v)) if isinstance(v, list) else v) for k, v in rows]
     for name, lim, got in (
         ("speed (mm/s)", "limits.max_velocity_mm_s", "reached.velocity_mm_s"),
         ("acceleration (mm/s²)", "limits.max_acceleration_mm_s2", "reached.acceleration_mm_s2"),
