@@ -159,54 +159,101 @@ class SCurve:
 
 @dataclass(frozen=True)
 class Blend:
-    """A change of chart velocity v_in -> v_out (6,) about waypoint ``pose`` (its chart
-    origin, reference point ``center``), starting at time ``t0``; ``seg_in``/``seg_out``
-    the segments it leaves and joins, ``waypoint`` the waypoint's index in the path."""
+    """The turn at waypoints ``waypoints`` (one, or a run joined by very short segments),
+    passed at body-point speed bound ``speed``, starting at time ``t0``.
+
+    ``pose``/``center``: the first waypoint's pose and reference point; ``d`` (n, 6) and
+    ``length`` (n,): chart directions and lengths of the segments involved, from the one
+    it leaves (``seg_in``) to the one it joins (``seg_out``). Each corner j changes the
+    progress rates of its two segments by the S-curve ``profile`` centred on the time the
+    corner would be reached at constant speed (corner j + 1 comes ``length / speed`` of
+    the segment between after corner j), so the windows of neighbouring corners may
+    overlap. The pose is the product of every segment's motion so far,
+    ``q = q_first * exp(a_0 Omega_0) * ... * exp(a_n Omega_n)`` (``a_0 = s_in - 1``, then
+    the progress of each further segment) and ``c = c_first + sum a_i dc_i``: on a segment
+    exactly whenever only one progress is strictly between 0 and 1. Rates never go
+    negative and add up (weighted by length) to ``speed``, which therefore bounds every
+    body point's speed along the blend."""
 
     t0: float
     pose: Array
     center: Array
-    v_in: Array
-    v_out: Array
+    d: Array
+    length: Array
+    speed: float
     profile: SCurve
     seg_in: int
     seg_out: int
-    waypoint: int = -1
+    waypoints: tuple[int, ...] = ()
     #: upper bound (body-point mm) on how far it strays from the path
     deviation: float = 0.0
 
     @property
-    def duration(self) -> float:
-        """Duration (s)."""
-        return self.profile.duration
+    def waypoint(self) -> int:
+        """The (first) waypoint it turns at, as an index into the path."""
+        return self.waypoints[0] if self.waypoints else -1
 
     @property
     def half(self) -> float:
-        """Half its duration, T (s): it consumes ``T |v|`` of each adjacent segment."""
+        """Half a corner's window, T (s): it consumes ``T speed`` of the outer segments."""
         return 0.5 * self.profile.duration
 
-    def chart(self, t: Array) -> tuple[Array, Array]:
-        """Chart positions x (N, 6) relative to the origin and chart velocities x' (N, 6)."""
+    @property
+    def starts(self) -> Array:
+        """Start of each corner's window (s from ``t0``)."""
+        gaps = self.length[1:-1] / self.speed
+        return np.concatenate([[0.0], np.cumsum(gaps)])
+
+    @property
+    def duration(self) -> float:
+        """Duration (s)."""
+        return float(self.starts[-1] + self.profile.duration)
+
+    def _progress(self, t: Array) -> tuple[Array, Array]:
+        """Progress offsets a (N, n) and rates a' (N, n) of the segments involved."""
         u = np.asarray(t, dtype=np.float64) - self.t0
-        sigma, g, _ = self.profile.evaluate(u)
-        x = np.outer(u - self.half - g, self.v_in) + np.outer(g, self.v_out)
-        xd = self.v_in + np.outer(sigma, self.v_out - self.v_in)
-        return x, xd
+        sig, g = [], []
+        for tau in self.starts:
+            s_j, g_j, _ = self.profile.evaluate(u - tau)
+            sig.append(s_j)
+            g.append(g_j)
+        k = self.speed / self.length
+        n = len(self.length)
+        a = np.empty((len(u), n))
+        r = np.empty((len(u), n))
+        a[:, 0] = k[0] * ((u - self.half) - g[0])
+        r[:, 0] = k[0] * (1.0 - sig[0])
+        for i in range(1, n - 1):
+            a[:, i] = k[i] * (g[i - 1] - g[i])
+            r[:, i] = k[i] * (sig[i - 1] - sig[i])
+        a[:, -1] = k[-1] * g[-1]
+        r[:, -1] = k[-1] * sig[-1]
+        return a, r
+
+    def _orientations(self, a: Array) -> list[Array]:
+        """The frame after each segment's factor: prefix products (N, 4) per segment."""
+        q = np.broadcast_to(self.pose[3:7], (len(a), 4))
+        out = []
+        for i in range(len(self.length)):
+            q = P.quat_multiply(q, quat_exp(a[:, i : i + 1] * self.d[i, 3:]))
+            out.append(q)
+        return out
 
     def poses(self, space: SE3Space, t: Array) -> Array:
         """Poses (N, 7) at times t."""
-        x, _ = self.chart(t)
-        q = P.quat_multiply(self.pose[3:7], quat_exp(x[:, 3:]))
-        return space.from_center(self.center + x[:, :3], q)
+        a, _ = self._progress(t)
+        c = self.center + a @ self.d[:, :3]
+        return space.from_center(c, self._orientations(a)[-1])
 
     def evaluate(self, space: SE3Space, t: Array) -> tuple[Array, Array]:
         """Poses (N, 7) and world velocities (N, 6): reference point (mm/s), angular (rad/s)."""
-        x, xd = self.chart(t)
-        q = P.quat_multiply(self.pose[3:7], quat_exp(x[:, 3:]))
-        poses = space.from_center(self.center + x[:, :3], q)
-        wb = right_jacobian_apply(x[:, 3:], xd[:, 3:])
-        w = np.einsum("nij,nj->ni", P.quat_to_matrix(q), wb)
-        return poses, np.concatenate([xd[:, :3], w], axis=1)
+        a, r = self._progress(t)
+        frames = self._orientations(a)
+        c = self.center + a @ self.d[:, :3]
+        w = np.zeros((len(a), 3))
+        for i, q in enumerate(frames):
+            w += np.einsum("nij,nj->ni", P.quat_to_matrix(q), np.outer(r[:, i], self.d[i, 3:]))
+        return space.from_center(c, frames[-1]), np.concatenate([r @ self.d[:, :3], w], axis=1)
 
     def scaled(self, k: float, t0: float) -> Blend:
         """The same blend k times slower, starting at ``t0``."""
@@ -214,12 +261,13 @@ class Blend:
             t0,
             self.pose,
             self.center,
-            self.v_in / k,
-            self.v_out / k,
+            self.d,
+            self.length,
+            self.speed / k,
             self.profile.scaled(k),
             self.seg_in,
             self.seg_out,
-            self.waypoint,
+            self.waypoints,
             self.deviation,
         )
 

@@ -9,7 +9,7 @@ path near the corner is about as clear as the corner; the certificate is the pro
 
 Certificate. A blend is a curve, not a straight motion, but the interval argument of
 ``geometry.certify`` needs only a bound on how fast body points move along it: no point
-moves faster than ``B = max(|V_in|_w, |V_out|_w)`` (convexity, ``planner.blend``), so the
+moves faster than the blend's speed bound B (``planner.blend``), so the
 blend's time window is certified by the same threshold sweep (or conservative
 advancement) with bound ``B * duration`` per unit of the curve's parameter. A blend that
 fails gets a tube half as wide; after ``MAX_SHRINKS`` failures the body stops at that
@@ -34,7 +34,7 @@ from geometry.certify import (
     _Motion,
     _precheck,
 )
-from planner.blend import Blend, wnorm
+from planner.blend import Blend
 from planner.se3 import SE3Space
 from planner.trajectory import Motion, Trajectory, TrajectoryOptions, plan_motion, sample_motion
 
@@ -59,8 +59,7 @@ class _BlendMotion(_Motion):
         self.world = world
         self.space = space
         self.blend = blend
-        speed = max(wnorm(blend.v_in, space.radius), wnorm(blend.v_out, space.radius))
-        self.bound = speed * blend.duration * (1.0 + 1e-9)
+        self.bound = blend.speed * blend.duration * (1.0 + 1e-9)
         self.a = self.poses(np.array([0.0]))[0]
         self.b = self.poses(np.array([1.0]))[0]
         self.checks = 0
@@ -185,14 +184,14 @@ def smooth_trajectory(
         results = []
         failed = []
         for b in motion.blends:
-            key = (b.waypoint, b.v_in.tobytes(), b.v_out.tobytes(), b.profile)
+            key = (b.waypoints, b.speed, b.profile)
             if key not in cache:
                 cache[key] = certify_blend(world, space, b, margin)
                 report.certificates += 1
                 report.distance_queries += cache[key].distance_queries
             results.append((b, cache[key]))
             if not cache[key].free:
-                failed.append(b.waypoint)
+                failed += list(b.waypoints)
         if not failed:
             break
         for k in failed:
@@ -210,10 +209,10 @@ def smooth_trajectory(
             raise RuntimeError(f"internal error: the blend at waypoint {b.waypoint} failed")
         report.blends.append(
             {
-                "waypoint": b.waypoint,
-                "tube_mm": float(allow[b.waypoint]),
+                "waypoints": list(b.waypoints),
+                "tube_mm": float(np.min(allow[list(b.waypoints)])),
                 "deviation_bound_mm": float(b.deviation),
-                "speed_mm_s": float(wnorm(b.v_in, space.radius)),
+                "speed_mm_s": float(b.speed),
                 "duration_s": float(b.duration),
                 "min_clearance_mm": float(res.min_clearance),
             }

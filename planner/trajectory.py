@@ -234,18 +234,23 @@ def _corner_shape(geo: _Geometry, k: int) -> float:
     return max(_line_distance(e_out, e_in, geo.radius), _line_distance(e_in, e_out, geo.radius))
 
 
-def _corner(geo: _Geometry, k: int, v: float, lim: _Limits) -> tuple[SCurve, float, bool]:
-    """The blend at waypoint k passed at body-point speed bound v: profile, deviation, ok."""
+def _junction(geo: _Geometry, a: int, b: int, v: float, lim: _Limits) -> tuple[SCurve, float, bool]:
+    """The blend through waypoints a..b passed at body-point speed bound v: its profile,
+    a bound on its deviation from the path, and whether the limits leave room for it.
+    The corners' velocity changes may overlap in time, so the profile is sized for their
+    sum."""
     if v <= 0.0:
         return SCurve(0.0, 0.0), 0.0, True
-    v_in, v_out = v * geo.unit(k - 1), v * geo.unit(k)
-    dv = v_out - v_in
-    size = wnorm(dv, geo.radius)
-    rho = 0.0 if size == 0.0 else geo.radius * float(np.linalg.norm(dv[3:])) / size
-    w = v * max(geo.rot[k - 1], geo.rot[k])
+    dvs = [geo.unit(k) - geo.unit(k - 1) for k in range(a, b + 1)]
+    sizes = [wnorm(d, geo.radius) for d in dvs]
+    total = sum(sizes)
+    rot = sum(geo.radius * float(np.linalg.norm(d[3:])) for d in dvs)
+    rho = 0.0 if total == 0.0 else rot / total
+    w = v * float(np.max(geo.rot[a - 1 : b + 1]))
     acc, jerk, ok = _budget(geo.radius, w, rho, lim)
-    prof = SCurve.fastest(size, acc, jerk)
-    return prof, geo.kappa[k] * v * prof.half_integral, ok
+    prof = SCurve.fastest(v * total, acc, jerk)
+    shape = geo.kappa[a] if a == b else total
+    return prof, float(shape * v * prof.half_integral), ok
 
 
 def _ramp(geo: _Geometry, i: int, x: float, y: float, lim: _Limits) -> SCurve:
@@ -281,121 +286,175 @@ def _cruise_cap(geo: _Geometry, i: int, lim: _Limits) -> float:
 
 @dataclass(frozen=True)
 class _Plan:
-    """Speed bounds at the waypoints (0: rest), peak per segment, corner blend profiles."""
+    """Waypoint runs turned as one blend (``junctions``, (first, last), in order, covering
+    every waypoint), the speed bound at each (0: rest), its blend profile, and the peak
+    speed bound on each segment between junctions (by segment index)."""
 
+    junctions: list[tuple[int, int]]
     vj: Array
+    profiles: list[SCurve]
     vp: Array
-    corners: list[SCurve]
+
+    def duration(self, geo: _Geometry, lim: _Limits) -> float:
+        """Total duration (s)."""
+        return sum(p.duration for p in _timeline(geo, self, lim))
 
 
-def _plan(geo: _Geometry, rest: Array, allow: Array, lim: _Limits) -> _Plan:
-    """Speeds at every waypoint and peak speeds on every segment meeting the constraints:
-    limits, each blend's deviation <= ``allow[k]``, and every segment long enough for its
-    two half-blends and the speed changes between (backward and forward passes)."""
-    n = geo.n
-    cap = np.array([_cruise_cap(geo, i, lim) for i in range(n)])
-    vj = np.zeros(n + 1)
-    half = [0.0] * (n + 1)
+def _junction_runs(geo: _Geometry, rest: Array, link: set[int]) -> list[tuple[int, int]]:
+    """Waypoints grouped into junctions: segments in ``link`` join their two waypoints."""
+    runs: list[tuple[int, int]] = []
+    a = 0
+    for k in range(1, geo.n + 1):
+        if (k - 1) in link and not rest[k - 1] and not rest[k]:
+            continue
+        runs.append((a, k - 1))
+        a = k
+    runs.append((a, geo.n))
+    return runs
 
-    def corner_ok(k: int, v: float) -> bool:
-        prof, dev, ok = _corner(geo, k, v, lim)
+
+def _plan_runs(
+    geo: _Geometry, rest: Array, allow: Array, lim: _Limits, runs: list[tuple[int, int]]
+) -> _Plan:
+    """Speeds at every junction and peak speeds on every segment between them meeting the
+    constraints: limits, each blend's deviation <= ``allow`` at its waypoints, and every
+    segment long enough for its two half-blends and the speed changes between (backward
+    and forward passes)."""
+    m = len(runs)
+    cap = np.array([_cruise_cap(geo, i, lim) for i in range(geo.n)])
+    vj = np.zeros(m)
+
+    def blend_ok(p: int, v: float) -> bool:
+        a, b = runs[p]
+        prof, dev, ok = _junction(geo, a, b, v, lim)
         reach = v * prof.duration / 2.0
-        return ok and dev <= allow[k] and reach <= min(geo.length[k - 1], geo.length[k])
+        room = min(geo.length[a - 1], geo.length[b])
+        return ok and dev <= float(np.min(allow[a : b + 1])) and reach <= room
 
-    def t_half(k: int, v: float) -> float:
-        return 0.0 if rest[k] or v <= 0.0 else _corner(geo, k, v, lim)[0].duration / 2.0
+    def t_half(p: int, v: float) -> float:
+        a, b = runs[p]
+        if v <= 0.0 or rest[a]:
+            return 0.0
+        return _junction(geo, a, b, v, lim)[0].duration / 2.0
 
-    for k in range(1, n):
-        if not rest[k]:
-            vj[k] = _bisect_max(lambda v, k=k: corner_ok(k, v), 0.0, min(cap[k - 1], cap[k]))
+    for p, (a, b) in enumerate(runs):
+        if 0 < a and b < geo.n and not rest[a]:
+            top = float(np.min(cap[a - 1 : b + 1]))
+            vj[p] = _bisect_max(lambda v, p=p: blend_ok(p, v), 0.0, top)
 
     def need(i: int, va: float, vp: float, vb: float, ta: float, tb: float) -> float:
         up = _ramp(geo, i, va, vp, lim).duration * (va + vp) / 2.0
         down = _ramp(geo, i, vp, vb, lim).duration * (vp + vb) / 2.0
         return va * ta + up + down + vb * tb
 
-    def fits(i: int, va: float, vb: float) -> bool:
-        ta, tb = t_half(i, va), t_half(i + 1, vb)
+    def fits(p: int, va: float, vb: float) -> bool:
+        i = runs[p][1]  # the segment from junction p to junction p + 1
+        ta, tb = t_half(p, va), t_half(p + 1, vb)
         return need(i, va, max(va, vb), vb, ta, tb) <= geo.length[i] * (1.0 - 1e-12)
 
     for _ in range(60):
-        for i in reversed(range(n)):  # decelerations, from the end
-            if vj[i] > vj[i + 1] and not fits(i, vj[i], vj[i + 1]):
-                vj[i] = _bisect_max(lambda v, i=i: fits(i, v, vj[i + 1]), vj[i + 1], vj[i])
-        for i in range(n):  # accelerations, from the start
-            if vj[i + 1] > vj[i] and not fits(i, vj[i], vj[i + 1]):
-                vj[i + 1] = _bisect_max(lambda v, i=i: fits(i, vj[i], v), vj[i], vj[i + 1])
-        bad = [i for i in range(n) if not fits(i, vj[i], vj[i + 1])]
+        for p in reversed(range(m - 1)):  # decelerations, from the end
+            if vj[p] > vj[p + 1] and not fits(p, vj[p], vj[p + 1]):
+                vj[p] = _bisect_max(lambda v, p=p: fits(p, v, vj[p + 1]), vj[p + 1], vj[p])
+        for p in range(m - 1):  # accelerations, from the start
+            if vj[p + 1] > vj[p] and not fits(p, vj[p], vj[p + 1]):
+                vj[p + 1] = _bisect_max(lambda v, p=p: fits(p, vj[p], v), vj[p], vj[p + 1])
+        bad = [p for p in range(m - 1) if not fits(p, vj[p], vj[p + 1])]
         if not bad:
             break
-        for i in bad:
-            vj[i] *= 0.8
-            vj[i + 1] *= 0.8
+        for p in bad:
+            vj[p] *= 0.8
+            vj[p + 1] *= 0.8
     else:
         raise RuntimeError("internal error: the speed plan did not converge")
-    for k in range(n + 1):
-        half[k] = t_half(k, vj[k])
-    vp = np.zeros(n)
-    for i in range(n):
-        lo = max(vj[i], vj[i + 1])
-        ta, tb = half[i], half[i + 1]
+    half = [t_half(p, vj[p]) for p in range(m)]
+    vp = np.zeros(geo.n)
+    for p in range(m - 1):
+        i = runs[p][1]
+        lo = max(vj[p], vj[p + 1])
+        ta, tb = half[p], half[p + 1]
         vp[i] = _bisect_max(
-            lambda v, i=i, ta=ta, tb=tb: need(i, vj[i], v, vj[i + 1], ta, tb) <= geo.length[i],
+            lambda v, i=i, p=p, ta=ta, tb=tb: need(i, vj[p], v, vj[p + 1], ta, tb) <= geo.length[i],
             lo,
             max(cap[i], lo),
         )
-    corners = [
-        _corner(geo, k, vj[k], lim)[0] if 0 < k < n and not rest[k] else SCurve(0.0, 0.0)
-        for k in range(n + 1)
-    ]
-    return _Plan(vj, vp, corners)
+    for p, (a, b) in enumerate(runs):
+        vp[a:b] = vj[p]  # segments inside a junction: passed at its speed
+    profiles = [_junction(geo, a, b, vj[p], lim)[0] for p, (a, b) in enumerate(runs)]
+    return _Plan(runs, vj, profiles, vp)
+
+
+def _plan(geo: _Geometry, rest: Array, allow: Array, lim: _Limits) -> _Plan:
+    """The faster of two plans: every waypoint its own blend, or in addition the corners
+    at both ends of a segment too short for their two blends turned as one (their windows
+    overlapping)."""
+    single = _plan_runs(geo, rest, allow, lim, _junction_runs(geo, rest, set()))
+    vj = single.vj  # one junction per waypoint here
+    link = {
+        i
+        for i in range(1, geo.n - 1)
+        if not (rest[i] or rest[i + 1])
+        and min(vj[i], vj[i + 1]) > 0.0
+        and single.vp[i] < 0.999 * _cruise_cap(geo, i, lim)
+        and single.vp[i] <= 1.02 * max(vj[i], vj[i + 1])  # no room to speed up
+    }
+    if not link:
+        return single
+    linked = _plan_runs(geo, rest, allow, lim, _junction_runs(geo, rest, link))
+    return linked if linked.duration(geo, lim) < single.duration(geo, lim) else single
 
 
 def _timeline(geo: _Geometry, plan: _Plan, lim: _Limits) -> list[Blend | Cruise]:
-    """Pieces in time order: the blend at each waypoint, then the segment's speed-up,
-    cruise and slow-down."""
+    """Pieces in time order: the blend at each junction, then the next segment's
+    speed-up, cruise and slow-down."""
     pieces: list[Blend | Cruise] = []
     t = 0.0
-    n = geo.n
-    vj, vp = plan.vj, plan.vp
-    for k in range(n):
-        prof = plan.corners[k]
+    runs, vj, vp = plan.junctions, plan.vj, plan.vp
+    for p, (a, b) in enumerate(runs):
+        prof = plan.profiles[p]
         if prof.duration > 0.0:
-            v = vj[k]
+            v = float(vj[p])
+            dev = _junction(geo, a, b, v, lim)[1]
+            seg = np.arange(a - 1, b + 1)
             pieces.append(
                 Blend(
                     t,
-                    geo.path[k],
-                    geo.centers[k],
-                    v * geo.unit(k - 1),
-                    v * geo.unit(k),
+                    geo.path[a],
+                    geo.centers[a],
+                    geo.d[seg],
+                    geo.length[seg],
+                    v,
                     prof,
-                    k - 1,
-                    k,
-                    int(geo.index[k]),
-                    float(geo.kappa[k] * v * prof.half_integral),
+                    a - 1,
+                    b,
+                    tuple(int(geo.index[k]) for k in range(a, b + 1)),
+                    dev,
                 )
             )
-            t += prof.duration
+            t += pieces[-1].duration
+        if p == len(runs) - 1:
+            break
+        k = b  # the segment to the next junction
+        nxt = plan.profiles[p + 1]
         L = geo.length[k]
-        a, b, om = geo.path[k], geo.path[k + 1], geo.d[k, 3:].copy()
-        s = vj[k] * prof.duration / 2.0 / L
-        end = 1.0 - vj[k + 1] * plan.corners[k + 1].duration / 2.0 / L
-        up = _ramp(geo, k, vj[k], vp[k], lim)
-        down = _ramp(geo, k, vp[k], vj[k + 1], lim)
-        s_down = end - down.duration * (vp[k] + vj[k + 1]) / 2.0 / L
+        va, vb, vk = float(vj[p]), float(vj[p + 1]), float(vp[k])
+        a_, b_, om = geo.path[k], geo.path[k + 1], geo.d[k, 3:].copy()
+        s = va * prof.duration / 2.0 / L
+        end = 1.0 - vb * nxt.duration / 2.0 / L
+        up = _ramp(geo, k, va, vk, lim)
+        down = _ramp(geo, k, vk, vb, lim)
+        s_down = end - down.duration * (vk + vb) / 2.0 / L
         steps = [
-            (up, vj[k], vp[k], up.duration),
-            (SCurve(0.0, 0.0), vp[k], vp[k], 0.0),
-            (down, vp[k], vj[k + 1], down.duration),
+            (up, va, vk, up.duration),
+            (SCurve(0.0, 0.0), vk, vk, 0.0),
+            (down, vk, vb, down.duration),
         ]
         for i, (prof_i, x, y, dur) in enumerate(steps):
             if i == 1:  # the cruise covers what the speed changes leave
-                s_up = s
-                dur = max(s_down - s_up, 0.0) * L / vp[k] if vp[k] > 0.0 else 0.0
+                dur = max(s_down - s, 0.0) * L / vk if vk > 0.0 else 0.0
             if dur <= 0.0:
                 continue
-            pieces.append(Cruise(t, dur, a, b, om, s, x / L, y / L, prof_i, int(geo.index[k])))
+            pieces.append(Cruise(t, dur, a_, b_, om, s, x / L, y / L, prof_i, int(geo.index[k])))
             s += (dur * (x + y) / 2.0) / L if i != 1 else dur * x / L
             t += dur
     return pieces
@@ -523,7 +582,10 @@ def plan_motion(
     full = np.full(len(path), np.inf) if allow is None else np.asarray(allow, dtype=np.float64)
     plan = _plan(geo, flags, full[idx], lim)
     pieces = _timeline(geo, plan, lim)
-    stops = flags | (plan.vj <= 0.0)
+    stops = flags.copy()
+    for (a, b), v in zip(plan.junctions, plan.vj, strict=True):
+        if v <= 0.0:
+            stops[a : b + 1] = True
     return Motion(tuple(pieces), tuple(int(idx[i]) for i in np.flatnonzero(stops)))
 
 

@@ -91,6 +91,32 @@ def test_a_corner_blend_keeps_within_its_allowance() -> None:
     assert free_off.max() > 5.0 and tight.duration > free.duration
 
 
+def test_two_corners_joined_by_a_short_segment_are_one_blend() -> None:
+    """Turns of 45 degrees at both ends of a 7 mm segment: too short for two blends, so
+    the two are taken as one (their windows overlap), fast, within every limit."""
+    pts, space = _bar()
+    path = np.array(
+        [
+            _pose(space, (0, 0, 0)),
+            _pose(space, (300, 0, 0)),
+            _pose(space, (305, 5, 0)),
+            _pose(space, (305, 300, 0)),
+        ]
+    )
+    tr = time_parameterize(space, path, FINE)
+    assert tr.rest == (0, 3) and [b.waypoints for b in tr.blends] == [(1, 2)]
+    _assert_limits(tr, pts, FINE)
+    speed = np.linalg.norm(tr.velocity[:, :3], axis=1)
+    inner = (tr.t > 1.5) & (tr.t < tr.duration - 1.5)
+    assert speed[inner].min() > 0.5 * FINE.max_velocity
+    c = space.center(tr.poses)
+    assert np.linalg.norm(c - [300, 0, 0], axis=1).min() > 1.0  # both corners cut
+    assert np.linalg.norm(c - [305, 5, 0], axis=1).min() > 1.0
+    # C2 across the joined blend: accelerations change by at most jerk * dt per sample
+    acc = np.diff(tr.velocity[:, :3], axis=0) / np.diff(tr.t)[:, None]
+    assert np.linalg.norm(np.diff(acc, axis=0), axis=1).max() <= FINE.max_jerk * 3 * FINE.dt
+
+
 def test_reversal_rests_there() -> None:
     pts, space = _bar()
     a, b = _pose(space, (0, 0, 0)), _pose(space, (200, 0, 0), 10.0)
