@@ -77,21 +77,24 @@ def parse_path(text: str, name: str = "<path>") -> NDArray[np.float64]:
     return poses.reshape(-1, 7)
 
 
+def parse_float(name: str, line: int, col: str, cell: str) -> float:
+    """One CSV cell as a finite float; InputError naming file, row and column otherwise."""
+    try:
+        v = float(cell)
+    except ValueError:
+        raise InputError(
+            f"{name}: row {line}, column {col}: not a number: {cell.strip()!r}"
+        ) from None
+    if not math.isfinite(v):
+        raise InputError(f"{name}: row {line}, column {col}: not finite: {cell.strip()}")
+    return v
+
+
 def _parse_row(name: str, line: int, row: list[str]) -> tuple[list[float], bool]:
     """Parse one data row; return (values, quaternion was normalised beyond 1e-12)."""
     if len(row) != len(HEADER):
         raise InputError(f"{name}: row {line}: expected {len(HEADER)} values, got {len(row)}")
-    values = []
-    for col, cell in zip(HEADER, row, strict=True):
-        try:
-            v = float(cell)
-        except ValueError:
-            raise InputError(
-                f"{name}: row {line}, column {col}: not a number: {cell.strip()!r}"
-            ) from None
-        if not math.isfinite(v):
-            raise InputError(f"{name}: row {line}, column {col}: not finite: {cell.strip()}")
-        values.append(v)
+    values = [parse_float(name, line, col, cell) for col, cell in zip(HEADER, row, strict=True)]
     q = np.array(values[3:])
     norm = float(np.linalg.norm(q))
     if abs(norm - 1.0) > QUAT_TOL:

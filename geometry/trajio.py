@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
 from geometry.pathio import HEADER as POSE_HEADER
-from geometry.pathio import parse_path
+from geometry.pathio import parse_float, parse_path
 
 VELOCITY_HEADER = ("vx", "vy", "vz", "wx", "wy", "wz")
 HEADER = ("t", *POSE_HEADER, *VELOCITY_HEADER)
@@ -89,17 +89,10 @@ def read_trajectory(path: str | os.PathLike[str]) -> TrajectoryFile:
         cells = ln.split(",")
         if len(cells) != len(cols):
             raise InputError(f"{p}: row {i}: expected {len(cols)} values, got {len(cells)}")
-        vals = []
-        for name, cell in zip(cols[:1] + cols[8:], [cells[0], *cells[8:]], strict=True):
-            try:
-                v = float(cell)
-            except ValueError:
-                raise InputError(
-                    f"{p}: row {i}, column {name}: not a number: {cell.strip()!r}"
-                ) from None
-            if not np.isfinite(v):
-                raise InputError(f"{p}: row {i}, column {name}: not finite: {cell.strip()}")
-            vals.append(v)
+        vals = [
+            parse_float(str(p), i, name, cell)
+            for name, cell in zip(cols[:1] + cols[8:], [cells[0], *cells[8:]], strict=True)
+        ]
         times.append(vals[0])
         vels.append(vals[1:])
         body.append(",".join(cells[1:8]))
