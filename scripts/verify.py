@@ -266,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
     vertex = min(world.clearance(p) for p in poses[1 if release else 0 :])
     print(
         f"certified free: min clearance {text} (certified lower bound at the checked "
-        f"poses){note}; min exact clearance at the path's poses {vertex:.4f} mm "
+        f"poses){note}; min exact clearance at the file's poses {vertex:.4f} mm "
         f"[{dt:.2f} s]"
     )
     return 0
