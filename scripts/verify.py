@@ -1,10 +1,14 @@
-"""Re-check a path file on its own: every segment certified free, or the first failure.
+"""Re-check a path or trajectory file on its own: every motion certified, or the first failure.
 
 Usage::
 
     python -m scripts.verify PATH_FILE [--scene build/scene.json] [--moving NAME]
                              [--reference-point x,y,z] [--backend fcl|coal]
                              [--clearance-mm D] [--max-contact-travel-mm T]
+
+``PATH_FILE`` is a ``path.csv`` (header ``x,y,z,...``: every segment is checked) or a
+``trajectory.csv`` (header ``t,x,y,z,...``: every pair of consecutive samples is checked,
+joined by the same standard interpolation).
 
 The interpolation reference point and the release come from a sidecar ``plan.json`` next
 to the path file when present (keys ``interpolation.reference_point``,
@@ -19,6 +23,10 @@ of an obstacle wholly inside the body (exact volumes, piece by piece). Every oth
 segment gets the certified motion check; with ``--clearance-mm D`` the segments after the
 release must also keep at least D mm from every obstacle and the bench (the planner's
 ``planner.clearance_mm``).
+In a trajectory file the release is the first ``trajectory.release_samples`` pairs of
+samples (1 when plan.json does not say): the first pair, from the touching start, gets the
+release proof; the others, like a release's later segments, the certificate without the
+required clearance.
 
 Exit codes: 0 certified free, 1 not certified free, 2 bad input.
 """
@@ -38,6 +46,7 @@ from geometry.errors import InputError
 from geometry.jsonio import read_json_object
 from geometry.pathio import read_path
 from geometry.release import FIRST_PART_MM, VOLUME_TOL_MM3, certify_release_motion
+from geometry.trajio import read_trajectory
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -45,7 +54,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         prog="python -m scripts.verify", description=__doc__.split("\n")[0]
     )
-    ap.add_argument("path_file", help="path.csv (header x,y,z,qw,qx,qy,qz)")
+    ap.add_argument(
+        "path_file",
+        help="path.csv (header x,y,z,qw,qx,qy,qz) or trajectory.csv (header t,x,y,z,...)",
+    )
     ap.add_argument("--scene", default="build/scene.json", help="scene.json (default: %(default)s)")
     ap.add_argument(
         "--moving",
@@ -135,6 +147,12 @@ def read_sidecar(path_file: Path) -> dict[str, Any]:
     if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
         raise InputError(f"{plan}: release.segments must be an integer >= 1, got {segments!r}")
     out["release_segments"] = segments
+    traj = data.get("trajectory")
+    n = traj.get("release_samples") if isinstance(traj, dict) else None
+    if n is not None:
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise InputError(f"{plan}: trajectory.release_samples must be >= 1, got {n!r}")
+        out["release_samples"] = n
     moving = data.get("moving")
     if moving is not None:
         if not isinstance(moving, str):
@@ -211,12 +229,24 @@ def _release_text(rel: dict[str, Any]) -> str:
     return f"{head}: {'ok' if rel['ok'] else rel['reason']}"
 
 
+def read_poses(path_file: Path) -> tuple[np.ndarray, str]:
+    """The poses of a path or trajectory file (by its header) and what its rows are."""
+    try:
+        with path_file.open(encoding="utf-8") as fh:
+            first = fh.readline()
+    except OSError:
+        first = ""  # the reader below reports it
+    if first.split(",")[0].strip() == "t":
+        return read_trajectory(path_file).poses, "sample pairs"
+    return read_path(path_file), "segments"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the verification; return the exit code."""
     args = parse_args(argv)
     try:
         path_file = Path(args.path_file)
-        poses = read_path(path_file)
+        poses, what = read_poses(path_file)
         side = read_sidecar(path_file)
         ref = (
             parse_point(args.reference_point)
@@ -238,18 +268,19 @@ def main(argv: list[str] | None = None) -> int:
             f"travel (more than --max-contact-travel-mm {args.max_contact_travel_mm:g})"
         )
         return 1
+    release_segments = int(side.get("release_segments", 1))
+    if what == "sample pairs":
+        release_segments = int(side.get("release_samples", 1))
     t0 = time.perf_counter()
     ref_text = np.round(world.reference_point, 6).tolist()
     print(
-        f"verifying {len(poses) - 1} segments of {path_file} against {args.scene} "
+        f"verifying {len(poses) - 1} {what} of {path_file} against {args.scene} "
         f"(moving {world.moving_name}, reference point {ref_text} mm, "
         f"backend {world.backend.name}, release segment: {release})"
     )
     if not np.allclose(poses[0], world.start_pose, atol=1e-9):
         print("note: the first pose is not the scene's start pose")
-    out = check_path(
-        world, poses, release, args.clearance_mm, travel, int(side.get("release_segments", 1))
-    )
+    out = check_path(world, poses, release, args.clearance_mm, travel, release_segments)
     dt = time.perf_counter() - t0
     if not out["ok"]:
         pose = np.asarray(out["pose"]).round(6).tolist()
@@ -266,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     vertex = min(world.clearance(p) for p in poses[1 if release else 0 :])
     print(
         f"certified free: min clearance {text} (certified lower bound at the checked "
-        f"poses){note}; min exact clearance at the path's poses {vertex:.4f} mm "
+        f"poses){note}; min exact clearance at the file's poses {vertex:.4f} mm "
         f"[{dt:.2f} s]"
     )
     return 0

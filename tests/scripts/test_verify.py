@@ -14,6 +14,7 @@ import pytest
 from geometry.pathio import write_path
 from geometry.pose import matrix_to_pose
 from geometry.scene import read_scene
+from geometry.trajio import write_trajectory
 
 REPO = Path(__file__).resolve().parents[2]
 MOVING = "primary_shaft_assembly"
@@ -146,6 +147,61 @@ def test_a_piece_inside_an_obstacle_exits_1(tmp_path: Path) -> None:
     assert "piece 2 of 2 of the body (centre [20, 0, 0] mm, local) lies wholly inside vault" in (
         res.stdout
     )
+
+
+def _trajectory(folder: Path, poses: list[np.ndarray]) -> Path:
+    """A trajectory file through ``poses`` (1 s apart), beside a plan.json flagging the release."""
+    p = folder / "trajectory.csv"
+    write_trajectory(
+        p, np.arange(len(poses), dtype=float), np.array(poses), np.zeros((len(poses), 6))
+    )
+    (folder / "plan.json").write_text(
+        json.dumps(
+            {
+                "release_segment": True,
+                "release": {"contact_travel_mm": 0.0},
+                "trajectory": {"release_samples": 2},
+            }
+        )
+    )
+    return p
+
+
+def test_trajectory_file_is_checked_pair_by_pair(
+    tmp_path: Path, start: np.ndarray, release_end: np.ndarray, sm465_scene: Path
+) -> None:
+    """A trajectory.csv: two release pairs (the first from the touching start gets the
+    release proof), then every pair of samples certified; a sample moved back into the
+    case makes its pairs fail, named by index; a first pair that slides is refused."""
+    from geometry.collision import CollisionWorld
+    from geometry.pose import interpolate
+    from geometry.release import find_release
+
+    ref = CollisionWorld.from_scene(sm465_scene).reference_point
+    assert find_release(CollisionWorld.from_scene(sm465_scene)).end is not None
+    mid = interpolate(start, release_end, 0.5, ref)
+    poses = [start, mid, release_end, _up(release_end, 4.0), _up(release_end, 8.0)]
+    poses.append(_up(release_end, 12.0))
+    good = _trajectory(tmp_path / "good", poses)
+    res = run_verify(good, "--scene", sm465_scene)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "5 sample pairs" in res.stdout and "segment 0 (release)" in res.stdout
+    bad_poses = list(poses)
+    bad_poses[4] = _up(start, 0.0, dx=-30.0)
+    res = run_verify(_trajectory(tmp_path / "bad", bad_poses), "--scene", sm465_scene)
+    assert res.returncode == 1
+    assert "NOT certified free: segment 3" in res.stdout  # samples 3-4
+    slide = list(poses)
+    slide[1] = _up(start, 2.0)  # a pure lift slides on the gear faces at x = 6 mm
+    res = run_verify(_trajectory(tmp_path / "slide", slide), "--scene", sm465_scene)
+    assert res.returncode == 1 and "NOT certified free: segment 0" in res.stdout
+
+
+def test_bad_trajectory_file_exit_2(tmp_path: Path, sm465_scene: Path) -> None:
+    p = tmp_path / "trajectory.csv"
+    p.write_text("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n0,1,0,0,1,0,0,0\n")
+    res = run_verify(p, "--scene", sm465_scene)
+    assert res.returncode == 2 and "times must increase" in res.stderr
 
 
 # ---------------------------------------------------------------------------------------
