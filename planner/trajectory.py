@@ -147,6 +147,9 @@ def rest_to_rest_duration(space: SE3Space, path: Array, opts: TrajectoryOptions)
     )
 
 
+#: pieces shorter than this fraction of the sample spacing are not sampled on their own
+MIN_SAMPLED_FRACTION = 1e-3
+
 # ---------------------------------------------------------------------------------------
 # measuring the limits
 
@@ -270,7 +273,11 @@ def _sample(
 ) -> tuple[Array, Array, Array, NDArray[np.int64]]:
     ts, ps, vs, segs = [], [], [], []
     for p in pieces:
-        if p.duration <= 1e-9:
+        # a piece far shorter than the sample spacing (a near-zero blend where two
+        # segments meet in line) gets no samples of its own: its neighbours' samples
+        # continue through it, and samples microseconds apart only amplify rounding in
+        # anything that differentiates them
+        if p.duration <= MIN_SAMPLED_FRACTION * opts.dt:
             continue
         n = max(
             1,

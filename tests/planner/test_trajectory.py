@@ -190,6 +190,27 @@ def test_protected_segments_keep_their_geometry_and_rest_at_their_ends() -> None
         assert (tr.poses == path[k]).all(axis=1).any()
 
 
+def test_two_protected_segments_in_line_pass_without_a_stop_or_crowded_samples() -> None:
+    """A short release and its lift-off continuation, in line, both protected (the SM-465's
+    head): no stop where they meet, samples never microseconds apart (a near-zero blend
+    there once gave divided-difference accelerations of 7,400 mm/s^2), limits held."""
+    pts, space = _bar()
+    path = np.array(
+        [
+            _pose(space, (0, 0, 0)),
+            _pose(space, (0.54, 0, 0.5)),
+            _pose(space, (2.7, 0, 2.5)),
+            _pose(space, (150, 200, 100), 30.0),
+            _pose(space, (300, 0, 0), 40.0),
+        ]
+    )
+    opts = TrajectoryOptions()
+    tr = time_parameterize(space, path, opts, head=2, tail=1)
+    assert 1 not in tr.rest and {0, 2} <= set(tr.rest)
+    assert np.diff(tr.t).min() > 1e-3 * opts.dt
+    _assert_limits(tr, pts, opts)
+
+
 def test_deterministic_and_endpoints_exact() -> None:
     _, space = _bar()
     rng = np.random.default_rng(11)

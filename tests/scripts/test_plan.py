@@ -366,8 +366,10 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     assert kin["acceleration"][1].max() <= lim["max_acceleration_mm_s2"] * 1.01
     assert kin["jerk"][1].max() <= lim["max_jerk_mm_s3"] * 1.01
     assert kin["velocity"][1].max() > 0.9 * lim["max_velocity_mm_s"]
-    # it stops only at the start, the release end, the top of the set-down and the goal
-    assert plan["trajectory"]["rest_waypoints"] == [0, 1, len(path) - 2, len(path) - 1]
+    # it stops only at the start, the end of the release and its lift-off (in line: no stop
+    # between them), the top of the set-down and the goal
+    head = rel["segments"] + (plan["liftoff_pose"] is not None)
+    assert plan["trajectory"]["rest_waypoints"] == [0, head, len(path) - 2, len(path) - 1]
     assert plan["trajectory"]["blend_certificates"] >= 1
     rc2, out2 = _sm465(tmp_path, sm465_scene)
     assert rc2 == 0
