@@ -20,7 +20,7 @@ export MPLCONFIGDIR := $(CURDIR)/.cache/matplotlib
 export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
-.PHONY: setup meshes plan render verify bench bench-meshes bench-collision docs test lint clean
+.PHONY: setup meshes plan render verify bench bench-meshes bench-collision ompl-cpp bench-ompl-cpp docs test lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -56,6 +56,18 @@ bench-meshes: $(STAMP)
 bench-collision: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
 	$(PY) scripts/bench_collision.py
+
+# The C++ OMPL runner (Debian libompl-dev, libfcl-dev, libassimp-dev) in build/ompl_cpp/
+ompl-cpp: $(STAMP)
+	$(PY) -m benchmarks.ompl_build
+
+# The runner on every OMPL.app problem of SUITE, paths re-certified (bench/omplapp_cpp/)
+SUITE ?= ../shared/benchmarks/omplapp
+SEEDS ?= 1,2,3
+CAP ?= 30
+bench-ompl-cpp: ompl-cpp
+	$(PY) -m benchmarks.measure_cpp --suite $(SUITE) --seeds $(SEEDS) --cap $(CAP) \
+		$(if $(PLANNERS),--planners $(PLANNERS)) --out $(or $(OUT),bench/omplapp_cpp)
 
 docs: $(STAMP)
 	$(PY) -m scripts.make_docs
