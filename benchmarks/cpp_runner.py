@@ -67,6 +67,14 @@ def _binary(binary: Path | None) -> Path:
     return Path(binary) if binary is not None else build_runner()
 
 
+def _planning_args(
+    binary: Path | None, cfg: str | os.PathLike[str], planner: str, seed: int, limit: float
+) -> list[str]:
+    """The runner's command line up to the mode options."""
+    cfg_args = ["--cfg", str(cfg), "--planner", planner, "--seed", str(seed)]
+    return [str(_binary(binary)), *cfg_args, "--time-limit", repr(float(limit))]
+
+
 def _run(args: list[str], timeout_s: float) -> subprocess.CompletedProcess[str]:
     """Run the runner; InputError with its message when it refuses the input (exit 2)."""
     proc = subprocess.run(args, capture_output=True, text=True, timeout=timeout_s)
@@ -98,19 +106,7 @@ def run_planner(
     for stale in ("result.json", "solution.path", "simplified.path"):
         (out / stale).unlink(missing_ok=True)
     limit = time_limit if time_limit is not None else _cfg_time_limit(Path(cfg))
-    args = [
-        str(_binary(binary)),
-        "--cfg",
-        str(cfg),
-        "--planner",
-        planner,
-        "--seed",
-        str(seed),
-        "--time-limit",
-        repr(float(limit)),
-        "--out",
-        str(out),
-    ]
+    args = [*_planning_args(binary, cfg, planner, seed, limit), "--out", str(out)]
     if simplify:
         args.append("--simplify")
     try:
@@ -189,15 +185,7 @@ def write_benchmark_log(
     """Run ``ompl::tools::Benchmark`` itself for ``runs`` runs and save its log file (the
     reference output of OMPL's log format)."""
     args = [
-        str(_binary(binary)),
-        "--cfg",
-        str(cfg),
-        "--planner",
-        planner,
-        "--seed",
-        str(seed),
-        "--time-limit",
-        repr(float(time_limit)),
+        *_planning_args(binary, cfg, planner, seed, time_limit),
         "--runs",
         str(runs),
         "--benchmark-log",

@@ -34,10 +34,10 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.text_input import read_text_file
 
 #: PlannerStatus::asString of OMPL 1.5 in enum order (1.5 prints ABORT as "Unknown status")
 STATUS_NAMES = (
@@ -245,14 +245,7 @@ def _parse_planner(c: _Lines) -> PlannerLog:
 
 def read_log(path: str | os.PathLike[str]) -> ExperimentLog:
     """Read a log file (see ``parse_log``)."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError(f"{p}: benchmark log not found") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read benchmark log ({exc})") from exc
-    return parse_log(text, str(p))
+    return parse_log(read_text_file(path, "benchmark log"), str(path))
 
 
 __all__ = [

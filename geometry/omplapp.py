@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
 from geometry.pose import quat_to_matrix
+from geometry.text_input import read_text_file
 
 Array = NDArray[np.float64]
 
@@ -117,13 +118,7 @@ def read_cfg(path: str | os.PathLike[str]) -> OmplAppProblem:
     ``file: missing key`` for a required key that is absent.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError(f"{p}: problem file not found") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read problem file ({exc})") from exc
-    return parse_cfg(text, p)
+    return parse_cfg(read_text_file(p, "problem file"), p)
 
 
 def parse_cfg(text: str, path: Path) -> OmplAppProblem:
@@ -298,12 +293,7 @@ def read_path_file(path: str | os.PathLike[str]) -> Array:
     QUAT_TOL (smaller errors are normalised away) or fewer than 2 states.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError(f"{p}: path file not found") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read path file ({exc})") from exc
+    text = read_text_file(p, "path file")
     rows = []
     for number, raw in enumerate(text.splitlines(), start=1):
         fields = raw.split()

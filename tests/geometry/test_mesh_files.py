@@ -63,27 +63,21 @@ def _dae(
 
 
 @pytest.mark.parametrize("suffix", MESH_SUFFIXES)
-def test_every_format_loads_with_its_triangles_and_box(tmp_path: Path, suffix: str) -> None:
-    box = _box()
-    path = tmp_path / f"box{suffix}"
-    box.export(path)
-    loaded = load_mesh_file(path)
-    assert len(loaded.mesh.faces) == 12
-    np.testing.assert_allclose(loaded.mesh.bounds, box.bounds, atol=1e-6)
-    np.testing.assert_allclose(loaded.vertex_mean, box.vertices.mean(axis=0), atol=1e-6)
-    assert loaded.is_watertight
-
-
-@pytest.mark.parametrize("suffix", MESH_SUFFIXES)
-def test_open_soups_load_and_keep_every_triangle(tmp_path: Path, suffix: str) -> None:
-    soup = _soup()
-    path = tmp_path / f"soup{suffix}"
-    soup.export(path)
-    loaded = load_mesh_file(path)
-    assert len(loaded.mesh.faces) == len(soup.faces) == 79
-    assert not loaded.is_watertight  # one face missing: open, accepted as it is
+def test_every_format_loads_closed_meshes_and_open_soups(tmp_path: Path, suffix: str) -> None:
+    box, soup = _box(), _soup()
+    box.export(tmp_path / f"box{suffix}")
+    soup.export(tmp_path / f"soup{suffix}")
+    closed, opened = (
+        load_mesh_file(tmp_path / f"box{suffix}"),
+        load_mesh_file(tmp_path / f"soup{suffix}"),
+    )
+    assert len(closed.mesh.faces) == 12 and closed.is_watertight
+    np.testing.assert_allclose(closed.mesh.bounds, box.bounds, atol=1e-6)
+    np.testing.assert_allclose(closed.vertex_mean, box.vertices.mean(axis=0), atol=1e-6)
+    assert len(opened.mesh.faces) == len(soup.faces) == 79
+    assert not opened.is_watertight  # one face missing: open, accepted as it is
     # corners at one position on differently oriented faces stay apart (assimp's join)
-    assert loaded.vertex_count == 3 * 79
+    assert opened.vertex_count == 3 * 79
 
 
 def test_collada_z_up_is_turned_to_y_up_like_assimp(tmp_path: Path) -> None:

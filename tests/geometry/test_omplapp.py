@@ -25,25 +25,17 @@ from geometry.omplapp import (
 from geometry.pose import quat_to_matrix
 from tests.omplapp_data import STORED_PATHS, VOLUME_IS_ENV_BOX, suite_file
 
-CFG = """[problem]
-name = tiny
-robot = robot.stl
-world = env.stl
-start.x = 1.0
-start.y = 2.0
-start.z = 3.0
-start.theta = 0
-start.axis.x = 1
-start.axis.y = 0
-start.axis.z = 0
-goal.x = 4.0
-goal.y = 5.0
-goal.z = 6.0
-goal.theta = 1.57079632679
-goal.axis.x = 0.0
-goal.axis.y = 0.0
-goal.axis.z = 2.0
-volume.min.x = -10
+
+def _pose_lines(which: str, xyz: tuple[str, ...], theta: str, axis: tuple[str, ...]) -> str:
+    keys = [f"{which}.{k}" for k in ("x", "y", "z", "theta", "axis.x", "axis.y", "axis.z")]
+    return "".join(f"{k} = {v}\n" for k, v in zip(keys, (*xyz, theta, *axis), strict=True))
+
+
+CFG = (
+    "[problem]\nname = tiny\nrobot = robot.stl\nworld = env.stl\n"
+    + _pose_lines("start", ("1.0", "2.0", "3.0"), "0", ("1", "0", "0"))
+    + _pose_lines("goal", ("4.0", "5.0", "6.0"), "1.57079632679", ("0.0", "0.0", "2.0"))
+    + """volume.min.x = -10
 volume.min.y = -10
 volume.min.z = -10
 volume.max.x = 10
@@ -59,6 +51,7 @@ run_count=5
 rrt=
 kpiece=
 """
+)
 
 
 def _write(tmp_path: Path, text: str = CFG) -> Path:
