@@ -201,8 +201,13 @@ def test_robot_centre_is_where_the_start_puts_it(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", STORED_PATHS)
-def test_stored_paths_start_at_the_cfg_start(name: str) -> None:
+def test_stored_paths_join_start_and_goal_inside_the_bounds(name: str) -> None:
+    """The bounds hold for the robot frame; Twistycool's stored path ends at the goal
+    position turned by pi about y (its cfg goal has no rotation)."""
     p = read_cfg(suite_file(f"{name}.cfg"))
     states = read_path_file(suite_file(f"{name}.path"))
     np.testing.assert_allclose(states[0], p.start_state, atol=1e-9)
     np.testing.assert_allclose(states[-1][:3], p.goal_state[:3], atol=1e-9)
+    assert np.all((states[:, :3] >= p.bounds_min) & (states[:, :3] <= p.bounds_max))
+    end = [0.0, 0.0, 1.0, 0.0] if name == "Twistycool" else p.goal_state[3:]
+    np.testing.assert_allclose(np.abs(states[-1][3:]), end, atol=1e-9)
