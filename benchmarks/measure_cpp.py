@@ -10,7 +10,8 @@ to tell a real collision from a sub-resolution graze. Outputs in ``--out``:
 ``runs.jsonl`` (one line per run, appended, so an interrupted measurement resumes),
 ``<problem>.log`` (OMPL's log format), ``arena.db`` (Planner Arena) and ``summary.md``
 (solved/runs, median time with a 95 % bootstrap interval, median collision checks per
-second, certified/solved per planner).
+second of wall-clock and of CPU time (the shared machine's load shows in the gap),
+certified/solved per planner).
 """
 
 from __future__ import annotations
@@ -92,7 +93,10 @@ def measure(args: argparse.Namespace) -> list[dict[str, Any]]:
             "seed": seed,
             "time_limit": limit,
             "run_dir": str(run_dir),
-            **{k: run.result.get(k) for k in ("status", "solved", "time", "collision_checks")},
+            **{
+                k: run.result.get(k)
+                for k in ("status", "solved", "time", "cpu_time", "collision_checks")
+            },
         }
         if run.solved and run.path is not None:
             if cfg.stem not in worlds:
@@ -125,8 +129,8 @@ def summary_table(records: list[dict[str, Any]]) -> str:
     """The markdown table: one row per (problem, planner)."""
     rows = [
         "| problem | planner | solved | median time s [95 % CI] | checks/s (median) "
-        "| certified / solved | real collisions |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| checks/CPU-s (median) | certified / solved | real collisions |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     keys = sorted({(r["problem"], r["planner"]) for r in records})
     for problem, planner in keys:
@@ -135,13 +139,15 @@ def summary_table(records: list[dict[str, Any]]) -> str:
         times = [float(r["time"]) if r["solved"] else limit for r in rs]
         med, lo, hi = median_interval(times)
         rate = [r["collision_checks"] / r["time"] for r in rs if r["time"]]
+        cpu = [r["collision_checks"] / r["cpu_time"] for r in rs if r.get("cpu_time")]
         solved = [r for r in rs if r["solved"]]
         cert = sum(bool(r.get("certified")) for r in solved)
         real = sum(int(r.get("real_collision_motions", 0)) > 0 for r in solved)
         timing = f"{med:.3f} [{lo:.3f}, {hi:.3f}]" + (" (unsolved = limit)" if med >= limit else "")
         rows.append(
             f"| {problem} | {planner} | {len(solved)}/{len(rs)} | {timing} | "
-            f"{np.median(rate):,.0f} | {cert}/{len(solved)} | {real} |"
+            f"{np.median(rate):,.0f} | {f'{np.median(cpu):,.0f}' if cpu else '–'} | "
+            f"{cert}/{len(solved)} | {real} |"
         )
     return "\n".join(rows) + "\n"
 

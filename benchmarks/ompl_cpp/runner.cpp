@@ -318,6 +318,14 @@ namespace
             throw std::runtime_error(file + ": cannot write");
     }
 
+    double cpuSeconds()
+    {
+        rusage usage{};
+        getrusage(RUSAGE_SELF, &usage);  // every thread of the process, user + system
+        auto seconds = [](const timeval &t) { return static_cast<double>(t.tv_sec) + t.tv_usec * 1e-6; };
+        return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+    }
+
     double peakRssMb()
     {
         rusage usage{};
@@ -335,7 +343,9 @@ namespace
         setup.ss->setup();
         const double setupTime = ompl::time::seconds(ompl::time::now() - t0);
         setup.checker->resetCalls();
+        const double cpu0 = cpuSeconds();
         const ob::PlannerStatus status = setup.ss->solve(timeLimit);
+        const double solveCpu = cpuSeconds() - cpu0;
         const double solveTime = setup.ss->getLastPlanComputationTime();
         const unsigned long checks = setup.checker->calls();
 
@@ -348,8 +358,10 @@ namespace
           << ", \"problem\": " << json(problem.name) << ", \"time_limit\": " << json(timeLimit)
           << ", \"status\": " << json(status.asString()) << ", \"solved\": " << (exact ? "true" : "false")
           << ", \"approximate\": " << (approximate ? "true" : "false") << ", \"time\": " << json(solveTime)
-          << ", \"setup_time\": " << json(setupTime) << ", \"collision_checks\": " << checks
+          << ", \"setup_time\": " << json(setupTime) << ", \"cpu_time\": " << json(solveCpu)
+          << ", \"collision_checks\": " << checks
           << ", \"checks_per_second\": " << json(solveTime > 0 ? checks / solveTime : 0.0)
+          << ", \"checks_per_cpu_second\": " << json(solveCpu > 0 ? checks / solveCpu : 0.0)
           << ", \"graph_states\": " << data.numVertices() << ", \"graph_motions\": " << data.numEdges()
           << ", \"valid_motions\": " << si->getMotionValidator()->getValidMotionCount()
           << ", \"invalid_motions\": " << si->getMotionValidator()->getInvalidMotionCount()

@@ -30,6 +30,7 @@ def test_solves_easy_with_rrtconnect(easy_run: CppRun) -> None:
     problem = read_cfg(suite_file("Easy.cfg"))
     assert easy_run.solved and easy_run.status == "Exact solution"
     assert 0 < easy_run.time_s < 10 and easy_run.collision_checks > 0
+    assert 0 < easy_run.result["cpu_time"] and easy_run.result["checks_per_cpu_second"] > 0
     assert easy_run.path is not None and easy_run.result["path_valid"]
     np.testing.assert_allclose(easy_run.path[0], problem.start_state, atol=1e-12)
     np.testing.assert_allclose(easy_run.path[-1], problem.goal_state, atol=1e-12)
