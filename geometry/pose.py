@@ -6,7 +6,11 @@ OpenSCAD convention). Batches are ``(N, 7)`` arrays.
 
 Motions between two poses move a *reference point* ``c`` of the body (given in
 local coordinates) on a straight line and turn the orientation by slerp. This is
-the interpolation used by the collision checks, the planner and every output.
+the interpolation used by the collision checks, the planner and every output, and
+``se3_metric`` (``|delta c| + r * angle``) is the one metric: the planner's distance and
+the certificate's bound on body-point motion. Each function takes single poses or
+batches; single poses take a scalar fast path (plain floats) that agrees with the batched
+arithmetic to rounding.
 """
 
 from __future__ import annotations
@@ -20,7 +24,6 @@ Array = NDArray[np.float64]
 
 __all__ = [
     "make_pose",
-    "identity_pose",
     "quat_normalize",
     "quat_multiply",
     "quat_conjugate",
@@ -30,10 +33,11 @@ __all__ = [
     "matrix_to_pose",
     "quat_angle",
     "slerp",
-    "slerp_one",
+    "rotate_vector",
     "reference_point_world",
     "pose_from_reference",
     "interpolate",
+    "se3_metric",
     "displacement_bound",
     "transform_points",
 ]
@@ -44,11 +48,6 @@ def make_pose(position: ArrayLike, quat: ArrayLike = (1.0, 0.0, 0.0, 0.0)) -> Ar
     p = np.asarray(position, dtype=np.float64).reshape(3)
     q = quat_normalize(np.asarray(quat, dtype=np.float64).reshape(4))
     return np.concatenate([p, q])
-
-
-def identity_pose() -> Array:
-    """Return the identity pose (origin, no rotation)."""
-    return make_pose((0.0, 0.0, 0.0))
 
 
 def quat_normalize(q: ArrayLike) -> Array:
@@ -144,105 +143,163 @@ def matrix_to_pose(m: ArrayLike) -> Array:
 
 
 def quat_angle(qa: ArrayLike, qb: ArrayLike) -> Array | float:
-    """Return the rotation angle (radians, in [0, pi]) between orientations qa and qb."""
-    d = np.abs(np.sum(np.asarray(qa) * np.asarray(qb), axis=-1))
-    return 2.0 * np.arccos(np.clip(d, 0.0, 1.0))
+    """Return the rotation angle (radians, in [0, pi]) between orientations qa and qb.
 
-
-def slerp(qa: ArrayLike, qb: ArrayLike, s: ArrayLike) -> Array:
-    """Spherical linear interpolation along the shorter arc.
-
-    ``s`` is a scalar or an (N,) array; returns (4,) or (N, 4).
+    Unit quaternions (4,) or batches (N, 4) (one of them may be a single quaternion);
+    a float for two single quaternions.
     """
     qa = np.asarray(qa, dtype=np.float64)
     qb = np.asarray(qb, dtype=np.float64)
-    s_arr = np.asarray(s, dtype=np.float64)
-    dot = float(np.dot(qa, qb))
-    if dot < 0.0:
-        qb = -qb
-        dot = -dot
-    ss = s_arr[..., None]
-    if dot > 1.0 - 1e-12:
-        out = qa + ss * (qb - qa)
+    if qa.ndim == 1 and qb.ndim == 1:  # scalar fast path (the planner calls it per edge)
+        return 2.0 * math.acos(min(abs(float(qa @ qb)), 1.0))
+    if qa.ndim == 1:
+        dot = qb @ qa
+    elif qb.ndim == 1:
+        dot = qa @ qb
     else:
-        theta = np.arccos(min(dot, 1.0))
-        sin_t = np.sin(theta)
-        out = (np.sin((1.0 - ss) * theta) * qa + np.sin(ss * theta) * qb) / sin_t
-    return quat_normalize(out)
+        dot = np.einsum("...i,...i->...", qa, qb)
+    return 2.0 * np.arccos(np.minimum(np.abs(dot), 1.0))
 
 
-def slerp_one(qa: Array, qb: Array, s: float) -> Array:
-    """``slerp`` of two unit quaternions (4,) at one parameter s, without broadcasting."""
+def slerp(qa: ArrayLike, qb: ArrayLike, s: ArrayLike) -> Array:
+    """Spherical linear interpolation of unit quaternions qa -> qb along the shorter arc.
+
+    ``s`` is a scalar (returns (4,)) or an array of parameters (returns ``s.shape + (4,)``).
+    The result is renormalised; nearly equal quaternions (dot > 1 - 1e-12) are lerped.
+    """
+    qa = np.asarray(qa, dtype=np.float64)
+    qb = np.asarray(qb, dtype=np.float64)
     dot = float(qa @ qb)
     if dot < 0.0:
         qb = -qb
         dot = -dot
+    if np.ndim(s) == 0:  # scalar fast path: one pose per planner step
+        sf = float(s)
+        if dot > 1.0 - 1e-12:
+            out = qa + sf * (qb - qa)
+        else:
+            theta = math.acos(min(dot, 1.0))
+            sin_t = math.sin(theta)
+            out = (math.sin((1.0 - sf) * theta) / sin_t) * qa + (math.sin(sf * theta) / sin_t) * qb
+        return out / math.sqrt(float(out @ out))
+    ss = np.asarray(s, dtype=np.float64)[..., None]
     if dot > 1.0 - 1e-12:
-        out = qa + s * (qb - qa)
+        out = qa + ss * (qb - qa)
     else:
         theta = math.acos(min(dot, 1.0))
-        sin_t = math.sin(theta)
-        out = (math.sin((1.0 - s) * theta) / sin_t) * qa + (math.sin(s * theta) / sin_t) * qb
-    return out / math.sqrt(float(out @ out))
+        out = (np.sin((1.0 - ss) * theta) * qa + np.sin(ss * theta) * qb) / math.sin(theta)
+    flat = out.reshape(-1, 4)
+    return (flat / np.sqrt(np.einsum("ij,ij->i", flat, flat))[:, None]).reshape(out.shape)
+
+
+def rotate_vector(q: ArrayLike, v: ArrayLike) -> Array:
+    """R(q) v for unit quaternion(s) q ((4,) or (..., 4), w first) and one vector v (3,).
+
+    (4,) -> (3,), (..., 4) -> (..., 3); the same arithmetic either way.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    vx, vy, vz = (float(c) for c in np.asarray(v, dtype=np.float64).reshape(3))
+    if q.ndim == 1:  # scalar fast path: plain floats
+        w, x, y, z = q.tolist()
+        tx = 2.0 * (y * vz - z * vy)
+        ty = 2.0 * (z * vx - x * vz)
+        tz = 2.0 * (x * vy - y * vx)
+        return np.array(
+            [
+                vx + w * tx + (y * tz - z * ty),
+                vy + w * ty + (z * tx - x * tz),
+                vz + w * tz + (x * ty - y * tx),
+            ]
+        )
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    out = np.empty(q.shape[:-1] + (3,))
+    out[..., 0] = vx + w * tx + (y * tz - z * ty)
+    out[..., 1] = vy + w * ty + (z * tx - x * tz)
+    out[..., 2] = vz + w * tz + (x * ty - y * tx)
+    return out
 
 
 def reference_point_world(pose: ArrayLike, ref: ArrayLike) -> Array:
     """Return the world position of local point ``ref`` under pose(s).
 
-    (7,) -> (3,), (N, 7) -> (N, 3).
+    (7,) -> (3,), (..., 7) -> (..., 3).
     """
     pose = np.asarray(pose, dtype=np.float64)
-    r = quat_to_matrix(pose[..., 3:7])
-    return pose[..., :3] + np.einsum("...ij,j->...i", r, np.asarray(ref, dtype=np.float64))
+    return pose[..., :3] + rotate_vector(pose[..., 3:7], ref)
 
 
 def pose_from_reference(c_world: ArrayLike, quat: ArrayLike, ref: ArrayLike) -> Array:
     """Return pose(s) whose local point ``ref`` sits at ``c_world`` with orientation ``quat``."""
     c_world = np.asarray(c_world, dtype=np.float64)
     quat = np.asarray(quat, dtype=np.float64)
-    r = quat_to_matrix(quat)
-    origin = c_world - np.einsum("...ij,j->...i", r, np.asarray(ref, dtype=np.float64))
-    return np.concatenate([origin, quat], axis=-1)
+    return np.concatenate([c_world - rotate_vector(quat, ref), quat], axis=-1)
 
 
-def interpolate(a: ArrayLike, b: ArrayLike, s: ArrayLike, ref: ArrayLike) -> Array:
+def interpolate(
+    a: ArrayLike,
+    b: ArrayLike,
+    s: ArrayLike,
+    ref: ArrayLike,
+    ca: ArrayLike | None = None,
+    cb: ArrayLike | None = None,
+) -> Array:
     """Return the pose(s) at parameter(s) s in [0, 1] of the motion a -> b.
 
-    The reference point ``ref`` (local, mm) moves linearly, the orientation by slerp.
+    The reference point ``ref`` (local, mm) moves linearly, the orientation by ``slerp``.
+    The world reference points ``ca``/``cb`` of a and b may be passed in to save work.
+    Scalar s gives (7,), an array s gives ``s.shape + (7,)``.
     """
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
-    s_arr = np.asarray(s, dtype=np.float64)
-    if s_arr.ndim == 0:
-        return _interpolate_scalar(a, b, float(s_arr), np.asarray(ref, dtype=np.float64))
-    ca = reference_point_world(a, ref)
-    cb = reference_point_world(b, ref)
-    c = ca + s_arr[..., None] * (cb - ca)
-    q = slerp(a[3:7], b[3:7], s_arr)
-    return pose_from_reference(c, q, ref)
-
-
-def _interpolate_scalar(a: Array, b: Array, s: float, ref: Array) -> Array:
-    """``interpolate`` for one parameter value, without array broadcasting overhead."""
-    ca = quat_to_matrix(a[3:7]) @ ref + a[:3]
-    cb = quat_to_matrix(b[3:7]) @ ref + b[:3]
-    q = slerp_one(a[3:7], b[3:7], s)
-    c = ca + s * (cb - ca)
-    out = np.empty(7)
-    out[:3] = c - quat_to_matrix(q) @ ref
-    out[3:] = q
+    ca = reference_point_world(a, ref) if ca is None else np.asarray(ca, dtype=np.float64)
+    cb = reference_point_world(b, ref) if cb is None else np.asarray(cb, dtype=np.float64)
+    if np.ndim(s) == 0:
+        sf = float(s)
+        if sf == 0.0:
+            return a.copy()
+        if sf == 1.0:
+            return b.copy()
+        return pose_from_reference(ca + sf * (cb - ca), slerp(a[3:7], b[3:7], sf), ref)
+    ss = np.asarray(s, dtype=np.float64)
+    out = pose_from_reference(ca + ss[..., None] * (cb - ca), slerp(a[3:7], b[3:7], ss), ref)
+    out[ss == 0.0] = a
+    out[ss == 1.0] = b
     return out
+
+
+def se3_metric(
+    ca: ArrayLike, qa: ArrayLike, cb: ArrayLike, qb: ArrayLike, radius: float
+) -> Array | float:
+    """The SE(3) metric ``|cb - ca| + radius * angle(qa, qb)`` (mm) from reference points
+    (world mm) and unit quaternions.
+
+    It bounds how far any body point within ``radius`` of the reference point moves along
+    the interpolated motion (linearly in the motion parameter): the planner's distance and
+    the certificate's bound B. Single poses ((3,), (4,)) give a float; batches ((N, 3),
+    (N, 4), either side or both) give (N,).
+    """
+    ca = np.asarray(ca, dtype=np.float64)
+    cb = np.asarray(cb, dtype=np.float64)
+    if ca.ndim == 1 and cb.ndim == 1:
+        dc = cb - ca
+        return math.sqrt(float(dc @ dc)) + radius * quat_angle(qa, qb)
+    return np.linalg.norm(cb - ca, axis=-1) + radius * quat_angle(qa, qb)
 
 
 def displacement_bound(a: ArrayLike, b: ArrayLike, ref: ArrayLike, radius: float) -> float:
     """Upper bound (mm) on how far any body point within ``radius`` of ``ref`` moves along a -> b.
 
-    B = |delta c| + radius * rotation angle; the bound is linear in the motion parameter.
+    ``se3_metric`` of the poses' reference points and orientations; linear in the motion
+    parameter.
     """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
     ca = reference_point_world(a, ref)
     cb = reference_point_world(b, ref)
-    angle = quat_angle(np.asarray(a)[3:7], np.asarray(b)[3:7])
-    return float(np.linalg.norm(cb - ca) + radius * angle)
+    return float(se3_metric(ca, a[3:7], cb, b[3:7], radius))
 
 
 def transform_points(pose: ArrayLike, points: ArrayLike) -> Array:

@@ -1,6 +1,6 @@
 """Exact nearest neighbours under the SE(3) displacement metric.
 
-The metric is ``d = |delta c| + r * theta`` (``planner.se3``). Points are embedded as
+The metric is ``d = |delta c| + r * theta`` (``geometry.pose.se3_metric``). Points are embedded as
 ``e = [c, 2 r q]`` with q canonicalised to ``qw >= 0``. For the sign of q that makes
 ``q1 . q2 >= 0`` the embedded distance is ``sqrt(|dc|^2 + (4 r sin(theta/4))^2)``, which is
 never more than d (``4 sin(theta/4) <= theta`` and ``sqrt(a^2 + b^2) <= a + b``). So once
@@ -19,19 +19,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-__all__ = ["NearestNeighbors", "metric_to_many"]
+from geometry.pose import se3_metric
 
-
-def metric_to_many(
-    radius: float,
-    c0: NDArray[np.float64],
-    q0: NDArray[np.float64],
-    cs: NDArray[np.float64],
-    qs: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """True metric distances (mm) from (c0, q0) to rows of (cs, qs)."""
-    dq = np.abs(qs @ q0)
-    return np.linalg.norm(cs - c0, axis=1) + radius * 2.0 * np.arccos(np.minimum(dq, 1.0))
+__all__ = ["NearestNeighbors"]
 
 
 class NearestNeighbors:
@@ -111,7 +101,7 @@ class NearestNeighbors:
         lo = self._kd_n if self._kd is not None else 0
         best_i, best_d = -1, np.inf
         if self._n > lo:  # brute-force part (everything when there is no kd-tree)
-            d = metric_to_many(self.radius, c0, q0, self._c[lo : self._n], self._q[lo : self._n])
+            d = se3_metric(c0, q0, self._c[lo : self._n], self._q[lo : self._n], self.radius)
             j = int(np.argmin(d))
             best_i, best_d = lo + j, float(d[j])
         if self._kd is not None:
@@ -120,7 +110,7 @@ class NearestNeighbors:
             _, j0 = self._kd.query(e_pos)
             _, j1 = self._kd.query(e_neg)
             cand = np.array([j0, j1], dtype=np.int64)
-            d = metric_to_many(self.radius, c0, q0, self._c[cand], self._q[cand])
+            d = se3_metric(c0, q0, self._c[cand], self._q[cand], self.radius)
             k = int(np.argmin(d))
             if d[k] < best_d:
                 best_i, best_d = int(cand[k]), float(d[k])
@@ -129,7 +119,7 @@ class NearestNeighbors:
             balls = self._kd.query_ball_point(np.stack([e_pos, e_neg]), r)
             idx = np.fromiter((i for b in balls for i in b), dtype=np.int64)
             if idx.size:
-                d = metric_to_many(self.radius, c0, q0, self._c[idx], self._q[idx])
+                d = se3_metric(c0, q0, self._c[idx], self._q[idx], self.radius)
                 k = int(np.argmin(d))
                 if d[k] < best_d:
                     best_i, best_d = int(idx[k]), float(d[k])
@@ -137,12 +127,8 @@ class NearestNeighbors:
 
     def brute_force(self, center: ArrayLike, quat: ArrayLike) -> tuple[int, float]:
         """Reference answer by a full linear scan (for tests)."""
-        d = metric_to_many(
-            self.radius,
-            np.asarray(center, dtype=np.float64),
-            np.asarray(quat, dtype=np.float64),
-            self._c[: self._n],
-            self._q[: self._n],
-        )
+        c0 = np.asarray(center, dtype=np.float64)
+        q0 = np.asarray(quat, dtype=np.float64)
+        d = se3_metric(c0, q0, self._c[: self._n], self._q[: self._n], self.radius)
         j = int(np.argmin(d))
         return int(self._ids[j]), float(d[j])

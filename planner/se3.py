@@ -1,15 +1,15 @@
 """The SE(3) state space: pose arrays, the displacement metric, interpolation, sampling.
 
 States are pose arrays ``[x, y, z, qw, qx, qy, qz]`` (``geometry.pose``). The distance
-between two poses is the displacement bound ``|delta c| + r * angle`` (mm) of
-``geometry.pose.displacement_bound``: it bounds how far any body point moves along the
+between two poses is the SE(3) metric ``|delta c| + r * angle`` (mm) and the motion between
+them the interpolation of ``geometry.pose`` (``se3_metric``, ``interpolate``: the same
+functions the certificate uses): the metric bounds how far any body point moves along the
 interpolated motion, so step sizes and resolutions are body-point distances in mm.
 Bounds constrain the body's *reference point* c (world mm), not the frame origin.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,7 +19,7 @@ from geometry import pose as P
 
 Array = NDArray[np.float64]
 
-__all__ = ["SE3Space", "random_quaternions", "rotate_vector", "slerp_many"]
+__all__ = ["SE3Space", "random_quaternions"]
 
 
 def random_quaternions(rng: np.random.Generator, n: int) -> Array:
@@ -30,49 +30,6 @@ def random_quaternions(rng: np.random.Generator, n: int) -> Array:
     t2 = 2.0 * np.pi * u2
     t3 = 2.0 * np.pi * u3
     return np.stack([b * np.cos(t3), a * np.sin(t2), a * np.cos(t2), b * np.sin(t3)], axis=1)
-
-
-def rotate_vector(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """R(q) v for unit quaternion(s) q ((4,) or (N, 4), w first) and one vector v (3,)."""
-    vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
-    if q.ndim == 1:
-        w, x, y, z = q.tolist()
-        tx = 2.0 * (y * vz - z * vy)
-        ty = 2.0 * (z * vx - x * vz)
-        tz = 2.0 * (x * vy - y * vx)
-        return np.array(
-            [
-                vx + w * tx + (y * tz - z * ty),
-                vy + w * ty + (z * tx - x * tz),
-                vz + w * tz + (x * ty - y * tx),
-            ]
-        )
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    out = np.empty((q.shape[0], 3))
-    out[:, 0] = vx + w * tx + (y * tz - z * ty)
-    out[:, 1] = vy + w * ty + (z * tx - x * tz)
-    out[:, 2] = vz + w * tz + (x * ty - y * tx)
-    return out
-
-
-def slerp_many(
-    qa: NDArray[np.float64], qb: NDArray[np.float64], s: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """``geometry.pose.slerp`` (shorter arc) for a (N,) array of parameters, batched."""
-    dot = float(qa @ qb)
-    if dot < 0.0:
-        qb = -qb
-        dot = -dot
-    ss = s[:, None]
-    if dot > 1.0 - 1e-12:
-        out = qa + ss * (qb - qa)
-    else:
-        theta = math.acos(min(dot, 1.0))
-        out = (np.sin((1.0 - ss) * theta) * qa + np.sin(ss * theta) * qb) / math.sin(theta)
-    return out / np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
 
 
 @dataclass(frozen=True)
@@ -100,32 +57,24 @@ class SE3Space:
 
     def center(self, poses: ArrayLike) -> Array:
         """World position(s) of the reference point of pose(s): (7,) -> (3,), (N, 7) -> (N, 3)."""
-        p = np.asarray(poses, dtype=np.float64)
-        if p.ndim == 1:
-            return p[:3] + rotate_vector(p[3:7], self.ref)
-        return p[:, :3] + rotate_vector(p[:, 3:7], self.ref)
+        return P.reference_point_world(poses, self.ref)
 
     def from_center(self, c: ArrayLike, q: ArrayLike) -> Array:
         """Pose(s) whose reference point is at world ``c`` with orientation ``q``."""
-        c = np.asarray(c, dtype=np.float64)
-        q = np.asarray(q, dtype=np.float64)
-        axis = 0 if q.ndim == 1 else 1
-        return np.concatenate([c - rotate_vector(q, self.ref), q], axis=axis)
+        return P.pose_from_reference(c, q, self.ref)
 
     # -- metric ------------------------------------------------------------------------
 
     def distance(
         self, a: ArrayLike, b: ArrayLike, ca: ArrayLike | None = None, cb: ArrayLike | None = None
     ) -> float:
-        """Displacement bound (mm) between poses a and b: ``|delta c| + r * angle``
-        (``geometry.pose.displacement_bound``); the centres may be passed in."""
+        """Displacement bound (mm) between poses a and b: ``geometry.pose.se3_metric``
+        (``|delta c| + r * angle``); the centres may be passed in."""
         a = np.asarray(a, dtype=np.float64)
         b = np.asarray(b, dtype=np.float64)
-        ca = self.center(a) if ca is None else np.asarray(ca)
-        cb = self.center(b) if cb is None else np.asarray(cb)
-        dc = cb - ca
-        dot = min(abs(float(a[3:7] @ b[3:7])), 1.0)
-        return math.sqrt(float(dc @ dc)) + self.radius * 2.0 * math.acos(dot)
+        ca = self.center(a) if ca is None else ca
+        cb = self.center(b) if cb is None else cb
+        return float(P.se3_metric(ca, a[3:7], cb, b[3:7], self.radius))
 
     def distance_many(
         self,
@@ -135,12 +84,11 @@ class SE3Space:
         a_center: ArrayLike | None = None,
     ) -> Array:
         """Distances (mm) from pose ``a`` to each of ``poses`` (N, 7); centres may be passed in."""
+        a = np.asarray(a, dtype=np.float64)
         poses = np.asarray(poses, dtype=np.float64)
-        ca = self.center(a) if a_center is None else np.asarray(a_center)
-        cs = self.center(poses) if centers is None else np.asarray(centers)
-        dq = np.abs(poses[:, 3:7] @ np.asarray(a, dtype=np.float64)[3:7])
-        ang = 2.0 * np.arccos(np.minimum(dq, 1.0))
-        return np.linalg.norm(cs - ca, axis=1) + self.radius * ang
+        ca = self.center(a) if a_center is None else a_center
+        cs = self.center(poses) if centers is None else centers
+        return np.asarray(P.se3_metric(ca, a[3:7], cs, poses[:, 3:7], self.radius))
 
     # -- motion -----------------------------------------------------------------------
 
@@ -154,15 +102,7 @@ class SE3Space:
     ) -> Array:
         """Pose(s) at motion parameter(s) s of a -> b: ``geometry.pose.interpolate`` (reference
         point linear, orientation slerp); the end centres ``ca``/``cb`` may be passed in."""
-        a = np.asarray(a, dtype=np.float64)
-        b = np.asarray(b, dtype=np.float64)
-        ca = self.center(a) if ca is None else np.asarray(ca)
-        cb = self.center(b) if cb is None else np.asarray(cb)
-        if np.ndim(s) == 0:
-            sf = float(s)
-            return self.from_center(ca + sf * (cb - ca), P.slerp_one(a[3:7], b[3:7], sf))
-        ss = np.asarray(s, dtype=np.float64).reshape(-1)
-        return self.from_center(ca + ss[:, None] * (cb - ca), slerp_many(a[3:7], b[3:7], ss))
+        return P.interpolate(a, b, s, self.ref, ca, cb)
 
     # -- sampling -----------------------------------------------------------------------
 

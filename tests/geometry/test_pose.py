@@ -1,12 +1,26 @@
-"""Pose maths: conversions, slerp, the reference-point interpolation and its bound."""
+"""Pose maths: conversions, slerp, the reference-point interpolation and the SE(3) metric."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from geometry import pose as P
+
+coords = st.floats(-500.0, 500.0, allow_nan=False)
+positions = st.tuples(coords, coords, coords).map(np.array)
+unit_parts = st.floats(-1.0, 1.0, allow_nan=False)
+quaternions = (
+    st.tuples(unit_parts, unit_parts, unit_parts, unit_parts)
+    .filter(lambda q: np.linalg.norm(q) > 0.1)
+    .map(P.quat_normalize)
+)
+poses = st.builds(P.make_pose, positions, quaternions)
+params = st.floats(0.0, 1.0, allow_nan=False)
+radii = st.floats(0.1, 300.0, allow_nan=False)
 
 
 def _random_pose(rng: np.random.Generator) -> np.ndarray:
@@ -45,34 +59,29 @@ def test_matrix_to_pose_rejects_non_rigid() -> None:
         P.matrix_to_pose(m)
 
 
-def test_interpolation_endpoints_and_reference_point_is_linear() -> None:
+def test_rotate_vector_is_the_rotation_matrix() -> None:
+    rng = np.random.default_rng(5)
+    q = np.array([_random_pose(rng)[3:] for _ in range(30)])
+    v = rng.normal(size=3) * 70.0
+    np.testing.assert_allclose(P.rotate_vector(q, v), P.quat_to_matrix(q) @ v, atol=1e-12)
+    # one quaternion and a batch of them give the same bits
+    assert all(
+        np.array_equal(P.rotate_vector(qi, v), row)
+        for qi, row in zip(q, P.rotate_vector(q, v), strict=True)
+    )
+
+
+def test_interpolation_reference_point_is_linear_and_angle_grows_linearly() -> None:
     rng = np.random.default_rng(2)
     ref = np.array([10.0, -5.0, 165.0])
     a, b = _random_pose(rng), _random_pose(rng)
     s = np.linspace(0, 1, 11)
     poses = P.interpolate(a, b, s, ref)
-    np.testing.assert_allclose(poses[0, :3], a[:3], atol=1e-9)
-    np.testing.assert_allclose(poses[-1, :3], b[:3], atol=1e-9)
     c = P.reference_point_world(poses, ref)
     ca, cb = P.reference_point_world(a, ref), P.reference_point_world(b, ref)
     np.testing.assert_allclose(c, ca + s[:, None] * (cb - ca), atol=1e-9)
-    # the rotation angle grows linearly along the slerp
     ang = np.array([P.quat_angle(a[3:], p[3:]) for p in poses])
     np.testing.assert_allclose(ang, s * P.quat_angle(a[3:], b[3:]), atol=1e-9)
-
-
-def test_displacement_bound_bounds_every_point() -> None:
-    rng = np.random.default_rng(3)
-    ref = np.zeros(3)
-    pts = rng.normal(size=(200, 3))
-    pts *= 50.0 / np.linalg.norm(pts, axis=1, keepdims=True)  # points on a sphere r = 50
-    for _ in range(20):
-        a, b = _random_pose(rng), _random_pose(rng)
-        bound = P.displacement_bound(a, b, ref, 50.0)
-        pa = P.transform_points(a, pts)
-        for s in np.linspace(0, 1, 9):
-            ps = P.transform_points(P.interpolate(a, b, s, ref), pts)
-            assert np.max(np.linalg.norm(ps - pa, axis=1)) <= s * bound + 1e-9
 
 
 def test_scalar_interpolation_equals_batched() -> None:
@@ -90,3 +99,62 @@ def test_scalar_interpolation_equals_batched() -> None:
     np.testing.assert_allclose(
         P.interpolate(a, b, 0.5, [0, 0, 5]), P.interpolate(a, b, np.array([0.5]), [0, 0, 5])[0]
     )
+    # parameters of any shape
+    assert P.interpolate(a, b, np.zeros((2, 3)), [0, 0, 5]).shape == (2, 3, 7)
+
+
+@given(poses, poses, positions)
+def test_interpolation_endpoints_are_exact(a: np.ndarray, b: np.ndarray, ref: np.ndarray) -> None:
+    assert np.array_equal(P.interpolate(a, b, 0.0, ref), a)
+    assert np.array_equal(P.interpolate(a, b, 1.0, ref), b)
+    ends = P.interpolate(a, b, np.array([0.0, 0.5, 1.0]), ref)
+    assert np.array_equal(ends[0], a) and np.array_equal(ends[2], b)
+
+
+@given(poses, poses, positions, st.lists(params, min_size=1, max_size=8))
+def test_interpolated_quaternions_are_unit(
+    a: np.ndarray, b: np.ndarray, ref: np.ndarray, s: list[float]
+) -> None:
+    out = P.interpolate(a, b, np.array(s), ref)
+    np.testing.assert_allclose(np.linalg.norm(out[:, 3:], axis=1), 1.0, atol=1e-12)
+    one = P.interpolate(a, b, s[0], ref)
+    assert abs(np.linalg.norm(one[3:]) - 1.0) <= 1e-12
+
+
+@given(poses, poses, radii)
+def test_metric_is_symmetric_and_sign_blind(a: np.ndarray, b: np.ndarray, r: float) -> None:
+    ca, cb = a[:3], b[:3]
+    d = P.se3_metric(ca, a[3:], cb, b[3:], r)
+    assert d == P.se3_metric(cb, b[3:], ca, a[3:], r)
+    assert d == P.se3_metric(ca, a[3:], cb, -b[3:], r)
+    # acos near 1 turns one rounding of the dot product into up to ~3e-8 rad
+    assert P.se3_metric(ca, a[3:], ca, a[3:], r) <= 1e-7 * r
+    many = P.se3_metric(ca, a[3:], np.stack([cb, ca]), np.stack([b[3:], a[3:]]), r)
+    assert many[0] == pytest.approx(d, rel=1e-12, abs=1e-7 * r)
+    assert many[1] <= 1e-7 * r
+
+
+@given(poses, poses, poses, radii)
+def test_metric_triangle_inequality(a: np.ndarray, b: np.ndarray, c: np.ndarray, r: float) -> None:
+    def d(x: np.ndarray, y: np.ndarray) -> float:
+        return float(P.se3_metric(x[:3], x[3:], y[:3], y[3:], r))
+
+    assert d(a, c) <= d(a, b) + d(b, c) + 1e-9 * (1.0 + d(a, b) + d(b, c))
+
+
+@settings(max_examples=60)
+@given(poses, poses, positions, st.lists(params, min_size=1, max_size=5))
+def test_displacement_bound_bounds_every_vertex(
+    a: np.ndarray, b: np.ndarray, ref: np.ndarray, s: list[float]
+) -> None:
+    """No point within ``radius`` of the reference point moves farther than s * B by s."""
+    rng = np.random.default_rng(0)
+    radius = 80.0
+    pts = rng.normal(size=(64, 3))
+    pts *= radius * rng.uniform(0.0, 1.0, (64, 1)) / np.linalg.norm(pts, axis=1, keepdims=True)
+    pts += ref
+    bound = P.displacement_bound(a, b, ref, radius)
+    x0 = P.transform_points(a, pts)
+    for si in s:
+        moved = np.linalg.norm(P.transform_points(P.interpolate(a, b, si, ref), pts) - x0, axis=1)
+        assert moved.max() <= si * bound + 1e-9 * (1.0 + bound)

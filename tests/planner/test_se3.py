@@ -45,39 +45,25 @@ def test_metric_bounds_every_vertex_displacement() -> None:
     assert worst > 0.5  # the bound is not vacuous
 
 
-def test_distance_is_the_displacement_bound_and_symmetric() -> None:
+def test_space_delegates_to_the_one_metric_and_interpolation() -> None:
+    """SE3Space's metric, centres and interpolation are geometry.pose's, to the bit."""
     _, ref, radius = _body()
     space = _space(ref, radius)
     rng = np.random.default_rng(1)
     for _ in range(100):
         a, b = space.sample_uniform(rng), space.sample_uniform(rng)
         d = space.distance(a, b)
-        assert d == pytest.approx(P.displacement_bound(a, b, ref, radius), abs=1e-9)
-        assert d == pytest.approx(space.distance(b, a), abs=1e-9)
+        assert d == P.displacement_bound(a, b, ref, radius)
+        assert d == space.distance(b, a)
         flipped = b.copy()
         flipped[3:] *= -1.0  # q and -q are the same orientation
-        assert space.distance(a, flipped) == pytest.approx(d, abs=1e-9)
+        assert space.distance(a, flipped) == d
         many = space.distance_many(a, np.stack([a, b]))
-        assert many[0] == pytest.approx(0.0, abs=1e-4) and many[1] == pytest.approx(d, abs=1e-6)
-
-
-def test_interpolation_matches_geometry_pose() -> None:
-    _, ref, radius = _body()
-    space = _space(ref, radius)
-    rng = np.random.default_rng(2)
-    for _ in range(100):
-        a, b = space.sample_uniform(rng), space.sample_uniform(rng)
+        assert many[0] == pytest.approx(0.0, abs=1e-4) and many[1] == pytest.approx(d, abs=1e-9)
         s = rng.random(6)
-        np.testing.assert_allclose(
-            space.interpolate(a, b, s), P.interpolate(a, b, s, ref), atol=1e-10
-        )
-        np.testing.assert_allclose(
-            space.interpolate(a, b, 0.37), P.interpolate(a, b, 0.37, ref), atol=1e-10
-        )
-        np.testing.assert_allclose(space.center(a), P.reference_point_world(a, ref), atol=1e-10)
-    np.testing.assert_allclose(space.interpolate(a, b, 0.0), a, atol=1e-12)
-    c = space.center(b)
-    np.testing.assert_allclose(space.center(space.interpolate(a, b, 1.0)), c, atol=1e-9)
+        assert np.array_equal(space.interpolate(a, b, s), P.interpolate(a, b, s, ref))
+        assert np.array_equal(space.interpolate(a, b, 0.37), P.interpolate(a, b, 0.37, ref))
+        assert np.array_equal(space.center(a), P.reference_point_world(a, ref))
 
 
 def test_uniform_samples_stay_in_bounds() -> None:
