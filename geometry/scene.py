@@ -4,7 +4,7 @@ An assembly's bodies are its top-level children (when the top level is a single 
 instance: that instance's children). Each is named after the first user module
 instantiated in it; its placement is the product of the transforms above that module
 instance, and its mesh is the module's geometry in the module's own (local) frame.
-A body may be several disjoint solids (its *pieces*, see ``geometry.pieces``): one mesh,
+A body may be several disjoint solids (its *pieces*, see ``geometry.collision.pieces``): one mesh,
 one rigid body. Only an empty or 2D body is refused, located at its top-level child.
 See docs/architecture.md for the ``scene.json`` format.
 """
@@ -28,10 +28,10 @@ from numpy.typing import NDArray
 
 from geometry import csg
 from geometry.atomic import write_bytes_atomic, write_text_atomic
+from geometry.collision.pieces import solid_pieces
 from geometry.errors import InputError, ScadError
 from geometry.jsonio import read_json_object
 from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arrays
-from geometry.pieces import solid_pieces
 
 if TYPE_CHECKING:  # trimesh is imported when a scene is read (make meshes never needs it)
     import trimesh
@@ -39,14 +39,14 @@ if TYPE_CHECKING:  # trimesh is imported when a scene is read (make meshes never
 SCENE_FORMAT = "scene/1"
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
 GENERATOR_SOURCES = tuple(
-    Path(__file__).with_name(name)
+    Path(__file__).parent / name
     for name in (
         "scad_parse.py",
         "scad_eval.py",
         "colors.py",
         "csg.py",
         "mesh_build.py",
-        "pieces.py",
+        "collision/pieces.py",
         "scene.py",
     )
 )

@@ -139,7 +139,12 @@ def prepare(problem: Problem) -> Setup:
     if inside := _obstacles_enclosing(world, start):
         raise InputError(f"start: pose {_fmt(start)}: {'; '.join(inside)}")
     if not world.is_free(start):
-        from geometry.release import TARGET_CLEARANCE_MM, VOLUME_TOL_MM3, ReleaseError, find_release
+        from geometry.collision.release import (
+            TARGET_CLEARANCE_MM,
+            VOLUME_TOL_MM3,
+            ReleaseError,
+            find_release,
+        )
 
         if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
             raise InputError(
@@ -277,7 +282,7 @@ def _obstacles_enclosing(world: Any, pose: NDArray[np.float64]) -> list[str]:
     obstacle (or an obstacle's piece inside the body); exact per-piece intersection
     volumes (manifold3d) catch that for the start and goal poses and name the piece.
     """
-    from geometry.release import VOLUME_TOL_MM3
+    from geometry.collision.release import VOLUME_TOL_MM3
 
     return [o.describe() for o in world.piece_overlaps(pose, VOLUME_TOL_MM3)]
 
@@ -401,9 +406,9 @@ def _recertify_release(
     setup: Setup, a: NDArray[np.float64], b: NDArray[np.float64], segment: int, what: str
 ) -> None:
     """Re-check a (sub-)motion of release segment ``segment``: from the touching start by
-    the release proof (``geometry.release.certify_release_motion``), otherwise by the
+    the release proof (``geometry.collision.release.certify_release_motion``), otherwise by the
     standard certificate without the required clearance; RuntimeError if it fails."""
-    from geometry.release import certify_release_motion
+    from geometry.collision.release import certify_release_motion
 
     rel = setup.release
     if np.array_equal(a, rel.start):

@@ -8,10 +8,11 @@ bound on the clearance above the margin m at the waypoint, from a few threshold 
 path near the corner is about as clear as the corner; the certificate is the proof:
 
 Certificate. A blend is a curve, not a straight motion, but the interval argument of
-``geometry.certify`` needs only a bound on how fast body points move along it: no point
-moves faster than the blend's speed bound B (``planner.blend``), so the
+``geometry.collision.certificate`` needs only a bound on how fast body points move along
+it: no point moves faster than the blend's speed bound B (``planner.blend``), so the
 blend's time window is certified by the same threshold sweep (or conservative
-advancement) with bound ``B * duration`` per unit of the curve's parameter. A blend that
+advancement) with bound ``B * duration`` per unit of the curve's parameter
+(``certify_curve`` of a ``BlendCurve``). A blend that
 fails gets a tube half as wide; after ``MAX_SHRINKS`` failures the body stops at that
 waypoint instead (the motion into and out of it lies on the certified segments). Every
 other piece lies on the path's segments, which the caller has certified.
@@ -27,13 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from geometry.certify import (
-    MotionCheck,
-    _advance,
-    _margin_sweep,
-    _Motion,
-    _precheck,
-)
+from geometry.collision.certificate import MotionCheck, MotionCurve, certify_curve
 from planner.blend import Blend
 from planner.se3 import SE3Space
 from planner.trajectory import Motion, Trajectory, TrajectoryOptions, plan_motion, sample_motion
@@ -51,25 +46,23 @@ MAX_SHRINKS = 3
 BLEND_MAX_QUERIES = 20_000
 
 
-class _BlendMotion(_Motion):
-    """A blend as the curve ``s -> pose(t0 + s * duration)``, s in [0, 1], with the
-    certificate's displacement bound per unit of s (``geometry.certify._Motion``'s role)."""
+class BlendCurve(MotionCurve):
+    """A blend as the curve ``s -> pose(t0 + s * duration)``, s in [0, 1], with the bound
+    ``speed * duration`` on body-point motion per unit of s."""
 
     def __init__(self, world: Any, space: SE3Space, blend: Blend) -> None:
-        self.world = world
+        """The curve of ``blend`` (in ``space``) in ``world``."""
         self.space = space
         self.blend = blend
-        self.bound = blend.speed * blend.duration * (1.0 + 1e-9)
-        self.a = self.poses(np.array([0.0]))[0]
-        self.b = self.poses(np.array([1.0]))[0]
-        self.checks = 0
-        self.queries = 0
-        self.min_clearance = math.inf
+        a, b = self.poses(np.array([0.0]))[0], self.poses(np.array([1.0]))[0]
+        super().__init__(world, a, b, blend.speed * blend.duration * (1.0 + 1e-9))
 
     def pose(self, s: float) -> Array:
+        """The pose at curve parameter s (clamped to [0, 1])."""
         return self.poses(np.array([s]))[0]
 
     def poses(self, s: NDArray[np.float64]) -> Array:
+        """The poses at curve parameters s (clamped to [0, 1])."""
         t = self.blend.t0 + self.blend.duration * np.clip(np.asarray(s, dtype=np.float64), 0, 1)
         return self.blend.poses(self.space, t)
 
@@ -84,16 +77,13 @@ def certify_blend(
     """Prove every pose of ``blend`` farther than ``margin`` (mm) from every obstacle and
     the bench (the world's certification backend and method), or return the first
     colliding or uncertifiable parameter found."""
-    backend = world.backend
-    m = _BlendMotion(world, space, blend)
-    hit = _precheck(m, BLEND_PRECHECK_MM)
-    if hit is not None:
-        return m.result(False, hit)
-    if backend.methods[0] == "margin":
-        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries, backend.slack_mm)
-    else:
-        s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
-    return m.result(s_fail is None, s_fail, margin)
+    return certify_curve(
+        BlendCurve(world, space, blend),
+        world.backend,
+        margin=margin,
+        precheck_resolution_mm=BLEND_PRECHECK_MM,
+        max_queries=max_queries,
+    )
 
 
 @dataclass

@@ -47,7 +47,7 @@ class _Timed:
 
 
 class _FclProxy:
-    """Stands in for the ``fcl`` module inside ``geometry.collision`` with timed queries."""
+    """Stands in for the ``fcl`` module inside ``geometry.collision.world`` with timed queries."""
 
     def __init__(self, real: Any, acc: dict[str, float], calls: dict[str, int]) -> None:
         self._real = real
@@ -60,8 +60,8 @@ class _FclProxy:
 
 def instrument(world: Any) -> tuple[dict[str, float], dict[str, int]]:
     """Time every collision-library call of ``world`` (python-fcl and its coal backend)."""
-    import geometry.certify as certify
-    import geometry.collision as collision
+    import geometry.collision.certificate as certify
+    import geometry.collision.world as collision
 
     acc: dict[str, float] = defaultdict(float)
     calls: dict[str, int] = defaultdict(int)
@@ -81,8 +81,8 @@ def instrument(world: Any) -> tuple[dict[str, float], dict[str, int]]:
 
 def uninstrument() -> None:
     """Undo :func:`instrument`'s module patch (coal wrappers die with their world)."""
-    import geometry.certify as certify
-    import geometry.collision as collision
+    import geometry.collision.certificate as certify
+    import geometry.collision.world as collision
 
     collision.fcl = getattr(collision.fcl, "_real", collision.fcl)
     if hasattr(certify, "fcl"):

@@ -16,7 +16,7 @@ to the path file when present (keys ``interpolation.reference_point``,
 ``--reference-point`` overrides the former. A flagged release (the first segment) starts
 touching: it may touch only within its stated contact travel (0 when not stated, at most
 ``--max-contact-travel-mm``, default 0.01 mm), and must have distance > 0 everywhere after
-it (``geometry.release.certify_release_motion``: the first-order separation argument and
+it (``geometry.collision.release.certify_release_motion``: the first-order separation argument and
 exact distances for its first 0.01 mm, the standard certificate after).
 The first pose must not hold a piece of the body wholly inside an obstacle, nor a piece
 of an obstacle wholly inside the body (exact volumes, piece by piece). Every other
@@ -42,10 +42,10 @@ from typing import Any
 import numpy as np
 
 from geometry.collision import DEFAULT_MOVING, CollisionWorld
+from geometry.collision.release import FIRST_PART_MM, VOLUME_TOL_MM3, certify_release_motion
 from geometry.errors import InputError
 from geometry.jsonio import read_json_object
 from geometry.pathio import read_path
-from geometry.release import FIRST_PART_MM, VOLUME_TOL_MM3, certify_release_motion
 from geometry.trajio import read_trajectory
 
 

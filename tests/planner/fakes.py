@@ -19,7 +19,7 @@ Box = tuple[tuple[float, float, float], tuple[float, float, float]]
 
 @dataclass(frozen=True)
 class FakeCheck:
-    """Shaped like ``geometry.certify.MotionCheck``."""
+    """Shaped like ``geometry.collision.certificate.MotionCheck``."""
 
     free: bool
     s_collision: float | None

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry.collision import CollisionWorld, to_manifold
+from geometry.collision import CollisionWorld
+from geometry.collision.meshes import to_manifold
 from geometry.pose import make_pose, quat_to_matrix
 from planner.escape import escape_chain, escape_directions
 from planner.rrt import PlannerOptions, solve

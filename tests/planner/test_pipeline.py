@@ -76,7 +76,7 @@ def test_a_failing_release_proof_is_caught(
     resting: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """post_process re-proves the release: a proof that fails there is an internal error."""
-    import geometry.release as release
+    import geometry.collision.release as release
 
     setup = _setup(tmp_path, resting)
     monkeypatch.setattr(

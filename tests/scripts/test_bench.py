@@ -29,7 +29,7 @@ HAVE_PARALLEL = importlib.util.find_spec("planner.parallel") is not None
 
 def _write_peg_problem(root: Path) -> Path:
     """A peg standing in an open box; the goal: standing beside the box on the bench."""
-    from geometry.collision import to_manifold
+    from geometry.collision.meshes import to_manifold
 
     outer = trimesh.creation.box(extents=(100, 100, 60))
     outer.apply_translation((0, 0, 30))

@@ -58,7 +58,7 @@ def _plan(folder: Path, release: bool = True, ref=None, contact=None) -> None:
 def release_end(sm465_scene: Path) -> np.ndarray:
     """The end of the planner's release out of the assembled pose."""
     from geometry.collision import CollisionWorld
-    from geometry.release import find_release
+    from geometry.collision.release import find_release
 
     return find_release(CollisionWorld.from_scene(sm465_scene)).end
 
@@ -174,8 +174,8 @@ def test_trajectory_file_is_checked_pair_by_pair(
     release proof), then every pair of samples certified; a sample moved back into the
     case makes its pairs fail, named by index; a first pair that slides is refused."""
     from geometry.collision import CollisionWorld
+    from geometry.collision.release import find_release
     from geometry.pose import interpolate
-    from geometry.release import find_release
 
     ref = CollisionWorld.from_scene(sm465_scene).reference_point
     assert find_release(CollisionWorld.from_scene(sm465_scene)).end is not None

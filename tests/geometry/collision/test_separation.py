@@ -9,8 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from geometry.collision import CollisionWorld
-from geometry.pose import interpolate, make_pose, reference_point_world
-from geometry.separation import (
+from geometry.collision.separation import (
     SeparationError,
     Twist,
     clip_to_reach,
@@ -21,6 +20,7 @@ from geometry.separation import (
     separating_planes,
     separating_twist,
 )
+from geometry.pose import interpolate, make_pose, reference_point_world
 from tests.planner.scenes import box
 
 

@@ -9,14 +9,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry.certify import (
-    CoalBackend,
-    FclBackend,
-    certify_motion,
-    coal_available,
-    make_backend,
-)
 from geometry.collision import CollisionWorld
+from geometry.collision.backends import CoalBackend, FclBackend, coal_available, make_backend
+from geometry.collision.certificate import certify_motion
 from geometry.pose import displacement_bound, interpolate, make_pose
 
 BACKENDS = [
@@ -293,3 +288,49 @@ def test_margin_sweep_along_a_wall_needs_few_queries(
     assert gap / 2.0 - 1e-5 <= res.min_clearance <= gap + 1e-9
     ideal = 100.0 / (2.0 * gap)
     assert res.distance_queries <= 2.5 * ideal + 8
+
+
+# ---------------------------------------------------------------------------------------
+# the certificate sees a world only through WorldQueries
+
+
+class BallAndWall:
+    """A ball of radius 5 mm (moving, centred on its reference point) and the wall x >= 30:
+    exact distances in closed form, no meshes, no CollisionWorld."""
+
+    reference_point = np.zeros(3)
+    radius = 5.0
+    obstacle_meshes: dict[str, trimesh.Trimesh] = {}
+
+    def __init__(self) -> None:
+        self.stats = {"clearance_queries": 0, "margin_checks": 0}
+        self.moving_mesh = trimesh.creation.icosphere(radius=5.0)
+
+    def clearance(self, pose: np.ndarray) -> float:
+        self.stats["clearance_queries"] += 1
+        return max(0.0, 30.0 - (float(pose[0]) + 5.0))
+
+    def is_free(self, pose: np.ndarray) -> bool:
+        return self.clearance(pose) > 0.0
+
+    def bench_distance(self, pose: np.ndarray) -> float:
+        return math.inf
+
+    def bench_distance_lb(self, pose: np.ndarray) -> float:
+        return math.inf
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_certificate_needs_only_the_query_protocol(method: str) -> None:
+    world = BallAndWall()
+    backend = FclBackend(world)  # exact distances through world.clearance
+    a = make_pose((0.0, 0.0, 0.0))
+    ok = certify_motion(world, a, make_pose((24.0, 3.0, 0.0)), backend, method=method)
+    assert ok.free and 0.0 < ok.min_clearance <= 25.0
+    # with a margin of 2 mm the ball may come no closer than 2 mm: x = 23 is the limit
+    assert not certify_motion(world, a, make_pose((24.0, 0.0, 0.0)), backend, method, 2.0).free
+    hit = certify_motion(world, a, make_pose((40.0, 0.0, 0.0)), backend, method=method)
+    assert not hit.free and hit.s_collision is not None
+    # the wall is reached at x = 25, i.e. s = 0.625; nothing before it is reported colliding
+    assert hit.s_collision >= 0.625 - 1e-9
+    assert world.stats["clearance_queries"] > 0

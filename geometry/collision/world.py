@@ -10,8 +10,9 @@ Touching counts as colliding everywhere: ``is_free`` is False and ``clearance`` 
 at a pose where the body touches an obstacle (distance 0), even when the intersection
 volume is 0 mm^3 (see ``contacts``).
 
-A body may be several disjoint pieces moving as one (``geometry.pieces``): every query
-covers all of them (one BVH over all their triangles, one hull, one reference point).
+A body may be several disjoint pieces moving as one (``geometry.collision.pieces``):
+every query covers all of them (one BVH over all their triangles, one hull, one
+reference point).
 
 Like every mesh-surface checker, a pose with a piece of the body wholly inside an
 obstacle, or a piece of an obstacle wholly inside the body (no surfaces crossing), reads
@@ -22,7 +23,7 @@ caught.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -32,196 +33,26 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
 
-from geometry.certify import (
-    CoalBackend,
-    MotionCheck,
-    certify_motion,
-    discrete_motion,
-    make_backend,
+from geometry.collision.backends import CoalBackend, make_backend
+from geometry.collision.certificate import MotionCheck, certify_motion, discrete_motion
+from geometry.collision.contacts import ContactReport, ObstacleContact, contact_regions
+from geometry.collision.meshes import (
+    WORKBENCH,
+    bvh_model,
+    clean_mesh,
+    pose_transform,
+    to_manifold,
 )
+from geometry.collision.pieces import PieceOverlap, piece_overlaps, solid_pieces
 from geometry.errors import InputError
-from geometry.pieces import PieceOverlap, piece_overlaps, solid_pieces
 from geometry.pose import matrix_to_pose
 from geometry.scene import read_scene
 
-WORKBENCH = "workbench"
 DEFAULT_MOVING = "primary_shaft_assembly"
+#: contact points asked of FCL per obstacle in a contact report
 MAX_CONTACTS = 2000
-REPORT_POINTS = 64
-REGION_LINK_MM = 10.0
 
 Array = NDArray[np.float64]
-
-
-# ---------------------------------------------------------------------------------------
-# contact reports
-
-
-@dataclass(frozen=True)
-class ObstacleContact:
-    """Contact facts between the moving body and one obstacle at one pose (mm, mm^3).
-
-    ``region_min``/``region_max`` bound all contact points; ``regions`` splits them into
-    clusters (points closer than REGION_LINK_MM join a cluster), each with its box and count.
-    """
-
-    name: str
-    in_collision: bool
-    distance_mm: float
-    intersection_volume_mm3: float
-    contact_count: int = 0
-    contact_points: Array = field(default_factory=lambda: np.zeros((0, 3)))
-    region_min: Array | None = None
-    region_max: Array | None = None
-    nearest_points: Array | None = None
-    regions: tuple[dict[str, Any], ...] = ()
-
-    def to_json(self) -> dict[str, Any]:
-        """Return a JSON-ready dict (contact points capped at a few dozen)."""
-
-        def _list(a: Array | None) -> list[Any] | None:
-            return None if a is None else np.asarray(a, dtype=float).round(6).tolist()
-
-        return {
-            "name": self.name,
-            "in_collision": bool(self.in_collision),
-            "distance_mm": float(self.distance_mm),
-            "intersection_volume_mm3": float(self.intersection_volume_mm3),
-            "contact_count": int(self.contact_count),
-            "contact_points": _list(self.contact_points[:REPORT_POINTS]),
-            "region_min": _list(self.region_min),
-            "region_max": _list(self.region_max),
-            "regions": [
-                {"min": _list(r["min"]), "max": _list(r["max"]), "count": r["count"]}
-                for r in self.regions
-            ],
-            "nearest_points": _list(self.nearest_points),
-        }
-
-
-@dataclass(frozen=True)
-class ContactReport:
-    """Which obstacles the moving body touches or penetrates at a pose, where and how much."""
-
-    pose: Array
-    obstacles: tuple[ObstacleContact, ...]
-
-    @property
-    def in_collision(self) -> bool:
-        """True when any obstacle touches or penetrates the body."""
-        return any(o.in_collision for o in self.obstacles)
-
-    @property
-    def colliding(self) -> list[str]:
-        """Names of the obstacles in contact (touching or penetrating)."""
-        return [o.name for o in self.obstacles if o.in_collision]
-
-    @property
-    def intersection_volume_mm3(self) -> float:
-        """Total exact intersection volume (mm^3) over all obstacles."""
-        return float(sum(o.intersection_volume_mm3 for o in self.obstacles))
-
-    @property
-    def clearance_mm(self) -> float:
-        """Minimum distance to any obstacle (0.0 when in contact)."""
-        return float(min(o.distance_mm for o in self.obstacles))
-
-    def get(self, name: str) -> ObstacleContact:
-        """Return the entry of obstacle ``name``; KeyError if there is none."""
-        for o in self.obstacles:
-            if o.name == name:
-                return o
-        raise KeyError(name)
-
-    def to_json(self) -> dict[str, Any]:
-        """Return a JSON-ready dict: pose, in_collision, colliding names, volumes, per obstacle."""
-        return {
-            "pose": np.asarray(self.pose, dtype=float).tolist(),
-            "in_collision": self.in_collision,
-            "colliding": self.colliding,
-            "touching_only": self.in_collision and self.intersection_volume_mm3 <= 0.0,
-            "intersection_volume_mm3": self.intersection_volume_mm3,
-            "clearance_mm": self.clearance_mm,
-            "obstacles": [o.to_json() for o in self.obstacles],
-        }
-
-
-def contact_regions(points: Array, link_mm: float = REGION_LINK_MM) -> tuple[dict[str, Any], ...]:
-    """Cluster contact points (single linkage at ``link_mm``); each cluster's box and count,
-    largest first."""
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    if len(pts) == 0:
-        return ()
-    if len(pts) == 1:
-        labels = np.zeros(1, dtype=int)
-    else:
-        from scipy.cluster.hierarchy import fcluster, linkage
-
-        labels = fcluster(linkage(pts, method="single"), t=link_mm, criterion="distance")
-    out = []
-    for lab in np.unique(labels):
-        sel = pts[labels == lab]
-        out.append({"min": sel.min(axis=0), "max": sel.max(axis=0), "count": int(len(sel))})
-    return tuple(sorted(out, key=lambda r: -r["count"]))
-
-
-# ---------------------------------------------------------------------------------------
-# mesh helpers
-
-
-def _clean_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
-    """Return a float64 copy with duplicate vertices merged (face order kept)."""
-    m = trimesh.Trimesh(
-        vertices=np.asarray(mesh.vertices, dtype=np.float64),
-        faces=np.asarray(mesh.faces, dtype=np.int64),
-        process=False,
-    )
-    m.merge_vertices()
-    return m
-
-
-def bvh_model(vertices: Array, faces: NDArray[np.int64]) -> fcl.BVHModel:
-    """Return an OBBRSS BVH of a triangle mesh (vertices float64)."""
-    model = fcl.BVHModel()
-    model.beginModel(len(vertices), len(faces))
-    model.addSubModel(
-        np.ascontiguousarray(vertices, dtype=np.float64),
-        np.ascontiguousarray(faces, dtype=np.int32),
-    )
-    model.endModel()
-    return model
-
-
-def to_manifold(vertices: Array, faces: NDArray[np.int64]) -> manifold3d.Manifold:
-    """Return a manifold3d solid (double precision) of a closed triangle mesh."""
-    mesh = manifold3d.Mesh64(
-        vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
-        tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
-    )
-    solid = manifold3d.Manifold(mesh)
-    if solid.status() != manifold3d.Error.NoError:
-        raise InputError(f"mesh is not a closed 2-manifold ({solid.status()})")
-    return solid
-
-
-def _pose_transform(pose: ArrayLike) -> tuple[Array, Array]:
-    """Return (R, t) of a pose (unit quaternion assumed), validating its length.
-
-    Scalar fast path of ``geometry.pose.quat_to_matrix`` (same formula): this runs
-    once per collision query.
-    """
-    p = np.asarray(pose, dtype=np.float64)
-    if p.shape != (7,):
-        raise ValueError(f"pose must have shape (7,), got {p.shape}")
-    x, y, z, w, i, j, k = p.tolist()
-    rot = np.array(
-        [
-            [1 - 2 * (j * j + k * k), 2 * (i * j - w * k), 2 * (i * k + w * j)],
-            [2 * (i * j + w * k), 1 - 2 * (i * i + k * k), 2 * (j * k - w * i)],
-            [2 * (i * k - w * j), 2 * (j * k + w * i), 1 - 2 * (i * i + j * j)],
-        ]
-    )
-    return rot, np.array([x, y, z])
 
 
 # ---------------------------------------------------------------------------------------
@@ -245,7 +76,7 @@ class CollisionWorld:
 
         ``bench_z`` defaults to the lowest z of all obstacles; ``start_pose`` to identity.
         ``certify_backend`` picks the certified-motion backend ("fcl", "coal" or None
-        for the default, see ``geometry.certify.make_backend``). ``reference_point``
+        for the default, see ``geometry.collision.backends.make_backend``). ``reference_point``
         (local mm) overrides the default interpolation reference point, the centre of
         the moving mesh's bounding box; ``radius`` is measured from it.
         """
@@ -254,8 +85,8 @@ class CollisionWorld:
         if not obstacles and bench_z is None:
             raise InputError("a world needs at least one obstacle or an explicit bench_z")
         self.moving_name = moving_name
-        self.moving_mesh = _clean_mesh(moving_mesh)
-        self._obstacle_meshes = {n: _clean_mesh(m) for n, m in obstacles.items()}
+        self.moving_mesh = clean_mesh(moving_mesh)
+        self._obstacle_meshes = {n: clean_mesh(m) for n, m in obstacles.items()}
         if bench_z is None:
             bench_z = min(float(m.vertices[:, 2].min()) for m in self._obstacle_meshes.values())
         self.bench_z = float(bench_z)
@@ -343,13 +174,13 @@ class CollisionWorld:
 
     def _place(self, pose: ArrayLike) -> tuple[Array, Array]:
         """Set the moving object's transform to ``pose``; return (R, t)."""
-        rot, t = _pose_transform(pose)
+        rot, t = pose_transform(pose)
         self._moving_obj.setTransform(fcl.Transform(rot, t))
         return rot, t
 
     def bench_distance(self, pose: ArrayLike) -> float:
         """Signed distance (mm) from the body's lowest point to the bench top (< 0: below)."""
-        rot, t = _pose_transform(pose)
+        rot, t = pose_transform(pose)
         z = self._hull_vertices @ rot[2] + t[2]
         return float(z.min() - self.bench_z)
 
@@ -359,7 +190,7 @@ class CollisionWorld:
     def bench_distance_lb(self, pose: ArrayLike) -> float:
         """A cheap lower bound (mm) on ``bench_distance``: the reference point's height above
         the bench minus the body radius (may be far below the exact value, or negative)."""
-        return self._bench_distance_lb_rt(*_pose_transform(pose))
+        return self._bench_distance_lb_rt(*pose_transform(pose))
 
     def _bench_distance_lb_rt(self, rot: Array, t: Array) -> float:
         # every body point lies within ``radius`` of the reference point
@@ -468,11 +299,11 @@ class CollisionWorld:
 
     def placed_moving_manifold(self, pose: ArrayLike) -> manifold3d.Manifold:
         """The moving body at ``pose`` as a manifold3d solid (double precision)."""
-        rot, t = _pose_transform(pose)
+        rot, t = pose_transform(pose)
         return self._moving_solid().transform(np.hstack([rot, t[:, None]]))
 
     def pieces(self, name: str | None = None) -> list[manifold3d.Manifold]:
-        """The disjoint solids (``geometry.pieces.solid_pieces``, built once) of obstacle
+        """The disjoint solids (``geometry.collision.pieces.solid_pieces``, built once) of obstacle
         ``name`` (world frame) or, for None, of the moving body (local frame)."""
         if name not in self._pieces:
             solid = self._moving_solid() if name is None else self.obstacle_manifold(name)
@@ -487,7 +318,7 @@ class CollisionWorld:
         workbench, which the hull test sees exactly): a piece wholly inside an obstacle,
         or an obstacle's piece wholly inside the body, included."""
         names = list(self._obstacle_meshes) if names is None else names
-        rot, t = _pose_transform(pose)
+        rot, t = pose_transform(pose)
         obstacles = {n: self.pieces(n) for n in names}
         return piece_overlaps(self.pieces(), np.hstack([rot, t[:, None]]), obstacles, tol_mm3)
 
@@ -539,7 +370,7 @@ class CollisionWorld:
         )
 
     def _bench_contact(self, pose: Array) -> ObstacleContact:
-        rot, t = _pose_transform(pose)
+        rot, t = pose_transform(pose)
         z = self._hull_vertices @ rot.T + t
         d = float(z[:, 2].min() - self.bench_z)
         low = z[np.argmin(z[:, 2])]
@@ -583,6 +414,11 @@ class CollisionWorld:
         return dict(zip(self._obstacle_objs, found, strict=True))
 
     @property
+    def obstacle_meshes(self) -> Mapping[str, trimesh.Trimesh]:
+        """The mesh obstacles (world frame, the workbench excluded), in the world's order."""
+        return self._obstacle_meshes
+
+    @property
     def hull_vertices(self) -> Array:
         """The moving body's convex-hull vertices (local frame, mm)."""
         return self._hull_vertices
@@ -592,7 +428,8 @@ class CollisionWorld:
         return self._obstacle_meshes[name]
 
     def motion_is_free(self, a: ArrayLike, b: ArrayLike, **kwargs: Any) -> MotionCheck:
-        """Certified check of the motion a -> b (see ``geometry.certify.certify_motion``)."""
+        """Certified check of the motion a -> b (keyword options: those of
+        ``geometry.collision.certificate.certify_motion``)."""
         self.stats["motion_checks"] += 1
         return certify_motion(self, a, b, backend=self.backend, **kwargs)
 
@@ -605,22 +442,4 @@ class CollisionWorld:
         return discrete_motion(self, a, b, resolution_mm)
 
 
-def pose_distance_bound(world: CollisionWorld, a: ArrayLike, b: ArrayLike) -> float:
-    """Displacement bound B (mm) of the motion a -> b for this world's body."""
-    from geometry.pose import displacement_bound
-
-    return displacement_bound(a, b, world.reference_point, world.radius)
-
-
-__all__ = [
-    "CollisionWorld",
-    "ContactReport",
-    "ObstacleContact",
-    "MotionCheck",
-    "WORKBENCH",
-    "DEFAULT_MOVING",
-    "to_manifold",
-    "bvh_model",
-    "pose_distance_bound",
-    "contact_regions",
-]
+__all__ = ["CollisionWorld", "DEFAULT_MOVING"]

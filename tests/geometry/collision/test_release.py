@@ -9,16 +9,17 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry.certify import FclBackend, certify_motion
 from geometry.collision import CollisionWorld
-from geometry.pose import displacement_bound, interpolate, make_pose
-from geometry.release import (
+from geometry.collision.backends import FclBackend
+from geometry.collision.certificate import certify_motion
+from geometry.collision.release import (
     FIRST_PART_MM,
     ReleaseError,
     ReleaseSegment,
     certify_release_motion,
     find_release,
 )
+from geometry.pose import displacement_bound, interpolate, make_pose
 from tests.planner.scenes import box
 
 

@@ -6,7 +6,7 @@ import manifold3d as mf
 import numpy as np
 import pytest
 
-from geometry.pieces import piece_overlaps, solid_pieces, winding_number
+from geometry.collision.pieces import piece_overlaps, solid_pieces, winding_number
 
 IDENTITY = np.hstack([np.eye(3), np.zeros((3, 1))])
 

@@ -231,7 +231,7 @@ def test_certificate_over_the_pieces_not_their_hull(
     their hull); shifted 20 mm in x, cube 1 runs into it and the motion is refused."""
     world = CollisionWorld.from_meshes(
         pieces_world.moving_mesh,
-        {n: m for n, m in pieces_world._obstacle_meshes.items()},
+        {n: m for n, m in pieces_world.obstacle_meshes.items()},
         bench_z=-200.0,
         certify_backend=backend,
     )

@@ -4,7 +4,7 @@ at once.
 The assembled start touches (distance 0, intersection volume 0 mm^3); after that instant
 every pose must have distance > 0 (sliding along a face is scratching). ``find_release``
 lists the feature pairs within the target clearance of the start, solves the LP of
-``geometry.separation`` for the twist (rotations allowed) that leaves every touching pair
+``geometry.collision.separation`` for the twist (rotations allowed) that leaves every touching pair
 at first order with the best predicted clearance, and follows it, straight under the
 standard interpolation, until the target clearance is reached. Should that straight move
 stall (something else comes near first), it stops where the clearance peaks and a second
@@ -14,7 +14,7 @@ that free pose.
 ``certify_release_motion`` is the proof, used by the search, the pipeline's final checks
 and ``scripts.verify`` alike. For the motion's first ``FIRST_PART_MM`` of body-point
 travel: the first-order argument (every listed pair's normal speeds and the concave lower
-bound of ``geometry.separation.lower_bound``, > 0 at the end of the first part, hence on
+bound of ``geometry.collision.separation.lower_bound``, > 0 at the end of the first part, hence on
 all of it) plus exact python-fcl distances > 0 at dense samples there, between the listed
 triangles (everything else is farther than the first part can close). After the first
 part: the standard certificate
@@ -27,14 +27,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from geometry.certify import FclBackend, certify_motion
-from geometry.pose import displacement_bound, interpolate, reference_point_world
-from geometry.separation import (
+from geometry.collision.backends import FclBackend
+from geometry.collision.certificate import certify_motion
+from geometry.collision.separation import (
     GAP_TOL_MM,
     FeaturePairs,
     NearDistance,
@@ -46,9 +46,8 @@ from geometry.separation import (
     prove_separation,
     separating_twist,
 )
-
-if TYPE_CHECKING:
-    from geometry.collision import CollisionWorld
+from geometry.collision.world import CollisionWorld
+from geometry.pose import displacement_bound, interpolate, reference_point_world
 
 Array = NDArray[np.float64]
 
@@ -60,7 +59,7 @@ TARGET_CLEARANCE_MM = 0.5
 FIRST_PART_MM = 0.01
 #: where the dense exact-distance samples sit, as fractions of the first part
 DENSE_FRACTIONS = (1e-4, 1e-3, 1e-2, *(i / 20 for i in range(1, 21)))
-#: horizon (mm) of the LP's predicted clearance (``geometry.separation.separating_twist``)
+#: horizon (mm) of the LP's predicted clearance (``geometry.collision.separation.separating_twist``)
 LP_HORIZON_MM = 0.05
 #: longest release segment searched (mm of body-point travel)
 MAX_TRAVEL_MM = 20.0

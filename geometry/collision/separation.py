@@ -41,15 +41,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from geometry.collision.meshes import WORKBENCH, bvh_model
+from geometry.collision.world import CollisionWorld
 from geometry.pose import quat_multiply, quat_to_matrix, reference_point_world
-
-if TYPE_CHECKING:
-    from geometry.collision import CollisionWorld
 
 Array = NDArray[np.float64]
 
@@ -126,8 +125,6 @@ def feature_pairs(
     separating planes, each moving triangle clipped to its part within ``reach_mm`` of
     the obstacle triangle (``clip_to_reach``); SeparationError when two triangles cross
     (the body penetrates)."""
-    from geometry.collision import WORKBENCH
-
     pose = np.asarray(pose, dtype=np.float64)
     rot = quat_to_matrix(pose[3:7])
     placed = world.moving_mesh.vertices @ rot.T + pose[:3]
@@ -314,8 +311,6 @@ class NearDistance:
     def __init__(self, world: CollisionWorld, pairs: FeaturePairs) -> None:
         """Build the patches of ``pairs`` (listed at a pose of ``world``)."""
         import fcl
-
-        from geometry.collision import WORKBENCH, bvh_model
 
         self.world = world
         names = np.asarray(pairs.names, dtype=object)

@@ -1,0 +1,326 @@
+"""Certified (tunnelling-free) motion checks over a distance backend (``backends``).
+
+The certificate: if the body's distance to every obstacle at the pose with motion
+parameter s is at least d, and no body point moves more than B per unit of motion
+parameter (B = ``geometry.pose.displacement_bound``, linear in s), then every pose in
+[s - d/B, s + d/B] is free. ``certify_curve`` covers [0, 1] with such intervals for any
+curve with such a bound (``MotionCurve``), ``certify_motion`` for the standard motion:
+
+* method ``"advance"`` (conservative advancement from both ends) uses a backend's
+  distance lower bound ``clearance_lb(pose)``;
+* method ``"margin"`` uses a backend's threshold test ``clear_by(pose, delta)`` (is the
+  distance at least delta?), covering the motion with balls of radius delta / B,
+  delta growing after a passed test and shrinking after a failed one.
+
+A cheap discrete pre-check (plain collide calls at a coarse body-point spacing) runs
+first so colliding motions are rejected early. A pose in contact (distance 0) can never
+certify anything, so a motion that starts or ends touching is reported not free with
+``s_collision`` at that end. The workbench (half-space z <= bench_z) is exact in every
+backend (lowest placed convex-hull vertex).
+
+The world is only seen through ``geometry.collision.queries.WorldQueries``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from geometry.collision.backends import CertifyBackend
+from geometry.collision.queries import WorldQueries
+from geometry.pose import displacement_bound, interpolate
+
+Array = NDArray[np.float64]
+
+#: distances below this (mm) count as contact: nothing can be certified from such a pose
+CONTACT_TOL_MM = 1e-9
+#: relative safety factor applied to every certified step (guards float rounding)
+STEP_SAFETY = 1.0 - 1e-9
+#: default body-point spacing (mm) of the discrete pre-check inside ``certify_motion``
+PRECHECK_RESOLUTION_MM = 2.0
+#: give up (report not certified) after this many distance/threshold queries
+MAX_QUERIES = 200_000
+
+
+@dataclass(frozen=True)
+class MotionCheck:
+    """Result of a motion check.
+
+    ``free``: every pose of the motion was certified free (or, for the discrete check,
+    every checked pose was free). ``s_collision``: motion parameter of the first colliding
+    (or uncertifiable) pose found, else None; ``pose_collision`` that pose. ``min_clearance``:
+    smallest certified distance lower bound (mm) seen at the checked poses (0.0 when
+    colliding; NaN for discrete checks, which measure no distances). ``checks``: poses
+    checked; ``distance_queries``: distance / threshold queries made.
+    """
+
+    free: bool
+    s_collision: float | None
+    pose_collision: Array | None
+    min_clearance: float
+    checks: int
+    distance_queries: int
+    certified_margin: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        """Return a JSON-ready dict."""
+        return {
+            "free": self.free,
+            "s_collision": self.s_collision,
+            "pose_collision": None
+            if self.pose_collision is None
+            else np.asarray(self.pose_collision).tolist(),
+            "min_clearance": self.min_clearance,
+            "checks": self.checks,
+            "distance_queries": self.distance_queries,
+            "certified_margin": self.certified_margin,
+        }
+
+
+# ---------------------------------------------------------------------------------------
+# motions
+
+
+class MotionCurve:
+    """A curve s -> pose, s in [0, 1], of the world's body with a bound ``bound`` (mm) on
+    how far any body point moves per unit of s, plus the query counters of its check.
+
+    Subclasses give ``pose(s)`` and ``poses(s)``; ``StraightMotion`` is the standard
+    interpolation, ``planner.smooth`` certifies its corner blends as curves too.
+    """
+
+    def __init__(self, world: WorldQueries, a: Array, b: Array, bound: float) -> None:
+        """The curve from pose ``a`` (s = 0) to pose ``b`` (s = 1) in ``world``."""
+        self.world = world
+        self.a = a
+        self.b = b
+        self.bound = bound
+        self.checks = 0
+        self.queries = 0
+        self.min_clearance = math.inf
+
+    def pose(self, s: float) -> Array:
+        """The pose at parameter s."""
+        raise NotImplementedError
+
+    def poses(self, s: NDArray[np.float64]) -> Array:
+        """The poses (N, 7) at an array of parameters."""
+        raise NotImplementedError
+
+    def collides(self, s: float, pose: Array | None = None) -> bool:
+        """One plain collision check of the pose at s (or of ``pose``, that pose)."""
+        self.checks += 1
+        return not self.world.is_free(self.pose(s) if pose is None else pose)
+
+    def first_collision(self, s: NDArray[np.float64]) -> float | None:
+        """The first s (in the given order) whose pose collides, else None."""
+        for si, pose in zip(s, self.poses(s), strict=True):
+            if self.collides(float(si), pose):
+                return float(si)
+        return None
+
+    def result(self, free: bool, s: float | None, margin: float = 0.0) -> MotionCheck:
+        """The check's result: free or the failing parameter s, with the counters."""
+        pose = None if s is None else self.pose(s).copy()
+        mc = (
+            0.0
+            if not free and s is not None and math.isinf(self.min_clearance)
+            else self.min_clearance
+        )
+        return MotionCheck(
+            free, s, pose, float(mc), self.checks, self.queries, margin if free else 0.0
+        )
+
+
+class StraightMotion(MotionCurve):
+    """The standard motion a -> b (``geometry.pose.interpolate``), B its displacement bound."""
+
+    def __init__(self, world: WorldQueries, a: ArrayLike, b: ArrayLike) -> None:
+        """The motion between poses a and b of ``world``'s body."""
+        pa = np.asarray(a, dtype=np.float64).reshape(7)
+        pb = np.asarray(b, dtype=np.float64).reshape(7)
+        # a tiny relative pad keeps B an upper bound under rounding
+        bound = displacement_bound(pa, pb, world.reference_point, world.radius * (1.0 + 1e-12))
+        super().__init__(world, pa, pb, bound * (1.0 + 1e-12))
+
+    def pose(self, s: float) -> Array:
+        """The pose at motion parameter s (the exact end poses at s <= 0 and s >= 1)."""
+        if s <= 0.0:
+            return self.a
+        if s >= 1.0:
+            return self.b
+        return interpolate(self.a, self.b, s, self.world.reference_point)
+
+    def poses(self, s: NDArray[np.float64]) -> Array:
+        """Poses at an array of parameters (one vectorised interpolation)."""
+        out = interpolate(self.a, self.b, s, self.world.reference_point).reshape(-1, 7)
+        out[s <= 0.0] = self.a
+        out[s >= 1.0] = self.b
+        return out
+
+
+def discrete_motion(
+    world: WorldQueries, a: ArrayLike, b: ArrayLike, resolution_mm: float
+) -> MotionCheck:
+    """Check poses at s = i/n in order, n chosen so that no body point moves more than
+    ``resolution_mm`` (mm) between consecutive checks; stops at the first collision."""
+    if not resolution_mm > 0.0:
+        raise ValueError("resolution_mm must be positive")
+    m = StraightMotion(world, a, b)
+    m.min_clearance = math.nan
+    n = max(1, math.ceil(m.bound / resolution_mm))
+    hit = m.first_collision(np.arange(n + 1) / n)
+    return m.result(hit is None, hit)
+
+
+def _precheck(m: MotionCurve, resolution_mm: float) -> float | None:
+    """Plain collide calls at s = 0, then the interior at the given spacing, then s = 1;
+    return the first colliding s found (the smallest among the checked ones) or None."""
+    n = max(1, math.ceil(m.bound / resolution_mm)) if resolution_mm > 0 else 1
+    order = np.concatenate([[0.0], np.arange(1, n) / n, [1.0]])
+    return m.first_collision(order)
+
+
+def certify_curve(
+    m: MotionCurve,
+    backend: CertifyBackend,
+    method: str | None = None,
+    margin: float = 0.0,
+    precheck_resolution_mm: float = PRECHECK_RESOLUTION_MM,
+    max_queries: int = MAX_QUERIES,
+) -> MotionCheck:
+    """Prove that every pose of the curve ``m`` has distance > ``margin`` (mm) to every
+    obstacle, or return the first colliding / uncertifiable parameter found.
+
+    A discrete pre-check at ``precheck_resolution_mm`` of body-point spacing first, then
+    ``method`` ("advance" or "margin"; default: the backend's first) with at most
+    ``max_queries`` distance or threshold queries. The result's ``free`` is True only
+    with a complete certificate over [0, 1].
+    """
+    method = method or backend.methods[0]
+    hit = _precheck(m, precheck_resolution_mm)
+    if hit is not None:
+        return m.result(False, hit)
+    if method == "advance":
+        s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
+    elif method == "margin":
+        s_fail = _margin_sweep(
+            m, backend.clear_by, margin, max_queries, getattr(backend, "slack_mm", 0.0)
+        )
+    else:
+        raise ValueError(f"unknown certification method {method!r}")
+    return m.result(s_fail is None, s_fail, margin)
+
+
+def certify_motion(
+    world: WorldQueries,
+    a: ArrayLike,
+    b: ArrayLike,
+    backend: CertifyBackend,
+    method: str | None = None,
+    margin: float = 0.0,
+    precheck_resolution_mm: float = PRECHECK_RESOLUTION_MM,
+    max_queries: int = MAX_QUERIES,
+) -> MotionCheck:
+    """``certify_curve`` of the standard motion a -> b of ``world``'s body."""
+    return certify_curve(
+        StraightMotion(world, a, b), backend, method, margin, precheck_resolution_mm, max_queries
+    )
+
+
+def _advance(
+    m: MotionCurve, dist: Callable[[Array], float], margin: float, max_queries: int
+) -> float | None:
+    """Conservative advancement from both ends; return the failing s or None (certified)."""
+
+    def measure(s: float) -> float:
+        m.queries += 1
+        m.checks += 1
+        d = dist(m.pose(s))
+        m.min_clearance = min(m.min_clearance, d)
+        return d - margin
+
+    # invariant: [0, reach_lo] and [reach_hi, 1] are certified free
+    d_a = measure(0.0)
+    if d_a <= CONTACT_TOL_MM:
+        return 0.0
+    if m.bound == 0.0:
+        return None
+    reach_lo = d_a / m.bound * STEP_SAFETY
+    d_b = measure(1.0)
+    if d_b <= CONTACT_TOL_MM:
+        return 1.0
+    reach_hi = 1.0 - d_b / m.bound * STEP_SAFETY
+    while reach_lo < reach_hi:
+        if m.queries >= max_queries:
+            return reach_lo
+        d = measure(reach_lo)
+        if d <= CONTACT_TOL_MM:
+            return reach_lo
+        reach_lo += d / m.bound * STEP_SAFETY
+        if reach_lo >= reach_hi:
+            break
+        d = measure(reach_hi)
+        if d <= CONTACT_TOL_MM:
+            return reach_hi
+        reach_hi -= d / m.bound * STEP_SAFETY
+    return None
+
+
+#: first threshold (mm above the margin) of the margin sweep
+MARGIN_DELTA_MM = 8.0
+#: after a passed test the next threshold grows by GROW (up to MAX_DELTA_MM); after a
+#: failed one it shrinks by SHRINK. Measured on the 82 motions the planner certified over
+#: seeds 1-20 (replayed side by side): 0.89 s against 1.26 s for the earlier fixed
+#: 8 / 2 / 0.5 mm refinement levels (3,429 queries against 5,536), same verdicts.
+GROW = 1.25
+SHRINK = 2.0
+MAX_DELTA_MM = 16.0
+
+
+def _margin_sweep(
+    m: MotionCurve,
+    clear_by: Callable[[Array, float], tuple[bool, float]],
+    margin: float,
+    max_queries: int,
+    slack: float = 0.0,
+) -> float | None:
+    """Sweep [0, 1] left to right with threshold tests of an adaptive size.
+
+    With certified reach r and threshold margin + delta, the test sits at
+    c = r + rho (rho = (delta - slack) / B): if the distance at c is at least
+    margin + delta (or the backend's larger lower bound lb), every pose within
+    (lb - slack - margin) / B of c is clear by the margin, which covers [r, c + that].
+    ``slack`` (mm) is the error allowed in the backend's verdicts. A passed test grows
+    delta by GROW (up to MAX_DELTA_MM), a failed one shrinks it by SHRINK; a colliding
+    test pose, delta near the contact tolerance or the query budget ends the sweep.
+    Returns the failing s or None (certified).
+    """
+    if m.bound == 0.0:
+        m.queries += 1
+        ok, _ = clear_by(m.a, margin + slack + CONTACT_TOL_MM)
+        return None if ok else 0.0
+    floor = max(CONTACT_TOL_MM, 2.0 * slack)
+    delta = min(MARGIN_DELTA_MM, max(m.bound / 2.0, 1e-3))
+    reach = 0.0
+    while reach < 1.0:
+        c = min(reach + (delta - slack) / m.bound * STEP_SAFETY, 1.0)
+        pose = m.pose(c)
+        m.queries += 1
+        m.checks += 1
+        ok, lb = clear_by(pose, margin + delta)
+        if ok:
+            lb = max(lb, margin + delta) - slack
+            m.min_clearance = min(m.min_clearance, lb)
+            reach = c + (lb - margin) / m.bound * STEP_SAFETY
+            delta = min(delta * GROW, MAX_DELTA_MM)
+            continue
+        delta /= SHRINK
+        if m.collides(c, pose) or delta <= floor or m.queries >= max_queries:
+            return c
+    return None
