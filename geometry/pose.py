@@ -30,6 +30,7 @@ __all__ = [
     "quat_to_matrix",
     "matrix_to_quat",
     "pose_to_matrix",
+    "is_rigid",
     "matrix_to_pose",
     "quat_angle",
     "slerp",
@@ -131,6 +132,20 @@ def pose_to_matrix(pose: ArrayLike) -> Array:
     m[:3, :3] = quat_to_matrix(pose[3:7])
     m[:3, 3] = pose[:3]
     return m
+
+
+def is_rigid(matrix: ArrayLike, atol: float = 1e-12) -> bool:
+    """True for a 4x4 rotation + translation (no scale, shear or mirror).
+
+    ``atol`` is the tolerance on ``R^T R = I`` (the rotation block's orthonormality).
+    """
+    m = np.asarray(matrix, dtype=np.float64)
+    r = m[:3, :3]
+    return bool(
+        np.allclose(r.T @ r, np.eye(3), atol=atol)
+        and np.linalg.det(r) > 0
+        and np.allclose(m[3], (0, 0, 0, 1))
+    )
 
 
 def matrix_to_pose(m: ArrayLike) -> Array:

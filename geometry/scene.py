@@ -1,4 +1,4 @@
-"""The bodies of an assembly and the ``scene.json`` they are written to (``make meshes``).
+"""The bodies of an assembly, built into meshes and written to ``scene.json`` (``make meshes``).
 
 An assembly's bodies are its top-level children (when the top level is a single module
 instance: that instance's children). Each is named after the first user module
@@ -6,37 +6,30 @@ instantiated in it; its placement is the product of the transforms above that mo
 instance, and its mesh is the module's geometry in the module's own (local) frame.
 A body may be several disjoint solids (its *pieces*, see ``geometry.collision.pieces``): one mesh,
 one rigid body. Only an empty or 2D body is refused, located at its top-level child.
-See docs/architecture.md for the ``scene.json`` format.
+The ``scene.json`` format (reader and writer) is ``geometry.formats.scene_json``.
 """
 
 from __future__ import annotations
 
 import hashlib
 import io
-import json
 import os
-import re
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
 
 import manifold3d as mf
 import numpy as np
-from numpy.typing import NDArray
 
 from geometry import csg
-from geometry.atomic import write_bytes_atomic, write_text_atomic
 from geometry.collision.pieces import solid_pieces
 from geometry.errors import InputError, ScadError
-from geometry.jsonio import read_json_object
+from geometry.formats.atomic import write_bytes_atomic
+from geometry.formats.scene_json import BodyRecord, is_up_to_date, write_scene_json
 from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arrays
+from geometry.pose import is_rigid
 
-if TYPE_CHECKING:  # trimesh is imported when a scene is read (make meshes never needs it)
-    import trimesh
-
-SCENE_FORMAT = "scene/1"
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
 GENERATOR_SOURCES = tuple(
     Path(__file__).parent / name
@@ -48,6 +41,7 @@ GENERATOR_SOURCES = tuple(
         "mesh_build.py",
         "collision/pieces.py",
         "scene.py",
+        "formats/scene_json.py",
     )
 )
 IDENTITY = np.eye(4)
@@ -94,20 +88,6 @@ def _first_module(node: csg.Node) -> str | None:
         if name:
             return name
     return None
-
-
-def is_rigid(matrix: csg.Matrix4 | np.ndarray, atol: float = 1e-12) -> bool:
-    """True for a rotation + translation (no scale, shear or mirror).
-
-    ``atol`` is the tolerance on ``R^T R = I`` (the rotation block's orthonormality).
-    """
-    m = np.asarray(matrix, dtype=np.float64)
-    r = m[:3, :3]
-    return bool(
-        np.allclose(r.T @ r, np.eye(3), atol=atol)
-        and np.linalg.det(r) > 0
-        and np.allclose(m[3], (0, 0, 0, 1))
-    )
 
 
 def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
@@ -287,41 +267,22 @@ def _source_label(scad: Path) -> str:
         return scad.resolve().as_posix()
 
 
-def _up_to_date(scene_path: Path, digest: str) -> bool:
-    """True when ``scene_path`` records ``digest`` and every mesh file has its hash."""
-    try:
-        data = json.loads(scene_path.read_text(encoding="utf-8"))
-        if data.get("format") != SCENE_FORMAT or data.get("inputs_sha256") != digest:
-            return False
-        for body in data["bodies"]:
-            stl = scene_path.parent / body["mesh"]
-            if hashlib.sha256(stl.read_bytes()).hexdigest() != body["sha256"]:
-                return False
-            if not (scene_path.parent / body["face_colors"]).is_file():
-                return False
-        return bool(data["bodies"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return False
-
-
-def scene_record(built: Sequence[BuiltBody], source: str, digest: str) -> dict:
-    """The ``scene.json`` content for built bodies."""
-    bodies = []
-    for b in built:
-        bodies.append(
-            {
-                "name": b.body.name,
-                "mesh": f"meshes/{b.body.name}.stl",
-                "face_colors": f"meshes/{b.body.name}.colors.npy",
-                "placement": [[float(x) for x in row] for row in b.body.placement],
-                "color": [float(c) for c in b.color],
-                "triangles": int(len(b.mesh.triangles)),
-                "volume": b.volume,
-                "pieces": b.pieces,
-                "sha256": hashlib.sha256(b.stl).hexdigest(),
-            }
+def body_records(built: Sequence[BuiltBody]) -> list[BodyRecord]:
+    """The ``scene.json`` entries of built bodies (mesh and colour paths under meshes/)."""
+    return [
+        BodyRecord(
+            name=b.body.name,
+            mesh=f"meshes/{b.body.name}.stl",
+            face_colors=f"meshes/{b.body.name}.colors.npy",
+            placement=b.body.placement,
+            color=b.color,
+            triangles=len(b.mesh.triangles),
+            volume=b.volume,
+            pieces=b.pieces,
+            sha256=hashlib.sha256(b.stl).hexdigest(),
         )
-    return {"format": SCENE_FORMAT, "source": source, "inputs_sha256": digest, "bodies": bodies}
+        for b in built
+    ]
 
 
 def build_bodies(nodes: Sequence[csg.Node], scad: str) -> list[BuiltBody]:
@@ -332,27 +293,13 @@ def build_bodies(nodes: Sequence[csg.Node], scad: str) -> list[BuiltBody]:
     return [build_body(b, scad) for b in bodies]
 
 
-def scene_json_text(record: dict) -> str:
-    """``record`` as indented JSON with each list of numbers on one line."""
-    text = json.dumps(record, indent=2)
-    number_list = re.compile(r"\[\s*([-0-9.eE+]+(?:,\s*[-0-9.eE+]+)*)\s*\]")
-    return (
-        number_list.sub(
-            lambda m: "[" + ", ".join(m.group(1).split()).replace(",,", ",") + "]", text
-        )
-        + "\n"
-    )
-
-
 def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: str) -> Path:
     """Write every mesh, colour array and finally scene.json atomically; returns its path."""
     meshes = out_dir / "meshes"
     for b in built:
         write_bytes_atomic(meshes / f"{b.body.name}.stl", b.stl)
         write_bytes_atomic(meshes / f"{b.body.name}.colors.npy", b.colors_npy)
-    scene_path = out_dir / "scene.json"
-    write_text_atomic(scene_path, scene_json_text(scene_record(built, source, digest)))
-    return scene_path
+    return write_scene_json(out_dir / "scene.json", body_records(built), source, digest)
 
 
 def evaluate(scad_path: str | os.PathLike[str]):  # -> geometry.scad_eval.EvalResult
@@ -381,205 +328,11 @@ def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[st
     files = list(getattr(result, "files", ()) or [scad])
     digest = inputs_sha256(files)
     scene_path = out / "scene.json"
-    if _up_to_date(scene_path, digest):
+    if is_up_to_date(scene_path, digest):
         print(f"{scene_path}: up to date")
         return scene_path
     built = build_bodies(result.nodes, str(scad))
     return write_scene(built, out, _source_label(scad), digest)
-
-
-# ---- reading scene.json ------------------------------------------------------------------
-# The one reader of scene.json: the collision world, the planner's bounds, the benchmarks
-# and the renderer all load scenes through ``read_scene``, so they share one set of checks.
-
-PLACEMENT_ATOL = 1e-9  # orthonormality tolerance of a placement read back from JSON
-DEFAULT_BODY_RGBA: csg.RGBA = (0.7, 0.7, 0.7, 1.0)  # a body entry without "color"
-
-
-@dataclass(frozen=True)
-class SceneBody:
-    """One body of a scene.json as read by ``read_scene``.
-
-    ``mesh`` is the STL exactly as stored (loaded with ``process=False``: vertices and
-    triangles in file order, nothing merged) in the body's local frame; world =
-    ``placement`` · local, ``placement`` a rigid 4x4 float64 matrix. ``color`` is the main
-    colour (RGBA floats 0..1). ``face_colors_path`` is the per-triangle colour file the
-    scene names (None if it names none); ``face_colors`` its ``(triangles, 4)`` uint8 RGBA
-    array in STL triangle order, loaded only when asked for (else None).
-    """
-
-    name: str
-    mesh: trimesh.Trimesh
-    placement: NDArray[np.float64]
-    color: csg.RGBA
-    face_colors_path: Path | None = None
-    face_colors: NDArray[np.uint8] | None = None
-
-
-@dataclass(frozen=True)
-class SceneFile:
-    """A scene.json as read by ``read_scene``: its path, the JSON document and the bodies."""
-
-    path: Path
-    data: dict[str, Any]
-    bodies: tuple[SceneBody, ...]
-
-    @property
-    def names(self) -> list[str]:
-        """The body names, in scene order."""
-        return [b.name for b in self.bodies]
-
-
-@dataclass(frozen=True)
-class _Entry:
-    """A body entry of the JSON document, checked, before its files are read."""
-
-    where: str
-    name: str
-    mesh: Path
-    placement: NDArray[np.float64]
-    color: csg.RGBA
-    face_colors: Path | None
-
-
-def read_scene(scene_path: str | os.PathLike[str], *, with_face_colors: bool = False) -> SceneFile:
-    """Read ``scene_path`` (a scene.json) and every mesh it names.
-
-    Returns a ``SceneFile`` whose bodies hold the exact STL meshes (see ``SceneBody``);
-    with ``with_face_colors`` each body's face-colour file is read and checked too.
-    Raises InputError naming the bad file (and body) when the scene is missing, not
-    JSON, of another format than scene/1 (a missing "format" key is accepted, as in
-    hand-written test scenes), has no bodies, repeats a name, lacks a body's
-    name/mesh/placement, has a non-rigid or non-finite placement or a colour that is
-    not RGBA floats 0..1, or when a mesh (or face-colour file) is missing, unreadable,
-    empty, non-finite or of the wrong shape. All of the JSON is checked before any mesh
-    is read.
-    """
-    path = Path(scene_path)
-    data = read_json_object(path, "scene file")
-    # a hand-written scene may leave "format" out; any other format is refused
-    if "format" in data and data["format"] != SCENE_FORMAT:
-        raise InputError(f"{path}: format {data['format']!r}, expected {SCENE_FORMAT!r}")
-    raw = data.get("bodies")
-    if not isinstance(raw, list):
-        raise InputError(f"{path}: key 'bodies' missing or not a list")
-    if not raw:
-        raise InputError(f"{path}: 'bodies' is empty")
-    entries: list[_Entry] = []
-    first: dict[str, int] = {}
-    for index, body in enumerate(raw):
-        entry = _scene_entry(path, index, body)
-        if entry.name in first:
-            raise InputError(
-                f"{entry.where}: name {entry.name!r} is already used by bodies[{first[entry.name]}]"
-            )
-        first[entry.name] = index
-        entries.append(entry)
-    bodies = tuple(_read_body(path, e, with_face_colors) for e in entries)
-    return SceneFile(path, data, bodies)
-
-
-def _is_number(x: Any) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool)
-
-
-def _scene_entry(path: Path, index: int, body: Any) -> _Entry:
-    """Check one element of ``bodies`` (no files read)."""
-    where = f"{path}: bodies[{index}]"
-    if not isinstance(body, dict):
-        raise InputError(f"{where} is not an object")
-    for key in ("name", "mesh", "placement"):
-        if key not in body:
-            raise InputError(f"{where}: key {key!r} missing")
-    name = body["name"]
-    if not isinstance(name, str) or not name:
-        raise InputError(f"{where}: 'name' {name!r} is not a non-empty string")
-    where = f"{path}: bodies[{index}] ({name!r})"
-    return _Entry(
-        where,
-        name,
-        _relative_file(path, where, "mesh", body["mesh"]),
-        _placement(where, body["placement"]),
-        _color(where, body.get("color", DEFAULT_BODY_RGBA)),
-        None
-        if body.get("face_colors") in (None, "")
-        else _relative_file(path, where, "face_colors", body["face_colors"]),
-    )
-
-
-def _relative_file(path: Path, where: str, key: str, value: Any) -> Path:
-    if not isinstance(value, str) or not value:
-        raise InputError(f"{where}: {key!r} {value!r} is not a file path")
-    return path.parent / value
-
-
-def _placement(where: str, value: Any) -> NDArray[np.float64]:
-    rows = value if isinstance(value, list) else []
-    if len(rows) != 4 or not all(
-        isinstance(r, list) and len(r) == 4 and all(_is_number(x) for x in r) for r in rows
-    ):
-        raise InputError(f"{where}: 'placement' is not a 4x4 number matrix")
-    placement = np.array(rows, dtype=np.float64)
-    if not np.all(np.isfinite(placement)):
-        raise InputError(f"{where}: 'placement' is not a finite 4x4 matrix")
-    if not is_rigid(placement, atol=PLACEMENT_ATOL):
-        raise InputError(f"{where}: 'placement' is not a rigid transform (rotation + translation)")
-    return placement
-
-
-def _color(where: str, value: Any) -> csg.RGBA:
-    """An RGB or RGBA list of floats 0..1 as RGBA (alpha 1 when left out)."""
-    ok = isinstance(value, list | tuple) and len(value) in (3, 4)
-    ok = ok and all(_is_number(c) and 0.0 <= c <= 1.0 for c in value)
-    if not ok:
-        raise InputError(f"{where}: 'color' {value!r} is not RGBA floats 0..1")
-    r, g, b, *alpha = (float(c) for c in value)
-    return (r, g, b, alpha[0] if alpha else 1.0)
-
-
-def _read_body(path: Path, entry: _Entry, with_face_colors: bool) -> SceneBody:
-    mesh = _read_stl(entry.mesh, f"body {entry.name!r} of {path}")
-    face_colors = None
-    if with_face_colors and entry.face_colors is not None:
-        face_colors = _read_face_colors(
-            entry.face_colors, len(mesh.faces), f"body {entry.name!r} of {path}"
-        )
-    return SceneBody(entry.name, mesh, entry.placement, entry.color, entry.face_colors, face_colors)
-
-
-def _read_stl(stl: Path, owner: str) -> trimesh.Trimesh:
-    """The STL as stored (``process=False``); InputError naming it if bad."""
-    import trimesh
-
-    if not stl.is_file():
-        raise InputError(f"{stl}: mesh file not found ({owner})")
-    try:
-        mesh = trimesh.load(stl, process=False, force="mesh")
-    except Exception as exc:  # noqa: BLE001 - trimesh raises many types on bad files
-        raise InputError(f"{stl}: not a readable mesh ({exc})") from exc
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise InputError(f"{stl}: no triangles")
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise InputError(f"{stl}: non-finite vertex coordinates")
-    return mesh
-
-
-def _read_face_colors(npy: Path, triangles: int, owner: str) -> NDArray[np.uint8]:
-    """The ``(triangles, 4)`` uint8 array in ``npy``; InputError naming it if bad."""
-    if not npy.is_file():
-        raise InputError(f"{npy}: face colours file not found ({owner})")
-    try:
-        colors = np.load(npy, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise InputError(f"{npy}: not a readable .npy array ({exc})") from exc
-    if not isinstance(colors, np.ndarray):  # an .npz archive
-        colors.close()
-        raise InputError(f"{npy}: not a single .npy array")
-    if colors.shape != (triangles, 4):
-        raise InputError(f"{npy}: shape {colors.shape}, expected ({triangles}, 4)")
-    if colors.dtype != np.uint8:
-        raise InputError(f"{npy}: dtype {colors.dtype}, expected uint8")
-    return colors
 
 
 if __name__ == "__main__":  # pragma: no cover - convenience

@@ -1,13 +1,12 @@
 """Writing a plan's outputs: path.csv, trajectory.csv, tree.npz, plan.json (all atomic).
 
-Formats as in ``docs/architecture.md``. Floats in the CSV files are written with
-``repr`` (round-trip exact), so equal runs give byte-identical files.
+Each file goes through its format module (``geometry.formats``); this module builds the
+records from a run. Floats in the CSV files are written with ``repr`` (round-trip exact),
+so equal runs give byte-identical files.
 """
 
 from __future__ import annotations
 
-import io
-import json
 import platform
 import subprocess
 from importlib import metadata
@@ -17,13 +16,32 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from geometry.atomic import atomic_path, write_text_atomic
-from geometry.pathio import write_path
-from geometry.trajio import write_trajectory
+from geometry.formats.jsonio import plain_json
+from geometry.formats.path_csv import write_path
+from geometry.formats.plan_json import (
+    INTERPOLATION_METHOD,
+    Interpolation,
+    Limits,
+    PathLength,
+    Plan,
+    Reached,
+    Release,
+    TrajectorySummary,
+    write_plan,
+)
+from geometry.formats.trajectory_csv import write_trajectory
+from geometry.formats.tree_npz import TreeFile, write_tree
 from planner.graph import Tree
 from planner.pipeline import Outcome, Setup, lengths
 
-__all__ = ["write_success", "write_failure", "remove_stale", "tree_arrays", "trajectory_json"]
+__all__ = [
+    "plan_record",
+    "remove_stale",
+    "trajectory_summary",
+    "tree_file",
+    "write_failure",
+    "write_success",
+]
 
 
 def _prepend(
@@ -41,8 +59,8 @@ def _with_root(
     return (poses, parents) if extra_root is None else _prepend(poses, parents, extra_root)
 
 
-def tree_arrays(setup: Setup, outcome: Outcome) -> dict[str, NDArray[Any]]:
-    """The tree.npz arrays; the exact start (goal) is the root when a release (approach) exists."""
+def tree_file(setup: Setup, outcome: Outcome) -> TreeFile:
+    """The tree.npz record; the exact start (goal) is the root when a release (approach) exists."""
     r = outcome.result
     sp, spar = r.start_tree.compact()
     if setup.release is not None:  # the release's waypoints (its end too, before a lift-off)
@@ -51,22 +69,15 @@ def tree_arrays(setup: Setup, outcome: Outcome) -> dict[str, NDArray[Any]]:
             sp, spar = _prepend(sp, spar, np.asarray(p, dtype=np.float64))
     gp, gpar = _with_root(r.goal_tree, setup.goal if setup.approach is not None else None)
     empty = np.zeros((0, 7))
-    return {
-        "start_tree_poses": sp,
-        "start_tree_parents": spar.astype(np.int64),
-        "goal_tree_poses": gp,
-        "goal_tree_parents": gpar.astype(np.int64),
-        "raw_path": outcome.raw_path if outcome.raw_path is not None else empty,
-        "solution_path": outcome.path if outcome.path is not None else empty,
-        "reference_point": np.asarray(setup.world.reference_point, dtype=np.float64),
-    }
-
-
-def _write_npz(dest: Path, arrays: dict[str, NDArray[Any]]) -> None:
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    with atomic_path(dest) as tmp:
-        tmp.write_bytes(buf.getvalue())
+    return TreeFile(
+        start_poses=sp,
+        start_parents=spar.astype(np.int64),
+        goal_poses=gp,
+        goal_parents=gpar.astype(np.int64),
+        raw_path=outcome.raw_path if outcome.raw_path is not None else empty,
+        solution_path=outcome.path if outcome.path is not None else empty,
+        reference_point=np.asarray(setup.world.reference_point, dtype=np.float64),
+    )
 
 
 def _versions() -> dict[str, str | None]:
@@ -93,51 +104,51 @@ def _versions() -> dict[str, str | None]:
     return out
 
 
-def _l(a: Any) -> Any:
-    return None if a is None else [float(x) for x in np.asarray(a).ravel()]
+def _l(a: Any) -> tuple[float, ...] | None:
+    return None if a is None else tuple(float(x) for x in np.asarray(a).ravel())
 
 
-def trajectory_json(setup: Setup, outcome: Outcome) -> dict[str, Any]:
+def trajectory_summary(setup: Setup, outcome: Outcome) -> TrajectorySummary:
     """plan.json's ``trajectory``: the profile, limits, duration, largest values reached,
     rests, blends and their certificates, and the clearances along the executed motion."""
     tr = outcome.trajectory
     assert tr is not None
     o = setup.problem.trajectory
     sm = outcome.smooth
-    return {
-        "profile": "cruise per segment, jerk-limited S-curve speed changes and corner blends (C2)",
-        "duration_s": tr.duration,
-        "rest_to_rest_duration_s": outcome.rest_to_rest_s,
-        "samples": int(len(tr.t)),
-        "recertified_sample_pairs": outcome.dense_certified,
-        "release_segments": outcome.release_segments,
-        "release_samples": outcome.release_samples or None,
-        "limits": {
-            "applies_to": "any body point within interpolation.radius_mm of the reference point",
-            "max_velocity_mm_s": o.max_velocity,
-            "max_acceleration_mm_s2": o.max_acceleration,
-            "max_jerk_mm_s3": o.max_jerk,
-        },
-        "reached": {
-            "velocity_mm_s": tr.reached.get("velocity"),
-            "acceleration_mm_s2": tr.reached.get("acceleration"),
-            "jerk_mm_s3": tr.reached.get("jerk"),
-            "time_scale": tr.time_scale,
-        },
-        "rest_waypoints": list(tr.rest),
-        "blends": [] if sm is None else sm.blends,
-        "blends_shrunk": [] if sm is None else sm.shrunk,
-        "blends_stopped": [] if sm is None else sm.stopped,
-        "blend_certificates": 0 if sm is None else sm.certificates,
-        "compute_s": None if sm is None else sm.seconds,
-        "compute_cpu_s": None if sm is None else sm.cpu_seconds,
-        "min_clearance_mm": outcome.motion_min_clearance_mm,
-        **o.to_json(),
-    }
+    return TrajectorySummary(
+        profile="cruise per segment, jerk-limited S-curve speed changes and corner blends (C2)",
+        duration_s=tr.duration,
+        rest_to_rest_duration_s=outcome.rest_to_rest_s,
+        samples=int(len(tr.t)),
+        recertified_sample_pairs=outcome.dense_certified,
+        release_segments=outcome.release_segments,
+        release_samples=outcome.release_samples or None,
+        limits=Limits(
+            applies_to="any body point within interpolation.radius_mm of the reference point",
+            max_velocity_mm_s=o.max_velocity,
+            max_acceleration_mm_s2=o.max_acceleration,
+            max_jerk_mm_s3=o.max_jerk,
+        ),
+        reached=Reached(
+            velocity_mm_s=tr.reached.get("velocity"),
+            acceleration_mm_s2=tr.reached.get("acceleration"),
+            jerk_mm_s3=tr.reached.get("jerk"),
+            time_scale=tr.time_scale,
+        ),
+        rest_waypoints=tuple(int(i) for i in tr.rest),
+        blends=[] if sm is None else list(sm.blends),
+        blends_shrunk=[] if sm is None else list(sm.shrunk),
+        blends_stopped=[] if sm is None else list(sm.stopped),
+        blend_certificates=0 if sm is None else sm.certificates,
+        compute_s=None if sm is None else sm.seconds,
+        compute_cpu_s=None if sm is None else sm.cpu_seconds,
+        min_clearance_mm=outcome.motion_min_clearance_mm,
+        extra=o.to_json(),
+    )
 
 
-def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
-    """The plan.json document (fixed keys per the architecture contract, plus details)."""
+def plan_record(setup: Setup, outcome: Outcome, total_s: float) -> Plan:
+    """The plan.json record of a run (fixed keys per the architecture contract, plus details)."""
     r = outcome.result
     p = setup.problem
     certified = outcome.path is not None
@@ -158,55 +169,56 @@ def plan_json(setup: Setup, outcome: Outcome, total_s: float) -> dict[str, Any]:
             shortcut_certify_calls=outcome.shortcut_stats.certify_calls,
         )
     counts["world_stats"] = dict(getattr(setup.world, "stats", {}))
-    lens: dict[str, Any] = {}
+    lens: dict[str, PathLength] = {}
     if outcome.raw_path is not None:
-        lens["raw"] = lengths(setup.space, outcome.raw_path)
+        lens["raw"] = PathLength(**lengths(setup.space, outcome.raw_path))
     if outcome.path is not None:
-        lens["shortened"] = lengths(setup.space, outcome.path)
-    traj = None if outcome.trajectory is None else trajectory_json(setup, outcome)
-    return {
-        "format": "plan/1",
-        "certified": certified,
-        "solved": certified,
-        "message": (
+        lens["shortened"] = PathLength(**lengths(setup.space, outcome.path))
+    release = None
+    if setup.release is not None:
+        release = Release.from_json(plain_json(setup.release.to_json()), "release")
+    return Plan(
+        certified=certified,
+        solved=certified,
+        message=(
             "certified path found"
             if certified
             else f"no path found within the time limit of {p.planner.time_limit:g} s"
         ),
-        "timings": timings,
-        "interpolation": {
-            "reference_point": _l(setup.world.reference_point),
-            "radius_mm": float(setup.world.radius),
-            "method": "reference point linear, orientation slerp",
-        },
-        "start_contact": setup.start_contact,
-        "release_segment": setup.release is not None,
-        "release": None if setup.release is None else setup.release.to_json(),
-        "scene": str(p.scene),
-        "moving": p.moving,
-        "seed": p.planner.seed,
-        "options": {
+        timings=timings,
+        interpolation=Interpolation(
+            reference_point=_l(setup.world.reference_point),
+            radius_mm=float(setup.world.radius),
+            method=INTERPOLATION_METHOD,
+        ),
+        start_contact=setup.start_contact,
+        release_segment=setup.release is not None,
+        release=release,
+        scene=str(p.scene),
+        moving=p.moving,
+        seed=p.planner.seed,
+        options={
             "planner": p.planner.to_json(),
             "shortcut": p.shortcut.to_json(),
             "trajectory": p.trajectory.to_json(),
         },
-        "problem": p.to_json(),
-        "bounds": {
+        problem=p.to_json(),
+        bounds={
             "lo": _l(setup.space.lo),
             "hi": _l(setup.space.hi),
             "applies_to": "reference point",
         },
-        "counts": counts,
-        "lengths": lens,
-        "min_clearance_mm": outcome.min_clearance_mm,
-        "start_pose": _l(setup.start),
-        "plan_start_pose": _l(setup.plan_start),
-        "liftoff_pose": _l(setup.liftoff),
-        "goal_pose": _l(setup.goal),
-        "approach_pose": _l(setup.approach),
-        "trajectory": traj,
-        "versions": _versions(),
-    }
+        counts=counts,
+        lengths=lens,
+        min_clearance_mm=outcome.min_clearance_mm,
+        start_pose=_l(setup.start),
+        plan_start_pose=_l(setup.plan_start),
+        liftoff_pose=_l(setup.liftoff),
+        goal_pose=_l(setup.goal),
+        approach_pose=_l(setup.approach),
+        trajectory=None if outcome.trajectory is None else trajectory_summary(setup, outcome),
+        versions=_versions(),
+    )
 
 
 def remove_stale(out_dir: Path) -> None:
@@ -217,24 +229,6 @@ def remove_stale(out_dir: Path) -> None:
             f.unlink()
 
 
-def _write_json(dest: Path, doc: dict[str, Any]) -> None:
-    write_text_atomic(
-        dest, json.dumps(doc, indent=2, allow_nan=False, default=lambda o: None) + "\n"
-    )
-
-
-def _finite(doc: Any) -> Any:
-    if isinstance(doc, dict):
-        return {k: _finite(v) for k, v in doc.items()}
-    if isinstance(doc, list | tuple):
-        return [_finite(v) for v in doc]
-    if isinstance(doc, float) and not np.isfinite(doc):
-        return None
-    if isinstance(doc, np.generic):
-        return _finite(doc.item())
-    return doc
-
-
 def write_success(out_dir: Path, setup: Setup, outcome: Outcome, total_s: float) -> None:
     """Write all four outputs of a certified plan."""
     assert outcome.path is not None and outcome.trajectory is not None
@@ -242,12 +236,12 @@ def write_success(out_dir: Path, setup: Setup, outcome: Outcome, total_s: float)
     write_path(out_dir / "path.csv", outcome.path)
     tr = outcome.trajectory
     write_trajectory(out_dir / "trajectory.csv", tr.t, tr.poses, tr.velocity)
-    _write_npz(out_dir / "tree.npz", tree_arrays(setup, outcome))
-    _write_json(out_dir / "plan.json", _finite(plan_json(setup, outcome, total_s)))
+    write_tree(out_dir / "tree.npz", tree_file(setup, outcome))
+    write_plan(out_dir / "plan.json", plan_record(setup, outcome, total_s))
 
 
 def write_failure(out_dir: Path, setup: Setup, outcome: Outcome, total_s: float) -> None:
     """Write tree.npz and plan.json (``certified: false``) of a run without a path."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    _write_npz(out_dir / "tree.npz", tree_arrays(setup, outcome))
-    _write_json(out_dir / "plan.json", _finite(plan_json(setup, outcome, total_s)))
+    write_tree(out_dir / "tree.npz", tree_file(setup, outcome))
+    write_plan(out_dir / "plan.json", plan_record(setup, outcome, total_s))

@@ -76,7 +76,7 @@ def static_box(
     scene: Any, moving: str, around: tuple[str, ...] | None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
-    from geometry.scene import read_scene
+    from geometry.formats.scene_json import read_scene
 
     bodies = {b.name: b for b in read_scene(scene).bodies if b.name != moving}
     names = list(bodies) if around is None else list(around)

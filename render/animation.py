@@ -132,7 +132,7 @@ def _title(meshes: SceneMeshes) -> str:
 
     plan = meshes.outputs.plan
     planner = planner_name(plan)
-    state = "certified" if plan.get("certified") else "uncertified"
+    state = "certified" if plan.certified else "uncertified"
     return f"Removing {meshes.outputs.moving.replace('_', ' ')} ({planner}, {state} path)"
 
 

@@ -1,38 +1,31 @@
 """Load and validate the planner's outputs (plan.json, path.csv, trajectory.csv, tree.npz, scene).
 
-Every problem raises :class:`geometry.errors.InputError` whose message names the file,
-before anything is rendered, so a bad plan folder never leaves partial figures behind.
+Each file is read by its format module (``geometry.formats``: the same readers and checks
+as every other stage, quaternions under one rule); this module cross-checks them. Every
+problem raises :class:`geometry.errors.InputError` whose message names the file, before
+anything is rendered, so a bad plan folder never leaves partial figures behind.
 """
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
 from geometry.errors import InputError
-from geometry.jsonio import read_json_object
-from geometry.pathio import PathWarning
+from geometry.formats.path_csv import read_path
+from geometry.formats.plan_json import Plan, read_plan
+from geometry.formats.scene_json import read_scene
+from geometry.formats.trajectory_csv import read_trajectory
+from geometry.formats.tree_npz import TreeFile, read_tree
 from geometry.pose import interpolate, matrix_to_pose, quat_angle, reference_point_world
-from geometry.scene import read_scene
-from geometry.trajio import read_trajectory
 
 Array = NDArray[np.float64]
 
-PATH_HEADER = ["x", "y", "z", "qw", "qx", "qy", "qz"]
-TREE_KEYS = (
-    "start_tree_poses",
-    "start_tree_parents",
-    "goal_tree_poses",
-    "goal_tree_parents",
-    "raw_path",
-    "solution_path",
-    "reference_point",
-)
 POS_TOL_MM = 1e-2
 ANGLE_TOL_RAD = 1e-4
 
@@ -59,20 +52,7 @@ class Scene:
 
     path: Path
     bodies: dict[str, Body]
-    data: dict = field(default_factory=dict)
-
-
-@dataclass
-class Trees:
-    """The RRT trees (poses and parent indices) and the raw and shortcut solution paths."""
-
-    start_poses: Array
-    start_parents: NDArray[np.int64]
-    goal_poses: Array
-    goal_parents: NDArray[np.int64]
-    raw_path: Array
-    solution_path: Array
-    reference_point: Array
+    data: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -80,13 +60,13 @@ class PlanOutputs:
     """Everything the renderers need, validated and mutually consistent."""
 
     out_dir: Path
-    plan: dict
+    plan: Plan
     scene: Scene
     moving: str
     path: Array
     times: Array
     trajectory: Array
-    trees: Trees
+    trees: TreeFile
     reference_point: Array
     files: dict[str, Path]
     #: (M, 6) reference-point and angular velocities from trajectory.csv (None: older file)
@@ -135,45 +115,6 @@ def sample_trajectory(times: Array, poses: Array, t: ArrayLikeFloat, ref: Array)
     return out[0] if np.ndim(t) == 0 else out
 
 
-def _read_json(path: Path) -> dict:
-    if not path.is_file():
-        raise InputError(f"{path}: file not found (run `make plan` first)")
-    return read_json_object(path)
-
-
-def _read_csv(path: Path, header: list[str]) -> Array:
-    if not path.is_file():
-        raise InputError(f"{path}: file not found (run `make plan` first)")
-    try:
-        with path.open(encoding="utf-8") as fh:
-            first = fh.readline().strip()
-            got = [h.strip() for h in first.split(",")]
-            if got != header:
-                raise InputError(f"{path}: header {first!r}, expected {','.join(header)!r}")
-            rows = np.loadtxt(fh, delimiter=",", dtype=np.float64, ndmin=2)
-    except ValueError as exc:
-        raise InputError(f"{path}: not a numeric CSV: {exc}") from exc
-    if rows.size == 0:
-        raise InputError(f"{path}: no rows")
-    if rows.shape[1] != len(header):
-        raise InputError(f"{path}: {rows.shape[1]} columns, expected {len(header)}")
-    if len(rows) < 2:
-        raise InputError(f"{path}: {len(rows)} row(s); a path needs at least 2 poses")
-    if not np.all(np.isfinite(rows)):
-        raise InputError(f"{path}: non-finite values")
-    return rows
-
-
-def _check_quats(path: Path, poses: Array) -> Array:
-    n = np.linalg.norm(poses[:, 3:7], axis=1)
-    bad = np.flatnonzero(np.abs(n - 1.0) > 1e-3)
-    if len(bad):
-        raise InputError(f"{path}: row {bad[0] + 2}: quaternion norm {n[bad[0]]:.6f}, expected 1")
-    out = poses.copy()
-    out[:, 3:7] /= n[:, None]
-    return out
-
-
 def same_pose(a: Array, b: Array, ref: Array) -> bool:
     """True if two poses place the reference point and orientation within tolerance."""
     dc = np.linalg.norm(reference_point_world(a, ref) - reference_point_world(b, ref))
@@ -183,7 +124,7 @@ def same_pose(a: Array, b: Array, ref: Array) -> bool:
 def load_scene(path: Path) -> Scene:
     """Load scene.json with its meshes and face colours for rendering.
 
-    The checks are ``geometry.scene.read_scene``'s (InputError naming the bad file).
+    The checks are ``geometry.formats.scene_json.read_scene``'s (InputError naming the bad file).
     Each body's mesh is a copy with duplicate vertices merged (face order kept, so the
     face colours still line up) so that shading shares normals across triangles.
     """
@@ -196,13 +137,13 @@ def load_scene(path: Path) -> Scene:
     return Scene(path=Path(path), bodies=bodies, data=scene.data)
 
 
-def resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:
+def resolve_scene(plan_path: Path, plan: Plan, override: Path | None) -> Path:
     """The scene.json a plan names: absolute, else relative to the working folder, the plan
     folder, its parent or the repository (first that exists); ``override`` wins."""
     if override is not None:
         return Path(override)
-    value = plan.get("scene")
-    if not isinstance(value, str) or not value:
+    value = plan.scene
+    if not value:
         raise InputError(f"{plan_path}: missing key 'scene' (path to scene.json)")
     p = Path(value)
     if p.is_absolute():
@@ -212,43 +153,6 @@ def resolve_scene(plan_path: Path, plan: dict, override: Path | None) -> Path:
         if (base / p).is_file():
             return base / p
     return Path.cwd() / p
-
-
-def _load_trees(path: Path) -> Trees:
-    if not path.is_file():
-        raise InputError(f"{path}: file not found (run `make plan` first)")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in TREE_KEYS if k not in z.files]
-            if missing:
-                raise InputError(f"{path}: missing arrays {missing}")
-            arrs = {k: np.asarray(z[k]) for k in TREE_KEYS}
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{path}: cannot read: {exc}") from exc
-    for side in ("start", "goal"):
-        poses = arrs[f"{side}_tree_poses"]
-        parents = arrs[f"{side}_tree_parents"]
-        if poses.ndim != 2 or poses.shape[1] != 7 or len(poses) == 0:
-            raise InputError(f"{path}: {side}_tree_poses is empty or not (N, 7): {poses.shape}")
-        if parents.shape != (len(poses),):
-            raise InputError(
-                f"{path}: {side}_tree_parents shape {parents.shape}, expected ({len(poses)},)"
-            )
-        if np.any(parents >= len(poses)) or np.any(parents < -1):
-            raise InputError(f"{path}: {side}_tree_parents has out-of-range indices")
-    for key in ("raw_path", "solution_path"):
-        a = arrs[key]
-        if a.ndim != 2 or a.shape[1] != 7 or len(a) < 2:
-            raise InputError(f"{path}: {key} must be (M >= 2, 7), got {a.shape}")
-    return Trees(
-        start_poses=arrs["start_tree_poses"].astype(np.float64),
-        start_parents=arrs["start_tree_parents"].astype(np.int64),
-        goal_poses=arrs["goal_tree_poses"].astype(np.float64),
-        goal_parents=arrs["goal_tree_parents"].astype(np.int64),
-        raw_path=arrs["raw_path"].astype(np.float64),
-        solution_path=arrs["solution_path"].astype(np.float64),
-        reference_point=arrs["reference_point"].astype(np.float64).reshape(3),
-    )
 
 
 def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
@@ -266,11 +170,14 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
         "trajectory": out_dir / "trajectory.csv",
         "tree": out_dir / "tree.npz",
     }
-    plan = _read_json(files["plan"])
+    for key in ("plan", "path", "trajectory", "tree"):
+        if not files[key].is_file():
+            raise InputError(f"{files[key]}: file not found (run `make plan` first)")
+    plan = read_plan(files["plan"])
     files["scene"] = resolve_scene(files["plan"], plan, scene)
     sc = load_scene(files["scene"])
-    moving = plan.get("moving")
-    if not isinstance(moving, str):
+    moving = plan.moving
+    if moving is None:
         raise InputError(f"{files['plan']}: missing key 'moving'")
     if moving not in sc.bodies:
         raise InputError(
@@ -279,23 +186,23 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
         )
     body = sc.bodies[moving]
     bbox_centre = (np.asarray(body.mesh.bounds[0]) + np.asarray(body.mesh.bounds[1])) / 2.0
-    try:
-        ref = np.asarray(plan["interpolation"]["reference_point"], dtype=np.float64).reshape(3)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"{files['plan']}: missing interpolation.reference_point") from exc
+    if plan.reference_point is None:
+        raise InputError(f"{files['plan']}: missing interpolation.reference_point")
+    ref = np.array(plan.reference_point, dtype=np.float64)
     if np.linalg.norm(ref - bbox_centre) > 1e-3 * max(1.0, float(np.abs(bbox_centre).max())):
         raise InputError(
             f"{files['plan']}: reference point {ref.tolist()} is not the bounding-box centre "
             f"{bbox_centre.tolist()} of {moving!r} in {files['scene']} (plan for another scene?)"
         )
-    path = _check_quats(files["path"], _read_csv(files["path"], PATH_HEADER))
-    if not files["trajectory"].is_file():
-        raise InputError(f"{files['trajectory']}: file not found (run `make plan` first)")
-    with warnings.catch_warnings():  # quaternions within tolerance are normalised
-        warnings.simplefilter("ignore", PathWarning)
-        tf = read_trajectory(files["trajectory"])
+    path = read_path(files["path"])
+    tf = read_trajectory(files["trajectory"])
     times, traj, velocity = tf.t, tf.poses, (tf.velocity if tf.has_velocity else None)
-    trees = _load_trees(files["tree"])
+    trees = read_tree(files["tree"])
+    for key, poses in (("raw_path", trees.raw_path), ("solution_path", trees.solution_path)):
+        if len(poses) < 2:
+            raise InputError(
+                f"{files['tree']}: {key} holds {len(poses)} poses (a plan without a path?)"
+            )
     if np.linalg.norm(trees.reference_point - ref) > 1e-6 * max(1.0, float(np.abs(ref).max())):
         raise InputError(
             f"{files['tree']}: reference_point {trees.reference_point.tolist()} differs from "
@@ -337,7 +244,6 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
 __all__ = [
     "Body",
     "Scene",
-    "Trees",
     "PlanOutputs",
     "load_scene",
     "load_outputs",

@@ -62,7 +62,7 @@ def key_poses(outputs: PlanOutputs, samples: int = 400) -> list[KeyPose]:
     last = samples - 1
 
     i_rel = 0
-    if outputs.plan.get("release_segment") and len(outputs.path) > 2:
+    if outputs.plan.release_segment and len(outputs.path) > 2:
         target = reference_point_world(outputs.path[1], ref)
         d = np.linalg.norm(c - target, axis=1)
         i_rel = int(np.argmin(d[: samples // 2 + 1]))

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry.formats.plan_json import Limits, Plan
 from geometry.pose import quat_to_matrix
 
 Array = NDArray[np.float64]
@@ -51,12 +52,12 @@ def body_point_kinematics(t: Array, poses: Array, points: Array) -> dict[str, tu
     return out
 
 
-def _limits(plan: dict[str, Any]) -> dict[str, float | None]:
-    lim = ((plan.get("trajectory") or {}).get("limits")) or {}
+def _limits(plan: Plan) -> dict[str, float | None]:
+    lim = (plan.trajectory.limits if plan.trajectory is not None else None) or Limits()
     return {
-        "velocity": lim.get("max_velocity_mm_s"),
-        "acceleration": lim.get("max_acceleration_mm_s2"),
-        "jerk": lim.get("max_jerk_mm_s3"),
+        "velocity": lim.max_velocity_mm_s,
+        "acceleration": lim.max_acceleration_mm_s2,
+        "jerk": lim.max_jerk_mm_s3,
     }
 
 
@@ -76,7 +77,8 @@ def kinematics_figure(meshes: Any, fig_dir: Path) -> list[Path]:
     hull = np.asarray(outputs.moving_body.mesh.convex_hull.vertices, dtype=np.float64)
     kin = body_point_kinematics(outputs.times, outputs.trajectory, hull)
     limits = _limits(outputs.plan)
-    radius = (outputs.plan.get("interpolation") or {}).get("radius_mm")
+    interpolation = outputs.plan.interpolation
+    radius = None if interpolation is None else interpolation.radius_mm
     units = {"velocity": "mm/s", "acceleration": "mm/s²", "jerk": "mm/s³"}
     titles = {"velocity": "speed", "acceleration": "acceleration", "jerk": "jerk"}
     fig, axes = plt.subplots(3, 1, figsize=(9.0, 7.5), sharex=True)

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image
 
-from geometry.atomic import atomic_path
+from geometry.formats.atomic import atomic_path
 
 
 def save_png(image: NDArray[np.uint8], dest: Path) -> Path:

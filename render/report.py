@@ -1,6 +1,7 @@
 """``report.md``: the write-up beside the figures, with the numbers from plan.json.
 
-Only keys the contract fixes are required; every other number is shown when present.
+plan.json is read as its typed record (``geometry.formats.plan_json.Plan``); only keys
+the contract fixes are required, every other number is shown when present.
 """
 
 from __future__ import annotations
@@ -10,6 +11,14 @@ import os
 from pathlib import Path
 from typing import Any
 
+from geometry.formats.plan_json import (
+    DenseSamples,
+    Limits,
+    Plan,
+    Reached,
+    Separation,
+    TrajectorySummary,
+)
 from render.inputs import PlanOutputs
 from render.output import atomic_path
 
@@ -109,15 +118,6 @@ FIGURES = [
 ]
 
 
-def _get(d: dict, dotted: str, default: Any = None) -> Any:
-    cur: Any = d
-    for part in dotted.split("."):
-        if not isinstance(cur, dict) or part not in cur:
-            return default
-        cur = cur[part]
-    return cur
-
-
 def _fmt(v: Any) -> str:
     if isinstance(v, bool):
         return "yes" if v else "no"
@@ -186,9 +186,9 @@ def _records(items: Any, keys: tuple[str, ...]) -> list[str]:
     return out
 
 
-def planner_name(plan: dict) -> str:
+def planner_name(plan: Plan) -> str:
     """The planner's display name from plan.json (``options.planner[.planner]``)."""
-    opts = _get(plan, "options.planner", "rrtconnect")
+    opts = plan.options.get("planner", "rrtconnect")
     if isinstance(opts, dict):
         opts = opts.get("planner", "rrtconnect")
     return {"rrtconnect": "RRT-Connect", "rrt": "RRT"}.get(str(opts), str(opts))
@@ -197,14 +197,14 @@ def planner_name(plan: dict) -> str:
 def _summary(outputs: PlanOutputs) -> str:
     plan = outputs.plan
     planner = planner_name(plan)
-    t_cert = _get(plan, "timings.to_certified_path_s")
-    iters = _get(plan, "counts.iterations")
-    shortened = _get(plan, "lengths.shortened", {}) or {}
-    parts = [f"{planner} (seed {plan.get('seed')})"]
+    t_cert = plan.timing("to_certified_path_s")
+    iters = plan.counts.get("iterations")
+    shortened = plan.lengths.get("shortened")
+    parts = [f"{planner} (seed {plan.seed})"]
     if t_cert is not None:
         parts.append(
-            f"found a {'certified' if plan.get('certified') else 'uncertified'} path "
-            f"in **{_fmt(float(t_cert))} s**"
+            f"found a {'certified' if plan.certified else 'uncertified'} path "
+            f"in **{_fmt(t_cert)} s**"
         )
     if iters is not None:
         parts.append(f"after {_fmt(iters)} iterations")
@@ -212,73 +212,111 @@ def _summary(outputs: PlanOutputs) -> str:
         f"; the trees hold {len(outputs.trees.start_poses):,} (start) and "
         f"{len(outputs.trees.goal_poses):,} (goal) vertices."
     )
-    if shortened:
+    if shortened is not None:
         text += (
             f" After shortcutting the path has {len(outputs.path)} waypoints, moves the "
-            f"reference point {_fmt(shortened.get('translation_mm'))} mm and turns the "
-            f"body {_fmt(shortened.get('rotation_deg'))}° in all"
+            f"reference point {_fmt(shortened.translation_mm)} mm and turns the "
+            f"body {_fmt(shortened.rotation_deg)}° in all"
         )
     else:
         text += f" The path has {len(outputs.path)} waypoints"
-    clear = plan.get("min_clearance_mm")
-    if clear is not None:
-        text += f"; its smallest clearance (after the release) is {_fmt(clear)} mm"
+    if plan.min_clearance_mm is not None:
+        text += f"; its smallest clearance (after the release) is {_fmt(plan.min_clearance_mm)} mm"
     text += (
         f". The time-parameterised trajectory lasts "
         f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s"
     )
-    r2r = _get(plan, "trajectory.rest_to_rest_duration_s")
+    r2r = None if plan.trajectory is None else plan.trajectory.rest_to_rest_duration_s
     if r2r:
-        text += f" (stopping at every waypoint would take {_fmt(float(r2r))} s)"
+        text += f" (stopping at every waypoint would take {_fmt(r2r)} s)"
     return text + "."
 
 
-def _release(plan: dict) -> list[str]:
+def _release(plan: Plan) -> list[str]:
     """The release section: contact travel, direction, clearance, and how it is proven."""
-    rl = plan.get("release")
-    if not isinstance(rl, dict) or not rl:
+    rl = plan.release
+    if rl is None:
         return ["The start is free: no release segment was needed."]
-    sep = rl.get("separation") if isinstance(rl.get("separation"), dict) else {}
-    cert = rl.get("certificate") if isinstance(rl.get("certificate"), dict) else {}
-    dense = sep.get("dense") if isinstance(sep.get("dense"), dict) else {}
-    second = rl.get("second_segment") if isinstance(rl.get("second_segment"), dict) else None
-    travel = rl.get("contact_travel_mm")
+    sep = rl.separation or Separation()
+    cert = rl.certificate
+    dense = sep.dense or DenseSamples()
+    second = rl.second_segment
     lines = [
-        f"The release leaves every contact at once: it touches for **{_fmt(travel)} mm** of "
-        "body-point travel (the distance to every obstacle is > 0 at every pose after the "
-        "exact start).",
+        f"The release leaves every contact at once: it touches for "
+        f"**{_fmt(rl.contact_travel_mm)} mm** of body-point travel (the distance to every "
+        "obstacle is > 0 at every pose after the exact start).",
         "",
     ]
     rows: list[tuple[str, Any]] = [
-        ("contact travel (mm)", travel),
-        ("separating direction", rl.get("direction")),
+        ("contact travel (mm)", rl.contact_travel_mm),
+        ("separating direction", rl.direction),
         (
             "then",
-            None
-            if second is None
-            else f"{second.get('direction')}, {_fmt(second.get('travel_mm'))} mm",
+            None if second is None else f"{second.direction}, {_fmt(second.travel_mm)} mm",
         ),
-        ("release length, body-point travel (mm)", rl.get("distance_mm")),
-        ("clearance reached (mm)", rl.get("end_clearance_mm")),
-        ("target clearance (mm)", rl.get("target_clearance_mm")),
-        (f"feature pairs within {_fmt(sep.get('within_mm'))} mm", sep.get("pairs")),
-        ("of them touching", sep.get("touching")),
-        ("smallest normal speed at the contacts (mm per mm)", sep.get("min_normal_speed")),
-        ("first part, shown to separate (mm)", sep.get("first_part_mm")),
-        ("proven distance at its end (mm)", sep.get("lower_bound_mm")),
-        ("exact distance samples in it", dense.get("samples")),
-        ("smallest exact distance there (mm)", dense.get("min_distance_mm")),
+        ("release length, body-point travel (mm)", rl.distance_mm),
+        ("clearance reached (mm)", rl.end_clearance_mm),
+        ("target clearance (mm)", rl.target_clearance_mm),
+        (f"feature pairs within {_fmt(sep.within_mm)} mm", sep.pairs),
+        ("of them touching", sep.touching),
+        ("smallest normal speed at the contacts (mm per mm)", sep.min_normal_speed),
+        ("first part, shown to separate (mm)", sep.first_part_mm),
+        ("proven distance at its end (mm)", sep.lower_bound_mm),
+        ("exact distance samples in it", dense.samples),
+        ("smallest exact distance there (mm)", dense.min_distance_mm),
         (
             "certified after it, from / to (mm)",
-            [cert.get("from_mm"), cert.get("to_mm")] if cert else None,
+            None if cert is None else [cert.from_mm, cert.to_mm],
         ),
-        ("certificate backend", cert.get("backend")),
-        ("release time (s)", _get(plan, "timings.release_s")),
+        ("certificate backend", None if cert is None else cert.backend),
+        ("release time (s)", plan.timing("release_s")),
     ]
     lines += _table(rows)
-    if rl.get("verification"):
-        lines += ["", f"How it is shown: {rl['verification']}."]
+    if rl.verification:
+        lines += ["", f"How it is shown: {rl.verification}."]
     return lines
+
+
+#: planner options shown in the report's planning table (the rest are in plan.json)
+REPORTED_OPTIONS = (
+    "planner",
+    "step_size",
+    "resolution",
+    "goal_bias",
+    "time_limit",
+    "edge_policy",
+    "clearance",
+)
+
+
+def _trajectory_rows(traj: TrajectorySummary | None) -> list[tuple[str, Any]]:
+    """The trajectory's rows of the planning table: durations, stops, blends, limits."""
+    if traj is None:
+        return []
+    rows: list[tuple[str, Any]] = [
+        (f"trajectory: {label}", value)
+        for label, value in (
+            ("rest-to-rest duration on the same path (s)", traj.rest_to_rest_duration_s),
+            ("stops at waypoints", list(traj.rest_waypoints) or None),
+            ("corner blends (each certified)", traj.blend_certificates),
+            ("smallest clearance along the executed motion (mm)", traj.min_clearance_mm),
+        )
+        if value is not None
+    ]
+    lim, got = traj.limits or Limits(), traj.reached or Reached()
+    for name, limit, reached in (
+        ("speed (mm/s)", lim.max_velocity_mm_s, got.velocity_mm_s),
+        ("acceleration (mm/s²)", lim.max_acceleration_mm_s2, got.acceleration_mm_s2),
+        ("jerk (mm/s³)", lim.max_jerk_mm_s3, got.jerk_mm_s3),
+    ):
+        if limit is not None:
+            rows.append(
+                (
+                    f"trajectory: {name}, limit / largest bound reached",
+                    f"{_fmt(limit)} / {_fmt(reached)}",
+                )
+            )
+    return rows
 
 
 def build_report(
@@ -307,102 +345,68 @@ def build_report(
     for name, b in scene.bodies.items():
         mark = " (moving)" if name == outputs.moving else ""
         lines.append(f"| `{name}`{mark} | {len(b.mesh.faces):,} | {_fmt(list(b.color))} |")
-    goal_spec = _get(plan, "problem.goal_spec")
+    goal_spec = plan.problem.get("goal_spec")
     if isinstance(goal_spec, dict):
         lines += [
             "",
             "Goal: "
             + ", ".join(f"{_label(k)} {_fmt(v)}" for k, v in goal_spec.items())
-            + f"; goal pose {_fmt(plan.get('goal_pose'))}.",
+            + f"; goal pose {_fmt(plan.goal_pose)}.",
         ]
     lines += ["", "## Method", "", "What we wrote:", ""]
     lines += [f"* **{a}** — {b}" for a, b in WROTE]
     lines += ["", "What we integrated:", ""]
     lines += [f"* **{a}** — {b}" for a, b in INTEGRATED]
-    versions = plan.get("versions")
-    if isinstance(versions, dict) and versions:
-        lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + "."]
+    if plan.versions:
+        lines += [
+            "",
+            "Versions: " + ", ".join(f"{k} {v}" for k, v in plan.versions.items()) + ".",
+        ]
 
     lines += ["", "## Results", "", _summary(outputs), "", "### Planning", ""]
-    opts = _get(plan, "options.planner")
+    opts = plan.options.get("planner")
     rows: list[tuple[str, Any]] = [
-        ("certified (every segment re-checked)", plan.get("certified")),
-        ("solved", plan.get("solved")),
-        ("message", plan.get("message")),
-        ("seed", plan.get("seed")),
+        ("certified (every segment re-checked)", plan.certified),
+        ("solved", plan.solved),
+        ("message", plan.message),
+        ("seed", plan.seed),
         ("start tree vertices", len(outputs.trees.start_poses)),
         ("goal tree vertices", len(outputs.trees.goal_poses)),
         ("raw path waypoints", len(outputs.trees.raw_path)),
         ("final path waypoints", len(outputs.path)),
-        ("minimum clearance along the path (mm)", plan.get("min_clearance_mm")),
-        ("path starts with the release segment", plan.get("release_segment")),
+        ("minimum clearance along the path (mm)", plan.min_clearance_mm),
+        ("path starts with the release segment", plan.release_segment),
         ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
     ]
-    traj = plan.get("trajectory") if isinstance(plan.get("trajectory"), dict) else {}
-    rows += [
-        (f"trajectory: {label}", _get(traj, key))
-        for label, key in (
-            ("rest-to-rest duration on the same path (s)", "rest_to_rest_duration_s"),
-            ("stops at waypoints", "rest_waypoints"),
-            ("corner blends (each certified)", "blend_certificates"),
-            ("smallest clearance along the executed motion (mm)", "min_clearance_mm"),
-        )
-        if _get(traj, key) is not None
-    ]
+    rows += _trajectory_rows(plan.trajectory)
     rows = [(k, ", ".join(map(str, v)) if isinstance(v, list) else v) for k, v in rows]
-    for name, lim, got in (
-        ("speed (mm/s)", "limits.max_velocity_mm_s", "reached.velocity_mm_s"),
-        ("acceleration (mm/s²)", "limits.max_acceleration_mm_s2", "reached.acceleration_mm_s2"),
-        ("jerk (mm/s³)", "limits.max_jerk_mm_s3", "reached.jerk_mm_s3"),
-    ):
-        if _get(traj, lim) is not None:
-            rows.append(
-                (
-                    f"trajectory: {name}, limit / largest bound reached",
-                    f"{_fmt(_get(traj, lim))} / {_fmt(_get(traj, got))}",
-                )
-            )
     if isinstance(opts, dict):
-        rows += [
-            (f"option: {_label(k)}", v)
-            for k, v in opts.items()
-            if k
-            in (
-                "planner",
-                "step_size",
-                "resolution",
-                "goal_bias",
-                "time_limit",
-                "edge_policy",
-                "sampler",
-                "clearance",
-            )
-        ]
-    elif isinstance(plan.get("options"), dict):
-        rows += _flat("option:", plan["options"])
+        rows += [(f"option: {_label(k)}", v) for k, v in opts.items() if k in REPORTED_OPTIONS]
+    elif plan.options:
+        rows += _flat("option:", plan.options)
     lines += _table(rows)
-    timings = plan.get("timings")
-    if isinstance(timings, dict) and timings:
-        lines += ["", "### Timings", ""] + _table(_flat("", timings), ("stage", "seconds"))
-    counts = plan.get("counts")
-    if isinstance(counts, dict) and counts:
-        lines += ["", "### Counts", ""] + _table(_flat("", counts), ("counter", "value"))
-    lengths = plan.get("lengths")
-    if isinstance(lengths, dict) and lengths:
-        lines += ["", "### Path length", ""]
-        if all(isinstance(v, dict) for v in lengths.values()):
-            keys = list(dict.fromkeys(k for v in lengths.values() for k in v))
-            lines += [
-                "| | " + " | ".join(_label(k) for k in keys) + " |",
-                "| --- | " + " | ".join("---" for _ in keys) + " |",
-            ]
-            for name, v in lengths.items():
-                lines.append(f"| {name} | " + " | ".join(_fmt(v.get(k)) for k in keys) + " |")
-        else:
-            lines += _table(_flat("", lengths))
+    if plan.timings:
+        lines += ["", "### Timings", ""] + _table(_flat("", plan.timings), ("stage", "seconds"))
+    if plan.counts:
+        lines += ["", "### Counts", ""] + _table(_flat("", plan.counts), ("counter", "value"))
+    if plan.lengths:
+        lengths = {
+            name: {k: x for k, x in v.to_json().items() if x is not None}
+            for name, v in plan.lengths.items()
+        }
+        keys = list(dict.fromkeys(k for v in lengths.values() for k in v))
+        lines += [
+            "",
+            "### Path length",
+            "",
+            "| | " + " | ".join(_label(k) for k in keys) + " |",
+            "| --- | " + " | ".join("---" for _ in keys) + " |",
+        ]
+        for name, v in lengths.items():
+            lines.append(f"| {name} | " + " | ".join(_fmt(v.get(k)) for k in keys) + " |")
 
     lines += ["", "### Start contact", ""]
-    sc = plan.get("start_contact")
+    sc = plan.start_contact
     if isinstance(sc, dict):
         lines += _table(_flat("", sc, skip=("obstacles", "pose")))
         obstacles = _records(

@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from geometry.atomic import atomic_path, write_text_atomic
 from geometry.errors import InputError
+from geometry.formats.atomic import atomic_path, write_text_atomic
 from scripts.bench_common import RUN_FIELDS, BenchProblem, empty_run, jsonable
 
 PLANNERS: tuple[str, ...] = ("ours", "ours-parallel", "ompl-rrtconnect", "ompl-rrt")
@@ -195,7 +195,7 @@ def launch(
 
 def _write_paths(run: dict[str, Any], out: Path) -> None:
     """Move the run's paths out of the record into ``paths/*.csv`` (the path.csv format)."""
-    from geometry.pathio import write_path
+    from geometry.formats.path_csv import write_path
 
     files = {}
     for key in ("raw_path", "shortened_path"):
@@ -210,14 +210,16 @@ def _write_paths(run: dict[str, Any], out: Path) -> None:
 def write_paths_sidecar(out: Path, problem: BenchProblem) -> None:
     """Write ``paths/plan.json`` so ``make verify PATH_FILE=OUT/paths/X.csv`` re-checks any
     benchmarked path on its own (reference point, release flag, moving body, scene)."""
-    side = {
-        "note": "sidecar for scripts.verify, written by scripts.bench (not a plan output)",
-        "scene": problem.scene,
-        "moving": problem.moving,
-        "interpolation": {"reference_point": list(problem.reference_point)},
-        "release_segment": bool(problem.release),
-    }
-    write_text_atomic(out / "paths" / "plan.json", json.dumps(side, indent=1) + "\n")
+    from geometry.formats.plan_json import Interpolation, Plan, write_plan
+
+    side = Plan(
+        scene=problem.scene,
+        moving=problem.moving,
+        interpolation=Interpolation(reference_point=tuple(problem.reference_point)),
+        release_segment=bool(problem.release),
+        extra={"note": "sidecar for scripts.verify, written by scripts.bench (not a plan output)"},
+    )
+    write_plan(out / "paths" / "plan.json", side)
 
 
 def progress_line(i: int, total: int, run: dict[str, Any]) -> str:

@@ -25,10 +25,10 @@ if __package__ in (None, ""):  # run as a file: make the repo importable
 import fcl  # noqa: E402
 import numpy as np  # noqa: E402
 
-from geometry.atomic import write_text_atomic  # noqa: E402
 from geometry.collision import CollisionWorld  # noqa: E402
 from geometry.collision.backends import CoalBackend, FclBackend, coal_available  # noqa: E402
 from geometry.collision.certificate import certify_motion  # noqa: E402
+from geometry.formats.atomic import write_text_atomic  # noqa: E402
 from geometry.pose import (  # noqa: E402
     make_pose,
     pose_from_reference,

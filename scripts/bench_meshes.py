@@ -22,7 +22,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from geometry.atomic import write_text_atomic  # noqa: E402
+from geometry.formats.atomic import write_text_atomic  # noqa: E402
 from geometry.scene import build_bodies, evaluate  # noqa: E402
 
 

@@ -27,8 +27,8 @@ import time
 from collections import defaultdict
 from typing import Any
 
-from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.formats.atomic import write_text_atomic
 
 
 class _Timed:

@@ -23,7 +23,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from geometry.atomic import write_text_atomic  # noqa: E402
+from geometry.formats.atomic import write_text_atomic  # noqa: E402
 
 PLAN_FILES = ("plan.json", "path.csv", "trajectory.csv", "tree.npz")
 
@@ -41,9 +41,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 
 def _scene_path(plan_dir: Path, override: str | None) -> Path:
+    from geometry.formats.plan_json import read_plan
     from render.inputs import resolve_scene
 
-    plan = json.loads((plan_dir / "plan.json").read_text(encoding="utf-8"))
+    plan = read_plan(plan_dir / "plan.json")
     return resolve_scene(plan_dir / "plan.json", plan, Path(override) if override else None)
 
 

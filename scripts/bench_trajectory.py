@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.formats.atomic import write_text_atomic
 
 FINE_DT = 0.002
 BOOTSTRAP = 10_000

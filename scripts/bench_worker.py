@@ -18,7 +18,7 @@ import time
 import traceback
 from typing import Any
 
-from geometry.atomic import write_text_atomic
+from geometry.formats.atomic import write_text_atomic
 from scripts.bench_common import BenchProblem, empty_run, jsonable, load_world
 
 

@@ -44,9 +44,9 @@ import numpy as np
 from geometry.collision import DEFAULT_MOVING, CollisionWorld
 from geometry.collision.release import FIRST_PART_MM, VOLUME_TOL_MM3, certify_release_motion
 from geometry.errors import InputError
-from geometry.jsonio import read_json_object
-from geometry.pathio import read_path
-from geometry.trajio import read_trajectory
+from geometry.formats.path_csv import read_path
+from geometry.formats.plan_json import Plan, read_plan
+from geometry.formats.trajectory_csv import is_trajectory_header, read_trajectory
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -113,52 +113,12 @@ def parse_point(text: str) -> np.ndarray:
     return np.array(vals)
 
 
-def read_sidecar(path_file: Path) -> dict[str, Any]:
-    """Return the reference point, release flag and moving body of ``plan.json`` beside
-    the path file ({} when there is none); InputError for a malformed file or key."""
+def read_sidecar(path_file: Path) -> Plan | None:
+    """The ``plan.json`` beside the path file (None when there is none); InputError for a
+    malformed file or key (the reference point, the release flag, its contact travel and
+    segments, the trajectory's release samples, the moving body: the record's checks)."""
     plan = path_file.parent / "plan.json"
-    if not plan.is_file():
-        return {}
-    data = read_json_object(plan)
-    out: dict[str, Any] = {}
-    ref = (
-        (data.get("interpolation") or {}).get("reference_point")
-        if isinstance(data.get("interpolation"), dict)
-        else None
-    )
-    if ref is not None:
-        try:
-            arr = np.asarray(ref, dtype=float).reshape(3)
-        except (TypeError, ValueError) as exc:
-            raise InputError(
-                f"{plan}: interpolation.reference_point is not 3 numbers: {ref!r}"
-            ) from exc
-        out["reference_point"] = arr
-    flag = data.get("release_segment", False)
-    if not isinstance(flag, bool):
-        raise InputError(f"{plan}: release_segment must be true or false, got {flag!r}")
-    out["release_segment"] = flag
-    release = data.get("release") if isinstance(data.get("release"), dict) else {}
-    travel = release.get("contact_travel_mm", 0.0)
-    if isinstance(travel, bool) or not isinstance(travel, int | float) or not travel >= 0.0:
-        raise InputError(f"{plan}: release.contact_travel_mm must be a number >= 0, got {travel!r}")
-    out["contact_travel_mm"] = float(travel)
-    segments = release.get("segments", 1)
-    if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
-        raise InputError(f"{plan}: release.segments must be an integer >= 1, got {segments!r}")
-    out["release_segments"] = segments
-    traj = data.get("trajectory")
-    n = traj.get("release_samples") if isinstance(traj, dict) else None
-    if n is not None:
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise InputError(f"{plan}: trajectory.release_samples must be >= 1, got {n!r}")
-        out["release_samples"] = n
-    moving = data.get("moving")
-    if moving is not None:
-        if not isinstance(moving, str):
-            raise InputError(f"{plan}: moving must be a body name, got {moving!r}")
-        out["moving"] = moving
-    return out
+    return read_plan(plan) if plan.is_file() else None
 
 
 def check_path(
@@ -236,7 +196,7 @@ def read_poses(path_file: Path) -> tuple[np.ndarray, str]:
             first = fh.readline()
     except OSError:
         first = ""  # the reader below reports it
-    if first.split(",")[0].strip() == "t":
+    if is_trajectory_header(first):
         return read_trajectory(path_file).poses, "sample pairs"
     return read_path(path_file), "segments"
 
@@ -247,30 +207,27 @@ def main(argv: list[str] | None = None) -> int:
     try:
         path_file = Path(args.path_file)
         poses, what = read_poses(path_file)
-        side = read_sidecar(path_file)
-        ref = (
-            parse_point(args.reference_point)
-            if args.reference_point
-            else side.get("reference_point")
-        )
-        moving = args.moving or side.get("moving") or DEFAULT_MOVING
+        side = read_sidecar(path_file) or Plan()
+        ref = parse_point(args.reference_point) if args.reference_point else side.reference_point
+        moving = args.moving or side.moving or DEFAULT_MOVING
         world = CollisionWorld.from_scene(
             args.scene, moving=moving, certify_backend=args.backend, reference_point=ref
         )
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    release = bool(side.get("release_segment", False))
-    travel = float(side.get("contact_travel_mm", 0.0))
+    release = side.release_segment
+    travel = 0.0 if side.release is None else side.release.contact_travel_mm
     if release and travel > args.max_contact_travel_mm:
         print(
             f"NOT certified free: segment 0, the release states {travel:g} mm of contact "
             f"travel (more than --max-contact-travel-mm {args.max_contact_travel_mm:g})"
         )
         return 1
-    release_segments = int(side.get("release_segments", 1))
+    release_segments = 1 if side.release is None else side.release.segments
     if what == "sample pairs":
-        release_segments = int(side.get("release_samples", 1))
+        samples = None if side.trajectory is None else side.trajectory.release_samples
+        release_segments = samples or 1
     t0 = time.perf_counter()
     ref_text = np.round(world.reference_point, 6).tolist()
     print(

@@ -45,8 +45,8 @@ from geometry.collision.meshes import (
 )
 from geometry.collision.pieces import PieceOverlap, piece_overlaps, solid_pieces
 from geometry.errors import InputError
+from geometry.formats.scene_json import read_scene
 from geometry.pose import matrix_to_pose
-from geometry.scene import read_scene
 
 DEFAULT_MOVING = "primary_shaft_assembly"
 #: contact points asked of FCL per obstacle in a contact report
@@ -150,7 +150,7 @@ class CollisionWorld:
         """Load ``scene.json`` and its STLs; ``moving`` names the moving body.
 
         Raises InputError for a missing or malformed scene/STL (the checks of
-        ``geometry.scene.read_scene``) or an unknown body name.
+        ``geometry.formats.scene_json.read_scene``) or an unknown body name.
         """
         scene = read_scene(scene_path)
         if moving not in scene.names:

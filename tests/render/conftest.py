@@ -29,14 +29,15 @@ def plan_copy(synthetic_root: Path, tmp_path: Path) -> Path:
 
 def _copy(src: Path, dst: Path) -> Path:
     """Copy build/ and out/, pointing the copy's plan.json at the copied scene."""
-    import json
+    from dataclasses import replace
+
+    from geometry.formats.plan_json import read_plan, write_plan
 
     shutil.copytree(src / "build", dst / "build")
     shutil.copytree(src / "out", dst / "out")
     plan_path = dst / "out" / "plan.json"
-    plan = json.loads(plan_path.read_text())
-    plan["scene"] = str((dst / "build" / "scene.json").resolve())
-    plan_path.write_text(json.dumps(plan, indent=1))
+    plan = read_plan(plan_path)
+    write_plan(plan_path, replace(plan, scene=str((dst / "build" / "scene.json").resolve())))
     return dst / "out"
 
 

@@ -7,13 +7,34 @@ the case and comes to rest on the bench. Real SM-465 dimensions, few triangles.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
-from geometry.pose import interpolate, make_pose, matrix_to_pose, pose_to_matrix
+from geometry.formats.path_csv import write_path
+from geometry.formats.plan_json import (
+    DenseSamples,
+    Interpolation,
+    PathLength,
+    Plan,
+    Release,
+    ReleaseCertificate,
+    Separation,
+)
+from geometry.formats.plan_json import write_plan as write_plan_json
+from geometry.formats.scene_json import BodyRecord, write_scene_json
+from geometry.formats.trajectory_csv import write_trajectory
+from geometry.formats.tree_npz import TreeFile, write_tree
+from geometry.pose import (
+    interpolate,
+    make_pose,
+    matrix_to_pose,
+    pose_to_matrix,
+    quat_conjugate,
+    quat_multiply,
+    reference_point_world,
+)
 
 MOVING = "primary_shaft_assembly"
 SHAFT_GREY = (128, 128, 128, 255)
@@ -113,30 +134,25 @@ def write_synthetic(root: Path, *, n_traj: int = 60) -> Path:
         ),
         (MOVING, ms, START_PLACEMENT, [0.5, 0.5, 0.5, 1.0], ms_colors),
     ]
-    entries = []
+    records = []
     for name, mesh, placement, color, fc in bodies:
-        stl = build / "meshes" / f"{name}.stl"
-        mesh.export(stl)
-        entry = {
-            "name": name,
-            "mesh": f"meshes/{name}.stl",
-            "placement": placement.tolist(),
-            "color": color,
-            "triangles": len(mesh.faces),
-            "volume": float(mesh.volume),
-            "sha256": "0" * 64,
-        }
+        mesh.export(build / "meshes" / f"{name}.stl")
         if fc is not None:
             np.save(build / "meshes" / f"{name}.colors.npy", fc)
-            entry["face_colors"] = f"meshes/{name}.colors.npy"
-        entries.append(entry)
-    scene = {
-        "format": "scene/1",
-        "source": "synthetic",
-        "inputs_sha256": "0" * 64,
-        "bodies": entries,
-    }
-    (build / "scene.json").write_text(json.dumps(scene, indent=1))
+        records.append(
+            BodyRecord(
+                name=name,
+                mesh=f"meshes/{name}.stl",
+                face_colors=None if fc is None else f"meshes/{name}.colors.npy",
+                placement=placement,
+                color=tuple(color),
+                triangles=len(mesh.faces),
+                volume=float(mesh.volume),
+                pieces=1,
+                sha256="0" * 64,
+            )
+        )
+    write_scene_json(build / "scene.json", records, "synthetic", "0" * 64)
 
     ref = (ms.bounds[0] + ms.bounds[1]) / 2.0
     path = key_path()
@@ -158,16 +174,8 @@ def write_plan(
     traj = np.array(rows)
     traj[0], traj[-1] = path[0], path[-1]
     times = ts * 6.0
-    header = "x,y,z,qw,qx,qy,qz"
-    np.savetxt(out / "path.csv", path, delimiter=",", header=header, comments="", fmt="%.9g")
-    np.savetxt(
-        out / "trajectory.csv",
-        np.column_stack([times, traj]),
-        delimiter=",",
-        header="t," + header,
-        comments="",
-        fmt="%.9g",
-    )
+    write_path(out / "path.csv", path)
+    write_trajectory(out / "trajectory.csv", times, traj, _velocities(times, traj, ref))
     rng = np.random.default_rng(0)
 
     def tree(root_pose: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -184,21 +192,12 @@ def write_plan(
 
     sp, spar = tree(path[1], 30)
     gp, gpar = tree(path[-1], 20)
-    np.savez(
-        out / "tree.npz",
-        start_tree_poses=sp,
-        start_tree_parents=spar,
-        goal_tree_poses=gp,
-        goal_tree_parents=gpar,
-        raw_path=path,
-        solution_path=path,
-        reference_point=ref,
-    )
-    plan = {
-        "certified": True,
-        "timings": {"to_certified_path_s": 1.25, "total_s": 2.5},
-        "interpolation": {"reference_point": ref.tolist(), "rule": "linear+slerp"},
-        "start_contact": {
+    write_tree(out / "tree.npz", TreeFile(sp, spar, gp, gpar, path, path, ref))
+    plan = Plan(
+        certified=True,
+        timings={"to_certified_path_s": 1.25, "total_s": 2.5},
+        interpolation=Interpolation(reference_point=tuple(ref.tolist())),
+        start_contact={
             "in_collision": True,
             "colliding": ["countershaft"],
             "touching_only": True,
@@ -213,50 +212,57 @@ def write_plan(
                 {"name": "case", "in_collision": False, "distance_mm": 13.0, "contact_count": 0},
             ],
         },
-        "release_segment": True,
-        "scene": scene or str((out.parent / "build" / "scene.json").resolve()),
-        "moving": MOVING,
-        "seed": 1,
-        "options": {"planner": {"planner": "rrtconnect", "step_size": 120.0, "time_limit": 60.0}},
-        "counts": {
+        release_segment=True,
+        scene=scene or str((out.parent / "build" / "scene.json").resolve()),
+        moving=MOVING,
+        seed=1,
+        options={"planner": {"planner": "rrtconnect", "step_size": 120.0, "time_limit": 60.0}},
+        counts={
             "iterations": 99,
             "start_tree_vertices": 30,
             "goal_tree_vertices": 20,
             "discrete_checks": 1234,
             "world_stats": {"collide_calls": 2345},
         },
-        "lengths": {
-            "raw": {"translation_mm": 1500.0, "rotation_deg": 30.0},
-            "shortened": {"translation_mm": 1234.5, "rotation_deg": 25.0},
+        lengths={
+            "raw": PathLength(translation_mm=1500.0, rotation_deg=30.0),
+            "shortened": PathLength(translation_mm=1234.5, rotation_deg=25.0),
         },
-        "min_clearance_mm": 0.5,
-        "goal_pose": path[-1].tolist(),
-        "release": {
-            "direction": "translation (-1.0000, 0.0000, 0.0000) mm per mm of travel",
-            "distance_mm": 40.0,
-            "start": path[0].tolist(),
-            "end": path[1].tolist(),
-            "segments": 1,
-            "contact_travel_mm": 0.0,
-            "end_clearance_mm": 0.5,
-            "target_clearance_mm": 0.5,
-            "separation": {
-                "ok": True,
-                "within_mm": 0.5,
-                "pairs": 20,
-                "touching": 12,
-                "min_normal_speed": 1.0,
-                "first_part_mm": 0.01,
-                "lower_bound_mm": 0.01,
-                "dense": {"samples": 23, "min_distance_mm": 1e-6},
-            },
-            "certificate": {"from_mm": 0.01, "to_mm": 40.0, "backend": "coal", "free": True},
-            "second_segment": None,
-            "verification": "first-order argument, then the standard certificate",
-        },
-        "versions": {"python": "3.11"},
-    }
-    (out / "plan.json").write_text(json.dumps(plan, indent=1))
+        min_clearance_mm=0.5,
+        goal_pose=tuple(path[-1].tolist()),
+        release=Release(
+            direction="translation (-1.0000, 0.0000, 0.0000) mm per mm of travel",
+            distance_mm=40.0,
+            start=tuple(path[0].tolist()),
+            end=tuple(path[1].tolist()),
+            segments=1,
+            contact_travel_mm=0.0,
+            end_clearance_mm=0.5,
+            target_clearance_mm=0.5,
+            separation=Separation(
+                ok=True,
+                within_mm=0.5,
+                pairs=20,
+                touching=12,
+                min_normal_speed=1.0,
+                first_part_mm=0.01,
+                lower_bound_mm=0.01,
+                dense=DenseSamples(samples=23, min_distance_mm=1e-6),
+            ),
+            certificate=ReleaseCertificate(from_mm=0.01, to_mm=40.0, backend="coal", free=True),
+            verification="first-order argument, then the standard certificate",
+        ),
+        versions={"python": "3.11"},
+    )
+    write_plan_json(out / "plan.json", plan)
+
+
+def _velocities(times: np.ndarray, poses: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Reference-point and angular velocities (M, 6) of sampled poses, by differences."""
+    v = np.gradient(reference_point_world(poses, ref), times, axis=0)
+    dq = np.gradient(poses[:, 3:], times, axis=0)
+    w = 2.0 * quat_multiply(dq, quat_conjugate(poses[:, 3:]))[:, 1:]
+    return np.hstack([v, w])
 
 
 def start_pose() -> np.ndarray:

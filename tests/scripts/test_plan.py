@@ -13,7 +13,7 @@ import pytest
 import trimesh
 
 from geometry.collision import CollisionWorld
-from geometry.pathio import read_path
+from geometry.formats.path_csv import read_path
 from scripts import plan as plan_cli
 from scripts import verify as verify_cli
 from tests.planner.scenes import box, write_scene

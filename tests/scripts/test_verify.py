@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from geometry.pathio import write_path
+from geometry.formats.path_csv import write_path
+from geometry.formats.plan_json import Interpolation, Plan, Release, TrajectorySummary, write_plan
+from geometry.formats.scene_json import read_scene
+from geometry.formats.trajectory_csv import write_trajectory
 from geometry.pose import matrix_to_pose
-from geometry.scene import read_scene
-from geometry.trajio import write_trajectory
 
 REPO = Path(__file__).resolve().parents[2]
 MOVING = "primary_shaft_assembly"
@@ -46,12 +47,13 @@ def _up(pose: np.ndarray, dz: float, dx: float = 0.0) -> np.ndarray:
 
 
 def _plan(folder: Path, release: bool = True, ref=None, contact=None) -> None:
-    data: dict = {"release_segment": release}
-    if ref is not None:
-        data["interpolation"] = {"reference_point": ref}
-    if contact is not None:
-        data["release"] = {"contact_travel_mm": contact}
-    (folder / "plan.json").write_text(json.dumps(data))
+    """A plan.json sidecar flagging the release (written by the format's writer)."""
+    plan = Plan(
+        release_segment=release,
+        interpolation=None if ref is None else Interpolation(reference_point=tuple(ref)),
+        release=None if contact is None else Release(contact_travel_mm=contact),
+    )
+    write_plan(folder / "plan.json", plan)
 
 
 @pytest.fixture(scope="module")
@@ -155,15 +157,12 @@ def _trajectory(folder: Path, poses: list[np.ndarray]) -> Path:
     write_trajectory(
         p, np.arange(len(poses), dtype=float), np.array(poses), np.zeros((len(poses), 6))
     )
-    (folder / "plan.json").write_text(
-        json.dumps(
-            {
-                "release_segment": True,
-                "release": {"contact_travel_mm": 0.0},
-                "trajectory": {"release_samples": 2},
-            }
-        )
+    plan = Plan(
+        release_segment=True,
+        release=Release(contact_travel_mm=0.0),
+        trajectory=TrajectorySummary(release_samples=2),
     )
+    write_plan(folder / "plan.json", plan)
     return p
 
 
@@ -269,6 +268,7 @@ def test_bad_reference_point_and_plan(good_path: Path, sm465_scene: Path) -> Non
     (good_path.parent / "plan.json").write_text("[not json")
     res = run_verify(good_path, "--scene", sm465_scene)
     assert res.returncode == 2 and "plan.json" in res.stderr
-    _plan(good_path.parent, contact="none")
+    bad = {"release_segment": True, "release": {"contact_travel_mm": "none"}}
+    (good_path.parent / "plan.json").write_text(json.dumps(bad))
     res = run_verify(good_path, "--scene", sm465_scene)
     assert res.returncode == 2 and "release.contact_travel_mm" in res.stderr

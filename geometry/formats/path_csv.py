@@ -1,9 +1,10 @@
-"""Reading and writing ``path.csv``: header ``x,y,z,qw,qx,qy,qz``, one pose per row.
+"""``path.csv``: header ``x,y,z,qw,qx,qy,qz``, one pose per row (the waypoints of a plan).
 
-Positions are mm, quaternions (w, x, y, z) of the moving body's local frame. Reading
-validates everything and raises ``geometry.errors.InputError`` naming the file, the
-row (1-based line number in the file) and the column. Quaternions must be unit: within
-``QUAT_TOL`` of norm 1 they are normalised with a warning, otherwise rejected.
+Positions are mm, quaternions (w, x, y, z) of the moving body's local frame, under the
+quaternion rule of ``geometry.formats.poses``. Floats are written with ``repr``
+(round-trip exact), so equal runs give byte-identical files and a file read back gives
+the poses written. Reading validates everything and raises ``geometry.errors.InputError``
+naming the file, the row (1-based line number in the file) and the column.
 """
 
 from __future__ import annotations
@@ -12,22 +13,18 @@ import csv
 import io
 import math
 import os
-import warnings
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.formats.atomic import write_text_atomic
+from geometry.formats.poses import QUAT_TOL, unit_quaternions
 
 HEADER = ("x", "y", "z", "qw", "qx", "qy", "qz")
-#: largest accepted | |q| - 1 | (normalised with a warning); beyond it a row is rejected
-QUAT_TOL = 1e-6
 
-
-class PathWarning(UserWarning):
-    """A path file value was accepted after a small correction (quaternion normalised)."""
+__all__ = ["HEADER", "format_path", "parse_float", "parse_path", "read_path", "write_path"]
 
 
 def read_path(path: str | os.PathLike[str]) -> NDArray[np.float64]:
@@ -35,7 +32,7 @@ def read_path(path: str | os.PathLike[str]) -> NDArray[np.float64]:
 
     Raises InputError (file, row, column in the message) for a missing file, a wrong
     header, a wrong number of fields, a non-numeric or non-finite value, a quaternion
-    whose norm is off by more than QUAT_TOL, or fewer than two poses.
+    refused by the rule of ``geometry.formats.poses``, or fewer than two poses.
     """
     p = Path(path)
     try:
@@ -62,19 +59,13 @@ def parse_path(text: str, name: str = "<path>") -> NDArray[np.float64]:
         raise InputError(
             f"{name}: row {line}: header must be {','.join(HEADER)}, got {','.join(cols)}"
         )
-    parsed = [_parse_row(name, ln, r) for ln, r in rows[1:]]
-    fixed = [ln for (ln, _), (_, changed) in zip(rows[1:], parsed, strict=True) if changed]
-    if fixed:
-        warnings.warn(
-            f"{name}: {len(fixed)} quaternion(s) normalised (first at row "
-            f"{fixed[0]}; norms within {QUAT_TOL} of 1)",
-            PathWarning,
-            stacklevel=3,
-        )
-    poses = np.array([v for v, _ in parsed], dtype=np.float64)
+    lines = [ln for ln, _ in rows[1:]]
+    poses = np.array([_parse_row(name, ln, r) for ln, r in rows[1:]], dtype=np.float64)
+    poses = poses.reshape(-1, 7)
+    poses[:, 3:] = unit_quaternions(poses[:, 3:], name, lambda i: f"row {lines[i]}, columns qw..qz")
     if len(poses) < 2:
         raise InputError(f"{name}: a path needs at least 2 poses, found {len(poses)}")
-    return poses.reshape(-1, 7)
+    return poses
 
 
 def parse_float(name: str, line: int, col: str, cell: str) -> float:
@@ -90,20 +81,11 @@ def parse_float(name: str, line: int, col: str, cell: str) -> float:
     return v
 
 
-def _parse_row(name: str, line: int, row: list[str]) -> tuple[list[float], bool]:
-    """Parse one data row; return (values, quaternion was normalised beyond 1e-12)."""
+def _parse_row(name: str, line: int, row: list[str]) -> list[float]:
+    """Parse one data row (seven finite numbers)."""
     if len(row) != len(HEADER):
         raise InputError(f"{name}: row {line}: expected {len(HEADER)} values, got {len(row)}")
-    values = [parse_float(name, line, col, cell) for col, cell in zip(HEADER, row, strict=True)]
-    q = np.array(values[3:])
-    norm = float(np.linalg.norm(q))
-    if abs(norm - 1.0) > QUAT_TOL:
-        raise InputError(
-            f"{name}: row {line}, columns qw..qz: quaternion norm {norm:.9g} "
-            f"is not 1 (tolerance {QUAT_TOL})"
-        )
-    values[3:] = (q / norm).tolist()
-    return values, abs(norm - 1.0) > 1e-12
+    return [parse_float(name, line, col, cell) for col, cell in zip(HEADER, row, strict=True)]
 
 
 def format_path(poses: ArrayLike) -> str:
@@ -117,10 +99,12 @@ def format_path(poses: ArrayLike) -> str:
 
 
 def write_path(path: str | os.PathLike[str], poses: ArrayLike) -> None:
-    """Write (N, 7) poses to ``path`` atomically (N >= 2, unit quaternions)."""
+    """Write (N, 7) poses to ``path`` atomically (N >= 2, finite, unit quaternions)."""
     p = np.asarray(poses, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 7 or len(p) < 2:
         raise ValueError(f"a path needs shape (N >= 2, 7), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("path poses must be finite")
     norms = np.linalg.norm(p[:, 3:], axis=1)
     if np.any(np.abs(norms - 1.0) > QUAT_TOL):
         raise ValueError("path quaternions must be unit")

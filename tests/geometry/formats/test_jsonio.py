@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from geometry.errors import InputError
-from geometry.jsonio import read_json_object
+from geometry.formats.jsonio import read_json_object
 
 
 def test_reads_an_object(tmp_path: Path) -> None:

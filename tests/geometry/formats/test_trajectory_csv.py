@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
 
 from geometry.errors import InputError
-from geometry.trajio import HEADER, format_trajectory, read_trajectory, write_trajectory
+from geometry.formats.trajectory_csv import (
+    HEADER,
+    format_trajectory,
+    is_trajectory_header,
+    read_trajectory,
+    write_trajectory,
+)
+from tests.geometry.formats.strategies import trajectories
 
 
 def test_round_trip_is_exact(tmp_path: Path) -> None:
@@ -22,11 +31,36 @@ def test_round_trip_is_exact(tmp_path: Path) -> None:
     assert p.read_text().splitlines()[0] == ",".join(HEADER)
     got = read_trajectory(p)
     np.testing.assert_array_equal(got.t, t)
-    np.testing.assert_allclose(
-        got.poses, poses, rtol=0, atol=1e-15
-    )  # unit quaternions re-normalised
+    np.testing.assert_array_equal(got.poses, poses)  # unit quaternions used as written
     np.testing.assert_array_equal(got.velocity, vel)
     assert got.has_velocity and p.read_text() == format_trajectory(t, poses, vel)
+
+
+@given(trajectories())
+def test_any_trajectory_round_trips_exactly(traj: tuple[np.ndarray, ...]) -> None:
+    t, poses, vel = traj
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "trajectory.csv"
+        write_trajectory(p, t, poses, vel)
+        assert is_trajectory_header(p.read_text().splitlines()[0])
+        got = read_trajectory(p)
+    assert np.array_equal(got.t, t) and np.array_equal(got.poses, poses)
+    assert np.array_equal(got.velocity, vel) and got.has_velocity
+
+
+def test_writer_refuses_what_the_reader_would(tmp_path: Path) -> None:
+    t, poses, vel = np.array([0.0, 1.0]), np.tile([0, 0, 0, 1.0, 0, 0, 0], (2, 1)), np.zeros((2, 6))
+    write_trajectory(tmp_path / "ok.csv", t, poses, vel)
+    for bad in (
+        (np.array([0.0, 0.0]), poses, vel),  # times must increase
+        (t, poses * 2.0, vel),  # quaternions not unit
+        (t, poses, np.full((2, 6), np.nan)),
+        (t[:1], poses[:1], vel[:1]),  # one sample
+        (t, poses[:, :6], vel),
+    ):
+        with pytest.raises(ValueError):
+            write_trajectory(tmp_path / "bad.csv", *bad)
+    assert not (tmp_path / "bad.csv").exists()
 
 
 def test_earlier_format_without_velocities(tmp_path: Path) -> None:

@@ -1,15 +1,20 @@
-"""path.csv reading and writing: round trip and every kind of bad input."""
+"""path.csv reading and writing: exact round trip and every kind of bad input."""
 
 from __future__ import annotations
 
+import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
 
 from geometry.errors import InputError
-from geometry.pathio import HEADER, PathWarning, format_path, read_path, write_path
+from geometry.formats.path_csv import HEADER, format_path, read_path, write_path
+from geometry.formats.poses import PoseWarning
 from geometry.pose import make_pose
+from tests.geometry.formats.strategies import pose_arrays
 
 GOOD = np.array(
     [
@@ -36,6 +41,17 @@ def test_round_trip_is_exact(tmp_path: Path) -> None:
     write_path(p, GOOD)
     assert p.read_text().splitlines()[0] == "x,y,z,qw,qx,qy,qz"
     assert np.array_equal(read_path(p), GOOD)
+
+
+@given(pose_arrays(min_rows=2))
+def test_any_path_round_trips_exactly(poses: np.ndarray) -> None:
+    """Every finite (N >= 2, 7) array with unit quaternions reads back bit for bit."""
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "path.csv"
+        write_path(p, poses)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", PoseWarning)  # nothing needs normalising
+            assert np.array_equal(read_path(p), poses)
 
 
 def test_spaces_and_blank_lines_accepted(tmp_path: Path) -> None:
@@ -74,7 +90,7 @@ def test_bad_files(tmp_path: Path, text: str, pattern: str) -> None:
 def test_nearly_unit_quaternion_normalised_with_warning(tmp_path: Path) -> None:
     """Within 1e-6 of unit norm: accepted, normalised, one warning."""
     p = _write(tmp_path, _rows("0,0,0,1.0000005,0,0,0", "0,0,0,0.7071068,0,0.7071068,0"))
-    with pytest.warns(PathWarning, match="2 quaternion"):
+    with pytest.warns(PoseWarning, match="2 quaternion"):
         poses = read_path(p)
     assert np.linalg.norm(poses[:, 3:], axis=1) == pytest.approx(1.0, abs=1e-15)
 

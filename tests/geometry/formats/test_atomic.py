@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from geometry.atomic import atomic_path, write_text_atomic
+from geometry.formats.atomic import atomic_path, write_text_atomic
 
 
 def test_write_replaces_and_leaves_no_temporary(tmp_path: Path) -> None:

@@ -1,10 +1,11 @@
-"""Reading and writing ``trajectory.csv``: the time-parameterised motion, one sample per row.
+"""``trajectory.csv``: the time-parameterised motion, one sample per row.
 
 Header ``t,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz``: time (s), the pose as in ``path.csv``,
 the reference point's linear velocity (world mm/s) and the angular velocity (world rad/s).
 Files of the earlier format (without the six velocity columns) are read too, with zero
 velocities. Floats are written with ``repr`` (round-trip exact), so equal runs give
-byte-identical files. Reading validates everything and raises
+byte-identical files. Reading validates everything (the pose columns as ``path.csv``'s,
+quaternions under the rule of ``geometry.formats.poses``) and raises
 ``geometry.errors.InputError`` naming the file, the row (1-based line) and the column.
 """
 
@@ -17,16 +18,25 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
-from geometry.pathio import HEADER as POSE_HEADER
-from geometry.pathio import parse_float, parse_path
+from geometry.formats.atomic import write_text_atomic
+from geometry.formats.path_csv import HEADER as POSE_HEADER
+from geometry.formats.path_csv import parse_float, parse_path
+from geometry.formats.poses import QUAT_TOL
 
 VELOCITY_HEADER = ("vx", "vy", "vz", "wx", "wy", "wz")
 HEADER = ("t", *POSE_HEADER, *VELOCITY_HEADER)
 POSE_ONLY_HEADER = ("t", *POSE_HEADER)
 
-__all__ = ["HEADER", "TrajectoryFile", "format_trajectory", "write_trajectory", "read_trajectory"]
+__all__ = [
+    "HEADER",
+    "POSE_ONLY_HEADER",
+    "TrajectoryFile",
+    "format_trajectory",
+    "is_trajectory_header",
+    "read_trajectory",
+    "write_trajectory",
+]
 
 
 @dataclass(frozen=True)
@@ -38,6 +48,11 @@ class TrajectoryFile:
     poses: NDArray[np.float64]
     velocity: NDArray[np.float64]
     has_velocity: bool
+
+
+def is_trajectory_header(line: str) -> bool:
+    """True when a CSV header line is a trajectory's (first column ``t``), not a path's."""
+    return line.split(",")[0].strip() == HEADER[0]
 
 
 def format_trajectory(t: ArrayLike, poses: ArrayLike, velocity: ArrayLike) -> str:
@@ -54,7 +69,21 @@ def format_trajectory(t: ArrayLike, poses: ArrayLike, velocity: ArrayLike) -> st
 def write_trajectory(
     path: str | os.PathLike[str], t: ArrayLike, poses: ArrayLike, velocity: ArrayLike
 ) -> None:
-    """Write a trajectory file atomically."""
+    """Write a trajectory file atomically: times (M,) increasing, poses (M, 7) finite with
+    unit quaternions, velocities (M, 6) finite; ValueError otherwise."""
+    t = np.asarray(t, dtype=np.float64).reshape(-1)
+    poses = np.asarray(poses, dtype=np.float64)
+    velocity = np.asarray(velocity, dtype=np.float64)
+    if poses.shape != (len(t), 7) or velocity.shape != (len(t), 6) or len(t) < 2:
+        raise ValueError("a trajectory needs (M >= 2,) times, (M, 7) poses, (M, 6) velocities")
+    if not (
+        np.all(np.isfinite(t)) and np.all(np.isfinite(poses)) and np.all(np.isfinite(velocity))
+    ):
+        raise ValueError("trajectory values must be finite")
+    if np.any(np.diff(t) <= 0.0):
+        raise ValueError("trajectory times must increase")
+    if np.any(np.abs(np.linalg.norm(poses[:, 3:], axis=1) - 1.0) > QUAT_TOL):
+        raise ValueError("trajectory quaternions must be unit")
     write_text_atomic(path, format_trajectory(t, poses, velocity))
 
 
