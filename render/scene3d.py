@@ -306,24 +306,11 @@ class Views:
 
     azimuth_deg: float
     side_axis: int
-    side_sign: float
 
     @property
     def horizontal(self) -> int:
         """Index of the horizontal world axis shown in the side view."""
         return 1 - self.side_axis
-
-    @property
-    def side_direction(self) -> Array:
-        """Unit vector from the scene towards the side-view camera."""
-        d = np.zeros(3)
-        d[self.side_axis] = self.side_sign
-        return d
-
-    @property
-    def side_label(self) -> str:
-        """E.g. 'y–z' for a view along x."""
-        return f"{'xy'[self.horizontal]}–z"
 
 
 def choose_views(outputs: PlanOutputs) -> Views:
@@ -338,7 +325,7 @@ def choose_views(outputs: PlanOutputs) -> Views:
     look = p + 0.5 * d
     az = float(np.degrees(np.arctan2(look[1], look[0])))
     axis = 0 if abs(p[0]) > abs(p[1]) else 1
-    return Views(az, axis, float(np.sign(p[axis]) or -1.0))
+    return Views(az, axis)
 
 
 def oblique_direction(elevation_deg: float = 22.0, azimuth_deg: float = -62.0) -> Array:
