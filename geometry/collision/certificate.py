@@ -218,19 +218,11 @@ def certify_curve(
 
 
 def certify_motion(
-    world: WorldQueries,
-    a: ArrayLike,
-    b: ArrayLike,
-    backend: CertifyBackend,
-    method: str | None = None,
-    margin: float = 0.0,
-    precheck_resolution_mm: float = PRECHECK_RESOLUTION_MM,
-    max_queries: int = MAX_QUERIES,
+    world: WorldQueries, a: ArrayLike, b: ArrayLike, backend: CertifyBackend, **options: Any
 ) -> MotionCheck:
-    """``certify_curve`` of the standard motion a -> b of ``world``'s body."""
-    return certify_curve(
-        StraightMotion(world, a, b), backend, method, margin, precheck_resolution_mm, max_queries
-    )
+    """``certify_curve`` of the standard motion a -> b of ``world``'s body; ``options`` are
+    ``certify_curve``'s (``method``, ``margin``, ``precheck_resolution_mm``, ``max_queries``)."""
+    return certify_curve(StraightMotion(world, a, b), backend, **options)
 
 
 def _advance(

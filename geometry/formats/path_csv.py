@@ -24,7 +24,15 @@ from geometry.formats.poses import QUAT_TOL, unit_quaternions
 
 HEADER = ("x", "y", "z", "qw", "qx", "qy", "qz")
 
-__all__ = ["HEADER", "format_path", "parse_float", "parse_path", "read_path", "write_path"]
+__all__ = [
+    "HEADER",
+    "format_path",
+    "parse_float",
+    "parse_path",
+    "read_path",
+    "read_text",
+    "write_path",
+]
 
 
 def read_path(path: str | os.PathLike[str]) -> NDArray[np.float64]:
@@ -35,13 +43,18 @@ def read_path(path: str | os.PathLike[str]) -> NDArray[np.float64]:
     refused by the rule of ``geometry.formats.poses``, or fewer than two poses.
     """
     p = Path(path)
+    return parse_path(read_text(p, "path file"), str(p))
+
+
+def read_text(path: Path, what: str) -> str:
+    """The UTF-8 text of ``path``; InputError ``"<path>: <what> not found"`` or naming the
+    read error."""
     try:
-        text = p.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError as exc:
-        raise InputError(f"{p}: path file not found") from exc
+        raise InputError(f"{path}: {what} not found") from exc
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read path file ({exc})") from exc
-    return parse_path(text, str(p))
+        raise InputError(f"{path}: cannot read {what} ({exc})") from exc
 
 
 def parse_path(text: str, name: str = "<path>") -> NDArray[np.float64]:

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.path_csv import HEADER as POSE_HEADER
-from geometry.formats.path_csv import parse_float, parse_path
+from geometry.formats.path_csv import parse_float, parse_path, read_text
 from geometry.formats.poses import QUAT_TOL
 
 VELOCITY_HEADER = ("vx", "vy", "vz", "wx", "wy", "wz")
@@ -92,12 +92,7 @@ def read_trajectory(path: str | os.PathLike[str]) -> TrajectoryFile:
     header or row, a non-finite value, a quaternion that is not unit, fewer than two
     samples, or times that do not increase."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError(f"{p}: trajectory file not found") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read trajectory file ({exc})") from exc
+    text = read_text(p, "trajectory file")
     lines = text.splitlines()
     first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
     if first is None:

@@ -13,15 +13,7 @@ import numpy as np
 import trimesh
 
 from geometry.formats.path_csv import write_path
-from geometry.formats.plan_json import (
-    DenseSamples,
-    Interpolation,
-    PathLength,
-    Plan,
-    Release,
-    ReleaseCertificate,
-    Separation,
-)
+from geometry.formats.plan_json import Interpolation, PathLength, Plan, Release
 from geometry.formats.plan_json import write_plan as write_plan_json
 from geometry.formats.scene_json import BodyRecord, write_scene_json
 from geometry.formats.trajectory_csv import write_trajectory
@@ -230,31 +222,38 @@ def write_plan(
         },
         min_clearance_mm=0.5,
         goal_pose=tuple(path[-1].tolist()),
-        release=Release(
-            direction="translation (-1.0000, 0.0000, 0.0000) mm per mm of travel",
-            distance_mm=40.0,
-            start=tuple(path[0].tolist()),
-            end=tuple(path[1].tolist()),
-            segments=1,
-            contact_travel_mm=0.0,
-            end_clearance_mm=0.5,
-            target_clearance_mm=0.5,
-            separation=Separation(
-                ok=True,
-                within_mm=0.5,
-                pairs=20,
-                touching=12,
-                min_normal_speed=1.0,
-                first_part_mm=0.01,
-                lower_bound_mm=0.01,
-                dense=DenseSamples(samples=23, min_distance_mm=1e-6),
-            ),
-            certificate=ReleaseCertificate(from_mm=0.01, to_mm=40.0, backend="coal", free=True),
-            verification="first-order argument, then the standard certificate",
-        ),
+        release=Release.from_json(_release_json(path), "synthetic release"),
         versions={"python": "3.11"},
     )
     write_plan_json(out / "plan.json", plan)
+
+
+def _release_json(path: np.ndarray) -> dict:
+    """What ``ReleaseSegment.to_json`` gives for a 40 mm release along -x from the start
+    (the proof's numbers made up), as the pipeline hands it to the plan record."""
+    return {
+        "direction": "translation (-1.0000, 0.0000, 0.0000) mm per mm of travel",
+        "distance_mm": 40.0,
+        "start": path[0].tolist(),
+        "end": path[1].tolist(),
+        "segments": 1,
+        "contact_travel_mm": 0.0,
+        "end_clearance_mm": 0.5,
+        "target_clearance_mm": 0.5,
+        "separation": {
+            "ok": True,
+            "within_mm": 0.5,
+            "pairs": 20,
+            "touching": 12,
+            "min_normal_speed": 1.0,
+            "first_part_mm": 0.01,
+            "lower_bound_mm": 0.01,
+            "dense": {"samples": 23, "min_distance_mm": 1e-6},
+        },
+        "certificate": {"from_mm": 0.01, "to_mm": 40.0, "backend": "coal", "free": True},
+        "second_segment": None,
+        "verification": "first-order argument, then the standard certificate",
+    }
 
 
 def _velocities(times: np.ndarray, poses: np.ndarray, ref: np.ndarray) -> np.ndarray:

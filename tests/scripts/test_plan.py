@@ -14,6 +14,7 @@ import trimesh
 
 from geometry.collision import CollisionWorld
 from geometry.formats.path_csv import read_path
+from geometry.formats.tree_npz import KEYS
 from scripts import plan as plan_cli
 from scripts import verify as verify_cli
 from tests.planner.scenes import box, write_scene
@@ -100,15 +101,7 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
         assert 0.0 < tj["reached"][key] <= tj["limits"][lim] * (1 + 1e-9)
     assert tj["min_clearance_mm"] >= plan["min_clearance_mm"]
     tree = np.load(out / "tree.npz")
-    for key in (
-        "start_tree_poses",
-        "start_tree_parents",
-        "goal_tree_poses",
-        "goal_tree_parents",
-        "raw_path",
-        "solution_path",
-        "reference_point",
-    ):
+    for key in KEYS:
         assert key in tree.files
     assert tree["start_tree_parents"][0] == -1 and tree["goal_tree_parents"][0] == -1
     np.testing.assert_allclose(tree["solution_path"], path, rtol=0, atol=1e-12)

@@ -328,7 +328,8 @@ def test_certificate_needs_only_the_query_protocol(method: str) -> None:
     ok = certify_motion(world, a, make_pose((24.0, 3.0, 0.0)), backend, method=method)
     assert ok.free and 0.0 < ok.min_clearance <= 25.0
     # with a margin of 2 mm the ball may come no closer than 2 mm: x = 23 is the limit
-    assert not certify_motion(world, a, make_pose((24.0, 0.0, 0.0)), backend, method, 2.0).free
+    near = certify_motion(world, a, make_pose((24.0, 0.0, 0.0)), backend, method=method, margin=2.0)
+    assert not near.free
     hit = certify_motion(world, a, make_pose((40.0, 0.0, 0.0)), backend, method=method)
     assert not hit.free and hit.s_collision is not None
     # the wall is reached at x = 25, i.e. s = 0.625; nothing before it is reported colliding

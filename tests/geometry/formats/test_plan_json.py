@@ -12,21 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from geometry.errors import InputError
-from geometry.formats.plan_json import (
-    DenseSamples,
-    Interpolation,
-    Limits,
-    PathLength,
-    Plan,
-    Reached,
-    Release,
-    ReleaseCertificate,
-    SecondSegment,
-    Separation,
-    TrajectorySummary,
-    read_plan,
-    write_plan,
-)
+from geometry.formats import plan_json as pj
 
 numbers = st.floats(-1e9, 1e9, allow_nan=False, allow_infinity=False)
 maybe_number = st.none() | numbers
@@ -48,11 +34,11 @@ def _extra(*typed: str) -> st.SearchStrategy[dict]:
 
 
 separations = st.builds(
-    Separation,
+    pj.Separation,
     ok=st.none() | st.booleans(),
     min_normal_speed=maybe_number,
     pairs=maybe_int,
-    dense=st.none() | st.builds(DenseSamples, samples=maybe_int, min_distance_mm=maybe_number),
+    dense=st.none() | st.builds(pj.DenseSamples, samples=maybe_int, min_distance_mm=maybe_number),
     extra=_extra(
         "ok",
         "min_normal_speed",
@@ -65,7 +51,7 @@ separations = st.builds(
     ),
 )
 releases = st.builds(
-    Release,
+    pj.Release,
     start=st.none() | poses,
     waypoints=st.lists(poses, max_size=3).map(tuple),
     segments=st.integers(1, 5),
@@ -73,47 +59,47 @@ releases = st.builds(
     contact_travel_mm=st.floats(0.0, 1.0),
     separation=st.none() | separations,
     certificate=st.none()
-    | st.builds(ReleaseCertificate, from_mm=maybe_number, backend=st.none() | text),
-    second_segment=st.none() | st.builds(SecondSegment, direction=text, travel_mm=numbers),
+    | st.builds(pj.ReleaseCertificate, from_mm=maybe_number, backend=st.none() | text),
+    second_segment=st.none() | st.builds(pj.SecondSegment, direction=text, travel_mm=numbers),
     twist=st.none() | objects,
 )
 summaries = st.builds(
-    TrajectorySummary,
+    pj.TrajectorySummary,
     duration_s=maybe_number,
     release_samples=st.none() | st.integers(1, 100),
-    limits=st.none() | st.builds(Limits, max_jerk_mm_s3=maybe_number),
-    reached=st.none() | st.builds(Reached, time_scale=maybe_number),
+    limits=st.none() | st.builds(pj.Limits, max_jerk_mm_s3=maybe_number),
+    reached=st.none() | st.builds(pj.Reached, time_scale=maybe_number),
     rest_waypoints=st.lists(st.integers(0, 50), max_size=4).map(tuple),
     blends=st.lists(objects, max_size=2),
 )
 plans = st.builds(
-    Plan,
+    pj.Plan,
     certified=st.booleans(),
     message=st.none() | text,
     timings=st.dictionaries(text, numbers, max_size=3),
     interpolation=st.none()
-    | st.builds(Interpolation, reference_point=st.tuples(numbers, numbers, numbers)),
+    | st.builds(pj.Interpolation, reference_point=st.tuples(numbers, numbers, numbers)),
     start_contact=st.none() | objects,
     release_segment=st.booleans(),
     release=st.none() | releases,
     moving=st.none() | text,
     seed=maybe_int,
     counts=objects,
-    lengths=st.dictionaries(text, st.builds(PathLength, translation_mm=maybe_number), max_size=2),
+    lengths=st.dictionaries(text, st.builds(pj.PathLength, metric_mm=maybe_number), max_size=2),
     goal_pose=st.none() | poses,
     trajectory=st.none() | summaries,
-    extra=_extra(*Plan.__dataclass_fields__),
+    extra=_extra(*pj.Plan.__dataclass_fields__),
 )
 
 
 @given(plans)
-def test_any_plan_round_trips_exactly(plan: Plan) -> None:
+def test_any_plan_round_trips_exactly(plan: pj.Plan) -> None:
     doc = plan.to_json()
-    assert Plan.from_json(json.loads(json.dumps(doc)), "plan.json: ") == plan
+    assert pj.Plan.from_json(json.loads(json.dumps(doc)), "plan.json: ") == plan
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "plan.json"
-        write_plan(p, plan)
-        assert read_plan(p) == plan
+        pj.write_plan(p, plan)
+        assert pj.read_plan(p) == plan
         assert json.loads(p.read_text()) == doc
 
 
@@ -124,7 +110,7 @@ def test_unknown_keys_survive_and_missing_keys_take_defaults() -> None:
         "release": {"contact_travel_mm": 0, "proof_v2": "x"},
         "interpolation": {"reference_point": [1, 2, 3], "rule": "linear+slerp"},
     }
-    plan = Plan.from_json(doc, "f: ")
+    plan = pj.Plan.from_json(doc, "f: ")
     assert plan.certified and plan.extra == {"later_key": {"a": [1, 2]}}
     assert plan.release is not None and plan.release.contact_travel_mm == 0.0
     assert plan.release.segments == 1 and plan.release.extra == {"proof_v2": "x"}
@@ -153,24 +139,24 @@ def test_unknown_keys_survive_and_missing_keys_take_defaults() -> None:
 )
 def test_bad_values_name_the_dotted_key(doc: dict, message: str) -> None:
     with pytest.raises(InputError, match=message):
-        Plan.from_json(doc, "f: ")
+        pj.Plan.from_json(doc, "f: ")
 
 
 def test_read_errors_name_the_file(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="plan file not found"):
-        read_plan(tmp_path / "plan.json")
+        pj.read_plan(tmp_path / "plan.json")
     (tmp_path / "plan.json").write_text("[1]")
     with pytest.raises(InputError, match=r"plan.json: top level is not a JSON object"):
-        read_plan(tmp_path / "plan.json")
+        pj.read_plan(tmp_path / "plan.json")
     (tmp_path / "plan.json").write_text('{"seed": true}')
     with pytest.raises(InputError, match=r"plan.json: seed must be an integer"):
-        read_plan(tmp_path / "plan.json")
+        pj.read_plan(tmp_path / "plan.json")
 
 
 def test_non_finite_numbers_are_written_as_null(tmp_path: Path) -> None:
-    plan = Plan(min_clearance_mm=math.inf, timings={"total_s": math.nan})
-    write_plan(tmp_path / "plan.json", plan)
+    plan = pj.Plan(min_clearance_mm=math.inf, timings={"total_s": math.nan})
+    pj.write_plan(tmp_path / "plan.json", plan)
     text = (tmp_path / "plan.json").read_text()
     assert "Infinity" not in text and "NaN" not in text
-    back = read_plan(tmp_path / "plan.json")
+    back = pj.read_plan(tmp_path / "plan.json")
     assert back.min_clearance_mm is None and back.timings == {"total_s": None}
