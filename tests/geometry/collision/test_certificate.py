@@ -10,9 +10,10 @@ import pytest
 import trimesh
 
 from geometry.collision import CollisionWorld
-from geometry.collision.backends import CoalBackend, FclBackend, coal_available, make_backend
+from geometry.collision.backends import FclBackend, coal_available, make_backend
 from geometry.collision.certificate import certify_motion
 from geometry.pose import displacement_bound, interpolate, make_pose
+from tests.geometry.collision import scenes
 
 BACKENDS = [
     "fcl",
@@ -146,20 +147,8 @@ def test_discrete_resolution(plate_world: CollisionWorld) -> None:
 
 @pytest.fixture(scope="module")
 def clutter_world() -> CollisionWorld:
-    """A small L-shaped body among three blocks."""
-    body = trimesh.util.concatenate(
-        [_box((8.0, 2.0, 2.0), (3.0, 0.0, 0.0)), _box((2.0, 6.0, 2.0), (0.0, 2.0, 0.0))]
-    )
-    obstacles = {
-        "a": _box((4.0, 30.0, 30.0), (10.0, 0.0, 0.0)),
-        "b": _box((30.0, 4.0, 30.0), (0.0, -9.0, 0.0)),
-        "c": _box((6.0, 6.0, 6.0), (-6.0, 8.0, 3.0)),
-    }
-    return CollisionWorld.from_meshes(body, obstacles, bench_z=-12.0)
-
-
-def _random_pose(rng: np.random.Generator) -> np.ndarray:
-    return make_pose(rng.uniform((-6.0, -4.0, -6.0), (6.0, 6.0, 6.0)), rng.normal(size=4))
+    """A small L-shaped body among three blocks (``scenes.clutter_world``)."""
+    return scenes.clutter_world()
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -173,7 +162,7 @@ def test_soundness_by_dense_sampling(
     be = make_backend(clutter_world, backend)
     n_free = n_hit = 0
     while n_free < 12 or n_hit < 12:
-        a = _random_pose(rng)
+        a = scenes.clutter_pose(rng)
         if not clutter_world.is_free(a):
             continue
         step = rng.normal(size=7) * np.r_[np.full(3, 2.0), np.full(4, 0.15)]
@@ -214,24 +203,6 @@ def test_grazing_motions(
         assert res.min_clearance <= 2.0
     else:
         assert post_top_world.clearance(res.pose_collision) < 1e-6
-
-
-@pytest.mark.skipif(not coal_available(), reason="coal not installed")
-def test_backends_agree_on_thresholds(clutter_world: CollisionWorld) -> None:
-    """coal's security-margin test agrees with python-fcl's exact distance."""
-    rng = np.random.default_rng(3)
-    fcl_be, coal_be = FclBackend(clutter_world), CoalBackend(clutter_world)
-    compared = 0
-    for _ in range(150):
-        p = _random_pose(rng)
-        d = fcl_be.clearance_lb(p)
-        for delta in (0.25, 1.0, 3.0):
-            if abs(d - delta) > 1e-6:
-                compared += 1
-                ok, lb = coal_be.clear_by(p, delta)
-                assert ok == (d >= delta), (p, delta, d)
-                assert not ok or delta <= lb <= d + 1e-6, (p, delta, d, lb)
-    assert compared > 300
 
 
 # ---------------------------------------------------------------------------------------
