@@ -157,6 +157,11 @@ def matrix_to_pose(m: ArrayLike) -> Array:
     return np.concatenate([m[:3, 3], matrix_to_quat(r)])
 
 
+def _is_scalar(s: ArrayLike) -> bool:
+    """True for one motion parameter (a Python or numpy number, or a 0-d array)."""
+    return isinstance(s, float | int) or np.ndim(s) == 0
+
+
 def quat_angle(qa: ArrayLike, qb: ArrayLike) -> Array | float:
     """Return the rotation angle (radians, in [0, pi]) between orientations qa and qb.
 
@@ -184,20 +189,33 @@ def slerp(qa: ArrayLike, qb: ArrayLike, s: ArrayLike) -> Array:
     """
     qa = np.asarray(qa, dtype=np.float64)
     qb = np.asarray(qb, dtype=np.float64)
+    if _is_scalar(s):
+        return _slerp_one(qa, qb, float(s))
+    return _slerp_many(qa, qb, np.asarray(s, dtype=np.float64))
+
+
+def _slerp_one(qa: Array, qb: Array, s: float) -> Array:
+    """``slerp`` at one parameter, in plain floats (one pose per planner step)."""
     dot = float(qa @ qb)
     if dot < 0.0:
         qb = -qb
         dot = -dot
-    if np.ndim(s) == 0:  # scalar fast path: one pose per planner step
-        sf = float(s)
-        if dot > 1.0 - 1e-12:
-            out = qa + sf * (qb - qa)
-        else:
-            theta = math.acos(min(dot, 1.0))
-            sin_t = math.sin(theta)
-            out = (math.sin((1.0 - sf) * theta) / sin_t) * qa + (math.sin(sf * theta) / sin_t) * qb
-        return out / math.sqrt(float(out @ out))
-    ss = np.asarray(s, dtype=np.float64)[..., None]
+    if dot > 1.0 - 1e-12:
+        out = qa + s * (qb - qa)
+    else:
+        theta = math.acos(min(dot, 1.0))
+        sin_t = math.sin(theta)
+        out = (math.sin((1.0 - s) * theta) / sin_t) * qa + (math.sin(s * theta) / sin_t) * qb
+    return out / math.sqrt(float(out @ out))
+
+
+def _slerp_many(qa: Array, qb: Array, s: Array) -> Array:
+    """``slerp`` at an array of parameters, batched."""
+    dot = float(qa @ qb)
+    if dot < 0.0:
+        qb = -qb
+        dot = -dot
+    ss = s[..., None]
     if dot > 1.0 - 1e-12:
         out = qa + ss * (qb - qa)
     else:
@@ -213,7 +231,7 @@ def rotate_vector(q: ArrayLike, v: ArrayLike) -> Array:
     (4,) -> (3,), (..., 4) -> (..., 3); the same arithmetic either way.
     """
     q = np.asarray(q, dtype=np.float64)
-    vx, vy, vz = (float(c) for c in np.asarray(v, dtype=np.float64).reshape(3))
+    vx, vy, vz = np.asarray(v, dtype=np.float64).ravel().tolist()
     if q.ndim == 1:  # scalar fast path: plain floats
         w, x, y, z = q.tolist()
         tx = 2.0 * (y * vz - z * vy)
@@ -243,6 +261,8 @@ def reference_point_world(pose: ArrayLike, ref: ArrayLike) -> Array:
     (7,) -> (3,), (..., 7) -> (..., 3).
     """
     pose = np.asarray(pose, dtype=np.float64)
+    if pose.ndim == 1:
+        return pose[:3] + rotate_vector(pose[3:7], ref)
     return pose[..., :3] + rotate_vector(pose[..., 3:7], ref)
 
 
@@ -265,23 +285,26 @@ def interpolate(
 
     The reference point ``ref`` (local, mm) moves linearly, the orientation by ``slerp``.
     The world reference points ``ca``/``cb`` of a and b may be passed in to save work.
-    Scalar s gives (7,), an array s gives ``s.shape + (7,)``.
+    Scalar s gives (7,), an array s gives ``s.shape + (7,)``; s = 0 and 1 give a and b
+    exactly.
     """
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     ca = reference_point_world(a, ref) if ca is None else np.asarray(ca, dtype=np.float64)
     cb = reference_point_world(b, ref) if cb is None else np.asarray(cb, dtype=np.float64)
-    if np.ndim(s) == 0:
+    if _is_scalar(s):
         sf = float(s)
         if sf == 0.0:
             return a.copy()
         if sf == 1.0:
             return b.copy()
-        return pose_from_reference(ca + sf * (cb - ca), slerp(a[3:7], b[3:7], sf), ref)
+        return pose_from_reference(ca + sf * (cb - ca), _slerp_one(a[3:7], b[3:7], sf), ref)
     ss = np.asarray(s, dtype=np.float64)
-    out = pose_from_reference(ca + ss[..., None] * (cb - ca), slerp(a[3:7], b[3:7], ss), ref)
-    out[ss == 0.0] = a
-    out[ss == 1.0] = b
+    q = _slerp_many(a[3:7], b[3:7], ss)
+    out = pose_from_reference(ca + ss[..., None] * (cb - ca), q, ref)
+    if ss.size and (ss.min() <= 0.0 or ss.max() >= 1.0):
+        out[ss == 0.0] = a
+        out[ss == 1.0] = b
     return out
 
 
@@ -298,9 +321,10 @@ def se3_metric(
     """
     ca = np.asarray(ca, dtype=np.float64)
     cb = np.asarray(cb, dtype=np.float64)
-    if ca.ndim == 1 and cb.ndim == 1:
+    if ca.ndim == 1 and cb.ndim == 1:  # scalar fast path: the planner's distance per edge
         dc = cb - ca
-        return math.sqrt(float(dc @ dc)) + radius * quat_angle(qa, qb)
+        dot = min(abs(float(np.asarray(qa) @ np.asarray(qb))), 1.0)
+        return math.sqrt(float(dc @ dc)) + radius * (2.0 * math.acos(dot))
     return np.linalg.norm(cb - ca, axis=-1) + radius * quat_angle(qa, qb)
 
 
