@@ -21,7 +21,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from benchmarks.ompl_log import ExperimentLog, PlannerLog, read_log
-from geometry.atomic import atomic_path
+from geometry.formats.atomic import atomic_path
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS experiments

@@ -35,7 +35,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from geometry.atomic import write_text_atomic
+from geometry.formats.atomic import write_text_atomic
 from geometry.errors import InputError
 from geometry.text_input import read_text_file
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from geometry.atomic import write_text_atomic
+from geometry.formats.atomic import write_text_atomic
 from geometry.errors import InputError
 from geometry.pose import quat_to_matrix
 from geometry.text_input import read_text_file
