@@ -35,8 +35,8 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from geometry.formats.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.formats.atomic import write_text_atomic
 from geometry.text_input import read_text_file
 
 #: PlannerStatus::asString of OMPL 1.5 in enum order (1.5 prints ABORT as "Unknown status")

@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from geometry.formats.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.formats.atomic import write_text_atomic
 from geometry.pose import quat_to_matrix
 from geometry.text_input import read_text_file
 
