@@ -332,6 +332,12 @@ class CollisionWorld:
         world.scene_path = Path(scene_path)
         return world
 
+    def obstacle_triangles(self) -> Array:
+        """(T, 3, 3) world-frame triangles of every static obstacle (not the workbench,
+        which is the half-space below ``bench_z``)."""
+        tris = [np.asarray(m.triangles, dtype=np.float64) for m in self._obstacle_meshes.values()]
+        return np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+
     # -- transforms --------------------------------------------------------------------
 
     def _place(self, pose: ArrayLike) -> tuple[Array, Array]:

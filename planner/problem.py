@@ -42,6 +42,13 @@ Layout (every section optional except the two top-level keys)::
     escape_step_mm = 10.0
     # escape_length_mm = ...           # longest escape chain (default: 2 x body radius)
     clearance_mm = 0.0                 # keep at least this far from everything (0: off)
+    guide_fraction = 0.2               # share of iterations aimed at the workspace passage
+    guide_after = 1000                 # ... once this many iterations found no path
+    guide_tries = 8                    # perturbations of a passage pose that collides
+    guide_patience = 200               # ... then another route (bottleneck blocked)
+    explore_fraction = 0.0             # share of KPIECE-style projection-cell expansions
+    # explore_range_mm = ...           # their reach (default: half the body radius)
+    # explore_cell_mm = ...            # their cell size (default: 1/20 of the bounds)
 
     [shortcut]
     iterations = 60
@@ -102,6 +109,13 @@ PLANNER_KEYS = {
     "escape_step_mm": "escape_step",
     "escape_length_mm": "escape_length",
     "clearance_mm": "clearance",
+    "guide_fraction": "guide_fraction",
+    "guide_after": "guide_after",
+    "guide_tries": "guide_tries",
+    "guide_patience": "guide_patience",
+    "explore_fraction": "explore_fraction",
+    "explore_range_mm": "explore_range",
+    "explore_cell_mm": "explore_cell",
 }
 BOOLEAN = {"balance", "presmooth", "escape"}
 SHORTCUT_KEYS = {"iterations": "iterations", "partial_fraction": "partial_fraction"}
@@ -126,10 +140,20 @@ POSITIVE = {
     "margin_mm",
     "escape_step_mm",
     "escape_length_mm",
+    "explore_range_mm",
+    "explore_cell_mm",
 }
-INTEGER = {"seed", "max_iterations", "iterations", "escape_after"}
+INTEGER = {
+    "seed",
+    "max_iterations",
+    "iterations",
+    "escape_after",
+    "guide_after",
+    "guide_tries",
+    "guide_patience",
+}
 #: integers that may be 0
-ZERO_OK = {"iterations", "escape_after"}
+ZERO_OK = {"iterations", "escape_after", "guide_after", "guide_tries"}
 NONNEGATIVE = {"escape_clearance_mm", "clearance_mm"}
 
 

@@ -24,8 +24,11 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.pose import quat_to_matrix
 from planner.escape import escape_chain, escape_directions
 from planner.graph import Tree
+from planner.guide import WorkspaceGuide
 from planner.motion import MotionValidator
 from planner.nn import NearestNeighbors
+from planner.passage import bridge, passage_pose, principal_axes
+from planner.projection import CellGrid
 from planner.se3 import SE3Space
 from planner.steer import steer
 from planner.validity import WorldLike
@@ -55,7 +58,17 @@ class PlannerOptions:
     gets straight escape chains (``planner.escape``) of ``escape_step`` mm steps, up to
     ``escape_length`` mm (None: twice the body radius); ``clearance``: every certified
     motion keeps at least this distance (mm) from every obstacle and the bench (0:
-    touching-free is enough), applied by the pipeline through the certificate's margin.
+    touching-free is enough), applied by the pipeline through the certificate's margin;
+    ``guide_fraction``: once ``guide_after`` iterations have passed without a path, this
+    share of RRT-Connect's iterations draws a pose in the passage of the workspace route
+    (``planner.guide``, ``planner.passage``: up to ``guide_tries`` perturbations when it
+    collides), bridges it both ways and connects both trees to the bridge; after every
+    ``guide_patience`` such iterations the route's bottleneck is blocked and another route
+    is taken (``WorkspaceGuide.reroute``);
+    ``explore_fraction``: share of iterations that expand a vertex drawn by KPIECE-style
+    projection cells (``planner.projection``, cells of ``explore_cell`` mm, default 1/20 of
+    the bounds) toward a pose within ``explore_range`` mm of it (default half the body
+    radius).
     """
 
     planner: str = "rrtconnect"
@@ -79,6 +92,13 @@ class PlannerOptions:
     escape_step: float = 10.0
     escape_length: float | None = None
     clearance: float = 0.0
+    explore_fraction: float = 0.0
+    explore_range: float | None = None
+    explore_cell: float | None = None
+    guide_fraction: float = 0.2
+    guide_after: int = 1000
+    guide_tries: int = 8
+    guide_patience: int = 200
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -100,6 +120,18 @@ class PlannerOptions:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.goal_bias <= 1.0:
             raise ValueError(f"goal_bias must be in [0, 1], got {self.goal_bias!r}")
+        if not 0.0 <= self.guide_fraction <= 1.0:
+            raise ValueError(f"guide_fraction must be in [0, 1], got {self.guide_fraction!r}")
+        if self.guide_after < 0 or self.guide_tries < 0:
+            raise ValueError("guide_after and guide_tries must be >= 0")
+        if self.guide_patience < 1:
+            raise ValueError(f"guide_patience must be >= 1, got {self.guide_patience!r}")
+        if not 0.0 <= self.explore_fraction <= 1.0:
+            raise ValueError(f"explore_fraction must be in [0, 1], got {self.explore_fraction!r}")
+        for name in ("explore_range", "explore_cell"):
+            v = getattr(self, name)
+            if v is not None and not float(v) > 0:
+                raise ValueError(f"{name} must be > 0, got {v!r}")
         if not 0.0 <= self.gaussian_fraction <= 1.0:
             raise ValueError(f"gaussian_fraction must be in [0, 1], got {self.gaussian_fraction!r}")
         if self.escape_after < 0:
@@ -181,6 +213,103 @@ class _Search:
         self._samples = np.empty((0, 7))
         self._sample_centers = np.empty((0, 3))
         self._next_sample = 0
+        # --- projection cells (planner.projection): KPIECE-style local expansion ---
+        self.grids: list[CellGrid] | None = None
+        if opts.explore_fraction > 0:
+            extent = float(np.max(space.hi - space.lo))
+            cell = opts.explore_cell if opts.explore_cell is not None else extent / 20.0
+            self.explore_range = (
+                opts.explore_range if opts.explore_range is not None else 0.5 * space.radius
+            )
+            self.grids = [CellGrid(cell), CellGrid(cell)]
+            for t, g in zip(self.trees, self.grids, strict=True):
+                g.add(0, t.centers[0])
+        self.explorations = 0
+        # --- workspace guide (planner.guide, planner.passage): bridges through passages ---
+        self._guide: WorkspaceGuide | None | bool = None  # None: not built yet; False: none
+        self._axes: NDArray[np.float64] | None = None
+        self.bridges = 0
+        self.bridge_vertices = 0
+        self.passage_poses = 0
+        self.thread_calls = 0
+        self.reroutes = 0
+
+    def guide(self) -> WorkspaceGuide | None:
+        """The workspace guide, built on first use; None when the world has no triangles
+        to build it from or the route has no narrow part."""
+        if self._guide is None:
+            tris = getattr(self.world, "obstacle_triangles", None)
+            mesh = getattr(self.world, "moving_mesh", None)
+            g = None
+            if tris is not None and mesh is not None:
+                t0, t1 = self.trees
+                g = WorkspaceGuide.build(
+                    tris(),
+                    self.space.lo,
+                    self.space.hi,
+                    t0.centers[0],
+                    t1.centers[0],
+                    self.space.radius,
+                    getattr(self.world, "bench_z", None),
+                )
+                self._axes = principal_axes(mesh.vertices, self.space.ref)
+            self._guide = g if g is not None else False
+        return self._guide or None
+
+    def thread(self) -> list[tuple[int, int]] | None:
+        """Find a free pose in the guide's passage, bridge it both ways and connect the
+        trees to the bridge's ends; the (tree, vertex) path when both trees joined."""
+        g = self.guide()
+        if g is None:
+            return None
+        self.thread_calls += 1
+        if self.thread_calls % self.opts.guide_patience == 0:
+            nxt = g.reroute()
+            self.reroutes += 1
+            if nxt is not None:
+                self._guide = g = nxt
+        assert self._axes is not None
+        sp = self.space
+
+        def free(p: NDArray[np.float64]) -> bool:
+            self.motion.discrete_checks += 1
+            return bool(self.world.is_free(p))
+
+        found = passage_pose(sp, self.rng, g, self._axes, free, self.opts.guide_tries)
+        if found is None:
+            return None
+        self.passage_poses += 1
+        pose, tangent = found
+        chain = bridge(sp, pose, tangent, g.pitch, 2.0 * sp.radius, self._motion_ok)
+        for k in (0, 1):
+            for ordered in (chain, chain[::-1]):
+                status, j = self.connect(k, ordered[0], sp.center(ordered[0]))
+                if status != REACHED:
+                    continue
+                self.bridges += 1
+                for q in ordered[1:]:
+                    j = self._add(k, q, sp.center(q), j)
+                    self.bridge_vertices += 1
+                status2, j2 = self.connect(1 - k, ordered[-1], sp.center(ordered[-1]))
+                if status2 != REACHED:
+                    return None
+                return self.path_indices(j, j2) if k == 0 else self.path_indices(j2, j)
+        return None
+
+    def explore(self, k: int) -> tuple[int, int]:
+        """Expand tree k from a vertex drawn by its projection cells toward a random pose
+        near it (``planner.projection``); the cell learns whether the expansion grew."""
+        assert self.grids is not None
+        tree = self.trees[k]
+        sel = self.grids[k].select(self.rng, tree.alive)
+        if sel is None:
+            return TRAPPED, -1
+        cell, i = sel
+        self.explorations += 1
+        target = self.space.sample_near(self.rng, tree.poses[i], self.explore_range)
+        status, j = self.extend(k, target, self.space.center(target), i_near=i)
+        self.grids[k].feedback(cell, j >= 0)
+        return status, j
 
     def add_escape_chains(self, k: int) -> None:
         """Seed tree k with straight escape chains when its root is tight (see
@@ -249,14 +378,24 @@ class _Search:
     def _add(self, k: int, pose: NDArray[np.float64], c: NDArray[np.float64], parent: int) -> int:
         i = self.trees[k].add(pose, c, parent, certified=self.opts.edge_policy == "certified")
         self.nns[k].add(i, c, pose[3:7])
+        if self.grids is not None:
+            self.grids[k].add(i, c)
         return i
 
     def extend(
-        self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
+        self,
+        k: int,
+        target: NDArray[np.float64],
+        tc: NDArray[np.float64],
+        i_near: int | None = None,
     ) -> tuple[int, int]:
-        """One step of tree k toward ``target`` (centre ``tc``): ``(status, new vertex or -1)``."""
+        """One step of tree k toward ``target`` (centre ``tc``) from its nearest vertex (or
+        from ``i_near``): ``(status, new vertex or -1)``."""
         tree = self.trees[k]
-        i_near, d = self.nns[k].nearest(tc, target[3:7])
+        if i_near is None:
+            i_near, d = self.nns[k].nearest(tc, target[3:7])
+        else:
+            d = self.space.distance(tree.poses[i_near], target, tree.centers[i_near], tc)
         if d < 1e-9:
             return REACHED, i_near
         near = tree.poses[i_near]
@@ -398,6 +537,11 @@ class _Search:
             "paths_found": self.paths_found,
             "span_rejections": self.span_rejections,
             "escape_vertices": self.escape_vertices,
+            "explorations": self.explorations,
+            "passage_poses": self.passage_poses,
+            "bridges": self.bridges,
+            "bridge_vertices": self.bridge_vertices,
+            "reroutes": self.reroutes,
             "certify_time_ms": int(round(1000 * m.certify_time_s)),
         }
 
@@ -464,8 +608,20 @@ def solve(
         if opts.planner == "rrtconnect":
             if opts.balance:
                 k = 0 if len(s.trees[0]) <= len(s.trees[1]) else 1
-            target, tc = s.sample()
-            status, i_new = s.extend(k, target, tc)
+            if (
+                opts.guide_fraction > 0
+                and it > opts.guide_after
+                and s.rng.random() < opts.guide_fraction
+            ):
+                pairs = s.thread()
+                if pairs is not None and _found(pairs):
+                    break
+                continue
+            if s.grids is not None and s.rng.random() < opts.explore_fraction:
+                status, i_new = s.explore(k)
+            else:
+                target, tc = s.sample()
+                status, i_new = s.extend(k, target, tc)
             if status != TRAPPED:
                 q_new = s.trees[k].poses[i_new]
                 status2, j = s.connect(1 - k, q_new, s.trees[k].centers[i_new])

@@ -50,3 +50,23 @@ def box(
 def cubes(size: float, *centres: tuple[float, float, float]) -> trimesh.Trimesh:
     """One mesh of disjoint cubes (a body of several pieces, nothing joining them)."""
     return trimesh.util.concatenate([box((size,) * 3, c) for c in centres])
+
+
+def plate_with_holes(
+    holes: list[tuple[float, float, float]], thickness: float = 10.0
+) -> trimesh.Trimesh:
+    """A 300 x 300 plate normal to x, ``thickness`` mm thick, with round holes along x at
+    ``(y, z, radius)``."""
+    cuts = []
+    for y, z, r in holes:
+        c = trimesh.creation.cylinder(radius=r, height=4.0 * thickness, sections=48)
+        c.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+        c.apply_translation([0.0, y, z])
+        cuts.append(c)
+    plate = box((thickness, 300.0, 300.0))
+    return trimesh.boolean.difference([plate, *cuts], engine="manifold") if cuts else plate
+
+
+def peg() -> trimesh.Trimesh:
+    """A peg of radius 8 and length 80 along its local z."""
+    return trimesh.creation.cylinder(radius=8.0, height=80.0, sections=32)

@@ -47,6 +47,10 @@ def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None
     prob = load_problem(_write(tmp_path, BASE.format(scene=scene) + "[planner]\nseed = 7\n"))
     assert prob.planner.seed == 7 and prob.moving == "mover"
     assert prob.planner.escape and prob.planner.escape_after == 2000  # the defaults
+    assert prob.planner.guide_fraction == 0.2 and prob.planner.guide_after == 1000
+    text = "[planner]\nguide_after = 0\nguide_tries = 0\nexplore_fraction = 0.3\n"
+    opts = load_problem(_write(tmp_path, BASE.format(scene=scene) + text)).planner
+    assert (opts.guide_after, opts.guide_tries, opts.explore_fraction) == (0, 0, 0.3)
     setup = prepare(prob)
     assert setup.release is None  # a free start needs no release segment
     np.testing.assert_array_equal(setup.plan_start, prob.start)
@@ -74,6 +78,11 @@ def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None
         ("[planner]\nescape_length_mm = -10\n", ["planner.escape_length_mm", "-10"]),
         ("[planner]\nclearance_mm = -0.1\n", ["planner.clearance_mm", ">= 0"]),
         ('[planner]\nclearance_mm = "1"\n', ["planner.clearance_mm", "number"]),
+        ("[planner]\nguide_fraction = 1.5\n", ["guide_fraction", "1.5"]),
+        ("[planner]\nguide_after = -1\n", ["planner.guide_after", "-1"]),
+        ("[planner]\nguide_patience = 0\n", ["planner.guide_patience", "0"]),
+        ("[planner]\nexplore_fraction = -0.1\n", ["explore_fraction", "-0.1"]),
+        ("[planner]\nexplore_range_mm = 0\n", ["planner.explore_range_mm", "> 0"]),
         ("[goal.extra]\nx = 1\n", ["goal.extra"]),
         ("[trajectory]\nmax_velocity_mm_s = 0\n", ["trajectory.max_velocity_mm_s"]),
     ],

@@ -1,0 +1,268 @@
+"""A workspace guide: the route the body's reference point must take, and its narrow parts.
+
+A disassembly or puzzle passage is usually a hole, a slot or a bore in the workspace, and
+the body's reference point has to pass through it. ``WorkspaceGuide.build`` finds such
+places without looking at the body's orientation:
+
+* the obstacle surfaces (and the workbench half-space) are marked in a voxel grid over the
+  bounds grown by the body radius (points at most a voxel apart on every triangle);
+* a Euclidean distance transform gives each voxel's distance to the nearest marked voxel;
+* Dijkstra's shortest path from the start's to the goal's reference point through voxels
+  at least 1.5 voxels from a marked one (else through any unmarked voxel), each step
+  costing its length times ``1 + radius / distance`` (the route keeps to the middle of
+  holes and gaps);
+* the route's *narrow* voxels are those closer to a surface than the body radius: there
+  the body cannot turn freely, which is where uniform sampling fails.
+
+``sample`` draws a point on the narrow part of the route (the narrower, the likelier) and
+the route's direction there; ``reroute`` blocks the route's bottleneck and finds another
+(for a hole the body cannot pass, or one closed by something only the certificate sees).
+It is only guidance for sampling: nothing here proves any pose free. Deterministic (no
+randomness in ``build``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+__all__ = ["DistanceGrid", "WorkspaceGuide", "mark_surfaces"]
+
+Array = NDArray[np.float64]
+
+#: largest number of voxels of a guide grid (memory and build time stay bounded)
+MAX_CELLS = 150_000
+#: the route keeps this many voxel sides from every marked voxel (tried in turn)
+MIN_CLEARANCE_FACTORS = (1.5, 1.0)
+#: when the grid finds no route, one more try with this many times the voxels
+FINE_FACTOR = 8
+
+
+def mark_surfaces(
+    triangles: Array, lo: Array, pitch: float, shape: tuple[int, int, int]
+) -> NDArray[np.bool_]:
+    """Boolean grid (``shape``) of voxels (origin ``lo``, side ``pitch`` mm) touched by
+    any of the (T, 3, 3) triangles, sampled at most ``pitch`` apart (triangles of the
+    same subdivision count are sampled together)."""
+    grid = np.zeros(shape, dtype=bool)
+    tris = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
+    if len(tris) == 0:
+        return grid
+    dims = np.array(shape)
+    e = np.stack([tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0], tris[:, 2] - tris[:, 1]], 1)
+    counts = np.maximum(1, np.ceil(np.linalg.norm(e, axis=2).max(axis=1) / pitch))
+    for n in np.unique(counts).astype(int):
+        group = tris[counts == n]
+        i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+        keep = i + j <= n
+        uv = np.stack([i[keep], j[keep]], axis=1) / n  # (S, 2) barycentric samples
+        for chunk in range(0, len(group), max(1, 200_000 // len(uv))):
+            g = group[chunk : chunk + max(1, 200_000 // len(uv))]
+            pts = g[:, None, 0] + np.einsum("sk,tkd->tsd", uv, g[:, 1:] - g[:, None, 0])
+            idx = np.floor((pts.reshape(-1, 3) - lo) / pitch).astype(np.int64)
+            idx = idx[np.all((idx >= 0) & (idx < dims), axis=1)]
+            grid[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    return grid
+
+
+@dataclass(frozen=True)
+class DistanceGrid:
+    """Voxel distances (mm) to the nearest marked (surface or bench) voxel, and the
+    route's ends. ``blocked`` voxels are kept off routes (see ``WorkspaceGuide.reroute``)."""
+
+    dist: Array  # (nx, ny, nz)
+    lo: Array
+    pitch: float
+    inside: NDArray[np.bool_]  # voxels whose centre lies in the reference point's bounds
+    start: tuple[int, int, int]
+    goal: tuple[int, int, int]
+    radius: float
+    blocked: NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class WorkspaceGuide:
+    """The reference point's route (voxel centres, world mm) and its narrow part."""
+
+    points: Array  # (P, 3) route from start to goal
+    clearance: Array  # (P,) distance (mm) of each route voxel to the nearest surface voxel
+    tangents: Array  # (P, 3) unit route directions
+    narrow: NDArray[np.int64]  # indices into points of the narrow voxels
+    weights: Array  # (len(narrow),) sampling probabilities
+    voxels: NDArray[np.int64]  # (P, 3) grid indices of the route
+    grid: DistanceGrid
+
+    @property
+    def pitch(self) -> float:
+        """Voxel side (mm)."""
+        return self.grid.pitch
+
+    @classmethod
+    def build(
+        cls,
+        triangles: ArrayLike,
+        lo: ArrayLike,
+        hi: ArrayLike,
+        start: ArrayLike,
+        goal: ArrayLike,
+        radius: float,
+        bench_z: float | None = None,
+        max_cells: int = MAX_CELLS,
+    ) -> WorkspaceGuide | None:
+        """The guide for a body of ``radius`` mm whose reference point goes from ``start``
+        to ``goal`` (world mm) inside the bounds ``lo``..``hi``, among obstacle
+        ``triangles`` ((T, 3, 3) world mm) and the half-space z <= ``bench_z``. None when
+        the route has no narrow part or no route exists at the grid's resolution (a grid of
+        ``max_cells`` voxels, then one of ``FINE_FACTOR`` times as many)."""
+        box = (np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64))
+        tris = np.asarray(triangles, dtype=np.float64)
+        for cells in (max_cells, FINE_FACTOR * max_cells):  # a finer grid for thin gaps
+            guide = cls.on_grid(_distance_grid(tris, box, start, goal, radius, bench_z, cells))
+            if guide is not None:
+                return guide
+        return None
+
+    @classmethod
+    def on_grid(cls, grid: DistanceGrid) -> WorkspaceGuide | None:
+        """The cheapest route on ``grid`` avoiding its blocked voxels (None: no route, or
+        no narrow part)."""
+        route = None
+        for factor in MIN_CLEARANCE_FACTORS:  # a voxel and a half from surfaces, else one
+            free = (grid.dist >= factor * grid.pitch) & grid.inside & ~grid.blocked
+            free[grid.start] = free[grid.goal] = True
+            route = _route(free, grid.dist, grid.start, grid.goal, grid.radius)
+            if route is not None:
+                break
+        if route is None:
+            return None
+        points = grid.lo + (route + 0.5) * grid.pitch
+        clear = grid.dist[route[:, 0], route[:, 1], route[:, 2]]
+        narrow = np.flatnonzero(clear < grid.radius)
+        if narrow.size == 0:
+            return None
+        w = 1.0 / np.maximum(clear[narrow], grid.pitch)
+        return cls(points, clear, _tangents(points), narrow, w / w.sum(), route, grid)
+
+    def reroute(self) -> WorkspaceGuide | None:
+        """Another route: this one's bottleneck (the ball around its narrowest voxel that
+        spans the gap there: its clearance and a voxel and a half) is blocked. When no route
+        is left, the blocks are lifted and the first route comes back; None only when there
+        is no route at all."""
+        j = int(np.argmin(self.clearance))
+        g = self.grid
+        reach = float(self.clearance[j]) + 1.5 * g.pitch
+        offset = np.indices(g.dist.shape) - self.voxels[j][:, None, None, None]
+        d2 = np.einsum("kxyz,kxyz->xyz", offset, offset) * g.pitch**2
+        blocked = g.blocked | (d2 <= reach * reach)
+        blocked[g.start] = blocked[g.goal] = False
+        nxt = WorkspaceGuide.on_grid(replace(g, blocked=blocked))
+        if nxt is None:
+            nxt = WorkspaceGuide.on_grid(replace(g, blocked=np.zeros_like(blocked)))
+        return nxt
+
+    def sample(self, rng: np.random.Generator) -> tuple[Array, Array]:
+        """A point (world mm) on the narrow part of the route, jittered within its voxel,
+        and the unit route direction there."""
+        k = int(np.searchsorted(np.cumsum(self.weights), rng.random()))
+        j = int(self.narrow[min(k, len(self.narrow) - 1)])
+        p = self.points[j] + (rng.random(3) - 0.5) * self.pitch
+        return p, self.tangents[j]
+
+
+def _distance_grid(
+    tris: Array,
+    bounds: tuple[Array, Array],
+    start: ArrayLike,
+    goal: ArrayLike,
+    radius: float,
+    bench_z: float | None,
+    cells: int,
+) -> DistanceGrid:
+    """The grid over the reference point's ``bounds`` grown by the body radius (what the
+    body can reach), with about ``cells`` voxels."""
+    lo, hi = bounds[0] - radius, bounds[1] + radius
+    if bench_z is not None:
+        lo[2] = max(lo[2], float(bench_z) - 1.0)
+    size = hi - lo
+    pitch = float((np.prod(size) / cells) ** (1.0 / 3.0))
+    shape = tuple(int(x) for x in np.maximum(np.ceil(size / pitch), 2).astype(int))
+    solid = mark_surfaces(tris, lo, pitch, shape)  # type: ignore[arg-type]
+    if bench_z is not None:
+        kz = int(np.floor((float(bench_z) - lo[2]) / pitch))
+        if kz >= 0:
+            solid[:, :, : kz + 1] = True
+    dist = ndimage.distance_transform_edt(~solid) * pitch
+    centres = [lo[k] + (np.arange(shape[k]) + 0.5) * pitch for k in range(3)]
+    within = [(c >= bounds[0][k]) & (c <= bounds[1][k]) for k, c in enumerate(centres)]
+    inside = within[0][:, None, None] & within[1][None, :, None] & within[2][None, None, :]
+    return DistanceGrid(
+        dist,
+        lo,
+        pitch,
+        inside,
+        _voxel(start, lo, pitch, shape),
+        _voxel(goal, lo, pitch, shape),
+        float(radius),
+        np.zeros(shape, dtype=bool),
+    )
+
+
+def _voxel(p: ArrayLike, lo: Array, pitch: float, shape: tuple[int, ...]) -> tuple[int, int, int]:
+    idx = np.clip(
+        np.floor((np.asarray(p, dtype=np.float64) - lo) / pitch), 0, np.array(shape) - 1
+    ).astype(int)
+    return int(idx[0]), int(idx[1]), int(idx[2])
+
+
+def _route(
+    free: NDArray[np.bool_],
+    dist: Array,
+    start: tuple[int, int, int],
+    goal: tuple[int, int, int],
+    radius: float,
+) -> NDArray[np.int64] | None:
+    """Voxel indices (P, 3) of the cheapest 6-connected route through ``free`` voxels."""
+    shape = free.shape
+    ids = -np.ones(shape, dtype=np.int64)
+    cells = np.argwhere(free)
+    ids[free] = np.arange(len(cells))
+    cost = 1.0 + radius / np.maximum(dist, 1e-9)
+    rows, cols, vals = [], [], []
+    for axis in range(3):
+        a = [slice(None)] * 3
+        b = [slice(None)] * 3
+        a[axis] = slice(0, shape[axis] - 1)
+        b[axis] = slice(1, shape[axis])
+        both = free[tuple(a)] & free[tuple(b)]
+        ia = ids[tuple(a)][both]
+        ib = ids[tuple(b)][both]
+        w = 0.5 * (cost[tuple(a)][both] + cost[tuple(b)][both])
+        rows += [ia, ib]
+        cols += [ib, ia]
+        vals += [w, w]
+    n = len(cells)
+    graph = coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    ).tocsr()
+    s, g = int(ids[start]), int(ids[goal])
+    d, pred = dijkstra(graph, indices=s, return_predecessors=True)
+    if not np.isfinite(d[g]):
+        return None
+    out = [g]
+    while out[-1] != s:
+        out.append(int(pred[out[-1]]))
+    return cells[np.array(out[::-1])]
+
+
+def _tangents(points: Array, span: int = 3) -> Array:
+    """Unit directions along a polyline, by central differences over ``span`` points."""
+    n = len(points)
+    idx = np.arange(n)
+    d = points[np.minimum(idx + span, n - 1)] - points[np.maximum(idx - span, 0)]
+    norm = np.linalg.norm(d, axis=1, keepdims=True)
+    return d / np.where(norm > 0, norm, 1.0)

@@ -1,0 +1,67 @@
+"""The workspace guide: a route through the hole, its narrow part, rerouting, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.guide import WorkspaceGuide, mark_surfaces
+from tests.planner.scenes import box, plate_with_holes
+
+LO, HI = np.array([-120.0, -100.0, -100.0]), np.array([120.0, 100.0, 100.0])
+START, GOAL = np.array([-70.0, 0.0, 0.0]), np.array([70.0, 0.0, 0.0])
+
+
+def _guide(plate, radius: float = 41.0) -> WorkspaceGuide | None:
+    return WorkspaceGuide.build(plate.triangles, LO, HI, START, GOAL, radius)
+
+
+def test_route_goes_through_the_hole_and_its_narrow_part_is_there() -> None:
+    g = _guide(plate_with_holes([(30.0, -20.0, 12.0)]))
+    assert g is not None
+    np.testing.assert_allclose(g.points[0], START, atol=g.pitch)
+    np.testing.assert_allclose(g.points[-1], GOAL, atol=g.pitch)
+    inside = np.abs(g.points[:, 0]) < 5.0
+    assert inside.any()
+    lateral = np.linalg.norm(g.points[inside, 1:] - [30.0, -20.0], axis=1)
+    assert np.all(lateral < 12.0)
+    # the narrow part holds the hole, where the route runs along x
+    narrow = g.points[g.narrow]
+    assert np.abs(narrow[:, 0]).min() < 5.0
+    j = g.narrow[np.argmin(np.abs(narrow[:, 0]))]
+    assert abs(g.tangents[j, 0]) > 0.9
+    np.testing.assert_allclose(g.weights.sum(), 1.0)
+
+
+def test_no_guide_without_a_route_or_without_a_narrow_part() -> None:
+    assert _guide(plate_with_holes([])) is None  # a closed plate: no route
+    far = box((10.0, 10.0, 10.0), (0.0, 95.0, 95.0))  # nothing near the straight route
+    assert _guide(far, radius=5.0) is None
+
+
+def test_reroute_takes_the_other_hole_then_comes_back() -> None:
+    plate = plate_with_holes([(50.0, 0.0, 14.0), (-50.0, 0.0, 11.0)])
+    g = _guide(plate)
+    assert g is not None
+
+    def hole_y(guide: WorkspaceGuide) -> float:
+        inside = np.abs(guide.points[:, 0]) < 5.0
+        return float(np.mean(guide.points[inside, 1]))
+
+    assert hole_y(g) > 30.0  # the wider hole first
+    g2 = g.reroute()
+    assert g2 is not None and hole_y(g2) < -30.0
+    g3 = g2.reroute()  # both blocked: the blocks are lifted
+    assert g3 is not None and hole_y(g3) > 30.0
+
+
+def test_build_is_deterministic_and_marks_every_triangle() -> None:
+    plate = plate_with_holes([(0.0, 0.0, 12.0)])
+    a, b = _guide(plate), _guide(plate)
+    assert a is not None and b is not None
+    np.testing.assert_array_equal(a.points, b.points)
+    np.testing.assert_array_equal(a.weights, b.weights)
+    tri = np.array([[[0.5, 0.5, 0.5], [9.5, 0.5, 0.5], [0.5, 9.5, 9.5]]])
+    grid = mark_surfaces(tri, np.zeros(3), 1.0, (10, 10, 10))
+    assert grid[0, 0, 0] and grid[9, 0, 0] and grid[0, 9, 9]
+    assert grid[4, 4, 4]  # a point inside the triangle
+    assert not grid[9, 9, 0]
