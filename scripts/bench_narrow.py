@@ -3,6 +3,7 @@
     python -m scripts.bench_narrow [--seeds 1-20] [--peg-radii 20,16,12,10,9]
         [--peg-time 30] [--omplapp ../shared/benchmarks/omplapp] [--problems Twistycool]
         [--sm465 problems/sm465.toml] [--variants before,after] [--out bench/narrow]
+        [--cpp-runner build/ompl_cpp/ompl_runner --cpp-planners BiTRRT,LBKPIECE1]
 
 Every (problem, seed) runs each variant once, in alternating order (the machines are
 shared and noisy: ratios are measured side by side in one run). ``before`` is the planner
@@ -13,7 +14,10 @@ read with ``geometry.omplapp_world`` (OMPL's interpolation frame), each with its
 time limit; the SM-465 with ``planner.pipeline.prepare``. Each returned path is certified
 again, edge by edge, by the world's certified check. Writes ``results.json`` (every run)
 and ``summary.md`` (solved counts, medians with 95 % bootstrap intervals, after/before
-ratios).
+ratios). With ``--cpp-runner`` (the C++ OMPL runner of ``benchmarks/ompl_cpp``: OMPL
+1.5 + FCL planning as OMPL.app does), each OMPL.app (problem, seed) also runs those C++
+planners in the same alternating order; their time is the runner's own time to any path
+(their paths are not certified).
 """
 
 from __future__ import annotations
@@ -114,6 +118,33 @@ def run_once(problem: Problem, variant: str, seed: int) -> dict[str, Any]:
     }
 
 
+def run_cpp(runner: Path, cfg: Path, planner: str, seed: int, limit: float) -> dict[str, Any]:
+    """One C++ OMPL run (``ompl_runner``): solved and its time to any path."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [str(runner), "--cfg", str(cfg), "--planner", planner, "--seed", str(seed)]
+        cmd += ["--time-limit", str(limit), "--out", tmp]
+        subprocess.run(cmd, capture_output=True, timeout=limit + 120, check=False)
+        try:
+            res = json.loads((Path(tmp) / "result.json").read_text())
+        except (OSError, ValueError):
+            res = {"solved": False, "time": None, "collision_checks": 0}
+    solved = bool(res.get("solved"))
+    return {
+        "variant": f"C++ {planner}",
+        "seed": seed,
+        "solved": solved,
+        "recertified": None,
+        "time_to_path_s": res.get("time") if solved else None,
+        "time_to_certified_s": res.get("time") if solved else None,
+        "elapsed_s": res.get("time"),
+        "time_limit_s": limit,
+        "counts": {"iterations": 0, "discrete_checks": int(res.get("collision_checks", 0))},
+    }
+
+
 def bootstrap_median(vals: list[float], n_boot: int = 2000, seed: int = 0) -> tuple[float, float]:
     """95 % percentile-bootstrap interval of the median (+inf stays +inf)."""
     a = np.asarray(vals, dtype=np.float64)
@@ -136,38 +167,48 @@ def _fmt(v: float, digits: int = 2) -> str:
     return "> limit" if math.isinf(v) else f"{v:.{digits}f}"
 
 
-def summarize(runs: list[dict[str, Any]], variants: list[str]) -> str:
-    """The summary table (markdown): per problem and variant, solved, time and iterations."""
+def _times(rs: list[dict[str, Any]]) -> list[float]:
+    return [r["time_to_certified_s"] if r["solved"] else math.inf for r in rs]
+
+
+def summarize(runs: list[dict[str, Any]], variants: list[str], ref: str = "after") -> str:
+    """The summary table (markdown): per problem and variant, solved, time, iterations, and
+    the ratio of ``ref``'s median time to this row's (95 % bootstrap interval)."""
     lines = [
-        "| problem | variant | solved | recertified | time to certified path, s: median [95 % CI] "
-        "| iterations: median [95 % CI] | discrete checks (median) | after / before time |",
+        "| problem | variant | solved | recertified | time to certified path (C++: to any "
+        "path), s: median [95 % CI] | iterations: median [95 % CI] | discrete checks "
+        f"(median) | {ref} / this, median time |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name in dict.fromkeys(r["problem"] for r in runs):
-        times: dict[str, list[float]] = {}
+        mine = [r for r in runs if r["problem"] == name]
+        base = _times([r for r in mine if r["variant"] == ref])
         for v in variants:
-            rs = [r for r in runs if r["problem"] == name and r["variant"] == v]
+            rs = [r for r in mine if r["variant"] == v]
             if not rs:
                 continue
-            t = [r["time_to_certified_s"] if r["solved"] else math.inf for r in rs]
+            t = _times(rs)
             it = [float(r["counts"]["iterations"]) if r["solved"] else math.inf for r in rs]
-            times[v] = t
             lo, hi = bootstrap_median(t)
             ilo, ihi = bootstrap_median(it)
             ratio = ""
-            if v != variants[0] and variants[0] in times:
-                rlo, rhi = ratio_interval(t, times[variants[0]])
+            if v != ref and base:
+                rlo, rhi = ratio_interval(base, t)
                 with np.errstate(invalid="ignore"):
-                    med = float(np.float64(median(t)) / median(times[variants[0]]))
+                    med = float(np.float64(median(base)) / median(t))
                 ratio = f"{_fmt(med)} [{_fmt(rlo)}, {_fmt(rhi)}]"
+            n_solved = sum(r["solved"] for r in rs)
             n_ok = sum(bool(r["recertified"]) for r in rs if r["solved"])
+            ok = f"{n_ok}/{n_solved}" if not v.startswith("C++") else "–"
+            its = (
+                "–"
+                if v.startswith("C++")
+                else f"{_fmt(median(it), 0)} [{_fmt(ilo, 0)}, {_fmt(ihi, 0)}]"
+            )
             checks = np.median([r["counts"]["discrete_checks"] for r in rs])
             lines.append(
-                f"| {name} | {v} | {sum(r['solved'] for r in rs)}/{len(rs)} | "
-                f"{n_ok}/{sum(r['solved'] for r in rs)} | "
-                f"{_fmt(median(t))} [{_fmt(lo)}, {_fmt(hi)}] | "
-                f"{_fmt(median(it), 0)} [{_fmt(ilo, 0)}, {_fmt(ihi, 0)}] | "
-                f"{checks:.0f} | {ratio} |"
+                f"| {name} | {v} | {n_solved}/{len(rs)} | {ok} | "
+                f"{_fmt(median(t))} [{_fmt(lo)}, {_fmt(hi)}] | {its} | {checks:.0f} | {ratio} |"
             )
     return "\n".join(lines) + "\n"
 
@@ -190,19 +231,23 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--sm465", default="problems/sm465.toml", help="'' to skip")
     ap.add_argument("--variants", default="before,after")
     ap.add_argument("--out", default="bench/narrow")
+    ap.add_argument("--cpp-runner", default="", help="path of ompl_runner ('' for none)")
+    ap.add_argument("--cpp-planners", default="BiTRRT,LBKPIECE1")
     return ap.parse_args(argv)
 
 
-def problems_of(args: argparse.Namespace) -> list[tuple[str, Callable[[], Problem]]]:
-    """(name, loader) for every problem the arguments ask for, loaded when its turn comes."""
-    out: list[tuple[str, Callable[[], Problem]]] = []
+def problems_of(
+    args: argparse.Namespace,
+) -> list[tuple[str, Callable[[], Problem], Path | None]]:
+    """(name, loader, cfg or None) for every problem asked for, loaded in its turn."""
+    out: list[tuple[str, Callable[[], Problem], Path | None]] = []
     for r in [float(x) for x in args.peg_radii.split(",") if x]:
-        out.append((f"peg r={r:g}", lambda r=r: (*peg_world(r), args.peg_time)))
+        out.append((f"peg r={r:g}", lambda r=r: (*peg_world(r), args.peg_time), None))
     for name in [x for x in args.problems.split(",") if x]:
         cfg = Path(args.omplapp) / f"{name}.cfg"
-        out.append((name, lambda cfg=cfg: omplapp_problem(cfg)))
+        out.append((name, lambda cfg=cfg: omplapp_problem(cfg), cfg))
     if args.sm465:
-        out.append(("SM-465", lambda: sm465_problem(Path(args.sm465))))
+        out.append(("SM-465", lambda: sm465_problem(Path(args.sm465)), None))
     return out
 
 
@@ -223,16 +268,22 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     machine, date = machine_info(), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     runs: list[dict[str, Any]] = []
-    for name, load in todo:
+    cpp = [p for p in args.cpp_planners.split(",") if p] if args.cpp_runner else []
+    for name, load, cfg in todo:
         try:
             problem = load()
         except InputError as e:
             print(f"skipped {name}: {e}", file=sys.stderr)
             continue
+        names = variants + ([f"C++ {p}" for p in cpp] if cfg is not None else [])
         for seed in seeds:
-            order = variants if seed % 2 else variants[::-1]
-            for v in order:
-                row = {"problem": name, **run_once(problem, v, seed)}
+            for v in names if seed % 2 else names[::-1]:
+                if v.startswith("C++ "):
+                    assert cfg is not None
+                    row = run_cpp(Path(args.cpp_runner), cfg, v[4:], seed, problem[4])
+                else:
+                    row = run_once(problem, v, seed)
+                row = {"problem": name, **row}
                 runs.append(row)
                 t = row["time_to_certified_s"]
                 print(
@@ -245,7 +296,8 @@ def main(argv: list[str] | None = None) -> int:
         doc = {"machine": machine, "date": date, "code": code_version(), "runs": runs}
         write_text_atomic(out / "results.json", json.dumps(doc, indent=1) + "\n")
         header = f"# Narrow passages, {date}, code {code_version()}\n\n"
-        write_text_atomic(out / "summary.md", header + summarize(runs, variants))
+        shown = variants + [f"C++ {p}" for p in cpp]
+        write_text_atomic(out / "summary.md", header + summarize(runs, shown))
     return 0
 
 
