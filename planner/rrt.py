@@ -174,6 +174,8 @@ class PlanResult:
 
 
 TRAPPED, ADVANCED, REACHED = 0, 1, 2
+#: pre-shortening tries every later vertex up to this many, else a geometric thinning
+SPAN_CANDIDATES = 12
 #: uniform samples drawn per vectorised call (15 us one at a time, 0.25 us each in a batch)
 SAMPLE_BATCH = 256
 
@@ -258,7 +260,8 @@ class _Search:
 
     def thread(self) -> list[tuple[int, int]] | None:
         """Find a free pose in the guide's passage, bridge it both ways and connect the
-        trees to the bridge's ends; the (tree, vertex) path when both trees joined."""
+        trees to the bridge's ends (the start tree to the end toward the start, the goal
+        tree to the other); the (tree, vertex) path when both trees joined."""
         g = self.guide()
         if g is None:
             return None
@@ -281,19 +284,20 @@ class _Search:
         self.passage_poses += 1
         pose, tangent = found
         chain = bridge(sp, pose, tangent, g.pitch, 2.0 * sp.radius, self._motion_ok)
-        for k in (0, 1):
-            for ordered in (chain, chain[::-1]):
-                status, j = self.connect(k, ordered[0], sp.center(ordered[0]))
-                if status != REACHED:
-                    continue
-                self.bridges += 1
-                for q in ordered[1:]:
-                    j = self._add(k, q, sp.center(q), j)
-                    self.bridge_vertices += 1
-                status2, j2 = self.connect(1 - k, ordered[-1], sp.center(ordered[-1]))
-                if status2 != REACHED:
-                    return None
-                return self.path_indices(j, j2) if k == 0 else self.path_indices(j2, j)
+        # the route runs from the start to the goal: the start tree meets the bridge's
+        # back end, the goal tree its front end
+        for k, ordered in ((0, chain), (1, chain[::-1])):
+            status, j = self.connect(k, ordered[0], sp.center(ordered[0]))
+            if status != REACHED:
+                continue
+            self.bridges += 1
+            for q in ordered[1:]:
+                j = self._add(k, q, sp.center(q), j)
+                self.bridge_vertices += 1
+            status2, j2 = self.connect(1 - k, ordered[-1], sp.center(ordered[-1]))
+            if status2 != REACHED:
+                return None
+            return self.path_indices(j, j2) if k == 0 else self.path_indices(j2, j)
         return None
 
     def explore(self, k: int) -> tuple[int, int]:
@@ -467,13 +471,26 @@ class _Search:
 
     def greedy_spans(self, poses: NDArray[np.float64]) -> list[tuple[int, int]]:
         """Cover the path by spans (i, j): from i, the farthest j whose direct motion passes
-        the discrete check (j = i + 1 always qualifies: a tree edge)."""
+        the discrete check (j = i + 1 always qualifies: a tree edge). Past
+        ``SPAN_CANDIDATES`` candidates j (i + 1 .. n, the farther first) they are thinned
+        to n, then halving distances from i: a long path costs O(n log n) checks, not
+        O(n^2)."""
         spans = []
         i, n = 0, len(poses) - 1
         while i < n:
-            j = n
-            while j > i + 1 and not self.motion.discrete(poses[i], poses[j], end_known_free=True):
-                j -= 1
+            cands = list(range(n, i + 1, -1))
+            if len(cands) > SPAN_CANDIDATES:
+                cands = sorted(
+                    {n} | {i + 1 + (n - i - 1) // 2**m for m in range(1, 16)}, reverse=True
+                )
+            j = next(
+                (
+                    j
+                    for j in cands
+                    if j > i + 1 and self.motion.discrete(poses[i], poses[j], end_known_free=True)
+                ),
+                i + 1,
+            )
             spans.append((i, j))
             i = j
         return spans

@@ -64,8 +64,9 @@ def peg_world(hole_radius: float) -> tuple[Any, Any, np.ndarray, np.ndarray]:
     return world, space, np.r_[-70.0, 0, 0, q], np.r_[70.0, 0, 0, q]
 
 
-def omplapp_problem(cfg: Path) -> Problem:
-    """An OMPL.app cfg as (world, space, start, goal, time limit)."""
+def omplapp_problem(cfg: Path, max_time: float = math.inf) -> Problem:
+    """An OMPL.app cfg as (world, space, start, goal, time limit: the cfg's, at most
+    ``max_time`` s)."""
     try:
         from geometry.omplapp_world import collision_world, load_scene
     except ImportError as e:
@@ -78,7 +79,7 @@ def omplapp_problem(cfg: Path) -> Problem:
     world = collision_world(scene)
     p = scene.problem
     space = SE3Space(world.reference_point, world.radius, p.bounds_min, p.bounds_max)
-    return world, space, p.start_state, p.goal_state, float(p.time_limit or 20.0)
+    return world, space, p.start_state, p.goal_state, min(float(p.time_limit or 20.0), max_time)
 
 
 def sm465_problem(problem_file: Path) -> Problem:
@@ -228,6 +229,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--peg-time", type=float, default=PEG_TIME_S)
     ap.add_argument("--omplapp", default="../shared/benchmarks/omplapp")
     ap.add_argument("--problems", default="Twistycool", help="OMPL.app cfg names ('' for none)")
+    ap.add_argument("--max-time", type=float, default=math.inf, help="cap on a cfg's time limit")
     ap.add_argument("--sm465", default="problems/sm465.toml", help="'' to skip")
     ap.add_argument("--variants", default="before,after")
     ap.add_argument("--out", default="bench/narrow")
@@ -245,7 +247,7 @@ def problems_of(
         out.append((f"peg r={r:g}", lambda r=r: (*peg_world(r), args.peg_time), None))
     for name in [x for x in args.problems.split(",") if x]:
         cfg = Path(args.omplapp) / f"{name}.cfg"
-        out.append((name, lambda cfg=cfg: omplapp_problem(cfg), cfg))
+        out.append((name, lambda cfg=cfg: omplapp_problem(cfg, args.max_time), cfg))
     if args.sm465:
         out.append(("SM-465", lambda: sm465_problem(Path(args.sm465)), None))
     return out
