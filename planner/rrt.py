@@ -628,6 +628,7 @@ def solve(
             if (
                 opts.guide_fraction > 0
                 and it > opts.guide_after
+                and s.guide() is not None
                 and s.rng.random() < opts.guide_fraction
             ):
                 pairs = s.thread()

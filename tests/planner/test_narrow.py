@@ -112,3 +112,18 @@ def test_a_hole_closed_for_the_certificate_only_is_left_for_another() -> None:
     assert res.counts["reroutes"] >= 1
     dense = _dense(seen, res.path)
     assert np.all(dense[np.abs(dense[:, 0]) < 5.0, 1] < 0.0)  # through the narrow hole
+
+
+def test_a_world_without_triangles_plans_as_without_the_guide() -> None:
+    from tests.planner.fakes import FakeWorld
+
+    world = FakeWorld(visible=[((0.0, 0.0, 0.0), (5.0, 200.0, 30.0))])
+    space = SE3Space(world.reference_point, world.radius, [-100.0] * 3, [100.0] * 3)
+    a, b = np.r_[-60.0, 0, 0, 1, 0, 0, 0], np.r_[60.0, 0, 0, 1, 0, 0, 0]
+    runs = [
+        solve(world, space, a, b, PlannerOptions(seed=4, step_size=25.0, guide_after=0, **kw))
+        for kw in ({}, {"guide_fraction": 0.0})
+    ]
+    assert runs[0].solved and runs[1].solved
+    np.testing.assert_array_equal(runs[0].path, runs[1].path)
+    assert runs[0].counts["passage_poses"] == 0
