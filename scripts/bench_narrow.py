@@ -269,6 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     machine, date = machine_info(), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    code = code_version()  # at the start: the code this process runs
     runs: list[dict[str, Any]] = []
     cpp = [p for p in args.cpp_planners.split(",") if p] if args.cpp_runner else []
     for name, load, cfg in todo:
@@ -295,9 +296,9 @@ def main(argv: list[str] | None = None) -> int:
                     file=sys.stderr,
                     flush=True,
                 )
-        doc = {"machine": machine, "date": date, "code": code_version(), "runs": runs}
+        doc = {"machine": machine, "date": date, "code": code, "runs": runs}
         write_text_atomic(out / "results.json", json.dumps(doc, indent=1) + "\n")
-        header = f"# Narrow passages, {date}, code {code_version()}\n\n"
+        header = f"# Narrow passages, {date}, code {code}\n\n"
         shown = variants + [f"C++ {p}" for p in cpp]
         write_text_atomic(out / "summary.md", header + summarize(runs, shown))
     return 0
