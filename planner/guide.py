@@ -135,6 +135,9 @@ class WorkspaceGuide:
         for factor in MIN_CLEARANCE_FACTORS:  # a voxel and a half from surfaces, else one
             free = (grid.dist >= factor * grid.pitch) & grid.inside & ~grid.blocked
             free[grid.start] = free[grid.goal] = True
+            labels, _ = ndimage.label(free)  # 6-connected components: cheaper than Dijkstra
+            if labels[grid.start] != labels[grid.goal]:
+                continue
             route = _route(free, grid.dist, grid.start, grid.goal, grid.radius)
             if route is not None:
                 break
