@@ -14,7 +14,7 @@ from scripts import bench_narrow as bn
 def test_a_small_run_writes_results_and_summary(tmp_path: Path) -> None:
     out = tmp_path / "b"
     argv = ["--seeds", "1", "--peg-radii", "20", "--problems", "", "--sm465", ""]
-    assert bn.main([*argv, "--peg-time", "60", "--out", str(out)]) == 0
+    assert bn.main([*argv, "--peg-time", "20", "--out", str(out)]) == 0
     runs = json.loads((out / "results.json").read_text())["runs"]
     assert [r["variant"] for r in runs] == ["before", "after"]  # seed 1: the given order
     for r in runs:
