@@ -34,8 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from geometry.formats.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.formats.atomic import write_text_atomic
 from scripts.bench import code_version, machine_info, ratio_interval
 
 VARIANTS: dict[str, dict[str, Any]] = {"before": {"guide_fraction": 0.0}, "after": {}}
