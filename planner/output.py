@@ -218,6 +218,7 @@ def plan_record(setup: Setup, outcome: Outcome, total_s: float) -> Plan:
         approach_pose=_l(setup.approach),
         trajectory=None if outcome.trajectory is None else trajectory_summary(setup, outcome),
         versions=_versions(),
+        extra={"world": setup.world_record, "scale_defaults": setup.scale_record},
     )
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -19,15 +19,16 @@ from numpy.typing import NDArray
 
 from geometry import pose as P
 from geometry.errors import InputError
-from planner.bounds import body_length, default_bounds
 from planner.goal import approach_pose, goal_pose
 from planner.motion import MotionValidator
 from planner.problem import Problem
 from planner.rrt import PlannerOptions, PlanResult, Progress, solve
+from planner.scale_defaults import Scale, derive
 from planner.se3 import SE3Space
 from planner.shortcut import ShortcutStats, path_length, shortcut
 from planner.smooth import SmoothReport, smooth_trajectory
 from planner.trajectory import Trajectory, rest_to_rest_duration
+from planner.world_setup import build_world, static_box_of
 
 __all__ = ["Setup", "Outcome", "prepare", "run", "plan_only", "post_process", "static_box"]
 
@@ -48,6 +49,10 @@ class Setup:
     box: tuple[NDArray[np.float64], NDArray[np.float64]]
     liftoff: NDArray[np.float64] | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    #: plan.json's ``world`` (options, the scene source, open surfaces, what was checked)
+    world_record: dict[str, Any] = field(default_factory=dict)
+    #: plan.json's ``scale_defaults`` (planner.scale_defaults: each length, given or derived)
+    scale_record: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -75,26 +80,11 @@ class Outcome:
 def static_box(
     scene: Any, moving: str, around: tuple[str, ...] | None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
-    from geometry.formats.scene_json import read_scene
+    """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)
+    of the scene source ``scene`` (``geometry.scene_sources``)."""
+    from geometry.scene_sources import read_scene_source
 
-    bodies = {b.name: b for b in read_scene(scene).bodies if b.name != moving}
-    names = list(bodies) if around is None else list(around)
-    for n in names:
-        if n not in bodies:
-            raise InputError(
-                f"bounds.around: body {n!r} is not a static body of the scene; "
-                f"bodies: {', '.join(bodies)}"
-            )
-    if not names:
-        raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
-    pts = []
-    for n in names:
-        v = np.asarray(bodies[n].mesh.vertices, dtype=np.float64)
-        m = bodies[n].placement
-        pts.append(v @ m[:3, :3].T + m[:3, 3])
-    allp = np.vstack(pts)
-    return allp.min(axis=0), allp.max(axis=0)
+    return static_box_of(read_scene_source(scene), moving, around)
 
 
 def _fmt(p: NDArray[np.float64]) -> str:
@@ -102,23 +92,18 @@ def _fmt(p: NDArray[np.float64]) -> str:
 
 
 def prepare(problem: Problem) -> Setup:
-    """Load the world; resolve start, release, goal, approach and bounds (else InputError)."""
-    from geometry.collision import CollisionWorld
+    """Load the world; resolve start, release, goal, approach and bounds (else InputError);
+    the planner's lengths not given are derived from the problem's scale."""
+    from planner.world_checks import check_start_contact, world_record
 
     t0 = time.perf_counter()
-    world = CollisionWorld.from_scene(problem.scene, moving=problem.moving)
+    built = build_world(problem)
+    world, box, lo, hi = built.world, built.box, built.lo, built.hi
     world.backend  # noqa: B018 -- build the certification backend's BVHs with the world
-    box = static_box(problem.scene, problem.moving, problem.bounds_around)
     t_world = time.perf_counter() - t0
-    if problem.bounds_lo is not None and problem.bounds_hi is not None:
-        lo, hi = problem.bounds_lo, problem.bounds_hi
-    else:
-        margin = (
-            problem.bounds_margin
-            if problem.bounds_margin is not None
-            else body_length(world.moving_mesh.vertices)
-        )
-        lo, hi = default_bounds(box[0], box[1], margin, world.bench_z)
+    scale = Scale.of(world.radius, lo, hi)
+    scaled = derive(problem.planner, problem.planner_given, scale, dict(problem.release_given))
+    problem = replace(problem, planner=scaled.planner)
     space = SE3Space(world.reference_point, world.radius, lo, hi)
 
     start = world.start_pose.copy() if problem.start is None else problem.start.copy()
@@ -139,22 +124,15 @@ def prepare(problem: Problem) -> Setup:
     if inside := _obstacles_enclosing(world, start):
         raise InputError(f"start: pose {_fmt(start)}: {'; '.join(inside)}")
     if not world.is_free(start):
-        from geometry.collision.release import (
-            TARGET_CLEARANCE_MM,
-            VOLUME_TOL_MM3,
-            ReleaseError,
-            find_release,
-        )
+        from geometry.collision.release import ReleaseError, find_release
 
-        if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
-            raise InputError(
-                f"start: the body penetrates {', '.join(report.colliding)} "
-                f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)"
-            )
+        check_start_contact(world, report)  # penetrating, or not decidable: InputError
         try:
-            # the release ends TARGET_CLEARANCE_MM beyond the required clearance
-            target = TARGET_CLEARANCE_MM + problem.planner.clearance
-            release = find_release(world, start, target_clearance_mm=target)
+            # the release ends its (scale-aware) clearance beyond the required clearance
+            target = scaled.release_clearance + problem.planner.clearance
+            release = find_release(
+                world, start, target_clearance_mm=target, max_travel_mm=scaled.release_travel
+            )
         except ReleaseError as e:
             raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
         plan_start = np.asarray(release.end, dtype=np.float64)
@@ -170,6 +148,11 @@ def prepare(problem: Problem) -> Setup:
     if problem.goal is not None:
         goal = problem.goal.copy()
     else:
+        if not world.workbench:
+            raise InputError(
+                "goal: the default goal rests the body on the workbench, and this world has "
+                "none ([world] workbench = false); give goal.pose or goal.position"
+            )
         goal = goal_pose(
             world.moving_mesh,
             world.reference_point,
@@ -232,6 +215,8 @@ def prepare(problem: Problem) -> Setup:
             "release_s": t_release,
             "goal_s": t_goal,
         },
+        world_record(problem, built),
+        scaled.record,
     )
 
 

@@ -2,12 +2,22 @@
 
 Layout (every section optional except the two top-level keys)::
 
-    scene = "../build/scene.json"      # relative to the problem file's folder
+    scene = "../build/scene.json"      # relative to the problem file's folder: a scene.json,
+                                       # an OMPL.app .cfg or a .toml of [[bodies]]
     moving = "primary_shaft_assembly"
+    # or, instead of scene: the bodies' mesh files here (geometry.scene_sources)
+    # [[bodies]]
+    # name = "peg"; mesh = "peg.stl"; position = [...]; rotation_deg = [...]
+
+    [world]                            # planner.world_options: workbench on/off/height,
+    workbench = true                   # open meshes, the reference point
 
     [start]                            # default: the body's placement in the scene
     pose = [x, y, z, qw, qx, qy, qz]   # or: position = [x, y, z], rotation_deg = [rx, ry, rz]
     liftoff_mm = 0.0                   # continue the release motion this far (0: off)
+    # release_clearance_mm = 0.5       # the release out of a touching start ends this far
+    # release_travel_mm = 20.0         # ... from everything, within this travel per segment
+                                       # (default: planner.scale_defaults)
 
     [goal]                             # default: at rest on the bench beside the case
     side = "+y"                        # which wall of the static bodies' box
@@ -61,6 +71,7 @@ Layout (every section optional except the two top-level keys)::
     dt_s = 0.0333                      # sample spacing of trajectory.csv
     max_step_mm = 5.0                  # ... and at most this much body-point motion
 
+An OMPL.app ``.cfg`` is read as a problem too (``planner.omplapp_problem``).
 Angles in the file are degrees (OpenSCAD's ``rotate([rx, ry, rz])`` order); everything
 inside is mm and radians. Every error is an ``InputError`` naming the key and value.
 """
@@ -83,12 +94,25 @@ from planner.goal import SIDES, GoalSpec
 from planner.rrt import EDGE_POLICIES, PLANNERS, PlannerOptions
 from planner.shortcut import ShortcutOptions
 from planner.trajectory import TrajectoryOptions
+from planner.world_options import WorldOptions, read_world_options
 
 __all__ = ["Problem", "load_problem", "apply_overrides", "rotation_deg_to_quat"]
 
-TOP_KEYS = {"scene", "moving", "start", "goal", "bounds", "planner", "shortcut", "trajectory"}
+TOP_KEYS = {
+    "scene",
+    "bodies",
+    "moving",
+    "world",
+    "start",
+    "goal",
+    "bounds",
+    "planner",
+    "shortcut",
+    "trajectory",
+}
 POSE_KEYS = {"pose", "position", "rotation_deg"}
-START_KEYS = POSE_KEYS | {"liftoff_mm"}
+RELEASE_KEYS = {"release_clearance_mm": "release_clearance", "release_travel_mm": "release_travel"}
+START_KEYS = POSE_KEYS | {"liftoff_mm"} | set(RELEASE_KEYS)
 GOAL_KEYS = POSE_KEYS | {"side", "distance_mm", "gap_mm", "approach_height_mm"}
 BOUNDS_KEYS = {"lo", "hi", "around", "margin_mm"}
 PLANNER_KEYS = {
@@ -129,6 +153,8 @@ TRAJECTORY_KEYS = {
     "max_step_mm": "max_step_mm",
 }
 POSITIVE = {
+    "release_clearance_mm",
+    "release_travel_mm",
     "step_size_mm",
     "goal_step_size_mm",
     "resolution_mm",
@@ -179,6 +205,12 @@ class Problem:
     shortcut: ShortcutOptions
     trajectory: TrajectoryOptions
     liftoff_mm: float = 0.0
+    world: WorldOptions = WorldOptions()
+    #: the PlannerOptions fields the file (or the command line) gave; the others are
+    #: defaults, some of them derived from the problem's scale (planner.scale_defaults)
+    planner_given: frozenset[str] = frozenset()
+    #: the release's lengths the file gave (``release_clearance``, ``release_travel``, mm)
+    release_given: tuple[tuple[str, float], ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """Plain-data summary for plan.json."""
@@ -189,6 +221,7 @@ class Problem:
         return {
             "file": str(self.source),
             "scene": str(self.scene),
+            "world": self.world.to_json(),
             "moving": self.moving,
             "start": _l(self.start),
             "liftoff_mm": self.liftoff_mm,
@@ -308,6 +341,10 @@ def _options(src: str, section: str, table: dict[str, Any], keys: dict[str, str]
 def load_problem(path: str | Path) -> Problem:
     """Read and validate a problem file; raises InputError naming the key and value."""
     path = Path(path)
+    if path.suffix.lower() == ".cfg":
+        from planner.omplapp_problem import load_omplapp_problem
+
+        return load_omplapp_problem(path)
     src = str(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -318,6 +355,10 @@ def load_problem(path: str | Path) -> Problem:
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"{src}: not valid TOML: {e}") from None
     _check_keys(src, "", data, TOP_KEYS)
+    if "bodies" in data:  # the scene is this file's [[bodies]]
+        if "scene" in data:
+            raise InputError(f"{src}: scene and [[bodies]] exclude each other (give one)")
+        data = {**data, "scene": path.name}
     for key in ("scene", "moving"):
         if key not in data:
             raise InputError(f"{src}: missing required key {key!r}")
@@ -335,6 +376,11 @@ def load_problem(path: str | Path) -> Problem:
         liftoff = float(_number(src, "start", "liftoff_mm", start_t["liftoff_mm"]))
         if liftoff < 0:
             raise InputError(f"{src}: start.liftoff_mm must be >= 0, got {start_t['liftoff_mm']!r}")
+    release_given = tuple(
+        (name, float(_number(src, "start", key, start_t[key])))
+        for key, name in RELEASE_KEYS.items()
+        if key in start_t
+    )
 
     goal_t = data.get("goal", {})
     _check_keys(src, "goal", goal_t, GOAL_KEYS)
@@ -375,8 +421,10 @@ def load_problem(path: str | Path) -> Problem:
         raise InputError(f"{src}: bounds.around must be a list of body names, got {around!r}")
     margin = _number(src, "bounds", "margin_mm", b["margin_mm"]) if "margin_mm" in b else None
 
+    world = read_world_options(src, data.get("world", {}))
     try:
-        planner = PlannerOptions(**_options(src, "planner", data.get("planner", {}), PLANNER_KEYS))
+        given = _options(src, "planner", data.get("planner", {}), PLANNER_KEYS)
+        planner = PlannerOptions(**given)
         short = ShortcutOptions(
             **_options(src, "shortcut", data.get("shortcut", {}), SHORTCUT_KEYS)
         )
@@ -400,6 +448,9 @@ def load_problem(path: str | Path) -> Problem:
         short,
         traj,
         liftoff,
+        world,
+        frozenset(given),
+        release_given,
     )
 
 
@@ -425,4 +476,7 @@ def apply_overrides(
         if planner not in PLANNERS:
             raise InputError(f"--planner must be one of {PLANNERS}, got {planner!r}")
         kw["planner"] = planner
-    return replace(problem, planner=replace(problem.planner, **kw)) if kw else problem
+    if not kw:
+        return problem
+    given = problem.planner_given | frozenset(kw)
+    return replace(problem, planner=replace(problem.planner, **kw), planner_given=given)

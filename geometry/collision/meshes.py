@@ -49,7 +49,8 @@ def bvh_model(vertices: Array, faces: NDArray[np.int64]) -> fcl.BVHModel:
 
 def to_manifold(vertices: Array, faces: NDArray[np.int64]) -> manifold3d.Manifold:
     """Return a manifold3d solid (double precision) of a closed triangle mesh; InputError
-    when the mesh is not a closed 2-manifold."""
+    when the mesh is not a closed 2-manifold (an open triangle soup included: manifold3d
+    returns an empty solid for one, whose volumes would all read 0)."""
     mesh = manifold3d.Mesh64(
         vert_properties=np.ascontiguousarray(vertices, dtype=np.float64),
         tri_verts=np.ascontiguousarray(faces, dtype=np.uint64),
@@ -57,6 +58,8 @@ def to_manifold(vertices: Array, faces: NDArray[np.int64]) -> manifold3d.Manifol
     solid = manifold3d.Manifold(mesh)
     if solid.status() != manifold3d.Error.NoError:
         raise InputError(f"mesh is not a closed 2-manifold ({solid.status()})")
+    if len(faces) and solid.num_tri() == 0:  # manifold3d drops an open surface silently
+        raise InputError("mesh is not a closed 2-manifold (an open surface: no volume)")
     return solid
 
 

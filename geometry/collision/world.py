@@ -19,6 +19,15 @@ obstacle, or a piece of an obstacle wholly inside the body (no surfaces crossing
 as free; ``piece_overlaps`` finds such pieces by exact volume, and certified motions
 starting from a genuine pose can never get there without crossing a surface, which is
 caught.
+
+Volumes need closed solids. An open mesh (a triangle soup, as every OMPL.app mesh is) is
+checked by its surface only: collisions, distances and certified motions are exact for
+surfaces, but it has no inside, so ``contacts`` reports its intersection volume as None
+(unknown) and ``piece_overlaps`` skips it; ``open_meshes`` names such bodies.
+
+``workbench=False`` (a scene without a workbench): the half-space stays as a numerical
+floor at ``bench_z``, which the caller puts below everything the body can reach, and the
+contact and distance reports leave it out.
 """
 
 from __future__ import annotations
@@ -71,6 +80,7 @@ class CollisionWorld:
         moving_name: str = "moving",
         certify_backend: str | None = None,
         reference_point: ArrayLike | None = None,
+        workbench: bool = True,
     ) -> None:
         """Build the world from a local-frame moving mesh and world-frame obstacle meshes.
 
@@ -78,7 +88,9 @@ class CollisionWorld:
         ``certify_backend`` picks the certified-motion backend ("fcl", "coal" or None
         for the default, see ``geometry.collision.backends.make_backend``). ``reference_point``
         (local mm) overrides the default interpolation reference point, the centre of
-        the moving mesh's bounding box; ``radius`` is measured from it.
+        the moving mesh's bounding box; ``radius`` is measured from it. ``workbench``
+        False: there is no workbench (``bench_z`` must then be below all reach; the
+        reports omit it).
         """
         if WORKBENCH in obstacles:
             raise InputError(f"obstacle name {WORKBENCH!r} is reserved for the workbench")
@@ -90,6 +102,7 @@ class CollisionWorld:
         if bench_z is None:
             bench_z = min(float(m.vertices[:, 2].min()) for m in self._obstacle_meshes.values())
         self.bench_z = float(bench_z)
+        self.workbench = bool(workbench)
         self.obstacle_names: list[str] = [*self._obstacle_meshes, WORKBENCH]
         verts = self.moving_mesh.vertices
         lo, hi = verts.min(axis=0), verts.max(axis=0)
@@ -117,6 +130,7 @@ class CollisionWorld:
         self._manifolds: dict[str, manifold3d.Manifold] = {}
         self._moving_manifold: manifold3d.Manifold | None = None
         self._pieces: dict[str | None, list[manifold3d.Manifold]] = {}  # None: the body
+        self._closed: dict[str | None, bool] = {}  # None: the body
         self.stats: dict[str, int] = {
             "collide_calls": 0,
             "distance_calls": 0,
@@ -235,7 +249,9 @@ class CollisionWorld:
     def obstacle_distances(self, pose: ArrayLike) -> dict[str, float]:
         """Exact distance (mm) to each obstacle; 0.0 for obstacles touched or penetrated."""
         rot, t = self._place(pose)
-        out: dict[str, float] = {WORKBENCH: max(0.0, self._bench_distance_rt(rot, t))}
+        out: dict[str, float] = {}
+        if self.workbench:
+            out[WORKBENCH] = max(0.0, self._bench_distance_rt(rot, t))
         for name in self._obstacle_objs:
             out[name] = 0.0 if self._collides_obstacle(name) else self._distance(name)[0]
         return out
@@ -298,6 +314,31 @@ class CollisionWorld:
         hi = np.array([span, span, self.bench_z])
         return lo, hi
 
+    def is_closed(self, name: str | None = None) -> bool:
+        """True when obstacle ``name`` (None or the moving body's name: the body) is a
+        closed 2-manifold solid, so volumes with it are defined; the workbench always is."""
+        key = None if name in (None, self.moving_name) else name
+        if key == WORKBENCH:
+            return True
+        if key not in self._closed:
+            try:
+                self._moving_solid() if key is None else self.obstacle_manifold(key)
+                self._closed[key] = True
+            except InputError:
+                self._closed[key] = False
+        return self._closed[key]
+
+    @property
+    def open_meshes(self) -> list[str]:
+        """Names of the bodies (the moving one first) that are open surfaces, not solids:
+        they are checked by their surfaces only (no volumes, no pieces inside)."""
+        names = [self.moving_name, *self._obstacle_meshes]
+        return [n for n in names if not self.is_closed(n)]
+
+    def volume_defined(self, names: list[str]) -> bool:
+        """True when the body and every obstacle of ``names`` are closed solids."""
+        return self.is_closed(None) and all(self.is_closed(n) for n in names)
+
     def _moving_solid(self) -> manifold3d.Manifold:
         if self._moving_manifold is None:
             self._moving_manifold = to_manifold(self.moving_mesh.vertices, self.moving_mesh.faces)
@@ -322,17 +363,30 @@ class CollisionWorld:
         """Every (body piece, obstacle piece) pair sharing more than ``tol_mm3`` mm^3 at
         ``pose`` (exact volumes), over the obstacles ``names`` (default: all but the
         workbench, which the hull test sees exactly): a piece wholly inside an obstacle,
-        or an obstacle's piece wholly inside the body, included."""
+        or an obstacle's piece wholly inside the body, included. Open surfaces have no
+        pieces: none when the body is open, and open obstacles are skipped (see
+        ``open_meshes``)."""
         names = list(self._obstacle_meshes) if names is None else names
+        if not self.is_closed(None):
+            return []
+        names = [n for n in names if self.is_closed(n)]
         rot, t = pose_transform(pose)
         obstacles = {n: self.pieces(n) for n in names}
         return piece_overlaps(self.pieces(), np.hstack([rot, t[:, None]]), obstacles, tol_mm3)
 
     def intersection_volume(self, pose: ArrayLike, names: list[str] | None = None) -> float:
-        """Exact volume (mm^3) of body ∩ obstacles at ``pose`` (manifold3d booleans)."""
+        """Exact volume (mm^3) of body ∩ obstacles at ``pose`` (manifold3d booleans);
+        InputError naming the open surfaces when one is involved (no volume exists)."""
+        names = list(self.obstacle_names if names is None else names)
+        if not self.volume_defined(names):
+            opened = [n for n in [self.moving_name, *names] if not self.is_closed(n)]
+            raise InputError(
+                f"intersection volume undefined: {', '.join(opened)} "
+                f"{'is an open surface' if len(opened) == 1 else 'are open surfaces'}"
+            )
         body = self.placed_moving_manifold(pose)
         total = 0.0
-        for name in names if names is not None else self.obstacle_names:
+        for name in names:
             total += (body ^ self.obstacle_manifold(name)).volume()
         return float(total)
 
@@ -349,7 +403,8 @@ class CollisionWorld:
         their bounding region, nearest points, exact intersection volume."""
         pose = np.asarray(pose, dtype=np.float64)
         entries = [self._mesh_contact(pose, n) for n in self._obstacle_objs]
-        entries.append(self._bench_contact(pose))
+        if self.workbench:
+            entries.append(self._bench_contact(pose))
         return ContactReport(pose=pose.copy(), obstacles=tuple(entries))
 
     def _mesh_contact(self, pose: Array, name: str) -> ObstacleContact:
@@ -362,7 +417,7 @@ class CollisionWorld:
             d, nearest = self._distance(name)
             return ObstacleContact(name, False, d, 0.0, nearest_points=nearest)
         pts = np.array([c.pos for c in res.contacts], dtype=np.float64).reshape(-1, 3)
-        vol = self.intersection_volume(pose, [name])
+        vol = self.intersection_volume(pose, [name]) if self.volume_defined([name]) else None
         return ObstacleContact(
             name,
             True,
@@ -384,7 +439,9 @@ class CollisionWorld:
             foot = np.array([low[0], low[1], self.bench_z])
             return ObstacleContact(WORKBENCH, False, d, 0.0, nearest_points=np.stack([low, foot]))
         pts = z[z[:, 2] <= self.bench_z]
-        vol = self.intersection_volume(pose, [WORKBENCH]) if d < 0.0 else 0.0
+        vol: float | None = 0.0
+        if d < 0.0:
+            vol = self.intersection_volume(pose, [WORKBENCH]) if self.is_closed(None) else None
         return ObstacleContact(
             WORKBENCH,
             True,
@@ -395,6 +452,7 @@ class CollisionWorld:
             pts.min(axis=0),
             pts.max(axis=0),
             regions=contact_regions(pts),
+            depth_mm=max(0.0, -d),
         )
 
     # -- motions -----------------------------------------------------------------------

@@ -100,9 +100,12 @@ def test_liftoff_continues_the_release(resting: Path, tmp_path: Path) -> None:
 
 
 def test_required_clearance_with_a_release(resting: Path, tmp_path: Path) -> None:
-    """planner.clearance_mm = 1: the release ends 0.5 mm beyond it (1.5 mm), everything
-    after the release keeps 1 mm."""
-    setup = _setup(tmp_path, resting, planner="clearance_mm = 1.0")
+    """planner.clearance_mm = 1: the release ends start.release_clearance_mm = 0.5 mm beyond
+    it (1.5 mm), everything after the release keeps 1 mm."""
+    setup = _setup(
+        tmp_path, resting, start="release_clearance_mm = 0.5", planner="clearance_mm = 1.0"
+    )
+    assert setup.scale_record["values"]["release_clearance"]["source"] == "given"
     assert setup.release.target_clearance_mm == 1.5
     assert setup.world.clearance(setup.plan_start) >= 1.5
     out = run(setup)

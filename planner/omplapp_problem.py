@@ -1,0 +1,64 @@
+"""An OMPL.app ``.cfg`` as our problem: ``make plan PROBLEM=.../cubicles.cfg``.
+
+The cfg (``geometry.omplapp.read_cfg``) gives the meshes, the start and goal states, the
+state bounds and the time limit. OMPL.app's conventions are kept (see
+``geometry.omplapp_world``): the scene source is the cfg itself (``geometry.scene_sources``:
+bodies ``robot`` and ``env``), the robot's local frame is OMPL.app's robot frame (the
+mesh recentred at the mean of its loaded vertices), so a pose in our path files is an
+OMPL.app state; the bounds apply to that frame's origin, which is also the
+interpolation's reference point (``[world] reference_point = "origin"``); there is no
+workbench. OMPL.app's meshes are open triangle soups: the world checks them by their
+surfaces (``[world] open_meshes = "surface"``). The planner's lengths are left to the
+scale-aware defaults (``planner.scale_defaults``), the time limit is the cfg's.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from geometry.errors import InputError
+from geometry.omplapp import read_cfg
+from geometry.scene_sources import ROBOT
+from planner.goal import GoalSpec
+from planner.problem import Problem
+from planner.rrt import PlannerOptions
+from planner.shortcut import ShortcutOptions
+from planner.trajectory import TrajectoryOptions
+from planner.world_options import WorldOptions
+
+__all__ = ["OMPLAPP_WORLD", "load_omplapp_problem"]
+
+#: the world of every OMPL.app problem: no workbench, surfaces only, the robot frame
+OMPLAPP_WORLD = WorldOptions(workbench=False, open_meshes="surface", reference_point="origin")
+
+
+def load_omplapp_problem(cfg: str | os.PathLike[str]) -> Problem:
+    """The Problem of an OMPL.app cfg (InputError naming the file, line and key for a
+    bad cfg; the meshes are read when the world is built)."""
+    path = Path(cfg)
+    p = read_cfg(path)
+    planner = PlannerOptions()
+    given: frozenset[str] = frozenset()
+    if p.time_limit is not None:
+        if not p.time_limit > 0:
+            raise InputError(f"{path}: benchmark.time_limit must be > 0, got {p.time_limit!r}")
+        planner = PlannerOptions(time_limit=float(p.time_limit))
+        given = frozenset({"time_limit"})
+    return Problem(
+        source=path,
+        scene=path,
+        moving=ROBOT,
+        start=p.start_state,
+        goal=p.goal_state,
+        goal_spec=GoalSpec(),
+        bounds_lo=p.bounds_min.copy(),
+        bounds_hi=p.bounds_max.copy(),
+        bounds_around=None,
+        bounds_margin=None,
+        planner=planner,
+        shortcut=ShortcutOptions(),
+        trajectory=TrajectoryOptions(),
+        world=OMPLAPP_WORLD,
+        planner_given=given,
+    )

@@ -1,0 +1,110 @@
+"""Planner lengths that scale with the problem: derived from the moving body's radius and
+the workspace when the problem file does not give them.
+
+The fixed defaults of ``PlannerOptions`` (60 mm steps, an 8 mm discrete resolution, ...)
+were measured on the SM-465 (body radius 166 mm, bounds 990 mm across). On a problem ten
+times smaller they are wrong: OMPL.app's bugtrap (robot radius 6, bounds 64 across) with
+an 8-unit discrete check found thousands of paths that all failed certification. Here
+each length is a fraction of the body radius ``r`` (about the reference point, mm), capped
+by a fraction of the workspace ``w`` (the longest edge of the reference-point bounds)::
+
+    step_size       min(0.36 r, w / 10)     SM-465: 59.8   (its file: 60)
+    goal_step_size  min(1.2 r,  w / 4)      SM-465: 199    (its file: 200)
+    resolution      min(r / 20, w / 100)    SM-465: 8.30   (its file: 8)
+    escape_step     1.25 x resolution       SM-465: 10 (from its 8)
+    release clearance  min(0.5, r / 20)     SM-465: 0.5 (the fixed value, capped)
+    release travel     min(20, 2 r)         SM-465: 20  (the fixed value, capped)
+
+The fractions are the SM-465's measured values over its radius, rounded; the release's
+two lengths (how far from everything the release out of a touching start ends, and the
+longest release segment searched) only shrink, from the fixed values the SM-465 was
+measured with. A value the problem gives is kept (and the escape step follows a given
+resolution). ``derive`` returns the options used and, per length, whether it was given
+or derived and by which rule: plan.json records it (``scale_defaults``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planner.rrt import PlannerOptions
+
+__all__ = ["RULES", "Scale", "ScaledDefaults", "derive"]
+
+
+@dataclass(frozen=True)
+class Scale:
+    """What the defaults scale with: the body ``radius`` about the reference point and
+    the ``workspace`` (the longest edge of the reference-point bounds), both mm."""
+
+    radius: float
+    workspace: float
+
+    @classmethod
+    def of(cls, radius: float, lo: ArrayLike, hi: ArrayLike) -> Scale:
+        """The scale of a body of ``radius`` in the bounds ``lo``..``hi``."""
+        span = np.asarray(hi, dtype=np.float64) - np.asarray(lo, dtype=np.float64)
+        return cls(float(radius), float(span.max()))
+
+
+Rule = Callable[[Scale, dict[str, float]], float]
+
+#: name -> (rule text, rule); rules see the values settled so far (given or derived)
+RULES: dict[str, tuple[str, Rule]] = {
+    "step_size": ("min(0.36 r, w / 10)", lambda s, v: min(0.36 * s.radius, s.workspace / 10)),
+    "goal_step_size": ("min(1.2 r, w / 4)", lambda s, v: min(1.2 * s.radius, s.workspace / 4)),
+    "resolution": ("min(r / 20, w / 100)", lambda s, v: min(s.radius / 20, s.workspace / 100)),
+    "escape_step": ("1.25 x resolution", lambda s, v: 1.25 * v["resolution"]),
+    "release_clearance": ("min(0.5, r / 20)", lambda s, v: min(0.5, s.radius / 20)),
+    "release_travel": ("min(20, 2 r)", lambda s, v: min(20.0, 2 * s.radius)),
+}
+#: the lengths that are planner options (the release's two are the pipeline's)
+PLANNER_FIELDS = ("step_size", "goal_step_size", "resolution", "escape_step")
+
+
+@dataclass(frozen=True)
+class ScaledDefaults:
+    """The planner options with the scale-aware lengths filled in, the release's target
+    clearance and longest segment (mm), and the record of every length."""
+
+    planner: PlannerOptions
+    release_clearance: float
+    release_travel: float
+    record: dict[str, Any]
+
+
+def derive(
+    options: PlannerOptions,
+    given: frozenset[str],
+    scale: Scale,
+    release: Mapping[str, float] | None = None,
+) -> ScaledDefaults:
+    """Fill in every length of RULES not given from ``scale``: planner lengths named in
+    ``given`` (PlannerOptions field names) keep ``options``' values, the release's in
+    ``release`` (``release_clearance``, ``release_travel``) theirs. Returns the options
+    used and the record ``{"radius_mm", "workspace_mm", "values": {name: {"value",
+    "source", "rule"}}}``."""
+    release = {} if release is None else dict(release)
+    values: dict[str, float] = {}
+    entries: dict[str, dict[str, Any]] = {}
+    for name, (text, rule) in RULES.items():
+        if name in given or name in release:
+            values[name] = float(release[name] if name in release else getattr(options, name))
+            entries[name] = {"value": values[name], "source": "given", "rule": None}
+        else:
+            values[name] = float(rule(scale, values))
+            entries[name] = {"value": values[name], "source": "derived", "rule": text}
+    planner = replace(options, **{k: values[k] for k in PLANNER_FIELDS})
+    record = {
+        "radius_mm": scale.radius,
+        "workspace_mm": scale.workspace,
+        "values": entries,
+    }
+    return ScaledDefaults(
+        planner, values["release_clearance"], values["release_travel"], record
+    )
