@@ -79,9 +79,7 @@ def source_kind(path: str | os.PathLike[str]) -> str:
     return SOURCE_KINDS[suffix]
 
 
-def read_scene_source(
-    path: str | os.PathLike[str], *, with_face_colors: bool = False
-) -> SceneFile:
+def read_scene_source(path: str | os.PathLike[str], *, with_face_colors: bool = False) -> SceneFile:
     """The bodies of the scene source ``path`` (see the module docstring); face colours
     only exist for scene.json (``with_face_colors`` reads them)."""
     path = Path(path)
@@ -131,9 +129,7 @@ def mesh_bodies(path: Path, entries: Any) -> tuple[SceneBody, ...]:
             raise InputError(f"{where} must be a table, got {entry!r}")
         for k in entry:
             if k not in BODY_KEYS:
-                raise InputError(
-                    f"{where}: unknown key {k!r} (allowed: {', '.join(BODY_KEYS)})"
-                )
+                raise InputError(f"{where}: unknown key {k!r} (allowed: {', '.join(BODY_KEYS)})")
         name = entry.get("name")
         if not isinstance(name, str) or not name:
             raise InputError(f"{where}.name must be a non-empty string, got {name!r}")

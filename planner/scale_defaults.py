@@ -105,6 +105,4 @@ def derive(
         "workspace_mm": scale.workspace,
         "values": entries,
     }
-    return ScaledDefaults(
-        planner, values["release_clearance"], values["release_travel"], record
-    )
+    return ScaledDefaults(planner, values["release_clearance"], values["release_travel"], record)

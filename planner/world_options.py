@@ -112,9 +112,7 @@ def read_world_options(src: str, table: Any, defaults: WorldOptions | None = Non
         if not _finite(z):
             raise InputError(f"{src}: world.workbench_z_mm must be a finite number, got {z!r}")
         if not bench:
-            raise InputError(
-                f"{src}: world.workbench_z_mm = {z!r} needs world.workbench = true"
-            )
+            raise InputError(f"{src}: world.workbench_z_mm = {z!r} needs world.workbench = true")
         z = float(z)
     policy = table.get("open_meshes", base.open_meshes)
     if policy not in OPEN_MESH_POLICIES:
@@ -125,13 +123,12 @@ def read_world_options(src: str, table: Any, defaults: WorldOptions | None = Non
     if isinstance(ref, list):
         if len(ref) != 3 or not all(_finite(c) for c in ref):
             raise InputError(
-                f"{src}: world.reference_point must be \"bbox\", \"origin\" or 3 finite "
+                f'{src}: world.reference_point must be "bbox", "origin" or 3 finite '
                 f"numbers, got {ref!r}"
             )
         ref = tuple(float(c) for c in ref)
     elif not (isinstance(ref, tuple) or ref in REFERENCE_NAMES):
         raise InputError(
-            f"{src}: world.reference_point must be \"bbox\", \"origin\" or [x, y, z], "
-            f"got {ref!r}"
+            f'{src}: world.reference_point must be "bbox", "origin" or [x, y, z], got {ref!r}'
         )
     return WorldOptions(bench, z, policy, ref)

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from geometry.errors import InputError
 from geometry.formats.scene_json import SceneBody, SceneFile
-from geometry.pose import matrix_to_pose
+from geometry.pose import matrix_to_pose, reference_point_world
 from planner.bounds import body_length, default_bounds
 from planner.world_options import WorldOptions
 
@@ -101,29 +101,34 @@ def world_from_source(
     moving: str,
     options: WorldOptions,
     reference_z_lo: float | None = None,
+    poses: Array | None = None,
     **kwargs: Any,
 ) -> Any:
     """The CollisionWorld of ``scene`` with ``moving`` as the moving body (its placement
     the start pose), built per ``options``; without a workbench, its floor goes below
-    what the body reaches with its reference point above ``reference_z_lo`` (required
-    then). Other keyword arguments go to CollisionWorld. InputError for an unknown body
-    or, with ``open_meshes = "error"``, a body that is not a closed solid."""
+    what the body reaches with its reference point above ``reference_z_lo``, or at the
+    ``poses`` (N, 7) to be checked (one of them required then). Other keyword arguments
+    go to CollisionWorld. InputError for an unknown body or, with ``open_meshes =
+    "error"``, a body that is not a closed solid."""
     from geometry.collision import CollisionWorld
 
     body = moving_body(scene, moving)
     moving_mesh, start = body.mesh, matrix_to_pose(body.placement)
     obstacles = {
-        b.name: b.mesh.copy().apply_transform(b.placement)
-        for b in scene.bodies
-        if b.name != moving
+        b.name: b.mesh.copy().apply_transform(b.placement) for b in scene.bodies if b.name != moving
     }
     ref = options.reference_point_local()
     ref_arr = None if ref is None else np.asarray(ref, dtype=np.float64)
     if options.workbench:
         bench_z = options.workbench_z
     else:
+        if reference_z_lo is None and poses is not None:
+            v = np.asarray(moving_mesh.vertices, dtype=np.float64)
+            local = (v.min(axis=0) + v.max(axis=0)) / 2.0 if ref_arr is None else ref_arr
+            at = reference_point_world(np.asarray(poses, dtype=np.float64).reshape(-1, 7), local)
+            reference_z_lo = float(at[:, 2].min())
         if reference_z_lo is None:
-            raise ValueError("a world without a workbench needs reference_z_lo")
+            raise ValueError("a world without a workbench needs reference_z_lo or poses")
         bench_z = unreachable_floor(moving_mesh.vertices, ref_arr, reference_z_lo)
     world = CollisionWorld(
         moving_mesh,
@@ -139,7 +144,7 @@ def world_from_source(
     if options.open_meshes == "error" and (opened := world.open_meshes):
         raise InputError(
             f"{scene.path}: {', '.join(opened)} {'is' if len(opened) == 1 else 'are'} not a "
-            f"closed solid (world.open_meshes = \"error\"; \"surface\" checks surfaces only)"
+            f'closed solid (world.open_meshes = "error"; "surface" checks surfaces only)'
         )
     return world
 

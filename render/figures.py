@@ -247,11 +247,16 @@ def _outline(ax: object, pts2d: Array, colour: tuple[float, ...]) -> None:
 
 
 def _static_label(name: str, is_case: bool) -> str:
-    if is_case:
+    if is_case and "case" in name.lower():
         return "case"
     if "secondary" in name or "counter" in name:
         return "countershaft"
     return name.replace("_", " ")
+
+
+def _moving_label(name: str) -> str:
+    """The moving body's label: "mainshaft" for the SM-465's, else its name."""
+    return "mainshaft" if name == "primary_shaft_assembly" else name.replace("_", " ")
 
 
 def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
@@ -288,8 +293,8 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         )
     mv = meshes.moving.body.mesh
     for pose, colour, lab in (
-        (out.path[0], (0.80, 0.78, 0.62), "mainshaft at start"),
-        (out.path[-1], (0.86, 0.84, 0.72), "mainshaft at goal"),
+        (out.path[0], (0.80, 0.78, 0.62), f"{_moving_label(out.moving)} at start"),
+        (out.path[-1], (0.86, 0.84, 0.72), f"{_moving_label(out.moving)} at goal"),
     ):
         m = pose_to_matrix(pose)
         placed.append(
@@ -303,7 +308,8 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         )
     every = np.vstack([start_pts, goal_pts, sol, raw] + [p[0] for p in placed])
     lo, hi = every.min(axis=0), every.max(axis=0)
-    lo[2] = min(lo[2], out.bench_z)
+    if out.has_workbench:
+        lo[2] = min(lo[2], out.bench_z)
     pad = 0.04 * float(np.max(hi - lo))
     lo, hi = lo - pad, hi + pad
     h = meshes.views.horizontal  # the axis the withdrawal mostly runs along
@@ -358,7 +364,7 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
         )
         ax.plot(sol[0, i], sol[0, j], "o", ms=10, color=START_MARK, zorder=5, label="start")
         ax.plot(sol[-1, i], sol[-1, j], "s", ms=10, color=GOAL_MARK, zorder=5, label="goal")
-        if j == 2:
+        if j == 2 and out.has_workbench:
             ax.axhspan(
                 lo[2] - pad,
                 out.bench_z,

@@ -19,10 +19,10 @@ from numpy.typing import NDArray
 from geometry.errors import InputError
 from geometry.formats.path_csv import read_path
 from geometry.formats.plan_json import Plan, read_plan
-from geometry.formats.scene_json import read_scene
 from geometry.formats.trajectory_csv import read_trajectory
 from geometry.formats.tree_npz import TreeFile, read_tree
 from geometry.pose import interpolate, matrix_to_pose, quat_angle, reference_point_world
+from geometry.scene_sources import read_scene_source
 
 Array = NDArray[np.float64]
 
@@ -83,8 +83,18 @@ class PlanOutputs:
         return [b for n, b in self.scene.bodies.items() if n != self.moving]
 
     @property
+    def has_workbench(self) -> bool:
+        """False when plan.json's ``world`` says the scene has no workbench."""
+        return bool((self.plan.extra.get("world") or {}).get("workbench", True))
+
+    @property
     def bench_z(self) -> float:
-        """Top of the workbench: the lowest point of the static bodies as placed."""
+        """Top of the workbench: plan.json's ``world.workbench_top_mm``, else the lowest point
+        of the static bodies as placed (without a workbench: that lowest point, a floor
+        for the figures' extent only)."""
+        top = (self.plan.extra.get("world") or {}).get("workbench_top_mm")
+        if self.has_workbench and isinstance(top, int | float):
+            return float(top)
         zs = [world_bounds(b.mesh, b.placement)[0][2] for b in self.static_bodies]
         return float(min(zs)) if zs else 0.0
 
@@ -122,13 +132,14 @@ def same_pose(a: Array, b: Array, ref: Array) -> bool:
 
 
 def load_scene(path: Path) -> Scene:
-    """Load scene.json with its meshes and face colours for rendering.
+    """Load a scene source (scene.json with its face colours, an OMPL.app cfg, a TOML of
+    mesh files: ``geometry.scene_sources``) with its meshes for rendering.
 
-    The checks are ``geometry.formats.scene_json.read_scene``'s (InputError naming the bad file).
+    The checks are the readers' (InputError naming the bad file).
     Each body's mesh is a copy with duplicate vertices merged (face order kept, so the
     face colours still line up) so that shading shares normals across triangles.
     """
-    scene = read_scene(path, with_face_colors=True)
+    scene = read_scene_source(path, with_face_colors=True)
     bodies: dict[str, Body] = {}
     for b in scene.bodies:
         mesh = b.mesh.copy()
@@ -153,6 +164,20 @@ def resolve_scene(plan_path: Path, plan: Plan, override: Path | None) -> Path:
         if (base / p).is_file():
             return base / p
     return Path.cwd() / p
+
+
+def _expected_reference(plan_path: Path, plan: Plan, bbox_centre: Array) -> tuple[Array, str]:
+    """The reference point plan.json's ``world.reference_point`` names (default: the
+    moving mesh's bounding-box centre) and what it is called in messages."""
+    from planner.world_options import WorldOptions
+
+    record = plan.extra.get("world")
+    if record is None:
+        return bbox_centre, "bounding-box centre"
+    local = WorldOptions.from_json(record, f"{plan_path}: world").reference_point_local()
+    if local is None:
+        return bbox_centre, "bounding-box centre"
+    return np.array(local, dtype=np.float64), "reference point named in plan.json's world"
 
 
 def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
@@ -189,10 +214,11 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
     if plan.reference_point is None:
         raise InputError(f"{files['plan']}: missing interpolation.reference_point")
     ref = np.array(plan.reference_point, dtype=np.float64)
-    if np.linalg.norm(ref - bbox_centre) > 1e-3 * max(1.0, float(np.abs(bbox_centre).max())):
+    expected, what = _expected_reference(files["plan"], plan, bbox_centre)
+    if np.linalg.norm(ref - expected) > 1e-3 * max(1.0, float(np.abs(expected).max())):
         raise InputError(
-            f"{files['plan']}: reference point {ref.tolist()} is not the bounding-box centre "
-            f"{bbox_centre.tolist()} of {moving!r} in {files['scene']} (plan for another scene?)"
+            f"{files['plan']}: reference point {ref.tolist()} is not the {what} "
+            f"{expected.tolist()} of {moving!r} in {files['scene']} (plan for another scene?)"
         )
     path = read_path(files["path"])
     tf = read_trajectory(files["trajectory"])

@@ -323,21 +323,20 @@ def build_report(
     outputs: PlanOutputs, files: list[Path], *, render_times: dict[str, float] | None = None
 ) -> str:
     """The markdown text of report.md; figure links are relative to the output folder."""
-    plan = outputs.plan
-    out_dir = outputs.out_dir
-    rel = {p.name: os.path.relpath(p, out_dir) for p in files}
     scene = outputs.scene
-    lines = ["# Taking the SM-465 mainshaft out of its case: a certified disassembly path", ""]
-    lines += ["## Problem", ""]
+    world = outputs.plan.extra.get("world") or {}
+    if outputs.moving != "primary_shaft_assembly":
+        lines = [f"# Moving `{outputs.moving}`: a certified path", "", "## Problem", ""]
+        lines += [_generic_problem(outputs, world)]
+    else:
+        lines = [
+            "# Taking the SM-465 mainshaft out of its case: a certified disassembly path",
+            "",
+            "## Problem",
+            "",
+            _sm465_problem(outputs),
+        ]
     lines += [
-        f"The assembly `{scene.data.get('source', scene.path)}` is converted into exact meshes "
-        f"({len(scene.bodies)} bodies). The moving body is **`{outputs.moving}`**; the others "
-        "stay where they are, on a workbench. In the assembled start the mainshaft's helical "
-        "gears touch their countershaft mates exactly and its tail runs out through the rear "
-        "bore, so it can neither simply lift nor slide out: it has to be released from the "
-        "contact, lifted, tilted and withdrawn through the open top of the case, then set down "
-        "on the bench. Every motion between waypoints moves the reference point on a straight "
-        "line and turns the body by slerp, exactly as the collision checks assume.",
         "",
         "| body | triangles | colour (RGBA) |",
         "| --- | --- | --- |",
@@ -345,8 +344,61 @@ def build_report(
     for name, b in scene.bodies.items():
         mark = " (moving)" if name == outputs.moving else ""
         lines.append(f"| `{name}`{mark} | {len(b.mesh.faces):,} | {_fmt(list(b.color))} |")
+    if world.get("surface_only"):
+        lines += [
+            "",
+            f"Open surfaces (not closed solids): {', '.join(world.get('open_surfaces', []))}; "
+            f"checked by {world.get('checked_on_open_surfaces')}; {world.get('not_checked')}.",
+        ]
+    return _report_rest(outputs, files, lines, render_times)
+
+
+def _generic_problem(outputs: PlanOutputs, world: dict[str, Any]) -> str:
+    """The problem paragraph of a scene other than the SM-465's."""
+    scene = outputs.scene
+    bench = (
+        f"on a workbench (top at z = {_fmt(world.get('workbench_top_mm'))})"
+        if world.get("workbench", True)
+        else "with no workbench"
+    )
+    return (
+        f"The scene `{world.get('scene_source', scene.path)}` "
+        f"({world.get('scene_kind', 'scene')}, {len(scene.bodies)} bodies). The moving body "
+        f"is **`{outputs.moving}`**; the others stay where they are, {bench}. Every motion "
+        "between waypoints moves the reference point on a straight line and turns the body "
+        "by slerp, exactly as the collision checks assume."
+    )
+
+
+def _sm465_problem(outputs: PlanOutputs) -> str:
+    """The problem paragraph of the SM-465."""
+    scene = outputs.scene
+    return (
+        f"The assembly `{scene.data.get('source', scene.path)}` is converted into exact meshes "
+        f"({len(scene.bodies)} bodies). The moving body is **`{outputs.moving}`**; the others "
+        "stay where they are, on a workbench. In the assembled start the mainshaft's helical "
+        "gears touch their countershaft mates exactly and its tail runs out through the rear "
+        "bore, so it can neither simply lift nor slide out: it has to be released from the "
+        "contact, lifted, tilted and withdrawn through the open top of the case, then set down "
+        "on the bench. Every motion between waypoints moves the reference point on a straight "
+        "line and turns the body by slerp, exactly as the collision checks assume."
+    )
+
+
+def _report_rest(
+    outputs: PlanOutputs,
+    files: list[Path],
+    lines: list[str],
+    render_times: dict[str, float] | None,
+) -> str:
+    """report.md after the problem's paragraph and body table."""
+    plan = outputs.plan
+    out_dir = outputs.out_dir
+    rel = {p.name: os.path.relpath(p, out_dir) for p in files}
     goal_spec = plan.problem.get("goal_spec")
-    if isinstance(goal_spec, dict):
+    if plan.problem.get("goal") is not None:  # given: the resting-goal spec is unused
+        lines += ["", f"Goal pose (given): {_fmt(plan.goal_pose)}."]
+    elif isinstance(goal_spec, dict):
         lines += [
             "",
             "Goal: "
@@ -458,7 +510,9 @@ def build_report(
         "## Reproduce",
         "",
         "```sh",
-        "make plan        # meshes, plan, figures, animation",
+        "make plan        # meshes, plan, figures, animation"
+        if outputs.moving == "primary_shaft_assembly"
+        else f"make plan PROBLEM={plan.problem.get('file')}  # plan, figures, animation",
         "make verify      # re-check the path independently",
         f"make render OUT={out_dir.name}  # figures and video from existing outputs",
         "```",

@@ -71,7 +71,7 @@ class SceneMeshes:
         for bm in self.static:
             op = bm.opacity if case_opacity is None or bm.opacity >= 1.0 else case_opacity
             add_body(pl, bm, bm.body.placement, opacity=op)
-        if bench:
+        if bench and self.outputs.has_workbench:
             pl.add_mesh(
                 self.bench, color=BENCH_COLOR, smooth_shading=False, ambient=0.25, name="workbench"
             )

@@ -2,13 +2,22 @@
 
 Usage::
 
-    python -m scripts.verify PATH_FILE [--scene build/scene.json] [--moving NAME]
+    python -m scripts.verify PATH_FILE [--scene SCENE] [--moving NAME]
                              [--reference-point x,y,z] [--backend fcl|coal]
                              [--clearance-mm D] [--max-contact-travel-mm T]
 
-``PATH_FILE`` is a ``path.csv`` (header ``x,y,z,...``: every segment is checked) or a
+``PATH_FILE`` is a ``path.csv`` (header ``x,y,z,...``: every segment is checked), a
 ``trajectory.csv`` (header ``t,x,y,z,...``: every pair of consecutive samples is checked,
-joined by the same standard interpolation).
+joined by the same standard interpolation) or an OMPL.app ``.path`` solution (``x y z qx
+qy qz qw`` per line, robot-frame states).
+
+``SCENE`` is any scene source (``geometry.scene_sources``: a scene.json, an OMPL.app
+``.cfg``, a TOML of mesh files); default: the one plan.json names, else for a ``.path``
+file the ``.cfg`` of the same name beside it, else build/scene.json. The world is built
+with plan.json's ``world`` options (the workbench, open surfaces, reference point); an
+OMPL.app cfg without a plan.json gets OMPL.app's (no workbench, the robot frame's
+origin as reference point: OMPL's interpolation). Open surfaces are checked by their
+surfaces only, and the message says so.
 
 The interpolation reference point and the release come from a sidecar ``plan.json`` next
 to the path file when present (keys ``interpolation.reference_point``,
@@ -47,6 +56,7 @@ from geometry.errors import InputError
 from geometry.formats.path_csv import read_path
 from geometry.formats.plan_json import Plan, read_plan
 from geometry.formats.trajectory_csv import is_trajectory_header, read_trajectory
+from planner.world_checks import surface_note
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -58,7 +68,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "path_file",
         help="path.csv (header x,y,z,qw,qx,qy,qz) or trajectory.csv (header t,x,y,z,...)",
     )
-    ap.add_argument("--scene", default="build/scene.json", help="scene.json (default: %(default)s)")
+    ap.add_argument(
+        "--scene",
+        default=None,
+        help="scene source: scene.json, OMPL.app .cfg or mesh-file TOML (default: plan.json's, "
+        "a .path file's .cfg, else build/scene.json)",
+    )
     ap.add_argument(
         "--moving",
         default=None,
@@ -133,6 +148,8 @@ def check_path(
     them, and every later pose inherits them), then every segment (those after the
     release keeping ``clearance`` mm); stop at the first failure. The release's first
     segment may touch for ``contact_travel`` mm. Returns a summary dict."""
+    if note := surface_note(world):
+        print(f"note: {note}; the first pose is not checked for pieces inside them")
     if overlaps := world.piece_overlaps(poses[0], VOLUME_TOL_MM3):
         reason = "; ".join(o.describe() for o in overlaps)
         return {"ok": False, "segment": 0, "pose": poses[0], "min_clearance": 0.0, "reason": reason}
@@ -198,7 +215,55 @@ def read_poses(path_file: Path) -> tuple[np.ndarray, str]:
         first = ""  # the reader below reports it
     if is_trajectory_header(first):
         return read_trajectory(path_file).poses, "sample pairs"
+    if path_file.suffix.lower() == ".path":
+        from geometry.omplapp import read_path_file
+
+        return read_path_file(path_file), "segments"
     return read_path(path_file), "segments"
+
+
+def build_world(
+    args: argparse.Namespace, side: Plan, path_file: Path, poses: np.ndarray
+) -> CollisionWorld:
+    """The world a path is checked in: the scene source (``--scene``, plan.json's, a
+    ``.path`` file's cfg, build/scene.json) built with plan.json's world options (an
+    OMPL.app cfg's own without a plan.json) and the reference point of ``--reference-point``
+    or plan.json."""
+    from dataclasses import replace
+
+    from geometry.scene_sources import ROBOT, read_scene_source
+    from planner.omplapp_problem import OMPLAPP_WORLD
+    from planner.world_options import WorldOptions
+    from planner.world_setup import world_from_source
+
+    scene_path = Path(args.scene) if args.scene else default_scene(side, path_file)
+    args.scene = str(scene_path)
+    is_cfg = scene_path.suffix.lower() == ".cfg"
+    record = side.extra.get("world")
+    if record is not None:
+        options = WorldOptions.from_json(record, f"{path_file.parent / 'plan.json'}: world")
+    else:
+        options = OMPLAPP_WORLD if is_cfg else WorldOptions()
+    ref = parse_point(args.reference_point) if args.reference_point else side.reference_point
+    if ref is not None:
+        options = replace(options, reference_point=tuple(float(c) for c in ref))
+    moving = args.moving or side.moving or (ROBOT if is_cfg else DEFAULT_MOVING)
+    return world_from_source(
+        read_scene_source(scene_path), moving, options, poses=poses, certify_backend=args.backend
+    )
+
+
+def default_scene(side: Plan, path_file: Path) -> Path:
+    """plan.json's scene (as render resolves it), else a ``.path`` file's ``.cfg`` of the
+    same name beside it, else build/scene.json."""
+    if side.scene:
+        from render.inputs import resolve_scene
+
+        return resolve_scene(path_file.parent / "plan.json", side, None)
+    cfg = path_file.with_suffix(".cfg")
+    if path_file.suffix.lower() == ".path" and cfg.is_file():
+        return cfg
+    return Path("build/scene.json")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -208,11 +273,7 @@ def main(argv: list[str] | None = None) -> int:
         path_file = Path(args.path_file)
         poses, what = read_poses(path_file)
         side = read_sidecar(path_file) or Plan()
-        ref = parse_point(args.reference_point) if args.reference_point else side.reference_point
-        moving = args.moving or side.moving or DEFAULT_MOVING
-        world = CollisionWorld.from_scene(
-            args.scene, moving=moving, certify_backend=args.backend, reference_point=ref
-        )
+        world = build_world(args, side, path_file, poses)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
