@@ -7,12 +7,14 @@ STAMP := $(VENV)/.installed-stamp
 SCAD ?= scad/sm465_assembled.scad
 PROBLEM ?= problems/sm465.toml
 SEED ?= 1
-TIME_LIMIT ?= 60
+# TIME_LIMIT, SCENE: empty means the problem's own (the problem file's or the cfg's
+# time limit; plan.json's scene)
+TIME_LIMIT ?=
 PLANNER ?= rrtconnect
 N ?= 20
-SCENE ?= build/scene.json
+SCENE ?=
 MOVING ?=
-PATH_FILE ?= out/path.csv
+PATH_FILE ?= $(or $(OUT),out)/path.csv
 
 # Keep caches inside the tree so nothing writes to the home folder.
 export XDG_CACHE_HOME := $(CURDIR)/.cache
@@ -34,21 +36,23 @@ setup: $(STAMP)
 meshes: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out $(or $(OUT),build)
 
+# An OMPL.app cfg (PROBLEM=../shared/benchmarks/omplapp/cubicles.cfg) needs no meshes built
 plan: $(STAMP)
-	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.plan --problem $(PROBLEM) --seed $(SEED) --time-limit $(TIME_LIMIT) \
-		--planner $(PLANNER) --out $(or $(OUT),out)
+	$(if $(filter %.cfg,$(PROBLEM)),,$(PY) -m scripts.make_meshes --scad $(SCAD) --out build)
+	$(PY) -m scripts.plan --problem $(PROBLEM) --seed $(SEED) \
+		$(if $(TIME_LIMIT),--time-limit $(TIME_LIMIT)) --planner $(PLANNER) --out $(or $(OUT),out)
 
 render: $(STAMP)
 	$(PY) -m scripts.render --out $(or $(OUT),out)
 
 verify: $(STAMP)
-	$(PY) -m scripts.verify $(PATH_FILE) --scene $(SCENE) $(if $(MOVING),--moving $(MOVING)) $(if $(CLEARANCE),--clearance-mm $(CLEARANCE))
+	$(PY) -m scripts.verify $(PATH_FILE) $(if $(SCENE),--scene $(SCENE)) \
+		$(if $(MOVING),--moving $(MOVING)) $(if $(CLEARANCE),--clearance-mm $(CLEARANCE))
 
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.bench --n $(N) --time-limit $(TIME_LIMIT) --out $(or $(OUT),bench)
+	$(PY) -m scripts.bench --n $(N) --time-limit $(or $(TIME_LIMIT),60) --out $(or $(OUT),bench)
 
 bench-meshes: $(STAMP)
 	$(PY) scripts/bench_meshes.py

@@ -1,26 +1,29 @@
 """Planner lengths that scale with the problem: derived from the moving body's radius and
 the workspace when the problem file does not give them.
 
-The fixed defaults of ``PlannerOptions`` (60 mm steps, an 8 mm discrete resolution, ...)
-were measured on the SM-465 (body radius 166 mm, bounds 990 mm across). On a problem ten
-times smaller they are wrong: OMPL.app's bugtrap (robot radius 6, bounds 64 across) with
-an 8-unit discrete check found thousands of paths that all failed certification. Here
-each length is a fraction of the body radius ``r`` (about the reference point, mm), capped
-by a fraction of the workspace ``w`` (the longest edge of the reference-point bounds)::
+Fixed lengths in mm (60 mm steps, an 8 mm discrete resolution, ...) suit a body of about
+50 mm radius: OMPL.app's cubicles, Easy, Abstract, Home and Twistycool robots (radius 47
+to 53 units), on which they were measured to work. On a problem ten times smaller they
+are wrong: OMPL.app's bugtrap (robot radius 6, bounds 64 across) with an 8-unit discrete
+check found paths that mostly failed certification. Here each length is a fraction of
+the body radius ``r`` (about the reference point) that gives the fixed value at r = 50,
+capped by a fraction of the workspace ``w`` (the longest edge of the reference-point
+bounds) for a body large in its workspace::
 
-    step_size       min(0.36 r, w / 10)     SM-465: 59.8   (its file: 60)
-    goal_step_size  min(1.2 r,  w / 4)      SM-465: 199    (its file: 200)
-    resolution      min(r / 20, w / 100)    SM-465: 8.30   (its file: 8)
-    escape_step     1.25 x resolution       SM-465: 10 (from its 8)
-    release clearance  min(0.5, r / 20)     SM-465: 0.5 (the fixed value, capped)
-    release travel     min(20, 2 r)         SM-465: 20  (the fixed value, capped)
+    step_size          min(1.2 r, w / 5)      r = 50: 60
+    goal_step_size     min(4 r, w / 2)        r = 50: 200
+    resolution         min(r / 6.25, w / 50)  r = 50: 8
+    escape_step        1.25 x resolution      r = 50: 10 (and 10 from a given 8)
+    release clearance  min(0.5, r / 20)       r >= 10: 0.5
+    release travel     min(20, 2 r)           r >= 10: 20
 
-The fractions are the SM-465's measured values over its radius, rounded; the release's
-two lengths (how far from everything the release out of a touching start ends, and the
-longest release segment searched) only shrink, from the fixed values the SM-465 was
-measured with. A value the problem gives is kept (and the escape step follows a given
-resolution). ``derive`` returns the options used and, per length, whether it was given
-or derived and by which rule: plan.json records it (``scale_defaults``).
+The release's lengths (how far from everything the release out of a touching start ends,
+and the longest release segment searched) only shrink from the fixed values. A value
+the problem gives is kept (the escape step follows a given resolution): the SM-465's
+file gives the lengths measured on it (radius 166 mm, a cluttered start: finer steps
+than the rule's), and the rule reproduces its escape step and release. ``derive``
+returns the options used and, per length, whether it was given or derived and by which
+rule: plan.json records it (``scale_defaults``).
 """
 
 from __future__ import annotations
@@ -56,9 +59,12 @@ Rule = Callable[[Scale, dict[str, float]], float]
 
 #: name -> (rule text, rule); rules see the values settled so far (given or derived)
 RULES: dict[str, tuple[str, Rule]] = {
-    "step_size": ("min(0.36 r, w / 10)", lambda s, v: min(0.36 * s.radius, s.workspace / 10)),
-    "goal_step_size": ("min(1.2 r, w / 4)", lambda s, v: min(1.2 * s.radius, s.workspace / 4)),
-    "resolution": ("min(r / 20, w / 100)", lambda s, v: min(s.radius / 20, s.workspace / 100)),
+    "step_size": ("min(1.2 r, w / 5)", lambda s, v: min(1.2 * s.radius, s.workspace / 5)),
+    "goal_step_size": ("min(4 r, w / 2)", lambda s, v: min(4.0 * s.radius, s.workspace / 2)),
+    "resolution": (
+        "min(r / 6.25, w / 50)",
+        lambda s, v: min(s.radius / 6.25, s.workspace / 50),
+    ),
     "escape_step": ("1.25 x resolution", lambda s, v: 1.25 * v["resolution"]),
     "release_clearance": ("min(0.5, r / 20)", lambda s, v: min(0.5, s.radius / 20)),
     "release_travel": ("min(20, 2 r)", lambda s, v: min(20.0, 2 * s.radius)),
