@@ -17,17 +17,16 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from geometry.errors import InputError
 from geometry.omplapp import read_cfg
 from geometry.scene_sources import ROBOT
+from geometry.world_options import WorldOptions
 from planner.goal import GoalSpec
-from planner.problem import Problem
+from planner.problem import Problem, load_problem
 from planner.rrt import PlannerOptions
 from planner.shortcut import ShortcutOptions
 from planner.trajectory import TrajectoryOptions
-from planner.world_options import WorldOptions
 
-__all__ = ["OMPLAPP_WORLD", "load_omplapp_problem"]
+__all__ = ["OMPLAPP_WORLD", "load_any_problem", "load_omplapp_problem"]
 
 #: the world of every OMPL.app problem: no workbench, surfaces only, the robot frame
 OMPLAPP_WORLD = WorldOptions(workbench=False, open_meshes="surface", reference_point="origin")
@@ -41,8 +40,6 @@ def load_omplapp_problem(cfg: str | os.PathLike[str]) -> Problem:
     planner = PlannerOptions()
     given: frozenset[str] = frozenset()
     if p.time_limit is not None:
-        if not p.time_limit > 0:
-            raise InputError(f"{path}: benchmark.time_limit must be > 0, got {p.time_limit!r}")
         planner = PlannerOptions(time_limit=float(p.time_limit))
         given = frozenset({"time_limit"})
     return Problem(
@@ -62,3 +59,11 @@ def load_omplapp_problem(cfg: str | os.PathLike[str]) -> Problem:
         world=OMPLAPP_WORLD,
         planner_given=given,
     )
+
+
+def load_any_problem(path: str | os.PathLike[str]) -> Problem:
+    """A problem file (``planner.problem.load_problem``) or, by its ``.cfg`` suffix, an
+    OMPL.app cfg (``load_omplapp_problem``)."""
+    if Path(path).suffix.lower() == ".cfg":
+        return load_omplapp_problem(path)
+    return load_problem(path)

@@ -9,7 +9,7 @@ Layout (every section optional except the two top-level keys)::
     # [[bodies]]
     # name = "peg"; mesh = "peg.stl"; position = [...]; rotation_deg = [...]
 
-    [world]                            # planner.world_options: workbench on/off/height,
+    [world]                            # geometry.world_options: workbench on/off/height,
     workbench = true                   # open meshes, the reference point
 
     [start]                            # default: the body's placement in the scene
@@ -71,7 +71,7 @@ Layout (every section optional except the two top-level keys)::
     dt_s = 0.0333                      # sample spacing of trajectory.csv
     max_step_mm = 5.0                  # ... and at most this much body-point motion
 
-An OMPL.app ``.cfg`` is read as a problem too (``planner.omplapp_problem``).
+An OMPL.app ``.cfg`` is a problem too (``planner.omplapp_problem.load_any_problem``).
 Angles in the file are degrees (OpenSCAD's ``rotate([rx, ry, rz])`` order); everything
 inside is mm and radians. Every error is an ``InputError`` naming the key and value.
 """
@@ -90,11 +90,11 @@ from numpy.typing import NDArray
 
 from geometry import pose as P
 from geometry.errors import InputError
+from geometry.world_options import WorldOptions, read_world_options
 from planner.goal import SIDES, GoalSpec
 from planner.rrt import EDGE_POLICIES, PLANNERS, PlannerOptions
 from planner.shortcut import ShortcutOptions
 from planner.trajectory import TrajectoryOptions
-from planner.world_options import WorldOptions, read_world_options
 
 __all__ = ["Problem", "load_problem", "apply_overrides", "rotation_deg_to_quat"]
 
@@ -341,10 +341,6 @@ def _options(src: str, section: str, table: dict[str, Any], keys: dict[str, str]
 def load_problem(path: str | Path) -> Problem:
     """Read and validate a problem file; raises InputError naming the key and value."""
     path = Path(path)
-    if path.suffix.lower() == ".cfg":
-        from planner.omplapp_problem import load_omplapp_problem
-
-        return load_omplapp_problem(path)
     src = str(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))

@@ -22,8 +22,8 @@ from numpy.typing import NDArray
 from geometry.errors import InputError
 from geometry.formats.scene_json import SceneBody, SceneFile
 from geometry.pose import matrix_to_pose, reference_point_world
+from geometry.world_options import WorldOptions
 from planner.bounds import body_length, default_bounds
-from planner.world_options import WorldOptions
 
 Array = NDArray[np.float64]
 

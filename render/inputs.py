@@ -169,7 +169,7 @@ def resolve_scene(plan_path: Path, plan: Plan, override: Path | None) -> Path:
 def _expected_reference(plan_path: Path, plan: Plan, bbox_centre: Array) -> tuple[Array, str]:
     """The reference point plan.json's ``world.reference_point`` names (default: the
     moving mesh's bounding-box centre) and what it is called in messages."""
-    from planner.world_options import WorldOptions
+    from geometry.world_options import WorldOptions
 
     record = plan.extra.get("world")
     if record is None:

@@ -26,7 +26,9 @@ from geometry.errors import InputError
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Parse the command line (values are validated later, with InputError messages)."""
     ap = argparse.ArgumentParser(prog="python -m scripts.plan", description=__doc__.split("\n")[0])
-    ap.add_argument("--problem", default="problems/sm465.toml", help="problem file (TOML)")
+    ap.add_argument(
+        "--problem", default="problems/sm465.toml", help="problem file (TOML) or OMPL.app .cfg"
+    )
     ap.add_argument("--seed", default=None, help="random seed (integer; overrides the file)")
     ap.add_argument("--time-limit", default=None, help="planning time limit in seconds")
     ap.add_argument("--planner", default=None, help="rrtconnect or rrt")
@@ -91,13 +93,37 @@ def _render(out_dir: Path) -> None:
         )
 
 
+def _world_lines(setup: object) -> None:
+    """Print what the world checks (open surfaces, no workbench) and the derived lengths."""
+    from planner.world_checks import surface_note
+
+    world = setup.world  # type: ignore[attr-defined]
+    if not world.workbench:
+        print("plan: no workbench in this scene", file=sys.stderr)
+    if note := surface_note(world):
+        print(f"plan: {note}", file=sys.stderr)
+    scale = setup.scale_record  # type: ignore[attr-defined]
+    derived = [
+        f"{name} {v['value']:.4g}"
+        for name, v in scale.get("values", {}).items()
+        if v["source"] == "derived"
+    ]
+    if derived:
+        print(
+            f"plan: lengths derived from the body radius {scale['radius_mm']:.4g} mm and the "
+            f"workspace {scale['workspace_mm']:.4g} mm: {', '.join(derived)}",
+            file=sys.stderr,
+        )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     from dataclasses import replace
 
+    from planner.omplapp_problem import load_any_problem as load_problem
     from planner.output import remove_stale, write_failure, write_success
     from planner.pipeline import prepare, run
-    from planner.problem import apply_overrides, load_problem
+    from planner.problem import apply_overrides
 
     args = parse_args(argv)
     t0 = time.perf_counter()
@@ -117,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
         f"time limit {o.time_limit:g} s",
         file=sys.stderr,
     )
+    _world_lines(setup)
     if setup.release is not None:
         rel = setup.release
         print(

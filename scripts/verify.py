@@ -232,8 +232,8 @@ def build_world(
     from dataclasses import replace
 
     from geometry.scene_sources import ROBOT, read_scene_source
+    from geometry.world_options import WorldOptions
     from planner.omplapp_problem import OMPLAPP_WORLD
-    from planner.world_options import WorldOptions
     from planner.world_setup import world_from_source
 
     scene_path = Path(args.scene) if args.scene else default_scene(side, path_file)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from geometry.errors import InputError
-from planner.world_options import WorldOptions, read_world_options
+from geometry.world_options import WorldOptions, read_world_options
 
 
 def test_defaults_and_values() -> None:
