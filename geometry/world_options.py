@@ -16,6 +16,9 @@ checked by its surface only: collisions, distances and certified motions; no vol
 so a pose with a piece wholly inside such a body, or touching told from penetrating,
 cannot be seen. plan.json and the messages say which bodies were checked that way.
 
+A scene that is an OMPL.app ``.cfg`` defaults to OMPL.app's conventions
+(``OMPLAPP_WORLD``: no workbench, the robot frame's origin as reference point).
+
 ``WorldOptions`` is plain data; ``read_world_options`` validates a TOML table (an
 ``InputError`` naming the key and value), ``to_json``/``from_json`` round-trip it
 through plan.json (``world``), so verify and render rebuild the same world.
@@ -29,7 +32,14 @@ from typing import Any
 
 from geometry.errors import InputError
 
-__all__ = ["OPEN_MESH_POLICIES", "WORLD_KEYS", "WorldOptions", "read_world_options"]
+__all__ = [
+    "OMPLAPP_WORLD",
+    "OPEN_MESH_POLICIES",
+    "WORLD_KEYS",
+    "WorldOptions",
+    "defaults_for_scene",
+    "read_world_options",
+]
 
 OPEN_MESH_POLICIES = ("surface", "error")
 REFERENCE_NAMES = ("bbox", "origin")
@@ -82,6 +92,15 @@ class WorldOptions:
             raise InputError(f"{where} must be an object, got {data!r}")
         table = {k: v for k, v in data.items() if k in WORLD_KEYS and v is not None}
         return read_world_options(where, table)
+
+
+#: the world of an OMPL.app problem: no workbench, surfaces only, the robot frame's origin
+OMPLAPP_WORLD = WorldOptions(workbench=False, open_meshes="surface", reference_point="origin")
+
+
+def defaults_for_scene(scene: Any) -> WorldOptions:
+    """The defaults of a scene source: OMPL.app's conventions for a ``.cfg``, else ours."""
+    return OMPLAPP_WORLD if str(scene).lower().endswith(".cfg") else WorldOptions()
 
 
 def _bool(src: str, key: str, value: Any) -> bool:

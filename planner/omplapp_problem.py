@@ -19,17 +19,14 @@ from pathlib import Path
 
 from geometry.omplapp import read_cfg
 from geometry.scene_sources import ROBOT
-from geometry.world_options import WorldOptions
+from geometry.world_options import OMPLAPP_WORLD
 from planner.goal import GoalSpec
 from planner.problem import Problem, load_problem
 from planner.rrt import PlannerOptions
 from planner.shortcut import ShortcutOptions
 from planner.trajectory import TrajectoryOptions
 
-__all__ = ["OMPLAPP_WORLD", "load_any_problem", "load_omplapp_problem"]
-
-#: the world of every OMPL.app problem: no workbench, surfaces only, the robot frame
-OMPLAPP_WORLD = WorldOptions(workbench=False, open_meshes="surface", reference_point="origin")
+__all__ = ["load_any_problem", "load_omplapp_problem"]
 
 
 def load_omplapp_problem(cfg: str | os.PathLike[str]) -> Problem:

@@ -90,7 +90,7 @@ from numpy.typing import NDArray
 
 from geometry import pose as P
 from geometry.errors import InputError
-from geometry.world_options import WorldOptions, read_world_options
+from geometry.world_options import WorldOptions, defaults_for_scene, read_world_options
 from planner.goal import SIDES, GoalSpec
 from planner.rrt import EDGE_POLICIES, PLANNERS, PlannerOptions
 from planner.shortcut import ShortcutOptions
@@ -417,7 +417,7 @@ def load_problem(path: str | Path) -> Problem:
         raise InputError(f"{src}: bounds.around must be a list of body names, got {around!r}")
     margin = _number(src, "bounds", "margin_mm", b["margin_mm"]) if "margin_mm" in b else None
 
-    world = read_world_options(src, data.get("world", {}))
+    world = read_world_options(src, data.get("world", {}), defaults_for_scene(scene))
     try:
         given = _options(src, "planner", data.get("planner", {}), PLANNER_KEYS)
         planner = PlannerOptions(**given)

@@ -232,8 +232,7 @@ def build_world(
     from dataclasses import replace
 
     from geometry.scene_sources import ROBOT, read_scene_source
-    from geometry.world_options import WorldOptions
-    from planner.omplapp_problem import OMPLAPP_WORLD
+    from geometry.world_options import WorldOptions, defaults_for_scene
     from planner.world_setup import world_from_source
 
     scene_path = Path(args.scene) if args.scene else default_scene(side, path_file)
@@ -243,7 +242,7 @@ def build_world(
     if record is not None:
         options = WorldOptions.from_json(record, f"{path_file.parent / 'plan.json'}: world")
     else:
-        options = OMPLAPP_WORLD if is_cfg else WorldOptions()
+        options = defaults_for_scene(scene_path)
     ref = parse_point(args.reference_point) if args.reference_point else side.reference_point
     if ref is not None:
         options = replace(options, reference_point=tuple(float(c) for c in ref))

@@ -74,3 +74,29 @@ def test_verify_finds_the_cfg_of_a_stored_solution(capsys) -> None:
     assert "Easy.cfg (moving robot, reference point [0.0, 0.0, 0.0]" in text
     assert "checked by collision, distance and certified motions" in text
     assert "certified free" in text
+
+
+def test_a_problem_file_may_name_a_cfg_as_its_scene(tmp_path: Path) -> None:
+    """``scene = "cubicles.cfg"`` in a TOML: the bodies robot and env, OMPL.app's world
+    conventions by default (no workbench, the robot frame's origin), the file's own
+    start, goal and options; ``[world]`` may still change them."""
+    from geometry.world_options import OMPLAPP_WORLD
+    from planner.pipeline import prepare
+
+    cfg = suite_file("cubicles.cfg")
+    raw = read_cfg(cfg)
+    goal = ", ".join(repr(float(v)) for v in raw.goal_state[:3])
+    text = f'scene = "{cfg}"\nmoving = "robot"\n[goal]\nposition = [{goal}]\n'
+    lo, hi = (", ".join(repr(float(v)) for v in b) for b in (raw.bounds_min, raw.bounds_max))
+    text += f"[bounds]\nlo = [{lo}]\nhi = [{hi}]\n[planner]\nresolution_mm = 4.0\n"
+    p = tmp_path / "p.toml"
+    p.write_text(text)
+    problem = load_problem(p)
+    assert problem.world == OMPLAPP_WORLD
+    setup = prepare(problem)
+    np.testing.assert_allclose(setup.start, raw.start_state)
+    assert not setup.world.workbench and setup.problem.planner.resolution == 4.0
+    np.testing.assert_array_equal(setup.world.reference_point, np.zeros(3))
+    p.write_text(text + '[world]\nreference_point = "bbox"\n')
+    assert load_problem(p).world.reference_point == "bbox"
+    assert not load_problem(p).world.workbench
