@@ -20,7 +20,7 @@ from geometry.scene_sources import source_kind
 __all__ = ["SURFACE_CHECKS", "check_start_contact", "surface_note", "world_record"]
 
 #: what is checked on an open surface
-SURFACE_CHECKS = "collision, distance and certified motions of the surfaces"
+SURFACE_CHECKS = "their surfaces only (collisions, distances and certified motions)"
 #: what cannot be checked there
 NOT_CHECKED = (
     "no volumes: touching is not told from penetrating, and a piece wholly inside "

@@ -43,6 +43,7 @@ Exit codes: 0 certified free, 1 not certified free, 2 bad input.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -258,7 +259,7 @@ def default_scene(side: Plan, path_file: Path) -> Path:
     if side.scene:
         from render.inputs import resolve_scene
 
-        return resolve_scene(path_file.parent / "plan.json", side, None)
+        return Path(os.path.normpath(resolve_scene(path_file.parent / "plan.json", side, None)))
     cfg = path_file.with_suffix(".cfg")
     if path_file.suffix.lower() == ".path" and cfg.is_file():
         return cfg

@@ -72,7 +72,7 @@ def test_verify_finds_the_cfg_of_a_stored_solution(capsys) -> None:
     assert verify([str(suite_file("Easy.path"))]) == 0
     text = capsys.readouterr().out
     assert "Easy.cfg (moving robot, reference point [0.0, 0.0, 0.0]" in text
-    assert "checked by collision, distance and certified motions" in text
+    assert "checked by their surfaces only" in text
     assert "certified free" in text
 
 
