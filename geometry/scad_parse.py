@@ -4,26 +4,36 @@ The library's convenience functions print syntax errors and return None, and cac
 in the home folder; this wrapper calls its parser directly, turns Arpeggio's ``NoMatch``
 into ``ScadError(message, file, line, column)``, and caches parsed files in memory and,
 only when ``OPENSCAD_PARSER_CACHE_DIR`` is set, on disk there (keyed by content hash).
+
+Before parsing, a linear scan measures the nesting of the source (brackets and chained
+module instances) against the ``depth`` limit, so a too-deep file gets a located error
+instead of exhausting the stack; the parse itself runs on a thread sized for that depth,
+counts against the build's time limit, and stays linear in the nesting depth (the
+library's end-position lookup walks the whole last-child chain of every node; ours
+remembers it).
 """
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import importlib.metadata
 import os
 import pickle
+import re
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from arpeggio import NoMatch
+from arpeggio import NoMatch, NonTerminal
 from openscad_parser import getOpenSCADParser
 from openscad_parser.ast.builder import ASTBuilderVisitor
 from openscad_parser.ast.source_map import SourceMap
 
 from geometry.errors import ScadError
+from geometry.scad_limits import Budget, limit_text, run_deep
 
 CACHE_ENV = "OPENSCAD_PARSER_CACHE_DIR"
 _CACHE_FORMAT = "scad_parse/1"
@@ -40,6 +50,30 @@ class _Builder(ASTBuilderVisitor):
 
     def visit_toplevel_statement(self, node: Any, children: Any) -> Any:
         return list(children)
+
+    def _get_node_end_position(self, node: Any) -> int:
+        """One past the last character of ``node``, remembered for every node on the way
+        down its last-child chain (the library's ``position_end`` walks the chain on
+        every call: quadratic in the nesting depth)."""
+        ends: dict[int, int] = self.__dict__.setdefault("_ends", {})
+        chain: list[Any] = []
+        end = None
+        while isinstance(node, NonTerminal) and len(node):
+            end = ends.get(id(node))
+            if end is not None:
+                break
+            chain.append(node)
+            node = node[-1]
+        if end is None:
+            if node is None:
+                end = 0
+            elif isinstance(node, NonTerminal):
+                end = node.position
+            else:
+                end = node.position + len(str(getattr(node, "value", "")))
+        for n in chain:
+            ends[id(n)] = end
+        return end
 
 
 @contextmanager
@@ -90,19 +124,112 @@ def _syntax_error(exc: NoMatch, text: str, filename: str) -> ScadError:
     return ScadError(message, filename, line, column)
 
 
-def parse_source(text: str, filename: str = "<string>") -> tuple[Any, ...]:
+_NEST_TOKEN = re.compile(
+    r"""//[^\n]*|/\*.*?(?:\*/|\Z)|"(?:[^"\\]|\\.)*"?"""  # comments, strings
+    r"|[A-Za-z_$][A-Za-z0-9_$]*|[0-9.]+(?:[eE][-+]?[0-9]+)?|\S",
+    re.S,
+)
+_OPEN = frozenset("([{")
+_CLOSE = frozenset(")]}")
+
+
+def check_nesting(text: str, filename: str, max_depth: int) -> None:
+    """ScadError at the first token nested deeper than ``max_depth``.
+
+    Depth counts open brackets ``( [ {`` and module instances chained without braces
+    (``translate(v) rotate(a) cube(1)`` is 3 deep: each closing parenthesis followed
+    by a name nests one level). A brace right after a call counts once. Comments and
+    strings are skipped; unbalanced brackets are left to the parser to report.
+    """
+    stack: list[int] = []  # the chain count of each enclosing level
+    base = 0  # open brackets plus the chains of the enclosing levels
+    chain = 0  # instances chained at the current level
+    prev = ""
+    for m in _NEST_TOKEN.finditer(text):
+        tok = m.group()
+        if tok.startswith(("//", "/*", '"')):
+            prev = "x"
+            continue
+        grew = False
+        if tok in _OPEN:
+            stack.append(0 if tok == "{" and prev == ")" else chain)
+            base += stack[-1] + 1
+            chain = 0
+            grew = True
+        elif tok in _CLOSE:
+            if stack:
+                chain = stack.pop()
+                base -= chain + 1
+            if tok == "}":
+                chain = 0
+        elif tok in (";", ","):
+            chain = 0
+        elif prev == ")" and (tok[0].isalpha() or tok[0] in "_$"):
+            chain += 1
+            grew = True
+        if grew and base + chain > max_depth:
+            line, column = _line_col(text, m.start())
+            what = f"nesting too deep: {base + chain:,} levels of brackets and module instances"
+            raise ScadError(limit_text(what, "depth", max_depth), filename, line, column)
+        prev = tok if tok in _CLOSE else "x"
+
+
+def _parse_tree(parser: Any, text: str, filename: str, budget: Budget) -> Any:
+    """Arpeggio's parse tree of ``text``, within the budget's time.
+
+    The parser is not interruptible, so the deadline is checked in its failed-match hook
+    (called throughout any parse). The cyclic garbage collector is paused meanwhile:
+    the parse makes millions of short-lived objects and no cycles worth collecting
+    early (same peak memory, 1.5x faster).
+    """
+    original = parser._nm_raise
+    calls = 0
+
+    def nm_raise(*args: Any) -> Any:
+        nonlocal calls
+        calls += 1
+        if calls & 1023 == 0 and budget.clock() > budget.deadline:
+            line, column = _line_col(text, parser.position)
+            raise budget.out_of_time("parsing", (filename, line, column))
+        return original(*args)
+
+    parser._nm_raise = nm_raise
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return parser.parse(text)
+    finally:
+        del parser._nm_raise
+        if was_enabled:
+            gc.enable()
+
+
+def parse_source(
+    text: str, filename: str = "<string>", budget: Budget | None = None
+) -> tuple[Any, ...]:
     """Parse OpenSCAD source into a tuple of openscad-parser AST statements.
 
     Positions in the AST carry ``filename`` as their origin. Raises ScadError (with
-    file, line and column) on a syntax error.
+    file, line and column) on a syntax error, on nesting deeper than the budget's
+    ``depth`` limit and when the budget's time runs out. ``budget`` defaults to a new
+    one with the limits of the environment.
     """
+    budget = Budget() if budget is None else budget
+    check_nesting(text, filename, budget.limits.depth)
+    return _parse_checked(text, filename, budget)
+
+
+def _parse_checked(text: str, filename: str, budget: Budget) -> tuple[Any, ...]:
     parser = _get_parser()
     source_map = SourceMap()
     source_map.add_origin(filename, text)
+
+    def work() -> Any:
+        tree = _parse_tree(parser, text, filename, budget)
+        return _Builder(parser, source_map=source_map, file=filename).visit_parse_tree(tree)
+
     try:
-        with recursion_limit(max(sys.getrecursionlimit(), PY_RECURSION_LIMIT)):
-            tree = parser.parse(text)
-            ast = _Builder(parser, source_map=source_map, file=filename).visit_parse_tree(tree)
+        ast = run_deep(budget, work)
     except NoMatch as exc:
         raise _syntax_error(exc, text, filename) from None
     except RecursionError:
@@ -162,27 +289,53 @@ def _pickle(obj: Any) -> bytes | None:
 
 
 def read_source(path: Path) -> str:
-    """The text of an OpenSCAD file; ScadError naming the file if it cannot be read."""
+    """The text of an OpenSCAD file (UTF-8, an optional byte-order mark dropped).
+
+    ScadError naming the file if it cannot be read, and its line and column of the
+    first byte that is not UTF-8.
+    """
     try:
-        return path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise ScadError("file not found", str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScadError(f"cannot read file: {exc}", str(path)) from None
+    except OSError as exc:
+        raise ScadError(f"cannot read file ({exc.strerror or exc})", str(path)) from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise _not_utf8(data, exc, str(path)) from None
 
 
-def parse_file(path: str | Path, text: str | None = None) -> tuple[Any, ...]:
-    """Parse an OpenSCAD file (``text`` if already read), with the AST cached by content."""
+def _not_utf8(data: bytes, exc: UnicodeDecodeError, filename: str) -> ScadError:
+    start = exc.start
+    line_start = data.rfind(b"\n", 0, start) + 1
+    line = data.count(b"\n", 0, start) + 1
+    prefix = data[line_start:start].decode("utf-8-sig" if line == 1 else "utf-8")
+    byte = data[start]
+    return ScadError(
+        f"not UTF-8 text (byte 0x{byte:02x}: {exc.reason})", filename, line, len(prefix) + 1
+    )
+
+
+def parse_file(
+    path: str | Path, text: str | None = None, budget: Budget | None = None
+) -> tuple[Any, ...]:
+    """Parse an OpenSCAD file (``text`` if already read), with the AST cached by content.
+
+    ``budget`` as for ``parse_source``; the nesting is checked on a cache hit too.
+    """
     path = Path(path)
     filename = str(path)
     if text is None:
         text = read_source(path)
+    budget = Budget() if budget is None else budget
+    check_nesting(text, filename, budget.limits.depth)
     key = _cache_key(text, filename)
     ast = _memory_cache.get(key)
     if ast is None:
         ast = _load_disk(key)
         if ast is None:
-            ast = parse_source(text, filename)
+            ast = _parse_checked(text, filename, budget)
             _save_disk(key, ast)
         _memory_cache[key] = ast
     return ast
