@@ -3,6 +3,7 @@ RGB/RGBA vectors, resolved to RGBA floats in 0..1 (as ``color()`` does)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 RGBA = tuple[float, float, float, float]
@@ -201,8 +202,11 @@ def color_from_vector(values: Sequence[float]) -> RGBA:
 
 def to_rgba(color: str | Sequence[float], alpha: float | None = None) -> RGBA:
     """Resolve ``color(c, alpha)``'s arguments: a name/hex string or a vector, and an alpha
-    that (when given) replaces the alpha channel. ValueError on an unknown colour."""
+    that (when given) replaces the alpha channel. Finite channels are clamped to 0..1
+    (as the renderer and the face colours do); non-finite ones are kept for the caller to
+    refuse. ValueError on an unknown colour."""
     rgba = color_from_name(color) if isinstance(color, str) else color_from_vector(color)
     if alpha is not None:
         rgba = (rgba[0], rgba[1], rgba[2], float(alpha))
-    return rgba
+    r, g, b, a = (min(max(c, 0.0), 1.0) if math.isfinite(c) else c for c in rgba)
+    return (r, g, b, a)

@@ -7,11 +7,16 @@ floats). The builder (``geometry.mesh_build``) turns them into manifold3d solids
 knows nothing of the language.
 
 Units: millimetres. Matrices are 4x4 row-major tuples of tuples (world = M . local).
+``number_problem`` tells whether a node's own numbers may reach the geometry kernels.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from geometry.scad_limits import COORDINATE_RANGE, MAX_COORDINATE, number_text
 
 Matrix4 = tuple[tuple[float, float, float, float], ...]
 RGBA = tuple[float, float, float, float]
@@ -193,3 +198,60 @@ class Projection(Node):
 @dataclass(frozen=True)
 class Empty(Node):
     """No geometry (e.g. an ``if`` whose branch is not taken)."""
+
+
+# ---- numbers the kernels accept ------------------------------------------------------
+
+_NOT_NUMBERS = frozenset(
+    {"children", "src", "module", "op", "center", "cut", "faces", "paths", "fragments", "slices"}
+)
+_ANY_SIZE = frozenset({"twist", "angle", "rgba", "fn", "fa", "fs"})  # finite is enough
+_LABELS = {
+    "matrix": "transform",
+    "rgba": "colour",
+    "r": "radius",
+    "h": "height",
+    "r1": "radius r1",
+    "r2": "radius r2",
+    "fn": "$fn",
+    "fa": "$fa",
+    "fs": "$fs",
+}
+
+
+def number_problem(node: Node) -> str | None:
+    """What is wrong with the first number among ``node``'s own fields (not its children)
+    that may not reach geometry, or None.
+
+    Every number must be finite; lengths, coordinates, transform entries and scale
+    factors must also lie within ±``MAX_COORDINATE``.
+    """
+    for f in fields(node):
+        if f.name in _NOT_NUMBERS:
+            continue
+        bound = math.inf if f.name in _ANY_SIZE else MAX_COORDINATE
+        bad = _first_bad(getattr(node, f.name), bound)
+        if bad is None:
+            continue
+        label = _LABELS.get(f.name, f.name)
+        if not math.isfinite(bad):
+            return f"a non-finite number ({number_text(bad)}) in its {label}"
+        return (
+            f"{number_text(bad)} in its {label} is beyond the {COORDINATE_RANGE} "
+            "the geometry kernels handle"
+        )
+    return None
+
+
+def _first_bad(value: Any, bound: float) -> float | None:
+    """The first float in ``value`` (a number or nested tuples) not finite or beyond
+    ``bound`` in magnitude."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if type(v) is float:
+            if not (math.isfinite(v) and abs(v) <= bound):
+                return v
+        elif type(v) is tuple:
+            stack.extend(reversed(v))
+    return None

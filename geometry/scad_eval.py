@@ -8,7 +8,12 @@ are ``float``; ``bool``; ``str``; vectors are ``tuple``; ``Range``; ``FunctionVa
 Deliberate departures from OpenSCAD (which warns and carries on): an unknown variable,
 function, module or named argument, a missing include/use file, a wrong argument type for
 a geometry builtin, and runaway recursion are ``ScadError``s, because silently missing
-geometry would make a motion planner unsafe.
+geometry would make a motion planner unsafe. Expressions may compute ``inf`` and ``nan``
+as OpenSCAD's do (``echo(1/0)``), but a number that reaches geometry (a size, radius,
+point, transform, angle, twist, scale, colour, ``$fn``/``$fa``/``$fs``) must be finite,
+and lengths and coordinates within ``scad_limits.MAX_COORDINATE``: else a ScadError at
+the statement. Every resource the evaluation uses counts against a
+``scad_limits.Budget`` (time, CSG nodes, vector sizes, call depth, fragments).
 """
 
 from __future__ import annotations
@@ -27,16 +32,10 @@ from openscad_parser.ast import nodes as ast
 from geometry import csg
 from geometry.colors import to_rgba
 from geometry.errors import ScadError
-from geometry.scad_parse import (
-    PY_RECURSION_LIMIT,
-    parse_file,
-    parse_source,
-    read_source,
-    recursion_limit,
-)
+from geometry.scad_limits import Budget, Limits, Where, count_text, limit_text, run_deep
+from geometry.scad_parse import parse_file, parse_source, read_source
 
-MAX_CALL_DEPTH = 1000
-MAX_RANGE_VALUES = 1_000_000
+MAX_RANGE_VALUES = Limits().elements  # the default of the ``elements`` limit
 GRID_FINE = 0.00000095367431640625
 F_MINIMUM = 0.01
 
@@ -68,11 +67,14 @@ class Range:
         steps = math.nextafter((e - b) / s, math.inf)
         return int(steps) + 1
 
-    def values(self) -> list[float]:
-        """The values ``begin + step * i``; ValueError if there are too many."""
+    def values(self, limit: int = MAX_RANGE_VALUES) -> list[float]:
+        """The values ``begin + step * i``; ValueError if there are more than ``limit``."""
         n = self.count()
-        if n > MAX_RANGE_VALUES:
-            raise ValueError(f"range has too many elements ({n})")
+        if n > limit:
+            shown = "infinitely many" if n == sys.maxsize else f"{n:,}"
+            raise ValueError(
+                limit_text(f"range has too many elements ({shown})", "elements", limit)
+            )
         return [self.begin + self.step * i for i in range(n)]
 
 
@@ -347,13 +349,14 @@ def _type_name(v: Value) -> str:
     return "function"
 
 
-def iter_values(v: Value) -> list[Value]:
+def iter_values(v: Value, limit: int = MAX_RANGE_VALUES) -> list[Value]:
     """What ``for`` iterates over: a range's values, a vector's elements, a string's
-    characters, nothing for undef, else the value itself once."""
+    characters, nothing for undef, else the value itself once. ValueError for a range of
+    more than ``limit`` values."""
     if type(v) is tuple:
         return list(v)
     if isinstance(v, Range):
-        return v.values()
+        return v.values(limit)
     if isinstance(v, str):
         return list(v)
     if v is None:
@@ -588,9 +591,19 @@ def euler_matrix(angles: Sequence[float]) -> csg.Matrix4:
     )
 
 
+def _rescaled(x: float, y: float, z: float) -> tuple[float, float, float]:
+    """(x, y, z) divided by its largest magnitude when squaring it would overflow or
+    underflow (a direction of any finite size); unchanged otherwise, for OpenSCAD's
+    exact rounding."""
+    k = max(abs(x), abs(y), abs(z))
+    if 1e-150 < k < 1e150 or k == 0.0 or not math.isfinite(k):
+        return x, y, z
+    return x / k, y / k, z / k
+
+
 def axis_angle_matrix(a: float, axis: Sequence[float]) -> csg.Matrix4:
     """``rotate(a, v)``: a degrees about axis v (OpenSCAD's ``angle_axis_degrees``)."""
-    x, y, z = (float(c) for c in axis)
+    x, y, z = _rescaled(*(float(c) for c in axis))
     n2 = x * x + y * y + z * z
     if n2 <= 0:
         return IDENTITY
@@ -615,6 +628,7 @@ def axis_angle_matrix(a: float, axis: Sequence[float]) -> csg.Matrix4:
 
 def mirror_matrix(x: float, y: float, z: float) -> csg.Matrix4:
     """``mirror(v)``: reflection through the plane with normal v (OpenSCAD 2021.01)."""
+    x, y, z = _rescaled(x, y, z)
     if x != 0.0 or y != 0.0 or z != 0.0:
         sn = 1.0 / math.sqrt(x * x + y * y + z * z)
         x, y, z = x * sn, y * sn, z * sn
@@ -636,11 +650,20 @@ def _src(node: Any) -> csg.SourceRef | None:
     return csg.SourceRef(str(pos.origin), int(pos.line), int(pos.column))
 
 
-def _error(message: str, node: Any) -> ScadError:
+def _where(node: Any) -> Where:
     pos = getattr(node, "position", None)
     if pos is None:
-        return ScadError(message)
-    return ScadError(message, str(pos.origin), int(pos.line), int(pos.column))
+        return (None, None, None)
+    return (str(pos.origin), int(pos.line), int(pos.column))
+
+
+def _error(message: str, node: Any) -> ScadError:
+    return ScadError(message, *_where(node))
+
+
+def _shown_name(name: str, keep: int = 60) -> str:
+    """A file name short enough for a one-line message."""
+    return name if len(name) <= keep else f"{name[:keep]}... ({len(name):,} characters)"
 
 
 Args = list[tuple[str | None, Value, Any]]
@@ -698,7 +721,9 @@ def _root_scope() -> Scope:
 class Evaluator:
     """One evaluation of an OpenSCAD program (collects files read, echoes, show-only root)."""
 
-    def __init__(self) -> None:
+    def __init__(self, budget: Budget | None = None) -> None:
+        self.budget = Budget() if budget is None else budget
+        self.limits = self.budget.limits
         self.files: list[Path] = []
         self.echoes: list[str] = []
         self.root = _root_scope()
@@ -721,15 +746,18 @@ class Evaluator:
             if entry:
                 candidates.append(Path(os.path.expandvars(entry)) / name)
         for candidate in candidates:
-            if candidate.is_file():
-                return candidate
+            try:
+                if candidate.is_file():
+                    return candidate
+            except OSError:  # e.g. a name too long for the file system: not found there
+                continue
         searched = ", ".join(str(c.parent) for c in candidates)
-        raise _error(f"{kind} file '{name}' not found (searched {searched})", node)
+        raise _error(f"{kind} file '{_shown_name(name)}' not found (searched {searched})", node)
 
     def _load_file(self, path: Path) -> tuple[Any, ...]:
         text = read_source(path)
         self._note_file(path)
-        return parse_file(path, text)
+        return parse_file(path, text, self.budget)
 
     def expand_includes(
         self, stmts: Sequence[Any], base_dir: Path, chain: tuple[Path, ...]
@@ -812,7 +840,7 @@ class Evaluator:
         for st in stmts:
             handler = dispatch.get(type(st))
             if handler is not None:
-                nodes.extend(handler(st, scope))
+                nodes.extend(self._counted(handler(st, scope), st))
             elif not isinstance(
                 st,
                 (ast.Assignment, ast.FunctionDeclaration, ast.ModuleDeclaration, ast.UseStatement),
@@ -846,7 +874,21 @@ class Evaluator:
         handler = self._stmt_dispatch.get(type(st))
         if handler is None:
             return []
-        return handler(st, scope)
+        return self._counted(handler(st, scope), st)
+
+    def _counted(self, nodes: list[csg.Node], st: Any) -> list[csg.Node]:
+        """``nodes``, counted against the node limit; the clock checked now and then."""
+        budget = self.budget
+        for _ in nodes:
+            budget.add_node(_where(st))
+        if budget.due():
+            budget.check_time("evaluating", _where(st))
+        return nodes
+
+    def tick(self, node: Any) -> None:
+        """A unit of evaluation work at ``node``: the time limit is checked now and then."""
+        if self.budget.due():
+            self.budget.check_time("evaluating", _where(node))
 
     def _loop_scopes(self, assignments: Sequence[Any], scope: Scope) -> Iterator[Scope]:
         """Nested iteration over ``for (a = ..., b = ...)``: one scope per combination."""
@@ -856,10 +898,11 @@ class Evaluator:
         first, rest = assignments[0], assignments[1:]
         name = first.name.name
         try:
-            values = iter_values(self.eval(first.expr, scope))
+            values = iter_values(self.eval(first.expr, scope), self.limits.elements)
         except ValueError as exc:
             raise _error(str(exc), first) from None
         for value in values:
+            self.tick(first)
             inner = Scope(parent=scope)
             inner.vars[name] = value
             yield from self._loop_scopes(rest, inner)
@@ -959,19 +1002,30 @@ class Evaluator:
         self._enter(st, name)
         try:
             nodes = self.run_block(user.decl.children, Scope(parent=params))
+        except RecursionError:
+            raise self._too_deep(st, name) from None
         finally:
             self.depth -= 1
         return csg.Group(tuple(nodes), module=name, src=_src(st))
 
     def _enter(self, node: Any, name: str) -> None:
         self.depth += 1
-        if self.depth > MAX_CALL_DEPTH:
+        self.tick(node)
+        if self.depth > self.limits.calls:
             self.depth -= 1
-            raise _error(
-                f"recursion too deep: more than {MAX_CALL_DEPTH} nested module/"
-                f"function calls (calling '{name}')",
-                node,
+            what = (
+                f"recursion too deep: more than {self.limits.calls:,} nested module/"
+                f"function calls (calling '{name}')"
             )
+            raise _error(limit_text(what, "calls", self.limits.calls), node)
+
+    def _too_deep(self, node: Any, name: str) -> ScadError:
+        """The error for Python's own stack running out inside a call of ``name``."""
+        return _error(
+            f"recursion too deep: the interpreter's stack ran out {self.depth:,} calls deep "
+            f"(calling '{name}')",
+            node,
+        )
 
     def _children(self, st: Any, scope: Scope) -> list[csg.Node]:
         s: Scope | None = scope
@@ -999,7 +1053,11 @@ class Evaluator:
             return self._child_at(insts, index, child_scope, st)
         if type(index) is tuple or isinstance(index, Range):
             nodes = []
-            for i in iter_values(index):
+            try:
+                indices = iter_values(index, self.limits.elements)
+            except ValueError as exc:
+                raise _error(str(exc), st) from None
+            for i in indices:
                 nodes.extend(self._child_at(insts, i, child_scope, st))
             return [csg.Group(tuple(nodes), src=_src(st))]
         raise _error(f"children(): bad index {value_repr(index)}", st)
@@ -1019,7 +1077,12 @@ class Evaluator:
         values = bind_builtin(builtin, args, inner, st)
         if not builtin.children and any(type(c) in self._stmt_dispatch for c in st.children):
             raise _error(f"{builtin.name}() does not take children", st)
-        return builtin.handler(self, st, inner, values)
+        nodes = builtin.handler(self, st, inner, values)
+        for node in nodes:
+            problem = csg.number_problem(node)
+            if problem is not None:
+                raise _error(f"{builtin.name}(): {problem}", st)
+        return nodes
 
     def child_nodes(self, st: Any, scope: Scope) -> tuple[csg.Node, ...]:
         """The nodes of a builtin module instance's children (in their own block scope)."""
@@ -1192,7 +1255,16 @@ class Evaluator:
         out: list[Value] = []
         for element in e.elements:
             self._element(element, scope, out)
+        if len(out) > self.limits.elements:
+            raise self.too_long(e, "vector", len(out))
         return tuple(out)
+
+    def too_long(self, node: Any, what: str, size: int) -> ScadError:
+        """The error for a vector or string of ``size`` elements, over the limit."""
+        return _error(
+            limit_text(f"{what} of {size:,} elements or more", "elements", self.limits.elements),
+            node,
+        )
 
     def _element(self, el: Any, scope: Scope, out: list[Value]) -> None:
         t = type(el)
@@ -1212,6 +1284,8 @@ class Evaluator:
         elif t is ast.ListCompCFor:
             self._c_for(el, scope, out)
         else:
+            if len(out) >= self.limits.elements:
+                raise self.too_long(el, "vector", len(out) + 1)
             out.append(self.eval(el, scope))
 
     def _each(self, el: Any, scope: Scope, out: list[Value]) -> None:
@@ -1220,13 +1294,16 @@ class Evaluator:
             return
         value = self.eval(el.body, scope)
         try:
-            out.extend(iter_values(value) if value is not None else [None])
+            out.extend(iter_values(value, self.limits.elements) if value is not None else [None])
         except ValueError as exc:
             raise _error(str(exc), el) from None
+        if len(out) > self.limits.elements:
+            raise self.too_long(el, "vector", len(out))
 
     def _c_for(self, el: Any, scope: Scope, out: list[Value]) -> None:
         current = self._sequential_scope(el.inits, scope)
-        for _ in range(MAX_RANGE_VALUES + 1):
+        for _ in range(self.limits.elements + 1):
+            self.tick(el)
             if not truthy(self.eval(el.condition, current)):
                 return
             self._element(el.body, current, out)
@@ -1235,7 +1312,8 @@ class Evaluator:
             for a in el.incrs:
                 nxt.vars[a.name.name] = self.eval(a.expr, current)
             current = nxt
-        raise _error("C-style for loop runs more than a million times", el)
+        what = "C-style for loop runs too many times"
+        raise _error(limit_text(what, "elements", self.limits.elements), el)
 
     # -- function calls -----------------------------------------------------------------
 
@@ -1281,6 +1359,8 @@ class Evaluator:
         self._enter(node, name)
         try:
             return self.eval(body, fscope)
+        except RecursionError:
+            raise self._too_deep(node, name) from None
         finally:
             self.depth -= 1
 
@@ -1367,6 +1447,8 @@ def _special(scope: Scope, st: Any, name: str) -> float:
     v = _lookup_var(scope, name)
     if type(v) is not float:
         raise _error(f"{name} must be a number, got {value_repr(v)}", st)
+    if not math.isfinite(v):
+        raise _error(f"{st.name.name}(): {name} = {format_number(v)} is not a finite number", st)
     return v
 
 
@@ -1377,9 +1459,16 @@ def _fn_fa_fs(scope: Scope, st: Any) -> tuple[float, float, float]:
     return fn, fa, fs
 
 
-def _fragments(scope: Scope, st: Any, r: float) -> int:
+def _fragments(ev: Evaluator, scope: Scope, st: Any, r: float) -> int:
     fn, fa, fs = _fn_fa_fs(scope, st)
-    return get_fragments_from_r(r, fn, fs, fa)
+    if not math.isfinite(r):
+        return 3  # the size check of the node reports it
+    n = get_fragments_from_r(r, fn, fs, fa)
+    limit = ev.limits.fragments
+    if n > limit:
+        what = f"{st.name.name}(): {count_text(n)} fragments per circle (from $fn, $fa, $fs)"
+        raise _error(limit_text(what, "fragments", limit), st)
+    return n
 
 
 def _radius(
@@ -1404,7 +1493,7 @@ def _cube(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> lis
 
 def _sphere(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
     r = _radius(st, values, "r", "d", 1.0)
-    return [csg.Sphere(r, _fragments(scope, st, r), src=_src(st))]
+    return [csg.Sphere(r, _fragments(ev, scope, st, r), src=_src(st))]
 
 
 def _cylinder(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
@@ -1415,7 +1504,7 @@ def _cylinder(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) ->
     base = 1.0 if r is None else r
     r1 = base if r1 is None else r1
     r2 = base if r2 is None else r2
-    frags = _fragments(scope, st, max(r1, r2))
+    frags = _fragments(ev, scope, st, max(r1, r2))
     return [csg.Cylinder(h, r1, r2, frags, _flag(st, values, "center"), src=_src(st))]
 
 
@@ -1464,7 +1553,7 @@ def _square(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> l
 
 def _circle(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
     r = _radius(st, values, "r", "d", 1.0)
-    return [csg.Circle(r, _fragments(scope, st, r), src=_src(st))]
+    return [csg.Circle(r, _fragments(ev, scope, st, r), src=_src(st))]
 
 
 def _transform(ev: Evaluator, st: Any, scope: Scope, matrix: csg.Matrix4) -> list[csg.Node]:
@@ -1526,7 +1615,7 @@ def _color(ev: Evaluator, st: Any, scope: Scope, values: dict[str, Value]) -> li
         try:
             rgba = to_rgba(c, alpha)
         except ValueError:
-            raise _error(f"color(): unknown colour name {_quote(c)}", st) from None
+            raise _error(f"color(): unknown colour name {_quote(_shown_name(c))}", st) from None
     elif type(c) is tuple:
         rgba = to_rgba(_numbers(st, "c", c, (0, 1, 2, 3, 4)), alpha)
     else:
@@ -1557,7 +1646,12 @@ def _linear_extrude(
     height = max(_number(st, values, "height", 100.0), 0.0)
     twist = _number(st, values, "twist", 0.0)
     slices_value = _number(st, values, "slices", None)
+    if slices_value is not None and not math.isfinite(slices_value):
+        raise _error(f"linear_extrude(): slices = {format_number(slices_value)} is not finite", st)
     slices = None if slices_value is None else max(int(slices_value), 1)
+    if slices is not None and slices > ev.limits.fragments:
+        what = f"linear_extrude(): {count_text(slices)} slices"
+        raise _error(limit_text(what, "fragments", ev.limits.fragments), st)
     scale_value = values.get("scale")
     if scale_value is None:
         scale = (1.0, 1.0)
@@ -1589,8 +1683,8 @@ def _rotate_extrude(
     if values.get("file") is not None:
         raise _error("unsupported construct: rotate_extrude(file=...) (DXF import)", st)
     angle = _number(st, values, "angle", 360.0)
-    if not math.isfinite(angle) or angle <= -360.0 or angle > 360.0:
-        angle = 360.0
+    if math.isfinite(angle) and (angle <= -360.0 or angle > 360.0):
+        angle = 360.0  # OpenSCAD's rule; a non-finite angle is refused by the node check
     fn, fa, fs = _fn_fa_fs(scope, st)
     return [
         csg.RotateExtrude(ev.child_nodes(st, scope), angle=angle, fn=fn, fa=fa, fs=fs, src=_src(st))
@@ -1763,6 +1857,8 @@ def _fn_concat(ev: Evaluator, args: Args, node: Any) -> Value:
             out.extend(v)
         else:
             out.append(v)
+        if len(out) > ev.limits.elements:
+            raise ev.too_long(node, "concat() result", len(out))
     return tuple(out)
 
 
@@ -1789,13 +1885,20 @@ def _fn_cross(ev: Evaluator, args: Args, node: Any) -> Value:
 
 
 def _fn_str(ev: Evaluator, args: Args, node: Any) -> Value:
-    return "".join(value_str(v) for v in _positional(args, "str", node))
+    text = "".join(value_str(v) for v in _positional(args, "str", node))
+    if len(text) > ev.limits.elements:
+        raise ev.too_long(node, "str() result", len(text))
+    return text
 
 
 def _fn_chr(ev: Evaluator, args: Args, node: Any) -> Value:
     out = []
     for v in _positional(args, "chr", node):
-        for x in iter_values(v) if not isinstance(v, str) else []:
+        try:
+            codes = iter_values(v, ev.limits.elements) if not isinstance(v, str) else []
+        except ValueError as exc:
+            raise _error(f"chr(): {exc}", node) from None
+        for x in codes:
             if type(x) is float and 0 < x < 0x110000:
                 out.append(chr(int(x)))
     return "".join(out)
@@ -1896,38 +1999,44 @@ BUILTIN_FUNCTIONS = _make_builtin_functions()
 # ---- public API ----------------------------------------------------------------------
 
 
-def _run(action: Callable[[Evaluator], tuple[csg.Node, ...]]) -> EvalResult:
-    evaluator = Evaluator()
+def _run(action: Callable[[Evaluator], tuple[csg.Node, ...]], budget: Budget | None) -> EvalResult:
+    evaluator = Evaluator(budget)
     try:
-        with recursion_limit(max(sys.getrecursionlimit(), PY_RECURSION_LIMIT)):
-            nodes = action(evaluator)
+        nodes = run_deep(evaluator.budget, lambda: action(evaluator))
     except RecursionError:
         raise ScadError("recursion too deep (expression nesting)") from None
     return EvalResult(nodes, tuple(evaluator.files), tuple(evaluator.echoes))
 
 
-def evaluate_file(path: str | Path) -> EvalResult:
-    """Evaluate an OpenSCAD file: its top-level CSG nodes, the files read, the echoes."""
+def evaluate_file(path: str | Path, budget: Budget | None = None) -> EvalResult:
+    """Evaluate an OpenSCAD file: its top-level CSG nodes, the files read, the echoes.
+
+    ``budget`` (default: a new one with the limits of the environment) is what the
+    evaluation may spend; pass the same one to the mesh builder to share it.
+    """
     path = Path(path)
 
     def action(ev: Evaluator) -> tuple[csg.Node, ...]:
         stmts = ev._load_file(path)
         return ev.run_program(stmts, path.parent, (path.resolve(),))
 
-    return _run(action)
+    return _run(action, budget)
 
 
 def evaluate_source(
-    text: str, filename: str = "<string>", base_dir: str | Path | None = None
+    text: str,
+    filename: str = "<string>",
+    base_dir: str | Path | None = None,
+    budget: Budget | None = None,
 ) -> EvalResult:
     """Evaluate OpenSCAD source text; includes/uses resolve against ``base_dir`` (default:
-    the folder of ``filename``, or the current folder)."""
+    the folder of ``filename``, or the current folder). ``budget`` as for evaluate_file."""
     if base_dir is None:
         base_dir = Path(filename).parent if not filename.startswith("<") else Path.cwd()
     base = Path(base_dir)
 
     def action(ev: Evaluator) -> tuple[csg.Node, ...]:
-        stmts = parse_source(text, filename)
+        stmts = parse_source(text, filename, ev.budget)
         return ev.run_program(stmts, base, ())
 
-    return _run(action)
+    return _run(action, budget)
