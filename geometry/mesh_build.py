@@ -10,12 +10,20 @@ MeshGL run table), mapped to the RGBA in force at its statement. manifold keeps 
 original ID of every output triangle through booleans, so ``face_colors`` recovers a
 per-triangle colour of any result. Uncoloured geometry gets ``DEFAULT_RGBA``: OpenSCAD's
 own default face colour (#f9d72c, the CGAL render's yellow).
+
+Limits (``geometry.scad_limits``): no vertex that is not finite or lies beyond
+``MAX_COORDINATE`` reaches manifold3d or Clipper2 (they crash or silently lose geometry
+there), checked on every leaf mesh, 2D outline and transform result; fragment and slice
+counts stay within ``fragments``; the triangles of a body's leaves (counted before they
+are made) and of each boolean or hull result stay within ``body_triangles``, all leaves
+of a build within ``triangles``; the build checks the time limit as it goes.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import re
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import manifold3d as mf
@@ -23,6 +31,14 @@ import numpy as np
 
 from geometry import csg
 from geometry.errors import ScadError
+from geometry.scad_limits import (
+    COORDINATE_RANGE,
+    MAX_COORDINATE,
+    Budget,
+    count_text,
+    number_text,
+    run_deep,
+)
 
 DEFAULT_RGBA: csg.RGBA = (249 / 255, 215 / 255, 44 / 255, 1.0)
 GRID_FINE = 0.00000095367431640625  # OpenSCAD's GRID_FINE: radii below it count as zero
@@ -173,23 +189,69 @@ class ColorTable:
 
 
 class MeshBuilder:
-    """Builds CSG nodes into manifold3d shapes, remembering each leaf's colour."""
+    """Builds CSG nodes into manifold3d shapes, remembering each leaf's colour.
 
-    def __init__(self) -> None:
+    One builder makes one body: ``triangles`` counts the triangles of its leaves against
+    the ``body_triangles`` limit; ``budget`` (default: a new one from the environment) is
+    shared by every body of a build for the time and ``triangles`` limits.
+    """
+
+    def __init__(self, budget: Budget | None = None) -> None:
         self.colors = ColorTable()
+        self.budget = Budget() if budget is None else budget
+        self.limits = self.budget.limits
+        self.triangles = 0
 
     # -- entry points --
 
     def build(self, node: csg.Node, color: csg.RGBA | None = None) -> Shape:
         """Build ``node`` (colour ``color`` in force) to a Manifold, CrossSection or None."""
-        method = getattr(self, f"_build_{type(node).__name__}", None)
-        if method is None:
-            raise ScadError(f"unsupported CSG node {type(node).__name__}", *_where(node))
-        return method(node, color)
+        return self._deep(lambda: self._build(node, color), node)
 
     def build_solid(self, nodes: Sequence[csg.Node], color: csg.RGBA | None = None) -> Shape:
         """Union of ``nodes`` (3D or 2D; mixing is an error)."""
-        return self._union(self._children(nodes, color), None)
+        first = nodes[0] if nodes else None
+        return self._deep(lambda: self._union(self._children(nodes, color), None), first)
+
+    def _deep(self, work: Callable[[], Shape], node: csg.Node | None) -> Shape:
+        """``work()`` on a stack sized for the nesting limits (a located error if even
+        that runs out)."""
+        try:
+            return run_deep(self.budget, work)
+        except RecursionError:
+            raise ScadError("CSG tree nested too deeply to build", *_where(node)) from None
+
+    def _build(self, node: csg.Node, color: csg.RGBA | None) -> Shape:
+        method = getattr(self, f"_build_{type(node).__name__}", None)
+        if method is None:
+            raise ScadError(f"unsupported CSG node {type(node).__name__}", *_where(node))
+        if self.budget.due():
+            self.budget.check_time("building meshes", _where(node))
+        return method(node, color)
+
+    # -- limits --
+
+    def reserve(self, count: int, node: csg.Node | None) -> None:
+        """Count ``count`` triangles of a leaf about to be made, against the limits."""
+        self.triangles += count
+        if self.triangles > self.limits.body_triangles:
+            what = f"the body's primitives have {self.triangles:,} triangles or more"
+            raise self.budget.error(what, "body_triangles", _where(node))
+        self.budget.add_triangles(count, _where(node))
+
+    def _result(self, shape: Shape, node: csg.Node | None) -> Shape:
+        """``shape`` (a boolean or hull result), checked against the body's triangle limit."""
+        if isinstance(shape, mf.Manifold) and shape.num_tri() > self.limits.body_triangles:
+            what = f"a boolean result has {shape.num_tri():,} triangles"
+            raise self.budget.error(what, "body_triangles", _where(node))
+        return shape
+
+    def _fragment_count(self, count: int, what: str, node: csg.Node) -> int:
+        if count > self.limits.fragments:
+            name = re.sub(r"(?<!^)([A-Z])", r"_\1", type(node).__name__).lower()
+            what = f"{name}(): {count_text(count)} {what}"
+            raise self.budget.error(what, "fragments", _where(node))
+        return count
 
     # -- leaves --
 
@@ -203,7 +265,7 @@ class MeshBuilder:
         """A new original solid from an indexed mesh (outward CCW winding fixed by volume)."""
         if len(tris) == 0:
             return None
-        verts = np.array(verts, dtype=np.float64, order="C")  # writable copies for nanobind
+        verts = check_coordinates(np.array(verts, dtype=np.float64, order="C"), node)
         tris = np.array(tris, dtype=np.uint64, order="C")
         if _signed_volume(verts, tris) < 0:
             tris = np.array(tris[:, ::-1], order="C")
@@ -237,6 +299,7 @@ class MeshBuilder:
         size = np.asarray(node.size, dtype=np.float64)
         if (size <= 0).any():
             return None
+        self.reserve(12, node)
         corners = (
             np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=np.float64)
             * size
@@ -266,13 +329,16 @@ class MeshBuilder:
             return None
         z1, z2 = (-node.h / 2, node.h / 2) if node.center else (0.0, node.h)
         rings = [(node.r1, z1), (node.r2, z2)]
+        self._fragment_count(node.fragments, "fragments per circle", node)
+        self.reserve(4 * node.fragments, node)
         return self._stacked_rings(rings, node.fragments, color, node)
 
     def _build_Sphere(self, node: csg.Sphere, color: csg.RGBA | None) -> Shape:
         if node.r <= 0:
             return None
-        n = node.fragments
+        n = self._fragment_count(node.fragments, "fragments per circle", node)
         count = (n + 1) // 2
+        self.reserve(2 * n * count, node)
         phi = 180.0 * (np.arange(count) + 0.5) / count
         c, s = _cos_sin_deg(phi)
         rings = [(node.r * s[i], node.r * c[i]) for i in range(count)]
@@ -307,7 +373,8 @@ class MeshBuilder:
         return self.leaf(np.vstack(verts), np.array(clean), color, node)
 
     def _build_Polyhedron(self, node: csg.Polyhedron, color: csg.RGBA | None) -> Shape:
-        pts = np.asarray(node.points, dtype=np.float64).reshape(-1, 3)
+        pts = check_coordinates(np.asarray(node.points, dtype=np.float64).reshape(-1, 3), node)
+        self.reserve(sum(max(len(f) - 2, 0) for f in node.faces), node)
         tris: list[tuple[int, int, int]] = []
         for face in node.faces:
             if any(i < 0 or i >= len(pts) for i in face):
@@ -333,6 +400,7 @@ class MeshBuilder:
     # -- 2D leaves --
 
     def _build_Square(self, node: csg.Square, color: csg.RGBA | None) -> Shape:
+        check_coordinates(np.asarray(node.size, dtype=np.float64), node)
         if node.size[0] <= 0 or node.size[1] <= 0:
             return None
         return mf.CrossSection.square(tuple(node.size), node.center)
@@ -340,10 +408,11 @@ class MeshBuilder:
     def _build_Circle(self, node: csg.Circle, color: csg.RGBA | None) -> Shape:
         if node.r <= 0:
             return None
-        return _cross_section([circle_points(node.r, node.fragments)])
+        n = self._fragment_count(node.fragments, "fragments per circle", node)
+        return _cross_section([check_coordinates(circle_points(node.r, n), node)])
 
     def _build_Polygon(self, node: csg.Polygon, color: csg.RGBA | None) -> Shape:
-        pts = np.asarray(node.points, dtype=np.float64).reshape(-1, 2)
+        pts = check_coordinates(np.asarray(node.points, dtype=np.float64).reshape(-1, 2), node)
         paths = node.paths if node.paths is not None else [range(len(pts))]
         contours = []
         for path in paths:
@@ -357,7 +426,7 @@ class MeshBuilder:
     # -- groups and operations --
 
     def _children(self, nodes: Sequence[csg.Node], color: csg.RGBA | None) -> list[Shape]:
-        return [self.build(child, color) for child in nodes]
+        return [self._build(child, color) for child in nodes]
 
     def _build_Empty(self, node: csg.Empty, color: csg.RGBA | None) -> Shape:
         return None
@@ -370,12 +439,15 @@ class MeshBuilder:
 
     def _build_Transform(self, node: csg.Transform, color: csg.RGBA | None) -> Shape:
         shape = self._union(self._children(node.children, color), node)
-        m = np.asarray(node.matrix, dtype=np.float64)
+        m = check_coordinates(np.asarray(node.matrix, dtype=np.float64), node)
         if isinstance(shape, mf.Manifold):
-            return shape.transform(m[:3, :4].tolist())
+            moved = shape.transform(m[:3, :4].tolist())
+            check_coordinates(np.asarray(moved.bounding_box()), node)
+            return moved
         if isinstance(shape, mf.CrossSection):
             t2 = [[m[0, 0], m[0, 1], m[0, 3]], [m[1, 0], m[1, 1], m[1, 3]]]
             moved = shape.transform(t2)
+            check_coordinates(np.asarray(moved.bounds()), node)
             if m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0] <= 0:  # OpenSCAD re-sanitizes mirrors
                 moved = _snapped(moved)
             return _nonempty(moved)
@@ -390,11 +462,13 @@ class MeshBuilder:
             if not shapes or shapes[0] is None:
                 return None
             rest = [s for s in shapes[1:] if s is not None]
-            return _boolean([shapes[0], *rest], mf.OpType.Subtract) if rest else shapes[0]
+            if not rest:
+                return shapes[0]
+            return self._result(_boolean([shapes[0], *rest], mf.OpType.Subtract), node)
         if node.op == "intersection":
             if not shapes or any(s is None for s in shapes):
                 return None
-            return _boolean(shapes, mf.OpType.Intersect)
+            return self._result(_boolean(shapes, mf.OpType.Intersect), node)
         raise ScadError(f"unknown boolean operation {node.op!r}", *_where(node))
 
     def _union(self, shapes: list[Shape], node: csg.Node | None) -> Shape:
@@ -404,7 +478,7 @@ class MeshBuilder:
             return None
         if len(present) == 1:
             return present[0]
-        return _boolean(present, mf.OpType.Add)
+        return self._result(_boolean(present, mf.OpType.Add), node)
 
     def _build_Hull(self, node: csg.Hull, color: csg.RGBA | None) -> Shape:
         shapes = [s for s in self._children(node.children, color) if s is not None]
@@ -413,7 +487,9 @@ class MeshBuilder:
             return None
         if isinstance(shapes[0], mf.CrossSection):
             return _nonempty(mf.CrossSection.batch_hull(shapes))
-        return self._retag(mf.Manifold.batch_hull(shapes), color, node)
+        hull = self._result(mf.Manifold.batch_hull(shapes), node)
+        self.reserve(hull.num_tri(), node)
+        return self._retag(hull, color, node)
 
     def _build_Projection(self, node: csg.Projection, color: csg.RGBA | None) -> Shape:
         solid = self._union(self._children(node.children, color), node)
@@ -440,7 +516,11 @@ class MeshBuilder:
         outlines = _outlines(section)
         if not outlines:
             return None
-        verts, tris = linear_extrude_mesh(node, outlines)
+        points = sum(len(o) for o in outlines)
+        slices = extrude_slices(node, np.vstack(outlines))
+        self._fragment_count(slices, "slices", node)
+        self.reserve(2 * points * (slices + 1), node)
+        verts, tris = linear_extrude_mesh(node, outlines, slices)
         return self.leaf(verts, tris, color, node)
 
     def _build_RotateExtrude(self, node: csg.RotateExtrude, color: csg.RGBA | None) -> Shape:
@@ -450,6 +530,10 @@ class MeshBuilder:
         outlines = _outlines(section)
         if not outlines:
             return None
+        frags = self._fragment_count(
+            rotate_extrude_fragments(node, np.vstack(outlines)), "fragments per circle", node
+        )
+        self.reserve(2 * sum(len(o) for o in outlines) * (frags + 1), node)
         verts, tris = rotate_extrude_mesh(node, outlines)
         return self.leaf(verts, tris, color, node)
 
@@ -458,7 +542,7 @@ class MeshBuilder:
 
 
 def linear_extrude_mesh(
-    node: csg.LinearExtrude, outlines: list[np.ndarray]
+    node: csg.LinearExtrude, outlines: list[np.ndarray], slices: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Vertices and triangles of OpenSCAD 2021.01's linear_extrude of ``outlines``.
 
@@ -467,10 +551,12 @@ def linear_extrude_mesh(
     j and j+1 over the outline edge prev -> curr is split along prev(j)–curr(j+1) when
     ``sin(rot_j - rot_j+1) >= 0`` (no or negative twist) for a solid outline, else along
     prev(j+1)–curr(j); hole outlines use the opposite diagonal (OpenSCAD ``add_slice``).
+    ``slices`` is ``extrude_slices(node, outlines)`` unless given.
     """
     profile = np.vstack(outlines)
     n = len(profile)
-    slices = extrude_slices(node, profile)
+    if slices is None:
+        slices = extrude_slices(node, profile)
     h1, h2 = (-node.height / 2, node.height / 2) if node.center else (0.0, node.height)
     sx, sy = node.scale
     apex = sx == 0.0 and sy == 0.0
@@ -515,6 +601,14 @@ def linear_extrude_mesh(
     return verts, np.vstack(parts)
 
 
+def rotate_extrude_fragments(node: csg.RotateExtrude, profile: np.ndarray) -> int:
+    """OpenSCAD 2021.01's fragment count of ``node`` revolving a shape with vertices
+    ``profile``: ``max(floor(fragments_from_r(max_x - min_x) * |angle| / 360), 1)``."""
+    width = max(0.0, float(profile[:, 0].max())) - min(0.0, float(profile[:, 0].min()))
+    turn = min(abs(node.angle), 360.0)
+    return max(int(fragments_from_r(width, node.fn, node.fs, node.fa) * turn / 360.0), 1)
+
+
 def rotate_extrude_mesh(
     node: csg.RotateExtrude, outlines: list[np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -531,8 +625,7 @@ def rotate_extrude_mesh(
             "rotate_extrude: all points must have the same X coordinate sign", *_where(node)
         )
     full = abs(node.angle) >= 360.0  # OpenSCAD treats angles beyond a turn as 360
-    turn = 360.0 if full else abs(node.angle)
-    frags = max(int(fragments_from_r(max_x - min_x, node.fn, node.fs, node.fa) * turn / 360.0), 1)
+    frags = rotate_extrude_fragments(node, profile)
     if full:
         thetas = 180.0 - 360.0 * np.arange(frags) / frags
         rings = frags
@@ -580,6 +673,22 @@ def rotate_extrude_mesh(
 def _where(node: csg.Node | None) -> tuple[str | None, int | None, int | None]:
     src = getattr(node, "src", None)
     return (src.file, src.line, src.column) if src is not None else (None, None, None)
+
+
+def check_coordinates(values: np.ndarray, node: csg.Node | None) -> np.ndarray:
+    """``values`` (coordinates, sizes or a matrix), or a ScadError at ``node`` when one is
+    not finite or lies beyond ±MAX_COORDINATE (what manifold3d and Clipper2 handle)."""
+    if values.size and not np.abs(values).max() <= MAX_COORDINATE:  # nan fails too
+        bad = float(values[~(np.abs(values) <= MAX_COORDINATE)].flat[0])
+        if not math.isfinite(bad):
+            what = f"a non-finite coordinate ({number_text(bad)})"
+        else:
+            what = (
+                f"a coordinate of {number_text(bad)} mm, beyond the {COORDINATE_RANGE} "
+                "the geometry kernels handle"
+            )
+        raise ScadError(what, *_where(node))
+    return values
 
 
 def _signed_area(poly: np.ndarray) -> float:

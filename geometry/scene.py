@@ -28,7 +28,14 @@ from geometry import csg
 from geometry.atomic import write_bytes_atomic, write_text_atomic
 from geometry.errors import InputError, ScadError
 from geometry.jsonio import read_json_object
-from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arrays
+from geometry.mesh_build import (
+    DEFAULT_RGBA,
+    MeshArrays,
+    MeshBuilder,
+    check_coordinates,
+    mesh_arrays,
+)
+from geometry.scad_limits import Budget
 
 if TYPE_CHECKING:  # trimesh is imported when a scene is read (make meshes never needs it)
     import trimesh
@@ -40,6 +47,7 @@ GENERATOR_SOURCES = tuple(
     for name in (
         "scad_parse.py",
         "scad_eval.py",
+        "scad_limits.py",
         "colors.py",
         "csg.py",
         "mesh_build.py",
@@ -125,6 +133,7 @@ def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
             return node, placement, color
         if isinstance(node, csg.Transform):
             placement = placement @ np.asarray(node.matrix, dtype=np.float64)
+            check_coordinates(placement, node)  # the world frame has the kernels' range too
         elif isinstance(node, csg.Color):
             color = tuple(float(c) for c in node.rgba)
         node = children[0]
@@ -155,9 +164,12 @@ def _body_error(body: Body, scad: str, what: str) -> InputError:
     return InputError(f"{scad}: body {body.name!r} {what}")
 
 
-def build_body(body: Body, scad: str) -> BuiltBody:
-    """Mesh one body; InputError (naming body and file) if empty, 2D or not one volume."""
-    builder = MeshBuilder()
+def build_body(body: Body, scad: str, budget: Budget | None = None) -> BuiltBody:
+    """Mesh one body; InputError (naming body and file) if empty, 2D or not one volume.
+
+    ``budget``: the build's limits and what it has spent (default: a new one).
+    """
+    builder = MeshBuilder(budget)
     try:
         solid = builder.build(body.node, body.color)
     except RecursionError as exc:
@@ -308,17 +320,20 @@ def scene_record(built: Sequence[BuiltBody], source: str, digest: str) -> dict:
     return {"format": SCENE_FORMAT, "source": source, "inputs_sha256": digest, "bodies": bodies}
 
 
-def build_bodies(nodes: Sequence[csg.Node], scad: str) -> list[BuiltBody]:
+def build_bodies(
+    nodes: Sequence[csg.Node], scad: str, budget: Budget | None = None
+) -> list[BuiltBody]:
     """Extract and mesh every body of ``nodes`` (all in memory; nothing written)."""
     bodies = extract_bodies(nodes)
     if not bodies:
-        raise InputError(f"{scad}: the assembly has no bodies (no top-level geometry)")
-    return [build_body(b, scad) for b in bodies]
+        raise ScadError("the assembly has no bodies (no top-level geometry)", scad, 1, 1)
+    budget = Budget() if budget is None else budget
+    return [build_body(b, scad, budget) for b in bodies]
 
 
 def scene_json_text(record: dict) -> str:
     """``record`` as indented JSON with each list of numbers on one line."""
-    text = json.dumps(record, indent=2)
+    text = json.dumps(record, indent=2, allow_nan=False)
     number_list = re.compile(r"\[\s*([-0-9.eE+]+(?:,\s*[-0-9.eE+]+)*)\s*\]")
     return (
         number_list.sub(
@@ -339,15 +354,17 @@ def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: 
     return scene_path
 
 
-def evaluate(scad_path: str | os.PathLike[str]):  # -> geometry.scad_eval.EvalResult
-    """Evaluate an OpenSCAD file (InputError if it does not exist)."""
+def evaluate(
+    scad_path: str | os.PathLike[str], budget: Budget | None = None
+):  # -> geometry.scad_eval.EvalResult
+    """Evaluate an OpenSCAD file (InputError if it does not exist) within ``budget``."""
     from geometry.scad_eval import evaluate_file
 
     path = Path(scad_path)
     if not path.is_file():
         raise InputError(f"{path}: SCAD file not found")
     try:
-        return evaluate_file(path)
+        return evaluate_file(path, budget)
     except RecursionError as exc:
         raise ScadError("recursion too deep while evaluating", str(path)) from exc
 
@@ -361,14 +378,15 @@ def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[st
     """
     scad = Path(scad_path)
     out = Path(out_dir)
-    result = evaluate(scad)
+    budget = Budget()  # one time limit and triangle count for evaluation and meshing
+    result = evaluate(scad, budget)
     files = list(getattr(result, "files", ()) or [scad])
     digest = inputs_sha256(files)
     scene_path = out / "scene.json"
     if _up_to_date(scene_path, digest):
         print(f"{scene_path}: up to date")
         return scene_path
-    built = build_bodies(result.nodes, str(scad))
+    built = build_bodies(result.nodes, str(scad), budget)
     return write_scene(built, out, _source_label(scad), digest)
 
 
