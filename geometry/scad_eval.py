@@ -121,9 +121,32 @@ class Scope:
 
     ``parent`` is the lexical parent (normal variables, functions, modules); ``dyn`` the
     dynamic parent for ``$`` variables (the caller, for module and function bodies);
-    ``uses`` the scopes of files imported with ``use`` (file scopes only)."""
+    ``uses`` the scopes of files imported with ``use`` (file scopes only).
 
-    __slots__ = ("vars", "funcs", "mods", "parent", "dyn", "ctx", "uses")
+    Lookups skip the scopes that cannot hold the name, so that they cost the number of
+    scopes that define something rather than the nesting depth (nested blocks are mostly
+    empty scopes): ``var_up``/``dyn_up`` are the next scopes on the lexical and the ``$``
+    chain that are not ``final`` and empty, ``def_up`` the next lexical one with
+    definitions or uses, ``ctx_up`` the next with a module context. They are taken when
+    the scope is made; that is sound because a scope's definitions and module context are
+    complete before any scope below it is made, and ``final`` is set only once its
+    variables are (see ``Evaluator``).
+    """
+
+    __slots__ = (
+        "vars",
+        "funcs",
+        "mods",
+        "parent",
+        "dyn",
+        "ctx",
+        "uses",
+        "final",
+        "var_up",
+        "dyn_up",
+        "def_up",
+        "ctx_up",
+    )
 
     def __init__(self, parent: Scope | None = None, dyn: Scope | None = None) -> None:
         self.vars: dict[str, Value] = {}
@@ -133,6 +156,19 @@ class Scope:
         self.dyn = dyn
         self.ctx: _ModuleCtx | None = None
         self.uses: list[Scope] = []
+        self.final = False
+        up = dyn if dyn is not None else parent
+        self.var_up = parent if parent is None or not parent._skippable() else parent.var_up
+        self.dyn_up = up if up is None or not up._skippable() else up.dyn_up
+        self.def_up = (
+            parent
+            if parent is None or parent.funcs or parent.mods or parent.uses
+            else parent.def_up
+        )
+        self.ctx_up = parent if parent is None or parent.ctx is not None else parent.ctx_up
+
+    def _skippable(self) -> bool:
+        return self.final and not self.vars
 
 
 _MISSING = object()
@@ -145,13 +181,13 @@ def _lookup_var(scope: Scope, name: str) -> Value:
             v = s.vars.get(name, _MISSING)
             if v is not _MISSING:
                 return v
-            s = s.dyn if s.dyn is not None else s.parent
+            s = s.dyn_up
         return _MISSING
     while s is not None:
         v = s.vars.get(name, _MISSING)
         if v is not _MISSING:
             return v
-        s = s.parent
+        s = s.var_up
     return _MISSING
 
 
@@ -166,7 +202,7 @@ def _lookup_def(scope: Scope, name: str, kind: str) -> Any:
             found = (used.funcs if kind == "funcs" else used.mods).get(name)
             if found is not None:
                 return found
-        s = s.parent
+        s = s.def_up
     return None
 
 
@@ -835,6 +871,7 @@ class Evaluator:
         """Hoist definitions, run assignments, then instantiate the statements in order."""
         self._hoist(stmts, scope)
         self._assign_all(stmts, scope)
+        scope.final = True  # no variable is added to a block after its assignments
         nodes: list[csg.Node] = []
         dispatch = self._stmt_dispatch
         for st in stmts:
@@ -905,6 +942,7 @@ class Evaluator:
             self.tick(first)
             inner = Scope(parent=scope)
             inner.vars[name] = value
+            inner.final = True
             yield from self._loop_scopes(rest, inner)
 
     def _stmt_for(self, st: Any, scope: Scope) -> list[csg.Node]:
@@ -999,6 +1037,7 @@ class Evaluator:
         count = sum(1 for c in st.children if type(c) in self._stmt_dispatch)
         params.vars["$children"] = float(count)
         params.ctx = _ModuleCtx(tuple(st.children), scope)
+        params.final = True
         self._enter(st, name)
         try:
             nodes = self.run_block(user.decl.children, Scope(parent=params))
@@ -1030,7 +1069,7 @@ class Evaluator:
     def _children(self, st: Any, scope: Scope) -> list[csg.Node]:
         s: Scope | None = scope
         while s is not None and s.ctx is None:
-            s = s.parent
+            s = s.ctx_up
         if s is None or s.ctx is None:
             return []
         ctx = s.ctx
@@ -1356,6 +1395,7 @@ class Evaluator:
         """Call a user function or function literal."""
         fscope = Scope(parent=def_scope, dyn=caller)
         self.bind_params(params, args, fscope, def_scope, f"function '{name}'")
+        fscope.final = True
         self._enter(node, name)
         try:
             return self.eval(body, fscope)
