@@ -15,6 +15,7 @@ remembers it).
 
 from __future__ import annotations
 
+import codecs
 import gc
 import hashlib
 import importlib.metadata
@@ -87,7 +88,8 @@ def recursion_limit(limit: int = PY_RECURSION_LIMIT) -> Iterator[None]:
         sys.setrecursionlimit(old)
 
 
-def _get_parser() -> Any:
+def get_parser() -> Any:
+    """The Arpeggio parser of the OpenSCAD grammar (built once, on first use: 0.15 s)."""
     global _parser
     if _parser is None:
         _parser = getOpenSCADParser(reduce_tree=False)
@@ -138,8 +140,8 @@ def check_nesting(text: str, filename: str, max_depth: int) -> None:
 
     Depth counts open brackets ``( [ {`` and module instances chained without braces
     (``translate(v) rotate(a) cube(1)`` is 3 deep: each closing parenthesis followed
-    by a name nests one level). A brace right after a call counts once. Comments and
-    strings are skipped; unbalanced brackets are left to the parser to report.
+    by a name nests one level; ``union() { cube(1); }`` is 2). Comments and strings are
+    skipped; unbalanced brackets are left to the parser to report.
     """
     stack: list[int] = []  # the chain count of each enclosing level
     base = 0  # open brackets plus the chains of the enclosing levels
@@ -152,8 +154,8 @@ def check_nesting(text: str, filename: str, max_depth: int) -> None:
             continue
         grew = False
         if tok in _OPEN:
-            stack.append(0 if tok == "{" and prev == ")" else chain)
-            base += stack[-1] + 1
+            stack.append(chain)
+            base += chain + 1
             chain = 0
             grew = True
         elif tok in _CLOSE:
@@ -171,7 +173,7 @@ def check_nesting(text: str, filename: str, max_depth: int) -> None:
             line, column = _line_col(text, m.start())
             what = f"nesting too deep: {base + chain:,} levels of brackets and module instances"
             raise ScadError(limit_text(what, "depth", max_depth), filename, line, column)
-        prev = tok if tok in _CLOSE else "x"
+        prev = ")" if tok == ")" else "x"
 
 
 def _parse_tree(parser: Any, text: str, filename: str, budget: Budget) -> Any:
@@ -220,7 +222,7 @@ def parse_source(
 
 
 def _parse_checked(text: str, filename: str, budget: Budget) -> tuple[Any, ...]:
-    parser = _get_parser()
+    parser = get_parser()
     source_map = SourceMap()
     source_map.add_origin(filename, text)
 
@@ -300,21 +302,21 @@ def read_source(path: Path) -> str:
         raise ScadError("file not found", str(path)) from None
     except OSError as exc:
         raise ScadError(f"cannot read file ({exc.strerror or exc})", str(path)) from None
+    body = data[3:] if data.startswith(codecs.BOM_UTF8) else data
     try:
-        return data.decode("utf-8-sig")
+        return body.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise _not_utf8(data, exc, str(path)) from None
+        raise _not_utf8(body, exc, str(path)) from None
 
 
 def _not_utf8(data: bytes, exc: UnicodeDecodeError, filename: str) -> ScadError:
+    """The error at the first byte of ``data`` that is not UTF-8 (column in characters)."""
     start = exc.start
     line_start = data.rfind(b"\n", 0, start) + 1
     line = data.count(b"\n", 0, start) + 1
-    prefix = data[line_start:start].decode("utf-8-sig" if line == 1 else "utf-8")
-    byte = data[start]
-    return ScadError(
-        f"not UTF-8 text (byte 0x{byte:02x}: {exc.reason})", filename, line, len(prefix) + 1
-    )
+    column = len(data[line_start:start].decode("utf-8")) + 1
+    message = f"not UTF-8 text (byte 0x{data[start]:02x}: {exc.reason})"
+    return ScadError(message, filename, line, column)
 
 
 def parse_file(

@@ -87,13 +87,14 @@ def _present(nodes: Sequence[csg.Node]) -> list[csg.Node]:
 
 
 def _first_module(node: csg.Node) -> str | None:
-    """Name of the first user module instantiated in ``node`` (pre-order)."""
-    if isinstance(node, csg.Group) and node.module:
-        return node.module
-    for child in getattr(node, "children", ()):
-        name = _first_module(child)
-        if name:
-            return name
+    """Name of the first user module instantiated in ``node`` (pre-order; iterative, for
+    trees as deep as the nesting limit allows)."""
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, csg.Group) and n.module:
+            return n.module
+        stack.extend(reversed(getattr(n, "children", ())))
     return None
 
 
