@@ -20,7 +20,7 @@ export MPLCONFIGDIR := $(CURDIR)/.cache/matplotlib
 export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
-.PHONY: setup meshes plan render verify bench bench-meshes bench-collision docs test lint clean
+.PHONY: setup meshes plan render verify bench bench-meshes bench-collision fuzz docs test lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -56,6 +56,13 @@ bench-meshes: $(STAMP)
 bench-collision: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
 	$(PY) scripts/bench_collision.py
+
+# make fuzz [N=10000] [SEED=1]: N is the bench's variable too, so its default here is
+# 10000 unless N is given on the command line or in the environment.
+FUZZ_N := $(if $(filter command line environment,$(origin N)),$(N),10000)
+
+fuzz: $(STAMP)
+	nice -n 10 $(PY) -m benchmarks.fuzz --kind scad --n $(FUZZ_N) --seed $(SEED) --out $(or $(OUT),bench/fuzz)
 
 docs: $(STAMP)
 	$(PY) -m scripts.make_docs

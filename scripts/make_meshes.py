@@ -2,7 +2,8 @@
 
 Writes DIR/meshes/<body>.stl, DIR/meshes/<body>.colors.npy and DIR/scene.json (see
 docs/architecture.md); skips the work when the inputs have not changed. Bad input: one
-line on stderr, exit code 2, nothing written.
+line on stderr, exit code 2, nothing written. The interpreter's resource limits come from
+``SCAD_*`` environment variables (README, "Limits"; ``geometry/scad_limits.py``).
 """
 
 from __future__ import annotations
@@ -50,6 +51,13 @@ def main(argv: list[str] | None = None) -> int:
         scene_path = build_scene(args.scad, args.out)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError:  # the limits should prevent it: one line, nothing written
+        print(
+            f"error: {args.scad}: out of memory while building (lower the SCAD_MAX_* limits; "
+            "see the README's Limits)",
+            file=sys.stderr,
+        )
         return 2
     print(report(scene_path, time.perf_counter() - start))
     return 0

@@ -1,0 +1,1 @@
+"""Benchmarks and robustness harnesses, run from the repository root (``python -m ...``)."""

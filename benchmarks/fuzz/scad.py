@@ -1,0 +1,342 @@
+"""The ``.scad`` input kind: seeded mutations of our OpenSCAD files, read by
+``scripts.make_meshes``.
+
+The corpus is every ``.scad`` file of ``scad/``, ``tests/geometry/scad/`` and
+``tests/geometry/data/``. A case copies the entry file's folder tree (so ``include`` and
+``use`` resolve), mutates the entry or a file it includes, and builds the entry. Each case
+applies one to three mutations, drawn by weight from ``MUTATIONS``:
+
+- ``number``: a number literal becomes an extreme value (1e300, 1/0, 0/0, -0, 1e-300, ...)
+- ``special``: ``$fn``/``$fa``/``$fs`` set to an extreme value, globally or in one call
+- ``token`` / ``line`` / ``bracket``: deletion, duplication or swap of tokens, lines,
+  brackets and separators
+- ``nesting``: deep nesting (chained translates, nested unions, parentheses, vectors,
+  recursive modules and functions), 50 to 3,000 levels
+- ``loop``: a loop or list comprehension of up to 10^12 iterations
+- ``name``: a 5,000-character identifier, ``use``/``include`` name or string
+- ``bytes``: non-UTF-8 bytes, NUL bytes or truncation, at the byte level
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import re
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+from benchmarks.fuzz.kinds import Case, InputKind
+
+REPO = Path(__file__).resolve().parents[2]
+CORPUS_ROOTS = ("scad", "tests/geometry/scad", "tests/geometry/data")
+EXTREME_NUMBERS = (
+    "1e300",
+    "-1e300",
+    "(1/0)",
+    "(-1/0)",
+    "(0/0)",
+    "-0",
+    "1e-300",
+    "1e9",
+    "1e12",
+    "1e6",
+    "4294967297",
+    "-1",
+    "0",
+)
+SPECIAL_VALUES = ("(1/0)", "(0/0)", "1e9", "1e6", "1e300", "-1", "0", "1e-300", "100000")
+NESTING_DEPTHS = (50, 500, 1000, 1001, 3000)
+
+_TOKEN = re.compile(
+    r'"(?:[^"\\]|\\.)*"|//[^\n]*|/\*.*?\*/|[A-Za-z_$][A-Za-z0-9_$]*'
+    r"|(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|\S",
+    re.S,
+)
+_NUMBER = re.compile(r"(?<![A-Za-z0-9_$.])(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_IDENT = re.compile(r"(?<![A-Za-z0-9_$])[A-Za-z_][A-Za-z0-9_]*")
+_CALL = re.compile(r"\b([A-Za-z_][A-Za-z0-9_]*)\s*\(")
+_STATEMENT_START = re.compile(r"(?m)^[ \t]*(?=[A-Za-z_!#%*])")
+_IMPORT = re.compile(r"\b(?:include|use)\s*<([^>]+)>")
+_BRACKETS = "{}()[];,"
+
+
+def _pick(rng: random.Random, matches: list[re.Match[str]]) -> re.Match[str] | None:
+    return rng.choice(matches) if matches else None
+
+
+def _splice(text: str, start: int, end: int, new: str) -> str:
+    return text[:start] + new + text[end:]
+
+
+def _where(text: str, offset: int) -> str:
+    line = text.count("\n", 0, offset) + 1
+    return f"{line}:{offset - text.rfind(chr(10), 0, offset)}"
+
+
+# ---- text mutations: (rng, text) -> (text, description) ------------------------------
+
+
+def mutate_number(rng: random.Random, text: str) -> tuple[str, str]:
+    """Replace a number literal with an extreme value."""
+    m = _pick(rng, list(_NUMBER.finditer(text)))
+    if m is None:
+        return text, "number: none"
+    value = rng.choice(EXTREME_NUMBERS)
+    where = _where(text, m.start())
+    return _splice(text, m.start(), m.end(), value), f"number {m.group()!r}->{value} @{where}"
+
+
+def mutate_special(rng: random.Random, text: str) -> tuple[str, str]:
+    """Set $fn, $fa or $fs to an extreme value, at the top or as one call's argument."""
+    name = rng.choice(("$fn", "$fa", "$fs"))
+    value = rng.choice(SPECIAL_VALUES)
+    calls = list(_CALL.finditer(text))
+    if calls and rng.random() < 0.6:
+        m = rng.choice(calls)
+        new = f"{m.group()}{name} = {value}, "
+        where = _where(text, m.start())
+        return _splice(text, m.start(), m.end(), new), f"special {name}={value} in call @{where}"
+    return f"{name} = {value};\n{text}", f"special {name}={value} global"
+
+
+def mutate_token(rng: random.Random, text: str) -> tuple[str, str]:
+    """Delete, duplicate or swap tokens."""
+    tokens = list(_TOKEN.finditer(text))
+    if not tokens:
+        return text, "token: none"
+    m = rng.choice(tokens)
+    op = rng.choice(("delete", "duplicate", "swap"))
+    where = _where(text, m.start())
+    if op == "delete":
+        return _splice(text, m.start(), m.end(), ""), f"token delete {m.group()[:20]!r} @{where}"
+    if op == "duplicate":
+        new = m.group() + " " + m.group()
+        return _splice(text, m.start(), m.end(), new), f"token dup {m.group()[:20]!r} @{where}"
+    other = rng.choice(tokens)
+    a, b = sorted((m, other), key=lambda t: t.start())
+    if a.start() == b.start():
+        return text, "token swap: same"
+    swapped = text[: a.start()] + b.group() + text[a.end() : b.start()] + a.group()
+    swapped += text[b.end() :]
+    return swapped, f"token swap {a.group()[:10]!r}<->{b.group()[:10]!r} @{where}"
+
+
+def mutate_line(rng: random.Random, text: str) -> tuple[str, str]:
+    """Delete or duplicate a line (or a block of up to 5)."""
+    lines = text.split("\n")
+    i = rng.randrange(len(lines))
+    n = rng.choice((1, 1, 2, 5))
+    if rng.random() < 0.5:
+        del lines[i : i + n]
+        return "\n".join(lines), f"line delete {i + 1}+{n}"
+    lines[i:i] = lines[i : i + n]
+    return "\n".join(lines), f"line dup {i + 1}+{n}"
+
+
+def mutate_bracket(rng: random.Random, text: str) -> tuple[str, str]:
+    """Delete or insert a bracket, semicolon or comma."""
+    spots = [i for i, c in enumerate(text) if c in _BRACKETS]
+    if spots and rng.random() < 0.5:
+        i = rng.choice(spots)
+        return _splice(text, i, i + 1, ""), f"bracket delete {text[i]!r} @{_where(text, i)}"
+    i = rng.randrange(len(text) + 1)
+    c = rng.choice(_BRACKETS)
+    return _splice(text, i, i, c), f"bracket insert {c!r} @{_where(text, i)}"
+
+
+def mutate_nesting(rng: random.Random, text: str) -> tuple[str, str]:
+    """Deep nesting of statements, expressions or calls."""
+    depth = rng.choice(NESTING_DEPTHS)
+    form = rng.choice(("translate", "union", "paren", "vector", "module", "function"))
+    if form == "translate":
+        starts = list(_STATEMENT_START.finditer(text))
+        m = _pick(rng, starts)
+        at = m.end() if m else 0
+        return _splice(text, at, at, "translate([0, 0, 0]) " * depth), f"nesting translate x{depth}"
+    if form == "union":
+        return "union() {" * depth + text + "}" * depth, f"nesting union x{depth}"
+    if form in ("paren", "vector"):
+        m = _pick(rng, list(_NUMBER.finditer(text)))
+        if m is None:
+            return text, f"nesting {form}: no number"
+        o, c = ("(", ")") if form == "paren" else ("[", "]")
+        new = o * depth + m.group() + c * depth
+        return _splice(text, m.start(), m.end(), new), f"nesting {form} x{depth}"
+    if form == "module":
+        extra = (
+            "\nmodule fuzz_deep(n) { if (n > 0) translate([0, 0, 1]) fuzz_deep(n - 1); "
+            f"else cube(1); }}\nfuzz_deep({depth});\n"
+        )
+        return text + extra, f"nesting module recursion x{depth}"
+    extra = f"\nfunction fuzz_f(n) = n <= 0 ? 0 : 1 + fuzz_f(n - 1);\ncube(fuzz_f({depth}) + 1);\n"
+    return text + extra, f"nesting function recursion x{depth}"
+
+
+def mutate_loop(rng: random.Random, text: str) -> tuple[str, str]:
+    """A long loop or comprehension (up to 10^12 iterations: the time limit's job)."""
+    n = rng.choice(("1e3", "1e5", "1e6", "2e6"))
+    form = rng.choice(
+        (
+            f"for (i = [0 : {n}]) translate([i, 0, 0]) cube(0.5);",
+            f"fuzz_v = [for (i = [0 : {n}]) [for (j = [0 : {n}]) i * j]];",
+            f"fuzz_v = [for (i = [0 : {n}]) i]; echo(len(fuzz_v));",
+            f"for (i = [0 : {n}]) sphere(1);",
+            "fuzz_s = [for (i = 0; i < 1e9; i = i + 1) i];",
+            f"echo(len(str([for (i = [0 : {n}]) i])));",
+        )
+    )
+    return f"{text}\n{form}\n", f"loop {form[:40]!r}"
+
+
+def mutate_name(rng: random.Random, text: str) -> tuple[str, str]:
+    """A very long identifier, use/include name or string."""
+    long = "n" * 5000
+    form = rng.choice(("ident", "use", "include", "string"))
+    if form == "ident":
+        m = _pick(rng, list(_IDENT.finditer(text)))
+        if m is not None:
+            return _splice(text, m.start(), m.end(), long), f"name ident {m.group()!r} long"
+    if form in ("use", "include"):
+        return f"{form} <{long}.scad>\n{text}", f"name {form} <5000 chars>"
+    return f'{text}\necho("{"x" * 100_000}");\n', "name string 100000 chars"
+
+
+def mutate_bytes(rng: random.Random, data: bytes) -> tuple[bytes, str]:
+    """Byte-level corruption: non-UTF-8 bytes, a NUL, an invalid sequence, truncation."""
+    if not data:
+        return b"\xff", "bytes: empty -> 0xff"
+    i = rng.randrange(len(data))
+    op = rng.choice(("high", "nul", "invalid", "truncate", "many"))
+    if op == "high":
+        return data[:i] + bytes([rng.randrange(0x80, 0x100)]) + data[i + 1 :], f"bytes high @{i}"
+    if op == "nul":
+        return data[:i] + b"\x00" + data[i:], f"bytes nul @{i}"
+    if op == "invalid":
+        return data[:i] + b"\xc3\x28\xe2\x82" + data[i:], f"bytes invalid @{i}"
+    if op == "truncate":
+        return data[:i], f"bytes truncate @{i}"
+    out = bytearray(data)
+    for _ in range(rng.randint(2, 20)):
+        out[rng.randrange(len(out))] = rng.randrange(256)
+    return bytes(out), "bytes many random"
+
+
+TextMutation = Callable[[random.Random, str], tuple[str, str]]
+MUTATIONS: dict[str, tuple[float, TextMutation | None]] = {
+    "number": (6.0, mutate_number),
+    "special": (2.0, mutate_special),
+    "token": (3.0, mutate_token),
+    "line": (1.5, mutate_line),
+    "bracket": (1.5, mutate_bracket),
+    "nesting": (1.0, mutate_nesting),
+    "loop": (0.5, mutate_loop),
+    "name": (0.5, mutate_name),
+    "bytes": (1.0, None),  # applied to the encoded text, last
+}
+
+
+def mutate(rng: random.Random, text: str) -> tuple[bytes, list[str]]:
+    """``text`` after one to three mutations drawn from ``MUTATIONS``; their descriptions."""
+    names = list(MUTATIONS)
+    weights = [MUTATIONS[n][0] for n in names]
+    chosen = rng.choices(names, weights, k=rng.choice((1, 1, 1, 2, 3)))
+    done: list[str] = []
+    for name in chosen:
+        fn = MUTATIONS[name][1]
+        if fn is not None:
+            text, what = fn(rng, text)
+            done.append(what)
+    data = text.encode("utf-8")
+    if "bytes" in chosen:
+        data, what = mutate_bytes(rng, data)
+        done.append(what)
+    return data, done
+
+
+# ---- the corpus and the case -----------------------------------------------------------
+
+
+def corpus(repo: Path = REPO) -> list[tuple[Path, Path]]:
+    """(root folder, entry file relative to it) for every corpus file, sorted."""
+    entries = []
+    for root in CORPUS_ROOTS:
+        folder = repo / root
+        entries += [(folder, p.relative_to(folder)) for p in sorted(folder.rglob("*.scad"))]
+    return entries
+
+
+_CORPUS = corpus()
+
+
+def _imports(path: Path) -> list[Path]:
+    text = path.read_text(encoding="utf-8", errors="replace")
+    found = [path.parent / m.group(1) for m in _IMPORT.finditer(text)]
+    return [p for p in found if p.is_file()]
+
+
+def make_case(rng: random.Random, work: Path) -> Case:
+    """Copy a corpus entry's tree into ``work/src``, mutate the entry or a file it
+    includes or uses, and return the make_meshes case building it into ``work/out``."""
+    root, entry = rng.choice(_CORPUS)
+    src = work / "src"
+    for path in root.rglob("*.scad"):
+        dest = src / path.relative_to(root)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, dest)
+    target = src / entry
+    imported = _imports(target)
+    if imported and rng.random() < 0.25:
+        target = rng.choice(imported)
+    data, done = mutate(rng, target.read_text(encoding="utf-8"))
+    target.write_bytes(data)
+    out = work / "out"
+    described = f"{root.relative_to(REPO) / entry}"
+    if target != src / entry:
+        described += f" (mutated {target.relative_to(src)})"
+    return Case(
+        ["--scad", str(src / entry), "--out", str(out)],
+        target,
+        f"{described}: {'; '.join(done)}",
+        lambda: check_scene(out / "scene.json"),
+    )
+
+
+def check_scene(scene: Path) -> str | None:
+    """None when ``scene`` is strict JSON (no NaN or Infinity) with a list of bodies whose
+    mesh files exist; else what is wrong."""
+
+    def refuse(name: str) -> None:
+        raise ValueError(f"non-standard JSON constant {name}")
+
+    try:
+        data = json.loads(scene.read_text(encoding="utf-8"), parse_constant=refuse)
+    except (OSError, ValueError) as exc:
+        return f"{scene.name}: {exc}"
+    bodies = data.get("bodies") if isinstance(data, dict) else None
+    if not isinstance(bodies, list) or not bodies:
+        return f"{scene.name}: no bodies"
+    for body in bodies:
+        if not (scene.parent / str(body.get("mesh", ""))).is_file():
+            return f"{scene.name}: mesh of {body.get('name')!r} missing"
+    return None
+
+
+def warm_up() -> None:
+    """Import the interpreter, builder and scene writer and build the OpenSCAD grammar
+    (0.5 s together) once, before the fork server forks."""
+    import geometry.scad_eval
+    import geometry.scene  # noqa: F401 - imported for the children
+    from geometry.scad_parse import get_parser
+
+    get_parser()
+    assert geometry.scad_eval.BUILTIN_MODULES
+
+
+KIND = InputKind(
+    name="scad",
+    module="scripts.make_meshes",
+    make_case=make_case,
+    env={"SCAD_TIME_LIMIT": "5"},  # the interpreter's own limit, below the harness timeout
+    warm_up="benchmarks.fuzz.scad:warm_up",
+)

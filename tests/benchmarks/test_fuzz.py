@@ -1,0 +1,134 @@
+"""Our fuzz harness: isolated runs and their classification, deterministic cases, and a
+short seeded sample of mutated ``.scad`` files that must all end as promised (``make fuzz``
+runs the long campaign)."""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+from pathlib import Path
+
+import pytest
+
+from benchmarks.fuzz import scad
+from benchmarks.fuzz.campaign import Settings, report_markdown, run_campaign
+from benchmarks.fuzz.outcome import GOOD, OUTCOMES, classify, message_kind
+from benchmarks.fuzz.process import ForkServer, Limits, run_exec
+from tests.conftest import REPO
+
+MODULE = "tests.benchmarks.misbehave"
+EXPECTED = {
+    "ok": "built",
+    "located": "located error",
+    "echo": "located error",
+    "unlocated": "error without location",
+    "two-lines": "multi-line error",
+    "traceback": "traceback",
+    "segfault": "crash",
+    "abort": "crash",
+    "hang": "timeout",
+    "memory": "memory",
+    "rss": "memory",
+    "exit3": "other exit",
+}
+LIMITS = Limits(seconds=1.5, memory_bytes=1 << 30)
+REPORT_BYTES = 200 << 20
+
+
+@pytest.fixture(scope="module")
+def server():
+    with ForkServer(MODULE, REPO, dict(os.environ)) as s:
+        yield s
+
+
+@pytest.mark.parametrize("what", sorted(EXPECTED))
+def test_forked_runs_are_isolated_and_classified(server: ForkServer, tmp_path: Path, what: str):
+    result = server.run([what], tmp_path, dict(os.environ), LIMITS, tmp_path / "io")
+    outcome, detail = classify(result, REPORT_BYTES)
+    assert outcome == EXPECTED[what], (outcome, detail, result.stderr[-500:])
+    if what == "hang":
+        assert result.seconds < LIMITS.seconds + 2
+    if what == "segfault":
+        assert detail == "signal SIGSEGV"
+
+
+@pytest.mark.parametrize("what", ["ok", "located", "segfault", "hang"])
+def test_fresh_process_runs_match(tmp_path: Path, what: str):
+    result = run_exec(MODULE, [what], REPO, dict(os.environ), LIMITS, tmp_path / "io")
+    assert classify(result, REPORT_BYTES)[0] == EXPECTED[what]
+
+
+def test_bad_output_is_its_own_outcome(server: ForkServer, tmp_path: Path):
+    result = server.run(["ok"], tmp_path, dict(os.environ), LIMITS, tmp_path / "io")
+    assert classify(result, REPORT_BYTES, lambda: "scene.json: NaN") == (
+        "bad output",
+        "scene.json: NaN",
+    )
+
+
+def test_scene_check_refuses_nan(tmp_path: Path):
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "a.stl").write_bytes(b"x")
+    scene = tmp_path / "scene.json"
+    scene.write_text('{"bodies": [{"name": "a", "mesh": "meshes/a.stl", "volume": 1.0}]}')
+    assert scad.check_scene(scene) is None
+    scene.write_text('{"bodies": [{"name": "a", "mesh": "meshes/a.stl", "volume": NaN}]}')
+    assert "NaN" in scad.check_scene(scene)
+
+
+def test_message_kinds_group_errors():
+    a = message_kind("error: /x/a.scad:3:4: cube(): 1e300 in its size is beyond the ±1e9 mm")
+    b = message_kind("error: /y/b.scad:10:1: cube(): -5 in its size is beyond the ±1e9 mm")
+    assert a == b == "cube(): N in its size is beyond the ±N mm"
+
+
+def test_cases_are_a_function_of_seed_and_index(tmp_path: Path):
+    made = []
+    for attempt in range(2):
+        work = tmp_path / f"w{attempt}"
+        work.mkdir()
+        case = scad.make_case(random.Random("5:17"), work)
+        made.append((case.input_file.read_bytes(), case.description))
+    assert made[0] == made[1]
+
+
+@pytest.mark.parametrize("name", sorted(scad.MUTATIONS))
+def test_every_mutation_runs_on_every_corpus_file(name: str):
+    rng = random.Random(name)
+    for root, entry in scad.corpus():
+        text = (root / entry).read_text(encoding="utf-8")
+        fn = scad.MUTATIONS[name][1]
+        if fn is None:
+            data, what = scad.mutate_bytes(rng, text.encode())
+            assert isinstance(data, bytes) and what.startswith("bytes")
+        else:
+            mutated, what = fn(rng, text)
+            assert isinstance(mutated, str) and what
+
+
+# The other half of the located-error work (empty, 2D-only and multi-piece bodies) is on
+# another branch; until it is merged those body errors name file and body but no line.
+PENDING_UNLOCATED = re.compile(r"body '[^']*' (is empty|is 2D|is not one connected)")
+
+
+def test_seeded_sample_ends_as_promised(tmp_path: Path):
+    settings = Settings(
+        kind="scad",
+        n=180,
+        seed=20260101,
+        jobs=2,
+        limits=Limits(seconds=10.0, memory_bytes=4 << 30),
+        env={"SCAD_TIME_LIMIT": "1"},
+    )
+    summary = run_campaign(settings, tmp_path, progress=False)
+    counts = summary.counts()
+    assert sum(counts.values()) == settings.n and set(counts) == set(OUTCOMES)
+    assert counts["built"] > 10 and counts["located error"] > 100, counts
+    unexpected = [
+        r
+        for r in summary.failures()
+        if not (r.outcome == "error without location" and PENDING_UNLOCATED.search(r.detail))
+    ]
+    assert not unexpected, report_markdown(summary)
+    assert all(r.outcome in GOOD or PENDING_UNLOCATED.search(r.detail) for r in summary.records)
