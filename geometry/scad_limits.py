@@ -33,6 +33,7 @@ from typing import Any, TypeVar
 from geometry.errors import InputError, ScadError
 
 MAX_COORDINATE = 1e9  # mm: every coordinate, length and translation, local and world
+MAX_STACK_BYTES = 1 << 30  # address space reserved for the deep thread's stack, at most
 
 Where = tuple[str | None, int | None, int | None]
 NOWHERE: Where = (None, None, None)
@@ -167,8 +168,10 @@ class Budget:
             )
 
     def stack_bytes(self) -> int:
-        """C stack for work nested as deeply as the limits allow (see ``run_deep``)."""
-        return (64 << 20) + (self.limits.depth + self.limits.calls) * (48 << 10)
+        """C stack for work nested as deeply as the limits allow (see ``run_deep``): 16 KiB
+        a level (the parser needs under 6), at most ``MAX_STACK_BYTES``."""
+        wanted = (64 << 20) + (self.limits.depth + self.limits.calls) * (16 << 10)
+        return min(wanted, MAX_STACK_BYTES)
 
     def recursion_limit(self) -> int:
         """Python frames for work nested as deeply as the limits allow."""
@@ -202,6 +205,13 @@ def run_deep(budget: Budget, work: Callable[[], T]) -> T:
         threading.stack_size(budget.stack_bytes())
         thread = threading.Thread(target=target, name="scad-deep", daemon=True)
         thread.start()
+    except (RuntimeError, ValueError, MemoryError) as exc:
+        sys.setrecursionlimit(old_limit)
+        mib = budget.stack_bytes() >> 20
+        raise InputError(
+            f"cannot start the interpreter's thread with a {mib:,} MiB stack ({exc}); "
+            f"lower {ENV['depth']} or {ENV['calls']}"
+        ) from None
     finally:
         threading.stack_size(old_stack)
     try:
