@@ -5,11 +5,11 @@ Only keys the contract fixes are required; every other number is shown when pres
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any
 
+from geometry.jsonio import json_text
 from render.inputs import PlanOutputs
 from render.output import atomic_path
 
@@ -117,7 +117,7 @@ def _fmt(v: Any) -> str:
     if isinstance(v, list | tuple) and all(isinstance(x, int | float) for x in v):
         return "(" + ", ".join(f"{float(x):.4g}" for x in v) + ")"
     if isinstance(v, dict | list):
-        return "`" + json.dumps(v, separators=(", ", ": "))[:300] + "`"
+        return "`" + json_text(v, separators=(", ", ": "))[:300] + "`"
     return str(v)
 
 

@@ -35,6 +35,7 @@ import numpy as np
 
 from geometry.atomic import atomic_path, write_text_atomic
 from geometry.errors import InputError
+from geometry.jsonio import json_text
 from scripts.bench_common import RUN_FIELDS, BenchProblem, empty_run, jsonable
 
 PLANNERS: tuple[str, ...] = ("ours", "ours-parallel", "ompl-rrtconnect", "ompl-rrt")
@@ -217,7 +218,7 @@ def write_paths_sidecar(out: Path, problem: BenchProblem) -> None:
         "interpolation": {"reference_point": list(problem.reference_point)},
         "release_segment": bool(problem.release),
     }
-    write_text_atomic(out / "paths" / "plan.json", json.dumps(side, indent=1) + "\n")
+    write_text_atomic(out / "paths" / "plan.json", json_text(side, indent=1) + "\n")
 
 
 def progress_line(i: int, total: int, run: dict[str, Any]) -> str:
@@ -309,7 +310,7 @@ def write_results(
 ) -> None:
     """Write ``results.json`` atomically."""
     doc = {"machine": machine, "date": date, "config": config, "runs": runs}
-    write_text_atomic(out / "results.json", json.dumps(doc, indent=1, default=jsonable) + "\n")
+    write_text_atomic(out / "results.json", json_text(doc, default=jsonable, indent=1) + "\n")
 
 
 # ---------------------------------------------------------------------------------------
@@ -735,7 +736,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     _clear_previous(out)
     problem_json = out / "problem.json"
-    write_text_atomic(problem_json, json.dumps(problem.to_json(), indent=1) + "\n")
+    write_text_atomic(problem_json, json_text(problem.to_json(), indent=1) + "\n")
     from scripts.bench_ompl import GOAL_BIAS, RESOLUTION, so3_weight
 
     date = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")

@@ -8,7 +8,6 @@ Usage: python scripts/bench_collision.py [--scene build/scene.json] [--out bench
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import platform
@@ -28,6 +27,7 @@ import numpy as np  # noqa: E402
 from geometry.atomic import write_text_atomic  # noqa: E402
 from geometry.certify import CoalBackend, FclBackend, certify_motion, coal_available  # noqa: E402
 from geometry.collision import CollisionWorld  # noqa: E402
+from geometry.jsonio import json_text  # noqa: E402
 from geometry.pose import (  # noqa: E402
     make_pose,
     pose_from_reference,
@@ -217,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     out = bench(Path(args.scene), args.repeat, args.poses)
     print_report(out)
-    write_text_atomic(args.out, json.dumps(out, indent=2, default=float) + "\n")
+    write_text_atomic(args.out, json_text(out, default=float, indent=2) + "\n")
     print(f"\nwritten {args.out}")
     return 0 if all(math.isfinite(v) for v in out["discrete_us"].values()) else 1
 

@@ -8,7 +8,6 @@ times, prints both medians and the ratio, and writes bench/meshes.json.
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import shutil
 import statistics
@@ -23,6 +22,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from geometry.atomic import write_text_atomic  # noqa: E402
+from geometry.jsonio import json_text  # noqa: E402
 from geometry.scene import build_bodies, evaluate  # noqa: E402
 
 
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         record["ratio"] = ratio
         print(f"openscad: median of {len(runs)} {median * 1000:8.1f} ms (openscad -o out.stl)")
         print(f"ratio:    {ratio:.1f}x faster (target >= 20x)")
-    write_text_atomic(args.out, json.dumps(record, indent=2) + "\n")
+    write_text_atomic(args.out, json_text(record, indent=2) + "\n")
     print(f"wrote {args.out}")
     return 0
 

@@ -29,6 +29,7 @@ from typing import Any
 
 from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
+from geometry.jsonio import json_text
 
 
 class _Timed:
@@ -232,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.one:
         planner, seed_s, mode = args.one.split(":")
         row = profile_ompl(args.problem, planner, int(seed_s), args.time_limit, args.top, mode)
-        write_text_atomic(args.out, json.dumps(row, default=str))
+        write_text_atomic(args.out, json_text(row, default=str))
         return 0
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
@@ -266,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    write_text_atomic(args.out, json.dumps({"runs": rows}, indent=1, default=str) + "\n")
+    write_text_atomic(args.out, json_text({"runs": rows}, default=str, indent=1) + "\n")
     print(f"wrote {args.out}")
     return 0
 

@@ -24,6 +24,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from geometry.atomic import write_text_atomic  # noqa: E402
+from geometry.jsonio import json_text  # noqa: E402
 
 PLAN_FILES = ("plan.json", "path.csv", "trajectory.csv", "tree.npz")
 
@@ -115,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "versions": {"pyvista": pyvista.__version__, "vtk": vtk.vtkVersion.GetVTKVersion()},
     }
-    write_text_atomic(args.out, json.dumps(result, indent=2) + "\n")
+    write_text_atomic(args.out, json_text(result, indent=2) + "\n")
     print(f"bench_render: median {result['median_wall_s']:.1f} s -> {args.out}")
     return 0
 

@@ -11,7 +11,6 @@ not counted for anyone.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -19,6 +18,7 @@ import traceback
 from typing import Any
 
 from geometry.atomic import write_text_atomic
+from geometry.jsonio import json_text
 from scripts.bench_common import BenchProblem, empty_run, jsonable, load_world
 
 
@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         run = empty_run(args.planner, args.seed)
         run["error"] = f"{type(exc).__name__}: {exc}"
     run["wall_s"] = time.perf_counter() - t0
-    write_text_atomic(args.result, json.dumps(run, default=jsonable))
+    write_text_atomic(args.result, json_text(run, default=jsonable))
     return 0
 
 

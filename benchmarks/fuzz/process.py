@@ -188,7 +188,7 @@ class ForkServer:
         }
         with self._lock:
             assert self._proc.stdin is not None and self._proc.stdout is not None
-            self._proc.stdin.write(json.dumps(request) + "\n")
+            self._proc.stdin.write(json.dumps(request, allow_nan=False) + "\n")
             self._proc.stdin.flush()
             reply = self._proc.stdout.readline()
         if not reply:
@@ -281,7 +281,7 @@ def _serve(module: str, warm_up: str) -> None:
             "seconds": time.monotonic() - start,
             "max_rss_bytes": rss,
         }
-        replies.write(json.dumps(reply) + "\n")
+        replies.write(json.dumps(reply, allow_nan=False) + "\n")
         replies.flush()
 
 

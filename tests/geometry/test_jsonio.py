@@ -27,3 +27,27 @@ def test_errors_name_the_file(tmp_path: Path, text: str | None, message: str) ->
     with pytest.raises(InputError, match=message) as err:
         read_json_object(p, "plan")
     assert str(p) in str(err.value)
+
+
+def test_json_text_is_strict_json() -> None:
+    import json
+    import math
+
+    import numpy as np
+
+    from geometry.jsonio import json_text
+
+    doc = {"a": math.nan, "b": [1.0, math.inf, (2, -math.inf)], "c": np.float64(3.5)}
+    doc["d"] = np.array([1.0, np.nan])
+    text = json_text(doc, indent=1)
+
+    def refuse(name: str) -> None:
+        raise AssertionError(name)
+
+    assert json.loads(text, parse_constant=refuse) == {
+        "a": None,
+        "b": [1.0, None, [2, None]],
+        "c": 3.5,
+        "d": [1.0, None],
+    }
+    assert json_text({"x": object()}, default=lambda o: "obj") == '{"x": "obj"}'
