@@ -64,6 +64,7 @@ class Summary:
     settings: Settings
     records: list[Record]
     seconds: float
+    commit: str = "unknown"  # of the code under test, when the campaign started
 
     def counts(self) -> dict[str, int]:
         """Cases per outcome, every outcome listed."""
@@ -154,6 +155,7 @@ def run_campaign(settings: Settings, out_dir: Path, progress: bool = True) -> Su
         finally:
             worker.close()
 
+    commit = _commit()
     start = time.monotonic()
     threads = [threading.Thread(target=work, args=(k,)) for k in range(settings.jobs)]
     for t in threads:
@@ -164,7 +166,7 @@ def run_campaign(settings: Settings, out_dir: Path, progress: bool = True) -> Su
         bar.close()
     shutil.rmtree(out_dir / "work", ignore_errors=True)
     records.sort(key=lambda r: r.index)
-    return Summary(settings, records, time.monotonic() - start)
+    return Summary(settings, records, time.monotonic() - start, commit)
 
 
 def _progress(total: int):  # -> tqdm
@@ -203,7 +205,7 @@ def report_json(summary: Summary) -> dict:
     return {
         "format": "fuzz/1",
         "kind": s.kind,
-        "commit": _commit(),
+        "commit": summary.commit,
         "settings": {**asdict(s), "limits": asdict(s.limits)},
         "seconds": round(summary.seconds, 1),
         "counts": summary.counts(),
@@ -225,7 +227,7 @@ def report_markdown(summary: Summary) -> str:
     mem = s.memory_report_bytes / 2**30
     lines = [
         f"Fuzz campaign `{s.kind}`: {len(summary.records):,} cases, seed {s.seed} "
-        f"(cases {s.first}–{s.first + s.n - 1}), commit {_commit()}, {s.jobs} workers, "
+        f"(cases {s.first}–{s.first + s.n - 1}), commit {summary.commit}, {s.jobs} workers, "
         f"{'forked' if s.fork else 'fresh'} processes, limits {s.limits.seconds:g} s and "
         f"{s.limits.memory_bytes / 2**30:g} GiB address space per case, memory reported "
         f"above {mem:g} GiB; {summary.seconds / 60:.1f} min.",
