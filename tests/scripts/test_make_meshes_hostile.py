@@ -4,15 +4,11 @@ on stderr naming file, line and column, exit code 2, nothing written, within sec
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-from tests.conftest import REPO
-from tests.scripts.test_make_meshes import files_in
+from tests.scripts.test_make_meshes import files_in, run
 
 HOSTILE = {
     # SIGSEGV in manifold3d before
@@ -57,17 +53,6 @@ HOSTILE = {
 }
 
 
-def run(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "scripts.make_meshes", *args],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, **(env or {})},
-    )
-
-
 @pytest.mark.parametrize("case", sorted(HOSTILE))
 def test_hostile_input_one_located_line_exit_2(tmp_path: Path, case: str) -> None:
     source, message = HOSTILE[case]
@@ -82,26 +67,28 @@ def test_hostile_input_one_located_line_exit_2(tmp_path: Path, case: str) -> Non
     assert files_in(out) == []
 
 
-def test_bad_limit_variable_is_one_line(tmp_path: Path) -> None:
+def test_bad_limit_variable_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     scad = tmp_path / "ok.scad"
     scad.write_text("cube(1);\n")
-    result = run(
-        "--scad", str(scad), "--out", str(tmp_path / "out"), env={"SCAD_MAX_DEPTH": "deep"}
-    )
+    monkeypatch.setenv("SCAD_MAX_DEPTH", "deep")  # the subprocess inherits it
+    result = run("--scad", str(scad), "--out", str(tmp_path / "out"))
     assert result.returncode == 2
     assert result.stderr.strip() == (
         "error: environment variable SCAD_MAX_DEPTH='deep': expected a positive integer"
     )
 
 
-def test_raised_limit_builds_and_scene_is_strict_json(tmp_path: Path) -> None:
+def test_raised_limit_builds_and_scene_is_strict_json(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     scad = tmp_path / "fine.scad"
     scad.write_text("sphere(1, $fn = 12000);\n")
     out = tmp_path / "out"
     refused = run("--scad", str(scad), "--out", str(out))
     assert refused.returncode == 2 and "set SCAD_MAX_FRAGMENTS to raise it" in refused.stderr
     scad.write_text("cylinder(h = 1, r = 1, $fn = 12000);\n")
-    built = run("--scad", str(scad), "--out", str(out), env={"SCAD_MAX_FRAGMENTS": "12000"})
+    monkeypatch.setenv("SCAD_MAX_FRAGMENTS", "12000")
+    built = run("--scad", str(scad), "--out", str(out))
     assert built.returncode == 0, built.stderr
 
     def refuse(name: str) -> None:
