@@ -916,8 +916,8 @@ class Evaluator:
     def _counted(self, nodes: list[csg.Node], st: Any) -> list[csg.Node]:
         """``nodes``, counted against the node limit; the clock checked now and then."""
         budget = self.budget
-        for _ in nodes:
-            budget.add_node(_where(st))
+        if nodes:
+            budget.add_nodes(len(nodes), st, _where)
         if budget.due():
             budget.check_time("evaluating", _where(st))
         return nodes

@@ -153,11 +153,12 @@ class Budget:
         self._ticks += 1
         return self._ticks & 255 == 0
 
-    def add_node(self, where: Where) -> None:
-        """One more CSG node made by the evaluation."""
-        self.nodes += 1
+    def add_nodes(self, count: int, node: Any, where: Callable[[Any], Where]) -> None:
+        """``count`` more CSG nodes, made by ``node`` (located by ``where(node)``, called
+        only for the error)."""
+        self.nodes += count
         if self.nodes > self.limits.nodes:
-            raise self.error("too many CSG nodes", "nodes", where)
+            raise self.error("too many CSG nodes", "nodes", where(node))
 
     def add_triangles(self, count: int, where: Where) -> None:
         """``count`` more triangles in the build (all bodies together)."""

@@ -99,10 +99,10 @@ def test_budget_time_checked_every_256_units() -> None:
 
 def test_budget_counts_nodes_and_triangles() -> None:
     budget = Budget(Limits(nodes=2, triangles=100))
-    budget.add_node(("a.scad", 1, 1))
-    budget.add_node(("a.scad", 1, 1))
-    with pytest.raises(ScadError, match="too many CSG nodes .limit 2; set SCAD_MAX_NODES"):
-        budget.add_node(("a.scad", 2, 1))
+    budget.add_nodes(2, "statement", lambda node: ("a.scad", 1, 1))
+    with pytest.raises(ScadError, match="too many CSG nodes .limit 2; set SCAD_MAX_NODES") as e:
+        budget.add_nodes(1, "statement", lambda node: ("a.scad", 2, 1))
+    assert e.value.line == 2
     budget.add_triangles(60, ("a.scad", 1, 1))
     with pytest.raises(ScadError, match="120 triangles or more .limit 100; set SCAD_MAX_TRIANGLES"):
         budget.add_triangles(60, ("a.scad", 4, 2))
