@@ -1,6 +1,19 @@
-"""Error types shared by every stage; scripts turn them into a message on stderr and exit 2."""
+"""Error types shared by every stage; scripts turn them into a message on stderr and exit 2.
+
+An error message is one line whatever it quotes: ``str()`` of either type escapes line
+breaks and other control characters (a file name or string literal may hold them).
+"""
 
 from __future__ import annotations
+
+import re
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+
+
+def one_line(text: str) -> str:
+    """``text`` with line breaks and other control characters escaped (``\\n``, ``\\x00``)."""
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
 
 
 class InputError(Exception):
@@ -8,6 +21,9 @@ class InputError(Exception):
 
     The message names the option, key or file and the offending value.
     """
+
+    def __str__(self) -> str:
+        return one_line(super().__str__())
 
 
 class ScadError(InputError):
@@ -28,4 +44,4 @@ class ScadError(InputError):
 
     def __str__(self) -> str:
         where = [str(p) for p in (self.file, self.line, self.column) if p is not None]
-        return f"{':'.join(where)}: {self.message}" if where else self.message
+        return one_line(f"{':'.join(where)}: {self.message}" if where else self.message)

@@ -79,6 +79,8 @@ def helix_slices(r: float, height: float, twist: float, fn: float, fs: float, fa
     t = math.radians(twist)
     c = height / t
     length = t * math.sqrt(r * r + c * c)
+    if not math.isfinite(length):  # a tiny twist: c * c overflows; t * c is the height
+        length = math.hypot(t * r, height)
     fs_slices = int(math.ceil(length / fs))
     fa_slices = int(math.ceil(twist / fa))
     return max(min(fa_slices, fs_slices), min_slices)
@@ -117,7 +119,12 @@ def conical_helix_slices(
     if fn > 0.0:
         return max(int(math.ceil(twist * fn / 360.0)), min_slices)
     s = scale if scale <= 1.0 else 1.0 / scale
-    length = _conical_spiral_length(r, r * s, height, math.radians(twist))
+    try:
+        length = _conical_spiral_length(r, r * s, height, math.radians(twist))
+    except (OverflowError, ValueError, ZeroDivisionError):
+        length = math.inf
+    if not math.isfinite(length):  # a tiny twist: the spiral is the straight slant
+        length = math.hypot(height, r - r * s)
     fs_slices = int(math.ceil(length / fs))
     fa_slices = int(math.ceil(twist / fa))
     return max(min(fa_slices, fs_slices), min_slices)

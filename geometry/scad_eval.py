@@ -1956,6 +1956,8 @@ def _fn_lookup(ev: Evaluator, args: Args, node: Any) -> Value:
     if len(values) != 2 or type(values[0]) is not float or type(values[1]) is not tuple:
         return None
     key, table = values
+    if not math.isfinite(key):
+        return None  # OpenSCAD 2021.01: undef (with a warning)
     rows = [
         r
         for r in table

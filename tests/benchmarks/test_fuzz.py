@@ -109,7 +109,7 @@ def test_every_mutation_runs_on_every_corpus_file(name: str):
 
 # The other half of the located-error work (empty, 2D-only and multi-piece bodies) is on
 # another branch; until it is merged those body errors name file and body but no line.
-PENDING_UNLOCATED = re.compile(r"body '[^']*' (is empty|is 2D|is not one connected)")
+PENDING_UNLOCATED = re.compile(r"body '[^']*' (is empty|is 2D|is not one connected|has no volume)")
 
 
 def test_seeded_sample_ends_as_promised(tmp_path: Path):

@@ -314,3 +314,36 @@ def test_work_is_linear_in_nesting_depth(form: str) -> None:
     small, large = count_calls(make(40), limits), count_calls(make(80), limits)
     superlinear = {k: (small[k], n) for k, n in large.items() if n > 2 * small[k] + 8}
     assert not superlinear, superlinear
+
+
+# ---- found by the fuzz harness ---------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "src",
+    [
+        "use <a\nb.scad>\ncube(1);",
+        'assert(false, "two\\nlines");',
+        'color("re\\nd") cube(1);',
+        "include <x\x00y.scad>\ncube(1);",
+    ],
+)
+def test_errors_quoting_line_breaks_stay_one_line(src: str) -> None:
+    err = located(src)
+    assert "\n" not in str(err) and "\x00" not in str(err)
+    assert "\\n" in str(err) or "\\x00" in str(err)
+
+
+def test_lookup_of_a_non_finite_key_is_undef() -> None:
+    """OpenSCAD 2021.01 warns and returns undef; it raised ValueError (max of nothing)."""
+    result = run("echo(lookup(0/0, [[0, 1], [1, 2]]), lookup(1/0, [[0, 1], [1, 2]])); cube(1);")
+    assert result.echoes == ("ECHO: undef, undef",)
+
+
+@pytest.mark.parametrize("twist", ["1e-300", "1e-160"])
+@pytest.mark.parametrize("scale", ["1", "0.5", "[0.5, 0.7]"])
+def test_tiny_twist_extrudes(twist: str, scale: str) -> None:
+    """A tiny twist overflowed the helix length (OverflowError)."""
+    nodes = run(f"linear_extrude(height = 10, twist = {twist}, scale = {scale}) square(5);").nodes
+    shape, _ = build(nodes)
+    assert shape.volume() > 0
