@@ -6,14 +6,13 @@ from __future__ import annotations
 
 import os
 import random
-import re
 from pathlib import Path
 
 import pytest
 
 from benchmarks.fuzz import scad
 from benchmarks.fuzz.campaign import Settings, report_markdown, run_campaign
-from benchmarks.fuzz.outcome import GOOD, OUTCOMES, classify, message_kind
+from benchmarks.fuzz.outcome import OUTCOMES, classify, message_kind
 from benchmarks.fuzz.process import ForkServer, Limits, run_exec
 from tests.conftest import REPO
 
@@ -107,11 +106,6 @@ def test_every_mutation_runs_on_every_corpus_file(name: str):
             assert isinstance(mutated, str) and what
 
 
-# The other half of the located-error work (empty, 2D-only and multi-piece bodies) is on
-# another branch; until it is merged those body errors name file and body but no line.
-PENDING_UNLOCATED = re.compile(r"body '[^']*' (is empty|is 2D|is not one connected|has no volume)")
-
-
 def test_seeded_sample_ends_as_promised(tmp_path: Path):
     settings = Settings(
         kind="scad",
@@ -125,10 +119,4 @@ def test_seeded_sample_ends_as_promised(tmp_path: Path):
     counts = summary.counts()
     assert sum(counts.values()) == settings.n and set(counts) == set(OUTCOMES)
     assert counts["built"] > 10 and counts["located error"] > 100, counts
-    unexpected = [
-        r
-        for r in summary.failures()
-        if not (r.outcome == "error without location" and PENDING_UNLOCATED.search(r.detail))
-    ]
-    assert not unexpected, report_markdown(summary)
-    assert all(r.outcome in GOOD or PENDING_UNLOCATED.search(r.detail) for r in summary.records)
+    assert not summary.failures(), report_markdown(summary)

@@ -35,7 +35,10 @@ def _problem(
     hi: list[float],
     extra: str = "",
     seed: int = 3,
+    max_iterations: int = 40_000,
 ) -> Path:
+    """A problem file for a scenario scene; the run is bounded by ``max_iterations``
+    (deterministic), with a time limit far above it so that machine load cannot decide."""
     text = f'''scene = "{scene}"
 moving = "{body}"
 [start]
@@ -47,7 +50,8 @@ lo = {lo}
 hi = {hi}
 [planner]
 seed = {seed}
-time_limit_s = 20.0
+time_limit_s = 600.0
+max_iterations = {max_iterations}
 step_size_mm = 40.0
 goal_step_size_mm = 40.0
 resolution_mm = 1.0
@@ -102,12 +106,8 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
         tree["reference_point"].tolist()
     )
     assert "start_contact" in plan and "release_segment" in plan
-    # every consecutive pair of dense samples off the release segment was re-certified
-    pairs = plan["trajectory"]["recertified_sample_pairs"]
-    if plan["release_segment"]:
-        assert 0 < pairs < len(traj) - 1
-    else:
-        assert pairs == len(traj) - 1
+    # every consecutive pair of dense samples was re-certified, the release's included
+    assert plan["trajectory"]["recertified_sample_pairs"] == len(traj) - 1
     return plan
 
 
@@ -209,6 +209,53 @@ def test_bar_must_rotate_to_pass_a_slot(slot_scene: Path, tmp_path: Path) -> Non
     assert along_y[0] == pytest.approx(1.0) and min(along_y) < 0.12
 
 
+PIECES_SCAD = """// a wall with a vertical slot 12 wide and 110 tall, and a body of two 6 mm blocks
+// 60 mm apart along y, joined by nothing: it must turn upright to pass, both blocks at once
+module wall() difference() {
+    translate([-5, -150, -150]) cube([10, 300, 300]);
+    translate([-15, -6, -55]) cube([30, 12, 110]);
+}
+module pair() for (y = [-30, 30]) translate([-3, y - 3, -3]) cube(6);
+wall();
+translate([-60, 0, 0]) pair();
+"""
+
+
+def test_a_body_of_two_pieces_through_a_slot(tmp_path: Path) -> None:
+    """meshes -> world -> plan -> verify for a body of two disjoint blocks."""
+    from geometry.scene import build_scene
+
+    scad = tmp_path / "pieces.scad"
+    scad.write_text(PIECES_SCAD)
+    scene = build_scene(scad, tmp_path / "build")
+    record = {b["name"]: b for b in json.loads(scene.read_text())["bodies"]}["pair"]
+    assert record["pieces"] == 2 and record["volume"] == pytest.approx(2 * 6.0**3)
+    world = CollisionWorld.from_scene(scene, moving="pair")
+    np.testing.assert_allclose(world.start_pose, [-60, 0, 0, 1, 0, 0, 0], atol=1e-12)
+    assert len(world.pieces()) == 2
+    prob = _problem(
+        tmp_path,
+        scene,
+        "pair",
+        "position = [-60.0, 0.0, 0.0]",
+        "position = [60.0, 0.0, 0.0]",
+        [-100.0, -90.0, -90.0],
+        [100.0, 90.0, 90.0],
+        max_iterations=20_000,
+    )
+    out = tmp_path / "out"
+    assert _run(prob, out) == 0
+    plan = _check_outputs(out)
+    assert plan["moving"] == "pair" and plan["counts"]["iterations"] <= 20000
+    assert _verify(out, scene, "pair") == 0
+    # the blocks' axis (local y, 66 mm over both) turns upright to fit the 12 mm slot
+    from geometry import pose as P
+
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    along_y = [abs(P.quat_to_matrix(p[4:8])[1, 1]) for p in traj]
+    assert along_y[0] == pytest.approx(1.0) and min(along_y) < 0.1
+
+
 @pytest.fixture(scope="module")
 def closed_box_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A small box inside a closed hollow box: no way out."""
@@ -280,9 +327,13 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     plan = _check_outputs(out, start=world.start_pose)
     assert plan["release_segment"] is True
     assert plan["start_contact"]["colliding"] == ["secondary_shaft_assembly"]
-    assert plan["release"]["direction"]
+    rel = plan["release"]
+    assert rel["contact_travel_mm"] <= 0.01 and rel["separation"]["ok"]
+    assert rel["direction"].startswith("translation") and rel["end_clearance_mm"] >= 0.5
+    assert plan["timings"]["release_s"] > 0.0
     path = read_path(out / "path.csv")
-    np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
+    np.testing.assert_array_equal(path[1], np.array(rel["end"]))
+    np.testing.assert_allclose(path[2], np.array(plan["liftoff_pose"]), atol=1e-12)
     # the last segment sets the shaft down: it ends at the goal, coming down onto the bench
     from geometry import pose as P
 
@@ -332,7 +383,8 @@ def test_module_entry_point_bad_input_exit_2(tmp_path: Path) -> None:
 def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     text = (REPO / "problems" / "sm465.toml").read_text()
     text = text.replace('scene = "../build/scene.json"', f'scene = "{sm465_scene}"')
-    text += "\n[start]\nliftoff_mm = 3.0\n"
+    assert "\nliftoff_mm = 3.0\n" in text  # the default problem's lift-off
+    text = text.replace("\nliftoff_mm = 3.0\n", "\nliftoff_mm = 6.0\n")
     prob = tmp_path / "lift.toml"
     prob.write_text(text)
     out = tmp_path / "out"
@@ -341,7 +393,9 @@ def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     path = read_path(out / "path.csv")
     np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
     np.testing.assert_allclose(path[2], np.array(plan["liftoff_pose"]), atol=1e-12)
-    assert path[2][2] > path[1][2]  # the +z release continued upwards
+    step = path[2][:3] - path[1][:3]  # the release's translation, continued for 6 mm
+    assert np.linalg.norm(step) == pytest.approx(6.0, rel=1e-9)
+    np.testing.assert_allclose(step / 6.0, plan["release"]["twist"]["translation"], atol=1e-9)
     tree = np.load(out / "tree.npz")
     assert tree["start_tree_parents"][:3].tolist() == [-1, 0, 1]
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
