@@ -1965,16 +1965,21 @@ def _fn_lookup(ev: Evaluator, args: Args, node: Any) -> Value:
     ]
     if not rows:
         return None
-    low = min(rows, key=lambda r: r[0])
-    high = max(rows, key=lambda r: r[0])
-    if key <= low[0]:
-        return low[1]
-    if key >= high[0]:
-        return high[1]
-    below = max((r for r in rows if r[0] <= key), key=lambda r: r[0])
-    above = min((r for r in rows if r[0] > key), key=lambda r: r[0])
-    t = (key - below[0]) / (above[0] - below[0])
-    return below[1] + t * (above[1] - below[1])
+    # OpenSCAD 2021.01's scan, which also gives its results for nan keys in the table
+    low_p, low_v = rows[0][0], rows[0][1]
+    high_p, high_v = low_p, low_v
+    for r in rows[1:]:
+        this_p, this_v = r[0], r[1]
+        if this_p <= key and (this_p > low_p or low_p > key):
+            low_p, low_v = this_p, this_v
+        if this_p >= key and (this_p < high_p or high_p < key):
+            high_p, high_v = this_p, this_v
+    if key <= low_p:
+        return high_v
+    if key >= high_p:
+        return low_v
+    f = _fdiv(key - low_p, high_p - low_p)
+    return high_v * f + low_v * (1 - f)
 
 
 def _type_test(check: Callable[[Value], bool], name: str) -> BuiltinFunction:

@@ -340,6 +340,16 @@ def test_lookup_of_a_non_finite_key_is_undef() -> None:
     assert result.echoes == ("ECHO: undef, undef",)
 
 
+def test_lookup_with_nan_keys_in_the_table_as_openscad() -> None:
+    """The values OpenSCAD 2021.01 echoes for these (a nan table key raised ValueError)."""
+    tables = (
+        "lookup(1, [[0/0, 0]]), lookup(1, [[0/0, 0], [2, 5]]), "
+        "lookup(1, [[0, 1], [0/0, 7], [2, 5]]), lookup(3, [[0, 1], [0/0, 7], [2, 5]]), "
+        "lookup(1, [[0, 1], [2, 1/0]])"
+    )
+    assert run(f"echo({tables});").echoes == ("ECHO: nan, nan, 3, 5, inf",)
+
+
 @pytest.mark.parametrize("twist", ["1e-300", "1e-160"])
 @pytest.mark.parametrize("scale", ["1", "0.5", "[0.5, 0.7]"])
 def test_tiny_twist_extrudes(twist: str, scale: str) -> None:
