@@ -180,9 +180,7 @@ def _parse_tree(parser: Any, text: str, filename: str, budget: Budget) -> Any:
     """Arpeggio's parse tree of ``text``, within the budget's time.
 
     The parser is not interruptible, so the deadline is checked in its failed-match hook
-    (called throughout any parse). The cyclic garbage collector is paused meanwhile:
-    the parse makes millions of short-lived objects and no cycles worth collecting
-    early (same peak memory, 1.5x faster).
+    (called throughout any parse).
     """
     original = parser._nm_raise
     calls = 0
@@ -196,12 +194,22 @@ def _parse_tree(parser: Any, text: str, filename: str, budget: Budget) -> Any:
         return original(*args)
 
     parser._nm_raise = nm_raise
-    was_enabled = gc.isenabled()
-    gc.disable()
     try:
         return parser.parse(text)
     finally:
         del parser._nm_raise
+
+
+@contextmanager
+def _gc_paused() -> Iterator[None]:
+    """The cyclic garbage collector paused: parsing makes millions of objects and no
+    cycles worth collecting early, and every collection walks the growing parse tree
+    (same peak memory; the parse and the AST build 1.5-2x faster)."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
         if was_enabled:
             gc.enable()
 
@@ -227,8 +235,9 @@ def _parse_checked(text: str, filename: str, budget: Budget) -> tuple[Any, ...]:
     source_map.add_origin(filename, text)
 
     def work() -> Any:
-        tree = _parse_tree(parser, text, filename, budget)
-        return _Builder(parser, source_map=source_map, file=filename).visit_parse_tree(tree)
+        with _gc_paused():
+            tree = _parse_tree(parser, text, filename, budget)
+            return _Builder(parser, source_map=source_map, file=filename).visit_parse_tree(tree)
 
     try:
         ast = run_deep(budget, work)
