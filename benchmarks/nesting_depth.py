@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from geometry.atomic import write_text_atomic
+from geometry.formats.atomic import write_text_atomic
 from geometry.mesh_build import build
 from geometry.scad_eval import evaluate_source
 from geometry.scad_limits import Budget, Limits

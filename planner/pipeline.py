@@ -26,7 +26,8 @@ from planner.problem import Problem
 from planner.rrt import PlannerOptions, PlanResult, Progress, solve
 from planner.se3 import SE3Space
 from planner.shortcut import ShortcutStats, path_length, shortcut
-from planner.trajectory import Trajectory, time_parameterize
+from planner.smooth import SmoothReport, smooth_trajectory
+from planner.trajectory import Trajectory, rest_to_rest_duration
 
 __all__ = ["Setup", "Outcome", "prepare", "run", "plan_only", "post_process", "static_box"]
 
@@ -61,13 +62,21 @@ class Outcome:
     min_clearance_mm: float | None = None
     timings: dict[str, float] = field(default_factory=dict)
     dense_certified: int = 0
+    smooth: SmoothReport | None = None
+    #: smallest certified clearance along the executed motion (the path's segments after
+    #: the release, which the motion follows except where it blends, and the blends)
+    motion_min_clearance_mm: float | None = None
+    release_segments: int = 0
+    rest_to_rest_s: float | None = None
+    #: index of the trajectory sample where the touching release segment ends (0: none)
+    release_samples: int = 0
 
 
 def static_box(
     scene: Any, moving: str, around: tuple[str, ...] | None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
-    from geometry.scene import read_scene
+    from geometry.formats.scene_json import read_scene
 
     bodies = {b.name: b for b in read_scene(scene).bodies if b.name != moving}
     names = list(bodies) if around is None else list(around)
@@ -130,7 +139,12 @@ def prepare(problem: Problem) -> Setup:
     if inside := _obstacles_enclosing(world, start):
         raise InputError(f"start: pose {_fmt(start)}: {'; '.join(inside)}")
     if not world.is_free(start):
-        from geometry.release import TARGET_CLEARANCE_MM, VOLUME_TOL_MM3, ReleaseError, find_release
+        from geometry.collision.release import (
+            TARGET_CLEARANCE_MM,
+            VOLUME_TOL_MM3,
+            ReleaseError,
+            find_release,
+        )
 
         if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
             raise InputError(
@@ -268,7 +282,7 @@ def _obstacles_enclosing(world: Any, pose: NDArray[np.float64]) -> list[str]:
     obstacle (or an obstacle's piece inside the body); exact per-piece intersection
     volumes (manifold3d) catch that for the start and goal poses and name the piece.
     """
-    from geometry.release import VOLUME_TOL_MM3
+    from geometry.collision.release import VOLUME_TOL_MM3
 
     return [o.describe() for o in world.piece_overlaps(pose, VOLUME_TOL_MM3)]
 
@@ -365,6 +379,7 @@ def post_process(
         setup.world, setup.space, opts.resolution, certify_kwargs={"margin": opts.clearance}
     )
     first = 0 if setup.release is None else len(setup.release.waypoints) - 1
+    seg_clear = []
     for i in range(len(path) - 1):
         if i < first:
             _recertify_release(setup, path[i], path[i + 1], i, f"final path segment {i}")
@@ -375,33 +390,11 @@ def post_process(
                 f"internal error: final path segment {i} failed re-certification "
                 f"at s={r.s_collision}"
             )
+        seg_clear.append(float(r.min_clearance))
     out.min_clearance_mm = float(check.min_clearance)
+    out.release_segments = release_segment_count(setup)
     out.timings["certify_final_s"] = time.perf_counter() - t2
-
-    t3 = time.perf_counter()
-    traj = time_parameterize(setup.space, path, setup.problem.trajectory)
-    # Re-certify the dense trajectory: every motion between consecutive samples gets the
-    # certified check (they are sub-motions of certified segments, so this is a second
-    # proof, not a new search), the release's as in the final re-check above.
-    dense = traj.poses
-    kw = certify_kwargs(setup.world, opts.clearance)
-    for i in range(len(dense) - 1):
-        seg = int(traj.segment[i])
-        if seg < first:
-            _recertify_release(
-                setup, dense[i], dense[i + 1], seg, f"trajectory samples {i}-{i + 1}"
-            )
-        elif not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
-            raise RuntimeError(
-                f"internal error: trajectory samples {i}-{i + 1} failed re-certification"
-            )
-        out.dense_certified += 1
-    starts = np.searchsorted(traj.segment, np.arange(len(path) - 1))
-    if not (
-        np.array_equal(traj.poses[starts], path[:-1]) and np.array_equal(traj.poses[-1], path[-1])
-    ):
-        raise RuntimeError("internal error: a waypoint is missing from the trajectory")
-    out.timings["trajectory_s"] = time.perf_counter() - t3
+    traj = _trajectory(setup, path, first, out, seg_clear)
     out.path = path
     out.trajectory = traj
     out.timings["post_s"] = time.perf_counter() - t1
@@ -413,9 +406,9 @@ def _recertify_release(
     setup: Setup, a: NDArray[np.float64], b: NDArray[np.float64], segment: int, what: str
 ) -> None:
     """Re-check a (sub-)motion of release segment ``segment``: from the touching start by
-    the release proof (``geometry.release.certify_release_motion``), otherwise by the
+    the release proof (``geometry.collision.release.certify_release_motion``), otherwise by the
     standard certificate without the required clearance; RuntimeError if it fails."""
-    from geometry.release import certify_release_motion
+    from geometry.collision.release import certify_release_motion
 
     rel = setup.release
     if np.array_equal(a, rel.start):
@@ -426,6 +419,57 @@ def _recertify_release(
         raise RuntimeError(
             f"internal error: {what} (release segment {segment}) failed re-certification"
         )
+
+
+def release_segment_count(setup: Setup) -> int:
+    """How many leading segments of the output path belong to the release out of the start:
+    the release itself and its lift-off continuation (0 without a release)."""
+    if setup.release is None:
+        return 0
+    return len(setup.release.waypoints) - 1 + (setup.liftoff is not None)
+
+
+def _trajectory(
+    setup: Setup, path: NDArray[np.float64], first: int, out: Outcome, seg_clear: list[float]
+) -> Trajectory:
+    """Smooth (the release segments and the last one kept exactly), certify the blends,
+    then re-certify the dense trajectory pair by pair: every motion between consecutive
+    samples gets the certified check (a second proof, over the standard interpolation),
+    those on the first ``first`` (release) segments as in the final re-check."""
+    opts = setup.problem.planner
+    t3 = time.perf_counter()
+    margin = max(opts.clearance, out.min_clearance_mm or 0.0)
+    traj, out.smooth = smooth_trajectory(
+        setup.world,
+        setup.space,
+        path,
+        setup.problem.trajectory,
+        head=out.release_segments,
+        tail=1,
+        margin=margin,
+    )
+    out.timings["trajectory_s"] = time.perf_counter() - t3
+    out.rest_to_rest_s = rest_to_rest_duration(setup.space, path, setup.problem.trajectory)
+    out.motion_min_clearance_mm = min([*seg_clear, out.smooth.min_clearance], default=None)
+    t4 = time.perf_counter()
+    dense = traj.poses
+    kw = certify_kwargs(setup.world, opts.clearance)
+    on_release = (traj.segment >= 0) & (traj.segment < first)
+    out.release_samples = int(np.argmin(on_release)) if first else 0
+    for i in range(len(dense) - 1):
+        if on_release[i]:
+            what = f"trajectory samples {i}-{i + 1}"
+            _recertify_release(setup, dense[i], dense[i + 1], int(traj.segment[i]), what)
+        elif not setup.world.motion_is_free(dense[i], dense[i + 1], **kw).free:
+            raise RuntimeError(
+                f"internal error: trajectory samples {i}-{i + 1} failed re-certification"
+            )
+        out.dense_certified += 1
+    missing = [k for k in traj.rest if not (dense == path[k]).all(axis=1).any()]
+    if missing or not np.array_equal(dense[0], path[0]) or not np.array_equal(dense[-1], path[-1]):
+        raise RuntimeError(f"internal error: rest waypoints {missing} missing from the trajectory")
+    out.timings["trajectory_recertify_s"] = time.perf_counter() - t4
+    return traj
 
 
 def lengths(space: SE3Space, path: NDArray[np.float64]) -> dict[str, float]:

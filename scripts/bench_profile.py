@@ -27,9 +27,9 @@ import time
 from collections import defaultdict
 from typing import Any
 
-from geometry.atomic import write_text_atomic
 from geometry.errors import InputError
-from geometry.jsonio import json_text
+from geometry.formats.atomic import write_text_atomic
+from geometry.formats.jsonio import json_text
 
 
 class _Timed:
@@ -48,7 +48,7 @@ class _Timed:
 
 
 class _FclProxy:
-    """Stands in for the ``fcl`` module inside ``geometry.collision`` with timed queries."""
+    """Stands in for the ``fcl`` module inside ``geometry.collision.world`` with timed queries."""
 
     def __init__(self, real: Any, acc: dict[str, float], calls: dict[str, int]) -> None:
         self._real = real
@@ -61,8 +61,8 @@ class _FclProxy:
 
 def instrument(world: Any) -> tuple[dict[str, float], dict[str, int]]:
     """Time every collision-library call of ``world`` (python-fcl and its coal backend)."""
-    import geometry.certify as certify
-    import geometry.collision as collision
+    import geometry.collision.certificate as certify
+    import geometry.collision.world as collision
 
     acc: dict[str, float] = defaultdict(float)
     calls: dict[str, int] = defaultdict(int)
@@ -82,8 +82,8 @@ def instrument(world: Any) -> tuple[dict[str, float], dict[str, int]]:
 
 def uninstrument() -> None:
     """Undo :func:`instrument`'s module patch (coal wrappers die with their world)."""
-    import geometry.certify as certify
-    import geometry.collision as collision
+    import geometry.collision.certificate as certify
+    import geometry.collision.world as collision
 
     collision.fcl = getattr(collision.fcl, "_real", collision.fcl)
     if hasattr(certify, "fcl"):

@@ -17,8 +17,8 @@ import time
 import traceback
 from typing import Any
 
-from geometry.atomic import write_text_atomic
-from geometry.jsonio import json_text
+from geometry.formats.atomic import write_text_atomic
+from geometry.formats.jsonio import json_text
 from scripts.bench_common import BenchProblem, empty_run, jsonable, load_world
 
 

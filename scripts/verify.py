@@ -1,4 +1,4 @@
-"""Re-check a path file on its own: every segment certified free, or the first failure.
+"""Re-check a path or trajectory file on its own: every motion certified, or the first failure.
 
 Usage::
 
@@ -6,19 +6,27 @@ Usage::
                              [--reference-point x,y,z] [--backend fcl|coal]
                              [--clearance-mm D] [--max-contact-travel-mm T]
 
+``PATH_FILE`` is a ``path.csv`` (header ``x,y,z,...``: every segment is checked) or a
+``trajectory.csv`` (header ``t,x,y,z,...``: every pair of consecutive samples is checked,
+joined by the same standard interpolation).
+
 The interpolation reference point and the release come from a sidecar ``plan.json`` next
 to the path file when present (keys ``interpolation.reference_point``,
 ``release_segment`` and ``release.contact_travel_mm`` / ``release.segments``);
 ``--reference-point`` overrides the former. A flagged release (the first segment) starts
 touching: it may touch only within its stated contact travel (0 when not stated, at most
 ``--max-contact-travel-mm``, default 0.01 mm), and must have distance > 0 everywhere after
-it (``geometry.release.certify_release_motion``: the first-order separation argument and
+it (``geometry.collision.release.certify_release_motion``: the first-order separation argument and
 exact distances for its first 0.01 mm, the standard certificate after).
 The first pose must not hold a piece of the body wholly inside an obstacle, nor a piece
 of an obstacle wholly inside the body (exact volumes, piece by piece). Every other
 segment gets the certified motion check; with ``--clearance-mm D`` the segments after the
 release must also keep at least D mm from every obstacle and the bench (the planner's
 ``planner.clearance_mm``).
+In a trajectory file the release is the first ``trajectory.release_samples`` pairs of
+samples (1 when plan.json does not say): the first pair, from the touching start, gets the
+release proof; the others, like a release's later segments, the certificate without the
+required clearance.
 
 Exit codes: 0 certified free, 1 not certified free, 2 bad input.
 """
@@ -34,10 +42,11 @@ from typing import Any
 import numpy as np
 
 from geometry.collision import DEFAULT_MOVING, CollisionWorld
+from geometry.collision.release import FIRST_PART_MM, VOLUME_TOL_MM3, certify_release_motion
 from geometry.errors import InputError
-from geometry.jsonio import read_json_object
-from geometry.pathio import read_path
-from geometry.release import FIRST_PART_MM, VOLUME_TOL_MM3, certify_release_motion
+from geometry.formats.path_csv import read_path
+from geometry.formats.plan_json import Plan, read_plan
+from geometry.formats.trajectory_csv import is_trajectory_header, read_trajectory
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -45,7 +54,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         prog="python -m scripts.verify", description=__doc__.split("\n")[0]
     )
-    ap.add_argument("path_file", help="path.csv (header x,y,z,qw,qx,qy,qz)")
+    ap.add_argument(
+        "path_file",
+        help="path.csv (header x,y,z,qw,qx,qy,qz) or trajectory.csv (header t,x,y,z,...)",
+    )
     ap.add_argument("--scene", default="build/scene.json", help="scene.json (default: %(default)s)")
     ap.add_argument(
         "--moving",
@@ -101,46 +113,12 @@ def parse_point(text: str) -> np.ndarray:
     return np.array(vals)
 
 
-def read_sidecar(path_file: Path) -> dict[str, Any]:
-    """Return the reference point, release flag and moving body of ``plan.json`` beside
-    the path file ({} when there is none); InputError for a malformed file or key."""
+def read_sidecar(path_file: Path) -> Plan | None:
+    """The ``plan.json`` beside the path file (None when there is none); InputError for a
+    malformed file or key (the reference point, the release flag, its contact travel and
+    segments, the trajectory's release samples, the moving body: the record's checks)."""
     plan = path_file.parent / "plan.json"
-    if not plan.is_file():
-        return {}
-    data = read_json_object(plan)
-    out: dict[str, Any] = {}
-    ref = (
-        (data.get("interpolation") or {}).get("reference_point")
-        if isinstance(data.get("interpolation"), dict)
-        else None
-    )
-    if ref is not None:
-        try:
-            arr = np.asarray(ref, dtype=float).reshape(3)
-        except (TypeError, ValueError) as exc:
-            raise InputError(
-                f"{plan}: interpolation.reference_point is not 3 numbers: {ref!r}"
-            ) from exc
-        out["reference_point"] = arr
-    flag = data.get("release_segment", False)
-    if not isinstance(flag, bool):
-        raise InputError(f"{plan}: release_segment must be true or false, got {flag!r}")
-    out["release_segment"] = flag
-    release = data.get("release") if isinstance(data.get("release"), dict) else {}
-    travel = release.get("contact_travel_mm", 0.0)
-    if isinstance(travel, bool) or not isinstance(travel, int | float) or not travel >= 0.0:
-        raise InputError(f"{plan}: release.contact_travel_mm must be a number >= 0, got {travel!r}")
-    out["contact_travel_mm"] = float(travel)
-    segments = release.get("segments", 1)
-    if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
-        raise InputError(f"{plan}: release.segments must be an integer >= 1, got {segments!r}")
-    out["release_segments"] = segments
-    moving = data.get("moving")
-    if moving is not None:
-        if not isinstance(moving, str):
-            raise InputError(f"{plan}: moving must be a body name, got {moving!r}")
-        out["moving"] = moving
-    return out
+    return read_plan(plan) if plan.is_file() else None
 
 
 def check_path(
@@ -211,45 +189,55 @@ def _release_text(rel: dict[str, Any]) -> str:
     return f"{head}: {'ok' if rel['ok'] else rel['reason']}"
 
 
+def read_poses(path_file: Path) -> tuple[np.ndarray, str]:
+    """The poses of a path or trajectory file (by its header) and what its rows are."""
+    try:
+        with path_file.open(encoding="utf-8") as fh:
+            first = fh.readline()
+    except OSError:
+        first = ""  # the reader below reports it
+    if is_trajectory_header(first):
+        return read_trajectory(path_file).poses, "sample pairs"
+    return read_path(path_file), "segments"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the verification; return the exit code."""
     args = parse_args(argv)
     try:
         path_file = Path(args.path_file)
-        poses = read_path(path_file)
-        side = read_sidecar(path_file)
-        ref = (
-            parse_point(args.reference_point)
-            if args.reference_point
-            else side.get("reference_point")
-        )
-        moving = args.moving or side.get("moving") or DEFAULT_MOVING
+        poses, what = read_poses(path_file)
+        side = read_sidecar(path_file) or Plan()
+        ref = parse_point(args.reference_point) if args.reference_point else side.reference_point
+        moving = args.moving or side.moving or DEFAULT_MOVING
         world = CollisionWorld.from_scene(
             args.scene, moving=moving, certify_backend=args.backend, reference_point=ref
         )
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    release = bool(side.get("release_segment", False))
-    travel = float(side.get("contact_travel_mm", 0.0))
+    release = side.release_segment
+    travel = 0.0 if side.release is None else side.release.contact_travel_mm
     if release and travel > args.max_contact_travel_mm:
         print(
             f"NOT certified free: segment 0, the release states {travel:g} mm of contact "
             f"travel (more than --max-contact-travel-mm {args.max_contact_travel_mm:g})"
         )
         return 1
+    release_segments = 1 if side.release is None else side.release.segments
+    if what == "sample pairs":
+        samples = None if side.trajectory is None else side.trajectory.release_samples
+        release_segments = samples or 1
     t0 = time.perf_counter()
     ref_text = np.round(world.reference_point, 6).tolist()
     print(
-        f"verifying {len(poses) - 1} segments of {path_file} against {args.scene} "
+        f"verifying {len(poses) - 1} {what} of {path_file} against {args.scene} "
         f"(moving {world.moving_name}, reference point {ref_text} mm, "
         f"backend {world.backend.name}, release segment: {release})"
     )
     if not np.allclose(poses[0], world.start_pose, atol=1e-9):
         print("note: the first pose is not the scene's start pose")
-    out = check_path(
-        world, poses, release, args.clearance_mm, travel, int(side.get("release_segments", 1))
-    )
+    out = check_path(world, poses, release, args.clearance_mm, travel, release_segments)
     dt = time.perf_counter() - t0
     if not out["ok"]:
         pose = np.asarray(out["pose"]).round(6).tolist()
@@ -266,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     vertex = min(world.clearance(p) for p in poses[1 if release else 0 :])
     print(
         f"certified free: min clearance {text} (certified lower bound at the checked "
-        f"poses){note}; min exact clearance at the path's poses {vertex:.4f} mm "
+        f"poses){note}; min exact clearance at the file's poses {vertex:.4f} mm "
         f"[{dt:.2f} s]"
     )
     return 0

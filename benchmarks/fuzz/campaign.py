@@ -255,7 +255,7 @@ def report_markdown(summary: Summary) -> str:
 
 def write_report(summary: Summary, out_dir: Path) -> tuple[Path, Path]:
     """Write ``table.md`` and ``results.json`` into ``out_dir``; their paths."""
-    from geometry.atomic import write_text_atomic
+    from geometry.formats.atomic import write_text_atomic
 
     md, js = out_dir / "table.md", out_dir / "results.json"
     write_text_atomic(md, report_markdown(summary))

@@ -99,14 +99,29 @@ def run_exec(
     """``python -m module args`` in a fresh process (see the module docstring)."""
     io_dir.mkdir(parents=True, exist_ok=True)
     out, err = io_dir / "stdout.txt", io_dir / "stderr.txt"
-    wrapper = (  # sets the limits, then becomes the command (exec keeps them)
-        "import os, resource, sys\n"
+    usage_file = io_dir / "rusage.txt"
+    usage_file.unlink(missing_ok=True)
+    # The wrapper forks the command and reports the command's own peak RSS: a process's
+    # ru_maxrss survives exec, so the directly spawned child would carry the peak of
+    # whatever spawned it (pytest's hundreds of MiB), not the command's.
+    wrapper = (
+        "import os, resource, signal, sys\n"
         "mem, cpu, nice = (int(x) for x in sys.argv[1:4])\n"
-        "resource.setrlimit(resource.RLIMIT_AS, (mem, mem))\n"
-        "resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 5))\n"
-        "resource.setrlimit(resource.RLIMIT_CORE, (0, 0))\n"
-        "os.nice(nice)\n"
-        "os.execv(sys.argv[4], sys.argv[4:])\n"
+        "pid = os.fork()\n"
+        "if pid == 0:\n"
+        "    resource.setrlimit(resource.RLIMIT_AS, (mem, mem))\n"
+        "    resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 5))\n"
+        "    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))\n"
+        "    os.nice(nice)\n"
+        "    os.execv(sys.argv[5], sys.argv[5:])\n"
+        "_, status, usage = os.wait4(pid, 0)\n"
+        "with open(sys.argv[4], 'w') as f:\n"
+        "    f.write(str(usage.ru_maxrss))\n"
+        "if os.WIFSIGNALED(status):\n"
+        "    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))\n"
+        "    signal.signal(os.WTERMSIG(status), signal.SIG_DFL)\n"
+        "    os.kill(os.getpid(), os.WTERMSIG(status))\n"
+        "os._exit(os.WEXITSTATUS(status))\n"
     )
     argv = [
         sys.executable,
@@ -116,6 +131,7 @@ def run_exec(
         str(limits.memory_bytes),
         str(int(limits.seconds) + 5),
         str(limits.nice),
+        str(usage_file),
         sys.executable,
         "-m",
         module,
@@ -135,6 +151,10 @@ def run_exec(
         status, rss, timed_out = _wait(proc.pid, limits, start, lambda: _kill_group(proc.pid))
         proc.returncode = 0  # reaped by wait4: keep Popen from waiting again
     code, sig = _status(status)
+    try:  # the command's own peak, when the wrapper lived to report it
+        rss = int(usage_file.read_text()) * 1024
+    except (OSError, ValueError):
+        pass
     return RunResult(code, sig, timed_out, time.monotonic() - start, rss, _read(out), _read(err))
 
 

@@ -120,3 +120,14 @@ def test_seeded_sample_ends_as_promised(tmp_path: Path):
     assert sum(counts.values()) == settings.n and set(counts) == set(OUTCOMES)
     assert counts["built"] > 10 and counts["located error"] > 100, counts
     assert not summary.failures(), report_markdown(summary)
+
+
+def test_fresh_process_peak_memory_is_the_commands_own(tmp_path: Path):
+    """ru_maxrss survives exec: without the wrapper's fork a fresh run reported the peak of
+    the process that spawned it (pytest's, hundreds of MiB) and was classified 'memory'."""
+    ballast = bytearray(300 << 20)  # this process's resident peak now exceeds the threshold
+    ballast[::4096] = b"\1" * len(ballast[::4096])
+    result = run_exec(MODULE, ["ok"], REPO, dict(os.environ), LIMITS, tmp_path / "io")
+    assert classify(result, REPORT_BYTES)[0] == "built"
+    assert result.max_rss_bytes < REPORT_BYTES
+    del ballast

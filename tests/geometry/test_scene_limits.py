@@ -11,7 +11,7 @@ import pytest
 from geometry import csg
 from geometry.errors import ScadError
 from geometry.scad_limits import Budget, Limits
-from geometry.scene import build_bodies, build_scene, scene_json_text
+from geometry.scene import build_bodies, build_scene
 
 
 def write(tmp_path: Path, source: str) -> Path:
@@ -26,11 +26,6 @@ def build_fails(tmp_path: Path, source: str) -> ScadError:
         build_scene(write(tmp_path, source), out)
     assert not out.exists() or not any(out.rglob("*")), "nothing is written on an error"
     return info.value
-
-
-def test_scene_json_is_strict() -> None:
-    with pytest.raises(ValueError, match="not JSON compliant"):
-        scene_json_text({"bodies": [{"volume": float("nan")}]})
 
 
 def test_non_finite_translation_is_located_not_written(tmp_path: Path) -> None:
