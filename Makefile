@@ -22,7 +22,7 @@ export MPLCONFIGDIR := $(CURDIR)/.cache/matplotlib
 export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
-.PHONY: setup meshes plan render verify bench bench-meshes bench-collision ompl-cpp bench-ompl-cpp docs test lint clean
+.PHONY: setup meshes plan render verify bench bench-meshes bench-collision ompl-cpp bench-ompl-cpp fuzz docs test lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -72,6 +72,13 @@ CAP ?= 30
 bench-ompl-cpp: ompl-cpp
 	$(PY) -m benchmarks.measure_cpp --suite $(SUITE) --seeds $(SEEDS) --cap $(CAP) \
 		$(if $(PLANNERS),--planners $(PLANNERS)) --out $(or $(OUT),bench/omplapp_cpp)
+
+# make fuzz [N=10000] [SEED=1]: N is the bench's variable too, so its default here is
+# 10000 unless N is given on the command line or in the environment.
+FUZZ_N := $(if $(filter command line environment,$(origin N)),$(N),10000)
+
+fuzz: $(STAMP)
+	nice -n 10 $(PY) -m benchmarks.fuzz --kind scad --n $(FUZZ_N) --seed $(SEED) --out $(or $(OUT),bench/fuzz)
 
 docs: $(STAMP)
 	$(PY) -m scripts.make_docs

@@ -6,11 +6,11 @@ the contract fixes are required, every other number is shown when present.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any
 
+from geometry.formats.jsonio import json_text
 from geometry.formats.plan_json import (
     DenseSamples,
     Limits,
@@ -132,7 +132,7 @@ def _fmt(v: Any) -> str:
     if isinstance(v, list | tuple) and all(isinstance(x, int | float) for x in v):
         return "(" + ", ".join(f"{float(x):.4g}" for x in v) + ")"
     if isinstance(v, dict | list):
-        return "`" + json.dumps(v, separators=(", ", ": "))[:300] + "`"
+        return "`" + json_text(v, separators=(", ", ": "))[:300] + "`"
     return str(v)
 
 
