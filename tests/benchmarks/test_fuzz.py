@@ -32,6 +32,16 @@ EXPECTED = {
     "exit3": "other exit",
 }
 LIMITS = Limits(seconds=1.5, memory_bytes=1 << 30)
+#: the cases that do real work get time to do it on a loaded machine (load 10 on 2 cores
+#: took touching 300 MiB past 1.5 s); the hang case keeps the short limit it is killed at
+ROOMY = Limits(seconds=20.0, memory_bytes=1 << 30)
+
+
+def limits_for(what: str) -> Limits:
+    """The limits a misbehave case runs under."""
+    return LIMITS if what == "hang" else ROOMY
+
+
 REPORT_BYTES = 200 << 20
 
 
@@ -43,7 +53,7 @@ def server():
 
 @pytest.mark.parametrize("what", sorted(EXPECTED))
 def test_forked_runs_are_isolated_and_classified(server: ForkServer, tmp_path: Path, what: str):
-    result = server.run([what], tmp_path, dict(os.environ), LIMITS, tmp_path / "io")
+    result = server.run([what], tmp_path, dict(os.environ), limits_for(what), tmp_path / "io")
     outcome, detail = classify(result, REPORT_BYTES)
     assert outcome == EXPECTED[what], (outcome, detail, result.stderr[-500:])
     if what == "hang":
@@ -54,12 +64,12 @@ def test_forked_runs_are_isolated_and_classified(server: ForkServer, tmp_path: P
 
 @pytest.mark.parametrize("what", ["ok", "located", "segfault", "hang"])
 def test_fresh_process_runs_match(tmp_path: Path, what: str):
-    result = run_exec(MODULE, [what], REPO, dict(os.environ), LIMITS, tmp_path / "io")
+    result = run_exec(MODULE, [what], REPO, dict(os.environ), limits_for(what), tmp_path / "io")
     assert classify(result, REPORT_BYTES)[0] == EXPECTED[what]
 
 
 def test_bad_output_is_its_own_outcome(server: ForkServer, tmp_path: Path):
-    result = server.run(["ok"], tmp_path, dict(os.environ), LIMITS, tmp_path / "io")
+    result = server.run(["ok"], tmp_path, dict(os.environ), ROOMY, tmp_path / "io")
     assert classify(result, REPORT_BYTES, lambda: "scene.json: NaN") == (
         "bad output",
         "scene.json: NaN",
@@ -127,7 +137,7 @@ def test_fresh_process_peak_memory_is_the_commands_own(tmp_path: Path):
     the process that spawned it (pytest's, hundreds of MiB) and was classified 'memory'."""
     ballast = bytearray(300 << 20)  # this process's resident peak now exceeds the threshold
     ballast[::4096] = b"\1" * len(ballast[::4096])
-    result = run_exec(MODULE, ["ok"], REPO, dict(os.environ), LIMITS, tmp_path / "io")
+    result = run_exec(MODULE, ["ok"], REPO, dict(os.environ), ROOMY, tmp_path / "io")
     assert classify(result, REPORT_BYTES)[0] == "built"
     assert result.max_rss_bytes < REPORT_BYTES
     del ballast
