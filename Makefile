@@ -20,7 +20,8 @@ export MPLCONFIGDIR := $(CURDIR)/.cache/matplotlib
 export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
-.PHONY: setup meshes plan render verify bench bench-meshes bench-collision ompl-cpp bench-ompl-cpp docs test lint clean
+.PHONY: setup meshes plan render verify bench bench-meshes bench-collision ompl-cpp bench-ompl-cpp \
+	bench-suite docs test lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -68,6 +69,16 @@ CAP ?= 30
 bench-ompl-cpp: ompl-cpp
 	$(PY) -m benchmarks.measure_cpp --suite $(SUITE) --seeds $(SEEDS) --cap $(CAP) \
 		$(if $(PLANNERS),--planners $(PLANNERS)) --out $(or $(OUT),bench/omplapp_cpp)
+
+# The suite benchmark (bench/suite/): every problem of SUITE, ours against OMPL with a Python
+# checker and in C++, paths re-certified, runs as Dask tasks (SCHEDULER=tcp://host:8786 for a
+# running cluster, serial for none). TIME_LIMIT replaces each cfg's limit, MAX_TIME caps it.
+bench-suite: $(STAMP)
+	$(PY) -m benchmarks.suite --suite $(SUITE) --n $(N) --out $(or $(OUT),bench/suite) \
+		$(if $(PLANNERS),--planners $(PLANNERS)) $(if $(PROBLEMS),--problems $(PROBLEMS)) \
+		$(if $(filter command line environment,$(origin TIME_LIMIT)),--time-limit $(TIME_LIMIT)) \
+		$(if $(MAX_TIME),--max-time $(MAX_TIME)) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) \
+		$(if $(WORKERS),--workers $(WORKERS)) $(if $(FRESH),--fresh)
 
 docs: $(STAMP)
 	$(PY) -m scripts.make_docs

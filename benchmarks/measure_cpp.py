@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.arena_db import build_database
+from benchmarks.certify import certify_poses
 from benchmarks.cpp_runner import CppRun, parse_run, run_planner
 from benchmarks.ompl_log import write_log
 from benchmarks.run_log import log_from_runs
@@ -49,22 +50,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def certify_run(world: CollisionWorld, run: CppRun) -> dict[str, Any]:
-    """Our certificate's verdict on a run's path (states and motions), with the dense
-    re-check of every rejected motion."""
-    from scripts.bench_common import certify_path
-
+    """Our certificate's verdict on a run's path (``benchmarks.certify.certify_poses``)."""
     assert run.path is not None
-    free = [world.is_free(p) for p in run.path]
-    cert = certify_path(world, run.path, describe=True)
-    real = [g["segment"] for g in cert.grazing if g["colliding_samples"] > 0]
-    return {
-        "certified": bool(cert.certified and all(free)),
-        "colliding_states": int(len(free) - sum(free)),
-        "rejected_motions": len(cert.failed_segments),
-        "real_collision_motions": len(real),
-        "certification_s": cert.seconds,
-        "min_clearance": cert.min_clearance_mm,
-    }
+    return certify_poses(world, run.path)
 
 
 def measure(args: argparse.Namespace) -> list[dict[str, Any]]:

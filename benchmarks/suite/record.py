@@ -1,0 +1,108 @@
+"""A suite run's record: its fields, and strict JSON for it.
+
+A record is a flat dict of plain data, one per (problem, planner, seed). ``status`` is one
+of OMPL's status names ("Exact solution", "Timeout", "Approximate solution", ...) or, for a
+run that did not finish, "Crash" (the process failed or exited without a record),
+"Killed" (it outlived its time limit plus grace), "Out of memory" (it hit its address-space
+limit); ``solved`` is an exact path found (ours: a certified one). ``time_s`` is the time to
+that path (ours: to the certified path; the peers: to any path), the time spent otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from benchmarks.suite.spec import RunSpec, family
+
+#: every field of a record, in the order results.json writes them
+FIELDS = (
+    "problem",
+    "planner",
+    "family",
+    "seed",
+    "time_limit",
+    "status",
+    "solved",
+    "time_s",
+    "time_to_path_s",
+    "checks",
+    "graph_states",
+    "iterations",
+    "path_states",
+    "length",
+    "ompl_length",
+    "certified",
+    "colliding_states",
+    "rejected_motions",
+    "real_collision_motions",
+    "min_clearance",
+    "certification_s",
+    "memory_mb",
+    "load_s",
+    "wall_s",
+    "error",
+)
+#: the fields that must be equal whichever worker ran the run (the rest are measurements
+#: of time and memory)
+REPRODUCIBLE = (
+    "problem",
+    "planner",
+    "seed",
+    "status",
+    "solved",
+    "checks",
+    "graph_states",
+    "iterations",
+    "path_states",
+    "length",
+    "certified",
+    "colliding_states",
+    "rejected_motions",
+    "real_collision_motions",
+    "path",
+)
+UNFINISHED = ("Crash", "Killed", "Out of memory")
+
+
+def base_record(spec: RunSpec) -> dict[str, Any]:
+    """The record of ``spec`` before anything ran: every field present, unsolved."""
+    record: dict[str, Any] = dict.fromkeys(FIELDS)
+    record.update(
+        problem=spec.problem,
+        planner=spec.planner,
+        family=family(spec.planner),
+        seed=spec.seed,
+        time_limit=spec.time_limit,
+        status="Crash",
+        solved=False,
+        time_s=spec.time_limit,
+    )
+    return record
+
+
+def plain(value: Any) -> Any:
+    """``value`` as strict-JSON data: numpy arrays and scalars to Python, NaN and
+    infinities to None, recursively through dicts, lists and tuples."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def strict_json(value: Any, indent: int | None = None) -> str:
+    """Strict JSON text of ``value`` (see ``plain``; no NaN or Infinity tokens)."""
+    return json.dumps(plain(value), allow_nan=False, indent=indent)
+
+
+__all__ = ["FIELDS", "REPRODUCIBLE", "UNFINISHED", "base_record", "plain", "strict_json"]
