@@ -27,7 +27,7 @@ from benchmarks.suite.worker import PLANNED, RESULT
 REPO_ROOT = Path(__file__).resolve().parents[2]
 #: environment of a run: one thread for BLAS/OpenMP (one core per run)
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-MEMORY_MARKERS = ("MemoryError", "std::bad_alloc", "Cannot allocate memory")
+MEMORY_MARKERS = ("MemoryError", "bad_alloc", "Cannot allocate memory", "failed to map segment")
 
 
 def _read(path: Path) -> dict[str, Any] | None:

@@ -81,6 +81,8 @@ def plot_times(rows: Sequence[Row], dest: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    old = tuple(int(x) for x in matplotlib.__version__.split(".")[:2]) < (3, 10)
+    horizontal: dict[str, Any] = {"vert": False} if old else {"orientation": "horizontal"}
     problems = list(dict.fromkeys(r.problem for r in rows))
     n_planners = max(sum(r.problem == p for r in rows) for p in problems)
     cols = min(3, len(problems))
@@ -99,7 +101,7 @@ def plot_times(rows: Sequence[Row], dest: Path) -> None:
             )
             ax.scatter(done, y + jitter, s=10, color=colour, alpha=0.7, zorder=3)
             if done:
-                ax.boxplot(done, positions=[y], vert=False, widths=0.6, showfliers=False)
+                ax.boxplot(done, positions=[y], widths=0.6, showfliers=False, **horizontal)
             missed = r.runs - len(done)
             if missed:
                 ax.scatter([limit], [y], marker="x", color="red", zorder=4)
