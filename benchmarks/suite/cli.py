@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.suite.dispatch import run_specs
-from benchmarks.suite.record import plain, strict_json
+from benchmarks.suite.record import strict_json
 from benchmarks.suite.spec import (
     DEFAULT_PLANNERS,
     RunSpec,
@@ -37,6 +37,7 @@ from benchmarks.suite.spec import (
     run_order,
 )
 from geometry.errors import InputError
+from geometry.formats.jsonio import plain_json
 
 DEFAULT_TIME_LIMIT_S = 10.0  # a cfg without [benchmark] time_limit
 JOURNAL = "runs.jsonl"
@@ -241,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
 
     fresh, how = run_specs(todo, args.scheduler, args.workers, on_record) if todo else ([], "–")
     by_spec = {s.key: r for s, r in zip(todo, fresh, strict=True)}
-    records = [plain(done[i]) if i in done else by_spec[s.key] for i, s in enumerate(specs)]
+    records = [plain_json(done[i]) if i in done else by_spec[s.key] for i, s in enumerate(specs)]
     header = header_of(args, seeds, planners, limits, notes, {**start, "how": how})
     write_outputs_and_report(out, records, header)
     return 0

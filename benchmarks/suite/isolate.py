@@ -20,9 +20,10 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from benchmarks.suite.record import base_record, plain
+from benchmarks.suite.record import base_record
 from benchmarks.suite.spec import RunSpec
 from benchmarks.suite.worker import PLANNED, RESULT
+from geometry.formats.jsonio import plain_json
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 #: environment of a run: one thread for BLAS/OpenMP (one core per run)
@@ -82,10 +83,10 @@ def _outcome(
     """The record of a finished (``code``) or killed (None) worker."""
     limit = f"{spec.time_limit + spec.grace_s:g} s"
     if result is not None and code == 0:
-        return plain(result)
+        return plain_json(result)
     if planned is not None:
         why = f"killed after {limit} while certifying" if code is None else _why(code, stderr)
-        return plain({**planned, "error": why})
+        return plain_json({**planned, "error": why})
     record = base_record(spec)
     if code is None:
         record.update(status="Killed", error=f"killed after {limit} (time limit + grace)")

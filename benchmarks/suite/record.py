@@ -11,12 +11,10 @@ that path (ours: to the certified path; the peers: to any path), the time spent 
 from __future__ import annotations
 
 import json
-import math
 from typing import Any
 
-import numpy as np
-
 from benchmarks.suite.spec import RunSpec, family
+from geometry.formats.jsonio import plain_json
 
 #: every field of a record, in the order results.json writes them
 FIELDS = (
@@ -84,25 +82,9 @@ def base_record(spec: RunSpec) -> dict[str, Any]:
     return record
 
 
-def plain(value: Any) -> Any:
-    """``value`` as strict-JSON data: numpy arrays and scalars to Python, NaN and
-    infinities to None, recursively through dicts, lists and tuples."""
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return plain(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def strict_json(value: Any, indent: int | None = None) -> str:
-    """Strict JSON text of ``value`` (see ``plain``; no NaN or Infinity tokens)."""
-    return json.dumps(plain(value), allow_nan=False, indent=indent)
+    """Strict JSON text of ``value`` (``plain_json``: NaN and infinities as null)."""
+    return json.dumps(plain_json(value), allow_nan=False, indent=indent)
 
 
-__all__ = ["FIELDS", "REPRODUCIBLE", "UNFINISHED", "base_record", "plain", "strict_json"]
+__all__ = ["FIELDS", "REPRODUCIBLE", "UNFINISHED", "base_record", "strict_json"]
