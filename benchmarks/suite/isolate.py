@@ -20,7 +20,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from benchmarks.suite.record import base_record
+from benchmarks.suite.record import base_record, failure_status
 from benchmarks.suite.spec import RunSpec
 from benchmarks.suite.worker import PLANNED, RESULT
 from geometry.formats.jsonio import plain_json
@@ -28,7 +28,6 @@ from geometry.formats.jsonio import plain_json
 REPO_ROOT = Path(__file__).resolve().parents[2]
 #: environment of a run: one thread for BLAS/OpenMP (one core per run)
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-MEMORY_MARKERS = ("MemoryError", "bad_alloc", "Cannot allocate memory", "failed to map segment")
 
 
 def _read(path: Path) -> dict[str, Any] | None:
@@ -91,8 +90,7 @@ def _outcome(
     if code is None:
         record.update(status="Killed", error=f"killed after {limit} (time limit + grace)")
     else:
-        memory = any(m in stderr for m in MEMORY_MARKERS)
-        record.update(status="Out of memory" if memory else "Crash", error=_why(code, stderr))
+        record.update(status=failure_status(stderr), error=_why(code, stderr))
     return record
 
 

@@ -64,6 +64,14 @@ REPRODUCIBLE = (
     "path",
 )
 UNFINISHED = ("Crash", "Killed", "Out of memory")
+#: what a process that hit its address-space limit says (Python, C++, the dynamic loader)
+MEMORY_MARKERS = ("MemoryError", "bad_alloc", "Cannot allocate memory", "failed to map segment")
+
+
+def failure_status(message: str) -> str:
+    """The status of a run that failed with ``message``: "Out of memory" when it says so,
+    else "Crash"."""
+    return "Out of memory" if any(m in message for m in MEMORY_MARKERS) else "Crash"
 
 
 def base_record(spec: RunSpec) -> dict[str, Any]:
@@ -87,4 +95,12 @@ def strict_json(value: Any, indent: int | None = None) -> str:
     return json.dumps(plain_json(value), allow_nan=False, indent=indent)
 
 
-__all__ = ["FIELDS", "REPRODUCIBLE", "UNFINISHED", "base_record", "strict_json"]
+__all__ = [
+    "FIELDS",
+    "REPRODUCIBLE",
+    "UNFINISHED",
+    "MEMORY_MARKERS",
+    "base_record",
+    "failure_status",
+    "strict_json",
+]

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.certify import certify_poses, ompl_length
-from benchmarks.suite.record import base_record, strict_json
+from benchmarks.suite.record import base_record, failure_status, strict_json
 from benchmarks.suite.spec import RunSpec, family, planner_name
 from geometry.formats.atomic import write_text_atomic
 
@@ -109,11 +109,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         record = execute(spec, out)
-    except MemoryError:
-        record = {**base_record(spec), "status": "Out of memory", "error": "MemoryError"}
     except Exception as exc:  # noqa: BLE001 - the record says what went wrong
         traceback.print_exc()
-        record = {**base_record(spec), "status": "Crash", "error": f"{type(exc).__name__}: {exc}"}
+        why = f"{type(exc).__name__}: {exc}"
+        record = {**base_record(spec), "status": failure_status(why), "error": why}
     record.setdefault("wall_s", time.perf_counter() - t0)
     write_text_atomic(out / RESULT, strict_json(record))
     return 0
