@@ -109,6 +109,9 @@ def plot_times(rows: Sequence[Row], dest: Path) -> None:
                             color="red", fontsize=7)  # fmt: skip
         ax.axvline(limit, color="red", lw=0.7, ls="--")
         ax.set_xscale("log")
+        fastest = min((t for r in mine for t in r.times if np.isfinite(t)), default=limit)
+        ax.set_xlim(min(fastest, limit) / 2.0, limit * 1.6)
+        ax.set_ylim(-0.7, len(mine) - 0.3)
         ax.set_yticks(range(len(mine)), [r.planner for r in mine], fontsize=7)
         ax.set_title(f"{problem} (limit {limit:g} s)", fontsize=9)
         ax.grid(True, which="both", axis="x", alpha=0.3)
