@@ -240,7 +240,11 @@ def main(argv: list[str] | None = None) -> int:
             fh.write(strict_json({"spec": spec.to_json(), "record": record}) + "\n")
         print(progress_line(count[0], len(specs), spec, record, t0), file=sys.stderr, flush=True)
 
-    fresh, how = run_specs(todo, args.scheduler, args.workers, on_record) if todo else ([], "–")
+    try:
+        fresh, how = run_specs(todo, args.scheduler, args.workers, on_record) if todo else ([], "–")
+    except InputError as exc:  # an unreachable scheduler, a cluster without workers
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     by_spec = {s.key: r for s, r in zip(todo, fresh, strict=True)}
     records = [plain_json(done[i]) if i in done else by_spec[s.key] for i, s in enumerate(specs)]
     header = header_of(args, seeds, planners, limits, notes, {**start, "how": how})

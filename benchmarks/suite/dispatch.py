@@ -3,11 +3,11 @@
 ``scheduler``: "" starts a ``LocalCluster`` on this machine (loopback only) with one
 single-threaded worker process per core (``workers`` overrides the count); an address
 (``tcp://host:8786``) connects to a running ``dask scheduler`` whose ``dask worker``s
-each run one task at a time (``--nthreads 1``); "serial" runs the tasks one after the
-other in this process, without Dask. Every task is ``isolate.run_isolated``: a fresh,
-limited process per run, so which worker runs a run changes nothing in its result (every
-planner is seeded). A task whose worker died (Dask gives up after a few retries) becomes
-a "Crash" record; the suite goes on.
+each run one task at a time (``--nthreads 1``; the suite waits up to a minute for the
+first to join); "serial" runs the tasks one after the other in this process, no Dask.
+Every task is ``isolate.run_isolated``: a fresh, limited process per run, so which worker
+runs a run changes nothing in its result (every planner is seeded). A task whose worker
+died (Dask gives up after a few retries) becomes a "Crash" record; the suite goes on.
 """
 
 from __future__ import annotations
@@ -20,8 +20,12 @@ from typing import Any
 from benchmarks.suite.isolate import run_isolated
 from benchmarks.suite.record import base_record
 from benchmarks.suite.spec import RunSpec
+from geometry.errors import InputError
 
 SERIAL = "serial"
+#: seconds to wait for a scheduler to answer, then for its first worker to join
+CONNECT_TIMEOUT_S = 10.0
+WORKER_TIMEOUT_S = 60.0
 
 Record = dict[str, Any]
 
@@ -34,7 +38,17 @@ def dask_client(scheduler: str, workers: int | None = None) -> Iterator[Any]:
     from distributed import Client, LocalCluster
 
     if scheduler:
-        with Client(scheduler, timeout="30s") as client:
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except OSError as exc:
+            raise InputError(f"SCHEDULER: cannot reach {scheduler} ({exc})") from None
+        with client:
+            try:
+                client.wait_for_workers(1, timeout=WORKER_TIMEOUT_S)
+            except TimeoutError:
+                raise InputError(
+                    f"SCHEDULER: no worker joined {scheduler} within {WORKER_TIMEOUT_S:g} s"
+                ) from None
             yield client
         return
     n = workers or os.cpu_count() or 1

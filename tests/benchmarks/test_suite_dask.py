@@ -78,3 +78,67 @@ def test_python_and_cpp_peers_find_the_same_path(serial_and_dask: tuple[dict, di
         # same OMPL set-up, same seed: only the checker's language differs
         assert py["checks"] == cpp["checks"] and py["length"] == pytest.approx(cpp["length"])
         np.testing.assert_allclose(py["path"], cpp["path"], rtol=0, atol=1e-9)
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _wait_for_port(port: int, timeout_s: float) -> None:
+    """Until something listens on 127.0.0.1:port (the scheduler is up), at most timeout_s."""
+    import socket
+    import time
+
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.2)
+    pytest.fail(f"dask scheduler did not listen on port {port} within {timeout_s:g} s")
+
+
+def test_a_cluster_started_by_hand(
+    serial_and_dask: tuple[dict, dict, Path], tmp_path: Path
+) -> None:
+    """`dask scheduler` and `dask worker` as the README starts them (on loopback), then the
+    suite with its address: the same results as the serial run."""
+    import subprocess
+    import sys
+
+    dask_cli = Path(sys.executable).with_name("dask")
+    if not dask_cli.exists():
+        pytest.skip(f"no dask command beside {sys.executable}")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    scheduler = subprocess.Popen(
+        [str(dask_cli), "scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1],
+         "--no-dashboard"], **quiet)  # fmt: skip
+    worker = subprocess.Popen(
+        [str(dask_cli), "worker", address, "--nworkers", "1", "--nthreads", "1",
+         "--host", "127.0.0.1", "--no-dashboard"], **quiet)  # fmt: skip
+    try:
+        _wait_for_port(int(address.rsplit(":", 1)[1]), timeout_s=60.0)
+        got = _suite(tmp_path, ["--scheduler", address])
+    finally:
+        for proc in (worker, scheduler):
+            proc.terminate()
+            proc.wait(timeout=30)
+    assert got["ran"].startswith("1 Dask workers, 1 threads, scheduler " + address)
+    serial = serial_and_dask[0]
+    assert [_reproducible(r) for r in got["runs"]] == [_reproducible(r) for r in serial["runs"]]
+
+
+def test_an_unreachable_scheduler_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    suite_file("Easy.cfg")
+    address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    args = ["--suite", str(SUITE), "--problems", "Easy", "--seeds", "1", "--planners", "ours"]
+    assert main([*args, "--scheduler", address, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith(f"error: SCHEDULER: cannot reach {address}")
