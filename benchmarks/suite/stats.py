@@ -107,20 +107,28 @@ def best(rows: Sequence[Row], problem: str, fam: str) -> Row | None:
 
 @dataclass(frozen=True)
 class Ratio:
-    """median(ours) / median(theirs) with its 95 % bootstrap interval."""
+    """median(ours) / median(theirs) with its 95 % bootstrap interval. ``bound`` "<" or
+    ">" when one median is past its time limit: ``value`` is then the bound that the
+    limit gives (ours / their limit, or our limit / theirs) and the interval is not
+    meaningful; NaN when both are."""
 
     value: float
     low: float
     high: float
+    bound: str = ""
 
 
 def ratio(ours: Row, theirs: Row) -> Ratio:
-    """Our median time over theirs (inf when only ours is unsolved, 0 when only theirs,
-    NaN when both are)."""
+    """Our median time over theirs (see ``Ratio`` for unsolved medians)."""
     lo, hi = ratio_interval(list(ours.times), list(theirs.times))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        value = float(np.float64(ours.median_s) / np.float64(theirs.median_s))
-    return Ratio(value, lo, hi)
+    a, b = ours.median_s, theirs.median_s
+    if math.isinf(a) and math.isinf(b):
+        return Ratio(math.nan, lo, hi)
+    if math.isinf(b):
+        return Ratio(a / theirs.time_limit, lo, hi, "<")
+    if math.isinf(a):
+        return Ratio(ours.time_limit / b, lo, hi, ">")
+    return Ratio(a / b if b > 0 else math.inf, lo, hi)
 
 
 def our_ratios(rows: Sequence[Row], problem: str) -> dict[str, tuple[Row, Ratio] | None]:

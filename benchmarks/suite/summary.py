@@ -31,13 +31,16 @@ def fmt_median(row: Row) -> str:
 
 
 def fmt_ratio(r: Ratio | None) -> str:
-    """A ratio and its interval, "0.41 [0.20, 0.90]"; "–" when undefined."""
+    """A ratio and its interval, "0.41 [0.20, 0.90]"; "< 0.46" when their median is past
+    the limit, "> 2.1" when ours is; "–" when both are."""
     if r is None or math.isnan(r.value):
         return "–"
 
     def one(v: float) -> str:
         return "∞" if math.isinf(v) else f"{v:.2f}" if v < 100 else f"{v:.0f}"
 
+    if r.bound:  # one median past its limit: the bound the limit gives, no interval
+        return f"{r.bound} {one(r.value)}"
     return f"{one(r.value)} [{one(r.low)}, {one(r.high)}]"
 
 

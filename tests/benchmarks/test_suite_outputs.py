@@ -17,8 +17,8 @@ from benchmarks.ompl_log import read_log
 from benchmarks.suite.outputs import log_name, write_outputs
 from benchmarks.suite.record import base_record, strict_json
 from benchmarks.suite.spec import RunSpec
-from benchmarks.suite.stats import best, our_ratios, rows_of
-from benchmarks.suite.summary import summary_text
+from benchmarks.suite.stats import best, our_ratios, ratio, rows_of
+from benchmarks.suite.summary import fmt_ratio, summary_text
 
 
 def record(planner: str, seed: int, time_s: float | None, certified: bool | None = True,
@@ -64,6 +64,13 @@ def test_rows_best_and_ratios() -> None:
     assert ratios["py"][1].value == pytest.approx(0.25 / 5.0)
     assert ratios["cpp"][1].value == pytest.approx(0.25 / 0.125)
     assert ratios["py"][1].low <= 0.05 <= ratios["py"][1].high
+    unsolved = [record("py:RRT", seed, None, problem="Q") for seed in (1, 2)]
+    solved_ours = [record("ours", seed, 2.0, problem="Q") for seed in (1, 2)]
+    r = ratio(rows_of(solved_ours)[0], rows_of(unsolved)[0])
+    assert (r.bound, r.value) == ("<", pytest.approx(0.2))  # 2 s against > 10 s
+    assert fmt_ratio(r) == "< 0.20"
+    r = ratio(rows_of(unsolved)[0], rows_of(solved_ours)[0])
+    assert (r.bound, fmt_ratio(r)) == (">", "> 5.00")
     both_unsolved = our_ratios(rows, "Q")["cpp"]
     assert both_unsolved is not None and math.isnan(both_unsolved[1].value)
     assert our_ratios(rows, "Q")["py"] is None  # no Python peer ran on Q
