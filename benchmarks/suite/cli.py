@@ -248,6 +248,8 @@ def main(argv: list[str] | None = None) -> int:
     by_spec = {s.key: r for s, r in zip(todo, fresh, strict=True)}
     records = [plain_json(done[i]) if i in done else by_spec[s.key] for i, s in enumerate(specs)]
     header = header_of(args, seeds, planners, limits, notes, {**start, "how": how})
+    if done:
+        header["resumed"] = f"{len(done)} of the {len(specs)} runs come from an earlier call"
     write_outputs_and_report(out, records, header)
     return 0
 

@@ -12,6 +12,7 @@ died (Dask gives up after a few retries) becomes a "Crash" record; the suite goe
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -60,6 +61,7 @@ def dask_client(scheduler: str, workers: int | None = None) -> Iterator[Any]:
             host="127.0.0.1",
             dashboard_address=None,
             memory_limit=0,  # each run limits its own process (RunSpec.memory_mb)
+            silence_logs=logging.CRITICAL,  # no heartbeat tracebacks as the cluster closes
         ) as cluster,
         Client(cluster) as client,
     ):

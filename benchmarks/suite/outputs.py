@@ -80,6 +80,7 @@ def plot_times(rows: Sequence[Row], dest: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
     old = tuple(int(x) for x in matplotlib.__version__.split(".")[:2]) < (3, 10)
     horizontal: dict[str, Any] = {"vert": False} if old else {"orientation": "horizontal"}
@@ -109,6 +110,8 @@ def plot_times(rows: Sequence[Row], dest: Path) -> None:
                             color="red", fontsize=7)  # fmt: skip
         ax.axvline(limit, color="red", lw=0.7, ls="--")
         ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         fastest = min((t for r in mine for t in r.times if np.isfinite(t)), default=limit)
         ax.set_xlim(min(fastest, limit) / 2.0, limit * 1.6)
         ax.set_ylim(-0.7, len(mine) - 0.3)
