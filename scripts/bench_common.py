@@ -1,10 +1,14 @@
-"""Shared parts of the OMPL benchmark: the one problem for all, path metrics, certification.
+"""Shared parts of the OMPL benchmark: the one task for all, path metrics, certification.
 
 Every planner in ``make bench`` solves the same :class:`BenchProblem`: the same scene meshes
 (through the same :class:`geometry.collision.CollisionWorld`, workbench included), the same
-exact assembled start with our release segment, the same goal pose and the same bounds.
-The parent process writes the problem once to ``OUT/problem.json``; each run is a worker
-process that reads it back (:func:`BenchProblem.from_json`).
+bounds, the same start and goal of the planning (``plan_start``, the release's free end, and
+``plan_goal``, the approach pose above the goal when there is a set-down), and the same
+completion of the planned path into the full one (:meth:`BenchProblem.full_path`: the exact
+start and the release before it, the set-down after it). :func:`record_task` charges the
+appended segments to every planner alike and fills the run record. The parent process
+writes the problem once to ``OUT/problem.json``; each run is a worker process that reads it
+back (:func:`BenchProblem.from_json`).
 
 OMPL's SE(3) interpolation moves the *frame origin* on a straight line and slerps the
 orientation; ours moves the body's *reference point*. The OMPL peers therefore plan the pose
@@ -18,7 +22,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -62,6 +66,14 @@ RUN_FIELDS: tuple[str, ...] = (
     "shortened_grazing",
     "wall_s",
     "error",
+    # the common task: what the planner was given, and how its path was completed
+    "planned_from",
+    "planned_to",
+    "task",
+    "planner_time_to_path_s",
+    "appended_segments",
+    "appended_discrete_s",
+    "appended_certification_s",
 )
 
 
@@ -90,7 +102,15 @@ def jsonable(obj: Any) -> Any:
 
 @dataclass
 class BenchProblem:
-    """The single problem definition handed to every planner of the benchmark.
+    """The single task handed to every planner of the benchmark.
+
+    Every planner plans from ``plan_start`` (the free end of the release, or of its
+    lift-off) to ``plan_goal`` (the approach pose above the goal when the problem has a
+    set-down, else the goal). Its path is then completed the same way for all: ``prefix``
+    (the exact start and the release poses) before it and, with a set-down, the goal pose
+    after it (see :meth:`full_path`). The first ``flagged_segments`` segments of a full path
+    are the release out of the touching start, validated by the release search instead of
+    the certified check; every other segment, the set-down included, is certified.
 
     Poses are body-frame poses ``[x, y, z, qw, qx, qy, qz]``; bounds are on the world
     position of the reference point (the planner's state space bounds).
@@ -100,13 +120,42 @@ class BenchProblem:
     moving: str
     problem_file: str | None
     start_pose: list[float]
-    release_end: list[float]
+    prefix: list[list[float]]
+    plan_start: list[float]
+    plan_goal: list[float]
     goal_pose: list[float]
+    flagged_segments: int
     bounds_low: list[float]
     bounds_high: list[float]
     reference_point: list[float]
     radius: float
+    #: body-point spacing (mm) of the discrete check of the appended segments
+    discrete_step_mm: float
     release: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def set_down(self) -> bool:
+        """True when the task ends with a set-down from ``plan_goal`` to ``goal_pose``."""
+        return not np.array_equal(np.asarray(self.plan_goal), np.asarray(self.goal_pose))
+
+    def full_path(self, middle: ArrayLike) -> Array:
+        """The task's full path around a planned ``middle`` (``plan_start`` .. ``plan_goal``):
+        the prefix, the middle, and the goal pose when there is a set-down."""
+        parts = [np.asarray(self.prefix, dtype=np.float64).reshape(-1, 7)]
+        parts.append(np.asarray(middle, dtype=np.float64).reshape(-1, 7))
+        if self.set_down:
+            parts.append(np.asarray(self.goal_pose, dtype=np.float64)[None, :])
+        return np.vstack(parts)
+
+    def appended_segments(self, n_poses: int) -> list[int]:
+        """Indices of the segments of a full path of ``n_poses`` poses that the benchmark
+        appends around the planned middle and certifies for every planner: the prefix's
+        after the flagged release, and the set-down (the last segment) if any."""
+        last_prefix = len(self.prefix) - 1  # segment from the last prefix pose to plan_start
+        segs = list(range(self.flagged_segments, last_prefix + 1))
+        if self.set_down:
+            segs.append(n_poses - 2)
+        return segs
 
     def to_json(self) -> dict[str, Any]:
         """Return the problem as plain JSON data."""
@@ -114,7 +163,16 @@ class BenchProblem:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> BenchProblem:
-        """Build a problem from :meth:`to_json` output."""
+        """Build a problem from :meth:`to_json` output (ValueError naming what is wrong)."""
+        names = {f.name for f in fields(cls)}
+        missing = sorted(n for n in names if n not in data and n != "release")
+        extra = sorted(set(data) - names)
+        if missing or extra:
+            raise ValueError(
+                "not a benchmark problem of this version"
+                + (f"; missing {', '.join(missing)}" if missing else "")
+                + (f"; unknown {', '.join(extra)}" if extra else "")
+            )
         return cls(**data)
 
     @classmethod
@@ -158,6 +216,8 @@ class Certification:
     min_clearance_mm: float | None
     failed_segments: list[int]
     grazing: list[dict[str, Any]]
+    #: seconds spent certifying each segment (0.0 for the skipped and unchecked ones)
+    segment_s: list[float] = field(default_factory=list)
 
 
 def grazing_report(
@@ -259,25 +319,27 @@ def overlap_report(world: Any, poses: ArrayLike) -> dict[str, Any]:
 def certify_path(
     world: World,
     poses: ArrayLike,
-    skip_first: bool = False,
+    skip: int = 0,
     stop_at_first: bool = False,
     describe: bool = True,
 ) -> Certification:
     """Certify every segment of ``poses`` with ``world.motion_is_free``.
 
-    ``skip_first`` leaves out segment 0 (the flagged release segment out of the touching
-    start, validated by ``find_release`` for zero intersection volume instead). All segments
-    are checked unless ``stop_at_first``; each failing one gets a :func:`grazing_report`
-    when ``describe`` (not counted in ``seconds``).
+    The first ``skip`` segments are left out (the flagged release out of the touching
+    start, validated by the release search for zero intersection volume instead). All
+    segments are checked unless ``stop_at_first``; each failing one gets a
+    :func:`grazing_report` when ``describe`` (not counted in ``seconds``).
     """
     poses = np.asarray(poses, dtype=np.float64)
-    t0 = time.perf_counter()
+    seg_s = [0.0] * max(len(poses) - 1, 0)
     checks = 0
     dq = 0
     min_clear = np.inf
     failed: list[int] = []
-    for i in range(1 if skip_first else 0, len(poses) - 1):
+    for i in range(skip, len(poses) - 1):
+        t0 = time.perf_counter()
         mc = world.motion_is_free(poses[i], poses[i + 1])
+        seg_s[i] = time.perf_counter() - t0
         checks += int(getattr(mc, "checks", 0))
         dq += int(getattr(mc, "distance_queries", 0))
         mcl = getattr(mc, "min_clearance", None)
@@ -288,31 +350,32 @@ def certify_path(
             min_clear = 0.0
             if stop_at_first:
                 break
-    seconds = time.perf_counter() - t0
     grazing = [grazing_report(world, poses[i], poses[i + 1], i) for i in failed] if describe else []
     return Certification(
         certified=not failed,
-        seconds=seconds,
+        seconds=float(sum(seg_s)),
         checks=checks,
         distance_queries=dq,
         min_clearance_mm=float(min_clear) if np.isfinite(min_clear) else None,
         failed_segments=failed,
         grazing=grazing,
+        segment_s=seg_s,
     )
 
 
 def record_paths(
-    run: dict[str, Any], world: World, raw: Array, short: Array, ref: ArrayLike, skip_first: bool
-) -> Any:
+    run: dict[str, Any], world: World, raw: Array, short: Array, ref: ArrayLike, skip: int
+) -> Certification:
     """Fill a run record's lengths, paths and certification fields for the raw and the
-    shortened path (both re-certified with our check); returns the raw path's result."""
+    shortened path (both re-certified with our check, the first ``skip`` segments left
+    out); returns the raw path's result."""
     run["length_mm"], run["rotation_deg"] = path_lengths(raw, ref)
     run["shortened_length_mm"], run["shortened_rotation_deg"] = path_lengths(short, ref)
     run["path_vertices"] = len(raw)
     run["shortened_path_vertices"] = len(short)
     run["raw_path"] = raw.tolist()
     run["shortened_path"] = short.tolist()
-    cert = certify_path(world, raw, skip_first=skip_first)
+    cert = certify_path(world, raw, skip=skip)
     run["certified"] = cert.certified
     run["certification_s"] = cert.seconds
     run["certification_checks"] = cert.checks
@@ -320,12 +383,81 @@ def record_paths(
     run["min_clearance_mm"] = cert.min_clearance_mm
     run["failed_segments"] = cert.failed_segments
     run["grazing"] = cert.grazing
-    scert = certify_path(world, short, skip_first=skip_first)
+    scert = certify_path(world, short, skip=skip)
     run["shortened_certified"] = scert.certified
     run["shortened_min_clearance_mm"] = scert.min_clearance_mm
     run["shortened_failed_segments"] = scert.failed_segments
     run["shortened_grazing"] = scert.grazing
     return cert
+
+
+def record_task(
+    run: dict[str, Any],
+    problem: BenchProblem,
+    world: World,
+    raw: Array,
+    short: Array,
+    path_s: float,
+    certified_s: float | None = None,
+) -> Certification:
+    """Record a solved run's paths and its two times on the common task.
+
+    ``raw`` and ``short`` are full paths (:meth:`BenchProblem.full_path`); ``path_s`` is
+    the planner's own time to its first path from ``plan_start`` to ``plan_goal``,
+    ``certified_s`` its own time to that middle certified; None for a planner that does
+    not certify (OMPL): then ``path_s`` plus the time this re-certification spends on
+    the middle's segments counts, when they all pass. The
+    segments the benchmark appends (:meth:`BenchProblem.appended_segments`: the set-down)
+    are charged to every planner alike: their discrete check (at ``discrete_step_mm``) to
+    the time to a path, their certification, timed in the re-certification of ``raw``, to
+    the time to a certified path, which also needs every segment of ``raw`` certified.
+    """
+    ref = np.asarray(problem.reference_point, dtype=np.float64)
+    cert = record_paths(run, world, raw, short, ref, skip=problem.flagged_segments)
+    app = problem.appended_segments(len(raw))
+    t0 = time.perf_counter()
+    app_free = all(
+        world.motion_is_free_discrete(raw[i], raw[i + 1], problem.discrete_step_mm).free
+        for i in app
+    )
+    run["appended_segments"] = app
+    run["appended_discrete_s"] = time.perf_counter() - t0
+    run["appended_certification_s"] = float(sum(cert.segment_s[i] for i in app))
+    run["planner_time_to_path_s"] = path_s
+    run["time_to_path_s"] = path_s + run["appended_discrete_s"] if app_free else None
+    if certified_s is None:
+        certified_s = path_s + middle_certification_s(problem, cert)
+    run["time_to_certified_s"] = (
+        certified_s + run["appended_certification_s"] if cert.certified else None
+    )
+    run["task"] = task_of(raw, problem)
+    return cert
+
+
+def middle_certification_s(problem: BenchProblem, cert: Certification) -> float:
+    """Seconds ``cert`` spent on the planned middle (neither flagged nor appended)."""
+    app = set(problem.appended_segments(len(cert.segment_s) + 1))
+    return float(
+        sum(
+            t
+            for i, t in enumerate(cert.segment_s)
+            if i >= problem.flagged_segments and i not in app
+        )
+    )
+
+
+def task_of(raw: Array, problem: BenchProblem) -> dict[str, Any]:
+    """Where a full path starts, enters and leaves the planned middle, and ends (as data,
+    so that every row's task can be compared with the problem's)."""
+    k = len(problem.prefix)
+    return {
+        "start": raw[0].tolist(),
+        "plan_start": raw[k].tolist(),
+        "plan_goal": raw[-2 if problem.set_down else -1].tolist(),
+        "goal": raw[-1].tolist(),
+        "prefix_poses": k,
+        "set_down": problem.set_down,
+    }
 
 
 def empty_run(planner: str, seed: int) -> dict[str, Any]:
@@ -342,6 +474,7 @@ def empty_run(planner: str, seed: int) -> dict[str, Any]:
             "grazing": [],
             "shortened_failed_segments": [],
             "shortened_grazing": [],
+            "appended_segments": [],
         }
     )
     return run

@@ -1,16 +1,36 @@
-"""The OMPL peers of ``make bench``: RRTConnect and RRT in OMPL's SE(3) space, set up as usual.
+"""The OMPL peers of ``make bench``: six geometric planners in OMPL's SE(3) space, untuned.
 
-Setup (issue 6): ``SE3StateSpace`` with the bounds of the problem, the SO(3) subspace weight
-set to twice the body radius (OMPL's SO(3) distance is half the rotation angle, so the SE(3)
-distance becomes |Δc| + r·Δθ, our displacement bound), a python-fcl state validity checker
-over the same meshes (our ``CollisionWorld.is_free``), OMPL's default discrete motion
-validator at ``setStateValidityCheckingResolution(0.005)``, ``ou.RNG.setSeed`` per run, RRT
-with goal bias 0.05, and ``PathSimplifier.simplifyMax`` after solving.
+Planners: every geometric planner of the PyPI ``ompl`` 2.0.1 bindings that returns a
+feasible (not an optimised) path: RRTConnect, RRT, KPIECE1, BKPIECE1, LBKPIECE1 and PRM
+(the bindings have no EST, SBL, BiTRRT or STRIDE; the asymptotically optimal ones,
+RRT*, PRM*, BIT*, FMT*, ..., would spend the whole time limit improving the path).
+Each runs with its own defaults: range and projection (SE(3)'s default projection for
+the KPIECE family) as OMPL's ``setup`` derives them, RRT's default goal bias 0.05.
 
-OMPL states are poses of a frame at the body's reference point (see
-:mod:`scripts.bench_common`), so OMPL interpolates exactly like our certified check and its
-edges are certified as they are. OMPL cannot start in contact: it starts at the free end of
-our release segment, and the release segment is prepended to its path (flagged, as ours).
+Setup (as in issue 6): ``SE3StateSpace`` with the bounds of the problem, the SO(3)
+subspace weight set to twice the body radius (OMPL's SO(3) distance is half the rotation
+angle, so the SE(3) distance becomes |Δc| + r·Δθ, our displacement bound), a python-fcl
+state validity checker over the same meshes (our ``CollisionWorld.is_free``), OMPL's
+default discrete motion validator at ``setStateValidityCheckingResolution(0.005)``,
+``ou.RNG.setSeed`` per run, and ``PathSimplifier.simplifyMax`` after solving.
+
+Termination, the same for every planner: the solve stops at the first exact solution or
+at the time limit, whichever comes first (``plannerOrTerminationCondition`` of
+``timedPlannerTerminationCondition`` and ``exactSolnPlannerTerminationCondition``). The
+tree planners stop at their first solution anyway; PRM stops when its solution thread
+finds a start-goal path that satisfies the optimisation objective, and with the default
+objective (path length, cost threshold infinite) any path does, so PRM too returns its
+first solution instead of growing its roadmap until the time limit.
+
+The task is the benchmark's (:class:`scripts.bench_common.BenchProblem`): OMPL plans from
+``plan_start`` to ``plan_goal``; the prefix (the exact start and the release) and the
+set-down are added around its path as around ours, and the set-down joins the path that
+``simplifyMax`` shortens, as it joins ours in our shortcutting. OMPL states are poses of
+a frame at the body's reference point (see :mod:`scripts.bench_common`), so OMPL
+interpolates exactly like our certified check and its edges are certified as they are.
+Timing (:func:`scripts.bench_common.record_task`): time to a path is the solve plus the
+set-down's discrete check; time to a certified path adds our certification of every
+segment of the path (the set-down's included), counted only when all of them pass.
 
 The nanobind bindings print a leak report at interpreter exit, so every solve runs in a
 worker process that ends with ``os._exit`` (:mod:`scripts.bench_worker`).
@@ -25,13 +45,20 @@ from typing import Any
 
 import numpy as np
 
-from scripts.bench_common import BenchProblem, World, empty_run, record_paths
+from scripts.bench_common import BenchProblem, World, body_to_ref_frame, empty_run, record_task
 
-#: Benchmark planner name -> OMPL geometric planner class name.
-OMPL_PLANNERS: dict[str, str] = {"ompl-rrtconnect": "RRTConnect", "ompl-rrt": "RRT"}
+#: Benchmark planner name -> OMPL geometric planner class name (``ompl.geometric``).
+OMPL_PLANNERS: dict[str, str] = {
+    "ompl-rrtconnect": "RRTConnect",
+    "ompl-rrt": "RRT",
+    "ompl-kpiece1": "KPIECE1",
+    "ompl-bkpiece1": "BKPIECE1",
+    "ompl-lbkpiece1": "LBKPIECE1",
+    "ompl-prm": "PRM",
+}
 
 RESOLUTION = 0.005
-GOAL_BIAS = 0.05
+TERMINATION = "first exact solution or the time limit (plannerOrTerminationCondition)"
 
 
 def ompl_available() -> tuple[bool, str]:
@@ -54,6 +81,89 @@ def so3_weight(radius: float) -> float:
     return 2.0 * float(radius)
 
 
+def make_planner(planner: str, si: Any) -> Any:
+    """The OMPL planner object of a benchmark planner name, with OMPL's defaults."""
+    from ompl import geometric as og
+
+    if planner not in OMPL_PLANNERS:
+        raise ValueError(f"unknown OMPL planner {planner!r}; choose from {sorted(OMPL_PLANNERS)}")
+    return getattr(og, OMPL_PLANNERS[planner])(si)
+
+
+#: the parameter getters of the six planners (each has a subset), read after ``setup``
+_SETTINGS = (
+    "Range",
+    "GoalBias",
+    "BorderFraction",
+    "FailedExpansionCellScoreFactor",
+    "MinValidPathFraction",
+    "MaxNearestNeighbors",
+    "IntermediateStates",
+)
+
+
+def _planner_settings(p: Any) -> dict[str, Any]:
+    """The planner's own parameters as OMPL set them up (its defaults), by name."""
+    out = {}
+    for name in _SETTINGS:
+        getter = getattr(p, f"get{name}", None)
+        if getter is not None:
+            value = getter()
+            out[name[0].lower() + name[1:]] = value if isinstance(value, bool) else float(value)
+    return out
+
+
+def _se3_space(problem: BenchProblem) -> Any:
+    """OMPL's SE(3) space over the problem's bounds, SO(3) weight twice the body radius."""
+    from ompl import base as ob
+
+    space = ob.SE3StateSpace()
+    bounds = ob.RealVectorBounds(3)
+    for i in range(3):
+        bounds.setLow(i, float(problem.bounds_low[i]))
+        bounds.setHigh(i, float(problem.bounds_high[i]))
+    space.setBounds(bounds)
+    space.setSubspaceWeight(1, so3_weight(problem.radius))
+    return space
+
+
+def _state_to_pose(ref: np.ndarray) -> Callable[[Any], np.ndarray]:
+    """The body pose of a reference-frame state (plain floats: this runs per check)."""
+    rx, ry, rz = (float(v) for v in ref)
+
+    def to_pose(s: Any) -> np.ndarray:
+        q = s.rotation()
+        w, x, y, z = q.w, q.x, q.y, q.z
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        w, x, y, z = w / n, x / n, y / n, z / n
+        ox = s.getX() - (
+            (1 - 2 * (y * y + z * z)) * rx + 2 * (x * y - w * z) * ry + 2 * (x * z + w * y) * rz
+        )
+        oy = s.getY() - (
+            2 * (x * y + w * z) * rx + (1 - 2 * (x * x + z * z)) * ry + 2 * (y * z - w * x) * rz
+        )
+        oz = s.getZ() - (
+            2 * (x * z - w * y) * rx + 2 * (y * z + w * x) * ry + (1 - 2 * (x * x + y * y)) * rz
+        )
+        return np.array([ox, oy, oz, w, x, y, z])
+
+    return to_pose
+
+
+def _pose_to_state(space: Any, ref: np.ndarray) -> Callable[[Any], Any]:
+    """A new state of ``space``: the reference frame of a body pose."""
+
+    def to_state(pose: Any) -> Any:
+        st = body_to_ref_frame(pose, ref)
+        s = space.allocState()
+        s.setXYZ(float(st[0]), float(st[1]), float(st[2]))
+        r = s.rotation()
+        r.w, r.x, r.y, r.z = (float(v) for v in st[3:7])
+        return s
+
+    return to_state
+
+
 def run_ompl(
     problem: BenchProblem,
     world: World,
@@ -61,7 +171,6 @@ def run_ompl(
     seed: int,
     time_limit: float,
     resolution: float = RESOLUTION,
-    goal_bias: float = GOAL_BIAS,
     after_solve: Callable[[], None] | None = None,
 ) -> dict[str, Any]:
     """Solve ``problem`` with one OMPL planner and return a run record (``RUN_FIELDS``).
@@ -79,102 +188,72 @@ def run_ompl(
 
     run = empty_run(planner, seed)
     ref = np.asarray(problem.reference_point, dtype=np.float64)
-    rx, ry, rz = (float(v) for v in ref)
-
-    space = ob.SE3StateSpace()
-    bounds = ob.RealVectorBounds(3)
-    for i in range(3):
-        bounds.setLow(i, float(problem.bounds_low[i]))
-        bounds.setHigh(i, float(problem.bounds_high[i]))
-    space.setBounds(bounds)
-    space.setSubspaceWeight(1, so3_weight(problem.radius))
-
+    space = _se3_space(problem)
+    to_pose, to_state = _state_to_pose(ref), _pose_to_state(space, ref)
     ss = og.SimpleSetup(space)
     counter = {"checks": 0}
     is_free = world.is_free
 
-    def state_to_pose(s: Any) -> np.ndarray:
-        """Body pose of a reference-frame state (plain floats: this runs per check)."""
-        q = s.rotation()
-        w, x, y, z = q.w, q.x, q.y, q.z
-        n = math.sqrt(w * w + x * x + y * y + z * z)
-        w, x, y, z = w / n, x / n, y / n, z / n
-        ox = s.getX() - (
-            (1 - 2 * (y * y + z * z)) * rx + 2 * (x * y - w * z) * ry + 2 * (x * z + w * y) * rz
-        )
-        oy = s.getY() - (
-            2 * (x * y + w * z) * rx + (1 - 2 * (x * x + z * z)) * ry + 2 * (y * z - w * x) * rz
-        )
-        oz = s.getZ() - (
-            2 * (x * z - w * y) * rx + 2 * (y * z + w * x) * ry + (1 - 2 * (x * x + y * y)) * rz
-        )
-        return np.array([ox, oy, oz, w, x, y, z])
-
     def valid(s: Any) -> bool:
         counter["checks"] += 1
-        return bool(is_free(state_to_pose(s)))
+        return bool(is_free(to_pose(s)))
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(float(resolution))
-
-    def make_state(pose: Any) -> Any:
-        from scripts.bench_common import body_to_ref_frame
-
-        st = body_to_ref_frame(pose, ref)
-        s = space.allocState()
-        s.setXYZ(float(st[0]), float(st[1]), float(st[2]))
-        r = s.rotation()
-        r.w, r.x, r.y, r.z = (float(v) for v in st[3:7])
-        return s
-
-    start = make_state(problem.release_end)
-    goal = make_state(problem.goal_pose)
+    start, goal = to_state(problem.plan_start), to_state(problem.plan_goal)
     ss.setStartAndGoalStates(start, goal)
-    if planner == "ompl-rrtconnect":
-        p = og.RRTConnect(si)
-    elif planner == "ompl-rrt":
-        p = og.RRT(si)
-        p.setGoalBias(float(goal_bias))
-    else:
-        raise ValueError(f"unknown OMPL planner {planner!r}; choose from {sorted(OMPL_PLANNERS)}")
+    run["planned_from"] = to_pose(start).tolist()
+    run["planned_to"] = to_pose(goal).tolist()
+    p = make_planner(planner, si)
     ss.setPlanner(p)
     ss.setup()
+    ptc = ob.plannerOrTerminationCondition(
+        ob.timedPlannerTerminationCondition(float(time_limit)),
+        ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()),
+    )
 
     t0 = time.perf_counter()
-    ss.solve(float(time_limit))
+    ss.solve(ptc)
     t_path = time.perf_counter() - t0
     if after_solve is not None:
         after_solve()
-    solved = bool(ss.haveExactSolutionPath())
-    pd = ob.PlannerData(si)
-    ss.getPlannerData(pd)
-    run["vertices"] = int(pd.numVertices())
-    run["checks"] = counter["checks"]
-    run["solved"] = solved
-    run["ompl_so3_weight"] = float(space.getSubspaceWeight(1))
-    run["ompl_range"] = float(p.getRange())
-    run["ompl_max_extent"] = float(space.getMaximumExtent())
-    run["ompl_resolution_mm"] = float(resolution * space.getMaximumExtent())
+    run["solved"] = solved = bool(ss.haveExactSolutionPath())
+    if solved:
+        # Only for solved runs (the summary counts vertices over those): copying an
+        # unsolved lazy tree out takes minutes (LBKPIECE1 grows ~200,000 states/s).
+        pd = ob.PlannerData(si)
+        ss.getPlannerData(pd)
+        run["vertices"] = int(pd.numVertices())
+    run.update(
+        checks=counter["checks"],
+        solve_s=t_path,
+        ompl_planner=OMPL_PLANNERS[planner],
+        ompl_settings=_planner_settings(p),
+        ompl_so3_weight=float(space.getSubspaceWeight(1)),
+        ompl_max_extent=float(space.getMaximumExtent()),
+        ompl_resolution_mm=float(resolution * space.getMaximumExtent()),
+    )
     if not solved:
         return run
-    run["time_to_path_s"] = t_path
 
     path = ss.getSolutionPath()
-    raw = np.array([state_to_pose(s) for s in path.getStates()])
-    start_pose = np.asarray(problem.start_pose, dtype=np.float64)
-    raw_full = np.vstack([start_pose, raw])
+    raw = problem.full_path([to_pose(s) for s in path.getStates()])
     t1 = time.perf_counter()
     shortened = og.PathGeometric(path)
+    if problem.set_down:
+        shortened.append(to_state(problem.goal_pose))
     checks_before = counter["checks"]
-    ss.getPathSimplifier().simplifyMax(shortened)
+    # A simplifier without the goal: SimpleSetup's own one cuts the path at the first
+    # state in the goal, i.e. it would drop the set-down (for a single goal state the
+    # goal adds nothing else to simplifyMax).
+    og.PathSimplifier(si).simplifyMax(shortened)
     run["simplify_s"] = time.perf_counter() - t1
     run["simplify_checks"] = counter["checks"] - checks_before
-    short = np.array([state_to_pose(s) for s in shortened.getStates()])
-    short_full = np.vstack([start_pose, short])
+    prefix = np.asarray(problem.prefix, dtype=np.float64).reshape(-1, 7)
+    short = np.vstack([prefix, [to_pose(s) for s in shortened.getStates()]])
 
-    cert = record_paths(run, world, raw_full, short_full, ref, skip_first=True)
+    record_task(run, problem, world, raw, short, t_path)
     run["first_path_length_mm"] = run["length_mm"]
     run["first_path_rotation_deg"] = run["rotation_deg"]
-    run["time_to_certified_s"] = t_path + cert.seconds if cert.certified else None
     return run

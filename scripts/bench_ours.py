@@ -1,12 +1,15 @@
 """Our rows of ``make bench``: the default planner (``ours``) and the OR-parallel race.
 
 Both run the planner exactly as ``make plan`` does (``planner.pipeline.prepare`` and
-``run``: plan from the release segment's free end, shortcut, add the release and
-set-down segments, re-certify), with the seed and time limit of the run. Times are the
-planner's own: ``time_to_path_s`` is the first start-to-goal path found (before lazy
-certification), ``time_to_certified_s`` the first certified one. Afterwards the
-benchmark re-certifies the returned paths itself with the same check it applies to
-OMPL's paths (:func:`scripts.bench_common.certify_path`).
+``run``: plan from ``plan_start``, the release's free end, to the approach pose,
+shortcut, add the release and set-down segments, re-certify), with the seed and time
+limit of the run. The benchmark's task is read from the same ``Setup``
+(:func:`bench_problem_from_file`), so it follows whatever release and goal the pipeline
+resolves, and OMPL gets the very same start, goal and set-down. Times start from the
+planner's own: its first path from ``plan_start`` to the approach pose (before lazy
+certification) and its first certified one; the set-down is then charged as for every
+planner (:func:`scripts.bench_common.record_task`), and the benchmark re-certifies the
+returned paths with the same check it applies to OMPL's.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from scripts.bench_common import BenchProblem, empty_run, path_lengths, record_paths
+from scripts.bench_common import BenchProblem, empty_run, path_lengths, record_task
 
 
 def _prepare(problem_file: str, seed: int | None = None, time_limit: float | None = None) -> Any:
@@ -30,8 +33,21 @@ def _prepare(problem_file: str, seed: int | None = None, time_limit: float | Non
     return prepare(problem)
 
 
+def _prefix(setup: Any) -> Any:
+    """The poses the pipeline puts before ``plan_start`` (the start and the release)."""
+    from planner.pipeline import full_path
+
+    return full_path(setup, setup.plan_start[None, :], with_goal=False)[:-1]
+
+
+def _plan_goal(setup: Any) -> Any:
+    """Where the pipeline's planner plans to: the approach pose, else the goal."""
+    return setup.approach if setup.approach is not None else setup.goal
+
+
 def bench_problem_from_file(problem_file: str) -> BenchProblem:
-    """The shared benchmark problem of a planner problem file (as ``make plan`` resolves it)."""
+    """The shared benchmark task of a planner problem file, as ``make plan`` resolves it
+    (``planner.pipeline.prepare``): start, release, ``plan_start``, approach and goal."""
     setup = _prepare(problem_file)
     world = setup.world
     release = setup.release
@@ -40,12 +56,17 @@ def bench_problem_from_file(problem_file: str) -> BenchProblem:
         moving=setup.problem.moving,
         problem_file=str(Path(problem_file).resolve()),
         start_pose=[float(v) for v in setup.start],
-        release_end=[float(v) for v in setup.plan_start],
+        prefix=_prefix(setup).tolist(),
+        plan_start=[float(v) for v in setup.plan_start],
+        plan_goal=[float(v) for v in _plan_goal(setup)],
         goal_pose=[float(v) for v in setup.goal],
+        # as planner.pipeline.post_process: the release segment is not re-certified
+        flagged_segments=1 if release is not None else 0,
         bounds_low=[float(v) for v in setup.space.lo],
         bounds_high=[float(v) for v in setup.space.hi],
         reference_point=[float(v) for v in world.reference_point],
         radius=float(world.radius),
+        discrete_step_mm=float(setup.problem.planner.resolution),
         release=release.to_json() if release is not None else {},
     )
 
@@ -62,9 +83,13 @@ def ours_config() -> dict[str, Any]:
 
 def _check_same_problem(problem: BenchProblem, setup: Any) -> None:
     """The planner must solve the very problem OMPL gets; refuse to bench anything else."""
+    if len(problem.prefix) != len(_prefix(setup)):
+        raise ValueError("benchmark problem and planner setup differ in the release poses")
     for name, a, b in (
         ("start", problem.start_pose, setup.start),
-        ("release end", problem.release_end, setup.plan_start),
+        ("release poses", problem.prefix, _prefix(setup)),
+        ("planning start", problem.plan_start, setup.plan_start),
+        ("planning goal", problem.plan_goal, _plan_goal(setup)),
         ("goal", problem.goal_pose, setup.goal),
         ("bounds low", problem.bounds_low, setup.space.lo),
         ("bounds high", problem.bounds_high, setup.space.hi),
@@ -87,6 +112,8 @@ def run_ours(
     setup = _prepare(problem.problem_file, seed=seed, time_limit=time_limit)
     _check_same_problem(problem, setup)
     run = empty_run(planner, seed)
+    run["planned_from"] = setup.plan_start.tolist()
+    run["planned_to"] = _plan_goal(setup).tolist()
     stats0 = dict(setup.world.stats)
     t0 = time.perf_counter()
     if planner == "ours":
@@ -115,12 +142,9 @@ def run_ours(
         run["time_to_certified_s"] = None
         run["certified"] = False
         return run
-    skip = bool(problem.release)
-    ref = np.asarray(problem.reference_point, dtype=np.float64)
-    cert = record_paths(run, world, raw, short, ref, skip_first=skip)
-    if not cert.certified:
-        # The planner said certified; our re-check disagrees: that is a failure, not a pass.
-        run["time_to_certified_s"] = None
+    # The planner's times cover its middle; the set-down is charged as for OMPL. A path
+    # our re-check refuses has no certified time, whatever the planner said.
+    record_task(run, problem, world, raw, short, run["time_to_path_s"], run["time_to_certified_s"])
     del outcome
     return run
 

@@ -5,7 +5,10 @@ process (no warm caches carried between runs, and OMPL's nanobind leak report at
 avoided by ending with ``os._exit``). The worker loads the collision world from the
 problem's scene, runs the planner, and writes one JSON run record to ``--result``.
 Timings are measured inside the worker from the start of planning; loading the world is
-not counted for anyone.
+not counted for anyone. ``--memory-limit-gb`` caps the worker's address space (a lazy
+planner that never connects its trees, such as LBKPIECE1 on the SM-465, grows ~70 MB of
+states per second): a run that exceeds it ends with an error record, not a swapping
+machine.
 """
 
 from __future__ import annotations
@@ -42,7 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--time-limit", type=float, required=True)
     ap.add_argument("--result", required=True, help="where to write the run record (JSON)")
+    ap.add_argument("--memory-limit-gb", type=float, default=None)
     args = ap.parse_args(argv)
+    if args.memory_limit_gb:
+        import resource
+
+        cap = int(args.memory_limit_gb * 2**30)
+        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
     t0 = time.perf_counter()
     try:
         problem = BenchProblem.load(args.problem)
