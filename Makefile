@@ -13,6 +13,11 @@ N ?= 20
 SCENE ?= build/scene.json
 MOVING ?=
 PATH_FILE ?= out/path.csv
+# make bench: 30 s per run unless TIME_LIMIT is given (the planners that fail use all of
+# it, 7 rows x 20 seeds); BENCH_PLANNERS: a comma-separated subset (default: all but
+# ours-parallel).
+BENCH_TIME_LIMIT ?= $(if $(filter command line environment,$(origin TIME_LIMIT)),$(TIME_LIMIT),30)
+BENCH_PLANNERS ?=
 
 # Keep caches inside the tree so nothing writes to the home folder.
 export XDG_CACHE_HOME := $(CURDIR)/.cache
@@ -48,7 +53,8 @@ verify: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.bench --n $(N) --time-limit $(TIME_LIMIT) --out $(or $(OUT),bench)
+	$(PY) -m scripts.bench --n $(N) --time-limit $(BENCH_TIME_LIMIT) --out $(or $(OUT),bench) \
+		$(if $(BENCH_PLANNERS),--planners $(BENCH_PLANNERS))
 
 bench-meshes: $(STAMP)
 	$(PY) scripts/bench_meshes.py
