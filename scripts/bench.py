@@ -96,6 +96,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="processes racing in the ours-parallel row (default 2)",
     )
     ap.add_argument(
+        "--resummarize",
+        action="store_true",
+        help="run nothing: rewrite summary.md, times.png and the summary data of "
+        "OUT/results.json from its runs",
+    )
+    ap.add_argument(
         "--memory-limit-gb",
         type=float,
         default=8.0,
@@ -396,10 +402,25 @@ def bench_config(args: argparse.Namespace, problem: BenchProblem) -> dict[str, A
     }
 
 
+def resummarize(out: Path) -> None:
+    """Rewrite the summary outputs of a finished benchmark from ``out/results.json``."""
+    try:
+        doc = json.loads((out / "results.json").read_text(encoding="utf-8"))
+        machine, date, config, runs = doc["machine"], doc["date"], doc["config"], doc["runs"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"--resummarize: {out / 'results.json'}: {exc}") from None
+    summary = write_outputs(out, runs, config, machine, date)
+    write_results(out, machine, date, config, runs, summary)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; exit 0 when it ran, 2 on bad input."""
     try:
         args = parse_args(argv)
+        if args.resummarize:
+            resummarize(Path(args.out))
+            print((Path(args.out) / "summary.md").read_text(encoding="utf-8"))
+            return 0
         problem = _load_problem(args)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -58,6 +58,7 @@ OMPL_PLANNERS: dict[str, str] = {
 }
 
 RESOLUTION = 0.005
+_KEEP: list[Any] = []
 TERMINATION = "first exact solution or the time limit (plannerOrTerminationCondition)"
 
 
@@ -191,6 +192,9 @@ def run_ompl(
     space = _se3_space(problem)
     to_pose, to_state = _state_to_pose(ref), _pose_to_state(space, ref)
     ss = og.SimpleSetup(space)
+    # Never freed: the worker ends with os._exit, and freeing a tree of millions of
+    # states (LBKPIECE1's, unsolved) takes about as long as growing it did.
+    _KEEP.append(ss)
     counter = {"checks": 0}
     is_free = world.is_free
 

@@ -34,6 +34,9 @@ def _panel(ax: Any, bench: Bench, row: Row) -> None:
         if miss and row.kind == "time":
             ax.scatter([j + 1] * miss, [bench.limit] * miss, marker="x", color="red", zorder=4)
             ax.annotate(f"{miss}×", (j + 1.15, bench.limit), color="red", fontsize=8)
+        elif miss:
+            at = ("data", "axes fraction")
+            ax.annotate(f"{miss}× none", (j + 1, 0.97), xycoords=at, color="red", fontsize=8)
     ax.boxplot(data, showfliers=False)
     labels = [f"★ {p}" if p == best else p for p in planners]
     ax.set_xticks(range(1, len(planners) + 1), labels, rotation=35, ha="right", fontsize=8)

@@ -87,14 +87,15 @@ def _fmt(v: float | None, digits: int = 2, limit: float | None = None) -> str:
 # ---------------------------------------------------------------------------------------
 # the table, as data
 
-Kind = Literal["time", "value", "count"]
+Kind = Literal["time", "length", "value", "count"]
 
 
 @dataclass(frozen=True)
 class Row:
     """One metric row of the table.
 
-    ``kind``: "time" (a run without the value counts as +inf), "value" (solved runs
+    ``kind``: "time" or "length" (a run without the value counts as +inf: a planner
+    that solves fewer than half of the seeds has no finite median), "value" (solved runs
     only) or "count" (runs whose field is true). ``best``: name the best OMPL planner on
     this row ("min" or "max" of its median or count). ``versus``: show ours' median over
     the best OMPL planner's median of this key (the row's own key, or another one).
@@ -123,7 +124,7 @@ ROWS: tuple[Row, ...] = (
     Row(
         "path length, shortened (mm)",
         "shortened_length_mm",
-        "value",
+        "length",
         0,
         "min",
         "shortened_length_mm",
@@ -138,7 +139,7 @@ BEST_ROWS: tuple[Row, ...] = tuple(r for r in ROWS if r.best)
 
 def sample(runs: list[Run], key: str, kind: Kind) -> list[float]:
     """The values of ``key`` over ``runs`` as the row kind counts them."""
-    if kind == "time":
+    if kind in ("time", "length"):
         return [float(r[key]) if r.get(key) is not None else math.inf for r in runs]
     if kind == "count":
         return [1.0 if r.get(key) else 0.0 for r in runs]
@@ -350,17 +351,17 @@ def target_certified(bench: Bench, p: str) -> dict[str, Any]:
 def target_length(bench: Bench, p: str) -> dict[str, Any]:
     """Shortened length ≤ the best OMPL planner's simplified median."""
     best, ref = bench.versus("shortened_length_mm")
-    mine = bench.stat(p, "shortened_length_mm", "value")
+    mine = bench.stat(p, "shortened_length_mm", "length")
     out: dict[str, Any] = {
         "target": "shortened length ≤ the best OMPL planner's simplifyMax median",
         "planner": p,
     }
     if best is None or mine is None or ref is None:
         return out | {"result": "–", "met": None}
-    text, data = _ratio_text(bench, p, "shortened_length_mm", "shortened_length_mm", "value")
+    text, data = _ratio_text(bench, p, "shortened_length_mm", "shortened_length_mm", "length")
     return out | {
-        "result": f"{mine:.0f} mm vs {ref:.0f} mm ({best}){text}",
-        "met": mine <= ref,
+        "result": f"{_fmt(mine, 0)} mm vs {_fmt(ref, 0)} mm ({best}){text}",
+        "met": bool(mine <= ref),
         "ratio": data,
     }
 
@@ -479,10 +480,12 @@ def error_lines(runs: list[Run]) -> list[str]:
 
 NOTES = (
     "Cells: median (min–max). Times count unsolved/uncertified runs as the time limit "
-    "exceeded (`> T`); other metrics are over solved runs. 'best OMPL' names the best OMPL "
-    "planner on that metric (most solved; least median time; least median shortened "
-    "length); the ratio columns divide our median by that planner's median (for time to "
-    "certified path: by the best median time to *any* path, as the target says).",
+    "exceeded (`> T`), and shortened lengths count them as infinitely long (`∞`: a planner "
+    "that solves fewer than half of the seeds has no median length); other metrics are "
+    "over solved runs. 'best OMPL' names the best OMPL planner on that metric (most solved; "
+    "least median time; least median shortened length); the ratio columns divide our "
+    "median by that planner's median (for time to certified path: by the best median time "
+    "to *any* path, as the target says).",
     "The same task for all: every planner plans from the same start (the release's free "
     "end) to the same goal (the approach pose when the problem has a set-down), and every "
     "path is completed the same way: the exact start and the release before it, the "

@@ -255,6 +255,21 @@ def test_smoke_outputs(smoke: tuple[Path, dict, str]) -> None:
     )
 
 
+def test_resummarize_rewrites_the_summary_from_the_results(
+    smoke: tuple[Path, dict, str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, results, _ = smoke
+    before = (out / "summary.md").read_text(encoding="utf-8")
+    (out / "summary.md").unlink()
+    assert bench.main(["--resummarize", "--out", str(out)]) == 0
+    assert (out / "summary.md").read_text(encoding="utf-8") == before
+    again = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert again["summary"] == results["summary"] and again["runs"] == results["runs"]
+    capsys.readouterr()
+    assert bench.main(["--resummarize", "--out", str(out / "nowhere")]) == 2
+    assert "--resummarize" in capsys.readouterr().err
+
+
 def test_smoke_paths_pass_verify(smoke: tuple[Path, dict, str]) -> None:
     """Our benchmarked paths re-check on their own with scripts.verify (exit 0)."""
     out, results, _ = smoke
