@@ -6,7 +6,7 @@ bounds, the same start and goal of the planning (``plan_start``, the release's f
 ``plan_goal``, the approach pose above the goal when there is a set-down), and the same
 completion of the planned path into the full one (:meth:`BenchProblem.full_path`: the exact
 start and the release before it, the set-down after it). :func:`record_task` charges the
-appended segments to every planner alike and fills the run record. The parent process
+set-down to every planner alike and fills the run record. The parent process
 writes the problem once to ``OUT/problem.json``; each run is a worker process that reads it
 back (:func:`BenchProblem.from_json`).
 
@@ -149,13 +149,14 @@ class BenchProblem:
 
     def appended_segments(self, n_poses: int) -> list[int]:
         """Indices of the segments of a full path of ``n_poses`` poses that the benchmark
-        appends around the planned middle and certifies for every planner: the prefix's
-        after the flagged release, and the set-down (the last segment) if any."""
-        last_prefix = len(self.prefix) - 1  # segment from the last prefix pose to plan_start
-        segs = list(range(self.flagged_segments, last_prefix + 1))
-        if self.set_down:
-            segs.append(n_poses - 2)
-        return segs
+        appends after the planned middle and charges to every planner: the set-down, if
+        any. (The prefix, release and lift-off, is setup, the same for all and outside
+        everyone's clock, like the release search; it is re-certified all the same.)"""
+        return [n_poses - 2] if self.set_down else []
+
+    def middle_segments(self, n_poses: int) -> range:
+        """Indices of the segments of the planned middle, ``plan_start`` .. ``plan_goal``."""
+        return range(len(self.prefix), n_poses - 1 - int(self.set_down))
 
     def to_json(self) -> dict[str, Any]:
         """Return the problem as plain JSON data."""

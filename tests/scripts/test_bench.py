@@ -188,8 +188,8 @@ def test_smoke_same_task_for_every_row(smoke: tuple[Path, dict, str]) -> None:
         assert np.allclose(raw[-1], problem["goal_pose"], atol=1e-9), name
         assert np.allclose(short[: len(prefix)], prefix, atol=1e-9), name
         assert np.allclose(short[-1], problem["goal_pose"], atol=1e-9), name
-        # the lift-off and the set-down are the appended (charged) segments of every row
-        assert run["appended_segments"] == [1, len(raw) - 2], name
+        # the set-down is the appended (charged) segment of every row
+        assert run["appended_segments"] == [len(raw) - 2], name
         assert run["task"]["set_down"] and run["task"]["prefix_poses"] == 2
     assert solved >= 2 + 4 * HAVE_OMPL  # ours, the race; most OMPL rows
 
@@ -488,10 +488,12 @@ def test_bench_problem_completes_paths_the_same_way() -> None:
     middle = np.array([plan_start, [50.0, 0, 100, 1, 0, 0, 0], approach])
     full = prob.full_path(middle)
     assert np.array_equal(full, np.array([start, lift, *middle, goal]))
-    # the lift-off (1: lift -> plan_start) and the set-down (4: approach -> goal)
-    assert prob.set_down and prob.appended_segments(len(full)) == [1, 4]
+    # charged: the set-down (4: approach -> goal); planned: 2 and 3; setup: 0 and 1
+    assert prob.set_down and prob.appended_segments(len(full)) == [4]
+    assert list(prob.middle_segments(len(full))) == [2, 3]
     free = BenchProblem(**(fields | {"prefix": [], "flagged_segments": 0, "plan_goal": goal}))
     assert not free.set_down and free.appended_segments(3) == []
+    assert list(free.middle_segments(3)) == [0, 1]
     assert np.array_equal(free.full_path(middle), middle)
     with pytest.raises(ValueError, match="missing flagged_segments"):
         BenchProblem.from_json({k: v for k, v in fields.items() if k != "flagged_segments"})
