@@ -1,48 +1,93 @@
-"""Time parameterisation on the certified geometric path, with bounded body-point motion.
+"""Time parameterisation of a waypoint path: smooth, jerk-limited, bounded body-point motion.
 
-Each segment a -> b is traversed by its own motion parameter ``s(t)`` with the quintic
-(minimum-jerk) profile ``s = 10 tau^3 - 15 tau^4 + 6 tau^5``, ``tau = t / T``: it starts and
-stops at rest with zero acceleration, so velocity and acceleration are continuous across
-waypoints, and ``s`` stays in [0, 1], so the body never leaves the certified segment.
+The body cruises along each segment at a constant rate and changes velocity about each
+waypoint with a jerk-limited blend (``planner.blend``): velocity and acceleration are
+continuous everywhere (C^2), jerk is bounded, and the body rests only at the start, the
+end, where the path reverses, where the caller asks (``rest``) and at both ends of the
+protected segments (the release out of the start and the set-down into the goal keep
+their exact straight geometry). Blends cut corners; ``allow`` caps, per waypoint, how far
+(mm of body-point displacement) a blend may stray from the path (``planner.smooth``
+certifies the blends and shrinks them where the world is close).
 
-Bounds, for any body point within radius r of the reference point, with ``B = |dc| + r theta``
-the segment's displacement bound and theta its rotation angle:
-``|v| <= B |s'|`` and ``|a| <= B |s''| + r theta^2 s'^2``. The quintic has
-``max |s'| = 1.875 / T`` and ``max |s''| = 5.7735 / T^2``, so choosing
-``T >= 1.875 B / v_max`` and ``T^2 >= (5.7735 B + 3.5157 r theta^2) / a_max`` keeps every body
-point below ``v_max`` (mm/s) and ``a_max`` (mm/s^2).
+Limits hold for every body point within the radius r of the reference point, using the
+bound family of ``geometry.pose.displacement_bound``: speed ``|v| + r |w|``, acceleration
+``|a| + r |alpha| + r |w|^2``, jerk ``|j| + r (|alpha'| + 3 |alpha| |w| + |w|^3)``. The
+planner budgets for them; the result is then measured on a fine grid (finite differences of
+the exact velocities) and slowed uniformly if a bound is exceeded, so the limits are met.
+
+``rest_to_rest_duration`` keeps the earlier profile (one quintic rest-to-rest motion per
+segment, ``T >= 1.875 B / v_max`` and ``T^2 >= (5.7735 B + 3.5157 r theta^2) / a_max``) for
+comparison.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+import math
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from geometry import pose as P
+from planner.blend import Blend, Cruise
 from planner.se3 import SE3Space
+from planner.speedplan import (
+    Geometry,
+    Limits,
+    make_plan,
+    path_geometry,
+    retimed,
+    scaled_cos,
+    timeline,
+)
 
-__all__ = ["TrajectoryOptions", "Trajectory", "time_parameterize", "segment_duration", "quintic"]
+__all__ = [
+    "TrajectoryOptions",
+    "Trajectory",
+    "time_parameterize",
+    "segment_duration",
+    "rest_to_rest_duration",
+    "quintic",
+    "body_kinematics",
+    "plan_motion",
+    "sample_motion",
+    "resample",
+    "Motion",
+]
 
+Array = NDArray[np.float64]
 S1_MAX = 1.875
 S2_MAX = 10.0 / np.sqrt(3.0)
+#: the planner budgets this fraction of each limit (the measured check makes it exact)
+HEADROOM = 1.0
+#: a waypoint where the path turns back by more than arccos(-0.95) = 162 degrees is a rest
+REVERSAL_COS = -0.95
+#: finite-difference step (s) and largest spacing (s) of the limit check
+CHECK_H = 2e-4
+CHECK_SPACING = 0.02
 
 
 @dataclass(frozen=True)
 class TrajectoryOptions:
-    """Body-point speed (mm/s) and acceleration (mm/s^2) limits; sample spacing (s, mm)."""
+    """Body-point speed (mm/s), acceleration (mm/s^2) and jerk (mm/s^3) limits; sample
+    spacing in time (s) and in body-point displacement (mm)."""
 
     max_velocity: float = 100.0
     max_acceleration: float = 200.0
+    max_jerk: float = 2000.0
     dt: float = 1.0 / 30.0
     max_step_mm: float = 5.0
 
     def __post_init__(self) -> None:
-        for name in ("max_velocity", "max_acceleration", "dt", "max_step_mm"):
-            if not float(getattr(self, name)) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("max_velocity", "max_acceleration", "max_jerk", "dt", "max_step_mm"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ValueError(f"{name} must be a number, got {v!r}")
+            if not math.isfinite(v):
+                raise ValueError(f"{name} must be finite, got {v!r}")
+            if not v > 0:
+                raise ValueError(f"{name} must be > 0, got {v!r}")
 
     def to_json(self) -> dict[str, Any]:
         """Plain-data form for plan.json."""
@@ -51,28 +96,41 @@ class TrajectoryOptions:
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Dense samples: times (M,), poses (M, 7), the segment each sample lies on (M,)."""
+    """Dense samples: times (M,), poses (M, 7), world velocities (M, 6) (reference point
+    mm/s, angular rad/s), the path segment each sample lies on (M,; -1 inside a blend).
 
-    t: NDArray[np.float64]
-    poses: NDArray[np.float64]
+    ``pieces`` are the analytic cruises and blends; ``rest`` the waypoints where the body
+    stops; ``reached`` the largest body-point speed, acceleration and jerk bounds measured;
+    ``time_scale`` the uniform slow-down the measurement asked for (1.0: none)."""
+
+    t: Array
+    poses: Array
+    velocity: Array
     segment: NDArray[np.int64]
-    durations: NDArray[np.float64]
+    pieces: tuple[Blend | Cruise, ...] = ()
+    rest: tuple[int, ...] = ()
+    reached: dict[str, float] = field(default_factory=dict)
+    time_scale: float = 1.0
 
     @property
     def duration(self) -> float:
         """Total duration (s)."""
         return float(self.t[-1])
 
+    @property
+    def blends(self) -> list[Blend]:
+        """The corner blends (the only pieces off the path), in time order."""
+        return [p for p in self.pieces if isinstance(p, Blend)]
 
-def quintic(tau: NDArray[np.float64]) -> NDArray[np.float64]:
+
+def quintic(tau: Array) -> Array:
     """The minimum-jerk rest-to-rest profile s(tau) on [0, 1]."""
     return tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
 
 
-def segment_duration(
-    space: SE3Space, a: NDArray[np.float64], b: NDArray[np.float64], opts: TrajectoryOptions
-) -> float:
-    """Shortest quintic duration (s) of a -> b within the velocity and acceleration bounds."""
+def segment_duration(space: SE3Space, a: Array, b: Array, opts: TrajectoryOptions) -> float:
+    """Shortest quintic rest-to-rest duration (s) of a -> b within the velocity and
+    acceleration bounds (the earlier profile; no jerk limit)."""
     bound = space.distance(a, b)
     theta = float(P.quat_angle(a[3:7], b[3:7]))
     if bound <= 0.0:
@@ -82,37 +140,211 @@ def segment_duration(
     return float(max(t_v, t_a))
 
 
-def time_parameterize(
-    space: SE3Space, path: NDArray[np.float64], opts: TrajectoryOptions = TrajectoryOptions()
-) -> Trajectory:
-    """Dense, time-stamped poses along ``path``; every waypoint appears exactly, in order.
+def rest_to_rest_duration(space: SE3Space, path: Array, opts: TrajectoryOptions) -> float:
+    """Duration (s) of the earlier profile: a quintic rest-to-rest motion per segment."""
+    return float(
+        sum(segment_duration(space, path[i], path[i + 1], opts) for i in range(len(path) - 1))
+    )
 
-    Within a segment, samples are spaced by at most ``opts.dt`` seconds and at most
-    ``opts.max_step_mm`` of body-point displacement.
-    """
+
+#: pieces shorter than this fraction of the sample spacing are not sampled on their own
+MIN_SAMPLED_FRACTION = 1e-3
+
+# ---------------------------------------------------------------------------------------
+# measuring the limits
+
+
+def body_kinematics(
+    radius: float, v: Array, v_minus: Array, v_plus: Array, h: float
+) -> tuple[Array, Array, Array]:
+    """Speed, acceleration and jerk bounds (N,) of any body point within ``radius`` of the
+    reference point, from world velocities (N, 6) at t and t -/+ h (central differences)."""
+    acc = (v_plus - v_minus) / (2.0 * h)
+    jerk = (v_plus - 2.0 * v + v_minus) / (h * h)
+    n = np.linalg.norm
+    w = n(v[:, 3:], axis=1)
+    al = n(acc[:, 3:], axis=1)
+    speed = n(v[:, :3], axis=1) + radius * w
+    a = n(acc[:, :3], axis=1) + radius * (al + w * w)
+    j = n(jerk[:, :3], axis=1) + radius * (n(jerk[:, 3:], axis=1) + 3.0 * al * w + w**3)
+    return speed, a, j
+
+
+def _measure(space: SE3Space, pieces: list[Blend | Cruise]) -> dict[str, float]:
+    """Largest speed, acceleration and jerk bounds over a fine grid of every piece."""
+    best = {"velocity": 0.0, "acceleration": 0.0, "jerk": 0.0}
+    for p in pieces:
+        if p.duration <= 0.0:
+            continue
+        steady = isinstance(p, Cruise) and p.u_a == p.u_b
+        m = 8 if steady else int(np.clip(np.ceil(p.duration / CHECK_SPACING), 8, 2000))
+        t = p.t0 + p.duration * np.linspace(0.0, 1.0, m + 1)
+        _, v = p.evaluate(space, np.concatenate([t, t - CHECK_H, t + CHECK_H]))
+        sp, ac, je = body_kinematics(space.radius, *np.split(v, 3), CHECK_H)
+        best["velocity"] = max(best["velocity"], float(sp.max()))
+        best["acceleration"] = max(best["acceleration"], float(ac.max()))
+        best["jerk"] = max(best["jerk"], float(je.max()))
+    return best
+
+
+# ---------------------------------------------------------------------------------------
+# the entry point
+
+
+def _rest_flags(geo: Geometry, rest: set[int], head: int, tail: int) -> Array:
+    """Waypoints where the body stops: the ends, the given ones, reversals and the ends of
+    the protected segments (except between two protected segments in line)."""
+    n = geo.n
+    flags = np.zeros(n + 1, dtype=bool)
+    flags[0] = flags[n] = True
+    for k in rest:
+        flags[k] = True
+    for k in range(1, n):
+        cos = scaled_cos(geo, k - 1, k)
+        protected = (k <= head) or (k >= n - tail)
+        both = (k < head) or (k > n - tail)  # protected segments on both sides
+        if (protected and not (both and cos > 1.0 - 1e-9)) or cos < REVERSAL_COS:
+            flags[k] = True
+    return flags
+
+
+@dataclass(frozen=True)
+class Motion:
+    """The analytic motion before sampling: pieces in time order and the rest waypoints."""
+
+    pieces: tuple[Blend | Cruise, ...]
+    rest: tuple[int, ...]
+
+    @property
+    def blends(self) -> list[Blend]:
+        """The corner blends (the only pieces off the path)."""
+        return [p for p in self.pieces if isinstance(p, Blend)]
+
+
+def _dedupe(space: SE3Space, path: Array) -> Array:
+    """Indices of the waypoints kept: repeats (no motion) dropped, the last one kept."""
+    keep = [0]
+    for i in range(1, len(path)):
+        if space.distance(path[keep[-1]], path[i]) > 1e-9:
+            keep.append(i)
+    if len(keep) >= 2:
+        keep[-1] = len(path) - 1
+    return np.array(keep)
+
+
+def plan_motion(
+    space: SE3Space,
+    path: Array,
+    opts: TrajectoryOptions = TrajectoryOptions(),
+    *,
+    head: int = 0,
+    tail: int = 0,
+    rest: set[int] | frozenset[int] = frozenset(),
+    allow: Array | None = None,
+) -> Motion:
+    """The smooth motion along ``path`` within the options' limits (before the measured
+    check): ``head``/``tail`` the first / last segments kept exactly (straight, resting at
+    their ends); ``rest`` more waypoints to stop at; ``allow`` (N,) the largest deviation
+    (body-point mm) of the blend at each waypoint (default: unlimited)."""
     path = np.asarray(path, dtype=np.float64)
-    ts: list[NDArray[np.float64]] = []
-    ps: list[NDArray[np.float64]] = []
-    seg: list[NDArray[np.int64]] = []
-    durations = np.zeros(len(path) - 1)
-    t0 = 0.0
-    for i in range(len(path) - 1):
-        a, b = path[i], path[i + 1]
-        dur = segment_duration(space, a, b, opts)
-        durations[i] = dur
-        bound = space.distance(a, b)
+    idx = _dedupe(space, path)
+    if len(idx) < 2:
+        return Motion((), (0,))
+    geo = path_geometry(space, path[idx], idx)
+    seg = idx[:-1]
+    red = {int(o): k for k, o in enumerate(idx)}
+    n_head = int(np.sum(seg < head))
+    n_tail = int(np.sum(seg >= len(path) - 1 - tail))
+    flags = _rest_flags(geo, {red[k] for k in rest if k in red}, n_head, n_tail)
+    h = HEADROOM
+    lim = Limits(opts.max_velocity * h, opts.max_acceleration * h, opts.max_jerk * h)
+    full = np.full(len(path), np.inf) if allow is None else np.asarray(allow, dtype=np.float64)
+    plan = make_plan(geo, flags, full[idx], lim)
+    pieces = timeline(geo, plan, lim)
+    stops = flags.copy()
+    for (a, b), v in zip(plan.junctions, plan.vj, strict=True):
+        if v <= 0.0:
+            stops[a : b + 1] = True
+    return Motion(tuple(pieces), tuple(int(idx[i]) for i in np.flatnonzero(stops)))
+
+
+def _sample(
+    space: SE3Space, pieces: tuple[Blend | Cruise, ...], path: Array, opts: TrajectoryOptions
+) -> tuple[Array, Array, Array, NDArray[np.int64]]:
+    ts, ps, vs, segs = [], [], [], []
+    for p in pieces:
+        # a piece far shorter than the sample spacing (a near-zero blend where two
+        # segments meet in line) gets no samples of its own: its neighbours' samples
+        # continue through it, and samples microseconds apart only amplify rounding in
+        # anything that differentiates them
+        if p.duration <= MIN_SAMPLED_FRACTION * opts.dt:
+            continue
         n = max(
-            1, int(np.ceil(dur / opts.dt - 1e-9)), int(np.ceil(S1_MAX * bound / opts.max_step_mm))
+            1,
+            int(np.ceil(p.duration / opts.dt - 1e-9)),
+            int(np.ceil(opts.max_velocity * p.duration / opts.max_step_mm - 1e-9)),
         )
-        tau = np.arange(n, dtype=np.float64) / n
-        s = quintic(tau)
-        poses = space.interpolate(a, b, s)
-        poses[0] = a
-        ts.append(t0 + tau * dur)
+        t = p.t0 + p.duration * np.arange(n) / n
+        poses, vel = p.evaluate(space, t)
+        if isinstance(p, Cruise) and p.u_a == 0.0 and p.s0 == 0.0:
+            poses[0] = p.a  # a start from rest: exactly at its waypoint
+        ts.append(t)
         ps.append(poses)
-        seg.append(np.full(n, i, dtype=np.int64))
-        t0 += dur
-    ts.append(np.array([t0]))
+        vs.append(vel)
+        segs.append(np.full(n, p.seg if isinstance(p, Cruise) else -1, dtype=np.int64))
+    end = pieces[-1].t0 + pieces[-1].duration
+    ts.append(np.array([end]))
     ps.append(path[-1:].copy())
-    seg.append(np.array([len(path) - 2], dtype=np.int64))
-    return Trajectory(np.concatenate(ts), np.concatenate(ps), np.concatenate(seg), durations)
+    vs.append(np.zeros((1, 6)))
+    segs.append(np.array([len(path) - 2], dtype=np.int64))
+    return np.concatenate(ts), np.concatenate(ps), np.concatenate(vs), np.concatenate(segs)
+
+
+def sample_motion(
+    space: SE3Space, path: Array, motion: Motion, opts: TrajectoryOptions = TrajectoryOptions()
+) -> Trajectory:
+    """Measure the motion's speed, acceleration and jerk bounds on a fine grid, slow it
+    down uniformly if one exceeds its limit (same curve, so certificates still hold), and
+    sample it densely (spacing at most ``opts.dt`` and ``opts.max_step_mm``)."""
+    path = np.asarray(path, dtype=np.float64)
+    if not motion.pieces:
+        z = np.zeros((2, 6))
+        return Trajectory(np.array([0.0, opts.dt]), path[[0, -1]].copy(), z, np.zeros(2, np.int64))
+    pieces = list(motion.pieces)
+    reached = _measure(space, pieces)
+    k = max(
+        1.0,
+        reached["velocity"] / opts.max_velocity,
+        math.sqrt(reached["acceleration"] / opts.max_acceleration),
+        math.cbrt(reached["jerk"] / opts.max_jerk),
+    )
+    if k > 1.0:  # k times slower: speeds / k, accelerations / k^2, jerks / k^3
+        k *= 1.0 + 1e-6
+        pieces = retimed(pieces, k)
+        reached = {
+            "velocity": reached["velocity"] / k,
+            "acceleration": reached["acceleration"] / k**2,
+            "jerk": reached["jerk"] / k**3,
+        }
+    t, poses, vel, seg = _sample(space, tuple(pieces), path, opts)
+    return Trajectory(t, poses, vel, seg, tuple(pieces), motion.rest, reached, float(k))
+
+
+def time_parameterize(
+    space: SE3Space,
+    path: Array,
+    opts: TrajectoryOptions = TrajectoryOptions(),
+    **kwargs: Any,
+) -> Trajectory:
+    """``plan_motion`` then ``sample_motion``: dense, time-stamped poses along ``path``
+    (keywords ``head``, ``tail``, ``rest``, ``allow`` as ``plan_motion``); the rest
+    waypoints, the start and the end appear exactly."""
+    return sample_motion(space, path, plan_motion(space, path, opts, **kwargs), opts)
+
+
+def resample(space: SE3Space, path: Array, traj: Trajectory, opts: TrajectoryOptions) -> Trajectory:
+    """The same motion (``traj.pieces``, already measured) sampled with the spacing of ``opts``."""
+    if not traj.pieces:
+        return traj
+    t, poses, vel, seg = _sample(space, traj.pieces, np.asarray(path, dtype=np.float64), opts)
+    return Trajectory(t, poses, vel, seg, traj.pieces, traj.rest, traj.reached, traj.time_scale)

@@ -38,14 +38,21 @@ WROTE = [
     ),
     (
         "release segment",
-        "the shortest straight motion out of the touching assembled start "
-        "(the gears' outer radii touch exactly), verified by dense sampling with exact "
-        "intersection volumes and certified free runs",
+        "the motion out of the touching assembled start (the gears' outer radii and two "
+        "gear faces touch exactly) that leaves every contact at once: the twist from a "
+        "small LP over the contacts' normals, a first-order proof with exact distances "
+        "for its first 0.01 mm, the certificate after",
     ),
     (
         "planner",
         "SE(3) space, RRT-Connect (and RRT) with lazily certified edges, "
-        "shortcutting, re-certification of the final path, quintic time parameterisation",
+        "shortcutting, re-certification of the final path",
+    ),
+    (
+        "smooth trajectory",
+        "constant-speed cruises, jerk-limited S-curve speed changes and corner "
+        "blends (C², bounded jerk), speed, acceleration and jerk limited on every body point; "
+        "each blend certified as a curve, shrunk or turned into a stop where the case is close",
     ),
     ("renders", "this report, the figures and the animation (off-screen pyvista, EGL)"),
 ]
@@ -90,6 +97,14 @@ FIGURES = [
         "The mainshaft at about six configurations along the path "
         "(start, release, lift, tilt, clear of the case, at rest): start and rest in the model's "
         "colours, the poses between as tinted ghosts; same three views as the path figure.",
+    ),
+    (
+        "kinematics",
+        "Speed, acceleration and jerk",
+        "The largest speed, acceleration and jerk over the mainshaft's convex-hull vertices "
+        "(its fastest point at each instant), measured by divided differences of the samples "
+        "in trajectory.csv, with the limits dashed. The motion stops only where it must: at "
+        "the start, at the ends of the release and of the set-down, at the goal.",
     ),
 ]
 
@@ -210,9 +225,60 @@ def _summary(outputs: PlanOutputs) -> str:
         text += f"; its smallest clearance (after the release) is {_fmt(clear)} mm"
     text += (
         f". The time-parameterised trajectory lasts "
-        f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s."
+        f"{_fmt(float(outputs.times[-1] - outputs.times[0]))} s"
     )
-    return text
+    r2r = _get(plan, "trajectory.rest_to_rest_duration_s")
+    if r2r:
+        text += f" (stopping at every waypoint would take {_fmt(float(r2r))} s)"
+    return text + "."
+
+
+def _release(plan: dict) -> list[str]:
+    """The release section: contact travel, direction, clearance, and how it is proven."""
+    rl = plan.get("release")
+    if not isinstance(rl, dict) or not rl:
+        return ["The start is free: no release segment was needed."]
+    sep = rl.get("separation") if isinstance(rl.get("separation"), dict) else {}
+    cert = rl.get("certificate") if isinstance(rl.get("certificate"), dict) else {}
+    dense = sep.get("dense") if isinstance(sep.get("dense"), dict) else {}
+    second = rl.get("second_segment") if isinstance(rl.get("second_segment"), dict) else None
+    travel = rl.get("contact_travel_mm")
+    lines = [
+        f"The release leaves every contact at once: it touches for **{_fmt(travel)} mm** of "
+        "body-point travel (the distance to every obstacle is > 0 at every pose after the "
+        "exact start).",
+        "",
+    ]
+    rows: list[tuple[str, Any]] = [
+        ("contact travel (mm)", travel),
+        ("separating direction", rl.get("direction")),
+        (
+            "then",
+            None
+            if second is None
+            else f"{second.get('direction')}, {_fmt(second.get('travel_mm'))} mm",
+        ),
+        ("release length, body-point travel (mm)", rl.get("distance_mm")),
+        ("clearance reached (mm)", rl.get("end_clearance_mm")),
+        ("target clearance (mm)", rl.get("target_clearance_mm")),
+        (f"feature pairs within {_fmt(sep.get('within_mm'))} mm", sep.get("pairs")),
+        ("of them touching", sep.get("touching")),
+        ("smallest normal speed at the contacts (mm per mm)", sep.get("min_normal_speed")),
+        ("first part, shown to separate (mm)", sep.get("first_part_mm")),
+        ("proven distance at its end (mm)", sep.get("lower_bound_mm")),
+        ("exact distance samples in it", dense.get("samples")),
+        ("smallest exact distance there (mm)", dense.get("min_distance_mm")),
+        (
+            "certified after it, from / to (mm)",
+            [cert.get("from_mm"), cert.get("to_mm")] if cert else None,
+        ),
+        ("certificate backend", cert.get("backend")),
+        ("release time (s)", _get(plan, "timings.release_s")),
+    ]
+    lines += _table(rows)
+    if rl.get("verification"):
+        lines += ["", f"How it is shown: {rl['verification']}."]
+    return lines
 
 
 def build_report(
@@ -272,6 +338,30 @@ def build_report(
         ("path starts with the release segment", plan.get("release_segment")),
         ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
     ]
+    traj = plan.get("trajectory") if isinstance(plan.get("trajectory"), dict) else {}
+    rows += [
+        (f"trajectory: {label}", _get(traj, key))
+        for label, key in (
+            ("rest-to-rest duration on the same path (s)", "rest_to_rest_duration_s"),
+            ("stops at waypoints", "rest_waypoints"),
+            ("corner blends (each certified)", "blend_certificates"),
+            ("smallest clearance along the executed motion (mm)", "min_clearance_mm"),
+        )
+        if _get(traj, key) is not None
+    ]
+    rows = [(k, ", ".join(map(str, v)) if isinstance(v, list) else v) for k, v in rows]
+    for name, lim, got in (
+        ("speed (mm/s)", "limits.max_velocity_mm_s", "reached.velocity_mm_s"),
+        ("acceleration (mm/s²)", "limits.max_acceleration_mm_s2", "reached.acceleration_mm_s2"),
+        ("jerk (mm/s³)", "limits.max_jerk_mm_s3", "reached.jerk_mm_s3"),
+    ):
+        if _get(traj, lim) is not None:
+            rows.append(
+                (
+                    f"trajectory: {name}, limit / largest bound reached",
+                    f"{_fmt(_get(traj, lim))} / {_fmt(_get(traj, got))}",
+                )
+            )
     if isinstance(opts, dict):
         rows += [
             (f"option: {_label(k)}", v)
@@ -323,15 +413,7 @@ def build_report(
             lines += ["", *obstacles]
     else:
         lines.append(_fmt(sc))
-    lines += ["", "### Release", ""]
-    rl = plan.get("release")
-    if isinstance(rl, dict) and rl:
-        lines += _table(_flat("", rl, skip=("candidates", "start", "end")))
-        cands = _records(rl.get("candidates"), ("direction", "ok", "reason"))
-        if cands:
-            lines += ["", "Directions tried:", "", *cands]
-    else:
-        lines.append("The start is free: no release segment was needed.")
+    lines += ["", "### Release", "", *_release(plan)]
 
     lines += ["", "## Figures", ""]
     for stem, title, caption in FIGURES:

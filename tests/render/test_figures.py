@@ -16,6 +16,7 @@ PNGS = {
     "trees_3d": (1600, 1200),
     "trees_2d": (1600, 1000),
     "keyposes": (1600, 1200),
+    "kinematics": (1600, 1400),
 }
 RING_YELLOW = np.array([196, 186, 33])
 
@@ -180,7 +181,8 @@ def test_report_embeds_every_figure(rendered: dict) -> None:
         "Start contact",
         "Release",
         "start tree vertices",
-        "Directions tried",
+        "it touches for **0 mm**",
+        "smallest normal speed at the contacts",
         "| countershaft | yes |",
         "RRT-Connect (seed 1) found",
     ):

@@ -35,7 +35,10 @@ def _problem(
     hi: list[float],
     extra: str = "",
     seed: int = 3,
+    max_iterations: int = 40_000,
 ) -> Path:
+    """A problem file for a scenario scene; the run is bounded by ``max_iterations``
+    (deterministic), with a time limit far above it so that machine load cannot decide."""
     text = f'''scene = "{scene}"
 moving = "{body}"
 [start]
@@ -47,7 +50,8 @@ lo = {lo}
 hi = {hi}
 [planner]
 seed = {seed}
-time_limit_s = 20.0
+time_limit_s = 600.0
+max_iterations = {max_iterations}
 step_size_mm = 40.0
 goal_step_size_mm = 40.0
 resolution_mm = 1.0
@@ -79,10 +83,22 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
     if start is not None:
         np.testing.assert_array_equal(path[0], start)
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
-    assert (out / "trajectory.csv").read_text().startswith("t,x,y,z,qw,qx,qy,qz\n")
+    header = "t,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz\n"
+    assert (out / "trajectory.csv").read_text().startswith(header)
     assert np.all(np.diff(traj[:, 0]) > 0) and traj[0, 0] == 0.0
-    np.testing.assert_array_equal(traj[0, 1:], path[0])
-    np.testing.assert_array_equal(traj[-1, 1:], path[-1])
+    np.testing.assert_array_equal(traj[0, 1:8], path[0])
+    np.testing.assert_array_equal(traj[-1, 1:8], path[-1])
+    np.testing.assert_array_equal(traj[[0, -1], 8:], 0.0)  # at rest at both ends
+    tj = plan["trajectory"]
+    assert tj["duration_s"] == pytest.approx(traj[-1, 0])
+    assert tj["duration_s"] < tj["rest_to_rest_duration_s"]
+    for key, lim in (
+        ("velocity_mm_s", "max_velocity_mm_s"),
+        ("acceleration_mm_s2", "max_acceleration_mm_s2"),
+        ("jerk_mm_s3", "max_jerk_mm_s3"),
+    ):
+        assert 0.0 < tj["reached"][key] <= tj["limits"][lim] * (1 + 1e-9)
+    assert tj["min_clearance_mm"] >= plan["min_clearance_mm"]
     tree = np.load(out / "tree.npz")
     for key in (
         "start_tree_poses",
@@ -102,12 +118,8 @@ def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
         tree["reference_point"].tolist()
     )
     assert "start_contact" in plan and "release_segment" in plan
-    # every consecutive pair of dense samples off the release segment was re-certified
-    pairs = plan["trajectory"]["recertified_sample_pairs"]
-    if plan["release_segment"]:
-        assert 0 < pairs < len(traj) - 1
-    else:
-        assert pairs == len(traj) - 1
+    # every consecutive pair of dense samples was re-certified, the release's included
+    assert plan["trajectory"]["recertified_sample_pairs"] == len(traj) - 1
     return plan
 
 
@@ -162,7 +174,7 @@ def test_required_clearance_is_kept_and_checked(
     assert plan["options"]["planner"]["clearance"] == 1.0
     assert plan["min_clearance_mm"] >= 1.0
     world = CollisionWorld.from_scene(peg_scene, moving="peg")
-    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:]
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:8]
     assert min(world.clearance(p) for p in traj[:: max(1, len(traj) // 200)]) >= 1.0 - 1e-9
     path = out / "path.csv"
     args = [str(path), "--scene", str(peg_scene), "--moving", "peg"]
@@ -207,6 +219,53 @@ def test_bar_must_rotate_to_pass_a_slot(slot_scene: Path, tmp_path: Path) -> Non
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
     along_y = [abs(P.quat_to_matrix(p[4:8])[1, 1]) for p in traj]
     assert along_y[0] == pytest.approx(1.0) and min(along_y) < 0.12
+
+
+PIECES_SCAD = """// a wall with a vertical slot 12 wide and 110 tall, and a body of two 6 mm blocks
+// 60 mm apart along y, joined by nothing: it must turn upright to pass, both blocks at once
+module wall() difference() {
+    translate([-5, -150, -150]) cube([10, 300, 300]);
+    translate([-15, -6, -55]) cube([30, 12, 110]);
+}
+module pair() for (y = [-30, 30]) translate([-3, y - 3, -3]) cube(6);
+wall();
+translate([-60, 0, 0]) pair();
+"""
+
+
+def test_a_body_of_two_pieces_through_a_slot(tmp_path: Path) -> None:
+    """meshes -> world -> plan -> verify for a body of two disjoint blocks."""
+    from geometry.scene import build_scene
+
+    scad = tmp_path / "pieces.scad"
+    scad.write_text(PIECES_SCAD)
+    scene = build_scene(scad, tmp_path / "build")
+    record = {b["name"]: b for b in json.loads(scene.read_text())["bodies"]}["pair"]
+    assert record["pieces"] == 2 and record["volume"] == pytest.approx(2 * 6.0**3)
+    world = CollisionWorld.from_scene(scene, moving="pair")
+    np.testing.assert_allclose(world.start_pose, [-60, 0, 0, 1, 0, 0, 0], atol=1e-12)
+    assert len(world.pieces()) == 2
+    prob = _problem(
+        tmp_path,
+        scene,
+        "pair",
+        "position = [-60.0, 0.0, 0.0]",
+        "position = [60.0, 0.0, 0.0]",
+        [-100.0, -90.0, -90.0],
+        [100.0, 90.0, 90.0],
+        max_iterations=20_000,
+    )
+    out = tmp_path / "out"
+    assert _run(prob, out) == 0
+    plan = _check_outputs(out)
+    assert plan["moving"] == "pair" and plan["counts"]["iterations"] <= 20000
+    assert _verify(out, scene, "pair") == 0
+    # the blocks' axis (local y, 66 mm over both) turns upright to fit the 12 mm slot
+    from geometry import pose as P
+
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    along_y = [abs(P.quat_to_matrix(p[4:8])[1, 1]) for p in traj]
+    assert along_y[0] == pytest.approx(1.0) and min(along_y) < 0.1
 
 
 @pytest.fixture(scope="module")
@@ -280,9 +339,13 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     plan = _check_outputs(out, start=world.start_pose)
     assert plan["release_segment"] is True
     assert plan["start_contact"]["colliding"] == ["secondary_shaft_assembly"]
-    assert plan["release"]["direction"]
+    rel = plan["release"]
+    assert rel["contact_travel_mm"] <= 0.01 and rel["separation"]["ok"]
+    assert rel["direction"].startswith("translation") and rel["end_clearance_mm"] >= 0.5
+    assert plan["timings"]["release_s"] > 0.0
     path = read_path(out / "path.csv")
-    np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
+    np.testing.assert_array_equal(path[1], np.array(rel["end"]))
+    np.testing.assert_allclose(path[2], np.array(plan["liftoff_pose"]), atol=1e-12)
     # the last segment sets the shaft down: it ends at the goal, coming down onto the bench
     from geometry import pose as P
 
@@ -292,10 +355,60 @@ def test_sm465_end_to_end_certified_and_deterministic(sm465_scene: Path, tmp_pat
     low = world.moving_mesh.vertices @ P.quat_to_matrix(path[-1][3:]).T + path[-1][:3]
     assert 0.0 < low[:, 2].min() - world.bench_z <= 1.0
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
+    # the body's fastest point keeps every limit, measured from the samples (hull vertices)
+    from render.kinematics import body_point_kinematics
+
+    traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    hull = world.moving_mesh.convex_hull.vertices
+    kin = body_point_kinematics(traj[:, 0], traj[:, 1:8], hull)
+    lim = plan["trajectory"]["limits"]
+    assert kin["velocity"][1].max() <= lim["max_velocity_mm_s"] * 1.01
+    assert kin["acceleration"][1].max() <= lim["max_acceleration_mm_s2"] * 1.01
+    assert kin["jerk"][1].max() <= lim["max_jerk_mm_s3"] * 1.01
+    assert kin["velocity"][1].max() > 0.9 * lim["max_velocity_mm_s"]
+    # it stops only at the start, the end of the release and its lift-off (in line: no stop
+    # between them), the top of the set-down and the goal
+    head = rel["segments"] + (plan["liftoff_pose"] is not None)
+    assert plan["trajectory"]["rest_waypoints"] == [0, head, len(path) - 2, len(path) - 1]
+    assert plan["trajectory"]["blend_certificates"] >= 1
     rc2, out2 = _sm465(tmp_path, sm465_scene)
     assert rc2 == 0
     for name in ("path.csv", "trajectory.csv"):
         assert (out / name).read_bytes() == (out2 / name).read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("max_jerk_mm_s3", "0.0"),
+        ("max_jerk_mm_s3", "-5.0"),
+        ("max_jerk_mm_s3", "inf"),
+        ("max_jerk_mm_s3", "nan"),
+        ("max_velocity_mm_s", "0"),
+        ("max_acceleration_mm_s2", "-1.0"),
+    ],
+)
+def test_bad_trajectory_limits_exit_2_naming_the_key(
+    tmp_path: Path, key: str, value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = (REPO / "problems" / "sm465.toml").read_text()
+    text = text.replace(
+        'scene = "../build/scene.json"', f'scene = "{REPO / "build" / "scene.json"}"'
+    )
+    text = text.replace("[trajectory]\n", f"[trajectory]\n{key} = {value}\n", 1)
+    text = "\n".join(
+        ln
+        for ln in text.splitlines()
+        if not (ln.startswith(f"{key} =") and ln != f"{key} = {value}")
+    )
+    prob = tmp_path / "bad.toml"
+    prob.write_text(text)
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert _run(prob, out) == 2
+    err = capsys.readouterr().err
+    assert f"trajectory.{key}" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
 
 
 def test_sm465_rrt_option(sm465_scene: Path, tmp_path: Path) -> None:
@@ -332,7 +445,8 @@ def test_module_entry_point_bad_input_exit_2(tmp_path: Path) -> None:
 def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     text = (REPO / "problems" / "sm465.toml").read_text()
     text = text.replace('scene = "../build/scene.json"', f'scene = "{sm465_scene}"')
-    text += "\n[start]\nliftoff_mm = 3.0\n"
+    assert "\nliftoff_mm = 3.0\n" in text  # the default problem's lift-off
+    text = text.replace("\nliftoff_mm = 3.0\n", "\nliftoff_mm = 6.0\n")
     prob = tmp_path / "lift.toml"
     prob.write_text(text)
     out = tmp_path / "out"
@@ -341,7 +455,9 @@ def test_sm465_liftoff_option(sm465_scene: Path, tmp_path: Path) -> None:
     path = read_path(out / "path.csv")
     np.testing.assert_array_equal(path[1], np.array(plan["release"]["end"]))
     np.testing.assert_allclose(path[2], np.array(plan["liftoff_pose"]), atol=1e-12)
-    assert path[2][2] > path[1][2]  # the +z release continued upwards
+    step = path[2][:3] - path[1][:3]  # the release's translation, continued for 6 mm
+    assert np.linalg.norm(step) == pytest.approx(6.0, rel=1e-9)
+    np.testing.assert_allclose(step / 6.0, plan["release"]["twist"]["translation"], atol=1e-9)
     tree = np.load(out / "tree.npz")
     assert tree["start_tree_parents"][:3].tolist() == [-1, 0, 1]
     assert _verify(out, sm465_scene, "primary_shaft_assembly") == 0
