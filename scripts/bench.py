@@ -5,10 +5,11 @@
                             [--seed-base 1] [--problem problems/sm465.toml]
 
 Every planner gets the same task (:class:`scripts.bench_common.BenchProblem`, read from the
-pipeline's ``Setup``): the scene meshes and workbench, the bounds, the same start (the
-release's free end, ``plan_start``), the same goal (the approach pose above the bench when
-the problem ends with a set-down) and the same completion of its path (the exact start and
-the release before it, the set-down after it, certified and charged to everyone's times).
+pipeline's ``Setup``): the scene meshes and workbench, the bounds, the same start
+(``plan_start``: the free end of the release or of its lift-off), the same goal (the
+approach pose above the bench when the problem ends with a set-down) and the same
+completion of its path (the exact start and the release before it, the set-down after it,
+certified and charged to everyone's times).
 Planners: ``ours``, ``ours-parallel`` (the OR-parallel race, not run by default) and
 OMPL's RRTConnect, RRT, KPIECE1, BKPIECE1, LBKPIECE1 and PRM (:mod:`scripts.bench_ompl`).
 Each seed runs every planner once, in turn, the order rotated by one place per seed; each

@@ -2,13 +2,13 @@
 
 Every planner in ``make bench`` solves the same :class:`BenchProblem`: the same scene meshes
 (through the same :class:`geometry.collision.CollisionWorld`, workbench included), the same
-bounds, the same start and goal of the planning (``plan_start``, the release's free end, and
-``plan_goal``, the approach pose above the goal when there is a set-down), and the same
-completion of the planned path into the full one (:meth:`BenchProblem.full_path`: the exact
-start and the release before it, the set-down after it). :func:`record_task` charges the
-set-down to every planner alike and fills the run record. The parent process
-writes the problem once to ``OUT/problem.json``; each run is a worker process that reads it
-back (:func:`BenchProblem.from_json`).
+bounds, the same start and goal of the planning (``plan_start``, the free end of the
+release or of its lift-off, and ``plan_goal``, the approach pose above the goal when there
+is a set-down), and the same completion of the planned path into the full one
+(:meth:`BenchProblem.full_path`: the exact start and the release before it, the set-down
+after it). :func:`record_task` charges the set-down to every planner alike and fills the
+run record. The parent process writes the problem once to ``OUT/problem.json``; each run
+is a worker process that reads it back (:func:`BenchProblem.from_json`).
 
 OMPL's SE(3) interpolation moves the *frame origin* on a straight line and slerps the
 orientation; ours moves the body's *reference point*. The OMPL peers therefore plan the pose
@@ -109,7 +109,7 @@ class BenchProblem:
     set-down, else the goal). Its path is then completed the same way for all: ``prefix``
     (the exact start and the release poses) before it and, with a set-down, the goal pose
     after it (see :meth:`full_path`). The first ``flagged_segments`` segments of a full path
-    are the release out of the touching start, validated by the release search instead of
+    are the release out of the touching start, proven by the release search instead of
     the certified check; every other segment, the set-down included, is certified.
 
     Poses are body-frame poses ``[x, y, z, qw, qx, qy, qz]``; bounds are on the world
@@ -327,7 +327,7 @@ def certify_path(
     """Certify every segment of ``poses`` with ``world.motion_is_free``.
 
     The first ``skip`` segments are left out (the flagged release out of the touching
-    start, validated by the release search for zero intersection volume instead). All
+    start, proven separating by the release search instead). All
     segments are checked unless ``stop_at_first``; each failing one gets a
     :func:`grazing_report` when ``describe`` (not counted in ``seconds``).
     """

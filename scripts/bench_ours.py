@@ -1,7 +1,8 @@
 """Our rows of ``make bench``: the default planner (``ours``) and the OR-parallel race.
 
 Both run the planner exactly as ``make plan`` does (``planner.pipeline.prepare`` and
-``run``: plan from ``plan_start``, the release's free end, to the approach pose,
+``run``: plan from ``plan_start``, the release's (or its lift-off's) free end, to the
+approach pose,
 shortcut, add the release and set-down segments, re-certify), with the seed and time
 limit of the run. The benchmark's task is read from the same ``Setup``
 (:func:`bench_problem_from_file`), so it follows whatever release and goal the pipeline

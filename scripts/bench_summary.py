@@ -486,15 +486,16 @@ NOTES = (
     "least median time; least median shortened length); the ratio columns divide our "
     "median by that planner's median (for time to certified path: by the best median time "
     "to *any* path, as the target says).",
-    "The same task for all: every planner plans from the same start (the release's free "
-    "end) to the same goal (the approach pose when the problem has a set-down), and every "
-    "path is completed the same way: the exact start and the release before it, the "
-    "set-down after it. The set-down is charged to every planner alike: its discrete check "
-    "to the time to any path, its certification to the time to a certified path.",
+    "The same task for all: every planner plans from the same start (the free end of the "
+    "release or of its lift-off) to the same goal (the approach pose when the problem has "
+    "a set-down), and every path is completed the same way: the exact start and the "
+    "release before it (setup, outside everyone's clock), the set-down after it. The "
+    "set-down is charged to every planner alike: its discrete check to the time to any "
+    "path, its certification to the time to a certified path.",
     "How certified: every path (ours and OMPL's, raw and shortened) is re-checked segment "
     "by segment with `CollisionWorld.motion_is_free` (the certified, tunnelling-free "
-    "check); the release out of the touching start is validated by the release search "
-    "instead. OMPL plans the pose of a frame at the body's reference point, so its "
+    "check); the release's first segment, out of the touching start, is proven by the "
+    "release search instead. OMPL plans the pose of a frame at the body's reference point, so its "
     "interpolation is exactly the one certified. For OMPL, time to certified path = time "
     "to path + the certification of its path, when every segment passes; for ours, the "
     "planner's own time to its certified path + the set-down's certification.",
