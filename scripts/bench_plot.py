@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from geometry.atomic import atomic_path
+from geometry.formats.atomic import atomic_path
 from scripts.bench_summary import ROWS, Bench, Row, Run
 
 PANELS: tuple[Row, ...] = tuple(r for r in ROWS if r.best and r.kind != "count")

@@ -21,7 +21,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from geometry.atomic import write_text_atomic
+from geometry.formats.atomic import write_text_atomic
 from scripts.bench_ompl import OMPL_PLANNERS
 
 Run = dict[str, Any]

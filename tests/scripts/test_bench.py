@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry.pathio import read_path
+from geometry.formats.path_csv import read_path
 from scripts import bench, bench_summary
 from scripts.bench_common import (
     RUN_FIELDS,
@@ -40,7 +40,7 @@ HAVE_PARALLEL = importlib.util.find_spec("planner.parallel") is not None
 def _write_peg_problem(root: Path) -> Path:
     """A peg standing on the floor of an open tray (touching it); the goal: beside the tray
     on the bench, reached by a set-down."""
-    from geometry.collision import to_manifold
+    from geometry.collision.meshes import to_manifold
 
     outer = trimesh.creation.box(extents=(100, 100, 30))
     outer.apply_translation((0, 0, 15))
