@@ -38,6 +38,23 @@ TIME_RATIO_TARGET = 0.4
 # statistics
 
 
+def _boot_medians(vals: list[float], n_boot: int, rng: np.random.Generator) -> np.ndarray:
+    """Medians of ``n_boot`` resamples (with replacement) of ``vals`` (+inf allowed)."""
+    a = np.asarray(vals, dtype=np.float64)
+    if a.size == 0:
+        raise ValueError("a bootstrap interval needs a non-empty sample")
+    return np.median(a[rng.integers(0, a.size, size=(n_boot, a.size))], axis=1)
+
+
+def _interval(r: np.ndarray) -> tuple[float, float]:
+    """The 2.5 % and 97.5 % order statistics of bootstrap values (no interpolation: an
+    interpolation between inf and inf is nan)."""
+    r = np.where(np.isfinite(r), r, np.inf)
+    return float(np.quantile(r, 0.025, method="lower")), float(
+        np.quantile(r, 0.975, method="higher")
+    )
+
+
 def ratio_interval(
     ours: list[float], theirs: list[float], n_boot: int = 2000, seed: int = 0
 ) -> tuple[float, float]:
@@ -47,20 +64,17 @@ def ratio_interval(
     ``seed``: the same runs give the same interval). Unsolved runs (+inf) stay in the
     samples, as in the medians; a resample whose ratio is not finite counts as +inf.
     """
-    a = np.asarray(ours, dtype=np.float64)
-    b = np.asarray(theirs, dtype=np.float64)
-    if a.size == 0 or b.size == 0:
+    if not ours or not theirs:
         raise ValueError("ratio_interval needs two non-empty samples")
     rng = np.random.default_rng(seed)
-    ia = rng.integers(0, a.size, size=(n_boot, a.size))
-    ib = rng.integers(0, b.size, size=(n_boot, b.size))
+    a, b = _boot_medians(ours, n_boot, rng), _boot_medians(theirs, n_boot, rng)
     with np.errstate(invalid="ignore", divide="ignore"):
-        r = np.median(a[ia], axis=1) / np.median(b[ib], axis=1)
-    r = np.where(np.isfinite(r), r, np.inf)
-    # order statistics, no interpolation (an interpolation between inf and inf is nan)
-    lo = np.quantile(r, 0.025, method="lower")
-    hi = np.quantile(r, 0.975, method="higher")
-    return float(lo), float(hi)
+        return _interval(a / b)
+
+
+def median_interval(vals: list[float], n_boot: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of median(vals) (+inf kept, as in the medians)."""
+    return _interval(_boot_medians(vals, n_boot, np.random.default_rng(seed)))
 
 
 def median(vals: list[float]) -> float | None:
@@ -262,6 +276,28 @@ def table_lines(bench: Bench) -> list[str]:
             cells.append(_best_cell(bench, row))
             cells += [_ratio_cell(bench, p, row) for p in bench.ours]
         lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def interval_lines(bench: Bench) -> list[str]:
+    """Per planner, the median of each time and length row with its 95 % bootstrap
+    interval (:func:`median_interval`)."""
+    rows = [r for r in ROWS if r.kind in ("time", "length")]
+    lines = [
+        "| planner | " + " | ".join(r.label for r in rows) + " |",
+        "| --- | " + " | ".join("---" for _ in rows) + " |",
+    ]
+    for p in bench.planners:
+        cells = []
+        for r in rows:
+            vals = bench.values(p, r.key, r.kind)
+            limit = bench.limit if r.kind == "time" else None
+            lo, hi = median_interval(vals)
+            cells.append(
+                f"{_fmt(median(vals), r.digits, limit)} "
+                f"[{_fmt(lo, r.digits, limit)}, {_fmt(hi, r.digits, limit)}]"
+            )
+        lines.append(f"| {p} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -525,6 +561,10 @@ def summarize(
         NOTES[0],
         "",
         *table_lines(bench),
+        "",
+        "## Medians with 95 % bootstrap intervals",
+        "",
+        *interval_lines(bench),
         "",
         "## Targets (issue 10)",
         "",

@@ -523,3 +523,27 @@ def test_ratio_interval_brackets_the_ratio_and_narrows_with_more_runs() -> None:
     assert math.isinf(inf_hi)
     with pytest.raises(ValueError):
         bench_summary.ratio_interval([], [1.0])
+
+
+def test_median_interval_brackets_the_median_and_keeps_unsolved_runs_slow() -> None:
+    rng = np.random.default_rng(3)
+    small, big = list(rng.lognormal(0.0, 0.5, 15)), list(rng.lognormal(0.0, 0.5, 600))
+    lo, hi = bench_summary.median_interval(small)
+    assert lo <= float(np.median(small)) <= hi
+    blo, bhi = bench_summary.median_interval(big)
+    assert blo < 1.0 < bhi and bhi - blo < 0.5 * (hi - lo)  # the true median is e^0
+    # a sample mostly unsolved (+inf) has an infinite median and upper bound
+    assert bench_summary.median_interval([0.1, math.inf, math.inf])[1] == math.inf
+    with pytest.raises(ValueError):
+        bench_summary.median_interval([])
+
+
+def test_summary_gives_each_planner_median_time_with_its_interval() -> None:
+    runs = [_fake_run("ours", s, t) for s, t in ((1, 0.2), (2, 0.4), (3, 0.3))]
+    runs += [_fake_run("ompl-rrt", s, t) for s, t in ((1, 1.0), (2, None), (3, None))]
+    text, _ = bench_summary.summarize(runs, SUMMARY_CFG, {"cpu": "c", "cores": 2}, "today")
+    section = text.split("## Medians with 95 % bootstrap intervals")[1].split("## ")[0]
+    ours = next(line for line in section.splitlines() if line.startswith("| ours |"))
+    assert "0.30 [0.20, 0.40]" in ours
+    rrt = next(line for line in section.splitlines() if line.startswith("| ompl-rrt |"))
+    assert "> 5 [1.00, > 5]" in rrt
