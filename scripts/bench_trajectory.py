@@ -54,11 +54,11 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def median_interval(values: list[float], seed: int = 0) -> tuple[float, float, float]:
-    """Median and its 95 % percentile-bootstrap interval."""
-    v = np.asarray(values, dtype=np.float64)
-    rng = np.random.default_rng(seed)
-    meds = np.median(v[rng.integers(0, len(v), (BOOTSTRAP, len(v)))], axis=1)
-    return float(np.median(v)), float(np.percentile(meds, 2.5)), float(np.percentile(meds, 97.5))
+    """Median and its 95 % percentile-bootstrap interval (``BOOTSTRAP`` resamples)."""
+    from scripts.bench_summary import median_interval as interval
+
+    lo, hi = interval(values, n_boot=BOOTSTRAP, seed=seed)
+    return float(np.median(values)), lo, hi
 
 
 def measure(traj: Any, hull: np.ndarray) -> dict[str, float]:
