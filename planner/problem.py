@@ -53,6 +53,7 @@ Layout (every section optional except the two top-level keys)::
     [shortcut]
     iterations = 60
     partial_fraction = 0.5
+    budget = 2000                      # distance queries per shortcut certificate
 
     [trajectory]                       # limits on any body point (within the radius)
     max_velocity_mm_s = 100.0
@@ -120,7 +121,11 @@ PLANNER_KEYS = {
     "explore_cell_mm": "explore_cell",
 }
 BOOLEAN = {"balance", "presmooth", "escape"}
-SHORTCUT_KEYS = {"iterations": "iterations", "partial_fraction": "partial_fraction"}
+SHORTCUT_KEYS = {
+    "iterations": "iterations",
+    "partial_fraction": "partial_fraction",
+    "budget": "budget",
+}
 TRAJECTORY_KEYS = {
     "max_velocity_mm_s": "max_velocity",
     "max_acceleration_mm_s2": "max_acceleration",
@@ -155,6 +160,7 @@ INTEGER = {
     "guide_after",
     "guide_tries",
     "guide_patience",
+    "budget",
 }
 #: integers that may be 0
 ZERO_OK = {"iterations", "escape_after", "guide_after", "guide_tries"}

@@ -1,8 +1,11 @@
 """Path shortening by random and partial shortcuts, each new edge certified.
 
-Deterministic for a seed: a fixed number of attempts, no clock. A *random* shortcut joins
-two waypoints i < j directly; a *partial* shortcut joins a point inside segment i to a
-point inside segment j (the kept pieces of segments i and j are sub-motions of certified
+Deterministic for a seed: a fixed number of attempts, no clock, and a query budget for
+each certificate (a shortcut is optional; one that passes an obstacle closely along a long
+stretch could otherwise spend up to the certificate's 200,000 queries: one on the SM-465,
+seed 9, took 16,488, minutes on a loaded machine). A *random* shortcut joins two waypoints
+i < j directly; a *partial* shortcut joins a point inside segment i to a point inside
+segment j (the kept pieces of segments i and j are sub-motions of certified
 motions, so they are free too: the same poses, re-parameterised). A shortcut is kept only
 when it is shorter under the metric, passes a discrete check and then the certified check.
 """
@@ -23,17 +26,22 @@ __all__ = ["ShortcutOptions", "ShortcutStats", "shortcut", "path_length"]
 
 @dataclass(frozen=True)
 class ShortcutOptions:
-    """Number of attempts and the share of partial (vs waypoint-to-waypoint) shortcuts."""
+    """Number of attempts, the share of partial (vs waypoint-to-waypoint) shortcuts, and
+    ``budget``: the distance queries one shortcut's certificate may spend (past it the
+    shortcut is refused, as a failed one)."""
 
     iterations: int = 60
     partial_fraction: float = 0.5
     min_gain: float = 1.0
+    budget: int = 2000
 
     def __post_init__(self) -> None:
         if self.iterations < 0:
             raise ValueError(f"iterations must be >= 0, got {self.iterations!r}")
         if not 0.0 <= self.partial_fraction <= 1.0:
             raise ValueError(f"partial_fraction must be in [0, 1], got {self.partial_fraction!r}")
+        if self.budget < 1:
+            raise ValueError(f"budget must be >= 1, got {self.budget!r}")
 
     def to_json(self) -> dict[str, Any]:
         """Plain-data form for plan.json."""
@@ -103,7 +111,7 @@ def shortcut(
         if not motion.discrete(pa, pb, d):
             continue
         stats.certify_calls += 1
-        if not motion.certify(pa, pb).free:
+        if not motion.certify(pa, pb, opts.budget).free:
             continue
         path = np.array(head + tail)
         stats.accepted += 1

@@ -7,7 +7,7 @@ import numpy as np
 from planner.motion import MotionValidator
 from planner.se3 import SE3Space
 from planner.shortcut import ShortcutOptions, path_length, shortcut
-from tests.planner.fakes import FakeWorld
+from tests.planner.fakes import FakeCheck, FakeWorld
 
 
 def _zigzag() -> np.ndarray:
@@ -61,3 +61,38 @@ def test_a_hidden_obstacle_blocks_a_shortcut() -> None:
     )
     assert all(world.motion_is_free(out[i], out[i + 1]).free for i in range(len(out) - 1))
     assert mv.certify_failures >= 1
+
+
+class _CostlyWorld(FakeWorld):
+    """A fake world whose certificate needs ``needed`` queries for any motion: with a
+    smaller ``max_queries`` it gives up (not certified), as the real one does."""
+
+    def __init__(self, needed: int) -> None:
+        super().__init__(visible=[((0.0, 0.0, 0.0), (3.0, 3.0, 3.0))], radius=5.0)
+        self.needed = needed
+        self.budgets: list[object] = []
+
+    def motion_is_free(self, a: np.ndarray, b: np.ndarray, **kw: object) -> FakeCheck:
+        self.budgets.append(kw.get("max_queries"))
+        check = super().motion_is_free(a, b)
+        budget = kw.get("max_queries")
+        if isinstance(budget, int) and budget < self.needed:
+            return FakeCheck(False, 0.5, 0.0, distance_queries=budget)
+        return check
+
+
+def test_every_shortcut_certificate_has_a_query_budget() -> None:
+    """A shortcut whose certificate would need more than ``budget`` queries is refused
+    (it grazes along a long stretch), instead of running the certificate's full budget."""
+    path = _zigzag()
+    for needed, accepted in ((10_000, False), (100, True)):
+        world = _CostlyWorld(needed)
+        space = SE3Space(world.reference_point, world.radius, [-100.0] * 3, [100.0] * 3)
+        opts = ShortcutOptions(iterations=40, budget=500)
+        out, st = shortcut(
+            path, space, MotionValidator(world, space, 1.0), np.random.default_rng(5), opts
+        )
+        assert world.budgets and all(b == 500 for b in world.budgets)
+        assert (st.accepted > 0) is accepted
+        if not accepted:
+            np.testing.assert_array_equal(out, path)
