@@ -36,7 +36,8 @@ import numpy as np
 
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
-from scripts.bench import code_version, machine_info, ratio_interval
+from scripts.bench import code_version, machine_info
+from scripts.bench_summary import ratio_interval
 
 VARIANTS: dict[str, dict[str, Any]] = {"before": {"guide_fraction": 0.0}, "after": {}}
 PEG_TIME_S = 30.0
