@@ -21,9 +21,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from geometry.formats.atomic import write_text_atomic
-from geometry.mesh_build import build
-from geometry.scad_eval import evaluate_source
-from geometry.scad_limits import Budget, Limits
+from geometry.openscad.evaluator import evaluate_source
+from geometry.openscad.limits import Budget, Limits
+from geometry.openscad.mesh_build import build
 
 
 def chained_translates(n: int) -> str:

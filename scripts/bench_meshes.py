@@ -23,7 +23,7 @@ if str(REPO) not in sys.path:
 
 from geometry.formats.atomic import write_text_atomic  # noqa: E402
 from geometry.formats.jsonio import json_text  # noqa: E402
-from geometry.scene import build_bodies, evaluate  # noqa: E402
+from geometry.openscad.scene import build_bodies, evaluate  # noqa: E402
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -38,9 +38,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def forget_parses() -> None:
     """Drop the parser's in-memory AST cache, so a run parses every file like OpenSCAD does."""
-    from geometry import scad_parse
+    from geometry.openscad import parse
 
-    cache = getattr(scad_parse, "_memory_cache", None)
+    cache = getattr(parse, "_memory_cache", None)
     if isinstance(cache, dict):
         cache.clear()
 

@@ -3,7 +3,7 @@
 Writes DIR/meshes/<body>.stl, DIR/meshes/<body>.colors.npy and DIR/scene.json (see
 docs/architecture.md); skips the work when the inputs have not changed. Bad input: one
 line on stderr, exit code 2, nothing written. The interpreter's resource limits come from
-``SCAD_*`` environment variables (README, "Limits"; ``geometry/scad_limits.py``).
+``SCAD_*`` environment variables (README, "Limits"; ``geometry/openscad/limits.py``).
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ def report(scene_path: Path, seconds: float) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     args = parse_args(argv)
-    from geometry.scene import build_scene
+    from geometry.openscad.scene import build_scene
 
     start = time.perf_counter()
     try:

@@ -1,8 +1,8 @@
 """The ``.scad`` input kind: seeded mutations of our OpenSCAD files, read by
 ``scripts.make_meshes``.
 
-The corpus is every ``.scad`` file of ``scad/``, ``tests/geometry/scad/`` and
-``tests/geometry/data/``. A case copies the entry file's folder tree (so ``include`` and
+The corpus is every ``.scad`` file of ``scad/``, ``tests/geometry/openscad/scad/`` and
+``tests/geometry/openscad/data/``. A case copies the entry file's folder tree (so ``include`` and
 ``use`` resolve), mutates the entry or a file it includes, and builds the entry. Each case
 applies one to three mutations, drawn by weight from ``MUTATIONS``:
 
@@ -29,7 +29,7 @@ from pathlib import Path
 from benchmarks.fuzz.kinds import Case, InputKind
 
 REPO = Path(__file__).resolve().parents[2]
-CORPUS_ROOTS = ("scad", "tests/geometry/scad", "tests/geometry/data")
+CORPUS_ROOTS = ("scad", "tests/geometry/openscad/scad", "tests/geometry/openscad/data")
 EXTREME_NUMBERS = (
     "1e300",
     "-1e300",
@@ -325,12 +325,12 @@ def check_scene(scene: Path) -> str | None:
 def warm_up() -> None:
     """Import the interpreter, builder and scene writer and build the OpenSCAD grammar
     (0.5 s together) once, before the fork server forks."""
-    import geometry.scad_eval
-    import geometry.scene  # noqa: F401 - imported for the children
-    from geometry.scad_parse import get_parser
+    import geometry.openscad.evaluator
+    import geometry.openscad.scene  # noqa: F401 - imported for the children
+    from geometry.openscad.parse import get_parser
 
     get_parser()
-    assert geometry.scad_eval.BUILTIN_MODULES
+    assert geometry.openscad.evaluator.BUILTIN_MODULES
 
 
 KIND = InputKind(

@@ -11,7 +11,7 @@ original ID of every output triangle through booleans, so ``face_colors`` recove
 per-triangle colour of any result. Uncoloured geometry gets ``DEFAULT_RGBA``: OpenSCAD's
 own default face colour (#f9d72c, the CGAL render's yellow).
 
-Limits (``geometry.scad_limits``): no vertex that is not finite or lies beyond
+Limits (``geometry.openscad.limits``): no vertex that is not finite or lies beyond
 ``MAX_COORDINATE`` reaches manifold3d or Clipper2 (they crash or silently lose geometry
 there), checked on every leaf mesh, 2D outline and transform result; fragment and slice
 counts stay within ``fragments``; the triangles of a body's leaves (counted before they
@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 import manifold3d as mf
 import numpy as np
 
-from geometry import csg
 from geometry.errors import ScadError
-from geometry.scad_limits import (
+from geometry.openscad import csg
+from geometry.openscad.limits import (
     COORDINATE_RANGE,
     MAX_COORDINATE,
     Budget,

@@ -9,7 +9,7 @@ import threading
 import pytest
 
 from geometry.errors import InputError, ScadError
-from geometry.scad_limits import (
+from geometry.openscad.limits import (
     ENV,
     Budget,
     Limits,

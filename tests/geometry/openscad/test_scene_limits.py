@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from geometry import csg
 from geometry.errors import ScadError
-from geometry.scad_limits import Budget, Limits
-from geometry.scene import build_bodies, build_scene
+from geometry.openscad import csg
+from geometry.openscad.limits import Budget, Limits
+from geometry.openscad.scene import build_bodies, build_scene
 
 
 def write(tmp_path: Path, source: str) -> Path:

@@ -1,5 +1,5 @@
-"""OpenSCAD 2021.01 semantics: an AST from ``geometry.scad_parse`` → the CSG tree of
-``geometry.csg``.
+"""OpenSCAD 2021.01 semantics: an AST from ``geometry.openscad.parse`` → the CSG tree of
+``geometry.openscad.csg``.
 
 Public entry points: ``evaluate_file(path)`` and ``evaluate_source(text, ...)``, both
 returning an ``EvalResult``. Values inside the interpreter: ``None`` is ``undef``; numbers
@@ -11,9 +11,9 @@ a geometry builtin, and runaway recursion are ``ScadError``s, because silently m
 geometry would make a motion planner unsafe. Expressions may compute ``inf`` and ``nan``
 as OpenSCAD's do (``echo(1/0)``), but a number that reaches geometry (a size, radius,
 point, transform, angle, twist, scale, colour, ``$fn``/``$fa``/``$fs``) must be finite,
-and lengths and coordinates within ``scad_limits.MAX_COORDINATE``: else a ScadError at
+and lengths and coordinates within ``limits.MAX_COORDINATE``: else a ScadError at
 the statement. Every resource the evaluation uses counts against a
-``scad_limits.Budget`` (time, CSG nodes, vector sizes, call depth, fragments).
+``limits.Budget`` (time, CSG nodes, vector sizes, call depth, fragments).
 """
 
 from __future__ import annotations
@@ -29,11 +29,11 @@ from typing import Any
 
 from openscad_parser.ast import nodes as ast
 
-from geometry import csg
-from geometry.colors import to_rgba
 from geometry.errors import ScadError
-from geometry.scad_limits import Budget, Limits, Where, count_text, limit_text, run_deep
-from geometry.scad_parse import parse_file, parse_source, read_source
+from geometry.openscad import csg
+from geometry.openscad.colors import to_rgba
+from geometry.openscad.limits import Budget, Limits, Where, count_text, limit_text, run_deep
+from geometry.openscad.parse import parse_file, parse_source, read_source
 
 MAX_RANGE_VALUES = Limits().elements  # the default of the ``elements`` limit
 GRID_FINE = 0.00000095367431640625

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from geometry import csg
 from geometry.errors import ScadError
-from geometry.scad_eval import (
+from geometry.openscad import csg
+from geometry.openscad.evaluator import (
     EvalResult,
     cos_degrees,
     evaluate_file,
@@ -32,7 +32,7 @@ from geometry.scad_eval import (
 HERE = Path(__file__).resolve().parent
 FIXTURES = HERE / "scad"
 DIFF_FIXTURES = sorted((FIXTURES / "diff").glob("*.scad"))
-REPO = HERE.parents[1]
+REPO = HERE.parents[2]
 MODEL_FILES = [REPO / "scad" / "sm465_assembled.scad", REPO / "scad" / "sm465_apart.scad"]
 OPENSCAD = shutil.which("openscad")
 needs_openscad = pytest.mark.skipif(

@@ -8,10 +8,10 @@ import math
 
 import pytest
 
-from geometry import csg
 from geometry.errors import ScadError
-from geometry.mesh_build import MeshBuilder, check_coordinates
-from geometry.scad_limits import Budget, Limits
+from geometry.openscad import csg
+from geometry.openscad.limits import Budget, Limits
+from geometry.openscad.mesh_build import MeshBuilder, check_coordinates
 
 SRC = csg.SourceRef("m.scad", 4, 2)
 IDENTITY = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry import csg
-from geometry.mesh_build import build, snap_2d
-from geometry.scene import build_scene
+from geometry.openscad import csg
+from geometry.openscad.mesh_build import build, snap_2d
+from geometry.openscad.scene import build_scene
 from tests.conftest import SCAD_DIR
-from tests.geometry.data import sm465_csg as S
+from tests.geometry.openscad.data import sm465_csg as S
 
 DATA = Path(__file__).parent / "data"
 #: in the interpreter's OpenSCAD corpus too (its CSG tree and echo are diffed there)
@@ -103,7 +103,7 @@ def shoelace(p: np.ndarray) -> float:
 
 def tooth_area(n: int, radii: list[float]) -> float:
     """Area of the tooth profile polygon as OpenSCAD 2021.01 keeps it (on its 2^-16 grid)."""
-    from geometry.scad_eval import cos_degrees, sin_degrees
+    from geometry.openscad.evaluator import cos_degrees, sin_degrees
 
     pts = np.array(
         [
@@ -374,7 +374,7 @@ def test_fixture_matches_openscad(
 
 @pytest.fixture(scope="session")
 def pieces_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Our build of tests/geometry/scad/diff/pieces.scad."""
+    """Our build of tests/geometry/openscad/scad/diff/pieces.scad."""
     return build_scene(PIECES_SCAD, tmp_path_factory.mktemp("pieces_scene"))
 
 
@@ -418,8 +418,8 @@ def test_fixture_bodies_are_single_rigid_bodies(fixture_scenes: dict[str, Path])
 
 
 def test_reference_nodes_agree_with_the_interpreter(sm465_scene: Path):
-    """The hand-written CSG of tests/geometry/data/sm465_csg.py builds the same volumes."""
-    from geometry.scene import build_bodies
+    """The hand-written CSG of tests/geometry/openscad/data/sm465_csg.py builds the same volumes."""
+    from geometry.openscad.scene import build_bodies
 
     built = {b.body.name: b.volume for b in build_bodies(S.assembled(), "hand-written")}
     for name, body in scene_bodies(sm465_scene).items():

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from geometry.colors import (
+from geometry.openscad.colors import (
     NAMED_COLORS,
     color_from_name,
     color_from_vector,

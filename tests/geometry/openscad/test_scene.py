@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry import csg
 from geometry.errors import InputError
 from geometry.formats.scene_json import read_scene
-from geometry.scene import build_bodies, build_scene, extract_bodies
+from geometry.openscad import csg
+from geometry.openscad.scene import build_bodies, build_scene, extract_bodies
 from tests.conftest import SCAD_DIR
-from tests.geometry.data import sm465_csg as S
+from tests.geometry.openscad.data import sm465_csg as S
 
 RED = (1.0, 0.0, 0.0, 1.0)
 BODY_KEYS = {

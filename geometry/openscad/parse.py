@@ -34,7 +34,7 @@ from openscad_parser.ast.builder import ASTBuilderVisitor
 from openscad_parser.ast.source_map import SourceMap
 
 from geometry.errors import ScadError
-from geometry.scad_limits import Budget, limit_text, run_deep
+from geometry.openscad.limits import Budget, limit_text, run_deep
 
 CACHE_ENV = "OPENSCAD_PARSER_CACHE_DIR"
 _CACHE_FORMAT = "scad_parse/1"

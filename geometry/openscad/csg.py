@@ -1,9 +1,9 @@
 """The CSG tree: plain frozen dataclasses between the OpenSCAD evaluator and the mesh builder.
 
-The evaluator (``geometry.scad_eval``) turns an OpenSCAD program into these nodes, with
+The evaluator (``geometry.openscad.evaluator``) turns an OpenSCAD program into these nodes, with
 every OpenSCAD-level decision already taken (fragment counts resolved from ``$fn``,
 ``$fa``, ``$fs``; angles in degrees converted to a matrix; colours resolved to RGBA
-floats). The builder (``geometry.mesh_build``) turns them into manifold3d solids and
+floats). The builder (``geometry.openscad.mesh_build``) turns them into manifold3d solids and
 knows nothing of the language.
 
 Units: millimetres. Matrices are 4x4 row-major tuples of tuples (world = M . local).
@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from geometry.scad_limits import COORDINATE_RANGE, MAX_COORDINATE, number_text
+from geometry.openscad.limits import COORDINATE_RANGE, MAX_COORDINATE, number_text
 
 Matrix4 = tuple[tuple[float, float, float, float], ...]
 RGBA = tuple[float, float, float, float]

@@ -22,12 +22,13 @@ from pathlib import Path
 import manifold3d as mf
 import numpy as np
 
-from geometry import csg
 from geometry.collision.pieces import solid_pieces
 from geometry.errors import InputError, ScadError
 from geometry.formats.atomic import write_bytes_atomic
 from geometry.formats.scene_json import BodyRecord, is_up_to_date, write_scene_json
-from geometry.mesh_build import (
+from geometry.openscad import csg
+from geometry.openscad.limits import Budget
+from geometry.openscad.mesh_build import (
     DEFAULT_RGBA,
     MeshArrays,
     MeshBuilder,
@@ -35,22 +36,13 @@ from geometry.mesh_build import (
     mesh_arrays,
 )
 from geometry.pose import is_rigid
-from geometry.scad_limits import Budget
 
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
-GENERATOR_SOURCES = tuple(
-    Path(__file__).parent / name
-    for name in (
-        "scad_parse.py",
-        "scad_eval.py",
-        "scad_limits.py",
-        "colors.py",
-        "csg.py",
-        "mesh_build.py",
-        "collision/pieces.py",
-        "scene.py",
-        "formats/scene_json.py",
-    )
+_PACKAGE = Path(__file__).parent
+GENERATOR_SOURCES = (  # a change to the interpreter, the builder or the writer rebuilds
+    *sorted(_PACKAGE.glob("*.py")),
+    _PACKAGE.parent / "collision" / "pieces.py",
+    _PACKAGE.parent / "formats" / "scene_json.py",
 )
 IDENTITY = np.eye(4)
 
@@ -320,9 +312,9 @@ def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: 
 
 def evaluate(
     scad_path: str | os.PathLike[str], budget: Budget | None = None
-):  # -> geometry.scad_eval.EvalResult
+):  # -> geometry.openscad.evaluator.EvalResult
     """Evaluate an OpenSCAD file (InputError if it does not exist) within ``budget``."""
-    from geometry.scad_eval import evaluate_file
+    from geometry.openscad.evaluator import evaluate_file
 
     path = Path(scad_path)
     if not path.is_file():

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from geometry import csg
+from geometry.openscad import csg
 
 GEAR = (1.0, 1.0, 1.0, 0.95)
 COLLAR = (0.6, 0.6, 0.8, 0.85)

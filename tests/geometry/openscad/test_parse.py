@@ -7,10 +7,10 @@ from pathlib import Path
 import pytest
 from openscad_parser.ast import nodes as ast
 
-from geometry import scad_parse
 from geometry.errors import ScadError
-from geometry.scad_limits import Budget, Limits
-from geometry.scad_parse import CACHE_ENV, parse_file, parse_source, read_source
+from geometry.openscad import parse
+from geometry.openscad.limits import Budget, Limits
+from geometry.openscad.parse import CACHE_ENV, parse_file, parse_source, read_source
 
 
 def test_parses_statements_with_positions() -> None:
@@ -81,7 +81,7 @@ def test_disk_cache_only_where_the_env_var_says(
     home.mkdir()
     monkeypatch.setenv("HOME", str(home))
     monkeypatch.delenv(CACHE_ENV, raising=False)
-    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    monkeypatch.setattr(parse, "_memory_cache", {})
     src = tmp_path / "b.scad"
     src.write_text("cube(2);")
     parse_file(src)
@@ -89,11 +89,11 @@ def test_disk_cache_only_where_the_env_var_says(
 
     cache = tmp_path / "cache"
     monkeypatch.setenv(CACHE_ENV, str(cache))
-    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    monkeypatch.setattr(parse, "_memory_cache", {})
     stmts = parse_file(src)
     assert len(list(cache.glob("*.ast.pickle"))) == 1
-    monkeypatch.setattr(scad_parse, "_memory_cache", {})
-    monkeypatch.setattr(scad_parse, "parse_source", _fail)
+    monkeypatch.setattr(parse, "_memory_cache", {})
+    monkeypatch.setattr(parse, "parse_source", _fail)
     again = parse_file(src)  # served from disk, not reparsed
     assert [type(s) for s in again] == [type(s) for s in stmts]
     assert list(home.rglob("*")) == []
@@ -106,13 +106,13 @@ def _fail(*args: object, **kwargs: object) -> None:
 def test_corrupt_disk_cache_is_ignored(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     cache = tmp_path / "cache"
     monkeypatch.setenv(CACHE_ENV, str(cache))
-    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    monkeypatch.setattr(parse, "_memory_cache", {})
     src = tmp_path / "c.scad"
     src.write_text("sphere(3);")
     parse_file(src)
     (entry,) = cache.glob("*.ast.pickle")
     entry.write_bytes(b"not a pickle")
-    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    monkeypatch.setattr(parse, "_memory_cache", {})
     assert len(parse_file(src)) == 1
 
 
@@ -126,7 +126,7 @@ def test_deep_ast_with_disk_cache_does_not_crash(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "cache"))
-    monkeypatch.setattr(scad_parse, "_memory_cache", {})
+    monkeypatch.setattr(parse, "_memory_cache", {})
     src = tmp_path / "deep.scad"
     src.write_text("x = " + "[" * 400 + "]" * 400 + ";")
     assert len(parse_file(src)) == 1  # cached if shallow enough to pickle, else not
@@ -170,7 +170,7 @@ def depth_of(src: str) -> int:
     """The nesting ``check_nesting`` measures: the smallest limit it accepts."""
     for limit in range(100):
         try:
-            scad_parse.check_nesting(src, "f.scad", limit)
+            parse.check_nesting(src, "f.scad", limit)
             return limit
         except ScadError:
             continue

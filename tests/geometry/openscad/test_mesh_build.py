@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry import csg
 from geometry.errors import ScadError
-from geometry.mesh_build import (
+from geometry.openscad import csg
+from geometry.openscad.mesh_build import (
     DEFAULT_RGBA,
     build,
     extrude_slices,

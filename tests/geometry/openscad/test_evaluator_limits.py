@@ -15,11 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from geometry import csg
 from geometry.errors import ScadError
-from geometry.mesh_build import build
-from geometry.scad_eval import evaluate_source, mirror_matrix
-from geometry.scad_limits import Budget, Limits
+from geometry.openscad import csg
+from geometry.openscad.evaluator import evaluate_source, mirror_matrix
+from geometry.openscad.limits import Budget, Limits
+from geometry.openscad.mesh_build import build
 
 HERE = Path(__file__).resolve().parent
 
