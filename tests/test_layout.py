@@ -1,5 +1,6 @@
 """The package layout: no import cycle, and data flows one way (geometry <- planner <- scripts,
-geometry <- render <- scripts; render reads files, it never imports the planner)."""
+geometry <- render <- scripts; render reads files, it never imports the planner; within
+geometry, the OpenSCAD interpreter and the collision world share only files)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,12 @@ ALLOWED = {
     "render": {"geometry", "render"},
     "scripts": set(PACKAGES),
 }
+#: (importer, imported): rooms of one package that stay apart. The interpreter turns .scad
+#: into meshes and scene.json; the collision world reads those files and never .scad.
+APART = (
+    ("geometry.openscad", "geometry.collision"),
+    ("geometry.collision", "geometry.openscad"),
+)
 
 
 def import_graph() -> dict[str, set[str]]:
@@ -99,5 +106,20 @@ def test_packages_import_only_what_they_may() -> None:
         for m, targets in import_graph().items()
         for t in targets
         if t.split(".")[0] not in ALLOWED[m.split(".")[0]]
+    ]
+    assert bad == []
+
+
+def _within(module: str, room: str) -> bool:
+    return module == room or module.startswith(room + ".")
+
+
+def test_rooms_stay_apart() -> None:
+    bad = [
+        (m, t)
+        for m, targets in import_graph().items()
+        for t in targets
+        for importer, imported in APART
+        if _within(m, importer) and _within(t, imported)
     ]
     assert bad == []

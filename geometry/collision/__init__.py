@@ -5,7 +5,7 @@ Modules, each importing only those above it (no cycle)::
 
     meshes       FCL BVHs, manifold3d solids, pose transforms, the WORKBENCH name
     contacts     contact reports (which obstacles, where, how much volume)
-    pieces       a body's disjoint solids and their exact overlaps (manifold3d only)
+    pieces       exact overlaps of a body's pieces (``geometry.solids``) with obstacles
     queries      WorldQueries: the query layer the certificate needs from a world
     backends     python-fcl / coal distance backends over a WorldQueries
     certificate  certified and discrete motion checks over a WorldQueries and a backend
@@ -15,8 +15,7 @@ Modules, each importing only those above it (no cycle)::
     release      the release out of the touching start and its proof
 
 ``from geometry.collision import CollisionWorld`` is the public entry; the names below
-are loaded on first use, so importing a submodule (``pieces`` from the scene builder)
-does not load python-fcl or trimesh.
+are loaded on first use, so importing a submodule does not load python-fcl or trimesh.
 """
 
 from __future__ import annotations

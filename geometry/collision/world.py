@@ -10,7 +10,7 @@ Touching counts as colliding everywhere: ``is_free`` is False and ``clearance`` 
 at a pose where the body touches an obstacle (distance 0), even when the intersection
 volume is 0 mm^3 (see ``contacts``).
 
-A body may be several disjoint pieces moving as one (``geometry.collision.pieces``):
+A body may be several disjoint pieces moving as one (``geometry.solids``):
 every query covers all of them (one BVH over all their triangles, one hull, one
 reference point).
 
@@ -43,10 +43,11 @@ from geometry.collision.meshes import (
     pose_transform,
     to_manifold,
 )
-from geometry.collision.pieces import PieceOverlap, piece_overlaps, solid_pieces
+from geometry.collision.pieces import PieceOverlap, piece_overlaps
 from geometry.errors import InputError
 from geometry.formats.scene_json import read_scene
 from geometry.pose import matrix_to_pose
+from geometry.solids import solid_pieces
 
 DEFAULT_MOVING = "primary_shaft_assembly"
 #: contact points asked of FCL per obstacle in a contact report
@@ -309,7 +310,7 @@ class CollisionWorld:
         return self._moving_solid().transform(np.hstack([rot, t[:, None]]))
 
     def pieces(self, name: str | None = None) -> list[manifold3d.Manifold]:
-        """The disjoint solids (``geometry.collision.pieces.solid_pieces``, built once) of obstacle
+        """The disjoint solids (``geometry.solids.solid_pieces``, built once) of obstacle
         ``name`` (world frame) or, for None, of the moving body (local frame)."""
         if name not in self._pieces:
             solid = self._moving_solid() if name is None else self.obstacle_manifold(name)

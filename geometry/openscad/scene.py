@@ -4,7 +4,7 @@ An assembly's bodies are its top-level children (when the top level is a single 
 instance: that instance's children). Each is named after the first user module
 instantiated in it; its placement is the product of the transforms above that module
 instance, and its mesh is the module's geometry in the module's own (local) frame.
-A body may be several disjoint solids (its *pieces*, see ``geometry.collision.pieces``): one mesh,
+A body may be several disjoint solids (its *pieces*, see ``geometry.solids``): one mesh,
 one rigid body. Only an empty or 2D body is refused, located at its top-level child.
 The ``scene.json`` format (reader and writer) is ``geometry.formats.scene_json``.
 """
@@ -22,7 +22,6 @@ from pathlib import Path
 import manifold3d as mf
 import numpy as np
 
-from geometry.collision.pieces import solid_pieces
 from geometry.errors import InputError, ScadError
 from geometry.formats.atomic import write_bytes_atomic
 from geometry.formats.scene_json import BodyRecord, is_up_to_date, write_scene_json
@@ -36,12 +35,13 @@ from geometry.openscad.mesh_build import (
     mesh_arrays,
 )
 from geometry.pose import is_rigid
+from geometry.solids import solid_pieces
 
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
 _PACKAGE = Path(__file__).parent
 GENERATOR_SOURCES = (  # a change to the interpreter, the builder or the writer rebuilds
     *sorted(_PACKAGE.glob("*.py")),
-    _PACKAGE.parent / "collision" / "pieces.py",
+    _PACKAGE.parent / "solids.py",
     _PACKAGE.parent / "formats" / "scene_json.py",
 )
 IDENTITY = np.eye(4)
