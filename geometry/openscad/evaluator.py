@@ -295,10 +295,6 @@ def get_fragments_from_r(r: float, fn: float, fs: float, fa: float) -> int:
 # ---- value helpers -------------------------------------------------------------------
 
 
-def _is_num(v: Value) -> bool:
-    return type(v) is float
-
-
 def truthy(v: Value) -> bool:
     """OpenSCAD's conversion to bool."""
     if v is None:
