@@ -327,10 +327,11 @@ def warm_up() -> None:
     (0.5 s together) once, before the fork server forks."""
     import geometry.openscad.evaluator
     import geometry.openscad.scene  # noqa: F401 - imported for the children
+    from geometry.openscad.builtin_modules import BUILTIN_MODULES
     from geometry.openscad.parse import get_parser
 
     get_parser()
-    assert geometry.openscad.evaluator.BUILTIN_MODULES
+    assert BUILTIN_MODULES
 
 
 KIND = InputKind(

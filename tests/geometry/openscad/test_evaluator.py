@@ -20,14 +20,9 @@ import pytest
 
 from geometry.errors import ScadError
 from geometry.openscad import csg
-from geometry.openscad.evaluator import (
-    EvalResult,
-    cos_degrees,
-    evaluate_file,
-    evaluate_source,
-    get_fragments_from_r,
-    sin_degrees,
-)
+from geometry.openscad.builtin_modules import get_fragments_from_r
+from geometry.openscad.evaluator import EvalResult, evaluate_file, evaluate_source
+from geometry.openscad.transforms import cos_degrees, sin_degrees
 
 HERE = Path(__file__).resolve().parent
 FIXTURES = HERE / "scad"

@@ -17,9 +17,10 @@ import pytest
 
 from geometry.errors import ScadError
 from geometry.openscad import csg
-from geometry.openscad.evaluator import evaluate_source, mirror_matrix
+from geometry.openscad.evaluator import evaluate_source
 from geometry.openscad.limits import Budget, Limits
 from geometry.openscad.mesh_build import build
+from geometry.openscad.transforms import mirror_matrix
 
 HERE = Path(__file__).resolve().parent
 

@@ -103,7 +103,7 @@ def shoelace(p: np.ndarray) -> float:
 
 def tooth_area(n: int, radii: list[float]) -> float:
     """Area of the tooth profile polygon as OpenSCAD 2021.01 keeps it (on its 2^-16 grid)."""
-    from geometry.openscad.evaluator import cos_degrees, sin_degrees
+    from geometry.openscad.transforms import cos_degrees, sin_degrees
 
     pts = np.array(
         [
