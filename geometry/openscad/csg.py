@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from geometry.openscad.limits import COORDINATE_RANGE, MAX_COORDINATE, number_text
+from geometry.openscad.limits import COORDINATE_RANGE, MAX_COORDINATE, Where, number_text
 
 Matrix4 = tuple[tuple[float, float, float, float], ...]
 RGBA = tuple[float, float, float, float]
@@ -198,6 +198,12 @@ class Projection(Node):
 @dataclass(frozen=True)
 class Empty(Node):
     """No geometry (e.g. an ``if`` whose branch is not taken)."""
+
+
+def where(node: Node | None) -> Where:
+    """Where ``node``'s statement stands: (file, line, column), Nones if unknown."""
+    src = getattr(node, "src", None)
+    return (src.file, src.line, src.column) if src is not None else (None, None, None)
 
 
 # ---- numbers the kernels accept ------------------------------------------------------

@@ -1,15 +1,14 @@
 """CSG tree -> manifold3d solids, reproducing OpenSCAD 2021.01's tessellation exactly.
 
-Every primitive and extrusion is built here as an explicit indexed mesh with OpenSCAD's
-vertex placement (vertex 0 at angle 0, its sphere rings, its twisted-extrusion slice count
-and quad diagonals, its rotate_extrude rings); only the booleans, hulls and 2D polygon
-clipping are left to manifold3d / Clipper2. Nothing here knows the OpenSCAD language.
+Every primitive is built here as an explicit indexed mesh with OpenSCAD's vertex
+placement (``tessellation``: vertex 0 at angle 0, its sphere rings), every extrusion by
+``extrude`` (its slice count from ``fragments``, its quad diagonals, its rotate_extrude
+rings); only the booleans, hulls and 2D polygon clipping are left to manifold3d /
+Clipper2. Nothing here knows the OpenSCAD language.
 
 Colour: every leaf solid gets its own manifold "original ID" (reserved and passed in the
-MeshGL run table), mapped to the RGBA in force at its statement. manifold keeps the
-original ID of every output triangle through booleans, so ``face_colors`` recovers a
-per-triangle colour of any result. Uncoloured geometry gets ``DEFAULT_RGBA``: OpenSCAD's
-own default face colour (#f9d72c, the CGAL render's yellow).
+MeshGL run table), recorded with the RGBA in force at its statement in the builder's
+``mesh_arrays.ColorTable``, from which ``mesh_arrays.mesh_arrays`` colours any result.
 
 Limits (``geometry.openscad.limits``): no vertex that is not finite or lies beyond
 ``MAX_COORDINATE`` reaches manifold3d or Clipper2 (they crash or silently lose geometry
@@ -21,178 +20,30 @@ of a build within ``triangles``; the build checks the time limit as it goes.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 
 import manifold3d as mf
 import numpy as np
 
 from geometry.errors import ScadError
 from geometry.openscad import csg
-from geometry.openscad.limits import (
-    COORDINATE_RANGE,
-    MAX_COORDINATE,
-    Budget,
-    count_text,
-    number_text,
-    run_deep,
+from geometry.openscad.extrude import (
+    linear_extrude_mesh,
+    rotate_extrude_fragments,
+    rotate_extrude_mesh,
+)
+from geometry.openscad.fragments import extrude_slices
+from geometry.openscad.limits import Budget, count_text, run_deep
+from geometry.openscad.mesh_arrays import ColorTable
+from geometry.openscad.tessellation import (
+    check_coordinates,
+    circle_points,
+    cos_sin_degrees,
+    snap_2d,
 )
 
-DEFAULT_RGBA: csg.RGBA = (249 / 255, 215 / 255, 44 / 255, 1.0)
-GRID_FINE = 0.00000095367431640625  # OpenSCAD's GRID_FINE: radii below it count as zero
-CLIPPER_SCALE = 65536.0  # OpenSCAD 2021.01 runs 2D geometry through Clipper on a 2^-16 grid
-
 Shape = mf.Manifold | mf.CrossSection | None
-
-
-# ---- OpenSCAD's numeric rules ----------------------------------------------------------
-
-
-def fragments_from_r(r: float, fn: float, fs: float, fa: float) -> int:
-    """OpenSCAD 2021.01 ``Calc::get_fragments_from_r``."""
-    if r < GRID_FINE or math.isinf(fn) or math.isnan(fn):
-        return 3
-    if fn > 0.0:
-        return int(fn) if fn >= 3 else 3
-    return int(math.ceil(max(min(360.0 / fa, r * 2 * math.pi / fs), 5)))
-
-
-def _min_twist_slices(twist: float) -> int:
-    return max(int(math.ceil(abs(twist) / 120.0)), 1)
-
-
-def helix_slices(r: float, height: float, twist: float, fn: float, fs: float, fa: float) -> int:
-    """Default slices of a twisted, unscaled extrusion (OpenSCAD ``get_helix_slices``).
-
-    The helix a vertex at radius ``r`` traces has length ``T * sqrt(r^2 + c^2)`` with
-    ``T`` the twist in radians and ``c = height / T``; one slice per ``$fs`` of it, but
-    no more than one per ``$fa`` of twist, and at least one per 120 degrees.
-    """
-    twist = abs(twist)
-    min_slices = _min_twist_slices(twist)
-    if r < GRID_FINE or math.isinf(fn) or math.isnan(fn):
-        return min_slices
-    if fn > 0.0:
-        return max(int(math.ceil(twist / 360.0 * fn)), min_slices)
-    t = math.radians(twist)
-    c = height / t
-    length = t * math.sqrt(r * r + c * c)
-    if not math.isfinite(length):  # a tiny twist: c * c overflows; t * c is the height
-        length = math.hypot(t * r, height)
-    fs_slices = int(math.ceil(length / fs))
-    fa_slices = int(math.ceil(twist / fa))
-    return max(min(fa_slices, fs_slices), min_slices)
-
-
-def _conical_spiral_length(r0: float, r1: float, height: float, t: float) -> float:
-    """Arc length of r(θ) = r0 + (r1 - r0)·θ/t, z = height·θ/t over θ ∈ [0, t]."""
-    a = (r1 - r0) / t
-    b2 = (height / t) ** 2
-    if abs(a) < 1e-15:
-        return t * math.sqrt(r0 * r0 + b2)
-    k2 = (a * a + b2) / (a * a)  # integrand |a| * sqrt(u^2 + k2) with u = r / a
-
-    def antiderivative(u: float) -> float:
-        s = math.sqrt(u * u + k2)
-        return 0.5 * (u * s + k2 * math.log(u + s))
-
-    u0, u1 = sorted((r0 / a, r1 / a))
-    return abs(a) * (antiderivative(u1) - antiderivative(u0))
-
-
-def conical_helix_slices(
-    r: float, height: float, twist: float, scale: float, fn: float, fs: float, fa: float
-) -> int:
-    """Default slices of a twisted extrusion with a uniform top scale.
-
-    Measured against OpenSCAD 2021.01: the length of the conical spiral a vertex traces,
-    between radius ``r`` and ``r * s`` where ``s = min(scale, 1/scale)`` (2021.01 treats a
-    growing extrusion like the equally shrinking one), one slice per ``$fs``, capped by
-    ``$fa`` as for a helix.
-    """
-    twist = abs(twist)
-    min_slices = _min_twist_slices(twist)
-    if r < GRID_FINE or math.isinf(fn) or math.isnan(fn):
-        return min_slices
-    if fn > 0.0:
-        return max(int(math.ceil(twist * fn / 360.0)), min_slices)
-    s = scale if scale <= 1.0 else 1.0 / scale
-    try:
-        length = _conical_spiral_length(r, r * s, height, math.radians(twist))
-    except (OverflowError, ValueError, ZeroDivisionError):
-        length = math.inf
-    if not math.isfinite(length):  # a tiny twist: the spiral is the straight slant
-        length = math.hypot(height, r - r * s)
-    fs_slices = int(math.ceil(length / fs))
-    fa_slices = int(math.ceil(twist / fa))
-    return max(min(fa_slices, fs_slices), min_slices)
-
-
-def diagonal_slices(delta: float, height: float, fn: float, fs: float) -> int:
-    """Default slices of an untwisted extrusion with a non-uniform top scale.
-
-    ``delta`` is the largest distance a vertex moves between bottom and top (in XY);
-    one slice per ``$fs`` of the diagonal ``sqrt(delta^2 + height^2)`` (``$fn`` if set).
-    """
-    if delta < GRID_FINE or math.isinf(fn) or math.isnan(fn):
-        return 1
-    if fn > 0.0:
-        return max(int(fn), 1)
-    return max(int(math.ceil(math.sqrt(delta * delta + height * height) / fs)), 1)
-
-
-def extrude_slices(node: csg.LinearExtrude, points: np.ndarray) -> int:
-    """OpenSCAD 2021.01's slice count for ``node`` extruding a shape with vertices ``points``."""
-    if node.slices is not None:
-        return max(int(node.slices), 1)
-    sx, sy = node.scale
-    r = float(np.sqrt((points**2).sum(axis=1).max())) if len(points) else 0.0
-    if node.twist != 0.0:
-        if sx == 1.0 and sy == 1.0:
-            return helix_slices(r, node.height, node.twist, node.fn, node.fs, node.fa)
-        if sx != sy:
-            return helix_slices(r, node.height, node.twist, node.fn, node.fs, node.fa)
-        return conical_helix_slices(r, node.height, node.twist, sx, node.fn, node.fs, node.fa)
-    if sx != sy:
-        moved = points - points * np.array([sx, sy])
-        delta = float(np.sqrt((moved**2).sum(axis=1).max())) if len(points) else 0.0
-        return diagonal_slices(delta, node.height, node.fn, node.fs)
-    return 1
-
-
-def _cos_sin_deg(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """cos and sin of angles in degrees, exact at multiples of 90 (as OpenSCAD's)."""
-    rad = np.radians(angles)
-    c, s = np.cos(rad), np.sin(rad)
-    quarter = np.isclose(np.mod(angles, 90.0), 0.0, atol=0.0, rtol=0.0)
-    if quarter.any():
-        k = (np.round(angles[quarter] / 90.0).astype(int)) % 4
-        c[quarter] = np.array([1.0, 0.0, -1.0, 0.0])[k]
-        s[quarter] = np.array([0.0, 1.0, 0.0, -1.0])[k]
-    return c, s
-
-
-def circle_points(r: float, n: int) -> np.ndarray:
-    """OpenSCAD's ``n``-gon of circumradius ``r``: vertex i at angle 360·i/n."""
-    c, s = _cos_sin_deg(360.0 * np.arange(n) / n)
-    return np.column_stack([r * c, r * s])
-
-
-# ---- the builder ---------------------------------------------------------------------
-
-
-@dataclass
-class ColorTable:
-    """Maps manifold original IDs of leaf solids to their RGBA (None: uncoloured)."""
-
-    rgba: dict[int, csg.RGBA | None] = field(default_factory=dict)
-
-    def lookup(self, original_id: int, default: csg.RGBA = DEFAULT_RGBA) -> csg.RGBA:
-        """Colour of ``original_id``; ``default`` when unknown or uncoloured."""
-        c = self.rgba.get(original_id)
-        return default if c is None else c
 
 
 class MeshBuilder:
@@ -226,14 +77,14 @@ class MeshBuilder:
         try:
             return run_deep(self.budget, work)
         except RecursionError:
-            raise ScadError("CSG tree nested too deeply to build", *_where(node)) from None
+            raise ScadError("CSG tree nested too deeply to build", *csg.where(node)) from None
 
     def _build(self, node: csg.Node, color: csg.RGBA | None) -> Shape:
         method = getattr(self, f"_build_{type(node).__name__}", None)
         if method is None:
-            raise ScadError(f"unsupported CSG node {type(node).__name__}", *_where(node))
+            raise ScadError(f"unsupported CSG node {type(node).__name__}", *csg.where(node))
         if self.budget.due():
-            self.budget.check_time("building meshes", _where(node))
+            self.budget.check_time("building meshes", csg.where(node))
         return method(node, color)
 
     # -- limits --
@@ -243,21 +94,21 @@ class MeshBuilder:
         self.triangles += count
         if self.triangles > self.limits.body_triangles:
             what = f"the body's primitives have {self.triangles:,} triangles or more"
-            raise self.budget.error(what, "body_triangles", _where(node))
-        self.budget.add_triangles(count, _where(node))
+            raise self.budget.error(what, "body_triangles", csg.where(node))
+        self.budget.add_triangles(count, csg.where(node))
 
     def _result(self, shape: Shape, node: csg.Node | None) -> Shape:
         """``shape`` (a boolean or hull result), checked against the body's triangle limit."""
         if isinstance(shape, mf.Manifold) and shape.num_tri() > self.limits.body_triangles:
             what = f"a boolean result has {shape.num_tri():,} triangles"
-            raise self.budget.error(what, "body_triangles", _where(node))
+            raise self.budget.error(what, "body_triangles", csg.where(node))
         return shape
 
     def _fragment_count(self, count: int, what: str, node: csg.Node) -> int:
         if count > self.limits.fragments:
             name = re.sub(r"(?<!^)([A-Z])", r"_\1", type(node).__name__).lower()
             what = f"{name}(): {count_text(count)} {what}"
-            raise self.budget.error(what, "fragments", _where(node))
+            raise self.budget.error(what, "fragments", csg.where(node))
         return count
 
     # -- leaves --
@@ -286,7 +137,7 @@ class MeshBuilder:
         solid = mf.Manifold(mesh)
         if solid.status() != mf.Error.NoError:
             raise ScadError(
-                f"could not build a manifold solid ({solid.status().name})", *_where(node)
+                f"could not build a manifold solid ({solid.status().name})", *csg.where(node)
             )
         self.colors.rgba[oid] = color
         return solid
@@ -347,7 +198,7 @@ class MeshBuilder:
         count = (n + 1) // 2
         self.reserve(2 * n * count, node)
         phi = 180.0 * (np.arange(count) + 0.5) / count
-        c, s = _cos_sin_deg(phi)
+        c, s = cos_sin_degrees(phi)
         rings = [(node.r * s[i], node.r * c[i]) for i in range(count)]
         return self._stacked_rings(rings, n, color, node)
 
@@ -385,7 +236,7 @@ class MeshBuilder:
         tris: list[tuple[int, int, int]] = []
         for face in node.faces:
             if any(i < 0 or i >= len(pts) for i in face):
-                raise ScadError("polyhedron face index out of range", *_where(node))
+                raise ScadError("polyhedron face index out of range", *csg.where(node))
             tris.extend(_triangulate_face(pts, list(face)[::-1]))  # OpenSCAD faces are CW
         if not tris:
             return None
@@ -425,7 +276,7 @@ class MeshBuilder:
         for path in paths:
             idx = list(path)
             if any(i < 0 or i >= len(pts) for i in idx):
-                raise ScadError("polygon path index out of range", *_where(node))
+                raise ScadError("polygon path index out of range", *csg.where(node))
             if len(idx) >= 3:
                 contours.append(snap_2d(pts[idx]))
         return _cross_section(contours)
@@ -476,7 +327,7 @@ class MeshBuilder:
             if not shapes or any(s is None for s in shapes):
                 return None
             return self._result(_boolean(shapes, mf.OpType.Intersect), node)
-        raise ScadError(f"unknown boolean operation {node.op!r}", *_where(node))
+        raise ScadError(f"unknown boolean operation {node.op!r}", *csg.where(node))
 
     def _union(self, shapes: list[Shape], node: csg.Node | None) -> Shape:
         _check_dims(shapes, node)
@@ -503,7 +354,7 @@ class MeshBuilder:
         if solid is None:
             return None
         if not isinstance(solid, mf.Manifold):
-            raise ScadError("projection() needs 3D children", *_where(node))
+            raise ScadError("projection() needs 3D children", *csg.where(node))
         return _nonempty(solid.slice(0.0) if node.cut else solid.project())
 
     # -- extrusions --
@@ -513,7 +364,7 @@ class MeshBuilder:
     ) -> mf.CrossSection | None:
         shape = self._union(self._children(children, None), node)
         if shape is not None and not isinstance(shape, mf.CrossSection):
-            raise ScadError(f"{what}() needs 2D children", *_where(node))
+            raise ScadError(f"{what}() needs 2D children", *csg.where(node))
         return shape
 
     def _build_LinearExtrude(self, node: csg.LinearExtrude, color: csg.RGBA | None) -> Shape:
@@ -545,162 +396,7 @@ class MeshBuilder:
         return self.leaf(verts, tris, color, node)
 
 
-# ---- extrusion meshes ------------------------------------------------------------------
-
-
-def linear_extrude_mesh(
-    node: csg.LinearExtrude, outlines: list[np.ndarray], slices: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and triangles of OpenSCAD 2021.01's linear_extrude of ``outlines``.
-
-    Outlines are CCW (solid) or CW (hole). Layer j is the profile rotated *clockwise*
-    by twist·j/slices and scaled by 1 - (1 - scale)·j/slices. A side quad between layers
-    j and j+1 over the outline edge prev -> curr is split along prev(j)–curr(j+1) when
-    ``sin(rot_j - rot_j+1) >= 0`` (no or negative twist) for a solid outline, else along
-    prev(j+1)–curr(j); hole outlines use the opposite diagonal (OpenSCAD ``add_slice``).
-    ``slices`` is ``extrude_slices(node, outlines)`` unless given.
-    """
-    profile = np.vstack(outlines)
-    n = len(profile)
-    if slices is None:
-        slices = extrude_slices(node, profile)
-    h1, h2 = (-node.height / 2, node.height / 2) if node.center else (0.0, node.height)
-    sx, sy = node.scale
-    apex = sx == 0.0 and sy == 0.0
-    layers = []
-    for j in range(slices + 1 - int(apex)):
-        rot = node.twist * j / slices
-        scale = np.array([1 - (1 - sx) * j / slices, 1 - (1 - sy) * j / slices])
-        c, s = _cos_sin_deg(np.array([-rot]))
-        rmat = np.array([[c[0], -s[0]], [s[0], c[0]]])
-        xy = (profile @ rmat.T) * scale
-        layers.append(np.column_stack([xy, np.full(n, h1 + (h2 - h1) * j / slices)]))
-    if apex:
-        layers.append(np.array([[0.0, 0.0, h2]]))
-    verts = np.vstack(layers)
-
-    def vid(layer: int, i: int) -> int:
-        return verts.shape[0] - 1 if apex and layer == slices else layer * n + i
-
-    tris: list[tuple[int, int, int]] = []
-    start = 0
-    for outline in outlines:
-        m = len(outline)
-        positive = _signed_area(outline) > 0
-        for j in range(slices):
-            rot1, rot2 = node.twist * j / slices, node.twist * (j + 1) / slices
-            split_first = math.sin(math.radians(rot1 - rot2)) >= 0.0
-            for k in range(m):
-                p, q = start + k, start + (k + 1) % m
-                p1, q1, p2, q2 = vid(j, p), vid(j, q), vid(j + 1, p), vid(j + 1, q)
-                # OpenSCAD's triangles, reversed to manifold's outward-CCW winding
-                if split_first == (not positive):
-                    quad = [(q1, q2, p1), (p2, p1, q2)]
-                else:
-                    quad = [(q1, p2, p1), (q1, q2, p2)]
-                tris.extend(t for t in quad if len(set(t)) == 3)
-        start += m
-    caps = np.asarray(mf.triangulate(outlines), dtype=np.int64).reshape(-1, 3)
-    tris_arr = np.array(tris, dtype=np.int64).reshape(-1, 3)
-    parts = [tris_arr, caps[:, ::-1]]
-    if not apex:
-        parts.append(caps + slices * n)
-    return verts, np.vstack(parts)
-
-
-def rotate_extrude_fragments(node: csg.RotateExtrude, profile: np.ndarray) -> int:
-    """OpenSCAD 2021.01's fragment count of ``node`` revolving a shape with vertices
-    ``profile``: ``max(floor(fragments_from_r(max_x - min_x) * |angle| / 360), 1)``."""
-    width = max(0.0, float(profile[:, 0].max())) - min(0.0, float(profile[:, 0].min()))
-    turn = min(abs(node.angle), 360.0)
-    return max(int(fragments_from_r(width, node.fn, node.fs, node.fa) * turn / 360.0), 1)
-
-
-def rotate_extrude_mesh(
-    node: csg.RotateExtrude, outlines: list[np.ndarray]
-) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and triangles of OpenSCAD 2021.01's rotate_extrude of ``outlines``.
-
-    Fragments: ``max(floor(fragments_from_r(max_x - min_x) * |angle| / 360), 1)``. A full
-    turn puts ring j at polar angle 180 - 360·j/n (OpenSCAD starts on -X "for legacy
-    support"); a partial one at angle·j/n starting on +X, with end caps.
-    """
-    profile = np.vstack(outlines)
-    min_x, max_x = min(0.0, profile[:, 0].min()), max(0.0, profile[:, 0].max())
-    if max_x - min_x > max_x and max_x - min_x > abs(min_x):
-        raise ScadError(
-            "rotate_extrude: all points must have the same X coordinate sign", *_where(node)
-        )
-    full = abs(node.angle) >= 360.0  # OpenSCAD treats angles beyond a turn as 360
-    frags = rotate_extrude_fragments(node, profile)
-    if full:
-        thetas = 180.0 - 360.0 * np.arange(frags) / frags
-        rings = frags
-    else:
-        thetas = node.angle * np.arange(frags + 1) / frags
-        rings = frags + 1
-    c, s = _cos_sin_deg(thetas)
-    n = len(profile)
-    on_axis = profile[:, 0] == 0.0
-    ring_verts = np.stack(
-        [
-            np.column_stack([profile[:, 0] * c[j], profile[:, 0] * s[j], profile[:, 1]])
-            for j in range(rings)
-        ]
-    )
-    index = np.arange(rings * n).reshape(rings, n)
-    index[:, on_axis] = index[0, on_axis]
-    verts = ring_verts.reshape(-1, 3)
-    tris: list[tuple[int, int, int]] = []
-    start = 0
-    for outline in outlines:
-        m = len(outline)
-        for j in range(frags):
-            lo, hi = index[j], index[(j + 1) % rings]
-            for k in range(m):
-                a, b = start + k, start + (k + 1) % m
-                tris.append((lo[a], hi[b], lo[b]))
-                tris.append((lo[a], hi[a], hi[b]))
-        start += m
-    tris_arr = np.array([t for t in tris if len(set(t)) == 3], dtype=np.int64).reshape(-1, 3)
-    parts = [tris_arr]
-    if not full:
-        caps = np.asarray(mf.triangulate(outlines), dtype=np.int64).reshape(-1, 3)
-        parts += [index[0][caps], index[-1][caps][:, ::-1]]
-    tri = np.vstack(parts)
-    used = np.unique(tri)
-    remap = np.full(len(verts), -1)
-    remap[used] = np.arange(len(used))
-    return verts[used], remap[tri]
-
-
 # ---- helpers -------------------------------------------------------------------------
-
-
-def _where(node: csg.Node | None) -> tuple[str | None, int | None, int | None]:
-    src = getattr(node, "src", None)
-    return (src.file, src.line, src.column) if src is not None else (None, None, None)
-
-
-def check_coordinates(values: np.ndarray, node: csg.Node | None) -> np.ndarray:
-    """``values`` (coordinates, sizes or a matrix), or a ScadError at ``node`` when one is
-    not finite or lies beyond ±MAX_COORDINATE (what manifold3d and Clipper2 handle)."""
-    if values.size and not np.abs(values).max() <= MAX_COORDINATE:  # nan fails too
-        bad = float(values[~(np.abs(values) <= MAX_COORDINATE)].flat[0])
-        if not math.isfinite(bad):
-            what = f"a non-finite coordinate ({number_text(bad)})"
-        else:
-            what = (
-                f"a coordinate of {number_text(bad)} mm, beyond the {COORDINATE_RANGE} "
-                "the geometry kernels handle"
-            )
-        raise ScadError(what, *_where(node))
-    return values
-
-
-def _signed_area(poly: np.ndarray) -> float:
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def _signed_volume(verts: np.ndarray, tris: np.ndarray) -> float:
@@ -763,16 +459,6 @@ def _boolean(shapes: list[Shape], op: mf.OpType) -> Shape:
     return _nonempty(mf.Manifold.batch_boolean(shapes, op))
 
 
-def snap_2d(points: np.ndarray, truncate: bool = True) -> np.ndarray:
-    """Points on OpenSCAD 2021.01's 2^-16 Clipper grid.
-
-    OpenSCAD converts coordinates to Clipper integers by C++ truncation (toward zero);
-    intersection points Clipper computes are rounded.
-    """
-    scaled = np.asarray(points, dtype=np.float64) * CLIPPER_SCALE
-    return (np.trunc(scaled) if truncate else np.round(scaled)) / CLIPPER_SCALE
-
-
 def _snapped(section: mf.CrossSection, truncate: bool = True) -> mf.CrossSection:
     polys = [snap_2d(p, truncate) for p in section.to_polygons()]
     if not polys:
@@ -783,53 +469,7 @@ def _snapped(section: mf.CrossSection, truncate: bool = True) -> mf.CrossSection
 def _check_dims(shapes: Sequence[Shape], node: csg.Node | None) -> None:
     kinds = {type(s) for s in shapes if s is not None}
     if len(kinds) > 1:
-        raise ScadError("mixing 2D and 3D objects is not supported", *_where(node))
-
-
-# ---- results -------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class MeshArrays:
-    """A triangle mesh in STL order with per-triangle colours.
-
-    ``vertices`` (V, 3) float64, ``triangles`` (T, 3) int64, ``palette`` (K, 4) RGBA floats,
-    ``face_palette`` (T,) index into the palette.
-    """
-
-    vertices: np.ndarray
-    triangles: np.ndarray
-    palette: np.ndarray
-    face_palette: np.ndarray
-
-    @property
-    def face_colors(self) -> np.ndarray:
-        """(T, 4) uint8 RGBA per triangle."""
-        return rgba_to_uint8(self.palette)[self.face_palette].reshape(-1, 4)
-
-
-def mesh_arrays(
-    solid: mf.Manifold, colors: ColorTable, default: csg.RGBA = DEFAULT_RGBA
-) -> MeshArrays:
-    """Vertices, triangles and per-triangle colours of ``solid`` (manifold's triangle order)."""
-    mesh = solid.to_mesh64()
-    verts = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
-    tris = np.asarray(mesh.tri_verts, dtype=np.int64).reshape(-1, 3)
-    palette: list[csg.RGBA] = []
-    face = np.zeros(len(tris), dtype=np.int64)
-    run_index = list(mesh.run_index)
-    for k, oid in enumerate(mesh.run_original_id):
-        rgba = tuple(colors.lookup(oid, default))
-        if rgba not in palette:
-            palette.append(rgba)
-        face[run_index[k] // 3 : run_index[k + 1] // 3] = palette.index(rgba)
-    pal = np.array(palette or [default], dtype=np.float64).reshape(-1, 4)
-    return MeshArrays(verts, tris, pal, face)
-
-
-def rgba_to_uint8(rgba: Sequence[float] | np.ndarray) -> np.ndarray:
-    """RGBA floats 0..1 -> uint8 0..255 (any leading shape)."""
-    return np.clip(np.round(np.asarray(rgba, dtype=np.float64) * 255.0), 0, 255).astype(np.uint8)
+        raise ScadError("mixing 2D and 3D objects is not supported", *csg.where(node))
 
 
 def build(

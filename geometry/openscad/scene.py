@@ -27,13 +27,9 @@ from geometry.formats.atomic import write_bytes_atomic
 from geometry.formats.scene_json import BodyRecord, is_up_to_date, write_scene_json
 from geometry.openscad import csg
 from geometry.openscad.limits import Budget
-from geometry.openscad.mesh_build import (
-    DEFAULT_RGBA,
-    MeshArrays,
-    MeshBuilder,
-    check_coordinates,
-    mesh_arrays,
-)
+from geometry.openscad.mesh_arrays import DEFAULT_RGBA, MeshArrays, mesh_arrays
+from geometry.openscad.mesh_build import MeshBuilder
+from geometry.openscad.tessellation import check_coordinates
 from geometry.pose import is_rigid
 from geometry.solids import solid_pieces
 

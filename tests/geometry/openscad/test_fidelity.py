@@ -17,8 +17,9 @@ import pytest
 import trimesh
 
 from geometry.openscad import csg
-from geometry.openscad.mesh_build import build, snap_2d
+from geometry.openscad.mesh_build import build
 from geometry.openscad.scene import build_scene
+from geometry.openscad.tessellation import snap_2d
 from tests.conftest import SCAD_DIR
 from tests.geometry.openscad.data import sm465_csg as S
 

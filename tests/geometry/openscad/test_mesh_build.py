@@ -12,16 +12,12 @@ import trimesh
 
 from geometry.errors import ScadError
 from geometry.openscad import csg
-from geometry.openscad.mesh_build import (
-    DEFAULT_RGBA,
-    build,
-    extrude_slices,
-    fragments_from_r,
-    linear_extrude_mesh,
-    mesh_arrays,
-    rgba_to_uint8,
-    snap_2d,
-)
+from geometry.openscad.extrude import linear_extrude_mesh
+from geometry.openscad.fragments import fragments_from_r
+from geometry.openscad.mesh_arrays import DEFAULT_RGBA, mesh_arrays, rgba_to_uint8
+from geometry.openscad.mesh_build import build
+from geometry.openscad.tessellation import snap_2d
+from tests.geometry.openscad.test_fragments import extrusion, ngon_points
 
 REL = 1e-9
 RED = (1.0, 0.0, 0.0, 1.0)
@@ -54,16 +50,6 @@ def shoelace(p: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def ngon_points(r: float, n: int, phase: float = 0.0) -> tuple[tuple[float, float], ...]:
-    return tuple(
-        (
-            r * math.cos(math.radians(phase + 360 * i / n)),
-            r * math.sin(math.radians(phase + 360 * i / n)),
-        )
-        for i in range(n)
-    )
-
-
 def tooth_points(n: int, radii: list[float]) -> np.ndarray:
     """The SM-465 tooth profile, computed like OpenSCAD (exact at multiples of 90 degrees)."""
     pts = []
@@ -90,76 +76,11 @@ def assert_closed(shape: mf.Manifold) -> None:
     assert len(shape.decompose()) == 1
 
 
-# ---- OpenSCAD's numeric rules ----------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "r, fn, fs, fa, expected",
-    [
-        (18, 0, 2, 12, 30),
-        (9, 0, 2, 12, 29),
-        (1, 0, 2, 12, 5),
-        (5, 0, 2, 12, 16),
-        (40, 0, 2, 12, 30),
-        (10, 0, 0.5, 1, 126),
-        (10, 7, 2, 12, 7),
-        (10, 2, 2, 12, 3),
-        (1e-7, 50, 2, 12, 3),
-    ],
-)
-def test_fragments_from_r(r, fn, fs, fa, expected):
-    assert fragments_from_r(r, fn, fs, fa) == expected
-
-
-def _extrude(r: float, **kw) -> tuple[csg.LinearExtrude, np.ndarray]:
-    pts = np.array(ngon_points(r, 100))
-    height = kw.pop("height", 10)
-    return csg.LinearExtrude(
-        height=height, children=(csg.Polygon(tuple(map(tuple, pts))),), **kw
-    ), pts
-
-
-# Slice counts measured by exporting each case with the openscad 2021.01 binary and counting
-# the vertex layers (a 100-gon of radius r extruded 10 tall unless a height is given).
-@pytest.mark.parametrize(
-    "r, kw, expected",
-    [
-        (45, dict(twist=15), 2),
-        (70, dict(twist=15), 2),
-        (5, dict(twist=15), 2),
-        (45, dict(twist=100), 9),
-        (45, dict(twist=15, fn=100), 5),
-        (1, dict(twist=15, fa=1), 6),
-        (45, dict(twist=360, fs=0.5), 30),
-        (45, dict(twist=7), 1),
-        (1, dict(twist=360), 6),
-        (1, dict(twist=100, fa=1), 6),
-        (45, dict(twist=-15), 2),
-        (45, dict(slices=5), 5),
-        (45, dict(scale=(2, 1)), 24),
-        (45, dict(scale=(2, 2)), 1),
-        (45, dict(scale=(2, 2), twist=90), 8),
-        (45, dict(scale=(0.5, 0.5), twist=90), 8),
-        (20, dict(scale=(0.5, 0.7), twist=30), 3),
-        (45, dict(scale=(1.5, 1), fn=7), 7),
-        (45, dict(scale=(0, 0), twist=90), 8),
-        (10, dict(scale=(2, 2), twist=90, fa=0.5), 9),
-        (10, dict(scale=(0.5, 0.5), twist=90, fa=0.5), 9),
-        (10, dict(scale=(0.5, 0.7), twist=90, fa=0.5), 10),
-        (10, dict(scale=(0, 0), twist=90, fa=0.5), 9),
-        (10, dict(scale=(3, 1), height=5), 11),
-        (10, dict(twist=90, fa=0.5), 10),
-        (10, dict(scale=(3, 3), twist=200, fa=0.5, height=30), 20),
-        (10, dict(scale=(2, 1), twist=20, fa=0.5), 6),
-    ],
-)
-def test_default_slices_match_openscad_2021(r, kw, expected):
-    node, pts = _extrude(r, **kw)
-    assert extrude_slices(node, pts) == expected
+# ---- extrusion slices ----------------------------------------------------------------
 
 
 def test_slice_layers_in_the_mesh():
-    node, _ = _extrude(45, twist=100)
+    node, _ = extrusion(45, twist=100)
     z = np.unique(np.round(verts(solid(node))[:, 2], 9))
     assert len(z) == 10  # 9 slices
 

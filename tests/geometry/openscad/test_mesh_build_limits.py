@@ -11,7 +11,8 @@ import pytest
 from geometry.errors import ScadError
 from geometry.openscad import csg
 from geometry.openscad.limits import Budget, Limits
-from geometry.openscad.mesh_build import MeshBuilder, check_coordinates
+from geometry.openscad.mesh_build import MeshBuilder
+from geometry.openscad.tessellation import check_coordinates
 
 SRC = csg.SourceRef("m.scad", 4, 2)
 IDENTITY = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
