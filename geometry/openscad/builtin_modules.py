@@ -17,6 +17,7 @@ from typing import Any, Protocol
 from geometry.errors import ScadError
 from geometry.openscad import csg
 from geometry.openscad.colors import to_rgba
+from geometry.openscad.fragments import F_MINIMUM, fragments_from_r
 from geometry.openscad.limits import Limits, count_text, limit_text
 from geometry.openscad.positions import error_at, shown_name, source_ref
 from geometry.openscad.transforms import (
@@ -37,9 +38,6 @@ from geometry.openscad.values import (
     type_name,
     value_repr,
 )
-
-GRID_FINE = 0.00000095367431640625
-F_MINIMUM = 0.01
 
 UNSUPPORTED_MODULES = frozenset(
     {
@@ -70,15 +68,6 @@ class ModuleEvaluator(Protocol):
 
 
 Handler = Callable[[ModuleEvaluator, Any, Scope, dict[str, Value]], list[csg.Node]]
-
-
-def get_fragments_from_r(r: float, fn: float, fs: float, fa: float) -> int:
-    """OpenSCAD 2021.01 ``Calc::get_fragments_from_r``."""
-    if r < GRID_FINE:
-        return 3
-    if fn > 0.0:
-        return int(fn) if fn >= 3 else 3
-    return int(math.ceil(max(min(360.0 / fa, r * 2 * math.pi / fs), 5)))
 
 
 @dataclass(frozen=True)
@@ -176,7 +165,7 @@ def _fragments(ev: ModuleEvaluator, scope: Scope, st: Any, r: float) -> int:
     fn, fa, fs = _fn_fa_fs(scope, st)
     if not math.isfinite(r):
         return 3  # the size check of the node reports it
-    n = get_fragments_from_r(r, fn, fs, fa)
+    n = fragments_from_r(r, fn, fs, fa)
     limit = ev.limits.fragments
     if n > limit:
         what = f"{st.name.name}(): {count_text(n)} fragments per circle (from $fn, $fa, $fs)"

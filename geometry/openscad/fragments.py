@@ -14,15 +14,38 @@ import numpy as np
 from geometry.openscad import csg
 
 GRID_FINE = 0.00000095367431640625  # OpenSCAD's GRID_FINE: radii below it count as zero
+F_MINIMUM = 0.01  # OpenSCAD raises a smaller $fa or $fs to this (with a warning)
 
 
 def fragments_from_r(r: float, fn: float, fs: float, fa: float) -> int:
-    """OpenSCAD 2021.01 ``Calc::get_fragments_from_r``."""
+    """The fragments of a circle of radius ``r`` (mm) under ``$fn``, ``$fs`` (mm) and
+    ``$fa`` (degrees): OpenSCAD 2021.01's ``Calc::get_fragments_from_r``.
+
+    3 for a radius below ``GRID_FINE`` and for an infinite or NaN ``$fn``; a positive
+    ``$fn`` truncated, but at least 3; else ``ceil(max(min(360 / $fa, 2 pi r / $fs), 5))``
+    with C's ``fmin``/``fmax``, which skip a NaN operand (a NaN ``$fa`` leaves the ``$fs``
+    rule, an infinite one gives 5). ``fs`` and ``fa`` as OpenSCAD passes them, raised to
+    at least ``F_MINIMUM`` (a NaN passes that); ``r`` finite.
+    """
     if r < GRID_FINE or math.isinf(fn) or math.isnan(fn):
         return 3
     if fn > 0.0:
         return int(fn) if fn >= 3 else 3
-    return int(math.ceil(max(min(360.0 / fa, r * 2 * math.pi / fs), 5)))
+    return int(math.ceil(_fmax(_fmin(360.0 / fa, r * 2 * math.pi / fs), 5.0)))
+
+
+def _fmin(a: float, b: float) -> float:
+    """C's ``fmin``: the smaller of two numbers, the other one if either is NaN."""
+    if math.isnan(a):
+        return b
+    return a if math.isnan(b) or a <= b else b
+
+
+def _fmax(a: float, b: float) -> float:
+    """C's ``fmax``: the larger of two numbers, the other one if either is NaN."""
+    if math.isnan(a):
+        return b
+    return a if math.isnan(b) or a >= b else b
 
 
 def _min_twist_slices(twist: float) -> int:

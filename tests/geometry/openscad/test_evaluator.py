@@ -11,8 +11,6 @@ import dataclasses
 import functools
 import math
 import random
-import shutil
-import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,21 +18,15 @@ import pytest
 
 from geometry.errors import ScadError
 from geometry.openscad import csg
-from geometry.openscad.builtin_modules import get_fragments_from_r
 from geometry.openscad.evaluator import EvalResult, evaluate_file, evaluate_source
 from geometry.openscad.transforms import cos_degrees, sin_degrees
+from tests.geometry.openscad.reference import needs_openscad, openscad_export
 
 HERE = Path(__file__).resolve().parent
 FIXTURES = HERE / "scad"
 DIFF_FIXTURES = sorted((FIXTURES / "diff").glob("*.scad"))
 REPO = HERE.parents[2]
 MODEL_FILES = [REPO / "scad" / "sm465_assembled.scad", REPO / "scad" / "sm465_apart.scad"]
-OPENSCAD = shutil.which("openscad")
-needs_openscad = pytest.mark.skipif(
-    OPENSCAD is None,
-    reason="the OpenSCAD binary is not installed (apt: openscad); "
-    "the reference comparison needs it",
-)
 
 
 def run(src: str) -> EvalResult:
@@ -95,19 +87,6 @@ def tree_diff(a: object, b: object, path: str = "root") -> str | None:
         ok = math.isclose(a, b, rel_tol=1e-5, abs_tol=1e-6)
         return None if ok else f"{path}: {a!r} != {b!r}"
     return None if a == b else f"{path}: {a!r} != {b!r}"
-
-
-def openscad_export(path: Path, suffix: str, tmp_path: Path) -> str:
-    """Run the OpenSCAD binary on a file and return the exported text (.csg or .echo)."""
-    out = tmp_path / f"{path.stem}{suffix}"
-    subprocess.run(
-        [OPENSCAD, "-o", str(out), str(path)],
-        check=True,
-        capture_output=True,
-        timeout=120,
-        cwd=path.parent,
-    )
-    return out.read_text()
 
 
 def find_all(node: csg.Node, cls: type) -> list[csg.Node]:
@@ -323,15 +302,6 @@ def test_exact_trig_at_special_angles() -> None:
     assert sin_degrees(180) == 0.0 and cos_degrees(90) == 0.0 and cos_degrees(270) == 0.0
     assert sin_degrees(30) == 0.5 and cos_degrees(60) == 0.5 and sin_degrees(-90) == -1.0
     assert echo1("sin(180) == 0 && cos(90) == 0 && sin(30) == 0.5") == "true"
-
-
-def test_fragment_formula() -> None:
-    assert get_fragments_from_r(60, 0, 2, 12) == 30
-    assert get_fragments_from_r(9, 0, 2, 12) == 29
-    assert get_fragments_from_r(1, 0, 2, 12) == 5
-    assert get_fragments_from_r(1e-7, 100, 2, 12) == 3
-    assert get_fragments_from_r(5, 2.7, 2, 12) == 3
-    assert get_fragments_from_r(5, 7.9, 2, 12) == 7
 
 
 def test_number_formatting() -> None:

@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import shutil
 import subprocess
 import zipfile
 from pathlib import Path
@@ -22,6 +21,7 @@ from geometry.openscad.scene import build_scene
 from geometry.openscad.tessellation import snap_2d
 from tests.conftest import SCAD_DIR
 from tests.geometry.openscad.data import sm465_csg as S
+from tests.geometry.openscad.reference import NO_OPENSCAD, OPENSCAD, needs_openscad
 
 DATA = Path(__file__).parent / "data"
 #: in the interpreter's OpenSCAD corpus too (its CSG tree and echo are diffed there)
@@ -41,10 +41,6 @@ BODIES = ["primary_shaft_assembly", "secondary_shaft_assembly", "case"]
 PIECES = {"lugs": 3, "bracket": 2, "split_plate": 2, "rattle": 2, "body": 2}
 HAUSDORFF_MM = 1e-3
 VOLUME_REL = 1e-6
-OPENSCAD = shutil.which("openscad")
-needs_openscad = pytest.mark.skipif(
-    OPENSCAD is None, reason="the openscad binary (2021.01) is not installed: no reference"
-)
 
 
 # ---- helpers -------------------------------------------------------------------------
@@ -323,7 +319,7 @@ def openscad_refs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """OpenSCAD's export (3MF) of each SM-465 body (local frame) and of each small fixture,
     run as parallel subprocesses once per session."""
     if OPENSCAD is None:
-        pytest.skip("the openscad binary (2021.01) is not installed: no reference")
+        pytest.skip(NO_OPENSCAD)
     out = tmp_path_factory.mktemp("openscad_refs")
     jobs: dict[str, tuple[subprocess.Popen, Path]] = {}
     for body in BODIES:

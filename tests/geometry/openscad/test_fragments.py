@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from geometry.openscad import csg
-from geometry.openscad.fragments import extrude_slices, fragments_from_r
+from geometry.openscad.fragments import F_MINIMUM, extrude_slices, fragments_from_r
+from tests.geometry.openscad.reference import needs_openscad, openscad_export
 
 
 def ngon_points(r: float, n: int, phase: float = 0.0) -> tuple[tuple[float, float], ...]:
@@ -33,10 +35,64 @@ def ngon_points(r: float, n: int, phase: float = 0.0) -> tuple[tuple[float, floa
         (10, 7, 2, 12, 7),
         (10, 2, 2, 12, 3),
         (1e-7, 50, 2, 12, 3),
+        (60, 0, 2, 12, 30),
+        (1e-7, 100, 2, 12, 3),
+        (5, 2.7, 2, 12, 3),
+        (5, 7.9, 2, 12, 7),
+        (10, -5, 2, 12, 30),
     ],
 )
 def test_fragments_from_r(r, fn, fs, fa, expected):
     assert fragments_from_r(r, fn, fs, fa) == expected
+
+
+INF, NAN = math.inf, math.nan
+
+#: ($fn, $fs, $fa) -> fragments of a circle of radius 10, as OpenSCAD 2021.01 makes them
+#: (measured with its binary: the facets of cylinder(r = 10, h = 1), 4 n - 4 for n)
+SPECIALS = [
+    ((INF, 2.0, 12.0), 3),
+    ((-INF, 2.0, 12.0), 3),
+    ((NAN, 2.0, 12.0), 3),
+    ((0.0, 2.0, NAN), 32),  # a NaN $fa: the $fs rule alone
+    ((0.0, NAN, 12.0), 30),  # a NaN $fs: the $fa rule alone
+    ((0.0, NAN, NAN), 5),
+    ((0.0, 2.0, INF), 5),
+    ((0.0, INF, 12.0), 5),
+    ((0.0, 0.0, 12.0), 30),  # $fs raised to 0.01
+    ((0.0, 2.0, 0.0), 32),  # $fa raised to 0.01
+    ((2.5, 2.0, 12.0), 3),
+    ((7.9, 2.0, 12.0), 7),
+]
+
+
+def _raised(value: float) -> float:
+    """OpenSCAD's floor on $fa and $fs (a NaN passes it)."""
+    return F_MINIMUM if value < F_MINIMUM else value
+
+
+@pytest.mark.parametrize("specials, expected", SPECIALS)
+def test_fragments_of_infinite_and_nan_specials(specials, expected):
+    """One formula for the builtins and the builder, with 2021.01's answer where $fn, $fs
+    or $fa is infinite or NaN (our evaluator refuses those; the builder takes them)."""
+    fn, fs, fa = specials
+    assert fragments_from_r(10.0, fn, _raised(fs), _raised(fa)) == expected
+
+
+def _scad_number(x: float) -> str:
+    return {INF: "1/0", -INF: "-1/0"}.get(x, "0/0" if math.isnan(x) else repr(x))
+
+
+@needs_openscad
+def test_special_cases_are_openscad_2021s(tmp_path: Path):
+    """The table above, measured again with the binary."""
+    for k, ((fn, fs, fa), expected) in enumerate(SPECIALS):
+        scad = tmp_path / f"c{k}.scad"
+        pairs = zip(("$fn", "$fs", "$fa"), (fn, fs, fa), strict=True)
+        values = ", ".join(f"{name} = {_scad_number(v)}" for name, v in pairs)
+        scad.write_text(f"cylinder(r = 10, h = 1, {values});\n")
+        facets = openscad_export(scad, ".stl", tmp_path).count("facet normal")
+        assert (facets + 4) // 4 == expected, (fn, fs, fa)
 
 
 def extrusion(r: float, **kw) -> tuple[csg.LinearExtrude, np.ndarray]:
