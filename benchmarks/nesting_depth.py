@@ -21,8 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from geometry.formats.atomic import write_text_atomic
-from geometry.openscad.evaluator import evaluate_source
-from geometry.openscad.limits import Budget, Limits
+from geometry.openscad import Budget, Limits, evaluate_source
 from geometry.openscad.mesh_build import build
 
 

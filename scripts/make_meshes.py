@@ -46,7 +46,7 @@ def report(scene_path: Path, seconds: float) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     args = parse_args(argv)
-    from geometry.openscad.scene import build_scene
+    from geometry.openscad import build_scene
 
     start = time.perf_counter()
     try:

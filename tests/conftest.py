@@ -15,7 +15,7 @@ ASSEMBLED_SCAD = SCAD_DIR / "sm465_assembled.scad"
 @pytest.fixture(scope="session")
 def sm465_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Path to a scene.json (and its meshes) of the assembled SM-465, built in a temp dir."""
-    from geometry.openscad.scene import build_scene
+    from geometry.openscad import build_scene
 
     out = tmp_path_factory.mktemp("sm465_build")
     return build_scene(ASSEMBLED_SCAD, out)

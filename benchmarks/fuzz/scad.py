@@ -325,13 +325,10 @@ def check_scene(scene: Path) -> str | None:
 def warm_up() -> None:
     """Import the interpreter, builder and scene writer and build the OpenSCAD grammar
     (0.5 s together) once, before the fork server forks."""
-    import geometry.openscad.evaluator
-    import geometry.openscad.scene  # noqa: F401 - imported for the children
-    from geometry.openscad.builtin_modules import BUILTIN_MODULES
+    import geometry.openscad  # noqa: F401 - the interpreter, builder and scene writer
     from geometry.openscad.parse import get_parser
 
     get_parser()
-    assert BUILTIN_MODULES
 
 
 KIND = InputKind(

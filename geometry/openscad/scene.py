@@ -26,6 +26,7 @@ from geometry.errors import InputError, ScadError
 from geometry.formats.atomic import write_bytes_atomic
 from geometry.formats.scene_json import BodyRecord, is_up_to_date, write_scene_json
 from geometry.openscad import csg
+from geometry.openscad.evaluator import EvalResult, evaluate_file
 from geometry.openscad.limits import Budget
 from geometry.openscad.mesh_arrays import DEFAULT_RGBA, MeshArrays, mesh_arrays
 from geometry.openscad.mesh_build import MeshBuilder
@@ -306,12 +307,8 @@ def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: 
     return write_scene_json(out_dir / "scene.json", body_records(built), source, digest)
 
 
-def evaluate(
-    scad_path: str | os.PathLike[str], budget: Budget | None = None
-):  # -> geometry.openscad.evaluator.EvalResult
+def evaluate(scad_path: str | os.PathLike[str], budget: Budget | None = None) -> EvalResult:
     """Evaluate an OpenSCAD file (InputError if it does not exist) within ``budget``."""
-    from geometry.openscad.evaluator import evaluate_file
-
     path = Path(scad_path)
     if not path.is_file():
         raise InputError(f"{path}: SCAD file not found")
@@ -332,7 +329,7 @@ def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[st
     out = Path(out_dir)
     budget = Budget()  # one time limit and triangle count for evaluation and meshing
     result = evaluate(scad, budget)
-    files = list(getattr(result, "files", ()) or [scad])
+    files = list(result.files) or [scad]
     digest = inputs_sha256(files)
     scene_path = out / "scene.json"
     if is_up_to_date(scene_path, digest):

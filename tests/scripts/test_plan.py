@@ -228,7 +228,7 @@ translate([-60, 0, 0]) pair();
 
 def test_a_body_of_two_pieces_through_a_slot(tmp_path: Path) -> None:
     """meshes -> world -> plan -> verify for a body of two disjoint blocks."""
-    from geometry.openscad.scene import build_scene
+    from geometry.openscad import build_scene
 
     scad = tmp_path / "pieces.scad"
     scad.write_text(PIECES_SCAD)
