@@ -182,20 +182,34 @@ def _radius(
     return _number(st, values, r_name, default)
 
 
-def _cube(ev: ModuleEvaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
+def _size(st: Any, values: dict[str, Value], dims: int) -> tuple[float, ...]:
+    """``size`` of a cube or square: ``dims`` numbers, one number for all, or 1s."""
     size = values.get("size")
     if size is None:
-        dims = (1.0, 1.0, 1.0)
-    elif type(size) is float:
-        dims = (size, size, size)
-    else:
-        dims = _numbers(st, "size", size, (3,))
-    return [csg.Cube(tuple(dims), _flag(st, values, "center"), src=source_ref(st))]
+        return (1.0,) * dims
+    if type(size) is float:
+        return (size,) * dims
+    return _numbers(st, "size", size, (dims,))
 
 
-def _sphere(ev: ModuleEvaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
-    r = _radius(st, values, "r", "d", 1.0)
-    return [csg.Sphere(r, _fragments(ev, scope, st, r), src=source_ref(st))]
+def _box(kind: type[csg.Cube] | type[csg.Square], dims: int) -> Handler:
+    """The handler of ``cube`` or ``square``: ``size`` (``dims`` numbers) and ``center``."""
+
+    def run(ev: ModuleEvaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
+        return [kind(_size(st, values, dims), _flag(st, values, "center"), src=source_ref(st))]
+
+    return run
+
+
+def _round(kind: type[csg.Sphere] | type[csg.Circle]) -> Handler:
+    """The handler of ``sphere`` or ``circle``: radius ``r`` (or diameter ``d``), its
+    fragments from ``$fn``, ``$fa``, ``$fs``."""
+
+    def run(ev: ModuleEvaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
+        r = _radius(st, values, "r", "d", 1.0)
+        return [kind(r, _fragments(ev, scope, st, r), src=source_ref(st))]
+
+    return run
 
 
 def _cylinder(
@@ -246,22 +260,6 @@ def _polyhedron(
     if faces is None:
         faces = values.get("triangles")
     return [csg.Polyhedron(points, _index_lists(st, faces, "faces"), src=source_ref(st))]
-
-
-def _square(ev: ModuleEvaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
-    size = values.get("size")
-    if size is None:
-        dims = (1.0, 1.0)
-    elif type(size) is float:
-        dims = (size, size)
-    else:
-        dims = _numbers(st, "size", size, (2,))
-    return [csg.Square(tuple(dims), _flag(st, values, "center"), src=source_ref(st))]
-
-
-def _circle(ev: ModuleEvaluator, st: Any, scope: Scope, values: dict[str, Value]) -> list[csg.Node]:
-    r = _radius(st, values, "r", "d", 1.0)
-    return [csg.Circle(r, _fragments(ev, scope, st, r), src=source_ref(st))]
 
 
 def _transform(ev: ModuleEvaluator, st: Any, scope: Scope, matrix: csg.Matrix4) -> list[csg.Node]:
@@ -415,8 +413,8 @@ def _projection(
 
 def _make_builtin_modules() -> dict[str, BuiltinModule]:
     specs: list[BuiltinModule] = [
-        BuiltinModule("cube", ("size", "center"), (), _cube, children=False),
-        BuiltinModule("sphere", ("r",), ("d",), _sphere, children=False),
+        BuiltinModule("cube", ("size", "center"), (), _box(csg.Cube, 3), children=False),
+        BuiltinModule("sphere", ("r",), ("d",), _round(csg.Sphere), children=False),
         BuiltinModule(
             "cylinder",
             ("h", "r1", "r2", "center"),
@@ -431,8 +429,8 @@ def _make_builtin_modules() -> dict[str, BuiltinModule]:
             _polyhedron,
             children=False,
         ),
-        BuiltinModule("square", ("size", "center"), (), _square, children=False),
-        BuiltinModule("circle", ("r",), ("d",), _circle, children=False),
+        BuiltinModule("square", ("size", "center"), (), _box(csg.Square, 2), children=False),
+        BuiltinModule("circle", ("r",), ("d",), _round(csg.Circle), children=False),
         BuiltinModule("polygon", ("points", "paths", "convexity"), (), _polygon, children=False),
         BuiltinModule("translate", ("v",), (), _translate),
         BuiltinModule("rotate", ("a", "v"), (), _rotate),
