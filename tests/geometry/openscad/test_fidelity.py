@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import shutil
 import subprocess
 import zipfile
 from pathlib import Path
@@ -16,11 +15,13 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry import csg
-from geometry.mesh_build import build, snap_2d
-from geometry.scene import build_scene
+from geometry.openscad import csg
+from geometry.openscad.mesh_build import build
+from geometry.openscad.scene import build_scene
+from geometry.openscad.tessellation import snap_2d
 from tests.conftest import SCAD_DIR
-from tests.geometry.data import sm465_csg as S
+from tests.geometry.openscad.data import sm465_csg as S
+from tests.geometry.openscad.reference import NO_OPENSCAD, OPENSCAD, needs_openscad
 
 DATA = Path(__file__).parent / "data"
 #: in the interpreter's OpenSCAD corpus too (its CSG tree and echo are diffed there)
@@ -40,10 +41,6 @@ BODIES = ["primary_shaft_assembly", "secondary_shaft_assembly", "case"]
 PIECES = {"lugs": 3, "bracket": 2, "split_plate": 2, "rattle": 2, "body": 2}
 HAUSDORFF_MM = 1e-3
 VOLUME_REL = 1e-6
-OPENSCAD = shutil.which("openscad")
-needs_openscad = pytest.mark.skipif(
-    OPENSCAD is None, reason="the openscad binary (2021.01) is not installed: no reference"
-)
 
 
 # ---- helpers -------------------------------------------------------------------------
@@ -103,7 +100,7 @@ def shoelace(p: np.ndarray) -> float:
 
 def tooth_area(n: int, radii: list[float]) -> float:
     """Area of the tooth profile polygon as OpenSCAD 2021.01 keeps it (on its 2^-16 grid)."""
-    from geometry.scad_eval import cos_degrees, sin_degrees
+    from geometry.openscad.transforms import cos_degrees, sin_degrees
 
     pts = np.array(
         [
@@ -322,7 +319,7 @@ def openscad_refs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """OpenSCAD's export (3MF) of each SM-465 body (local frame) and of each small fixture,
     run as parallel subprocesses once per session."""
     if OPENSCAD is None:
-        pytest.skip("the openscad binary (2021.01) is not installed: no reference")
+        pytest.skip(NO_OPENSCAD)
     out = tmp_path_factory.mktemp("openscad_refs")
     jobs: dict[str, tuple[subprocess.Popen, Path]] = {}
     for body in BODIES:
@@ -374,7 +371,7 @@ def test_fixture_matches_openscad(
 
 @pytest.fixture(scope="session")
 def pieces_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Our build of tests/geometry/scad/diff/pieces.scad."""
+    """Our build of tests/geometry/openscad/scad/diff/pieces.scad."""
     return build_scene(PIECES_SCAD, tmp_path_factory.mktemp("pieces_scene"))
 
 
@@ -418,8 +415,8 @@ def test_fixture_bodies_are_single_rigid_bodies(fixture_scenes: dict[str, Path])
 
 
 def test_reference_nodes_agree_with_the_interpreter(sm465_scene: Path):
-    """The hand-written CSG of tests/geometry/data/sm465_csg.py builds the same volumes."""
-    from geometry.scene import build_bodies
+    """The hand-written CSG of tests/geometry/openscad/data/sm465_csg.py builds the same volumes."""
+    from geometry.openscad.scene import build_bodies
 
     built = {b.body.name: b.volume for b in build_bodies(S.assembled(), "hand-written")}
     for name, body in scene_bodies(sm465_scene).items():

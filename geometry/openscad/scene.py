@@ -4,7 +4,7 @@ An assembly's bodies are its top-level children (when the top level is a single 
 instance: that instance's children). Each is named after the first user module
 instantiated in it; its placement is the product of the transforms above that module
 instance, and its mesh is the module's geometry in the module's own (local) frame.
-A body may be several disjoint solids (its *pieces*, see ``geometry.collision.pieces``): one mesh,
+A body may be several disjoint solids (its *pieces*, see ``geometry.solids``): one mesh,
 one rigid body. Only an empty or 2D body is refused, located at its top-level child.
 The ``scene.json`` format (reader and writer) is ``geometry.formats.scene_json``.
 """
@@ -22,35 +22,24 @@ from pathlib import Path
 import manifold3d as mf
 import numpy as np
 
-from geometry import csg
-from geometry.collision.pieces import solid_pieces
 from geometry.errors import InputError, ScadError
 from geometry.formats.atomic import write_bytes_atomic
 from geometry.formats.scene_json import BodyRecord, is_up_to_date, write_scene_json
-from geometry.mesh_build import (
-    DEFAULT_RGBA,
-    MeshArrays,
-    MeshBuilder,
-    check_coordinates,
-    mesh_arrays,
-)
+from geometry.openscad import csg
+from geometry.openscad.evaluator import EvalResult, evaluate_file
+from geometry.openscad.limits import Budget
+from geometry.openscad.mesh_arrays import DEFAULT_RGBA, MeshArrays, mesh_arrays
+from geometry.openscad.mesh_build import MeshBuilder
+from geometry.openscad.tessellation import check_coordinates
 from geometry.pose import is_rigid
-from geometry.scad_limits import Budget
+from geometry.solids import solid_pieces
 
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
-GENERATOR_SOURCES = tuple(
-    Path(__file__).parent / name
-    for name in (
-        "scad_parse.py",
-        "scad_eval.py",
-        "scad_limits.py",
-        "colors.py",
-        "csg.py",
-        "mesh_build.py",
-        "collision/pieces.py",
-        "scene.py",
-        "formats/scene_json.py",
-    )
+_PACKAGE = Path(__file__).parent
+GENERATOR_SOURCES = (  # a change to the interpreter, the builder or the writer rebuilds
+    *sorted(_PACKAGE.glob("*.py")),
+    _PACKAGE.parent / "solids.py",
+    _PACKAGE.parent / "formats" / "scene_json.py",
 )
 IDENTITY = np.eye(4)
 
@@ -318,12 +307,8 @@ def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: 
     return write_scene_json(out_dir / "scene.json", body_records(built), source, digest)
 
 
-def evaluate(
-    scad_path: str | os.PathLike[str], budget: Budget | None = None
-):  # -> geometry.scad_eval.EvalResult
+def evaluate(scad_path: str | os.PathLike[str], budget: Budget | None = None) -> EvalResult:
     """Evaluate an OpenSCAD file (InputError if it does not exist) within ``budget``."""
-    from geometry.scad_eval import evaluate_file
-
     path = Path(scad_path)
     if not path.is_file():
         raise InputError(f"{path}: SCAD file not found")
@@ -344,7 +329,7 @@ def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[st
     out = Path(out_dir)
     budget = Budget()  # one time limit and triangle count for evaluation and meshing
     result = evaluate(scad, budget)
-    files = list(getattr(result, "files", ()) or [scad])
+    files = list(result.files) or [scad]
     digest = inputs_sha256(files)
     scene_path = out / "scene.json"
     if is_up_to_date(scene_path, digest):
