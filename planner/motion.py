@@ -11,13 +11,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from planner.se3 import SE3Space
-from planner.validity import WorldLike
+from planner.validity import CertifyOptions, MotionResult, WorldLike
 
 __all__ = ["MotionValidator", "bisection_order"]
 
@@ -45,18 +44,19 @@ def bisection_order(n: int) -> tuple[int, ...]:
 
 @dataclass
 class MotionValidator:
-    """Discrete and certified motion checks over a world, with counters."""
+    """Discrete and certified motion checks over a world, with counters; ``certify_options``
+    holds the options of every certified check."""
 
     world: WorldLike
     space: SE3Space
     resolution: float
-    discrete_checks: int = 0
-    certify_calls: int = 0
-    certify_failures: int = 0
-    certify_distance_queries: int = 0
-    certify_time_s: float = 0.0
-    min_clearance: float = field(default=np.inf)
-    certify_kwargs: dict[str, Any] = field(default_factory=dict)
+    certify_options: CertifyOptions = field(default_factory=CertifyOptions)
+    discrete_checks: int = field(default=0, init=False)
+    certify_calls: int = field(default=0, init=False)
+    certify_failures: int = field(default=0, init=False)
+    certify_distance_queries: int = field(default=0, init=False)
+    certify_time_s: float = field(default=0.0, init=False)
+    min_clearance: float = field(default=np.inf, init=False)
 
     def n_steps(self, dist: float) -> int:
         """Number of checked poses for a motion of body displacement ``dist`` (mm)."""
@@ -93,7 +93,7 @@ class MotionValidator:
                 return False
         return True
 
-    def certify(self, a: ArrayLike, b: ArrayLike, budget: int | None = None) -> Any:
+    def certify(self, a: ArrayLike, b: ArrayLike, budget: int | None = None) -> MotionResult:
         """The world's certified check of a -> b; records counters and the minimum clearance.
 
         ``budget`` caps the check's distance queries (``max_queries``): past it the motion
@@ -101,9 +101,7 @@ class MotionValidator:
         """
         import time
 
-        kwargs = dict(self.certify_kwargs)
-        if budget is not None:
-            kwargs["max_queries"] = int(budget)
+        kwargs = self.certify_options.with_budget(budget).kwargs()
         t0 = time.perf_counter()
         res = self.world.motion_is_free(a, b, **kwargs)
         self.certify_time_s += time.perf_counter() - t0

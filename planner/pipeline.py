@@ -28,8 +28,18 @@ from planner.se3 import SE3Space
 from planner.shortcut import ShortcutStats, path_length, shortcut
 from planner.smooth import SmoothReport, smooth_trajectory
 from planner.trajectory import Trajectory, rest_to_rest_duration
+from planner.validity import CertifyOptions
 
-__all__ = ["Setup", "Outcome", "prepare", "run", "plan_only", "post_process", "static_box"]
+__all__ = [
+    "Setup",
+    "Outcome",
+    "prepare",
+    "run",
+    "plan_only",
+    "post_process",
+    "static_box",
+    "certify_options",
+]
 
 
 @dataclass
@@ -287,16 +297,18 @@ def _obstacles_enclosing(world: Any, pose: NDArray[np.float64]) -> list[str]:
     return [o.describe() for o in world.piece_overlaps(pose, VOLUME_TOL_MM3)]
 
 
-def certify_kwargs(world: Any, clearance: float = 0.0) -> dict[str, Any]:
-    """Options for ``world.motion_is_free``: the collision world's own discrete pre-check is
-    skipped (``precheck_resolution_mm = 0``: ends only) because every motion the planner
-    certifies has passed its discrete check at ``resolution`` already; ``clearance`` (mm,
-    the planner's ``clearance`` option) becomes the certificate's ``margin``."""
-    from geometry.collision import CollisionWorld
+def certify_options(clearance: float = 0.0) -> CertifyOptions:
+    """The options of the planner's certified checks: the world's own discrete pre-check
+    is skipped (ends only) because every motion the planner certifies has passed its
+    discrete check at ``resolution`` already; ``clearance`` (mm, the planner's
+    ``clearance`` option) is the certificate's margin."""
+    return CertifyOptions.after_discrete(clearance)
 
-    if not isinstance(world, CollisionWorld):
-        return {}
-    return {"precheck_resolution_mm": 0.0, "margin": float(clearance)}
+
+def certify_kwargs(world: Any = None, clearance: float = 0.0) -> dict[str, Any]:
+    """``certify_options(clearance)`` as keyword arguments of ``world.motion_is_free``
+    (``world`` is ignored), for callers not yet moved to ``CertifyOptions``."""
+    return certify_options(clearance).kwargs()
 
 
 def full_path(
@@ -332,7 +344,7 @@ def plan_only(
         target,
         opts,
         progress,
-        certify_kwargs=certify_kwargs(setup.world, opts.clearance),
+        certify=certify_options(opts.clearance),
     )
 
 
@@ -357,12 +369,7 @@ def post_process(
     out.raw_path = full_path(setup, res.path)
 
     t1 = time.perf_counter()
-    mv = MotionValidator(
-        setup.world,
-        setup.space,
-        opts.resolution,
-        certify_kwargs=certify_kwargs(setup.world, opts.clearance),
-    )
+    mv = MotionValidator(setup.world, setup.space, opts.resolution, certify_options(opts.clearance))
     rng = np.random.default_rng([seed, 1])
     # The set-down joins the shortcut domain: the planner's target is the approach pose in
     # open air, but the shortened path may come down to the goal on a diagonal.
@@ -376,7 +383,7 @@ def post_process(
     # (they start closer than that), everything after it with the clearance.
     t2 = time.perf_counter()
     check = MotionValidator(
-        setup.world, setup.space, opts.resolution, certify_kwargs={"margin": opts.clearance}
+        setup.world, setup.space, opts.resolution, CertifyOptions(margin=opts.clearance)
     )
     first = 0 if setup.release is None else len(setup.release.waypoints) - 1
     seg_clear = []
@@ -453,7 +460,7 @@ def _trajectory(
     out.motion_min_clearance_mm = min([*seg_clear, out.smooth.min_clearance], default=None)
     t4 = time.perf_counter()
     dense = traj.poses
-    kw = certify_kwargs(setup.world, opts.clearance)
+    kw = certify_options(opts.clearance).kwargs()
     on_release = (traj.segment >= 0) & (traj.segment < first)
     out.release_samples = int(np.argmin(on_release)) if first else 0
     for i in range(len(dense) - 1):

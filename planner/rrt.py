@@ -14,7 +14,7 @@ Runs are deterministic for a seed: the only clock use is the time limit.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -31,7 +31,7 @@ from planner.passage import bridge, passage_pose, principal_axes
 from planner.projection import CellGrid
 from planner.se3 import SE3Space
 from planner.steer import steer
-from planner.validity import WorldLike
+from planner.validity import CertifyOptions, WorldLike
 
 __all__ = ["PlannerOptions", "PlanResult", "Progress", "solve"]
 
@@ -190,15 +190,13 @@ class _Search:
         start: NDArray[np.float64],
         goal: NDArray[np.float64],
         opts: PlannerOptions,
-        certify_kwargs: dict[str, Any] | None = None,
+        certify: CertifyOptions | None = None,
     ) -> None:
         self.world = world
         self.space = space
         self.opts = opts
         self.rng = np.random.default_rng(opts.seed)
-        self.motion = MotionValidator(
-            world, space, opts.resolution, certify_kwargs=dict(certify_kwargs or {})
-        )
+        self.motion = MotionValidator(world, space, opts.resolution, certify or CertifyOptions())
         self.trees = [Tree(start, space.center(start)), Tree(goal, space.center(goal))]
         self.nns = [NearestNeighbors(space.radius), NearestNeighbors(space.radius)]
         for t, nn in zip(self.trees, self.nns, strict=True):
@@ -571,18 +569,25 @@ def solve(
     opts: PlannerOptions,
     progress: Callable[[Progress], None] | None = None,
     progress_every: int = 25,
-    certify_kwargs: dict[str, Any] | None = None,
+    certify: CertifyOptions | None = None,
+    *,
+    certify_kwargs: Mapping[str, Any] | None = None,
 ) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both free poses) with ``opts.planner``.
 
     Stops at the first certified path, at ``opts.max_iterations`` or at ``opts.time_limit``
-    seconds. ``progress`` is called every ``progress_every`` iterations. ``certify_kwargs``
-    go to ``world.motion_is_free`` (e.g. the collision world's ``precheck_resolution_mm``).
+    seconds. ``progress`` is called every ``progress_every`` iterations. ``certify`` holds
+    the options of every certified check (e.g. ``CertifyOptions.after_discrete``);
+    ``certify_kwargs`` is the same as a plain mapping, for callers not yet moved to it.
     """
+    if certify_kwargs is not None:
+        if certify is not None:
+            raise TypeError("give certify or certify_kwargs, not both")
+        certify = CertifyOptions(**certify_kwargs)
     start = np.asarray(start, dtype=np.float64)
     goal = np.asarray(goal, dtype=np.float64)
     t0 = time.perf_counter()
-    s = _Search(world, space, start, goal, opts, certify_kwargs)
+    s = _Search(world, space, start, goal, opts, certify)
     goal_c = space.center(goal)
     t_path: float | None = None
     first_raw: NDArray[np.float64] | None = None

@@ -76,3 +76,14 @@ class FakeWorld:
         if bad.size:
             return FakeCheck(False, float(s[bad[0]]), 0.0)
         return FakeCheck(True, None, float(gaps.min()))
+
+
+@dataclass
+class RecordingWorld(FakeWorld):
+    """A FakeWorld that records the keyword options of every certified check."""
+
+    seen: list[dict[str, object]] = field(default_factory=list)
+
+    def motion_is_free(self, a: np.ndarray, b: np.ndarray, **options: object) -> FakeCheck:
+        self.seen.append(dict(options))
+        return super().motion_is_free(a, b)
