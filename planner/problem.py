@@ -80,9 +80,10 @@ from numpy.typing import NDArray
 from geometry import pose as P
 from geometry.errors import InputError
 from planner.goal import SIDES, GoalSpec
-from planner.rrt import EDGE_POLICIES, PLANNERS, PlannerOptions
+from planner.options import EDGE_POLICIES, PlannerOptions
 from planner.shortcut import ShortcutOptions
 from planner.trajectory import TrajectoryOptions
+from planner.variants import variant_names
 
 __all__ = ["Problem", "load_problem", "apply_overrides", "rotation_deg_to_quat"]
 
@@ -296,7 +297,7 @@ def _options(src: str, section: str, table: dict[str, Any], keys: dict[str, str]
                 raise InputError(f"{src}: {section}.{k} must be true or false, got {v!r}")
             out[keys[k]] = v
         elif k in ("planner", "edge_policy"):
-            choices = {"planner": PLANNERS, "edge_policy": EDGE_POLICIES}[k]
+            choices = {"planner": variant_names(), "edge_policy": EDGE_POLICIES}[k]
             if v not in choices:
                 raise InputError(f"{src}: {section}.{k} must be one of {choices}, got {v!r}")
             out[keys[k]] = v
@@ -422,7 +423,7 @@ def apply_overrides(
             raise InputError(f"--time-limit must be > 0, got {time_limit!r}")
         kw["time_limit"] = t
     if planner is not None:
-        if planner not in PLANNERS:
-            raise InputError(f"--planner must be one of {PLANNERS}, got {planner!r}")
+        if planner not in variant_names():
+            raise InputError(f"--planner must be one of {variant_names()}, got {planner!r}")
         kw["planner"] = planner
     return replace(problem, planner=replace(problem.planner, **kw)) if kw else problem
