@@ -20,6 +20,7 @@ import trimesh
 from numpy.typing import ArrayLike, NDArray
 
 from geometry import pose as P
+from planner.schema import MAX_LENGTH_MM, Choice, Number, check_fields, option
 
 __all__ = ["GoalSpec", "rest_orientation", "goal_pose", "approach_pose", "is_statically_stable"]
 
@@ -28,21 +29,44 @@ SIDES = ("+y", "-y", "+x", "-x")
 
 @dataclass(frozen=True)
 class GoalSpec:
-    """Where the body rests: which case wall (``side``), how far outside it, the bench gap."""
+    """Where the body rests (``[goal]`` of a problem file without an explicit pose): which
+    wall of the static bodies' box, how far outside it, the gap above the bench, each
+    option declared once (``planner.schema``)."""
 
-    side: str = "+y"
-    distance: float = 300.0
-    gap: float = 0.5
-    approach_height: float = 300.0
-    yaw_step_deg: float = 1.0
+    side: str = option(
+        "side", "+y", Choice(SIDES), help="the wall of the static bodies' box the body rests beside"
+    )
+    distance: float = option(
+        "distance_mm",
+        300.0,
+        Number(0.0, MAX_LENGTH_MM, lo_open=True),
+        unit="mm",
+        help="from the reference point to the wall's outer face",
+    )
+    gap: float = option(
+        "gap_mm",
+        0.5,
+        Number(0.0, 1.0, lo_open=True),
+        unit="mm",
+        help="the body's lowest point above the bench (resting within 1 mm)",
+    )
+    approach_height: float = option(
+        "approach_height_mm",
+        300.0,
+        Number(0.0, MAX_LENGTH_MM, lo_open=True),
+        unit="mm",
+        help="length of the vertical set-down that ends the path",
+    )
+    yaw_step_deg: float = option(
+        "yaw_step_deg",
+        1.0,
+        Number(0.01, 360.0),
+        unit="deg",
+        help="spacing of the turns about the vertical tried for the narrowest footprint",
+    )
 
     def __post_init__(self) -> None:
-        if self.side not in SIDES:
-            raise ValueError(f"side must be one of {SIDES}, got {self.side!r}")
-        if not 0.0 < self.gap <= 1.0:
-            raise ValueError(f"gap must be in (0, 1] mm, got {self.gap!r}")
-        if not self.distance > 0 or not self.approach_height > 0:
-            raise ValueError("distance and approach_height must be > 0")
+        check_fields(self)
 
 
 def rest_orientation(mesh: trimesh.Trimesh) -> tuple[NDArray[np.float64], float]:

@@ -8,7 +8,7 @@ displacements in mm (the SE(3) metric), times in s.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 from planner.schema import (
@@ -22,6 +22,7 @@ from planner.schema import (
     Number,
     check_fields,
     option,
+    to_table,
 )
 from planner.variants import variant_names
 
@@ -214,5 +215,5 @@ class PlannerOptions:
         check_fields(self)
 
     def to_json(self) -> dict[str, Any]:
-        """Plain-data form for plan.json."""
-        return asdict(self)
+        """plan.json's ``options.planner``: the problem-file table (None fields left out)."""
+        return to_table(self)

@@ -197,11 +197,7 @@ def plan_record(setup: Setup, outcome: Outcome, total_s: float) -> Plan:
         scene=str(p.scene),
         moving=p.moving,
         seed=p.planner.seed,
-        options={
-            "planner": p.planner.to_json(),
-            "shortcut": p.shortcut.to_json(),
-            "trajectory": p.trajectory.to_json(),
-        },
+        options=p.options_json(),
         problem=p.to_json(),
         bounds={
             "lo": _l(setup.space.lo),

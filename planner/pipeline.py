@@ -118,14 +118,14 @@ def prepare(problem: Problem) -> Setup:
     t0 = time.perf_counter()
     world = CollisionWorld.from_scene(problem.scene, moving=problem.moving)
     world.backend  # noqa: B018 -- build the certification backend's BVHs with the world
-    box = static_box(problem.scene, problem.moving, problem.bounds_around)
+    box = static_box(problem.scene, problem.moving, problem.bounds.around)
     t_world = time.perf_counter() - t0
-    if problem.bounds_lo is not None and problem.bounds_hi is not None:
-        lo, hi = problem.bounds_lo, problem.bounds_hi
+    if problem.bounds.lo is not None and problem.bounds.hi is not None:
+        lo, hi = problem.bounds.lo, problem.bounds.hi
     else:
         margin = (
-            problem.bounds_margin
-            if problem.bounds_margin is not None
+            problem.bounds.margin
+            if problem.bounds.margin is not None
             else body_length(world.moving_mesh.vertices)
         )
         lo, hi = default_bounds(box[0], box[1], margin, world.bench_z)

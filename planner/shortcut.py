@@ -9,35 +9,54 @@ when it is shorter under the metric, passes a discrete check and then the certif
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner.motion import MotionValidator
+from planner.schema import MAX_LENGTH_MM, Integer, Number, check_fields, option, to_table
 from planner.se3 import SE3Space
 
-__all__ = ["ShortcutOptions", "ShortcutStats", "shortcut", "path_length"]
+__all__ = ["ShortcutOptions", "ShortcutStats", "shortcut", "path_length", "MAX_SHORTCUTS"]
+
+#: the most shortcut attempts an option may ask for (each may certify a motion)
+MAX_SHORTCUTS = 100_000
 
 
 @dataclass(frozen=True)
 class ShortcutOptions:
-    """Number of attempts and the share of partial (vs waypoint-to-waypoint) shortcuts."""
+    """Shortcutting (``[shortcut]`` of a problem file), each option declared once
+    (``planner.schema``)."""
 
-    iterations: int = 60
-    partial_fraction: float = 0.5
-    min_gain: float = 1.0
+    iterations: int = option(
+        "iterations",
+        60,
+        Integer(0, MAX_SHORTCUTS, hi_open=False),
+        help="shortcut attempts (a fixed number, no clock: runs are deterministic)",
+    )
+    partial_fraction: float = option(
+        "partial_fraction",
+        0.5,
+        Number(0.0, 1.0),
+        help="share of partial shortcuts (between points inside segments) against "
+        "waypoint-to-waypoint ones",
+    )
+    min_gain: float = option(
+        "min_gain_mm",
+        1.0,
+        Number(0.0, MAX_LENGTH_MM),
+        unit="mm",
+        help="a shortcut is kept only when it shortens the path by more than this",
+    )
 
     def __post_init__(self) -> None:
-        if self.iterations < 0:
-            raise ValueError(f"iterations must be >= 0, got {self.iterations!r}")
-        if not 0.0 <= self.partial_fraction <= 1.0:
-            raise ValueError(f"partial_fraction must be in [0, 1], got {self.partial_fraction!r}")
+        check_fields(self)
 
     def to_json(self) -> dict[str, Any]:
-        """Plain-data form for plan.json."""
-        return asdict(self)
+        """plan.json's ``options.shortcut``: the problem-file table."""
+        return to_table(self)
 
 
 @dataclass

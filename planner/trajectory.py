@@ -23,7 +23,7 @@ comparison.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from geometry import pose as P
 from planner.blend import Blend, Cruise
+from planner.schema import MAX_LENGTH_MM, MIN_STEP_MM, Number, check_fields, option, to_table
 from planner.se3 import SE3Space
 from planner.speedplan import (
     Geometry,
@@ -68,30 +69,49 @@ CHECK_H = 2e-4
 CHECK_SPACING = 0.02
 
 
+#: a body-point rate limit (mm/s, mm/s^2, mm/s^3): > 0, at most 1e9
+RATE = Number(0.0, 1e9, lo_open=True)
+
+
 @dataclass(frozen=True)
 class TrajectoryOptions:
-    """Body-point speed (mm/s), acceleration (mm/s^2) and jerk (mm/s^3) limits; sample
-    spacing in time (s) and in body-point displacement (mm)."""
+    """Limits on any body point within the radius of the reference point and the sample
+    spacing (``[trajectory]`` of a problem file), each option declared once."""
 
-    max_velocity: float = 100.0
-    max_acceleration: float = 200.0
-    max_jerk: float = 2000.0
-    dt: float = 1.0 / 30.0
-    max_step_mm: float = 5.0
+    max_velocity: float = option(
+        "max_velocity_mm_s", 100.0, RATE, unit="mm/s", help="speed limit of every body point"
+    )
+    max_acceleration: float = option(
+        "max_acceleration_mm_s2",
+        200.0,
+        RATE,
+        unit="mm/s²",
+        help="acceleration limit of every body point",
+    )
+    max_jerk: float = option(
+        "max_jerk_mm_s3", 2000.0, RATE, unit="mm/s³", help="jerk limit of every body point"
+    )
+    dt: float = option(
+        "dt_s",
+        1.0 / 30.0,
+        Number(1e-4, 1.0),
+        unit="s",
+        help="longest time between samples of trajectory.csv",
+    )
+    max_step_mm: float = option(
+        "max_step_mm",
+        5.0,
+        Number(MIN_STEP_MM, MAX_LENGTH_MM),
+        unit="mm",
+        help="most body-point motion between samples of trajectory.csv",
+    )
 
     def __post_init__(self) -> None:
-        for name in ("max_velocity", "max_acceleration", "max_jerk", "dt", "max_step_mm"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                raise ValueError(f"{name} must be a number, got {v!r}")
-            if not math.isfinite(v):
-                raise ValueError(f"{name} must be finite, got {v!r}")
-            if not v > 0:
-                raise ValueError(f"{name} must be > 0, got {v!r}")
+        check_fields(self)
 
     def to_json(self) -> dict[str, Any]:
-        """Plain-data form for plan.json."""
-        return asdict(self)
+        """plan.json's ``options.trajectory``: the problem-file table."""
+        return to_table(self)
 
 
 @dataclass(frozen=True)

@@ -280,12 +280,12 @@ def _release(plan: Plan) -> list[str]:
 #: planner options shown in the report's planning table (the rest are in plan.json)
 REPORTED_OPTIONS = (
     "planner",
-    "step_size",
-    "resolution",
+    "step_size_mm",
+    "resolution_mm",
     "goal_bias",
-    "time_limit",
+    "time_limit_s",
     "edge_policy",
-    "clearance",
+    "clearance_mm",
 )
 
 

@@ -1,10 +1,13 @@
-"""Regenerate the README's small copies under docs/ from a plan folder's renders.
+"""Regenerate the README's options table and its small copies under docs/ from a plan
+folder's renders.
 
-    python -m scripts.make_docs [--plan out] [--docs docs]
+    python -m scripts.make_docs [--plan out] [--docs docs] [--options]
 
-Writes ``docs/path.png``, ``docs/trees.png`` (the 2D tree projections), ``docs/trees_3d.png``
-and ``docs/animation.gif`` (downscaled from the MP4). Renders first when the plan folder
-has no figures yet. Exit 2 when the plan outputs are missing or bad (message names the file).
+Rewrites the README's options table from the option declarations
+(``planner.problem.options_table``), then writes ``docs/path.png``, ``docs/trees.png``
+(the 2D tree projections), ``docs/trees_3d.png`` and ``docs/animation.gif`` (downscaled
+from the MP4); ``--options``: the table only. Renders first when the plan folder has no
+figures yet. Exit 2 when the plan outputs are missing or bad (message names the file).
 """
 
 from __future__ import annotations
@@ -26,6 +29,32 @@ COPIES = (
 )
 GIF_WIDTH = 400
 GIF_FPS = 8
+README = REPO / "README.md"
+#: the README's options table sits between these lines
+OPTIONS_BEGIN = "<!-- options table: written by python -m scripts.make_docs --options -->"
+OPTIONS_END = "<!-- end of the options table -->"
+
+
+def with_options_table(text: str, rows: list[str]) -> str:
+    """``text`` (the README) with the lines between the options-table markers replaced by
+    ``rows`` (a blank line either side); ValueError when the markers are missing."""
+    head, begin, rest = text.partition(OPTIONS_BEGIN + "\n")
+    _, end, tail = rest.partition(OPTIONS_END)
+    if not begin or not end:
+        raise ValueError(f"the README has no {OPTIONS_BEGIN!r} ... {OPTIONS_END!r} block")
+    return head + begin + "\n" + "\n".join(rows) + "\n\n" + end + tail
+
+
+def update_options_table(readme: Path = README) -> bool:
+    """Rewrite the README's options table from the declarations; True when it changed."""
+    from geometry.formats.atomic import write_text_atomic
+    from planner.problem import options_table
+
+    text = readme.read_text(encoding="utf-8")
+    new = with_options_table(text, options_table())
+    if new != text:
+        write_text_atomic(readme, new)
+    return new != text
 
 
 def shrink_png(src: Path, dest: Path, width: int) -> Path:
@@ -86,10 +115,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--plan", type=Path, default=REPO / "out", help="plan folder (out)")
     ap.add_argument("--docs", type=Path, default=REPO / "docs", help="destination (docs)")
+    ap.add_argument("--options", action="store_true", help="the README's options table only")
     args = ap.parse_args(argv)
     from geometry.errors import InputError
     from render.offscreen import OffscreenUnavailable
 
+    changed = update_options_table()
+    print(f"{README}: options table {'rewritten' if changed else 'up to date'}")
+    if args.options:
+        return 0
     try:
         files = make_docs(args.plan, args.docs)
     except InputError as exc:

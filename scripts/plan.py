@@ -3,8 +3,8 @@
 Usage::
 
     python -m scripts.plan --problem problems/sm465.toml [--seed 1] [--time-limit 60]
-                           [--planner rrtconnect|rrt] [--out out] [--scene SCENE]
-                           [--no-render] [--no-progress]
+                           [--planner rrtconnect|rrt] [--set SECTION.KEY=VALUE ...]
+                           [--out out] [--scene SCENE] [--no-render] [--no-progress]
 
 Writes ``OUT/path.csv``, ``OUT/trajectory.csv``, ``OUT/tree.npz`` and ``OUT/plan.json``
 (each atomically), then renders the figures when ``render.pipeline.render_all`` exists.
@@ -23,13 +23,32 @@ from pathlib import Path
 from geometry.errors import InputError
 
 
+def _declared_help(name: str) -> str:
+    """The ``--help`` text of a planner option from its declaration: help, allowed values,
+    the problem-file key it overrides."""
+    from planner.options import PlannerOptions
+    from planner.schema import declared
+
+    opt = next(o for n, o, _ in declared(PlannerOptions) if n == name)
+    unit = f" ({opt.unit})" if opt.unit else ""
+    return f"{opt.help}{unit}; {opt.check.describe()}; overrides planner.{opt.key}"
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Parse the command line (values are validated later, with InputError messages)."""
     ap = argparse.ArgumentParser(prog="python -m scripts.plan", description=__doc__.split("\n")[0])
     ap.add_argument("--problem", default="problems/sm465.toml", help="problem file (TOML)")
-    ap.add_argument("--seed", default=None, help="random seed (integer; overrides the file)")
-    ap.add_argument("--time-limit", default=None, help="planning time limit in seconds")
-    ap.add_argument("--planner", default=None, help="rrtconnect or rrt")
+    ap.add_argument("--seed", default=None, help=_declared_help("seed"))
+    ap.add_argument("--time-limit", default=None, help=_declared_help("time_limit"))
+    ap.add_argument("--planner", default=None, help=_declared_help("planner"))
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override any option of the problem file, e.g. planner.clearance_mm=0.25 or "
+        "bounds.lo=-10,-10,0 (repeatable; the README lists every key)",
+    )
     ap.add_argument("--out", default="out", help="output folder (default: %(default)s)")
     ap.add_argument("--scene", default=None, help="scene.json (overrides the problem file)")
     ap.add_argument("--no-render", action="store_true", help="skip the figures")
@@ -97,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from planner.output import remove_stale, write_failure, write_success
     from planner.pipeline import prepare, run
-    from planner.problem import apply_overrides, load_problem
+    from planner.problem import apply_overrides, apply_settings, load_problem
 
     args = parse_args(argv)
     t0 = time.perf_counter()
@@ -106,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         problem = load_problem(args.problem)
         if args.scene is not None:
             problem = replace(problem, scene=Path(args.scene))
+        problem = apply_settings(problem, args.set)
         problem = apply_overrides(problem, args.seed, args.time_limit, args.planner)
         setup = prepare(problem)
     except InputError as e:

@@ -9,7 +9,7 @@ import pytest
 
 from geometry.errors import InputError
 from planner.pipeline import prepare
-from planner.problem import apply_overrides, load_problem, rotation_deg_to_quat
+from planner.problem import apply_overrides, apply_settings, load_problem, rotation_deg_to_quat
 from scripts import plan as plan_cli
 from tests.planner.scenes import box, cubes, write_scene
 
@@ -35,6 +35,15 @@ def scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
             "block": (box((20.0, 20.0, 20.0)), np.eye(4)),
         },
     )
+
+
+def _merged(base: str, extra: str) -> str:
+    """``base`` with ``extra`` added: into the base's table when ``extra`` starts with a
+    table header the base has (TOML allows each table once), else appended."""
+    header, _, rest = extra.partition("\n")
+    if header.startswith("[") and f"\n{header}\n" in base:
+        return base.replace(f"\n{header}\n", f"\n{header}\n{rest}", 1)
+    return base + extra
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -74,7 +83,7 @@ def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None
         ("[planner]\nescape_after = -1\n", ["planner.escape_after", "-1"]),
         ("[planner]\nescape_after = 2.5\n", ["planner.escape_after", "integer"]),
         ("[planner]\nescape_clearance_mm = -0.5\n", ["planner.escape_clearance_mm", ">= 0"]),
-        ("[planner]\nescape_step_mm = 0\n", ["planner.escape_step_mm", "> 0"]),
+        ("[planner]\nescape_step_mm = 0\n", ["planner.escape_step_mm", ">= 0.001", "got 0"]),
         ("[planner]\nescape_length_mm = -10\n", ["planner.escape_length_mm", "-10"]),
         ("[planner]\nclearance_mm = -0.1\n", ["planner.clearance_mm", ">= 0"]),
         ('[planner]\nclearance_mm = "1"\n', ["planner.clearance_mm", "number"]),
@@ -85,11 +94,48 @@ def test_a_valid_problem_loads_and_prepares(scene: Path, tmp_path: Path) -> None
         ("[planner]\nexplore_range_mm = 0\n", ["planner.explore_range_mm", "> 0"]),
         ("[goal.extra]\nx = 1\n", ["goal.extra"]),
         ("[trajectory]\nmax_velocity_mm_s = 0\n", ["trajectory.max_velocity_mm_s"]),
+        # issue 12: seeds outside 0 <= seed < 2**63, lengths past the documented maximum,
+        # booleans where numbers are expected
+        ("[planner]\nseed = -1\n", ["planner.seed", "an integer >= 0 and < 2**63", "got -1"]),
+        ("[planner]\nseed = 1e32\n", ["planner.seed", "< 2**63", "got 1e+32"]),
+        (
+            "[planner]\nseed = 1180591620717411303424\n",  # 2**70
+            ["planner.seed", "< 2**63", "got 1180591620717411303424"],
+        ),
+        ("[planner]\nseed = 9223372036854775808\n", ["planner.seed", "< 2**63"]),
+        ("[planner]\nseed = true\n", ["planner.seed", "integer", "got true"]),
+        (
+            "[planner]\nresolution_mm = 1e300\n",
+            ["planner.resolution_mm", "<= 1e+06", "got 1e+300"],
+        ),
+        ("[planner]\nresolution_mm = 1e-9\n", ["planner.resolution_mm", ">= 0.001"]),
+        ("[planner]\nstep_size_mm = true\n", ["planner.step_size_mm", "number", "got true"]),
+        ("[planner]\ntime_limit_s = false\n", ["planner.time_limit_s", "got false"]),
+        ("[planner]\ntime_limit_s = nan\n", ["planner.time_limit_s", "got nan"]),
+        ("[planner]\ntime_limit_s = inf\n", ["planner.time_limit_s", "got inf"]),
+        ("[planner]\nguide_fraction = true\n", ["planner.guide_fraction", "got true"]),
+        ("[planner]\nmax_iterations = true\n", ["planner.max_iterations", "got true"]),
+        ("[planner]\ngoal_step_size_mm = 1e7\n", ["planner.goal_step_size_mm", "10000000.0"]),
+        ("[planner]\nguide_tries = 10001\n", ["planner.guide_tries", "<= 10000"]),
+        ("[shortcut]\niterations = true\n", ["shortcut.iterations", "got true"]),
+        ("[shortcut]\niterations = 1000000\n", ["shortcut.iterations", "<= 100_000"]),
+        ("[trajectory]\ndt_s = true\n", ["trajectory.dt_s", "got true"]),
+        ("[trajectory]\nmax_jerk_mm_s3 = 1e300\n", ["trajectory.max_jerk_mm_s3", "1e+300"]),
+        ("[goal]\ndistance_mm = true\n", ["goal.distance_mm", "got true"]),
+        ("[goal]\ngap_mm = 2.0\n", ["goal.gap_mm", "<= 1", "got 2.0"]),
+        ('[goal]\nside = "up"\n', ["goal.side", "one of '+y'", "got 'up'"]),
+        ("[start]\nliftoff_mm = -1\n", ["start.liftoff_mm", ">= 0", "got -1"]),
+        ("[start]\nliftoff_mm = 1e300\n", ["start.liftoff_mm", "1e+300"]),
+        ("[bounds]\nmargin_mm = true\n", ["bounds.margin_mm", "got true"]),
+        ("[bounds]\naround = []\n", ["bounds.around", "non-empty list"]),
     ],
 )
 def test_bad_keys_and_values(scene: Path, tmp_path: Path, extra: str, words: list[str]) -> None:
+    """One line naming the file, the dotted key, what the value must be, the value."""
+    path = _write(tmp_path, _merged(BASE.format(scene=scene), extra))
     with pytest.raises(InputError) as e:
-        load_problem(_write(tmp_path, BASE.format(scene=scene) + extra))
+        load_problem(path)
+    assert str(e.value).startswith(f"{path}: ") and "\n" not in str(e.value)
     for w in words:
         assert w in str(e.value)
 
@@ -212,20 +258,102 @@ def test_a_body_of_pieces_prepares(pieces_scene: Path, tmp_path: Path) -> None:
 def test_cli_overrides_are_validated(scene: Path, tmp_path: Path) -> None:
     prob = load_problem(_write(tmp_path, BASE.format(scene=scene)))
     assert apply_overrides(prob, seed="12").planner.seed == 12
+    assert apply_overrides(prob, seed=2**63 - 1).planner.seed == 2**63 - 1
     assert apply_overrides(prob, time_limit="2.5").planner.time_limit == 2.5
-    for kw, word in (
-        (dict(seed="1.5"), "--seed"),
-        (dict(seed="x"), "--seed"),
-        (dict(time_limit="0"), "--time-limit"),
+    assert apply_overrides(prob, planner="rrt").planner.planner == "rrt"
+    for kw, message in (
+        (dict(seed="1.5"), "--seed must be an integer >= 0 and < 2**63, got '1.5'"),
+        (dict(seed="x"), "--seed must be an integer"),
+        (dict(seed="-1"), "--seed must be an integer >= 0 and < 2**63, got '-1'"),
+        (dict(seed=str(2**70)), f"--seed must be an integer >= 0 and < 2**63, got '{2**70}'"),
+        (dict(seed="1e32"), "--seed must be an integer"),
+        (dict(time_limit="0"), "--time-limit must be a number > 0 and <= 1e+06, got '0'"),
         (dict(time_limit="-1"), "--time-limit"),
         (dict(time_limit="soon"), "--time-limit"),
-        (dict(planner="astar"), "--planner"),
+        (dict(time_limit="nan"), "--time-limit"),
+        (dict(time_limit="1e300"), "--time-limit"),
+        (dict(planner="astar"), "--planner must be one of 'rrtconnect', 'rrt', got 'astar'"),
     ):
-        with pytest.raises(InputError, match=word):
+        with pytest.raises(InputError) as e:
             apply_overrides(prob, **kw)
+        assert str(e.value).startswith(message), str(e.value)
 
 
-@pytest.mark.parametrize("args", [["--seed", "abc"], ["--time-limit", "0"], ["--planner", "prm"]])
+def test_set_overrides_any_declared_option(scene: Path, tmp_path: Path) -> None:
+    """--set SECTION.KEY=VALUE: problem-file keys, command-line values, checked by the same
+    declarations; bounds.lo and bounds.hi may come in two settings."""
+    prob = load_problem(_write(tmp_path, BASE.format(scene=scene)))
+    out = apply_settings(
+        prob,
+        [
+            "planner.clearance_mm=0.25",
+            "planner.balance=false",
+            "shortcut.iterations=7",
+            "goal.side=-x",
+            "bounds.lo=-50,-50,-50",
+            "bounds.hi=50,50,50",
+            "planner.clearance_mm=0.5",  # the later one wins
+        ],
+    )
+    assert out.planner.clearance == 0.5 and out.planner.balance is False
+    assert out.shortcut.iterations == 7 and out.goal_spec.side == "-x"
+    np.testing.assert_array_equal(out.bounds.lo, [-50.0, -50.0, -50.0])
+    assert prob.planner.clearance == 0.0  # the problem itself is unchanged
+    for settings, message in (
+        (["planner.resolution_mm=1e300"], "--set planner.resolution_mm must be a number"),
+        (["planner.seed=-1"], "--set planner.seed must be an integer >= 0 and < 2**63"),
+        (["planner.balance=1"], "--set planner.balance must be true or false, got '1'"),
+        (["planner.resolution=8"], "--set: unknown key 'planner.resolution'"),
+        (["bounds.lo=1,2,3,4"], "--set bounds.lo must be a list of 3 numbers"),
+        (["bounds.lo=300,300,300"], "--set: bounds.hi must exceed bounds.lo"),
+        (["seed=3"], "--set must be SECTION.KEY=VALUE"),
+    ):
+        with pytest.raises(InputError) as e:
+            apply_settings(prob, settings)
+        assert str(e.value).startswith(message), str(e.value)
+
+
+def _toml_value(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(v)
+
+
+def test_the_options_block_pastes_back_into_a_problem_file(scene: Path, tmp_path: Path) -> None:
+    """plan.json's options block holds problem-file keys: written back as TOML it loads as
+    the same options (every declared option is in it)."""
+    text = '[planner]\nseed = 5\nclearance_mm = 0.2\nedge_policy = "certified"\n'
+    prob = load_problem(_write(tmp_path, _merged(BASE.format(scene=scene), text)))
+    block = prob.options_json()
+    assert set(block) == {"planner", "shortcut", "trajectory"}
+    assert block["planner"]["seed"] == 5 and block["planner"]["clearance_mm"] == 0.2
+    assert "escape_length_mm" not in block["planner"]  # None: derived, not written
+    lines = [BASE.format(scene=scene)]
+    for section, table in block.items():
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in table.items()]
+    again = load_problem(_write(tmp_path, "\n".join(lines) + "\n"))
+    assert (again.planner, again.shortcut, again.trajectory) == (
+        prob.planner,
+        prob.shortcut,
+        prob.trajectory,
+    )
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--seed", "abc"],
+        ["--seed", "-1"],
+        ["--seed", str(2**70)],
+        ["--time-limit", "0"],
+        ["--planner", "prm"],
+        ["--set", "planner.resolution_mm=1e300"],
+        ["--set", "planner.step_size_mm=true"],
+    ],
+)
 def test_cli_bad_input_exits_2_and_writes_nothing(
     scene: Path, tmp_path: Path, args: list[str], capsys
 ) -> None:  # noqa: ANN001
@@ -236,7 +364,8 @@ def test_cli_bad_input_exits_2_and_writes_nothing(
     )
     assert rc == 2
     assert not out.exists()
-    assert args[0] in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert args[0] in err and args[1].partition("=")[0] in err and err.count("\n") == 1
 
 
 def test_cli_goal_in_collision_exits_2(scene: Path, tmp_path: Path, capsys) -> None:  # noqa: ANN001

@@ -11,6 +11,7 @@ import trimesh
 
 from geometry import pose as P
 from planner.blend import SCurve, quat_exp, right_jacobian_apply
+from planner.schema import MAX_LENGTH_MM
 from planner.se3 import SE3Space
 from planner.trajectory import (
     TrajectoryOptions,
@@ -20,7 +21,7 @@ from planner.trajectory import (
 )
 from render.kinematics import body_point_kinematics
 
-FINE = TrajectoryOptions(dt=0.002, max_step_mm=1e9)
+FINE = TrajectoryOptions(dt=0.002, max_step_mm=MAX_LENGTH_MM)  # no spacing limit
 
 
 def _bar() -> tuple[np.ndarray, SE3Space]:

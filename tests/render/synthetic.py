@@ -208,7 +208,7 @@ def write_plan(
         scene=scene or str((out.parent / "build" / "scene.json").resolve()),
         moving=MOVING,
         seed=1,
-        options={"planner": {"planner": "rrtconnect", "step_size": 120.0, "time_limit": 60.0}},
+        options={"planner": {"planner": "rrtconnect", "step_size_mm": 120.0, "time_limit_s": 60.0}},
         counts={
             "iterations": 99,
             "start_tree_vertices": 30,

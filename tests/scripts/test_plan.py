@@ -164,7 +164,7 @@ def test_required_clearance_is_kept_and_checked(
     out = tmp_path / "out"
     assert _run(prob, out) == 0
     plan = _check_outputs(out)
-    assert plan["options"]["planner"]["clearance"] == 1.0
+    assert plan["options"]["planner"]["clearance_mm"] == 1.0  # problem-file keys
     assert plan["min_clearance_mm"] >= 1.0
     world = CollisionWorld.from_scene(peg_scene, moving="peg")
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:8]
