@@ -1,10 +1,11 @@
 """The whole planning job for one problem: set up, plan, shorten, time-parameterise, check.
 
-``prepare`` turns a problem into a world, a state space, the start (with its release
-segment when the start touches), the goal and its approach pose, raising ``InputError``
-for anything the user must fix. ``run`` plans from the release's free end to the
-approach pose, shortens the path, adds the release and set-down segments, re-certifies
-every segment, time-parameterises it and re-checks the dense poses.
+``prepare`` (``planner.setup``) turns a problem into a world, a state space, the start
+(with its release segment when the start touches), the goal and its approach pose,
+raising ``InputError`` for anything the user must fix. ``run`` plans from the release's
+free end (or its lift-off) to the approach pose, shortens the path, adds the release and
+set-down segments, re-certifies every segment, time-parameterises it and re-checks the
+dense poses. Certified checks get their options as ``planner.validity.CertifyOptions``.
 """
 
 from __future__ import annotations
@@ -18,13 +19,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from geometry import pose as P
-from geometry.errors import InputError
-from planner.bounds import body_length, default_bounds
-from planner.goal import approach_pose, goal_pose
 from planner.motion import MotionValidator
-from planner.problem import Problem
 from planner.rrt import PlannerOptions, PlanResult, Progress, solve
 from planner.se3 import SE3Space
+from planner.setup import Setup, prepare, static_box
 from planner.shortcut import ShortcutStats, path_length, shortcut
 from planner.smooth import SmoothReport, smooth_trajectory
 from planner.trajectory import Trajectory, rest_to_rest_duration
@@ -40,24 +38,6 @@ __all__ = [
     "static_box",
     "certify_options",
 ]
-
-
-@dataclass
-class Setup:
-    """Everything resolved from a problem before planning starts."""
-
-    problem: Problem
-    world: Any
-    space: SE3Space
-    start: NDArray[np.float64]
-    start_contact: dict[str, Any]
-    release: Any | None
-    plan_start: NDArray[np.float64]
-    goal: NDArray[np.float64]
-    approach: NDArray[np.float64] | None
-    box: tuple[NDArray[np.float64], NDArray[np.float64]]
-    liftoff: NDArray[np.float64] | None = None
-    timings: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -80,221 +60,6 @@ class Outcome:
     rest_to_rest_s: float | None = None
     #: index of the trajectory sample where the touching release segment ends (0: none)
     release_samples: int = 0
-
-
-def static_box(
-    scene: Any, moving: str, around: tuple[str, ...] | None
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
-    from geometry.formats.scene_json import read_scene
-
-    bodies = {b.name: b for b in read_scene(scene).bodies if b.name != moving}
-    names = list(bodies) if around is None else list(around)
-    for n in names:
-        if n not in bodies:
-            raise InputError(
-                f"bounds.around: body {n!r} is not a static body of the scene; "
-                f"bodies: {', '.join(bodies)}"
-            )
-    if not names:
-        raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
-    pts = []
-    for n in names:
-        v = np.asarray(bodies[n].mesh.vertices, dtype=np.float64)
-        m = bodies[n].placement
-        pts.append(v @ m[:3, :3].T + m[:3, 3])
-    allp = np.vstack(pts)
-    return allp.min(axis=0), allp.max(axis=0)
-
-
-def _fmt(p: NDArray[np.float64]) -> str:
-    return "[" + ", ".join(f"{v:.6g}" for v in p) + "]"
-
-
-def prepare(problem: Problem) -> Setup:
-    """Load the world; resolve start, release, goal, approach and bounds (else InputError)."""
-    from geometry.collision import CollisionWorld
-
-    t0 = time.perf_counter()
-    world = CollisionWorld.from_scene(problem.scene, moving=problem.moving)
-    world.backend  # noqa: B018 -- build the certification backend's BVHs with the world
-    box = static_box(problem.scene, problem.moving, problem.bounds.around)
-    t_world = time.perf_counter() - t0
-    if problem.bounds.lo is not None and problem.bounds.hi is not None:
-        lo, hi = problem.bounds.lo, problem.bounds.hi
-    else:
-        margin = (
-            problem.bounds.margin
-            if problem.bounds.margin is not None
-            else body_length(world.moving_mesh.vertices)
-        )
-        lo, hi = default_bounds(box[0], box[1], margin, world.bench_z)
-    space = SE3Space(world.reference_point, world.radius, lo, hi)
-
-    start = world.start_pose.copy() if problem.start is None else problem.start.copy()
-    if not space.contains(start):
-        raise InputError(
-            f"start: pose {_fmt(start)} (reference point "
-            f"{_fmt(space.center(start))}) is outside the bounds "
-            f"{_fmt(lo)}..{_fmt(hi)}"
-        )
-    t1 = time.perf_counter()
-    report = world.contacts(start)
-    start_contact = report.to_json()
-    t_contact = time.perf_counter() - t1
-    t1 = time.perf_counter()
-    release = None
-    plan_start = start
-    # per piece, before the release: a piece may sit inside an obstacle the body does not touch
-    if inside := _obstacles_enclosing(world, start):
-        raise InputError(f"start: pose {_fmt(start)}: {'; '.join(inside)}")
-    if not world.is_free(start):
-        from geometry.collision.release import (
-            TARGET_CLEARANCE_MM,
-            VOLUME_TOL_MM3,
-            ReleaseError,
-            find_release,
-        )
-
-        if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
-            raise InputError(
-                f"start: the body penetrates {', '.join(report.colliding)} "
-                f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)"
-            )
-        try:
-            # the release ends TARGET_CLEARANCE_MM beyond the required clearance
-            target = TARGET_CLEARANCE_MM + problem.planner.clearance
-            release = find_release(world, start, target_clearance_mm=target)
-        except ReleaseError as e:
-            raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
-        plan_start = np.asarray(release.end, dtype=np.float64)
-    liftoff = None
-    if release is not None and problem.liftoff_mm > 0:
-        liftoff = _liftoff(world, space, release, problem.liftoff_mm, problem.planner.clearance)
-        if liftoff is not None:
-            plan_start = liftoff
-    t_release = time.perf_counter() - t1
-
-    t2 = time.perf_counter()
-    approach = None
-    if problem.goal is not None:
-        goal = problem.goal.copy()
-    else:
-        goal = goal_pose(
-            world.moving_mesh,
-            world.reference_point,
-            box[0],
-            box[1],
-            world.bench_z,
-            problem.goal_spec,
-            prefer=start[3:7],
-        )
-        approach = approach_pose(goal, problem.goal_spec.approach_height)
-    for name, p in (("goal", goal), ("goal approach", approach)):
-        if p is None:
-            continue
-        if not space.contains(p):
-            raise InputError(
-                f"{name}: pose {_fmt(p)} (reference point {_fmt(space.center(p))})"
-                f" is outside the bounds {_fmt(lo)}..{_fmt(hi)}"
-            )
-        if not world.is_free(p):
-            hit = world.contacts(p).colliding
-            raise InputError(f"{name}: pose {_fmt(p)} is in collision with {', '.join(hit)}")
-        if inside := _obstacles_enclosing(world, p):
-            raise InputError(f"{name}: pose {_fmt(p)}: {'; '.join(inside)}")
-    margin = problem.planner.clearance
-    if margin > 0.0:
-        _check_clearance(
-            world,
-            margin,
-            "the start"
-            if release is None
-            else "the start's release end"
-            if liftoff is None
-            else "the lift-off pose",
-            plan_start,
-        )
-        _check_clearance(world, margin, "the goal", goal)
-        if approach is not None:
-            _check_clearance(world, margin, "the goal approach", approach)
-    if approach is not None and not world.motion_is_free(approach, goal, margin=margin).free:
-        raise InputError(
-            f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides"
-            + (f" or comes closer than planner.clearance_mm = {margin:g} mm" if margin else "")
-        )
-    t_goal = time.perf_counter() - t2
-    return Setup(
-        problem,
-        world,
-        space,
-        start,
-        start_contact,
-        release,
-        plan_start,
-        goal,
-        approach,
-        box,
-        liftoff,
-        {
-            "load_world_s": t_world,
-            "start_contact_s": t_contact,
-            "release_s": t_release,
-            "goal_s": t_goal,
-        },
-    )
-
-
-def _check_clearance(world: Any, margin: float, what: str, pose: NDArray[np.float64]) -> None:
-    """InputError naming ``planner.clearance_mm`` when ``pose`` is not farther than
-    ``margin`` mm from every obstacle (no path could keep that clearance from it)."""
-    d = world.obstacle_distances(pose)
-    name, dist = min(d.items(), key=lambda kv: kv[1])
-    if dist <= margin:
-        raise InputError(
-            f"planner.clearance_mm = {margin:g}: {what} is only {dist:.4g} mm from {name}; "
-            f"use a clearance below {dist:.4g} mm"
-        )
-
-
-def _liftoff(
-    world: Any, space: SE3Space, release: Any, length: float, margin: float = 0.0
-) -> NDArray[np.float64] | None:
-    """The release's last segment continued by up to ``length`` mm past its free end, when
-    that is free and certified (halving the length until it is, down to 1/8 of it); else None.
-
-    The release ends at a small clearance (0.5 mm); every planner edge from there is slow
-    to certify and rarely free. Continuing the same motion a little gains clearance cheaply.
-    """
-    a = np.asarray(release.waypoints[-2], dtype=np.float64) if len(release.waypoints) > 1 else None
-    b = np.asarray(release.end, dtype=np.float64)
-    d = 0.0 if a is None else P.displacement_bound(a, b, world.reference_point, world.radius)
-    if a is None or d <= 0.0:
-        return None
-    ext = length
-    while ext >= length / 8.0:
-        p = P.interpolate(a, b, 1.0 + ext / d, world.reference_point)
-        p[3:] /= np.linalg.norm(p[3:])
-        if (
-            space.contains(p)
-            and world.is_free(p)
-            and world.motion_is_free(b, p, margin=margin).free
-        ):
-            return p
-        ext /= 2.0
-    return None
-
-
-def _obstacles_enclosing(world: Any, pose: NDArray[np.float64]) -> list[str]:
-    """One clause per body piece and obstacle piece sharing volume at ``pose``.
-
-    Surface-mesh checks see no contact when a piece of the body lies wholly inside an
-    obstacle (or an obstacle's piece inside the body); exact per-piece intersection
-    volumes (manifold3d) catch that for the start and goal poses and name the piece.
-    """
-    from geometry.collision.release import VOLUME_TOL_MM3
-
-    return [o.describe() for o in world.piece_overlaps(pose, VOLUME_TOL_MM3)]
 
 
 def certify_options(clearance: float = 0.0) -> CertifyOptions:
@@ -413,9 +178,9 @@ def _recertify_release(
     setup: Setup, a: NDArray[np.float64], b: NDArray[np.float64], segment: int, what: str
 ) -> None:
     """Re-check a (sub-)motion of release segment ``segment``: from the touching start by
-    the release proof (``geometry.collision.release.certify_release_motion``), otherwise by the
+    the release proof (``geometry.collision.certify_release_motion``), otherwise by the
     standard certificate without the required clearance; RuntimeError if it fails."""
-    from geometry.collision.release import certify_release_motion
+    from geometry.collision import certify_release_motion
 
     rel = setup.release
     if np.array_equal(a, rel.start):

@@ -28,6 +28,14 @@ if TYPE_CHECKING:
     from geometry.collision.certificate import MotionCheck
     from geometry.collision.contacts import ContactReport, ObstacleContact, contact_regions
     from geometry.collision.meshes import WORKBENCH, bvh_model, to_manifold
+    from geometry.collision.release import (
+        TARGET_CLEARANCE_MM,
+        VOLUME_TOL_MM3,
+        ReleaseError,
+        ReleaseSegment,
+        certify_release_motion,
+        find_release,
+    )
     from geometry.collision.world import DEFAULT_MOVING, CollisionWorld
 
 _PUBLIC = {
@@ -40,6 +48,12 @@ _PUBLIC = {
     "WORKBENCH": "meshes",
     "bvh_model": "meshes",
     "to_manifold": "meshes",
+    "ReleaseSegment": "release",
+    "ReleaseError": "release",
+    "find_release": "release",
+    "certify_release_motion": "release",
+    "TARGET_CLEARANCE_MM": "release",
+    "VOLUME_TOL_MM3": "release",
 }
 
 __all__ = [
@@ -52,6 +66,12 @@ __all__ = [
     "WORKBENCH",
     "bvh_model",
     "to_manifold",
+    "ReleaseSegment",
+    "ReleaseError",
+    "find_release",
+    "certify_release_motion",
+    "TARGET_CLEARANCE_MM",
+    "VOLUME_TOL_MM3",
 ]
 
 

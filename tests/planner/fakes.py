@@ -9,6 +9,7 @@ lazy certification fail. Boxes are ``(centre, half-extents)``; the body is a bal
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -87,3 +88,35 @@ class RecordingWorld(FakeWorld):
     def motion_is_free(self, a: np.ndarray, b: np.ndarray, **options: object) -> FakeCheck:
         self.seen.append(dict(options))
         return super().motion_is_free(a, b)
+
+
+def fake_setup(
+    folder: Path,
+    world: FakeWorld,
+    start: np.ndarray,
+    goal: np.ndarray,
+    planner: str = "",
+    bounds: float = 100.0,
+):  # noqa: ANN201 -- a planner.setup.Setup
+    """A ``planner.setup.Setup`` over ``world`` (no scene is read): the problem file gives
+    the ``[planner]`` lines ``planner``; the bounds are a cube of half-side ``bounds``."""
+    from planner.problem import load_problem
+    from planner.se3 import SE3Space
+    from planner.setup import Setup
+
+    folder.mkdir(parents=True, exist_ok=True)
+    problem = folder / "fake.toml"
+    problem.write_text(f'scene = "unused.json"\nmoving = "ball"\n[planner]\n{planner}\n')
+    lo, hi = np.full(3, -bounds), np.full(3, bounds)
+    return Setup(
+        problem=load_problem(problem),
+        world=world,
+        space=SE3Space(world.reference_point, world.radius, lo, hi),
+        start=np.asarray(start, dtype=np.float64),
+        start_contact={},
+        release=None,
+        plan_start=np.asarray(start, dtype=np.float64),
+        goal=np.asarray(goal, dtype=np.float64),
+        approach=None,
+        box=(lo, hi),
+    )

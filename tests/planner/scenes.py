@@ -70,3 +70,17 @@ def plate_with_holes(
 def peg() -> trimesh.Trimesh:
     """A peg of radius 8 and length 80 along its local z."""
     return trimesh.creation.cylinder(radius=8.0, height=80.0, sections=32)
+
+
+def resting_cube(folder: Path, cube_z: float = 0.0) -> Path:
+    """A 10 mm cube (its mesh centred at height ``cube_z``) over a plate whose top is
+    z = 0, and a post beside it at x = 30: with ``cube_z = 5`` the cube rests on the plate
+    (face contact) where the scene places it."""
+    return write_scene(
+        folder,
+        {
+            "cube": (box((10.0, 10.0, 10.0), (0.0, 0.0, cube_z)), np.eye(4)),
+            "plate": (box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0)), np.eye(4)),
+            "post": (box((10.0, 10.0, 40.0), (30.0, 0.0, 20.0)), np.eye(4)),
+        },
+    )

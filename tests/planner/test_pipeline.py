@@ -9,9 +9,19 @@ import numpy as np
 import pytest
 
 from geometry.pose import displacement_bound
-from planner.pipeline import prepare, run
+from planner.pipeline import (
+    certify_kwargs,
+    certify_options,
+    full_path,
+    plan_only,
+    prepare,
+    release_segment_count,
+    run,
+)
 from planner.problem import load_problem
-from tests.planner.scenes import box, write_scene
+from planner.validity import CertifyOptions
+from tests.planner.fakes import RecordingWorld, fake_setup
+from tests.planner.scenes import box, resting_cube, write_scene
 
 PROBLEM = """scene = "{scene}"
 moving = "cube"
@@ -37,15 +47,7 @@ iterations = 10
 @pytest.fixture(scope="module")
 def resting(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A 10 mm cube resting on a plate (face contact at z = 0), a post beside it."""
-    folder = tmp_path_factory.mktemp("resting")
-    return write_scene(
-        folder,
-        {
-            "cube": (box((10.0, 10.0, 10.0)), np.eye(4)),
-            "plate": (box((100.0, 100.0, 10.0), (0.0, 0.0, -5.0)), np.eye(4)),
-            "post": (box((10.0, 10.0, 40.0), (30.0, 0.0, 20.0)), np.eye(4)),
-        },
-    )
+    return resting_cube(tmp_path_factory.mktemp("resting"))
 
 
 def _setup(tmp_path: Path, scene: Path, start: str = "", planner: str = ""):
@@ -132,3 +134,22 @@ def test_a_two_segment_release_through_the_pipeline_and_verify(tmp_path: Path) -
     assert out.dense_certified == len(out.trajectory.poses) - 1
     res = check_path(setup.world, out.path, True, 0.0, rel.contact_travel_mm, 2)
     assert res["ok"]
+
+
+def test_plan_only_certifies_with_the_planner_s_options(tmp_path: Path) -> None:
+    """A fake world in a hand-made Setup: the planner's certified checks skip the world's
+    own pre-check and keep planner.clearance_mm as the margin (CertifyOptions)."""
+    world = RecordingWorld(visible=[((0.0, 0.0, 0.0), (5.0, 40.0, 40.0))])
+    start = np.array([-60.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    goal = np.array([60.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    planner = "clearance_mm = 0.4\nstep_size_mm = 20.0\nresolution_mm = 2.0\nseed = 3"
+    setup = fake_setup(tmp_path, world, start, goal, planner)
+    res = plan_only(setup)
+    assert res.solved and world.seen
+    assert all(s["margin"] == 0.4 and s["precheck_resolution_mm"] == 0.0 for s in world.seen)
+    assert certify_options(0.4) == CertifyOptions(margin=0.4, precheck_resolution_mm=0.0)
+    # the dict form kept for older callers says the same
+    assert certify_kwargs(world, 0.4) == certify_options(0.4).kwargs()
+    # full_path: a free start and an explicit goal add nothing around the planned middle
+    np.testing.assert_array_equal(full_path(setup, res.path), res.path)
+    assert release_segment_count(setup) == 0

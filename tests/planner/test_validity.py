@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from planner.motion import MotionValidator
-from planner.rrt import PlannerOptions, solve
+from planner.options import PlannerOptions
+from planner.rrt import solve
 from planner.se3 import SE3Space
 from planner.validity import CertifyOptions
 from tests.planner.fakes import FakeWorld, RecordingWorld

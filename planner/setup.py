@@ -1,0 +1,326 @@
+"""From a problem to everything planning needs: world, state space, start, release, goal.
+
+``prepare`` runs small named steps, each raising ``InputError`` for anything the user must
+fix: ``load_world`` (the collision world and the static bodies' box), ``state_space``
+(the reference-point bounds), ``resolve_start`` (the start, its contact report, the release
+out of a touching start and its lift-off), ``resolve_goal`` (the goal and its approach
+pose, each checked free and in bounds) and ``check_clearance`` (the required clearance
+where the path must begin and end, and the set-down).
+
+The world is used through ``planner.validity.SceneWorld``; only ``load_world`` names the
+concrete ``geometry.collision.CollisionWorld``, and the release comes from the public
+``geometry.collision`` namespace.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from geometry import pose as P
+from geometry.errors import InputError
+from planner.bounds import body_length, default_bounds
+from planner.goal import approach_pose, goal_pose
+from planner.problem import Problem
+from planner.se3 import SE3Space
+from planner.validity import SceneWorld
+
+__all__ = [
+    "Setup",
+    "StartResolution",
+    "prepare",
+    "load_world",
+    "state_space",
+    "resolve_start",
+    "resolve_goal",
+    "check_clearance",
+    "static_box",
+]
+
+Array = NDArray[np.float64]
+Box = tuple[Array, Array]
+
+
+@dataclass
+class Setup:
+    """Everything resolved from a problem before planning starts."""
+
+    problem: Problem
+    world: SceneWorld
+    space: SE3Space
+    start: Array
+    start_contact: dict[str, Any]
+    #: the release out of a touching start (``geometry.collision.ReleaseSegment``) or None
+    release: Any | None
+    plan_start: Array
+    goal: Array
+    approach: Array | None
+    box: Box
+    liftoff: Array | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class StartResolution:
+    """The start as planning sees it: the pose, its contact report, the release (None for
+    a free start), the lift-off pose (None without one) and where planning begins."""
+
+    start: Array
+    contact: dict[str, Any]
+    release: Any | None
+    liftoff: Array | None
+    plan_start: Array
+    contact_s: float
+    release_s: float
+
+
+def _fmt(p: Array) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in p) + "]"
+
+
+def static_box(scene: Any, moving: str, around: tuple[str, ...] | None) -> Box:
+    """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
+    from geometry.formats.scene_json import read_scene
+
+    bodies = {b.name: b for b in read_scene(scene).bodies if b.name != moving}
+    names = list(bodies) if around is None else list(around)
+    for n in names:
+        if n not in bodies:
+            raise InputError(
+                f"bounds.around: body {n!r} is not a static body of the scene; "
+                f"bodies: {', '.join(bodies)}"
+            )
+    if not names:
+        raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
+    pts = []
+    for n in names:
+        v = np.asarray(bodies[n].mesh.vertices, dtype=np.float64)
+        m = bodies[n].placement
+        pts.append(v @ m[:3, :3].T + m[:3, 3])
+    allp = np.vstack(pts)
+    return allp.min(axis=0), allp.max(axis=0)
+
+
+def load_world(problem: Problem) -> tuple[SceneWorld, Box]:
+    """The collision world of the problem's scene and moving body (its certification
+    backend built with it) and the box of the static bodies ``bounds.around``."""
+    from geometry.collision import CollisionWorld
+
+    world = CollisionWorld.from_scene(problem.scene, moving=problem.moving)
+    world.backend  # noqa: B018 -- build the certification backend's BVHs with the world
+    return world, static_box(problem.scene, problem.moving, problem.bounds.around)
+
+
+def state_space(problem: Problem, world: SceneWorld, box: Box) -> SE3Space:
+    """The SE(3) space over the reference-point bounds: ``bounds.lo``/``hi`` when given,
+    else ``box`` grown by ``bounds.margin_mm`` (default: the body's length), not below the
+    bench."""
+    b = problem.bounds
+    if b.lo is not None and b.hi is not None:
+        lo, hi = b.lo, b.hi
+    else:
+        margin = b.margin if b.margin is not None else body_length(world.moving_mesh.vertices)
+        lo, hi = default_bounds(box[0], box[1], margin, world.bench_z)
+    return SE3Space(world.reference_point, world.radius, lo, hi)
+
+
+def _in_bounds(space: SE3Space, name: str, pose: Array) -> None:
+    """InputError when the reference point of ``pose`` is outside the bounds."""
+    if not space.contains(pose):
+        raise InputError(
+            f"{name}: pose {_fmt(pose)} (reference point {_fmt(space.center(pose))})"
+            f" is outside the bounds {_fmt(space.lo)}..{_fmt(space.hi)}"
+        )
+
+
+def _enclosed(world: SceneWorld, name: str, pose: Array) -> None:
+    """InputError naming each body piece and obstacle piece sharing volume at ``pose``.
+
+    Surface-mesh checks see no contact when a piece of the body lies wholly inside an
+    obstacle (or an obstacle's piece inside the body); exact per-piece intersection
+    volumes (manifold3d) catch that for the start and goal poses and name the piece.
+    """
+    from geometry.collision import VOLUME_TOL_MM3
+
+    if inside := [o.describe() for o in world.piece_overlaps(pose, VOLUME_TOL_MM3)]:
+        raise InputError(f"{name}: pose {_fmt(pose)}: {'; '.join(inside)}")
+
+
+def _release(world: SceneWorld, start: Array, report: Any, clearance: float) -> Any:
+    """The release out of a touching ``start`` (contact ``report``) to the target clearance
+    beyond ``clearance``; InputError when the body penetrates or no release exists."""
+    from geometry.collision import (
+        TARGET_CLEARANCE_MM,
+        VOLUME_TOL_MM3,
+        ReleaseError,
+        find_release,
+    )
+
+    if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
+        raise InputError(
+            f"start: the body penetrates {', '.join(report.colliding)} "
+            f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)"
+        )
+    try:
+        # the release ends TARGET_CLEARANCE_MM beyond the required clearance
+        return find_release(world, start, target_clearance_mm=TARGET_CLEARANCE_MM + clearance)
+    except ReleaseError as e:
+        raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
+
+
+def _liftoff(
+    world: SceneWorld, space: SE3Space, release: Any, length: float, margin: float = 0.0
+) -> Array | None:
+    """The release's last segment continued by up to ``length`` mm past its free end, when
+    that is free and certified (halving the length until it is, down to 1/8 of it); else None.
+
+    The release ends at a small clearance (0.5 mm); every planner edge from there is slow
+    to certify and rarely free. Continuing the same motion a little gains clearance cheaply.
+    """
+    a = np.asarray(release.waypoints[-2], dtype=np.float64) if len(release.waypoints) > 1 else None
+    b = np.asarray(release.end, dtype=np.float64)
+    d = 0.0 if a is None else P.displacement_bound(a, b, world.reference_point, world.radius)
+    if a is None or d <= 0.0:
+        return None
+    ext = length
+    while ext >= length / 8.0:
+        p = P.interpolate(a, b, 1.0 + ext / d, world.reference_point)
+        p[3:] /= np.linalg.norm(p[3:])
+        if (
+            space.contains(p)
+            and world.is_free(p)
+            and world.motion_is_free(b, p, margin=margin).free
+        ):
+            return p
+        ext /= 2.0
+    return None
+
+
+def resolve_start(problem: Problem, world: SceneWorld, space: SE3Space) -> StartResolution:
+    """The start (the problem's, else the body's placement in the scene) checked in bounds
+    and not inside an obstacle; when it touches, the release out of it and its lift-off
+    (``start.liftoff_mm``); planning begins at the last of these."""
+    start = world.start_pose.copy() if problem.start is None else problem.start.copy()
+    _in_bounds(space, "start", start)
+    t0 = time.perf_counter()
+    report = world.contacts(start)
+    contact = report.to_json()
+    t1 = time.perf_counter()
+    # per piece, before the release: a piece may sit inside an obstacle the body does not touch
+    _enclosed(world, "start", start)
+    release = liftoff = None
+    plan_start = start
+    clearance = problem.planner.clearance
+    if not world.is_free(start):
+        release = _release(world, start, report, clearance)
+        plan_start = np.asarray(release.end, dtype=np.float64)
+        if problem.liftoff_mm > 0:
+            liftoff = _liftoff(world, space, release, problem.liftoff_mm, clearance)
+            if liftoff is not None:
+                plan_start = liftoff
+    t2 = time.perf_counter()
+    return StartResolution(start, contact, release, liftoff, plan_start, t1 - t0, t2 - t1)
+
+
+def resolve_goal(
+    problem: Problem, world: SceneWorld, space: SE3Space, box: Box, start: Array
+) -> tuple[Array, Array | None]:
+    """The goal and its approach pose: the problem's explicit goal (no approach), else at
+    rest on the bench per ``[goal]`` (orientation nearest ``start``'s) with the approach
+    above it; each in bounds, free and not inside an obstacle."""
+    approach = None
+    if problem.goal is not None:
+        goal = problem.goal.copy()
+    else:
+        spec = problem.goal_spec
+        goal = goal_pose(
+            world.moving_mesh,
+            world.reference_point,
+            box[0],
+            box[1],
+            world.bench_z,
+            spec,
+            prefer=start[3:7],
+        )
+        approach = approach_pose(goal, spec.approach_height)
+    for name, p in (("goal", goal), ("goal approach", approach)):
+        if p is None:
+            continue
+        _in_bounds(space, name, p)
+        if not world.is_free(p):
+            hit = world.contacts(p).colliding
+            raise InputError(f"{name}: pose {_fmt(p)} is in collision with {', '.join(hit)}")
+        _enclosed(world, name, p)
+    return goal, approach
+
+
+def _clear_by(world: SceneWorld, margin: float, what: str, pose: Array) -> None:
+    """InputError naming ``planner.clearance_mm`` when ``pose`` is not farther than
+    ``margin`` mm from every obstacle (no path could keep that clearance from it)."""
+    name, dist = min(world.obstacle_distances(pose).items(), key=lambda kv: kv[1])
+    if dist <= margin:
+        raise InputError(
+            f"planner.clearance_mm = {margin:g}: {what} is only {dist:.4g} mm from {name}; "
+            f"use a clearance below {dist:.4g} mm"
+        )
+
+
+def check_clearance(
+    problem: Problem, world: SceneWorld, begin: StartResolution, goal: Array, approach: Any
+) -> None:
+    """The required clearance (``planner.clearance_mm``) where planning begins, at the goal
+    and its approach, and the set-down from the approach to the goal free (with it)."""
+    margin = problem.planner.clearance
+    if margin > 0.0:
+        where = (
+            "the start"
+            if begin.release is None
+            else "the start's release end"
+            if begin.liftoff is None
+            else "the lift-off pose"
+        )
+        _clear_by(world, margin, where, begin.plan_start)
+        _clear_by(world, margin, "the goal", goal)
+        if approach is not None:
+            _clear_by(world, margin, "the goal approach", approach)
+    if approach is not None and not world.motion_is_free(approach, goal, margin=margin).free:
+        raise InputError(
+            f"goal: the set-down from {_fmt(approach)} to {_fmt(goal)} collides"
+            + (f" or comes closer than planner.clearance_mm = {margin:g} mm" if margin else "")
+        )
+
+
+def prepare(problem: Problem) -> Setup:
+    """Load the world; resolve bounds, start, release, goal and approach (else InputError)."""
+    t0 = time.perf_counter()
+    world, box = load_world(problem)
+    t_world = time.perf_counter() - t0
+    space = state_space(problem, world, box)
+    begin = resolve_start(problem, world, space)
+    t2 = time.perf_counter()
+    goal, approach = resolve_goal(problem, world, space, box, begin.start)
+    check_clearance(problem, world, begin, goal, approach)
+    t_goal = time.perf_counter() - t2
+    return Setup(
+        problem=problem,
+        world=world,
+        space=space,
+        start=begin.start,
+        start_contact=begin.contact,
+        release=begin.release,
+        plan_start=begin.plan_start,
+        goal=goal,
+        approach=approach,
+        box=box,
+        liftoff=begin.liftoff,
+        timings={
+            "load_world_s": t_world,
+            "start_contact_s": begin.contact_s,
+            "release_s": begin.release_s,
+            "goal_s": t_goal,
+        },
+    )
