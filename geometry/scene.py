@@ -27,8 +27,15 @@ from geometry.collision.pieces import solid_pieces
 from geometry.errors import InputError, ScadError
 from geometry.formats.atomic import write_bytes_atomic
 from geometry.formats.scene_json import BodyRecord, is_up_to_date, write_scene_json
-from geometry.mesh_build import DEFAULT_RGBA, MeshArrays, MeshBuilder, mesh_arrays
+from geometry.mesh_build import (
+    DEFAULT_RGBA,
+    MeshArrays,
+    MeshBuilder,
+    check_coordinates,
+    mesh_arrays,
+)
 from geometry.pose import is_rigid
+from geometry.scad_limits import Budget
 
 GENERATOR_VERSION = f"geometry.mesh_build/1 manifold3d/{getattr(mf, '__version__', '3')}"
 GENERATOR_SOURCES = tuple(
@@ -36,6 +43,7 @@ GENERATOR_SOURCES = tuple(
     for name in (
         "scad_parse.py",
         "scad_eval.py",
+        "scad_limits.py",
         "colors.py",
         "csg.py",
         "mesh_build.py",
@@ -80,13 +88,14 @@ def _present(nodes: Sequence[csg.Node]) -> list[csg.Node]:
 
 
 def _first_module(node: csg.Node) -> str | None:
-    """Name of the first user module instantiated in ``node`` (pre-order)."""
-    if isinstance(node, csg.Group) and node.module:
-        return node.module
-    for child in getattr(node, "children", ()):
-        name = _first_module(child)
-        if name:
-            return name
+    """Name of the first user module instantiated in ``node`` (pre-order; iterative, for
+    trees as deep as the nesting limit allows)."""
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, csg.Group) and n.module:
+            return n.module
+        stack.extend(reversed(getattr(n, "children", ())))
     return None
 
 
@@ -112,6 +121,7 @@ def _descend(node: csg.Node) -> tuple[csg.Node, np.ndarray, csg.RGBA | None]:
             return node, placement, color
         if isinstance(node, csg.Transform):
             placement = placement @ np.asarray(node.matrix, dtype=np.float64)
+            check_coordinates(placement, node)  # the world frame has the kernels' range too
         elif isinstance(node, csg.Color):
             color = tuple(float(c) for c in node.rgba)
         node = children[0]
@@ -146,10 +156,13 @@ def _body_error(body: Body, scad: str, what: str) -> InputError:
     return ScadError(message, body.src.file, body.src.line, body.src.column)
 
 
-def build_body(body: Body, scad: str) -> BuiltBody:
+def build_body(body: Body, scad: str, budget: Budget | None = None) -> BuiltBody:
     """Mesh one body, whose CSG result may be several disjoint solids (its pieces, moved
-    as one); InputError naming the body and where it stands if it is empty or 2D."""
-    builder = MeshBuilder()
+    as one); InputError naming the body and where it stands if it is empty or 2D.
+
+    ``budget``: the build's limits and what it has spent (default: a new one).
+    """
+    builder = MeshBuilder(budget)
     try:
         solid = builder.build(body.node, body.color)
     except RecursionError as exc:
@@ -285,12 +298,15 @@ def body_records(built: Sequence[BuiltBody]) -> list[BodyRecord]:
     ]
 
 
-def build_bodies(nodes: Sequence[csg.Node], scad: str) -> list[BuiltBody]:
+def build_bodies(
+    nodes: Sequence[csg.Node], scad: str, budget: Budget | None = None
+) -> list[BuiltBody]:
     """Extract and mesh every body of ``nodes`` (all in memory; nothing written)."""
     bodies = extract_bodies(nodes)
     if not bodies:
-        raise InputError(f"{scad}: the assembly has no bodies (no top-level geometry)")
-    return [build_body(b, scad) for b in bodies]
+        raise ScadError("the assembly has no bodies (no top-level geometry)", scad, 1, 1)
+    budget = Budget() if budget is None else budget
+    return [build_body(b, scad, budget) for b in bodies]
 
 
 def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: str) -> Path:
@@ -302,15 +318,17 @@ def write_scene(built: Sequence[BuiltBody], out_dir: Path, source: str, digest: 
     return write_scene_json(out_dir / "scene.json", body_records(built), source, digest)
 
 
-def evaluate(scad_path: str | os.PathLike[str]):  # -> geometry.scad_eval.EvalResult
-    """Evaluate an OpenSCAD file (InputError if it does not exist)."""
+def evaluate(
+    scad_path: str | os.PathLike[str], budget: Budget | None = None
+):  # -> geometry.scad_eval.EvalResult
+    """Evaluate an OpenSCAD file (InputError if it does not exist) within ``budget``."""
     from geometry.scad_eval import evaluate_file
 
     path = Path(scad_path)
     if not path.is_file():
         raise InputError(f"{path}: SCAD file not found")
     try:
-        return evaluate_file(path)
+        return evaluate_file(path, budget)
     except RecursionError as exc:
         raise ScadError("recursion too deep while evaluating", str(path)) from exc
 
@@ -324,14 +342,15 @@ def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[st
     """
     scad = Path(scad_path)
     out = Path(out_dir)
-    result = evaluate(scad)
+    budget = Budget()  # one time limit and triangle count for evaluation and meshing
+    result = evaluate(scad, budget)
     files = list(getattr(result, "files", ()) or [scad])
     digest = inputs_sha256(files)
     scene_path = out / "scene.json"
     if is_up_to_date(scene_path, digest):
         print(f"{scene_path}: up to date")
         return scene_path
-    built = build_bodies(result.nodes, str(scad))
+    built = build_bodies(result.nodes, str(scad), budget)
     return write_scene(built, out, _source_label(scad), digest)
 
 

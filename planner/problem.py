@@ -2,8 +2,15 @@
 
 Layout (every section optional except the two top-level keys)::
 
-    scene = "../build/scene.json"      # relative to the problem file's folder
+    scene = "../build/scene.json"      # relative to the problem file's folder: a scene.json,
+                                       # an OMPL.app .cfg or a .toml of [[bodies]]
     moving = "primary_shaft_assembly"
+    # or, instead of scene: the bodies' mesh files here (geometry.scene_sources)
+    # [[bodies]]
+    # name = "peg"; mesh = "peg.stl"; position = [...]; rotation_deg = [...]
+
+    [world]                            # geometry.world_options: workbench on/off/height,
+    workbench = true                   # open meshes, the reference point
 
     [start]                            # default: the body's placement in the scene
     pose = [x, y, z, qw, qx, qy, qz]   # or: position = [x, y, z], rotation_deg = [rx, ry, rz]
@@ -22,7 +29,9 @@ Each option is declared once, on its dataclass field (``planner.schema.option``:
 unit, check, help); ``SECTIONS`` maps the file's sections to those dataclasses, and the
 loader, the command-line overrides (``apply_overrides``, ``apply_settings``), plan.json's
 ``options`` block and the README's options table (``options_table``) are derived from
-them. Angles in the file are degrees (OpenSCAD's ``rotate([rx, ry, rz])`` order);
+them ([world] has its own reader in geometry, which may not import the planner). An
+OMPL.app ``.cfg`` is a problem too (``planner.omplapp_problem.load_any_problem``).
+Angles in the file are degrees (OpenSCAD's ``rotate([rx, ry, rz])`` order);
 everything inside is mm and radians. Every error is an ``InputError`` of one line naming
 the file, the dotted key and the value.
 """
@@ -43,9 +52,10 @@ from numpy.typing import NDArray
 from geometry import pose as P
 from geometry.errors import InputError
 from geometry.formats.poses import QUAT_TOL
+from geometry.world_options import WorldOptions, defaults_for_scene, read_world_options
 from planner.bounds import BoundsSpec
 from planner.goal import GoalSpec
-from planner.options import PlannerOptions
+from planner.options import LENGTH, PlannerOptions
 from planner.schema import (
     MAX_LENGTH_MM,
     Number,
@@ -92,9 +102,32 @@ class StartSpec:
         help="continue the release out of a touching start this much further before "
         "planning (0: off)",
     )
+    release_clearance: float | None = option(
+        "release_clearance_mm",
+        None,
+        LENGTH,
+        unit="mm",
+        help="the release out of a touching start ends this far from everything (beyond "
+        "planner.clearance_mm)",
+        none_means="derived from the body radius (planner.scale_defaults)",
+    )
+    release_travel: float | None = option(
+        "release_travel_mm",
+        None,
+        LENGTH,
+        unit="mm",
+        help="longest release segment searched (body-point travel)",
+        none_means="derived from the body radius (planner.scale_defaults)",
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+    def release_given(self) -> tuple[tuple[str, float], ...]:
+        """The release lengths given (``release_clearance``, ``release_travel``: mm), for
+        ``planner.scale_defaults.derive``."""
+        names = ("release_clearance", "release_travel")
+        return tuple((n, float(getattr(self, n))) for n in names if getattr(self, n) is not None)
 
 
 #: the problem file's option sections and the dataclass each one fills
@@ -106,7 +139,7 @@ SECTIONS: dict[str, type] = {
     "shortcut": ShortcutOptions,
     "trajectory": TrajectoryOptions,
 }
-TOP_KEYS = ("scene", "moving", *SECTIONS)
+TOP_KEYS = ("scene", "bodies", "moving", "world", *SECTIONS)
 #: the Problem field of each section
 FIELDS = {
     "start": "start_spec",
@@ -133,11 +166,20 @@ class Problem:
     planner: PlannerOptions
     shortcut: ShortcutOptions
     trajectory: TrajectoryOptions
+    world: WorldOptions = WorldOptions()
+    #: the PlannerOptions fields the file (or the command line) gave; the others are
+    #: defaults, some of them derived from the problem's scale (planner.scale_defaults)
+    planner_given: frozenset[str] = frozenset()
 
     @property
     def liftoff_mm(self) -> float:
         """``start.liftoff_mm``."""
         return self.start_spec.liftoff
+
+    @property
+    def release_given(self) -> tuple[tuple[str, float], ...]:
+        """``start.release_clearance_mm`` and ``release_travel_mm`` when given."""
+        return self.start_spec.release_given()
 
     def options_json(self) -> dict[str, dict[str, Any]]:
         """plan.json's ``options``: the planner, shortcut and trajectory sections as
@@ -155,6 +197,7 @@ class Problem:
         return {
             "file": str(self.source),
             "scene": str(self.scene),
+            "world": self.world.to_json(),
             "moving": self.moving,
             "start": _l(self.start),
             "liftoff_mm": self.liftoff_mm,
@@ -201,12 +244,15 @@ def _pose(src: str, section: str, table: dict[str, Any]) -> NDArray[np.float64] 
     return None
 
 
-def _section(src: str, data: dict[str, Any], section: str, extra: Iterable[str] = ()) -> Any:
-    """The dataclass of ``section`` read from the file's table (absent: the defaults)."""
+def _section(
+    src: str, data: dict[str, Any], section: str, extra: Iterable[str] = ()
+) -> tuple[Any, frozenset[str]]:
+    """The dataclass of ``section`` read from the file's table (absent: the defaults) and
+    the names of the fields the table gave."""
     cls = SECTIONS[section]
     kwargs = read_section(cls, data.get(section, {}), src, section, extra)
     try:
-        return cls(**kwargs)
+        return cls(**kwargs), frozenset(kwargs)
     except ValueError as e:  # a rule across fields (bounds.lo with bounds.hi)
         raise InputError(f"{src}: {e}") from None
 
@@ -231,6 +277,10 @@ def load_problem(path: str | Path) -> Problem:
     for k in data:
         if k not in TOP_KEYS:
             raise InputError(f"{src}: unknown key {k!r} (allowed: {', '.join(sorted(TOP_KEYS))})")
+    if "bodies" in data:  # the scene is this file's [[bodies]]
+        if "scene" in data:
+            raise InputError(f"{src}: scene and [[bodies]] exclude each other (give one)")
+        data = {**data, "scene": path.name}
     for key in ("scene", "moving"):
         if key not in data:
             raise InputError(f"{src}: missing required key {key!r}")
@@ -248,18 +298,23 @@ def load_problem(path: str | Path) -> Problem:
         moving=data["moving"],
         start=_pose(src, "start", data.get("start", {})),
         goal=_pose(src, "goal", data.get("goal", {})),
-        **{FIELDS[k]: v for k, v in specs.items()},
+        world=read_world_options(src, data.get("world", {}), defaults_for_scene(scene)),
+        planner_given=specs["planner"][1],
+        **{FIELDS[k]: spec for k, (spec, _) in specs.items()},
     )
 
 
 def _with(problem: Problem, section: str, where: str, **changes: Any) -> Problem:
     """``problem`` with fields of one section's dataclass replaced (checked again; a rule
-    across fields broken is an InputError starting with ``where``)."""
+    across fields broken is an InputError starting with ``where``); planner fields so
+    set count as given (``planner_given``)."""
     name = FIELDS[section]
+    given = problem.planner_given | (frozenset(changes) if section == "planner" else frozenset())
     try:
-        return replace(problem, **{name: replace(getattr(problem, name), **changes)})
+        spec = replace(getattr(problem, name), **changes)
     except ValueError as e:
         raise InputError(f"{where}: {e}") from None
+    return replace(problem, **{name: spec}, planner_given=given)
 
 
 def apply_overrides(
@@ -293,5 +348,12 @@ def apply_settings(problem: Problem, settings: Iterable[str], flag: str = "--set
 
 
 def options_table() -> list[str]:
-    """The README's options table (Markdown rows), from the declarations."""
-    return docs_rows(SECTIONS)
+    """The README's options table (Markdown rows), from the declarations; the lengths
+    ``planner.scale_defaults`` derives when a file does not give them show their rule."""
+    from planner.scale_defaults import PLANNER_FIELDS, RULES
+
+    fields = {name: "planner" for name in PLANNER_FIELDS}
+    fields.update(release_clearance="start", release_travel="start")
+    return docs_rows(
+        SECTIONS, {f"{sec}.{name}": f"{RULES[name][0]} †" for name, sec in fields.items()}
+    )

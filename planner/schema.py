@@ -442,17 +442,21 @@ def _default_text(opt: Option, default: Any) -> str:
     return _num(default)
 
 
-def docs_rows(sections: Mapping[str, type]) -> list[str]:
+def docs_rows(sections: Mapping[str, type], derived: Mapping[str, str] | None = None) -> list[str]:
     """Markdown table rows (key, unit, default, allowed values, meaning) of every declared
-    option of each section's dataclass, with a header."""
+    option of each section's dataclass, with a header; ``derived`` maps
+    ``"section.field"`` to the text of a default derived elsewhere (it replaces the
+    declared default in the table)."""
+    derived = {} if derived is None else derived
     rows = [
         "| key | unit | default | allowed | meaning |",
         "| --- | --- | --- | --- | --- |",
     ]
     for section, cls in sections.items():
-        for _, opt, default in declared(cls):
+        for name, opt, default in declared(cls):
+            text = derived.get(f"{section}.{name}") or _default_text(opt, default)
             rows.append(
-                f"| `{section}.{opt.key}` | {opt.unit or '—'} | {_default_text(opt, default)} "
+                f"| `{section}.{opt.key}` | {opt.unit or '—'} | {text} "
                 f"| {opt.check.describe()} | {opt.help} |"
             )
     return rows

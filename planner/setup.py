@@ -1,21 +1,24 @@
 """From a problem to everything planning needs: world, state space, start, release, goal.
 
 ``prepare`` runs small named steps, each raising ``InputError`` for anything the user must
-fix: ``load_world`` (the collision world and the static bodies' box), ``state_space``
-(the reference-point bounds), ``resolve_start`` (the start, its contact report, the release
-out of a touching start and its lift-off), ``resolve_goal`` (the goal and its approach
-pose, each checked free and in bounds) and ``check_clearance`` (the required clearance
-where the path must begin and end, and the set-down).
+fix: ``load_world`` (the collision world of the scene source with its ``[world]``
+options, the static bodies' box and the reference-point bounds:
+``planner.world_setup``), ``scaled_defaults`` (the planner's lengths not given, derived
+from the body radius and the workspace: ``planner.scale_defaults``), ``resolve_start``
+(the start, its contact report, the release out of a touching start and its lift-off),
+``resolve_goal`` (the goal and its approach pose, each checked free and in bounds) and
+``check_clearance`` (the required clearance where the path must begin and end, and the
+set-down).
 
-The world is used through ``planner.validity.SceneWorld``; only ``load_world`` names the
-concrete ``geometry.collision.CollisionWorld``, and the release comes from the public
-``geometry.collision`` namespace.
+The world is used through ``planner.validity.SceneWorld``; it is built by
+``planner.world_setup`` (the only place naming the concrete ``CollisionWorld``), and the
+release comes from the public ``geometry.collision`` namespace.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -23,11 +26,12 @@ from numpy.typing import NDArray
 
 from geometry import pose as P
 from geometry.errors import InputError
-from planner.bounds import body_length, default_bounds
 from planner.goal import approach_pose, goal_pose
 from planner.problem import Problem
+from planner.scale_defaults import Scale, ScaledDefaults, derive
 from planner.se3 import SE3Space
 from planner.validity import SceneWorld
+from planner.world_setup import BuiltWorld, build_world, static_box_of
 
 __all__ = [
     "Setup",
@@ -35,6 +39,7 @@ __all__ = [
     "prepare",
     "load_world",
     "state_space",
+    "scaled_defaults",
     "resolve_start",
     "resolve_goal",
     "check_clearance",
@@ -62,6 +67,10 @@ class Setup:
     box: Box
     liftoff: Array | None = None
     timings: dict[str, float] = field(default_factory=dict)
+    #: plan.json's ``world`` (options, the scene source, open surfaces, what was checked)
+    world_record: dict[str, Any] = field(default_factory=dict)
+    #: plan.json's ``scale_defaults`` (planner.scale_defaults: each length, given or derived)
+    scale_record: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -83,49 +92,34 @@ def _fmt(p: Array) -> str:
 
 
 def static_box(scene: Any, moving: str, around: tuple[str, ...] | None) -> Box:
-    """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)."""
-    from geometry.formats.scene_json import read_scene
+    """World bounding box (lo, hi) of the static bodies named ``around`` (default: all)
+    of the scene source ``scene`` (``geometry.scene_sources``)."""
+    from geometry.scene_sources import read_scene_source
 
-    bodies = {b.name: b for b in read_scene(scene).bodies if b.name != moving}
-    names = list(bodies) if around is None else list(around)
-    for n in names:
-        if n not in bodies:
-            raise InputError(
-                f"bounds.around: body {n!r} is not a static body of the scene; "
-                f"bodies: {', '.join(bodies)}"
-            )
-    if not names:
-        raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
-    pts = []
-    for n in names:
-        v = np.asarray(bodies[n].mesh.vertices, dtype=np.float64)
-        m = bodies[n].placement
-        pts.append(v @ m[:3, :3].T + m[:3, 3])
-    allp = np.vstack(pts)
-    return allp.min(axis=0), allp.max(axis=0)
+    return static_box_of(read_scene_source(scene), moving, around)
 
 
-def load_world(problem: Problem) -> tuple[SceneWorld, Box]:
-    """The collision world of the problem's scene and moving body (its certification
-    backend built with it) and the box of the static bodies ``bounds.around``."""
-    from geometry.collision import CollisionWorld
-
-    world = CollisionWorld.from_scene(problem.scene, moving=problem.moving)
-    world.backend  # noqa: B018 -- build the certification backend's BVHs with the world
-    return world, static_box(problem.scene, problem.moving, problem.bounds.around)
+def load_world(problem: Problem) -> BuiltWorld:
+    """The collision world of the problem's scene source and moving body (its
+    certification backend built with it), the static bodies' box and the bounds."""
+    built = build_world(problem)
+    built.world.backend  # noqa: B018 -- build the certification backend's BVHs with the world
+    return built
 
 
-def state_space(problem: Problem, world: SceneWorld, box: Box) -> SE3Space:
-    """The SE(3) space over the reference-point bounds: ``bounds.lo``/``hi`` when given,
-    else ``box`` grown by ``bounds.margin_mm`` (default: the body's length), not below the
-    bench."""
-    b = problem.bounds
-    if b.lo is not None and b.hi is not None:
-        lo, hi = b.lo, b.hi
-    else:
-        margin = b.margin if b.margin is not None else body_length(world.moving_mesh.vertices)
-        lo, hi = default_bounds(box[0], box[1], margin, world.bench_z)
-    return SE3Space(world.reference_point, world.radius, lo, hi)
+def state_space(built: BuiltWorld) -> SE3Space:
+    """The SE(3) space of the world's moving body over the reference-point bounds."""
+    world = built.world
+    return SE3Space(world.reference_point, world.radius, built.lo, built.hi)
+
+
+def scaled_defaults(problem: Problem, space: SE3Space) -> tuple[Problem, ScaledDefaults]:
+    """The problem with the planner's lengths it does not give derived from the body radius
+    and the workspace (``planner.scale_defaults``), and the derivation (its release
+    lengths and plan.json's record)."""
+    scale = Scale.of(space.radius, space.lo, space.hi)
+    scaled = derive(problem.planner, problem.planner_given, scale, dict(problem.release_given))
+    return replace(problem, planner=scaled.planner), scaled
 
 
 def _in_bounds(space: SE3Space, name: str, pose: Array) -> None:
@@ -150,24 +144,23 @@ def _enclosed(world: SceneWorld, name: str, pose: Array) -> None:
         raise InputError(f"{name}: pose {_fmt(pose)}: {'; '.join(inside)}")
 
 
-def _release(world: SceneWorld, start: Array, report: Any, clearance: float) -> Any:
-    """The release out of a touching ``start`` (contact ``report``) to the target clearance
-    beyond ``clearance``; InputError when the body penetrates or no release exists."""
-    from geometry.collision import (
-        TARGET_CLEARANCE_MM,
-        VOLUME_TOL_MM3,
-        ReleaseError,
-        find_release,
-    )
+def _release(
+    world: SceneWorld, start: Array, report: Any, clearance: float, scaled: ScaledDefaults
+) -> Any:
+    """The release out of a touching ``start`` (contact ``report``) to the (scale-aware)
+    release clearance beyond ``clearance``, within the release travel; InputError when
+    the start penetrates, cannot be decided, or no release exists."""
+    from geometry.collision import ReleaseError, find_release
+    from planner.world_checks import check_start_contact
 
-    if report.intersection_volume_mm3 > VOLUME_TOL_MM3:
-        raise InputError(
-            f"start: the body penetrates {', '.join(report.colliding)} "
-            f"(intersection volume {report.intersection_volume_mm3:.6g} mm^3)"
-        )
+    check_start_contact(world, report)  # penetrating, or not decidable: InputError
     try:
-        # the release ends TARGET_CLEARANCE_MM beyond the required clearance
-        return find_release(world, start, target_clearance_mm=TARGET_CLEARANCE_MM + clearance)
+        return find_release(
+            world,
+            start,
+            target_clearance_mm=scaled.release_clearance + clearance,
+            max_travel_mm=scaled.release_travel,
+        )
     except ReleaseError as e:
         raise InputError(f"start: touches {', '.join(report.colliding)} and {e}") from None
 
@@ -200,10 +193,13 @@ def _liftoff(
     return None
 
 
-def resolve_start(problem: Problem, world: SceneWorld, space: SE3Space) -> StartResolution:
+def resolve_start(
+    problem: Problem, world: SceneWorld, space: SE3Space, scaled: ScaledDefaults
+) -> StartResolution:
     """The start (the problem's, else the body's placement in the scene) checked in bounds
-    and not inside an obstacle; when it touches, the release out of it and its lift-off
-    (``start.liftoff_mm``); planning begins at the last of these."""
+    and not inside an obstacle; when it touches, the release out of it (``scaled``: its
+    clearance and travel) and its lift-off (``start.liftoff_mm``); planning begins at the
+    last of these."""
     start = world.start_pose.copy() if problem.start is None else problem.start.copy()
     _in_bounds(space, "start", start)
     t0 = time.perf_counter()
@@ -216,7 +212,7 @@ def resolve_start(problem: Problem, world: SceneWorld, space: SE3Space) -> Start
     plan_start = start
     clearance = problem.planner.clearance
     if not world.is_free(start):
-        release = _release(world, start, report, clearance)
+        release = _release(world, start, report, clearance, scaled)
         plan_start = np.asarray(release.end, dtype=np.float64)
         if problem.liftoff_mm > 0:
             liftoff = _liftoff(world, space, release, problem.liftoff_mm, clearance)
@@ -236,6 +232,11 @@ def resolve_goal(
     if problem.goal is not None:
         goal = problem.goal.copy()
     else:
+        if not world.workbench:
+            raise InputError(
+                "goal: the default goal rests the body on the workbench, and this world has "
+                "none ([world] workbench = false); give goal.pose or goal.position"
+            )
         spec = problem.goal_spec
         goal = goal_pose(
             world.moving_mesh,
@@ -295,14 +296,19 @@ def check_clearance(
 
 
 def prepare(problem: Problem) -> Setup:
-    """Load the world; resolve bounds, start, release, goal and approach (else InputError)."""
+    """Load the world; resolve bounds, start, release, goal and approach (else InputError);
+    the planner's lengths not given are derived from the problem's scale."""
+    from planner.world_checks import world_record
+
     t0 = time.perf_counter()
-    world, box = load_world(problem)
+    built = load_world(problem)
     t_world = time.perf_counter() - t0
-    space = state_space(problem, world, box)
-    begin = resolve_start(problem, world, space)
+    world = built.world
+    space = state_space(built)
+    problem, scaled = scaled_defaults(problem, space)
+    begin = resolve_start(problem, world, space, scaled)
     t2 = time.perf_counter()
-    goal, approach = resolve_goal(problem, world, space, box, begin.start)
+    goal, approach = resolve_goal(problem, world, space, built.box, begin.start)
     check_clearance(problem, world, begin, goal, approach)
     t_goal = time.perf_counter() - t2
     return Setup(
@@ -315,7 +321,7 @@ def prepare(problem: Problem) -> Setup:
         plan_start=begin.plan_start,
         goal=goal,
         approach=approach,
-        box=box,
+        box=built.box,
         liftoff=begin.liftoff,
         timings={
             "load_world_s": t_world,
@@ -323,4 +329,6 @@ def prepare(problem: Problem) -> Setup:
             "release_s": begin.release_s,
             "goal_s": t_goal,
         },
+        world_record=world_record(problem, built),
+        scale_record=scaled.record,
     )

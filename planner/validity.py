@@ -156,6 +156,8 @@ class SceneWorld(WorldLike, Protocol):
 
     moving_mesh: trimesh.Trimesh
     bench_z: float
+    #: False when the scene has no workbench (``[world] workbench = false``)
+    workbench: bool
     start_pose: NDArray[np.float64]
     stats: dict[str, int]
 

@@ -35,6 +35,7 @@ import numpy as np
 
 from geometry.errors import InputError
 from geometry.formats.atomic import atomic_path, write_text_atomic
+from geometry.formats.jsonio import json_text
 from scripts.bench_common import RUN_FIELDS, BenchProblem, empty_run, jsonable
 
 PLANNERS: tuple[str, ...] = ("ours", "ours-parallel", "ompl-rrtconnect", "ompl-rrt")
@@ -311,7 +312,7 @@ def write_results(
 ) -> None:
     """Write ``results.json`` atomically."""
     doc = {"machine": machine, "date": date, "config": config, "runs": runs}
-    write_text_atomic(out / "results.json", json.dumps(doc, indent=1, default=jsonable) + "\n")
+    write_text_atomic(out / "results.json", json_text(doc, default=jsonable, indent=1) + "\n")
 
 
 # ---------------------------------------------------------------------------------------
@@ -737,7 +738,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     _clear_previous(out)
     problem_json = out / "problem.json"
-    write_text_atomic(problem_json, json.dumps(problem.to_json(), indent=1) + "\n")
+    write_text_atomic(problem_json, json_text(problem.to_json(), indent=1) + "\n")
     from scripts.bench_ompl import GOAL_BIAS, RESOLUTION, so3_weight
 
     date = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -56,3 +57,10 @@ def write_json(path: str | os.PathLike[str], document: Any, indent: int = 2) -> 
     JSON (``allow_nan=False``) with a final newline."""
     text = json.dumps(plain_json(document), indent=indent, allow_nan=False) + "\n"
     write_text_atomic(path, text)
+
+
+def json_text(doc: Any, default: Callable[[Any], Any] | None = None, **kwargs: Any) -> str:
+    """``doc`` as strict JSON text: ``plain_json`` of it dumped with ``allow_nan=False``, so
+    non-finite floats are ``null``, never ``NaN``/``Infinity``; ``default`` and ``kwargs``
+    as for ``json.dumps``."""
+    return json.dumps(plain_json(doc), allow_nan=False, default=default, **kwargs)
