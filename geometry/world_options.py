@@ -26,11 +26,21 @@ through plan.json (``world``), so verify and render rebuild the same world.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from geometry.errors import InputError
+from geometry.schema import (
+    MAX_COORDINATE_MM,
+    Choice,
+    Flag,
+    NameOrPoint,
+    Number,
+    check_fields,
+    declared,
+    option,
+    read_section,
+)
 
 __all__ = [
     "OMPLAPP_WORLD",
@@ -43,27 +53,47 @@ __all__ = [
 
 OPEN_MESH_POLICIES = ("surface", "error")
 REFERENCE_NAMES = ("bbox", "origin")
-WORLD_KEYS = ("workbench", "workbench_z_mm", "open_meshes", "reference_point")
 
 
 @dataclass(frozen=True)
 class WorldOptions:
-    """How the world is built: ``workbench`` on or off and its top ``workbench_z`` (mm;
-    None: the static bodies' lowest point), the ``open_meshes`` policy, and the
+    """How the world is built (``[world]``), each option declared once
+    (``geometry.schema``): ``workbench`` on or off and its top ``workbench_z`` (mm; None:
+    the static bodies' lowest point), the ``open_meshes`` policy, and the
     ``reference_point`` ("bbox", "origin" or a local point in mm)."""
 
-    workbench: bool = True
-    workbench_z: float | None = None
-    open_meshes: str = "surface"
-    reference_point: str | tuple[float, float, float] = "bbox"
+    workbench: bool = option(
+        "workbench", True, Flag(), help="a workbench under the scene (false: none)"
+    )
+    workbench_z: float | None = option(
+        "workbench_z_mm",
+        None,
+        Number(-MAX_COORDINATE_MM, MAX_COORDINATE_MM),
+        unit="mm",
+        help="the workbench's top (needs workbench = true)",
+        none_means="the lowest point of the static bodies",
+    )
+    open_meshes: str = option(
+        "open_meshes",
+        "surface",
+        Choice(OPEN_MESH_POLICIES),
+        help="a body that is not a closed solid: checked by its surface, or refused",
+    )
+    reference_point: str | tuple[float, float, float] = option(
+        "reference_point",
+        "bbox",
+        NameOrPoint(REFERENCE_NAMES),
+        unit="mm",
+        help="the body point the bounds constrain and the motion moves straight: the "
+        "centre of the moving mesh's box, its frame's origin, or a local point",
+    )
 
     def __post_init__(self) -> None:
-        if self.open_meshes not in OPEN_MESH_POLICIES:
-            raise ValueError(f"open_meshes must be one of {OPEN_MESH_POLICIES}")
-        if isinstance(self.reference_point, str) and self.reference_point not in REFERENCE_NAMES:
-            raise ValueError(f"reference_point must be one of {REFERENCE_NAMES} or a point")
+        check_fields(self)
         if self.workbench_z is not None and not self.workbench:
-            raise ValueError("workbench_z needs workbench = true")
+            raise ValueError(
+                f"world.workbench_z_mm = {self.workbench_z!r} needs world.workbench = true"
+            )
 
     def reference_point_local(self) -> tuple[float, float, float] | None:
         """The local reference point (mm): None for "bbox" (the world's default, the
@@ -103,51 +133,19 @@ def defaults_for_scene(scene: Any) -> WorldOptions:
     return OMPLAPP_WORLD if str(scene).lower().endswith(".cfg") else WorldOptions()
 
 
-def _bool(src: str, key: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise InputError(f"{src}: world.{key} must be true or false, got {value!r}")
-    return value
-
-
-def _finite(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+#: the [world] table's keys
+WORLD_KEYS = tuple(opt.key for _, opt, _ in declared(WorldOptions))
 
 
 def read_world_options(src: str, table: Any, defaults: WorldOptions | None = None) -> WorldOptions:
     """Validate a ``[world]`` table of ``src`` into WorldOptions (keys not given keep
-    ``defaults``' values); InputError naming the key and value."""
+    ``defaults``' values; without a workbench, no workbench top); InputError naming the
+    file, the key and the value."""
     base = WorldOptions() if defaults is None else defaults
-    if not isinstance(table, dict):
-        raise InputError(f"{src}: [world] must be a table, got {table!r}")
-    for k in table:
-        if k not in WORLD_KEYS:
-            raise InputError(
-                f"{src}: unknown key 'world.{k}' (allowed: {', '.join(sorted(WORLD_KEYS))})"
-            )
-    bench = _bool(src, "workbench", table["workbench"]) if "workbench" in table else base.workbench
-    z = base.workbench_z if bench else None
-    if "workbench_z_mm" in table:
-        z = table["workbench_z_mm"]
-        if not _finite(z):
-            raise InputError(f"{src}: world.workbench_z_mm must be a finite number, got {z!r}")
-        if not bench:
-            raise InputError(f"{src}: world.workbench_z_mm = {z!r} needs world.workbench = true")
-        z = float(z)
-    policy = table.get("open_meshes", base.open_meshes)
-    if policy not in OPEN_MESH_POLICIES:
-        raise InputError(
-            f"{src}: world.open_meshes must be one of {OPEN_MESH_POLICIES}, got {policy!r}"
-        )
-    ref: Any = table.get("reference_point", base.reference_point)
-    if isinstance(ref, list):
-        if len(ref) != 3 or not all(_finite(c) for c in ref):
-            raise InputError(
-                f'{src}: world.reference_point must be "bbox", "origin" or 3 finite '
-                f"numbers, got {ref!r}"
-            )
-        ref = tuple(float(c) for c in ref)
-    elif not (isinstance(ref, tuple) or ref in REFERENCE_NAMES):
-        raise InputError(
-            f'{src}: world.reference_point must be "bbox", "origin" or [x, y, z], got {ref!r}'
-        )
-    return WorldOptions(bench, z, policy, ref)
+    kwargs = read_section(WorldOptions, table, src, "world")
+    if not kwargs.get("workbench", base.workbench) and "workbench_z" not in kwargs:
+        kwargs["workbench_z"] = None
+    try:
+        return replace(base, **kwargs)
+    except ValueError as e:  # the workbench top without a workbench
+        raise InputError(f"{src}: {e}") from None

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.schema import MAX_LENGTH_MM, Names, Number, Vector, check_fields, option
+from geometry.schema import MAX_LENGTH_MM, Names, Number, Vector, check_fields, option
 
 __all__ = ["BoundsSpec", "default_bounds", "body_length"]
 

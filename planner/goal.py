@@ -20,7 +20,7 @@ import trimesh
 from numpy.typing import ArrayLike, NDArray
 
 from geometry import pose as P
-from planner.schema import MAX_LENGTH_MM, Choice, Number, check_fields, option
+from geometry.schema import MAX_LENGTH_MM, Choice, Number, check_fields, option
 
 __all__ = ["GoalSpec", "rest_orientation", "goal_pose", "approach_pose", "is_statically_stable"]
 
@@ -31,7 +31,7 @@ SIDES = ("+y", "-y", "+x", "-x")
 class GoalSpec:
     """Where the body rests (``[goal]`` of a problem file without an explicit pose): which
     wall of the static bodies' box, how far outside it, the gap above the bench, each
-    option declared once (``planner.schema``)."""
+    option declared once (``geometry.schema``)."""
 
     side: str = option(
         "side", "+y", Choice(SIDES), help="the wall of the static bodies' box the body rests beside"

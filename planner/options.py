@@ -1,6 +1,6 @@
 """The planner's options (``[planner]`` of a problem file), each declared once.
 
-Every field carries its problem-file key, unit, check and help text (``planner.schema``):
+Every field carries its problem-file key, unit, check and help text (``geometry.schema``):
 the problem loader, the command-line overrides, plan.json's ``options`` block and the
 README's options table are derived from these declarations. Lengths are body-point
 displacements in mm (the SE(3) metric), times in s.
@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from planner.schema import (
+from geometry.schema import (
     MAX_COUNT,
     MAX_LENGTH_MM,
     MAX_TIME_S,
@@ -44,7 +44,7 @@ POSITIVE_COUNT = Integer(1, MAX_COUNT)
 
 @dataclass(frozen=True)
 class PlannerOptions:
-    """Planner settings; see each field's ``help`` (``planner.schema.declared``) or the
+    """Planner settings; see each field's ``help`` (``geometry.schema.declared``) or the
     README's options table. Direct construction checks every field (ValueError)."""
 
     planner: str = option(

@@ -25,15 +25,17 @@ Layout (every section optional except the two top-level keys)::
     [shortcut]                         # planner.shortcut.ShortcutOptions
     [trajectory]                       # planner.trajectory.TrajectoryOptions
 
-Each option is declared once, on its dataclass field (``planner.schema.option``: key,
+Each option is declared once, on its dataclass field (``geometry.schema.option``: key,
 unit, check, help); ``SECTIONS`` maps the file's sections to those dataclasses, and the
 loader, the command-line overrides (``apply_overrides``, ``apply_settings``), plan.json's
 ``options`` block and the README's options table (``options_table``) are derived from
-them ([world] has its own reader in geometry, which may not import the planner). An
-OMPL.app ``.cfg`` is a problem too (``planner.omplapp_problem.load_any_problem``).
-Angles in the file are degrees (OpenSCAD's ``rotate([rx, ry, rz])`` order);
-everything inside is mm and radians. Every error is an ``InputError`` of one line naming
-the file, the dotted key and the value.
+them (``[world]``'s dataclass is ``geometry.world_options.WorldOptions``, declared the
+same way: geometry may not import the planner, so the declarations live in
+``geometry.schema``). An OMPL.app ``.cfg`` is a problem too
+(``planner.omplapp_problem.load_any_problem``). Angles in the file are degrees
+(OpenSCAD's ``rotate([rx, ry, rz])`` order); everything inside is mm and radians.
+Every error is an ``InputError`` of one line naming the file, the dotted key and the
+value.
 """
 
 from __future__ import annotations
@@ -52,11 +54,7 @@ from numpy.typing import NDArray
 from geometry import pose as P
 from geometry.errors import InputError
 from geometry.formats.poses import QUAT_TOL
-from geometry.world_options import WorldOptions, defaults_for_scene, read_world_options
-from planner.bounds import BoundsSpec
-from planner.goal import GoalSpec
-from planner.options import LENGTH, PlannerOptions
-from planner.schema import (
+from geometry.schema import (
     MAX_LENGTH_MM,
     Number,
     Vector,
@@ -69,6 +67,10 @@ from planner.schema import (
     read_section,
     to_table,
 )
+from geometry.world_options import WorldOptions, defaults_for_scene, read_world_options
+from planner.bounds import BoundsSpec
+from planner.goal import GoalSpec
+from planner.options import LENGTH, PlannerOptions
 from planner.shortcut import ShortcutOptions
 from planner.trajectory import TrajectoryOptions
 
@@ -132,6 +134,7 @@ class StartSpec:
 
 #: the problem file's option sections and the dataclass each one fills
 SECTIONS: dict[str, type] = {
+    "world": WorldOptions,
     "start": StartSpec,
     "goal": GoalSpec,
     "bounds": BoundsSpec,
@@ -139,9 +142,10 @@ SECTIONS: dict[str, type] = {
     "shortcut": ShortcutOptions,
     "trajectory": TrajectoryOptions,
 }
-TOP_KEYS = ("scene", "bodies", "moving", "world", *SECTIONS)
+TOP_KEYS = ("scene", "bodies", "moving", *SECTIONS)
 #: the Problem field of each section
 FIELDS = {
+    "world": "world",
     "start": "start_spec",
     "goal": "goal_spec",
     "bounds": "bounds",
@@ -289,8 +293,10 @@ def load_problem(path: str | Path) -> Problem:
     scene = Path(data["scene"])
     if not scene.is_absolute():
         scene = Path(os.path.normpath(path.parent / scene))
-    specs = {
-        k: _section(src, data, k, POSE_KEYS if k in ("start", "goal") else ()) for k in SECTIONS
+    specs = {  # [world] below: its defaults depend on the scene source
+        k: _section(src, data, k, POSE_KEYS if k in ("start", "goal") else ())
+        for k in SECTIONS
+        if k != "world"
     }
     return Problem(
         source=path,

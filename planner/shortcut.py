@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry.schema import MAX_LENGTH_MM, Integer, Number, check_fields, option, to_table
 from planner.motion import MotionValidator
-from planner.schema import MAX_LENGTH_MM, Integer, Number, check_fields, option, to_table
 from planner.se3 import SE3Space
 
 __all__ = ["ShortcutOptions", "ShortcutStats", "shortcut", "path_length", "MAX_SHORTCUTS"]
@@ -28,7 +28,7 @@ MAX_SHORTCUTS = 100_000
 @dataclass(frozen=True)
 class ShortcutOptions:
     """Shortcutting (``[shortcut]`` of a problem file), each option declared once
-    (``planner.schema``)."""
+    (``geometry.schema``)."""
 
     iterations: int = option(
         "iterations",

@@ -30,8 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from geometry import pose as P
+from geometry.schema import MAX_LENGTH_MM, MIN_STEP_MM, Number, check_fields, option, to_table
 from planner.blend import Blend, Cruise
-from planner.schema import MAX_LENGTH_MM, MIN_STEP_MM, Number, check_fields, option, to_table
 from planner.se3 import SE3Space
 from planner.speedplan import (
     Geometry,

@@ -26,8 +26,8 @@ from geometry.errors import InputError
 def _declared_help(name: str) -> str:
     """The ``--help`` text of a planner option from its declaration: help, allowed values,
     the problem-file key it overrides."""
+    from geometry.schema import declared
     from planner.options import PlannerOptions
-    from planner.schema import declared
 
     opt = next(o for n, o, _ in declared(PlannerOptions) if n == name)
     unit = f" ({opt.unit})" if opt.unit else ""

@@ -27,7 +27,11 @@ def test_defaults_and_values() -> None:
     [
         ({"bench": True}, "unknown key 'world.bench'"),
         ({"workbench": "no"}, "world.workbench must be true or false, got 'no'"),
-        ({"workbench_z_mm": "low"}, "world.workbench_z_mm must be a finite number"),
+        ({"workbench_z_mm": "low"}, "world.workbench_z_mm must be a number >= -1e"),
+        ({"workbench_z_mm": 1e300}, r"world.workbench_z_mm must be .* got 1e\+300"),
+        ({"workbench_z_mm": True}, "world.workbench_z_mm must be a number .* got true"),
+        ({"workbench": 1}, "world.workbench must be true or false, got 1"),
+        ({"reference_point": [1, 2, True]}, "world.reference_point must be"),
         ({"workbench": False, "workbench_z_mm": 1.0}, "world.workbench_z_mm = 1.0 needs"),
         ({"open_meshes": "ignore"}, "world.open_meshes must be one of"),
         ({"reference_point": "centre"}, "world.reference_point must be"),

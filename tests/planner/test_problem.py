@@ -293,8 +293,12 @@ def test_set_overrides_any_declared_option(scene: Path, tmp_path: Path) -> None:
             "bounds.lo=-50,-50,-50",
             "bounds.hi=50,50,50",
             "planner.clearance_mm=0.5",  # the later one wins
+            "world.open_meshes=error",
+            "world.reference_point=1,2,3",
         ],
     )
+    assert out.world.open_meshes == "error" and out.world.reference_point == (1.0, 2.0, 3.0)
+    assert out.planner_given >= {"clearance", "balance"}
     assert out.planner.clearance == 0.5 and out.planner.balance is False
     assert out.shortcut.iterations == 7 and out.goal_spec.side == "-x"
     np.testing.assert_array_equal(out.bounds.lo, [-50.0, -50.0, -50.0])
@@ -307,6 +311,8 @@ def test_set_overrides_any_declared_option(scene: Path, tmp_path: Path) -> None:
         (["bounds.lo=1,2,3,4"], "--set bounds.lo must be a list of 3 numbers"),
         (["bounds.lo=300,300,300"], "--set: bounds.hi must exceed bounds.lo"),
         (["seed=3"], "--set must be SECTION.KEY=VALUE"),
+        (["world.workbench_z_mm=2", "world.workbench=false"], "--set: world.workbench_z_mm"),
+        (["world.reference_point=centre"], "--set world.reference_point must be"),
     ):
         with pytest.raises(InputError) as e:
             apply_settings(prob, settings)

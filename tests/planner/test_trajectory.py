@@ -10,8 +10,8 @@ import pytest
 import trimesh
 
 from geometry import pose as P
+from geometry.schema import MAX_LENGTH_MM
 from planner.blend import SCurve, quat_exp, right_jacobian_apply
-from planner.schema import MAX_LENGTH_MM
 from planner.se3 import SE3Space
 from planner.trajectory import (
     TrajectoryOptions,

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from geometry.errors import InputError
+from geometry.schema import read_section
 from planner import variants
 from planner.options import PlannerOptions
 from planner.rrt import solve
-from planner.schema import read_section
 from planner.se3 import SE3Space
 from planner.search import Search
 from planner.variants import REACHED, VARIANTS, Core, Variant, variant_names

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 
 from geometry.errors import InputError
-from planner.schema import (
+from geometry.schema import (
     MAX_COUNT,
     CheckError,
     Choice,
     Flag,
     Integer,
+    NameOrPoint,
     Names,
     Number,
     Vector,
@@ -42,6 +43,8 @@ from planner.schema import (
         (Flag(), np.bool_(False), False),
         (Vector(2), [1, 2.5], None),
         (Names(), ["case", "shaft"], ("case", "shaft")),
+        (NameOrPoint(("bbox", "origin")), "origin", "origin"),
+        (NameOrPoint(("bbox",)), [1, 2, 3.5], (1.0, 2.0, 3.5)),
     ],
 )
 def test_checks_accept_and_normalise(check, good, normal) -> None:  # noqa: ANN001
@@ -82,6 +85,10 @@ def test_checks_accept_and_normalise(check, good, normal) -> None:  # noqa: ANN0
         (Names(), []),
         (Names(), ["a", ""]),
         (Names(), "case"),
+        (NameOrPoint(("bbox",)), "centre"),
+        (NameOrPoint(("bbox",)), [1, 2]),
+        (NameOrPoint(("bbox",)), [1, 2, math.inf]),
+        (NameOrPoint(("bbox",)), True),
     ],
 )
 def test_checks_refuse(check, bad) -> None:  # noqa: ANN001

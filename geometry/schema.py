@@ -17,7 +17,11 @@ Checks (each a callable returning the normalised value or raising ``CheckError``
 ``describe()`` used in errors and docs): :class:`Number` (finite, in a range),
 :class:`Integer` (a range, booleans refused), :class:`Choice` (fixed or read from a
 registry when checked), :class:`Flag` (true or false), :class:`Vector` (n finite numbers
-in a range), :class:`Names` (a non-empty list of strings).
+in a range), :class:`NameOrPoint` (a name or a point), :class:`Names` (a non-empty list
+of strings).
+
+It lives on the ground floor (``geometry``) so that every package can declare its
+options with it: ``geometry.world_options`` (``[world]``) and the planner's sections.
 
 Limits are explicit: every length is at most ``MAX_LENGTH_MM`` (1 km) and every step or
 spacing at least ``MIN_STEP_MM`` (1 um: finer steps would ask for billions of checks),
@@ -47,6 +51,7 @@ __all__ = [
     "Choice",
     "Flag",
     "Vector",
+    "NameOrPoint",
     "Names",
     "Option",
     "option",
@@ -244,6 +249,39 @@ class Vector:
             return [float(v) for v in text.split(",")]
         except ValueError:
             raise CheckError(self.describe()) from None
+
+
+@dataclass(frozen=True)
+class NameOrPoint:
+    """One of ``names``, or a point: a list of ``n`` finite numbers in [lo, hi]
+    (normalised to a tuple of floats)."""
+
+    names: tuple[str, ...]
+    n: int = 3
+    lo: float = -MAX_COORDINATE_MM
+    hi: float = MAX_COORDINATE_MM
+
+    def __call__(self, value: Any) -> str | tuple[float, ...]:
+        """The name, or the point as a tuple, or CheckError."""
+        if isinstance(value, str):
+            if value in self.names:
+                return value
+            raise CheckError(self.describe())
+        try:
+            point = Vector(self.n, self.lo, self.hi)(value)
+        except CheckError:
+            raise CheckError(self.describe()) from None
+        return tuple(float(c) for c in point)
+
+    def describe(self) -> str:
+        """``"a", "b" or a list of n numbers, each ...``."""
+        names = ", ".join(f'"{n}"' for n in self.names)
+        point = Vector(self.n, self.lo, self.hi).describe()
+        return f"{names} or {point}"
+
+    def parse(self, text: str) -> str | list[float]:
+        """A name, or ``x,y,z`` on the command line."""
+        return text if text in self.names else Vector(self.n, self.lo, self.hi).parse(text)
 
 
 @dataclass(frozen=True)
