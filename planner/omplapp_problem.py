@@ -20,9 +20,10 @@ from pathlib import Path
 from geometry.omplapp import read_cfg
 from geometry.scene_sources import ROBOT
 from geometry.world_options import OMPLAPP_WORLD
+from planner.bounds import BoundsSpec
 from planner.goal import GoalSpec
-from planner.problem import Problem, load_problem
-from planner.rrt import PlannerOptions
+from planner.options import PlannerOptions
+from planner.problem import Problem, StartSpec, load_problem
 from planner.shortcut import ShortcutOptions
 from planner.trajectory import TrajectoryOptions
 
@@ -45,11 +46,9 @@ def load_omplapp_problem(cfg: str | os.PathLike[str]) -> Problem:
         moving=ROBOT,
         start=p.start_state,
         goal=p.goal_state,
+        start_spec=StartSpec(),
         goal_spec=GoalSpec(),
-        bounds_lo=p.bounds_min.copy(),
-        bounds_hi=p.bounds_max.copy(),
-        bounds_around=None,
-        bounds_margin=None,
+        bounds=BoundsSpec(lo=p.bounds_min.copy(), hi=p.bounds_max.copy()),
         planner=planner,
         shortcut=ShortcutOptions(),
         trajectory=TrajectoryOptions(),

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planner.rrt import PlannerOptions
+from planner.options import PlannerOptions
 
 __all__ = ["RULES", "Scale", "ScaledDefaults", "derive"]
 

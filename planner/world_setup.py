@@ -159,15 +159,12 @@ def build_world(problem: Any) -> BuiltWorld:
     world = None
     if options.workbench:  # the bench first: the default bounds stop at it
         world = world_from_source(scene, problem.moving, options)
-    box = static_box_of(scene, problem.moving, problem.bounds_around)
-    if problem.bounds_lo is not None and problem.bounds_hi is not None:
-        lo, hi = problem.bounds_lo, problem.bounds_hi
+    bounds = problem.bounds
+    box = static_box_of(scene, problem.moving, bounds.around)
+    if bounds.lo is not None and bounds.hi is not None:
+        lo, hi = bounds.lo, bounds.hi
     else:
-        margin = (
-            problem.bounds_margin
-            if problem.bounds_margin is not None
-            else body_length(body.mesh.vertices)
-        )
+        margin = bounds.margin if bounds.margin is not None else body_length(body.mesh.vertices)
         lo, hi = default_bounds(box[0], box[1], margin, None if world is None else world.bench_z)
     if world is None:
         world = world_from_source(scene, problem.moving, options, reference_z_lo=float(lo[2]))

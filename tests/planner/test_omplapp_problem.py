@@ -21,8 +21,8 @@ def test_a_cfg_is_a_problem_with_its_start_goal_bounds_and_time_limit() -> None:
     assert p.source == cfg and p.scene == cfg and p.moving == "robot"
     np.testing.assert_array_equal(p.start, raw.start_state)
     np.testing.assert_array_equal(p.goal, raw.goal_state)
-    np.testing.assert_array_equal(p.bounds_lo, raw.bounds_min)
-    np.testing.assert_array_equal(p.bounds_hi, raw.bounds_max)
+    np.testing.assert_array_equal(p.bounds.lo, raw.bounds_min)
+    np.testing.assert_array_equal(p.bounds.hi, raw.bounds_max)
     assert p.planner.time_limit == raw.time_limit == 20.0
     assert p.planner_given == frozenset({"time_limit"})
     assert not p.world.workbench and p.world.reference_point == "origin"

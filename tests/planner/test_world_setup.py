@@ -91,7 +91,7 @@ def test_a_mesh_file_problem_plans_verifies_and_records_its_world(
     values = plan["scale_defaults"]["values"]
     assert values["resolution"]["source"] == "derived"
     radius = plan["scale_defaults"]["radius_mm"]
-    assert plan["options"]["planner"]["resolution"] == pytest.approx(radius / 6.25)
+    assert plan["options"]["planner"]["resolution_mm"] == pytest.approx(radius / 6.25)
     assert verify([str(tmp_path / "out" / "path.csv")]) == 0
 
 
