@@ -45,7 +45,8 @@ from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
 from scripts.bench_common import RUN_FIELDS, BenchProblem, empty_run, jsonable
-from scripts.bench_summary import OURS, PLANNERS, THEIRS, write_outputs
+from scripts.bench_plot import write_outputs
+from scripts.bench_summary import OURS, PLANNERS, THEIRS
 
 #: what runs unless ``--planners`` says otherwise: ours and every OMPL peer
 DEFAULT_PLANNERS: tuple[str, ...] = ("ours", *THEIRS)

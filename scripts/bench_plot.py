@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from geometry.formats.atomic import atomic_path
-from scripts.bench_summary import ROWS, Bench, Row, Run
+from geometry.formats.atomic import atomic_path, write_text_atomic
+from scripts.bench_summary import ROWS, Bench, Row, Run, summarize
 
 PANELS: tuple[Row, ...] = tuple(r for r in ROWS if r.best and r.kind != "count")
 
@@ -64,3 +64,13 @@ def plot_times(runs: list[Run], config: dict[str, Any], dest: Path) -> None:
     with atomic_path(dest) as tmp:
         fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
+
+
+def write_outputs(
+    out: Path, runs: list[Run], config: dict[str, Any], machine: dict[str, Any], date: str
+) -> dict[str, Any]:
+    """Write ``summary.md`` and ``times.png``; return the summary data."""
+    text, data = summarize(runs, config, machine, date)
+    write_text_atomic(out / "summary.md", text)
+    plot_times(runs, config, out / "times.png")
+    return data

@@ -1,7 +1,8 @@
 """The summary of ``make bench``: tables, the best OMPL planner per metric, targets, plots.
 
-Everything here reads run records (``results.json``'s ``runs``) and writes nothing but
-the files :func:`write_outputs` names. The table is declared as data (:data:`ROWS`), and
+Everything here reads run records (``results.json``'s ``runs``) and writes nothing
+(``scripts.bench_plot.write_outputs`` writes the files). The table is declared as data
+(:data:`ROWS`), and
 so are the targets (:data:`TARGETS`): each row or target is one small entry, each section
 of ``summary.md`` one small function.
 
@@ -16,12 +17,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
-from geometry.formats.atomic import write_text_atomic
 from scripts.bench_ompl import OMPL_PLANNERS
 
 Run = dict[str, Any]
@@ -578,15 +577,3 @@ def summarize(
         *[line for note in NOTES[1:] for line in (note, "")],
     ]
     return "\n".join(lines), {"best_ompl": best_ompl(bench), "targets": items}
-
-
-def write_outputs(
-    out: Path, runs: list[Run], config: dict[str, Any], machine: dict[str, Any], date: str
-) -> dict[str, Any]:
-    """Write ``summary.md`` and ``times.png``; return the summary data."""
-    from scripts.bench_plot import plot_times
-
-    text, data = summarize(runs, config, machine, date)
-    write_text_atomic(out / "summary.md", text)
-    plot_times(runs, config, out / "times.png")
-    return data
