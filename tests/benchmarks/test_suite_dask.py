@@ -27,9 +27,9 @@ def _planners() -> str:
     return "ours,py:RRTConnect,cpp:RRTConnect"
 
 
-def _suite(out: Path, scheduler: list[str]) -> dict[str, Any]:
+def _suite(out: Path, scheduler: list[str], planners: str = "") -> dict[str, Any]:
     args = ["--suite", str(SUITE), "--problems", "Easy", "--seeds", "1,2", "--max-time", "5"]
-    args += ["--planners", _planners(), "--out", str(out), *scheduler]
+    args += ["--planners", planners or _planners(), "--out", str(out), *scheduler]
     assert main(args) == 0
     return json.loads((out / "results.json").read_text())
 
@@ -123,14 +123,14 @@ def test_a_cluster_started_by_hand(
          "--host", "127.0.0.1", "--no-dashboard"], **quiet)  # fmt: skip
     try:
         _wait_for_port(int(address.rsplit(":", 1)[1]), timeout_s=60.0)
-        got = _suite(tmp_path, ["--scheduler", address])
+        got = _suite(tmp_path, ["--scheduler", address], planners="ours")  # 2 runs: short
     finally:
         for proc in (worker, scheduler):
             proc.terminate()
             proc.wait(timeout=30)
     assert got["ran"].startswith("1 Dask workers, 1 threads, scheduler " + address)
-    serial = serial_and_dask[0]
-    assert [_reproducible(r) for r in got["runs"]] == [_reproducible(r) for r in serial["runs"]]
+    ours = [r for r in serial_and_dask[0]["runs"] if r["planner"] == "ours"]
+    assert [_reproducible(r) for r in got["runs"]] == [_reproducible(r) for r in ours]
 
 
 def test_an_unreachable_scheduler_is_one_line(
