@@ -7,12 +7,19 @@ STAMP := $(VENV)/.installed-stamp
 SCAD ?= scad/sm465_assembled.scad
 PROBLEM ?= problems/sm465.toml
 SEED ?= 1
-TIME_LIMIT ?= 60
+# TIME_LIMIT, SCENE: empty means the problem's own (the problem file's or the cfg's
+# time limit; plan.json's scene)
+TIME_LIMIT ?=
 PLANNER ?= rrtconnect
 N ?= 20
-SCENE ?= build/scene.json
+SCENE ?=
 MOVING ?=
-PATH_FILE ?= out/path.csv
+PATH_FILE ?= $(or $(OUT),out)/path.csv
+# make bench: 30 s per run unless TIME_LIMIT is given (the planners that fail use all of
+# it, 7 rows x 20 seeds); BENCH_PLANNERS: a comma-separated subset (default: all but
+# ours-parallel).
+BENCH_TIME_LIMIT ?= $(if $(filter command line environment,$(origin TIME_LIMIT)),$(TIME_LIMIT),30)
+BENCH_PLANNERS ?=
 
 # Keep caches inside the tree so nothing writes to the home folder.
 export XDG_CACHE_HOME := $(CURDIR)/.cache
@@ -21,7 +28,7 @@ export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
 .PHONY: setup meshes plan render verify bench bench-meshes bench-collision ompl-cpp bench-ompl-cpp \
-	bench-suite docs test lint clean
+	bench-suite fuzz docs test lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -35,21 +42,24 @@ setup: $(STAMP)
 meshes: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out $(or $(OUT),build)
 
+# An OMPL.app cfg (PROBLEM=../shared/benchmarks/omplapp/cubicles.cfg) needs no meshes built
 plan: $(STAMP)
-	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.plan --problem $(PROBLEM) --seed $(SEED) --time-limit $(TIME_LIMIT) \
-		--planner $(PLANNER) --out $(or $(OUT),out)
+	$(if $(filter %.cfg,$(PROBLEM)),,$(PY) -m scripts.make_meshes --scad $(SCAD) --out build)
+	$(PY) -m scripts.plan --problem $(PROBLEM) --seed $(SEED) \
+		$(if $(TIME_LIMIT),--time-limit $(TIME_LIMIT)) --planner $(PLANNER) --out $(or $(OUT),out)
 
 render: $(STAMP)
 	$(PY) -m scripts.render --out $(or $(OUT),out)
 
 verify: $(STAMP)
-	$(PY) -m scripts.verify $(PATH_FILE) --scene $(SCENE) $(if $(MOVING),--moving $(MOVING)) $(if $(CLEARANCE),--clearance-mm $(CLEARANCE))
+	$(PY) -m scripts.verify $(PATH_FILE) $(if $(SCENE),--scene $(SCENE)) \
+		$(if $(MOVING),--moving $(MOVING)) $(if $(CLEARANCE),--clearance-mm $(CLEARANCE))
 
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.bench --n $(N) --time-limit $(TIME_LIMIT) --out $(or $(OUT),bench)
+	$(PY) -m scripts.bench --n $(N) --time-limit $(BENCH_TIME_LIMIT) --out $(or $(OUT),bench) \
+		$(if $(BENCH_PLANNERS),--planners $(BENCH_PLANNERS))
 
 bench-meshes: $(STAMP)
 	$(PY) scripts/bench_meshes.py
@@ -69,6 +79,13 @@ CAP ?= 30
 bench-ompl-cpp: ompl-cpp
 	$(PY) -m benchmarks.measure_cpp --suite $(SUITE) --seeds $(SEEDS) --cap $(CAP) \
 		$(if $(PLANNERS),--planners $(PLANNERS)) --out $(or $(OUT),bench/omplapp_cpp)
+
+# make fuzz [N=10000] [SEED=1]: N is the bench's variable too, so its default here is
+# 10000 unless N is given on the command line or in the environment.
+FUZZ_N := $(if $(filter command line environment,$(origin N)),$(N),10000)
+
+fuzz: $(STAMP)
+	nice -n 10 $(PY) -m benchmarks.fuzz --kind scad --n $(FUZZ_N) --seed $(SEED) --out $(or $(OUT),bench/fuzz)
 
 # The suite benchmark (bench/suite/): every problem of SUITE, ours against OMPL with a Python
 # checker and in C++, paths re-certified, runs as Dask tasks (SCHEDULER=tcp://host:8786 for a

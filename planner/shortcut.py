@@ -1,43 +1,73 @@
 """Path shortening by random and partial shortcuts, each new edge certified.
 
-Deterministic for a seed: a fixed number of attempts, no clock. A *random* shortcut joins
-two waypoints i < j directly; a *partial* shortcut joins a point inside segment i to a
-point inside segment j (the kept pieces of segments i and j are sub-motions of certified
+Deterministic for a seed: a fixed number of attempts, no clock, and a query budget for
+each certificate (a shortcut is optional; one that passes an obstacle closely along a long
+stretch could otherwise spend up to the certificate's 200,000 queries: one on the SM-465,
+seed 9, took 16,488, minutes on a loaded machine). A *random* shortcut joins two waypoints
+i < j directly; a *partial* shortcut joins a point inside segment i to a point inside
+segment j (the kept pieces of segments i and j are sub-motions of certified
 motions, so they are free too: the same poses, re-parameterised). A shortcut is kept only
 when it is shorter under the metric, passes a discrete check and then the certified check.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry.schema import MAX_LENGTH_MM, Integer, Number, check_fields, option, to_table
 from planner.motion import MotionValidator
 from planner.se3 import SE3Space
 
-__all__ = ["ShortcutOptions", "ShortcutStats", "shortcut", "path_length"]
+__all__ = ["ShortcutOptions", "ShortcutStats", "shortcut", "path_length", "MAX_SHORTCUTS"]
+
+#: the most shortcut attempts an option may ask for (each may certify a motion)
+MAX_SHORTCUTS = 100_000
 
 
 @dataclass(frozen=True)
 class ShortcutOptions:
-    """Number of attempts and the share of partial (vs waypoint-to-waypoint) shortcuts."""
+    """Shortcutting (``[shortcut]`` of a problem file), each option declared once
+    (``geometry.schema``)."""
 
-    iterations: int = 60
-    partial_fraction: float = 0.5
-    min_gain: float = 1.0
+    iterations: int = option(
+        "iterations",
+        60,
+        Integer(0, MAX_SHORTCUTS, hi_open=False),
+        help="shortcut attempts (a fixed number, no clock: runs are deterministic)",
+    )
+    partial_fraction: float = option(
+        "partial_fraction",
+        0.5,
+        Number(0.0, 1.0),
+        help="share of partial shortcuts (between points inside segments) against "
+        "waypoint-to-waypoint ones",
+    )
+    min_gain: float = option(
+        "min_gain_mm",
+        1.0,
+        Number(0.0, MAX_LENGTH_MM),
+        unit="mm",
+        help="a shortcut is kept only when it shortens the path by more than this",
+    )
+    budget: int = option(
+        "budget",
+        2000,
+        Integer(1, 10_000_000, hi_open=False),
+        help="distance queries one shortcut's certificate may spend (past it the shortcut "
+        "is refused, as a failed one: a shortcut grazing an obstacle along a long stretch "
+        "could otherwise spend up to the certificate's 200,000)",
+    )
 
     def __post_init__(self) -> None:
-        if self.iterations < 0:
-            raise ValueError(f"iterations must be >= 0, got {self.iterations!r}")
-        if not 0.0 <= self.partial_fraction <= 1.0:
-            raise ValueError(f"partial_fraction must be in [0, 1], got {self.partial_fraction!r}")
+        check_fields(self)
 
     def to_json(self) -> dict[str, Any]:
-        """Plain-data form for plan.json."""
-        return asdict(self)
+        """plan.json's ``options.shortcut``: the problem-file table."""
+        return to_table(self)
 
 
 @dataclass
@@ -103,7 +133,7 @@ def shortcut(
         if not motion.discrete(pa, pb, d):
             continue
         stats.certify_calls += 1
-        if not motion.certify(pa, pb).free:
+        if not motion.certify(pa, pb, opts.budget).free:
             continue
         path = np.array(head + tail)
         stats.accepted += 1

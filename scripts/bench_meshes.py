@@ -8,7 +8,6 @@ times, prints both medians and the ratio, and writes bench/meshes.json.
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import shutil
 import statistics
@@ -23,7 +22,8 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from geometry.formats.atomic import write_text_atomic  # noqa: E402
-from geometry.scene import build_bodies, evaluate  # noqa: E402
+from geometry.formats.jsonio import json_text  # noqa: E402
+from geometry.openscad.scene import build_bodies, evaluate  # noqa: E402
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -38,9 +38,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def forget_parses() -> None:
     """Drop the parser's in-memory AST cache, so a run parses every file like OpenSCAD does."""
-    from geometry import scad_parse
+    from geometry.openscad import parse
 
-    cache = getattr(scad_parse, "_memory_cache", None)
+    cache = getattr(parse, "_memory_cache", None)
     if isinstance(cache, dict):
         cache.clear()
 
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         record["ratio"] = ratio
         print(f"openscad: median of {len(runs)} {median * 1000:8.1f} ms (openscad -o out.stl)")
         print(f"ratio:    {ratio:.1f}x faster (target >= 20x)")
-    write_text_atomic(args.out, json.dumps(record, indent=2) + "\n")
+    write_text_atomic(args.out, json_text(record, indent=2) + "\n")
     print(f"wrote {args.out}")
     return 0
 

@@ -9,7 +9,6 @@ everything there, and writes per-stage seconds, frames and seconds per frame, th
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import shutil
@@ -24,6 +23,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from geometry.formats.atomic import write_text_atomic  # noqa: E402
+from geometry.formats.jsonio import json_text  # noqa: E402
 
 PLAN_FILES = ("plan.json", "path.csv", "trajectory.csv", "tree.npz")
 
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "versions": {"pyvista": pyvista.__version__, "vtk": vtk.vtkVersion.GetVTKVersion()},
     }
-    write_text_atomic(args.out, json.dumps(result, indent=2) + "\n")
+    write_text_atomic(args.out, json_text(result, indent=2) + "\n")
     print(f"bench_render: median {result['median_wall_s']:.1f} s -> {args.out}")
     return 0
 

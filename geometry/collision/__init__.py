@@ -5,7 +5,7 @@ Modules, each importing only those above it (no cycle)::
 
     meshes       FCL BVHs, manifold3d solids, pose transforms, the WORKBENCH name
     contacts     contact reports (which obstacles, where, how much volume)
-    pieces       a body's disjoint solids and their exact overlaps (manifold3d only)
+    pieces       exact overlaps of a body's pieces (``geometry.solids``) with obstacles
     queries      WorldQueries: the query layer the certificate needs from a world
     backends     python-fcl / coal distance backends over a WorldQueries
     certificate  certified and discrete motion checks over a WorldQueries and a backend
@@ -15,8 +15,7 @@ Modules, each importing only those above it (no cycle)::
     release      the release out of the touching start and its proof
 
 ``from geometry.collision import CollisionWorld`` is the public entry; the names below
-are loaded on first use, so importing a submodule (``pieces`` from the scene builder)
-does not load python-fcl or trimesh.
+are loaded on first use, so importing a submodule does not load python-fcl or trimesh.
 """
 
 from __future__ import annotations
@@ -28,6 +27,14 @@ if TYPE_CHECKING:
     from geometry.collision.certificate import MotionCheck
     from geometry.collision.contacts import ContactReport, ObstacleContact, contact_regions
     from geometry.collision.meshes import WORKBENCH, bvh_model, to_manifold
+    from geometry.collision.release import (
+        TARGET_CLEARANCE_MM,
+        VOLUME_TOL_MM3,
+        ReleaseError,
+        ReleaseSegment,
+        certify_release_motion,
+        find_release,
+    )
     from geometry.collision.world import DEFAULT_MOVING, CollisionWorld
 
 _PUBLIC = {
@@ -40,6 +47,12 @@ _PUBLIC = {
     "WORKBENCH": "meshes",
     "bvh_model": "meshes",
     "to_manifold": "meshes",
+    "ReleaseSegment": "release",
+    "ReleaseError": "release",
+    "find_release": "release",
+    "certify_release_motion": "release",
+    "TARGET_CLEARANCE_MM": "release",
+    "VOLUME_TOL_MM3": "release",
 }
 
 __all__ = [
@@ -52,6 +65,12 @@ __all__ = [
     "WORKBENCH",
     "bvh_model",
     "to_manifold",
+    "ReleaseSegment",
+    "ReleaseError",
+    "find_release",
+    "certify_release_motion",
+    "TARGET_CLEARANCE_MM",
+    "VOLUME_TOL_MM3",
 ]
 
 

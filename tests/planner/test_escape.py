@@ -14,6 +14,7 @@ from geometry.pose import make_pose, quat_to_matrix
 from planner.escape import escape_chain, escape_directions
 from planner.rrt import PlannerOptions, solve
 from planner.se3 import SE3Space
+from planner.validity import CertifyOptions
 from tests.planner.fakes import FakeWorld
 
 
@@ -94,11 +95,11 @@ def test_a_shaft_in_a_tight_bore_gets_out_with_escape_moves(
     space = SE3Space(
         bore_world.reference_point, bore_world.radius, [-250, -150, -150], [150, 250, 150]
     )
-    kw = {"precheck_resolution_mm": 0.0}
+    certify = CertifyOptions.after_discrete()
     base = dict(seed=3, max_iterations=4000, time_limit=60.0, edge_policy=policy)
     without = solve(bore_world, space, start, goal, PlannerOptions(escape=False, **base), None)
     assert not without.solved and without.counts["escape_vertices"] == 0
-    res = solve(bore_world, space, start, goal, PlannerOptions(**base), None, certify_kwargs=kw)
+    res = solve(bore_world, space, start, goal, PlannerOptions(**base), None, certify=certify)
     assert res.solved and res.path is not None
     assert res.counts["escape_vertices"] > 0 and res.iterations > 2000
     assert all(

@@ -13,7 +13,7 @@ import trimesh
 
 from geometry.collision import CollisionWorld
 from geometry.pose import interpolate, quat_to_matrix
-from planner.pipeline import certify_kwargs
+from planner.pipeline import certify_options
 from planner.problem import rotation_deg_to_quat
 from planner.rrt import PlannerOptions, PlanResult, solve
 from planner.se3 import SE3Space
@@ -30,7 +30,7 @@ BUDGET = 20_000
 def _plan(world: Any, start: np.ndarray, goal: np.ndarray, **kw: Any) -> PlanResult:
     space = SE3Space(world.reference_point, world.radius, LO, HI)
     opts = PlannerOptions(time_limit=600.0, max_iterations=BUDGET, **kw)
-    return solve(world, space, start, goal, opts, certify_kwargs=certify_kwargs(world))
+    return solve(world, space, start, goal, opts, certify=certify_options())
 
 
 def _dense(world: Any, path: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ import pytest
 import trimesh
 
 from geometry import pose as P
+from geometry.schema import MAX_LENGTH_MM
 from planner.blend import SCurve, quat_exp, right_jacobian_apply
 from planner.se3 import SE3Space
 from planner.trajectory import (
@@ -20,7 +21,7 @@ from planner.trajectory import (
 )
 from render.kinematics import body_point_kinematics
 
-FINE = TrajectoryOptions(dt=0.002, max_step_mm=1e9)
+FINE = TrajectoryOptions(dt=0.002, max_step_mm=MAX_LENGTH_MM)  # no spacing limit
 
 
 def _bar() -> tuple[np.ndarray, SE3Space]:

@@ -164,7 +164,7 @@ def test_required_clearance_is_kept_and_checked(
     out = tmp_path / "out"
     assert _run(prob, out) == 0
     plan = _check_outputs(out)
-    assert plan["options"]["planner"]["clearance"] == 1.0
+    assert plan["options"]["planner"]["clearance_mm"] == 1.0  # problem-file keys
     assert plan["min_clearance_mm"] >= 1.0
     world = CollisionWorld.from_scene(peg_scene, moving="peg")
     traj = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 1:8]
@@ -228,7 +228,7 @@ translate([-60, 0, 0]) pair();
 
 def test_a_body_of_two_pieces_through_a_slot(tmp_path: Path) -> None:
     """meshes -> world -> plan -> verify for a body of two disjoint blocks."""
-    from geometry.scene import build_scene
+    from geometry.openscad import build_scene
 
     scad = tmp_path / "pieces.scad"
     scad.write_text(PIECES_SCAD)
