@@ -2,9 +2,10 @@
 
 The problem is the cfg's: the world of ``geometry.omplapp_world`` (robot frame = OMPL.app's
 recentred frame, OMPL's interpolation), the cfg's start and goal, its volume bounding the
-robot frame's origin as OMPL.app's bounds do. The planner runs with its default options but the
-seed and time limit (``our_options``: the one place where the suite chooses them). Its time
-is the time to the first *certified* path.
+robot frame's origin as OMPL.app's bounds do. The planner runs with the options ``make
+plan`` gives a problem that sets none: its defaults, the lengths scaled to the robot and
+the workspace (``our_options``: the one place where the suite chooses them), seeded, with
+the run's time limit. Its time is the time to the first *certified* path.
 """
 
 from __future__ import annotations
@@ -12,12 +13,21 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from planner.rrt import PlannerOptions
+from numpy.typing import ArrayLike
+
+from planner.options import PlannerOptions
 
 
-def our_options(seed: int, time_limit: float) -> PlannerOptions:
-    """The options the suite gives our planner: the defaults, seeded, with the time limit."""
-    return replace(PlannerOptions(), seed=int(seed), time_limit=float(time_limit))
+def our_options(
+    seed: int, time_limit: float, radius: float, lo: ArrayLike, hi: ArrayLike
+) -> PlannerOptions:
+    """The options the suite gives our planner: its defaults with the lengths derived from
+    the body's ``radius`` and the bounds ``lo``..``hi`` as ``make plan`` derives them for a
+    problem that gives none (``planner.scale_defaults``), seeded, with the time limit."""
+    from planner.scale_defaults import Scale, derive
+
+    base = replace(PlannerOptions(), seed=int(seed), time_limit=float(time_limit))
+    return derive(base, frozenset(), Scale.of(radius, lo, hi)).planner
 
 
 def run_ours(world: Any, problem: Any, seed: int, time_limit: float) -> dict[str, Any]:
@@ -30,7 +40,7 @@ def run_ours(world: Any, problem: Any, seed: int, time_limit: float) -> dict[str
     from planner.se3 import SE3Space
 
     space = SE3Space(world.reference_point, world.radius, problem.bounds_min, problem.bounds_max)
-    opts = our_options(seed, time_limit)
+    opts = our_options(seed, time_limit, space.radius, space.lo, space.hi)
     res = solve(
         world,
         space,

@@ -4,7 +4,7 @@ Times are ``time_s`` of solved runs (ours: to a certified path; the peers: to an
 an unsolved run counts as +inf, the slowest, so a median above the limit reads "> limit".
 Medians get a 95 % percentile-bootstrap interval (``scripts.bench_narrow.bootstrap_median``)
 and ratios of medians an interval by resampling both sides
-(``scripts.bench.ratio_interval``), with fixed seeds: the same runs give the same text.
+(``scripts.bench_summary.ratio_interval``), with fixed seeds: the same runs give the same text.
 The best planner of a family on a problem has the most solved runs, then the lowest
 median time (Planner Arena's order).
 """
@@ -20,8 +20,8 @@ import numpy as np
 
 from benchmarks.suite.record import UNFINISHED
 from benchmarks.suite.spec import OURS, family
-from scripts.bench import ratio_interval
 from scripts.bench_narrow import bootstrap_median, median
+from scripts.bench_summary import ratio_interval
 
 Record = dict[str, Any]
 
