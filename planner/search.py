@@ -8,11 +8,18 @@ discretely at ``resolution`` while growing; when a start-to-goal path appears
 (``found``), each of its edges not yet certified is certified; a failing edge is removed
 (its subtree dies) and planning goes on. Edge policy ``"certified"``: every edge is
 certified when it is added. Either way an accepted path is certified edge by edge.
+
+The time limit (``opts.time_limit``, from ``started``) covers the certification too: once
+it has passed, ``connect`` stops extending, a certified check in progress stops (its
+``deadline``) and a found path's certification stops: the path is not accepted and no
+edge is removed for it. A run ends within one extension (or the workspace guide's
+construction) of its limit.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,12 +68,15 @@ class Search:
         self.space = space
         self.opts = opts
         self.rng = np.random.default_rng(opts.seed)
-        self.motion = MotionValidator(world, space, opts.resolution, certify or CertifyOptions())
+        self.started = time.perf_counter() if started is None else started
+        #: the time limit's end (``time.perf_counter`` seconds); certified checks stop there
+        self.deadline = self.started + opts.time_limit
+        certify = replace(certify or CertifyOptions(), deadline=self.deadline)
+        self.motion = MotionValidator(world, space, opts.resolution, certify)
         self.trees = [Tree(start, space.center(start)), Tree(goal, space.center(goal))]
         self.goal = goal
         self.goal_center = space.center(goal)
         self.active = 0
-        self.started = time.perf_counter() if started is None else started
         #: seconds to the first start-to-goal path, its poses, and the accepted path
         self.time_to_path: float | None = None
         self.first_raw_path: NDArray[np.float64] | None = None
@@ -107,6 +117,10 @@ class Search:
         self.thread_calls = 0
         self.reroutes = 0
 
+    def out_of_time(self) -> bool:
+        """True once the time limit has passed (``deadline``)."""
+        return time.perf_counter() > self.deadline
+
     def guide(self) -> WorkspaceGuide | None:
         """The workspace guide, built on first use; None when the world has no triangles
         to build it from or the route has no narrow part."""
@@ -140,13 +154,14 @@ class Search:
     def found(self, pairs: list[tuple[int, int]]) -> bool:
         """A start-to-goal path of (tree, vertex) pairs: certify it (``certify_path``);
         True when it is accepted as ``path``. The first one found is kept as
-        ``first_raw_path`` with its time ``time_to_path``."""
+        ``first_raw_path`` with its time ``time_to_path``. A path whose certification ends
+        after the time limit is not accepted."""
         self.paths_found += 1
         if self.time_to_path is None:
             self.time_to_path = time.perf_counter() - self.started
             self.first_raw_path = self.poses_of(pairs)
         certified = self.certify_path(pairs)
-        if certified is None:
+        if certified is None or self.out_of_time():
             return False
         self.path = certified
         return True
@@ -307,9 +322,10 @@ class Search:
     def connect(
         self, k: int, target: NDArray[np.float64], tc: NDArray[np.float64]
     ) -> tuple[int, int]:
-        """Extend tree k toward ``target`` (centre ``tc``) until it is reached or blocked."""
+        """Extend tree k toward ``target`` (centre ``tc``) until it is reached or blocked, or
+        the time limit has passed (then ADVANCED)."""
         status, last = ADVANCED, -1
-        while status == ADVANCED:
+        while status == ADVANCED and not self.out_of_time():
             status, i = self.extend(k, target, tc)
             if i >= 0:
                 last = i
@@ -346,7 +362,8 @@ class Search:
         return np.array(poses), edges
 
     def certify_edge(self, t: int, child: int) -> bool:
-        """Certify a tree edge (parent -> child); on failure remove it (its subtree dies)."""
+        """Certify a tree edge (parent -> child); on failure remove it (its subtree dies),
+        unless the check stopped at the time limit."""
         tree = self.trees[t]
         if tree.is_certified(child):
             return True
@@ -357,6 +374,8 @@ class Search:
             tree.mark_certified(child)
             self.certified_edges += 1
             return True
+        if self.out_of_time():  # stopped by the time limit, not refuted: the edge stays
+            return False
         self.edges_removed += 1
         self.vertices_removed += tree.remove_edge(child)
         self.nns[t].remove_where(tree.alive)
@@ -393,7 +412,8 @@ class Search:
         failing tree edge. With ``presmooth`` the path is first shortened greedily under the
         discrete check; a direct motion that fails its certification (or its query budget:
         motions grazing an obstacle are slow to prove) is split at its middle vertex, down to
-        the tree edges, which are certified without a budget."""
+        the tree edges, which are certified without a budget. None, with no edge removed,
+        when the time limit passes before the path is certified."""
         poses, edges = self.edges_of(pairs)
         spans = (
             self.greedy_spans(poses)
@@ -416,6 +436,8 @@ class Search:
         j: int,
         direct_checked: bool = False,
     ) -> list[NDArray[np.float64]] | None:
+        if self.out_of_time():
+            return None
         if j == i + 1:
             return [poses[j]] if self.certify_edge(*edges[i]) else None
         if direct_checked or self.motion.discrete(poses[i], poses[j], end_known_free=True):

@@ -38,12 +38,15 @@ class CertifyOptions:
     and the bench; ``precheck_resolution_mm``: spacing of the world's own discrete
     pre-check (0: the two ends only, for motions the planner has checked discretely
     already; None: the world's default); ``max_queries``: a query budget past which the
-    motion counts as not certified (None: the world's default).
+    motion counts as not certified (None: the world's default); ``deadline``: a
+    ``time.perf_counter()`` value past which the check stops, not certified (None: none;
+    the search's time limit).
     """
 
     margin: float = 0.0
     precheck_resolution_mm: float | None = None
     max_queries: int | None = None
+    deadline: float | None = None
 
     def __post_init__(self) -> None:
         if not float(self.margin) >= 0.0:
@@ -75,6 +78,8 @@ class CertifyOptions:
             out["precheck_resolution_mm"] = float(self.precheck_resolution_mm)
         if self.max_queries is not None:
             out["max_queries"] = int(self.max_queries)
+        if self.deadline is not None:
+            out["deadline"] = float(self.deadline)
         return out
 
 

@@ -24,6 +24,7 @@ The world is only seen through ``geometry.collision.queries.WorldQueries``.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -193,25 +194,26 @@ def certify_curve(
     margin: float = 0.0,
     precheck_resolution_mm: float = PRECHECK_RESOLUTION_MM,
     max_queries: int = MAX_QUERIES,
+    deadline: float | None = None,
 ) -> MotionCheck:
     """Prove that every pose of the curve ``m`` has distance > ``margin`` (mm) to every
     obstacle, or return the first colliding / uncertifiable parameter found.
 
     A discrete pre-check at ``precheck_resolution_mm`` of body-point spacing first, then
     ``method`` ("advance" or "margin"; default: the backend's first) with at most
-    ``max_queries`` distance or threshold queries. The result's ``free`` is True only
-    with a complete certificate over [0, 1].
+    ``max_queries`` distance or threshold queries, and (``deadline``, a
+    ``time.perf_counter()`` value) until then: past it the check stops like past its
+    budget. The result's ``free`` is True only with a complete certificate over [0, 1].
     """
     method = method or backend.methods[0]
     hit = _precheck(m, precheck_resolution_mm)
     if hit is not None:
         return m.result(False, hit)
     if method == "advance":
-        s_fail = _advance(m, backend.clearance_lb, margin, max_queries)
+        s_fail = _advance(m, backend.clearance_lb, margin, max_queries, deadline)
     elif method == "margin":
-        s_fail = _margin_sweep(
-            m, backend.clear_by, margin, max_queries, getattr(backend, "slack_mm", 0.0)
-        )
+        slack = getattr(backend, "slack_mm", 0.0)
+        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries, slack, deadline)
     else:
         raise ValueError(f"unknown certification method {method!r}")
     return m.result(s_fail is None, s_fail, margin)
@@ -221,12 +223,22 @@ def certify_motion(
     world: WorldQueries, a: ArrayLike, b: ArrayLike, backend: CertifyBackend, **options: Any
 ) -> MotionCheck:
     """``certify_curve`` of the standard motion a -> b of ``world``'s body; ``options`` are
-    ``certify_curve``'s (``method``, ``margin``, ``precheck_resolution_mm``, ``max_queries``)."""
+    ``certify_curve``'s (``method``, ``margin``, ``precheck_resolution_mm``, ``max_queries``,
+    ``deadline``)."""
     return certify_curve(StraightMotion(world, a, b), backend, **options)
 
 
+def _spent(m: MotionCurve, max_queries: int, deadline: float | None) -> bool:
+    """True when the query budget or the deadline (``time.perf_counter``) is used up."""
+    return m.queries >= max_queries or (deadline is not None and time.perf_counter() > deadline)
+
+
 def _advance(
-    m: MotionCurve, dist: Callable[[Array], float], margin: float, max_queries: int
+    m: MotionCurve,
+    dist: Callable[[Array], float],
+    margin: float,
+    max_queries: int,
+    deadline: float | None = None,
 ) -> float | None:
     """Conservative advancement from both ends; return the failing s or None (certified)."""
 
@@ -249,7 +261,7 @@ def _advance(
         return 1.0
     reach_hi = 1.0 - d_b / m.bound * STEP_SAFETY
     while reach_lo < reach_hi:
-        if m.queries >= max_queries:
+        if _spent(m, max_queries, deadline):
             return reach_lo
         d = measure(reach_lo)
         if d <= CONTACT_TOL_MM:
@@ -281,6 +293,7 @@ def _margin_sweep(
     margin: float,
     max_queries: int,
     slack: float = 0.0,
+    deadline: float | None = None,
 ) -> float | None:
     """Sweep [0, 1] left to right with threshold tests of an adaptive size.
 
@@ -290,7 +303,8 @@ def _margin_sweep(
     (lb - slack - margin) / B of c is clear by the margin, which covers [r, c + that].
     ``slack`` (mm) is the error allowed in the backend's verdicts. A passed test grows
     delta by GROW (up to MAX_DELTA_MM), a failed one shrinks it by SHRINK; a colliding
-    test pose, delta near the contact tolerance or the query budget ends the sweep.
+    test pose, delta near the contact tolerance, the query budget or the deadline ends
+    the sweep.
     Returns the failing s or None (certified).
     """
     if m.bound == 0.0:
@@ -313,6 +327,6 @@ def _margin_sweep(
             delta = min(delta * GROW, MAX_DELTA_MM)
             continue
         delta /= SHRINK
-        if m.collides(c, pose) or delta <= floor or m.queries >= max_queries:
+        if m.collides(c, pose) or delta <= floor or _spent(m, max_queries, deadline):
             return c
     return None

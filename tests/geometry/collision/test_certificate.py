@@ -124,6 +124,21 @@ def test_free_motion_and_margin(plate_world: CollisionWorld, backend: str, metho
     assert not _check(plate_world, a, b, backend, method, margin=5.0).free
 
 
+@pytest.mark.parametrize("method", METHODS)
+def test_a_passed_deadline_stops_the_check(plate_world: CollisionWorld, method: str) -> None:
+    """A deadline already past stops the sweep at its first budget test: not certified
+    (the planner's time limit); a deadline far ahead changes nothing."""
+    import time
+
+    a, b = make_pose((-4.5, -40.0, 0.0)), make_pose((-4.5, 40.0, 0.0), _zrot(0.2))
+    late = _check(plate_world, a, b, "fcl", method, deadline=time.perf_counter() - 1.0)
+    assert not late.free and late.s_collision is not None and late.s_collision < 1.0
+    assert late.distance_queries <= 3
+    ahead = _check(plate_world, a, b, "fcl", method, deadline=time.perf_counter() + 3600.0)
+    plain = _check(plate_world, a, b, "fcl", method)
+    assert ahead.free and ahead.distance_queries == plain.distance_queries
+
+
 def test_zero_length_motion(plate_world: CollisionWorld) -> None:
     """a == b: free exactly when the pose is free."""
     p = make_pose((-10.0, 0.0, 0.0))
