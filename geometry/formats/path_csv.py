@@ -13,6 +13,7 @@ import csv
 import io
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -81,14 +82,20 @@ def parse_path(text: str, name: str = "<path>") -> NDArray[np.float64]:
     return poses
 
 
+#: a CSV number: decimal digits with an optional sign, point and exponent; no digit
+#: separators (Python's ``float`` takes ``1_000``), no ``inf`` or ``nan`` words
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
 def parse_float(name: str, line: int, col: str, cell: str) -> float:
-    """One CSV cell as a finite float; InputError naming file, row and column otherwise."""
-    try:
-        v = float(cell)
-    except ValueError:
-        raise InputError(
-            f"{name}: row {line}, column {col}: not a number: {cell.strip()!r}"
-        ) from None
+    """One CSV cell (a plain decimal number, surrounding spaces allowed) as a finite float;
+    InputError naming file, row and column otherwise."""
+    text = cell.strip()
+    if not _NUMBER.fullmatch(text):
+        if text.lower().lstrip("+-") in ("inf", "infinity", "nan"):
+            raise InputError(f"{name}: row {line}, column {col}: not finite: {text}")
+        raise InputError(f"{name}: row {line}, column {col}: not a number: {text!r}")
+    v = float(text)
     if not math.isfinite(v):
         raise InputError(f"{name}: row {line}, column {col}: not finite: {cell.strip()}")
     return v

@@ -14,6 +14,7 @@ from __future__ import annotations
 import io
 import os
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,8 +87,16 @@ def read_tree(path: str | os.PathLike[str]) -> TreeFile:
             if missing:
                 raise InputError(f"{p}: missing arrays {missing}")
             arrays = {k: np.asarray(z[k]) for k in KEYS}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise InputError(f"{p}: cannot read: {exc}") from exc
+    except (
+        OSError,
+        ValueError,
+        EOFError,
+        zipfile.BadZipFile,
+        zlib.error,
+        NotImplementedError,  # a corrupted member's compression method
+        MemoryError,  # a corrupted array header's shape
+    ) as exc:
+        raise InputError(f"{p}: cannot read: {exc or type(exc).__name__}") from exc
     _check(arrays, InputError, str(p))
     for key in ("start_tree_poses", "goal_tree_poses", "raw_path", "solution_path"):
         a = arrays[key].astype(np.float64)

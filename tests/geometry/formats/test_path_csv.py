@@ -54,6 +54,13 @@ def test_any_path_round_trips_exactly(poses: np.ndarray) -> None:
             assert np.array_equal(read_path(p), poses)
 
 
+def test_plain_decimal_forms_are_numbers(tmp_path: Path) -> None:
+    """Signs, a bare point on either side and exponents are numbers (only digit
+    separators and special words are refused)."""
+    p = _write(tmp_path, _rows("+1.,-.5,1e3,1,0,0,0", " 2.5E-1 ,0,0,1.0,0,0,0"))
+    np.testing.assert_array_equal(read_path(p)[:, :3], [[1.0, -0.5, 1000.0], [0.25, 0, 0]])
+
+
 def test_spaces_and_blank_lines_accepted(tmp_path: Path) -> None:
     """Whitespace around values and blank lines are fine."""
     p = _write(tmp_path, "x, y, z, qw, qx, qy, qz\n\n0, 0, 0, 1, 0, 0, 0\n1,2,3,1,0,0,0\n\n")
@@ -75,6 +82,12 @@ def test_missing_file(tmp_path: Path) -> None:
         (_rows("0,0,0,1,0,0,0", "0,0,0,1,0,0"), "row 3: expected 7 values, got 6"),
         (_rows("0,0,0,1,0,0,0", "0,abc,0,1,0,0,0"), "row 3, column y: not a number: 'abc'"),
         (_rows("0,0,0,1,0,0,0", "0,0,nan,1,0,0,0"), "row 3, column z: not finite"),
+        (_rows("0,0,0,1,0,0,0", "0,0,-inf,1,0,0,0"), "row 3, column z: not finite: -inf"),
+        (_rows("0,0,0,1,0,0,0", "0,0,1e400,1,0,0,0"), "row 3, column z: not finite: 1e400"),
+        (_rows("0,0,0,1,0,0,0", "1_000,0,0,1,0,0,0"), "row 3, column x: not a number: '1_000'"),
+        (_rows("0,0,0,1,0,0,0", "0,0x10,0,1,0,0,0"), "row 3, column y: not a number: '0x10'"),
+        (_rows("0,0,0,1,0,0,0", "0,,0,1,0,0,0"), "row 3, column y: not a number: ''"),
+        (_rows("0,0,0,1,0,0,0", "0,1 2,0,1,0,0,0"), "row 3, column y: not a number: '1 2'"),
         (_rows("0,0,0,1,0,0,0", "0,0,0,1,0.01,0,0"), r"row 3, columns qw..qz: quaternion norm"),
         (_rows("0,0,0,0,0,0,0", "0,0,0,1,0,0,0"), "row 2, columns qw..qz"),
     ],

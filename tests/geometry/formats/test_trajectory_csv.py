@@ -79,6 +79,8 @@ def test_earlier_format_without_velocities(tmp_path: Path) -> None:
         ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n1,0,0,0,1,0,0\n", "row 3: expected 8 values"),
         ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\nx,0,0,0,1,0,0,0\n", "row 3, column t"),
         ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n1,0,inf,0,1,0,0,0\n", "row 3, column y"),
+        ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n1_0,0,0,0,1,0,0,0\n", "row 3, column t: not a"),
+        ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n1,0,2_0,0,1,0,0,0\n", "row 3, column y: not a"),
         ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n1,0,0,0,3,0,0,0\n", "row 3, columns qw..qz"),
         ("t,x,y,z,qw,qx,qy,qz\n1,0,0,0,1,0,0,0\n1,0,0,0,1,0,0,0\n", "times must increase"),
         ("t,x,y,z,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n", "at least 2 poses"),

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -104,3 +106,42 @@ def test_missing_array_and_file(tmp_path: Path) -> None:
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
     with pytest.raises(InputError, match="cannot read"):
         read_tree(tmp_path / "junk.npz")
+
+
+@pytest.mark.parametrize("keep", [0.1, 0.5, 0.9, 0.99])
+def test_a_truncated_file_is_an_input_error(tmp_path: Path, keep: float) -> None:
+    write_tree(tmp_path / "tree.npz", _tree())
+    data = (tmp_path / "tree.npz").read_bytes()
+    (tmp_path / "tree.npz").write_bytes(data[: int(len(data) * keep)])
+    with pytest.raises(InputError, match="tree.npz: cannot read"):
+        read_tree(tmp_path / "tree.npz")
+
+
+def test_a_corrupted_compression_method_is_an_input_error(tmp_path: Path) -> None:
+    """The first central-directory entry's method (bytes 10-11, 0 = stored) set to 99."""
+    p = tmp_path / "tree.npz"
+    write_tree(p, _tree())
+    data = bytearray(p.read_bytes())
+    at = data.index(b"PK\x01\x02")
+    assert data[at + 10 : at + 12] == b"\x00\x00"
+    data[at + 10] = 99
+    p.write_bytes(bytes(data))
+    with pytest.raises(InputError, match="tree.npz: cannot read"):
+        read_tree(p)
+
+
+def test_a_corrupted_array_shape_is_an_input_error(tmp_path: Path) -> None:
+    """A (well-formed) array header claiming 10**11 poses: refused without allocating."""
+    p = tmp_path / "tree.npz"
+    with zipfile.ZipFile(p, "w") as zf:
+        for key, a in _tree().arrays().items():
+            buf = io.BytesIO()
+            if key == "start_tree_poses":
+                header = {"descr": "<f8", "fortran_order": False, "shape": (10**11, 7)}
+                np.lib.format.write_array_header_1_0(buf, header)
+                buf.write(a.tobytes())
+            else:
+                np.save(buf, a)
+            zf.writestr(f"{key}.npy", buf.getvalue())
+    with pytest.raises(InputError, match="tree.npz: cannot read"):
+        read_tree(p)
