@@ -80,7 +80,8 @@ class PlannerOptions:
         60.0,
         Number(0.0, MAX_TIME_S, lo_open=True),
         unit="s",
-        help="planning stops without a path after this long",
+        help="the search and the certification of the path it finds stop after this long "
+        "(no path certified within it: exit 3); shortening and the trajectory come after it",
     )
     seed: int = option(
         "seed",

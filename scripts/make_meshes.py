@@ -2,8 +2,10 @@
 
 Writes DIR/meshes/<body>.stl, DIR/meshes/<body>.colors.npy and DIR/scene.json (see
 docs/architecture.md); skips the work when the inputs have not changed. Bad input: one
-line on stderr, exit code 2, nothing written. The interpreter's resource limits come from
-``SCAD_*`` environment variables (README, "Limits"; ``geometry/openscad/limits.py``).
+line on stderr, exit code 2, nothing written (the output folder is checked first);
+Ctrl-C exits 130, SIGTERM 143, leaving no temporary file (``scripts.cli``). The
+interpreter's resource limits come from ``SCAD_*`` environment variables (README,
+"Limits"; ``geometry/openscad/limits.py``).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import time
 from pathlib import Path
 
 from geometry.errors import InputError
+from scripts import cli
 
 DEFAULT_SCAD = "scad/sm465_assembled.scad"
 DEFAULT_OUT = "build"
@@ -22,7 +25,9 @@ DEFAULT_OUT = "build"
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Command-line options."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = cli.ArgumentParser(
+        prog="python -m scripts.make_meshes", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--scad", default=DEFAULT_SCAD, help=f"assembly file ({DEFAULT_SCAD})")
     parser.add_argument("--out", default=DEFAULT_OUT, help=f"output folder ({DEFAULT_OUT})")
     return parser.parse_args(argv)
@@ -50,14 +55,16 @@ def main(argv: list[str] | None = None) -> int:
 
     start = time.perf_counter()
     try:
+        cli.check_output_dir(args.out)
+        cli.check_output_dir(Path(args.out) / "meshes", "--out")
         scene_path = build_scene(args.scad, args.out)
     except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        print(f"make_meshes: error: {exc}", file=sys.stderr)
+        return cli.EXIT_INPUT
     except MemoryError:  # the limits should prevent it: one line, nothing written
         print(
-            f"error: {args.scad}: out of memory while building (lower the SCAD_MAX_* limits; "
-            "see the README's Limits)",
+            f"make_meshes: error: {args.scad}: out of memory while building (lower the "
+            "SCAD_MAX_* limits; see the README's Limits)",
             file=sys.stderr,
         )
         return 2
@@ -66,4 +73,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main, "make_meshes"))

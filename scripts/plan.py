@@ -9,8 +9,14 @@ Usage::
 Writes ``OUT/path.csv``, ``OUT/trajectory.csv``, ``OUT/tree.npz`` and ``OUT/plan.json``
 (each atomically), then renders the figures when ``render.pipeline.render_all`` exists.
 
-Exit codes: 0 solved and certified; 3 no path within the time limit (tree.npz and
-plan.json still written); 2 bad input (nothing written).
+The time limit covers the search and the certification of the path it finds: a path
+is accepted only when certified within the limit; shortening, the final re-checks and the
+trajectory come after it.
+
+Exit codes (``scripts.cli``): 0 solved and certified; 3 no path within the time limit
+(tree.npz and plan.json still written); 2 bad input, one line naming the option, key,
+value or file (nothing written; the output folder is checked before planning); 130
+Ctrl-C, 143 SIGTERM (no temporary file left); 70 internal error (a bug).
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import time
 from pathlib import Path
 
 from geometry.errors import InputError
+from scripts import cli
 
 
 def _declared_help(name: str) -> str:
@@ -36,7 +43,7 @@ def _declared_help(name: str) -> str:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Parse the command line (values are validated later, with InputError messages)."""
-    ap = argparse.ArgumentParser(prog="python -m scripts.plan", description=__doc__.split("\n")[0])
+    ap = cli.ArgumentParser(prog="python -m scripts.plan", description=__doc__.split("\n")[0])
     ap.add_argument(
         "--problem", default="problems/sm465.toml", help="problem file (TOML) or OMPL.app .cfg"
     )
@@ -148,6 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     out_dir = Path(args.out)
     try:
+        cli.check_output_dir(out_dir)
         problem = load_problem(args.problem)
         if args.scene is not None:
             problem = replace(problem, scene=Path(args.scene))
@@ -204,4 +212,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main, "plan"))

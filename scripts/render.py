@@ -2,20 +2,23 @@
 
     python -m scripts.render --out DIR [--duration S] [--fps N] [--scene scene.json]
 
-Exit status: 0 on success, 2 on bad input (the message names the file or option),
-3 when off-screen rendering is unavailable (the message names the packages to install).
+Exit status (``scripts.cli``): 0 on success, 2 on bad input (one line naming the file or
+option; nothing written), 3 when off-screen rendering is unavailable (the message names
+the packages to install), 130 on Ctrl-C and 143 on SIGTERM (no temporary file left), 70 on
+an internal error (a bug).
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
+
+from scripts import cli
 
 
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point; returns the exit status."""
-    ap = argparse.ArgumentParser(
+    ap = cli.ArgumentParser(
         prog="python -m scripts.render", description=(__doc__ or "").split("\n")[0]
     )
     ap.add_argument(
@@ -41,6 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     from render.pipeline import render_all
 
     try:
+        cli.check_output_dir(args.out / "figures", "--out")
         files = render_all(
             args.out,
             duration_s=args.duration,
@@ -50,10 +54,10 @@ def main(argv: list[str] | None = None) -> int:
             animation=not args.no_animation,
         )
     except InputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        print(f"render: error: {exc}", file=sys.stderr)
+        return cli.EXIT_INPUT
     except OffscreenUnavailable as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"render: error: {exc}", file=sys.stderr)
         return 3
     if not args.quiet:
         for f in files:
@@ -62,4 +66,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main, "render"))

@@ -1,9 +1,11 @@
 """What a fuzz run's ending means: one of ``OUTCOMES``, from its exit status and output.
 
 The promise under test (docs: README "Limits", DEVELOPERS.md): every input ends in a
-result (exit 0, valid output) or in one line on stderr, ``error: FILE:LINE:COL: ...``
-for OpenSCAD input, with exit code 2, within the time and memory limits. Lines the
-program under test prints on purpose (OpenSCAD ``ECHO:`` lines) are not error lines.
+result (exit 0, valid output) or in one line on stderr,
+``make_meshes: error: FILE:LINE:COL: ...`` for OpenSCAD input (the command's name first,
+``scripts.cli``; lines without it are accepted too), with exit code 2, within the time
+and memory limits. Lines the program under test prints on purpose (OpenSCAD ``ECHO:``
+lines) are not error lines.
 """
 
 from __future__ import annotations
@@ -29,7 +31,9 @@ OUTCOMES: dict[str, str] = {
 }
 GOOD = ("built", "located error")
 
-LOCATED = re.compile(r"^error: .+?:\d+:\d+: \S")
+#: ``NAME: error: `` (or the earlier bare ``error: ``) opens every error line
+_PREFIX = r"^(?:[\w.-]+: )?error: "
+LOCATED = re.compile(_PREFIX + r".+?:\d+:\d+: \S")
 _MEMORY_SIGNS = ("MemoryError", "std::bad_alloc", "Cannot allocate memory")
 
 
@@ -78,8 +82,8 @@ def _last_line(text: str) -> str:
 def message_kind(detail: str) -> str:
     """A located error line with file, position, numbers and quoted text removed, so that
     errors of one kind count together."""
-    text = re.sub(r"^error: .+?:\d+:\d+: ", "", detail)
-    text = re.sub(r"^error: \S+: ", "", text)
+    text = re.sub(_PREFIX + r".+?:\d+:\d+: ", "", detail)
+    text = re.sub(_PREFIX + r"\S+: ", "", text)
     text = re.sub(r"'[^']*'|\"[^\"]*\"", "'…'", text)
     text = re.sub(r"\(in body '…'\)", "", text)
     text = re.sub(r"-?\d[\d,.]*(e[-+]?\d+)?", "N", text)

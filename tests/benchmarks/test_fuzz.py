@@ -89,7 +89,8 @@ def test_scene_check_refuses_nan(tmp_path: Path):
 def test_message_kinds_group_errors():
     a = message_kind("error: /x/a.scad:3:4: cube(): 1e300 in its size is beyond the ±1e9 mm")
     b = message_kind("error: /y/b.scad:10:1: cube(): -5 in its size is beyond the ±1e9 mm")
-    assert a == b == "cube(): N in its size is beyond the ±N mm"
+    c = message_kind("make_meshes: error: /z.scad:1:1: cube(): 7 in its size is beyond the ±1e9 mm")
+    assert a == b == c == "cube(): N in its size is beyond the ±N mm"
 
 
 def test_cases_are_a_function_of_seed_and_index(tmp_path: Path):

@@ -140,7 +140,9 @@ def test_missing_scad_path(tmp_path: Path):
     out = tmp_path / "out"
     result = run("--scad", str(tmp_path / "nope.scad"), "--out", str(out))
     assert result.returncode == 2
-    assert result.stderr.strip() == f"error: {tmp_path / 'nope.scad'}: SCAD file not found"
+    assert result.stderr.strip() == (
+        f"make_meshes: error: {tmp_path / 'nope.scad'}: SCAD file not found"
+    )
     assert files_in(out) == []
 
 

@@ -62,7 +62,7 @@ def test_hostile_input_one_located_line_exit_2(tmp_path: Path, case: str) -> Non
     result = run("--scad", str(scad), "--out", str(out))
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2 and len(lines) == 1, result.stderr[-2000:]
-    assert lines[0].startswith(f"error: {scad}:"), lines[0]
+    assert lines[0].startswith(f"make_meshes: error: {scad}:"), lines[0]
     assert message in lines[0], lines[0]
     assert files_in(out) == []
 
@@ -74,7 +74,8 @@ def test_bad_limit_variable_is_one_line(tmp_path: Path, monkeypatch: pytest.Monk
     result = run("--scad", str(scad), "--out", str(tmp_path / "out"))
     assert result.returncode == 2
     assert result.stderr.strip() == (
-        "error: environment variable SCAD_MAX_DEPTH='deep': expected a positive integer"
+        "make_meshes: error: environment variable SCAD_MAX_DEPTH='deep': "
+        "expected a positive integer"
     )
 
 
