@@ -11,7 +11,8 @@ are one line, exit 2) and runs under :func:`run` from its ``__main__`` guard::
 internal error: the traceback is printed first, it is a bug to report). SIGTERM raises
 :class:`Terminated` in the main thread, so ``finally`` blocks and the atomic writes'
 clean-up (``geometry.formats.atomic``) run as on Ctrl-C: an interrupted command leaves
-no temporary file and no half-written output. :func:`check_output_dir` refuses an
+no temporary file and no half-written output (:func:`signals_deferred` holds them off
+while files that belong together are written). :func:`check_output_dir` refuses an
 unusable output folder before any work is done.
 """
 
@@ -42,6 +43,7 @@ __all__ = [
     "command_name",
     "run",
     "signals_as_exceptions",
+    "signals_deferred",
 ]
 
 #: exit codes of every command (README, "Exit codes")
@@ -99,6 +101,34 @@ def signals_as_exceptions() -> Iterator[None]:
     finally:
         signal.signal(signal.SIGTERM, old_term)
         signal.signal(signal.SIGINT, old_int)
+
+
+@contextmanager
+def signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM that arrive inside the block take effect at its end (as
+    KeyboardInterrupt or :class:`Terminated`): for a few output files that belong
+    together, written all or none. Only in the main thread (elsewhere: unchanged)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+
+    def note(signum: int, frame: Any) -> None:
+        pending.append(signum)
+
+    old_term = signal.signal(signal.SIGTERM, note)
+    old_int = signal.signal(signal.SIGINT, note)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+        signal.signal(signal.SIGINT, old_int)
+    if signal.SIGINT in pending:
+        raise KeyboardInterrupt
+    if pending:
+        raise Terminated(pending[0])
 
 
 def run(main: Callable[[list[str] | None], int], name: str, argv: list[str] | None = None) -> int:

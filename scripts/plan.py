@@ -188,8 +188,9 @@ def main(argv: list[str] | None = None) -> int:
         bar.close()
     total = time.perf_counter() - t0
     if outcome.path is None:
-        remove_stale(out_dir)
-        write_failure(out_dir, setup, outcome, total)
+        with cli.signals_deferred():  # all of the outputs or none
+            remove_stale(out_dir)
+            write_failure(out_dir, setup, outcome, total)
         r = outcome.result
         print(
             f"plan: no path found within the time limit of {o.time_limit:g} s "
@@ -198,7 +199,8 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 3
-    write_success(out_dir, setup, outcome, time.perf_counter() - t0)
+    with cli.signals_deferred():
+        write_success(out_dir, setup, outcome, time.perf_counter() - t0)
     r = outcome.result
     print(
         f"plan: certified path in {r.time_to_certified_s:.2f} s "

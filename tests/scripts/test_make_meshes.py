@@ -166,3 +166,28 @@ def test_a_changed_model_file_rebuilds(tmp_path: Path):
     assert again.returncode == 0 and "up to date" not in again.stdout
     scene = json.loads((out / "scene.json").read_text())
     assert scene["bodies"][0]["volume"] == pytest.approx(8000.0)
+
+
+def test_out_in_the_way_is_refused_before_building(tmp_path: Path):
+    """--out naming a file, or a folder whose meshes/ is a file: one line naming --out,
+    exit 2, before any work (the interpreter would fail after building)."""
+    scad = tmp_path / "ok.scad"
+    scad.write_text("cube(1);\n")
+    a_file = tmp_path / "a_file"
+    a_file.write_text("keep\n")
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "meshes").write_text("keep\n")
+    for out, in_the_way in ((a_file, a_file), (tmp_path / "out", tmp_path / "out" / "meshes")):
+        result = run("--scad", str(scad), "--out", str(out))
+        assert result.returncode == 2, result.stderr
+        assert result.stderr.strip() == (
+            f"make_meshes: error: --out: {in_the_way} is a file, not a folder"
+        )
+        assert in_the_way.read_text() == "keep\n"
+    assert not (tmp_path / "out" / "scene.json").exists()
+
+
+def test_usage_errors_are_one_line(tmp_path: Path):
+    result = run("--scad")
+    assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
+    assert result.stderr.startswith("make_meshes: error: argument --scad: expected one argument")

@@ -137,3 +137,30 @@ def test_failure_mid_animation_leaves_no_video(out: Path, monkeypatch: pytest.Mo
     assert not (out / "animation.gif").exists()
     assert not (out / "report.md").exists()
     assert not list(out.rglob("*.tmp")) and not list(out.rglob(".*.tmp"))
+
+
+@pytest.mark.parametrize("keep", [0.0, 0.3, 0.97])
+def test_truncated_tree_exit_2(out: Path, capsys: pytest.CaptureFixture[str], keep: float) -> None:
+    data = (out / "tree.npz").read_bytes()
+    (out / "tree.npz").write_bytes(data[: int(len(data) * keep)])
+    r = _main(capsys, "--out", str(out), "--quiet")
+    _assert_rejected(out, r, "tree.npz")
+    assert r.stderr.strip().startswith(f"render: error: {out / 'tree.npz'}")
+
+
+def test_figures_folder_in_the_way_exit_2(out: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (out / "figures").write_text("not a folder\n")
+    r = _main(capsys, "--out", str(out), "--quiet")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert f"--out: {out / 'figures'} is a file, not a folder" in r.stderr
+    assert (out / "figures").read_text() == "not a folder\n"
+
+
+def test_usage_errors_are_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    for args, message in (
+        ([], "the following arguments are required: --out"),
+        (["--out", "x", "--fps", "many"], "argument --fps: invalid int value: 'many'"),
+    ):
+        r = _main(capsys, *args)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert r.stderr.startswith(f"render: error: {message}")
