@@ -34,6 +34,7 @@ from openscad_parser.ast.builder import ASTBuilderVisitor
 from openscad_parser.ast.source_map import SourceMap
 
 from geometry.errors import ScadError
+from geometry.formats.atomic import write_bytes_atomic
 from geometry.openscad.limits import Budget, limit_text, run_deep
 
 CACHE_ENV = "OPENSCAD_PARSER_CACHE_DIR"
@@ -283,9 +284,7 @@ def _save_disk(key: str, ast: tuple[Any, ...]) -> None:
         data = _pickle((key, ast))
         if data is None:
             return
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
+        write_bytes_atomic(path, data)  # no temporary left by an interrupt or a kill
     except OSError:
         pass
 
