@@ -177,8 +177,10 @@ def _internal(name: str, exc: BaseException) -> int:
 
 def check_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
     """``path`` as an output folder that can be created or written, checked before any
-    work; InputError naming ``option`` and the path otherwise (a file in the way, a parent
-    that is a file, no write permission). Nothing is created."""
+    work; InputError naming ``option`` and the path otherwise (empty, a file in the way, a
+    parent that is a file, no write permission). Nothing is created."""
+    if not str(os.fspath(path)).strip():
+        raise InputError(f"{option}: must name a folder, got {os.fspath(path)!r}")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise InputError(f"{option}: {p} is a file, not a folder")

@@ -134,6 +134,9 @@ def test_output_folder_check(tmp_path: Path) -> None:
         cli.check_output_dir(tmp_path / "file")
     with pytest.raises(InputError, match=r"^--dir: .*sub: .*file is a file, not a folder$"):
         cli.check_output_dir(tmp_path / "file" / "sub", "--dir")
+    for empty in ("", " "):  # Path("") is the current folder: not what was meant
+        with pytest.raises(InputError, match=f"^--out: must name a folder, got '{empty}'$"):
+            cli.check_output_dir(empty)
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
