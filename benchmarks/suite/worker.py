@@ -66,14 +66,25 @@ def plan(spec: RunSpec, world: Any, scene: Any) -> dict[str, Any]:
     }
 
 
+def load_world(scene: Any) -> Any:
+    """The scene's collision world with its certification backend built (coal imported,
+    its BVHs made), as ``make plan`` loads a world (``planner.setup.load_world``): that is
+    loading, like OMPL's FCL models built before its clock starts, not planning."""
+    from geometry.omplapp_world import collision_world
+
+    world = collision_world(scene)
+    world.backend  # noqa: B018 -- build the certification backend with the world
+    return world
+
+
 def execute(spec: RunSpec, out: Path) -> dict[str, Any]:
     """Load, plan, write ``planned.json``, certify; return the finished record."""
-    from geometry.omplapp_world import collision_world, load_scene
+    from geometry.omplapp_world import load_scene
 
     t0 = time.perf_counter()
     record = base_record(spec)
     scene = load_scene(spec.cfg)
-    world = collision_world(scene)
+    world = load_world(scene)
     record["load_s"] = time.perf_counter() - t0
     result = plan(spec, world, scene)
     path = result.pop("path")
