@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from planner.se3 import SE3Space
 from planner.validity import CertifyOptions, MotionResult, WorldLike
@@ -40,14 +40,6 @@ def bisection_order(n: int) -> tuple[int, ...]:
             nxt.append((mid, hi))
         queue = nxt
     return tuple(order)
-
-
-@lru_cache(maxsize=512)
-def _bisection_rows(n: int) -> NDArray[np.intp]:
-    """Rows of the interior poses 1..n-1 (row k - 1 is pose k) in ``bisection_order``."""
-    rows = np.array(bisection_order(n)[1:], dtype=np.intp) - 1
-    rows.setflags(write=False)
-    return rows
 
 
 @dataclass
@@ -95,11 +87,6 @@ class MotionValidator:
             return True
         s = np.arange(1, n, dtype=np.float64) / n
         poses = self.space.interpolate(a, b, s, ca, cb)
-        first_collision = getattr(self.world, "first_collision", None)
-        if first_collision is not None:  # the world checks the ordered batch itself
-            hit = first_collision(poses[_bisection_rows(n)])
-            self.discrete_checks += n - 1 if hit < 0 else hit + 1
-            return hit < 0
         for k in bisection_order(n)[1:]:
             self.discrete_checks += 1
             if not is_free(poses[k - 1]):

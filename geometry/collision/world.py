@@ -55,7 +55,7 @@ from geometry.collision.meshes import (
 from geometry.collision.pieces import PieceOverlap, piece_overlaps
 from geometry.errors import InputError
 from geometry.formats.scene_json import read_scene
-from geometry.pose import matrix_to_pose, quat_to_matrix
+from geometry.pose import matrix_to_pose
 from geometry.solids import solid_pieces
 
 DEFAULT_MOVING = "primary_shaft_assembly"
@@ -232,10 +232,8 @@ class CollisionWorld:
         """True when the body at ``pose`` neither touches nor penetrates any obstacle."""
         self.stats["pose_checks"] += 1
         rot, t = self._place(pose)
-        return self._clear_of_bench(rot, t) and self._clear_of_obstacles()
-
-    def _clear_of_obstacles(self) -> bool:
-        # the moving object is placed; the obstacle hit last is tested first
+        if not self._clear_of_bench(rot, t):
+            return False
         order = self._check_order
         for i, name in enumerate(order):
             if self._collides_obstacle(name):
@@ -243,30 +241,6 @@ class CollisionWorld:
                     order.insert(0, order.pop(i))
                 return False
         return True
-
-    def first_collision(self, poses: ArrayLike) -> int:
-        """Index of the first of the (N, 7) ``poses``, in their order, at which the body is
-        not free (``is_free``'s verdict, pose by pose); -1 when all are free.
-
-        Stops at that pose, so it checks as many poses as calling ``is_free`` on each
-        until one fails would, with the same verdicts; the rotations and the bench's
-        lower bounds are computed for all poses at once (a discrete motion check's
-        batch), which saves about a third of a check's time on OMPL.app's meshes."""
-        p = np.asarray(poses, dtype=np.float64).reshape(-1, 7)
-        rots = quat_to_matrix(p[:, 3:7])  # same arithmetic as pose_transform's
-        ts = p[:, :3].copy()
-        clear_lb = ts[:, 2] + rots[:, 2, :] @ self.reference_point - self._radius_pad
-        clear_lb -= self.bench_z
-        moving, stats = self._moving_obj, self.stats
-        for k in range(len(p)):
-            stats["pose_checks"] += 1
-            rot, t = rots[k], ts[k]
-            moving.setTransform(fcl.Transform(rot, t))
-            if clear_lb[k] <= 0.0 and not self._clear_of_bench(rot, t):
-                return k
-            if not self._clear_of_obstacles():
-                return k
-        return -1
 
     def is_free_batch(self, poses: ArrayLike) -> NDArray[np.bool_]:
         """Vectorised ``is_free`` over an (N, 7) array of poses."""

@@ -157,48 +157,6 @@ def test_is_free_and_batch(plate_world: CollisionWorld) -> None:
     assert plate_world.clearance(poses[2]) == 0.0
 
 
-def test_first_collision_gives_is_frees_verdicts_in_order() -> None:
-    """The batched check stops at the first pose ``is_free`` refuses (a plate, the bench,
-    tilted poses near both), checking no pose past it; -1 when all are free."""
-    plate = _box((100.0, 100.0, 10.0), center=(0.0, 0.0, -5.0))
-    world = CollisionWorld.from_meshes(_box((10.0, 20.0, 30.0)), {"plate": plate}, bench_z=-40.0)
-    rng = np.random.default_rng(3)
-    q = rng.normal(size=(300, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    xyz = np.column_stack(
-        [rng.uniform(-80, 80, 300), rng.uniform(-80, 80, 300), rng.uniform(-60, 40, 300)]
-    )
-    poses = np.column_stack([xyz, q])
-    verdicts = [world.is_free(p) for p in poses]
-    assert 0 < sum(verdicts) < len(verdicts)  # both kinds, bench hits among them
-    assert not all(world.is_free(p) for p in poses if p[2] < -45.0)
-    for lo in range(0, 300, 7):
-        chunk = poses[lo : lo + 9]
-        expected = next((k for k, ok in enumerate(verdicts[lo : lo + 9]) if not ok), -1)
-        before = world.stats["pose_checks"]
-        assert world.first_collision(chunk) == expected
-        assert world.stats["pose_checks"] - before == (len(chunk) if expected < 0 else expected + 1)
-    assert world.first_collision(poses[np.array(verdicts)]) == -1
-
-
-def test_the_motion_validator_uses_the_batched_check(plate_world: CollisionWorld) -> None:
-    """A discrete motion check over a real world: same verdict and number of checks as
-    pose by pose in bisection order (a sweep down through the plate and one above it)."""
-    from planner.motion import MotionValidator, bisection_order
-    from planner.se3 import SE3Space
-
-    space = SE3Space(plate_world.reference_point, plate_world.radius, [-99.0] * 3, [99.0] * 3)
-    mv = MotionValidator(plate_world, space, resolution=1.0)
-    a, b = make_pose((-40.0, 0.0, 30.0)), make_pose((40.0, 0.0, -20.0))
-    n = mv.n_steps(space.distance(a, b))
-    poses = space.interpolate(a, b, np.arange(1, n) / n)
-    order = bisection_order(n)[1:]
-    hit = next(i for i, k in enumerate(order) if not plate_world.is_free(poses[k - 1]))
-    assert not mv.discrete(a, b, end_known_free=True)
-    assert mv.discrete_checks == hit + 1
-    assert mv.discrete(a, make_pose((40.0, 0.0, 30.0)))
-
-
 def test_touching_has_zero_volume(plate_world: CollisionWorld) -> None:
     """Face-to-face contact: reported, region on the plane z = 0, zero volume."""
     rep = plate_world.contacts(make_pose((0.0, 0.0, 5.0)))
