@@ -22,6 +22,11 @@ from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
+#: batches up to this many rows are computed row by row in Python floats (the same IEEE
+#: operations in the same order as the numpy path, so the same bits): a motion's discrete
+#: check has 1-8 poses, where numpy's per-call overhead costs more than the arithmetic
+SMALL_BATCH = 8
+
 __all__ = [
     "make_pose",
     "quat_normalize",
@@ -215,6 +220,9 @@ def _slerp_many(qa: Array, qb: Array, s: Array) -> Array:
     if dot < 0.0:
         qb = -qb
         dot = -dot
+    if s.ndim == 1 and len(s) <= SMALL_BATCH:  # a motion's few poses: the same arithmetic
+        out = np.array(_slerp_rows(qa, qb, dot, s), dtype=np.float64).reshape(len(s), 4)
+        return out / np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
     ss = s[..., None]
     if dot > 1.0 - 1e-12:
         out = qa + ss * (qb - qa)
@@ -225,10 +233,29 @@ def _slerp_many(qa: Array, qb: Array, s: Array) -> Array:
     return (flat / np.sqrt(np.einsum("ij,ij->i", flat, flat))[:, None]).reshape(out.shape)
 
 
+def _slerp_rows(qa: Array, qb: Array, dot: float, s: Array) -> list[list[float]]:
+    """``_slerp_many``'s unnormalised rows for a few parameters ``s`` (1-D), in floats:
+    the sines by numpy as there, every product and sum as there, in the same order."""
+    a, b = qa.tolist(), qb.tolist()
+    if dot > 1.0 - 1e-12:
+        diff = [bk - ak for ak, bk in zip(a, b, strict=True)]
+        return [[ak + si * dk for ak, dk in zip(a, diff, strict=True)] for si in s.tolist()]
+    theta = math.acos(min(dot, 1.0))
+    c1 = np.sin((1.0 - s) * theta).tolist()
+    c2 = np.sin(s * theta).tolist()
+    st = math.sin(theta)
+    return [
+        [(u * ak + v * bk) / st for ak, bk in zip(a, b, strict=True)]
+        for u, v in zip(c1, c2, strict=True)
+    ]
+
+
 def rotate_vector(q: ArrayLike, v: ArrayLike) -> Array:
     """R(q) v for unit quaternion(s) q ((4,) or (..., 4), w first) and one vector v (3,).
 
-    (4,) -> (3,), (..., 4) -> (..., 3); the same arithmetic either way.
+    (4,) -> (3,), (..., 4) -> (..., 3); the same arithmetic either way (so the same bits:
+    IEEE products and sums in the same order, in Python floats for one quaternion or a
+    batch of at most ``SMALL_BATCH``, in numpy beyond).
     """
     q = np.asarray(q, dtype=np.float64)
     vx, vy, vz = np.asarray(v, dtype=np.float64).ravel().tolist()
@@ -244,6 +271,20 @@ def rotate_vector(q: ArrayLike, v: ArrayLike) -> Array:
                 vz + w * tz + (x * ty - y * tx),
             ]
         )
+    if q.ndim == 2 and len(q) <= SMALL_BATCH:  # a motion's few poses: per row, in floats
+        rows = []
+        for w, x, y, z in q.tolist():
+            tx = 2.0 * (y * vz - z * vy)
+            ty = 2.0 * (z * vx - x * vz)
+            tz = 2.0 * (x * vy - y * vx)
+            rows.append(
+                (
+                    vx + w * tx + (y * tz - z * ty),
+                    vy + w * ty + (z * tx - x * tz),
+                    vz + w * tz + (x * ty - y * tx),
+                )
+            )
+        return np.array(rows, dtype=np.float64).reshape(len(q), 3)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     tx = 2.0 * (y * vz - z * vy)
     ty = 2.0 * (z * vx - x * vz)

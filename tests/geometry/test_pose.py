@@ -103,6 +103,32 @@ def test_scalar_interpolation_equals_batched() -> None:
     assert P.interpolate(a, b, np.zeros((2, 3)), [0, 0, 5]).shape == (2, 3, 7)
 
 
+@settings(max_examples=200)
+@given(poses, poses, positions, st.lists(params, min_size=1, max_size=P.SMALL_BATCH))
+def test_small_batches_give_the_numpy_paths_bits(
+    a: np.ndarray, b: np.ndarray, ref: np.ndarray, s: list[float]
+) -> None:
+    """A few poses are computed row by row in floats, more in numpy: the same operations
+    in the same order, so the same bits (plans stay byte-identical across the switch)."""
+    small = P.interpolate(a, b, np.array(s), ref)
+    rotated = P.rotate_vector(small[:, 3:], ref)
+    saved = P.SMALL_BATCH
+    try:
+        P.SMALL_BATCH = 0  # every batch through numpy
+        assert np.array_equal(small, P.interpolate(a, b, np.array(s), ref))
+        assert np.array_equal(rotated, P.rotate_vector(small[:, 3:], ref))
+    finally:
+        P.SMALL_BATCH = saved
+    # nearly equal orientations (the linear branch) too
+    near = P.make_pose(b[:3], P.quat_normalize(a[3:] + 1e-13))
+    small = P.interpolate(a, near, np.array(s), ref)
+    P.SMALL_BATCH = 0
+    try:
+        assert np.array_equal(small, P.interpolate(a, near, np.array(s), ref))
+    finally:
+        P.SMALL_BATCH = saved
+
+
 @given(poses, poses, positions)
 def test_interpolation_endpoints_are_exact(a: np.ndarray, b: np.ndarray, ref: np.ndarray) -> None:
     assert np.array_equal(P.interpolate(a, b, 0.0, ref), a)
