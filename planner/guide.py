@@ -63,7 +63,8 @@ def mark_surfaces(
         uv = np.stack([i[keep], j[keep]], axis=1) / n  # (S, 2) barycentric samples
         for chunk in range(0, len(group), max(1, 200_000 // len(uv))):
             g = group[chunk : chunk + max(1, 200_000 // len(uv))]
-            pts = g[:, None, 0] + np.einsum("sk,tkd->tsd", uv, g[:, 1:] - g[:, None, 0])
+            e1, e2 = g[:, None, 1] - g[:, None, 0], g[:, None, 2] - g[:, None, 0]
+            pts = g[:, None, 0] + (uv[None, :, 0, None] * e1 + uv[None, :, 1, None] * e2)
             idx = np.floor((pts.reshape(-1, 3) - lo) / pitch).astype(np.int64)
             idx = idx[np.all((idx >= 0) & (idx < dims), axis=1)]
             grid[idx[:, 0], idx[:, 1], idx[:, 2]] = True

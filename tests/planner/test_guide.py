@@ -65,3 +65,25 @@ def test_build_is_deterministic_and_marks_every_triangle() -> None:
     assert grid[0, 0, 0] and grid[9, 0, 0] and grid[0, 9, 9]
     assert grid[4, 4, 4]  # a point inside the triangle
     assert not grid[9, 9, 0]
+
+
+def test_marks_exactly_the_voxels_of_the_barycentric_samples() -> None:
+    """Every triangle is sampled at i/n, j/n (i + j <= n, n = its longest edge / pitch,
+    rounded up) and exactly the voxels holding a sample are marked: triangles of several
+    sizes, sampled together by subdivision count, against a plain loop."""
+    rng = np.random.default_rng(2)
+    tris = rng.uniform(-20.0, 20.0, (40, 3, 3)) * rng.choice([0.05, 0.3, 1.0], (40, 1, 1))
+    lo, pitch, shape = np.full(3, -15.0), 0.7, (40, 38, 42)
+    want = np.zeros(shape, dtype=bool)
+    for t in tris:
+        edges = [t[1] - t[0], t[2] - t[0], t[2] - t[1]]
+        n = max(1, int(np.ceil(max(np.linalg.norm(e) for e in edges) / pitch)))
+        for i in range(n + 1):
+            for j in range(n + 1 - i):
+                p = t[0] + ((i / n) * (t[1] - t[0]) + (j / n) * (t[2] - t[0]))
+                k = np.floor((p - lo) / pitch).astype(int)
+                if np.all((k >= 0) & (k < shape)):
+                    want[tuple(k)] = True
+    got = mark_surfaces(tris, lo, pitch, shape)
+    assert want.sum() > 500
+    assert np.array_equal(got, want)
