@@ -7,6 +7,11 @@ speeds up, cruises and slows down by S-curves. Backward and forward passes make 
 segment long enough for its two half-blends and the speed changes between; each speed is
 the largest one the limits, the rotation's share of them and the blend's allowed
 deviation from the path leave. ``timeline`` turns a plan into pieces in time order.
+
+In line. A waypoint where the outgoing segment continues the incoming one (the same unit
+chart direction, up to ``INLINE_TOL``) needs no blend: the velocity there is the same on
+both sides, so the body passes it at the segments' speed with no piece off the path (no
+deviation, so no tube and nothing to certify beyond the two segments).
 """
 
 from __future__ import annotations
@@ -24,8 +29,14 @@ from planner.se3 import SE3Space
 
 Array = NDArray[np.float64]
 
+#: a waypoint is in line when the unit chart directions (weighted norm 1) of its two
+#: segments differ by at most this much: passing it changes the velocity by at most this
+#: share of the speed (1e-7 mm/s at 100 mm/s), far below anything measured
+INLINE_TOL = 1e-9
+
 __all__ = [
     "Geometry",
+    "INLINE_TOL",
     "Limits",
     "Plan",
     "path_geometry",
@@ -46,6 +57,8 @@ class Geometry:
     rot: Array  # (n,): angular speed per unit of body-point speed bound, |Omega| / length
     radius: float
     kappa: Array = field(default_factory=lambda: np.zeros(0))  # (n + 1,) ``_corner_shape``
+    #: (n + 1,) interior waypoints in line (``INLINE_TOL``): passed without a blend
+    inline: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def n(self) -> int:
@@ -57,6 +70,8 @@ class Geometry:
 
 
 def path_geometry(space: SE3Space, path: Array, index: Array) -> Geometry:
+    """The chart geometry of ``path`` (waypoints without repeats, at ``index`` in the
+    caller's path): segment directions and lengths, corner shapes, in-line waypoints."""
     c = space.center(path)
     n = len(path) - 1
     d = np.zeros((n, 6))
@@ -68,9 +83,11 @@ def path_geometry(space: SE3Space, path: Array, index: Array) -> Geometry:
     length = np.linalg.norm(d[:, :3], axis=1) + r * rot
     geo = Geometry(path, index, c, d, length, rot / length, r)
     kappa = np.ones(n + 1)
+    inline = np.zeros(n + 1, dtype=bool)
     for k in range(1, n):
         kappa[k] = _corner_shape(geo, k)
-    return Geometry(path, index, c, d, length, rot / length, r, kappa)
+        inline[k] = wnorm(geo.unit(k) - geo.unit(k - 1), r) <= INLINE_TOL
+    return Geometry(path, index, c, d, length, rot / length, r, kappa, inline)
 
 
 def scaled_cos(geo: Geometry, i: int, j: int) -> float:
@@ -130,8 +147,8 @@ def _junction(geo: Geometry, a: int, b: int, v: float, lim: Limits) -> tuple[SCu
     """The blend through waypoints a..b passed at body-point speed bound v: its profile,
     a bound on its deviation from the path, and whether the limits leave room for it.
     The corners' velocity changes may overlap in time, so the profile is sized for their
-    sum."""
-    if v <= 0.0:
+    sum. An in-line waypoint needs no blend (a zero profile, no deviation)."""
+    if v <= 0.0 or (a == b and geo.inline[a]):
         return SCurve(0.0, 0.0), 0.0, True
     dvs = [geo.unit(k) - geo.unit(k - 1) for k in range(a, b + 1)]
     sizes = [wnorm(d, geo.radius) for d in dvs]
@@ -279,13 +296,13 @@ def _plan_runs(
 def make_plan(geo: Geometry, rest: Array, allow: Array, lim: Limits) -> Plan:
     """The faster of two plans: every waypoint its own blend, or in addition the corners
     at both ends of a segment too short for their two blends turned as one (their windows
-    overlapping)."""
+    overlapping; never an in-line waypoint, which needs no blend)."""
     single = _plan_runs(geo, rest, allow, lim, _junction_runs(geo, rest, set()))
     vj = single.vj  # one junction per waypoint here
     link = {
         i
         for i in range(1, geo.n - 1)
-        if not (rest[i] or rest[i + 1])
+        if not (rest[i] or rest[i + 1] or geo.inline[i] or geo.inline[i + 1])
         and min(vj[i], vj[i + 1]) > 0.0
         and single.vp[i] < 0.999 * _cruise_cap(geo, i, lim)
         and single.vp[i] <= 1.02 * max(vj[i], vj[i + 1])  # no room to speed up

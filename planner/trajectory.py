@@ -5,7 +5,9 @@ waypoint with a jerk-limited blend (``planner.blend``): velocity and acceleratio
 continuous everywhere (C^2), jerk is bounded, and the body rests only at the start, the
 end, where the path reverses, where the caller asks (``rest``) and at both ends of the
 protected segments (the release out of the start and the set-down into the goal keep
-their exact straight geometry). Blends cut corners; ``allow`` caps, per waypoint, how far
+their exact straight geometry; where two protected segments meet in line the body passes
+without a stop and without a blend). Blends cut corners; waypoints in line need none and
+are passed on the path whatever their ``allow``; ``allow`` caps, per waypoint, how far
 (mm of body-point displacement) a blend may stray from the path (``planner.smooth``
 certifies the blends and shrinks them where the world is close).
 
@@ -213,7 +215,8 @@ def _measure(space: SE3Space, pieces: list[Blend | Cruise]) -> dict[str, float]:
 
 def _rest_flags(geo: Geometry, rest: set[int], head: int, tail: int) -> Array:
     """Waypoints where the body stops: the ends, the given ones, reversals and the ends of
-    the protected segments (except between two protected segments in line)."""
+    the protected segments (except between two protected segments in line, which the body
+    passes on their exact geometry: ``planner.speedplan`` gives it no blend)."""
     n = geo.n
     flags = np.zeros(n + 1, dtype=bool)
     flags[0] = flags[n] = True
@@ -223,7 +226,7 @@ def _rest_flags(geo: Geometry, rest: set[int], head: int, tail: int) -> Array:
         cos = scaled_cos(geo, k - 1, k)
         protected = (k <= head) or (k >= n - tail)
         both = (k < head) or (k > n - tail)  # protected segments on both sides
-        if (protected and not (both and cos > 1.0 - 1e-9)) or cos < REVERSAL_COS:
+        if (protected and not (both and geo.inline[k])) or cos < REVERSAL_COS:
             flags[k] = True
     return flags
 

@@ -104,3 +104,31 @@ def test_rotating_blend_certified_with_margin() -> None:
     )
     tr, report = smooth_trajectory(world, space, path, OPTS, margin=2.0)
     assert len(tr.blends) == 1 and report.min_clearance >= 2.0
+
+
+@pytest.mark.parametrize("head", [0, 2])
+def test_in_line_junction_near_a_wall_is_passed_without_a_stop(head: int) -> None:
+    """A straight motion split at a waypoint, 0.05 mm beside a wall all along (below the
+    ladder's first rung, so the tube there is 0), on a slanted line whose two unit
+    directions differ by rounding: the in-line waypoint needs no blend, so the body does
+    not stop there, protected (the release and its lift-off) or not, and the dense
+    samples, joined by the standard interpolation, are certified."""
+    cube = trimesh.creation.box(extents=(20.0, 20.0, 20.0))
+    wall = box((400.0, 40.0, 400.0), (0.0, 30.05, 0.0))  # its face at y = 10.05
+    world = CollisionWorld.from_meshes(cube, {"wall": wall}, bench_z=-500.0)
+    space = SE3Space(world.reference_point, world.radius, [-400.0] * 3, [400.0] * 3)
+    u = np.array([0.7383, 0.0, 0.6745]) / np.hypot(0.7383, 0.6745)
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    path = np.array([space.from_center(t * u, q) for t in (-30.0, -30.0 + 0.7203, 29.3)])
+    d0 = np.diff(space.center(path), axis=0)
+    e = d0 / np.linalg.norm(d0, axis=1, keepdims=True)
+    assert 0.0 < np.abs(e[1] - e[0]).max() < 1e-12  # in line up to rounding, not exactly
+    assert world.backend.clear_by(path[1], 0.04)[0] and not world.is_free(
+        path[1] + [0, 0.06, 0, 0, 0, 0, 0]
+    )
+    tr, report = smooth_trajectory(world, space, path, OPTS, head=head)
+    assert tr.rest == (0, 2) and report.stopped == [] and not tr.blends
+    speed = np.linalg.norm(tr.velocity[:, :3], axis=1)
+    assert speed[(tr.t > 0.2) & (tr.t < tr.duration - 0.2)].min() > 5.0
+    for a, b in zip(tr.poses[:-1], tr.poses[1:], strict=True):
+        assert world.motion_is_free(a, b).free
