@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -129,6 +130,25 @@ class SCurve:
             return 0.0
         j = self.peak_jerk
         return j * tj**3 / 6.0 + (j * tj * tj / 2.0) * v + self.peak_rate * v * v / 2.0
+
+    def at(self, u: float) -> tuple[float, float]:
+        """sigma and G at one time u (s), in plain floats: the arithmetic of ``evaluate``
+        without its per-call array overhead (the certificates evaluate one pose at a time)."""
+        dur = self.duration
+        if dur <= 0.0:
+            return (1.0 if u >= 0.0 else 0.0), max(u, 0.0)
+        a = self.peak_rate
+        j = self.peak_jerk
+        tj = self.tj
+        w = min(max(u, 0.0), dur)
+        first = min(w, dur - w)
+        x = min(first, tj)
+        v = max(first - tj, 0.0)
+        s_half = j * x * x / 2.0 + a * v
+        g_half = j * x**3 / 6.0 + (j * tj * tj / 2.0) * v + a * v * v / 2.0
+        if w > 0.5 * dur:
+            return 1.0 - s_half, w - dur / 2.0 + g_half + max(u - dur, 0.0)
+        return s_half, g_half + max(u - dur, 0.0)
 
     def evaluate(self, u: Array) -> tuple[Array, Array, Array]:
         """sigma, its integral G and sigma' at times u (s from the start; clamped outside:
@@ -238,6 +258,43 @@ class Blend:
             q = P.quat_multiply(q, quat_exp(a[:, i : i + 1] * self.d[i, 3:]))
             out.append(q)
         return out
+
+    @cached_property
+    def _scalars(self) -> tuple[list[float], list[float], list[list[float]], list[float]]:
+        """Window starts, progress rates per unit of G, and the segments' chart directions
+        (dc, Omega) and the first waypoint's pose, as plain floats for ``pose_at``."""
+        k = (self.speed / self.length).tolist()
+        return self.starts.tolist(), k, self.d.tolist(), self.pose.tolist()
+
+    def pose_at(self, space: SE3Space, t: float) -> Array:
+        """The pose (7,) at one time t: ``poses`` for a single time in plain floats (its
+        arithmetic up to rounding, a few times faster for one pose)."""
+        starts, k, d, pose = self._scalars
+        u = t - self.t0
+        sg = [self.profile.at(u - tau) for tau in starts]
+        n = len(k)
+        a = [0.0] * n
+        a[0] = k[0] * ((u - self.half) - sg[0][1])
+        for i in range(1, n - 1):
+            a[i] = k[i] * (sg[i - 1][1] - sg[i][1])
+        a[-1] = k[-1] * sg[-1][1]
+        w, x, y, z = pose[3:7]
+        for ai, di in zip(a, d, strict=True):
+            px, py, pz = ai * di[3], ai * di[4], ai * di[5]
+            theta = math.sqrt(px * px + py * py + pz * pz)
+            if theta < 1e-6:
+                h = 0.5 - theta**2 / 48.0
+            else:
+                h = math.sin(0.5 * theta) / theta
+            ew, ex, ey, ez = math.cos(0.5 * theta), h * px, h * py, h * pz
+            w, x, y, z = (
+                w * ew - x * ex - y * ey - z * ez,
+                w * ex + x * ew + y * ez - z * ey,
+                w * ey - x * ez + y * ew + z * ex,
+                w * ez + x * ey - y * ex + z * ew,
+            )
+        c = self.center + np.array([a]) @ self.d[:, :3]  # as ``poses`` sums it
+        return space.from_center(c[0], np.array([w, x, y, z]))
 
     def poses(self, space: SE3Space, t: Array) -> Array:
         """Poses (N, 7) at times t."""

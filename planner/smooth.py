@@ -54,12 +54,13 @@ class BlendCurve(MotionCurve):
         """The curve of ``blend`` (in ``space``) in ``world``."""
         self.space = space
         self.blend = blend
-        a, b = self.poses(np.array([0.0]))[0], self.poses(np.array([1.0]))[0]
+        a, b = self.pose(0.0), self.pose(1.0)
         super().__init__(world, a, b, blend.speed * blend.duration * (1.0 + 1e-9))
 
     def pose(self, s: float) -> Array:
         """The pose at curve parameter s (clamped to [0, 1])."""
-        return self.poses(np.array([s]))[0]
+        t = self.blend.t0 + self.blend.duration * min(max(float(s), 0.0), 1.0)
+        return self.blend.pose_at(self.space, t)
 
     def poses(self, s: NDArray[np.float64]) -> Array:
         """The poses at curve parameters s (clamped to [0, 1])."""
