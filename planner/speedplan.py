@@ -59,6 +59,9 @@ class Geometry:
     kappa: Array = field(default_factory=lambda: np.zeros(0))  # (n + 1,) ``_corner_shape``
     #: (n + 1,) interior waypoints in line (``INLINE_TOL``): passed without a blend
     inline: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    #: what the speed plan derives from the geometry alone, kept between its many calls
+    #: (``_run_shape`` per junction, ``_caps``)
+    memo: dict[Any, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n(self) -> int:
@@ -116,20 +119,27 @@ def _budget(radius: float, w: float, rho: float, lim: Limits) -> tuple[float, fl
 
 
 def _line_distance(p: Array, d: Array, r: float) -> float:
-    """min over mu <= 1 of |p - mu d|_w (golden-section search; the norm is convex in mu)."""
+    """min over mu <= 1 of |p - mu d|_w (golden-section search; the norm is convex in mu).
+    Plain floats: the arithmetic of ``wnorm`` on arrays, without its per-call overhead."""
+    pl, dl = p.tolist(), d.tolist()
+
+    def f(mu: float) -> float:
+        v = [a - mu * b for a, b in zip(pl, dl, strict=True)]
+        return math.hypot(*v[:3]) + r * math.hypot(*v[3:])
+
     lo, hi = -2.0, 1.0
     g = (math.sqrt(5.0) - 1.0) / 2.0
     x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
-    f1, f2 = wnorm(p - x1 * d, r), wnorm(p - x2 * d, r)
+    f1, f2 = f(x1), f(x2)
     for _ in range(40):
         if f1 <= f2:
             hi, x2, f2 = x2, x1, f1
             x1 = hi - g * (hi - lo)
-            f1 = wnorm(p - x1 * d, r)
+            f1 = f(x1)
         else:
             lo, x1, f1 = x1, x2, f2
             x2 = lo + g * (hi - lo)
-            f2 = wnorm(p - x2 * d, r)
+            f2 = f(x2)
     return min(f1, f2, wnorm(p, r), wnorm(p - d, r))
 
 
@@ -143,30 +153,55 @@ def _corner_shape(geo: Geometry, k: int) -> float:
     return max(_line_distance(e_out, e_in, geo.radius), _line_distance(e_in, e_out, geo.radius))
 
 
+def _run_shape(geo: Geometry, a: int, b: int) -> tuple[float, float, float, float] | None:
+    """What the blend through waypoints a..b takes from the geometry (None: an in-line
+    waypoint, no blend): the summed size of its velocity changes per unit of speed, their
+    rotational share, the largest angular speed per unit of speed, and its deviation
+    factor. Memoised on ``geo``: the speed plan asks for the same junctions many times."""
+    key = ("run", a, b)
+    if key not in geo.memo:
+        if a == b and geo.inline[a]:
+            geo.memo[key] = None
+        else:
+            dvs = [geo.unit(k) - geo.unit(k - 1) for k in range(a, b + 1)]
+            sizes = [wnorm(d, geo.radius) for d in dvs]
+            total = sum(sizes)
+            rot = sum(geo.radius * float(np.linalg.norm(d[3:])) for d in dvs)
+            rho = 0.0 if total == 0.0 else rot / total
+            shape = float(geo.kappa[a]) if a == b else total
+            geo.memo[key] = (total, rho, float(np.max(geo.rot[a - 1 : b + 1])), shape)
+    return geo.memo[key]  # type: ignore[no-any-return]
+
+
 def _junction(geo: Geometry, a: int, b: int, v: float, lim: Limits) -> tuple[SCurve, float, bool]:
     """The blend through waypoints a..b passed at body-point speed bound v: its profile,
     a bound on its deviation from the path, and whether the limits leave room for it.
     The corners' velocity changes may overlap in time, so the profile is sized for their
     sum. An in-line waypoint needs no blend (a zero profile, no deviation)."""
-    if v <= 0.0 or (a == b and geo.inline[a]):
+    shape = None if v <= 0.0 else _run_shape(geo, a, b)
+    if shape is None:
         return SCurve(0.0, 0.0), 0.0, True
-    dvs = [geo.unit(k) - geo.unit(k - 1) for k in range(a, b + 1)]
-    sizes = [wnorm(d, geo.radius) for d in dvs]
-    total = sum(sizes)
-    rot = sum(geo.radius * float(np.linalg.norm(d[3:])) for d in dvs)
-    rho = 0.0 if total == 0.0 else rot / total
-    w = v * float(np.max(geo.rot[a - 1 : b + 1]))
-    acc, jerk, ok = _budget(geo.radius, w, rho, lim)
+    total, rho, rot, kappa = shape
+    acc, jerk, ok = _budget(geo.radius, v * rot, rho, lim)
     prof = SCurve.fastest(v * total, acc, jerk)
-    shape = geo.kappa[a] if a == b else total
-    return prof, float(shape * v * prof.half_integral), ok
+    return prof, float(kappa * v * prof.half_integral), ok
 
 
 def _ramp(geo: Geometry, i: int, x: float, y: float, lim: Limits) -> SCurve:
     """The speed change x -> y (body-point speed bounds) along segment i."""
-    w = max(x, y) * geo.rot[i]
-    acc, jerk, _ = _budget(geo.radius, w, geo.radius * geo.rot[i], lim)
+    rot = _floats(geo, "rot")[i]
+    w = max(x, y) * rot
+    acc, jerk, _ = _budget(geo.radius, w, geo.radius * rot, lim)
     return SCurve.fastest(abs(y - x), acc, jerk)
+
+
+def _floats(geo: Geometry, name: str) -> list[float]:
+    """``geo.<name>`` as a list of plain floats (memoised): the scalar code of the speed
+    plan indexes it thousands of times, and a float is cheaper than a numpy scalar."""
+    key = ("floats", name)
+    if key not in geo.memo:
+        geo.memo[key] = getattr(geo, name).tolist()
+    return geo.memo[key]  # type: ignore[no-any-return]
 
 
 def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 24) -> float:
@@ -185,12 +220,21 @@ def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 24) -> float:
 def _cruise_cap(geo: Geometry, i: int, lim: Limits) -> float:
     """Largest body-point speed bound on segment i: the limit, and room left by the
     rotation for speed changes (``_budget`` feasible at that speed)."""
-    rho = geo.radius * geo.rot[i]
+    rot = _floats(geo, "rot")[i]
+    rho = geo.radius * rot
 
     def ok(v: float) -> bool:
-        return _budget(geo.radius, v * geo.rot[i], rho, lim)[2]
+        return _budget(geo.radius, v * rot, rho, lim)[2]
 
     return _bisect_max(ok, 0.0, lim.v)
+
+
+def _caps(geo: Geometry, lim: Limits) -> Array:
+    """``_cruise_cap`` of every segment (memoised per limits)."""
+    key = ("caps", lim)
+    if key not in geo.memo:
+        geo.memo[key] = np.array([_cruise_cap(geo, i, lim) for i in range(geo.n)])
+    return geo.memo[key]  # type: ignore[no-any-return]
 
 
 @dataclass(frozen=True)
@@ -230,14 +274,15 @@ def _plan_runs(
     segment long enough for its two half-blends and the speed changes between (backward
     and forward passes)."""
     m = len(runs)
-    cap = np.array([_cruise_cap(geo, i, lim) for i in range(geo.n)])
+    cap = _caps(geo, lim)
+    length = _floats(geo, "length")
     vj = np.zeros(m)
 
     def blend_ok(p: int, v: float) -> bool:
         a, b = runs[p]
         prof, dev, ok = _junction(geo, a, b, v, lim)
         reach = v * prof.duration / 2.0
-        room = min(geo.length[a - 1], geo.length[b])
+        room = min(length[a - 1], length[b])
         return ok and dev <= float(np.min(allow[a : b + 1])) and reach <= room
 
     def t_half(p: int, v: float) -> float:
@@ -259,7 +304,7 @@ def _plan_runs(
     def fits(p: int, va: float, vb: float) -> bool:
         i = runs[p][1]  # the segment from junction p to junction p + 1
         ta, tb = t_half(p, va), t_half(p + 1, vb)
-        return need(i, va, max(va, vb), vb, ta, tb) <= geo.length[i] * (1.0 - 1e-12)
+        return need(i, va, max(va, vb), vb, ta, tb) <= length[i] * (1.0 - 1e-12)
 
     for _ in range(60):
         for p in reversed(range(m - 1)):  # decelerations, from the end
@@ -283,7 +328,7 @@ def _plan_runs(
         lo = max(vj[p], vj[p + 1])
         ta, tb = half[p], half[p + 1]
         vp[i] = _bisect_max(
-            lambda v, i=i, p=p, ta=ta, tb=tb: need(i, vj[p], v, vj[p + 1], ta, tb) <= geo.length[i],
+            lambda v, i=i, p=p, ta=ta, tb=tb: need(i, vj[p], v, vj[p + 1], ta, tb) <= length[i],
             lo,
             max(cap[i], lo),
         )
@@ -304,7 +349,7 @@ def make_plan(geo: Geometry, rest: Array, allow: Array, lim: Limits) -> Plan:
         for i in range(1, geo.n - 1)
         if not (rest[i] or rest[i + 1] or geo.inline[i] or geo.inline[i + 1])
         and min(vj[i], vj[i + 1]) > 0.0
-        and single.vp[i] < 0.999 * _cruise_cap(geo, i, lim)
+        and single.vp[i] < 0.999 * _caps(geo, lim)[i]
         and single.vp[i] <= 1.02 * max(vj[i], vj[i + 1])  # no room to speed up
     }
     if not link:
