@@ -218,13 +218,13 @@ class Blend:
         """Half a corner's window, T (s): it consumes ``T speed`` of the outer segments."""
         return 0.5 * self.profile.duration
 
-    @property
+    @cached_property
     def starts(self) -> Array:
         """Start of each corner's window (s from ``t0``)."""
         gaps = self.length[1:-1] / self.speed
         return np.concatenate([[0.0], np.cumsum(gaps)])
 
-    @property
+    @cached_property
     def duration(self) -> float:
         """Duration (s)."""
         return float(self.starts[-1] + self.profile.duration)
@@ -346,6 +346,8 @@ class Cruise:
     u_b: float
     profile: SCurve
     seg: int
+    #: the segment's reference-point displacement (mm), if known (else computed per call)
+    dc: Array | None = None
 
     def evaluate(self, space: SE3Space, t: Array) -> tuple[Array, Array]:
         """Poses (N, 7) on the segment and world velocities (N, 6), as ``Blend.evaluate``."""
@@ -354,7 +356,7 @@ class Cruise:
         s = self.s0 + self.u_a * tau + (self.u_b - self.u_a) * g
         rate = self.u_a + (self.u_b - self.u_a) * sigma
         poses = space.interpolate(self.a, self.b, s)
-        dc = space.center(self.b) - space.center(self.a)
+        dc = space.center(self.b) - space.center(self.a) if self.dc is None else self.dc
         wb = np.outer(rate, self.omega)
         w = np.einsum("nij,nj->ni", P.quat_to_matrix(poses[:, 3:7]), wb)
         return poses, np.concatenate([np.outer(rate, dc), w], axis=1)
@@ -372,4 +374,5 @@ class Cruise:
             self.u_b / k,
             self.profile.scaled(k),
             self.seg,
+            self.dc,
         )

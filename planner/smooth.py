@@ -31,7 +31,14 @@ from numpy.typing import NDArray
 from geometry.collision.certificate import MotionCheck, MotionCurve, certify_curve
 from planner.blend import Blend
 from planner.se3 import SE3Space
-from planner.trajectory import Motion, Trajectory, TrajectoryOptions, plan_motion, sample_motion
+from planner.trajectory import (
+    Motion,
+    Trajectory,
+    TrajectoryOptions,
+    corner_waypoints,
+    plan_motion,
+    sample_motion,
+)
 
 __all__ = ["SmoothReport", "certify_blend", "smooth_trajectory", "TUBE_FRACTION"]
 
@@ -134,12 +141,15 @@ def _clearance_above(world: Any, pose: Array, margin: float) -> tuple[float, int
     return best, tests
 
 
-def _corner_allowances(world: Any, path: Array, margin: float) -> tuple[Array, int]:
-    """``TUBE_FRACTION`` of each interior waypoint's certified clearance above the margin,
-    and the threshold tests made."""
+def _corner_allowances(
+    world: Any, path: Array, margin: float, corners: list[int] | None = None
+) -> tuple[Array, int]:
+    """``TUBE_FRACTION`` of the certified clearance above the margin at each of the
+    ``corners`` (default: every interior waypoint; 0 elsewhere), and the threshold tests
+    made."""
     allow = np.zeros(len(path))
     tests = 0
-    for k in range(1, len(path) - 1):
+    for k in range(1, len(path) - 1) if corners is None else corners:
         d, n = _clearance_above(world, path[k], margin)
         allow[k] = TUBE_FRACTION * d
         tests += n
@@ -162,7 +172,9 @@ def smooth_trajectory(
     t0, c0 = time.perf_counter(), time.process_time()
     path = np.asarray(path, dtype=np.float64)
     report = SmoothReport()
-    allow, tests = _corner_allowances(world, path, margin)
+    # only where a blend may turn: rests and in-line waypoints never read their tube
+    corners = corner_waypoints(space, path, head=head, tail=tail)
+    allow, tests = _corner_allowances(world, path, margin, corners)
     report.distance_queries += tests
     shrinks = np.zeros(len(path), dtype=np.int64)
     rest: set[int] = set()

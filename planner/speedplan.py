@@ -408,7 +408,8 @@ def timeline(geo: Geometry, plan: Plan, lim: Limits) -> list[Blend | Cruise]:
                 dur = max(s_down - s, 0.0) * L / vk if vk > 0.0 else 0.0
             if dur <= 0.0:
                 continue
-            pieces.append(Cruise(t, dur, a_, b_, om, s, x / L, y / L, prof_i, int(geo.index[k])))
+            on = int(geo.index[k])  # the segment, as an index into the caller's path
+            pieces.append(Cruise(t, dur, a_, b_, om, s, x / L, y / L, prof_i, on, geo.d[k, :3]))
             s += (dur * (x + y) / 2.0) / L if i != 1 else dur * x / L
             t += dur
     return pieces

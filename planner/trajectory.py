@@ -57,6 +57,7 @@ __all__ = [
     "sample_motion",
     "resample",
     "Motion",
+    "corner_waypoints",
 ]
 
 Array = NDArray[np.float64]
@@ -255,6 +256,35 @@ def _dedupe(space: SE3Space, path: Array) -> Array:
     return np.array(keep)
 
 
+def _geometry_and_rests(
+    space: SE3Space,
+    path: Array,
+    idx: Array,
+    head: int,
+    tail: int,
+    rest: set[int] | frozenset[int],
+) -> tuple[Geometry, Array]:
+    """The chart geometry of the waypoints kept (``idx``) and their rest flags."""
+    geo = path_geometry(space, path[idx], idx)
+    seg = idx[:-1]
+    red = {int(o): k for k, o in enumerate(idx)}
+    n_head = int(np.sum(seg < head))
+    n_tail = int(np.sum(seg >= len(path) - 1 - tail))
+    return geo, _rest_flags(geo, {red[k] for k in rest if k in red}, n_head, n_tail)
+
+
+def corner_waypoints(space: SE3Space, path: Array, *, head: int = 0, tail: int = 0) -> list[int]:
+    """Indices into ``path`` of the waypoints ``plan_motion`` (same ``head``/``tail``, no
+    extra rests) may turn with a blend: interior, not repeated, not a rest (a reversal or
+    an end of a protected segment), not in line. Only their ``allow`` is ever read."""
+    path = np.asarray(path, dtype=np.float64)
+    idx = _dedupe(space, path)
+    if len(idx) < 3:
+        return []
+    geo, flags = _geometry_and_rests(space, path, idx, head, tail, frozenset())
+    return [int(idx[k]) for k in range(1, geo.n) if not (flags[k] or geo.inline[k])]
+
+
 def plan_motion(
     space: SE3Space,
     path: Array,
@@ -273,12 +303,7 @@ def plan_motion(
     idx = _dedupe(space, path)
     if len(idx) < 2:
         return Motion((), (0,))
-    geo = path_geometry(space, path[idx], idx)
-    seg = idx[:-1]
-    red = {int(o): k for k, o in enumerate(idx)}
-    n_head = int(np.sum(seg < head))
-    n_tail = int(np.sum(seg >= len(path) - 1 - tail))
-    flags = _rest_flags(geo, {red[k] for k in rest if k in red}, n_head, n_tail)
+    geo, flags = _geometry_and_rests(space, path, idx, head, tail, rest)
     h = HEADROOM
     lim = Limits(opts.max_velocity * h, opts.max_acceleration * h, opts.max_jerk * h)
     full = np.full(len(path), np.inf) if allow is None else np.asarray(allow, dtype=np.float64)
