@@ -72,9 +72,10 @@ class Geometry:
         return self.d[i] / self.length[i]
 
 
-def path_geometry(space: SE3Space, path: Array, index: Array) -> Geometry:
+def path_geometry(space: SE3Space, path: Array, index: Array, shapes: bool = True) -> Geometry:
     """The chart geometry of ``path`` (waypoints without repeats, at ``index`` in the
-    caller's path): segment directions and lengths, corner shapes, in-line waypoints."""
+    caller's path): segment directions and lengths, in-line waypoints and (``shapes``)
+    corner shapes (else all 1: enough to tell where the body rests)."""
     c = space.center(path)
     n = len(path) - 1
     d = np.zeros((n, 6))
@@ -88,7 +89,8 @@ def path_geometry(space: SE3Space, path: Array, index: Array) -> Geometry:
     kappa = np.ones(n + 1)
     inline = np.zeros(n + 1, dtype=bool)
     for k in range(1, n):
-        kappa[k] = _corner_shape(geo, k)
+        if shapes:
+            kappa[k] = _corner_shape(geo, k)
         inline[k] = wnorm(geo.unit(k) - geo.unit(k - 1), r) <= INLINE_TOL
     return Geometry(path, index, c, d, length, rot / length, r, kappa, inline)
 
@@ -121,11 +123,13 @@ def _budget(radius: float, w: float, rho: float, lim: Limits) -> tuple[float, fl
 def _line_distance(p: Array, d: Array, r: float) -> float:
     """min over mu <= 1 of |p - mu d|_w (golden-section search; the norm is convex in mu).
     Plain floats: the arithmetic of ``wnorm`` on arrays, without its per-call overhead."""
-    pl, dl = p.tolist(), d.tolist()
+    p0, p1, p2, p3, p4, p5 = p.tolist()
+    d0, d1, d2, d3, d4, d5 = d.tolist()
 
     def f(mu: float) -> float:
-        v = [a - mu * b for a, b in zip(pl, dl, strict=True)]
-        return math.hypot(*v[:3]) + r * math.hypot(*v[3:])
+        return math.hypot(p0 - mu * d0, p1 - mu * d1, p2 - mu * d2) + r * math.hypot(
+            p3 - mu * d3, p4 - mu * d4, p5 - mu * d5
+        )
 
     lo, hi = -2.0, 1.0
     g = (math.sqrt(5.0) - 1.0) / 2.0

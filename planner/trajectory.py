@@ -263,9 +263,11 @@ def _geometry_and_rests(
     head: int,
     tail: int,
     rest: set[int] | frozenset[int],
+    shapes: bool = True,
 ) -> tuple[Geometry, Array]:
-    """The chart geometry of the waypoints kept (``idx``) and their rest flags."""
-    geo = path_geometry(space, path[idx], idx)
+    """The chart geometry of the waypoints kept (``idx``; ``shapes`` as
+    ``path_geometry``) and their rest flags."""
+    geo = path_geometry(space, path[idx], idx, shapes)
     seg = idx[:-1]
     red = {int(o): k for k, o in enumerate(idx)}
     n_head = int(np.sum(seg < head))
@@ -281,7 +283,7 @@ def corner_waypoints(space: SE3Space, path: Array, *, head: int = 0, tail: int =
     idx = _dedupe(space, path)
     if len(idx) < 3:
         return []
-    geo, flags = _geometry_and_rests(space, path, idx, head, tail, frozenset())
+    geo, flags = _geometry_and_rests(space, path, idx, head, tail, frozenset(), shapes=False)
     return [int(idx[k]) for k in range(1, geo.n) if not (flags[k] or geo.inline[k])]
 
 
