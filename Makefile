@@ -27,7 +27,8 @@ export MPLCONFIGDIR := $(CURDIR)/.cache/matplotlib
 export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
-.PHONY: setup meshes plan render verify bench bench-meshes bench-collision ompl-cpp bench-ompl-cpp \
+.PHONY: setup meshes plan render verify bench bench-meshes bench-collision bench-trajectory \
+	ompl-cpp bench-ompl-cpp \
 	bench-suite fuzz docs test lint clean
 
 $(STAMP): pyproject.toml
@@ -67,6 +68,13 @@ bench-meshes: $(STAMP)
 bench-collision: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
 	$(PY) scripts/bench_collision.py
+
+# The smooth trajectory against rest-to-rest on seeds 1-N (bench/trajectory.md); BASE=dir
+# (a source tree, e.g. from git worktree add) also times the smoothing against its code
+bench-trajectory: $(STAMP)
+	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
+	$(PY) -m scripts.bench_trajectory --seeds 1-$(N) --problem $(PROBLEM) --out $(or $(OUT),bench) \
+		$(if $(BASE),--compare-with $(BASE))
 
 # The C++ OMPL runner (Debian libompl-dev, libfcl-dev, libassimp-dev) in build/ompl_cpp/
 ompl-cpp: $(STAMP)

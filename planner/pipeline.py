@@ -60,6 +60,8 @@ class Outcome:
     rest_to_rest_s: float | None = None
     #: index of the trajectory sample where the touching release segment ends (0: none)
     release_samples: int = 0
+    #: the margin (mm) the corner blends were certified with (``smooth_trajectory``'s)
+    smooth_margin_mm: float | None = None
 
 
 def certify_options(clearance: float = 0.0) -> CertifyOptions:
@@ -211,6 +213,7 @@ def _trajectory(
     opts = setup.problem.planner
     t3 = time.perf_counter()
     margin = max(opts.clearance, out.min_clearance_mm or 0.0)
+    out.smooth_margin_mm = margin
     traj, out.smooth = smooth_trajectory(
         setup.world,
         setup.space,
