@@ -5,7 +5,10 @@ Tube. The blend at waypoint k may stray at most ``allow_k = TUBE_FRACTION * d_k`
 path (body-point mm; ``planner.trajectory`` bounds the deviation), with d_k a certified lower
 bound on the clearance above the margin m at the waypoint, from a few threshold tests
 (``CLEARANCE_LADDER``; below the clearance itself). That is the plan, a guess that the
-path near the corner is about as clear as the corner; the certificate is the proof:
+path near the corner is about as clear as the corner; the certificate is the proof.
+Only the waypoints that may blend get a tube (``planner.trajectory.corner_waypoints``):
+rests need none, and an in-line waypoint is passed on its two segments with no blend at
+all, however close the world is there, so it never stops for want of a tube.
 
 Certificate. A blend is a curve, not a straight motion, but the interval argument of
 ``geometry.collision.certificate`` needs only a bound on how fast body points move along
