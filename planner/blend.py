@@ -267,8 +267,9 @@ class Blend:
         return self.starts.tolist(), k, self.d.tolist(), self.pose.tolist()
 
     def pose_at(self, space: SE3Space, t: float) -> Array:
-        """The pose (7,) at one time t: ``poses`` for a single time in plain floats (its
-        arithmetic up to rounding, a few times faster for one pose)."""
+        """The pose (7,) at one time t: ``poses`` for a single time, the same operations in
+        the same order in plain floats (the same bits on every SM-465 blend checked), a
+        few times faster for one pose."""
         starts, k, d, pose = self._scalars
         u = t - self.t0
         sg = [self.profile.at(u - tau) for tau in starts]

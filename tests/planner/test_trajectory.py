@@ -15,6 +15,7 @@ from planner.blend import SCurve, quat_exp, right_jacobian_apply
 from planner.se3 import SE3Space
 from planner.trajectory import (
     TrajectoryOptions,
+    corner_waypoints,
     rest_to_rest_duration,
     segment_duration,
     time_parameterize,
@@ -255,3 +256,35 @@ def test_s_curve_and_chart_helpers() -> None:
     phi, v = rng.normal(size=(4, 3)), rng.normal(size=(4, 3))
     dq = P.quat_multiply(P.quat_conjugate(quat_exp(phi)), quat_exp(phi + 1e-7 * v))
     np.testing.assert_allclose(2e7 * dq[:, 1:], right_jacobian_apply(phi, v), atol=1e-5)
+
+
+def test_corner_waypoints_are_the_ones_that_may_blend() -> None:
+    """Rests (ends, protected ends, reversals) and in-line waypoints get no tube."""
+    _, space = _bar()
+    path = np.array(
+        [
+            _pose(space, (0, 0, 0)),
+            _pose(space, (0.54, 0, 0.5)),  # in line with the next: the release's end
+            _pose(space, (2.7, 0, 2.5)),  # end of the protected head: a rest
+            _pose(space, (150, 200, 100), 30.0),  # a corner
+            _pose(space, (300, 0, 100), 40.0),  # the path turns back here: a rest
+            _pose(space, (150, 200, 100), 30.0),  # a corner
+            _pose(space, (300, 0, 0), 40.0),
+        ]
+    )
+    assert corner_waypoints(space, path, head=2) == [3, 5]
+    assert corner_waypoints(space, path, head=2, tail=1) == [3]  # 5 begins the set-down
+    assert corner_waypoints(space, path) == [2, 3, 5]  # 1 is in line
+    tr = time_parameterize(space, path, FINE, head=2)
+    assert {b.waypoint for b in tr.blends} == {3, 5} and tr.rest == (0, 2, 4, 6)
+
+
+def test_blend_pose_at_one_time_is_poses_bit_for_bit() -> None:
+    """The certificates' one-pose evaluation gives the poses of the array evaluation."""
+    _, space = _bar()
+    path = np.array(
+        [_pose(space, (0, 0, 0)), _pose(space, (400, 0, 0), 30.0), _pose(space, (400, 300, 50))]
+    )
+    (blend,) = time_parameterize(space, path, FINE).blends
+    for t in blend.t0 + blend.duration * np.linspace(-0.1, 1.1, 25):
+        np.testing.assert_array_equal(blend.pose_at(space, float(t)), blend.poses(space, [t])[0])
