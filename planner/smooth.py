@@ -5,7 +5,10 @@ Tube. The blend at waypoint k may stray at most ``allow_k = TUBE_FRACTION * d_k`
 path (body-point mm; ``planner.trajectory`` bounds the deviation), with d_k a certified lower
 bound on the clearance above the margin m at the waypoint, from a few threshold tests
 (``CLEARANCE_LADDER``; below the clearance itself). That is the plan, a guess that the
-path near the corner is about as clear as the corner; the certificate is the proof:
+path near the corner is about as clear as the corner; the certificate is the proof.
+Only the waypoints that may blend get a tube (``planner.trajectory.corner_waypoints``):
+rests need none, and an in-line waypoint is passed on its two segments with no blend at
+all, however close the world is there, so it never stops for want of a tube.
 
 Certificate. A blend is a curve, not a straight motion, but the interval argument of
 ``geometry.collision.certificate`` needs only a bound on how fast body points move along
@@ -31,7 +34,14 @@ from numpy.typing import NDArray
 from geometry.collision.certificate import MotionCheck, MotionCurve, certify_curve
 from planner.blend import Blend
 from planner.se3 import SE3Space
-from planner.trajectory import Motion, Trajectory, TrajectoryOptions, plan_motion, sample_motion
+from planner.trajectory import (
+    Motion,
+    Trajectory,
+    TrajectoryOptions,
+    corner_waypoints,
+    plan_motion,
+    sample_motion,
+)
 
 __all__ = ["SmoothReport", "certify_blend", "smooth_trajectory", "TUBE_FRACTION"]
 
@@ -54,12 +64,13 @@ class BlendCurve(MotionCurve):
         """The curve of ``blend`` (in ``space``) in ``world``."""
         self.space = space
         self.blend = blend
-        a, b = self.poses(np.array([0.0]))[0], self.poses(np.array([1.0]))[0]
+        a, b = self.pose(0.0), self.pose(1.0)
         super().__init__(world, a, b, blend.speed * blend.duration * (1.0 + 1e-9))
 
     def pose(self, s: float) -> Array:
         """The pose at curve parameter s (clamped to [0, 1])."""
-        return self.poses(np.array([s]))[0]
+        t = self.blend.t0 + self.blend.duration * min(max(float(s), 0.0), 1.0)
+        return self.blend.pose_at(self.space, t)
 
     def poses(self, s: NDArray[np.float64]) -> Array:
         """The poses at curve parameters s (clamped to [0, 1])."""
@@ -133,12 +144,15 @@ def _clearance_above(world: Any, pose: Array, margin: float) -> tuple[float, int
     return best, tests
 
 
-def _corner_allowances(world: Any, path: Array, margin: float) -> tuple[Array, int]:
-    """``TUBE_FRACTION`` of each interior waypoint's certified clearance above the margin,
-    and the threshold tests made."""
+def _corner_allowances(
+    world: Any, path: Array, margin: float, corners: list[int] | None = None
+) -> tuple[Array, int]:
+    """``TUBE_FRACTION`` of the certified clearance above the margin at each of the
+    ``corners`` (default: every interior waypoint; 0 elsewhere), and the threshold tests
+    made."""
     allow = np.zeros(len(path))
     tests = 0
-    for k in range(1, len(path) - 1):
+    for k in range(1, len(path) - 1) if corners is None else corners:
         d, n = _clearance_above(world, path[k], margin)
         allow[k] = TUBE_FRACTION * d
         tests += n
@@ -161,7 +175,9 @@ def smooth_trajectory(
     t0, c0 = time.perf_counter(), time.process_time()
     path = np.asarray(path, dtype=np.float64)
     report = SmoothReport()
-    allow, tests = _corner_allowances(world, path, margin)
+    # only where a blend may turn: rests and in-line waypoints never read their tube
+    corners = corner_waypoints(space, path, head=head, tail=tail)
+    allow, tests = _corner_allowances(world, path, margin, corners)
     report.distance_queries += tests
     shrinks = np.zeros(len(path), dtype=np.int64)
     rest: set[int] = set()

@@ -5,7 +5,9 @@ waypoint with a jerk-limited blend (``planner.blend``): velocity and acceleratio
 continuous everywhere (C^2), jerk is bounded, and the body rests only at the start, the
 end, where the path reverses, where the caller asks (``rest``) and at both ends of the
 protected segments (the release out of the start and the set-down into the goal keep
-their exact straight geometry). Blends cut corners; ``allow`` caps, per waypoint, how far
+their exact straight geometry; where two protected segments meet in line the body passes
+without a stop and without a blend). Blends cut corners; waypoints in line need none and
+are passed on the path whatever their ``allow``; ``allow`` caps, per waypoint, how far
 (mm of body-point displacement) a blend may stray from the path (``planner.smooth``
 certifies the blends and shrinks them where the world is close).
 
@@ -55,6 +57,7 @@ __all__ = [
     "sample_motion",
     "resample",
     "Motion",
+    "corner_waypoints",
 ]
 
 Array = NDArray[np.float64]
@@ -213,7 +216,8 @@ def _measure(space: SE3Space, pieces: list[Blend | Cruise]) -> dict[str, float]:
 
 def _rest_flags(geo: Geometry, rest: set[int], head: int, tail: int) -> Array:
     """Waypoints where the body stops: the ends, the given ones, reversals and the ends of
-    the protected segments (except between two protected segments in line)."""
+    the protected segments (except between two protected segments in line, which the body
+    passes on their exact geometry: ``planner.speedplan`` gives it no blend)."""
     n = geo.n
     flags = np.zeros(n + 1, dtype=bool)
     flags[0] = flags[n] = True
@@ -223,7 +227,7 @@ def _rest_flags(geo: Geometry, rest: set[int], head: int, tail: int) -> Array:
         cos = scaled_cos(geo, k - 1, k)
         protected = (k <= head) or (k >= n - tail)
         both = (k < head) or (k > n - tail)  # protected segments on both sides
-        if (protected and not (both and cos > 1.0 - 1e-9)) or cos < REVERSAL_COS:
+        if (protected and not (both and geo.inline[k])) or cos < REVERSAL_COS:
             flags[k] = True
     return flags
 
@@ -252,6 +256,37 @@ def _dedupe(space: SE3Space, path: Array) -> Array:
     return np.array(keep)
 
 
+def _geometry_and_rests(
+    space: SE3Space,
+    path: Array,
+    idx: Array,
+    head: int,
+    tail: int,
+    rest: set[int] | frozenset[int],
+    shapes: bool = True,
+) -> tuple[Geometry, Array]:
+    """The chart geometry of the waypoints kept (``idx``; ``shapes`` as
+    ``path_geometry``) and their rest flags."""
+    geo = path_geometry(space, path[idx], idx, shapes)
+    seg = idx[:-1]
+    red = {int(o): k for k, o in enumerate(idx)}
+    n_head = int(np.sum(seg < head))
+    n_tail = int(np.sum(seg >= len(path) - 1 - tail))
+    return geo, _rest_flags(geo, {red[k] for k in rest if k in red}, n_head, n_tail)
+
+
+def corner_waypoints(space: SE3Space, path: Array, *, head: int = 0, tail: int = 0) -> list[int]:
+    """Indices into ``path`` of the waypoints ``plan_motion`` (same ``head``/``tail``, no
+    extra rests) may turn with a blend: interior, not repeated, not a rest (a reversal or
+    an end of a protected segment), not in line. Only their ``allow`` is ever read."""
+    path = np.asarray(path, dtype=np.float64)
+    idx = _dedupe(space, path)
+    if len(idx) < 3:
+        return []
+    geo, flags = _geometry_and_rests(space, path, idx, head, tail, frozenset(), shapes=False)
+    return [int(idx[k]) for k in range(1, geo.n) if not (flags[k] or geo.inline[k])]
+
+
 def plan_motion(
     space: SE3Space,
     path: Array,
@@ -270,12 +305,7 @@ def plan_motion(
     idx = _dedupe(space, path)
     if len(idx) < 2:
         return Motion((), (0,))
-    geo = path_geometry(space, path[idx], idx)
-    seg = idx[:-1]
-    red = {int(o): k for k, o in enumerate(idx)}
-    n_head = int(np.sum(seg < head))
-    n_tail = int(np.sum(seg >= len(path) - 1 - tail))
-    flags = _rest_flags(geo, {red[k] for k in rest if k in red}, n_head, n_tail)
+    geo, flags = _geometry_and_rests(space, path, idx, head, tail, rest)
     h = HEADROOM
     lim = Limits(opts.max_velocity * h, opts.max_acceleration * h, opts.max_jerk * h)
     full = np.full(len(path), np.inf) if allow is None else np.asarray(allow, dtype=np.float64)
