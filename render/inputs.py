@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from geometry.errors import InputError
 from geometry.formats.path_csv import read_path
-from geometry.formats.plan_json import Plan, read_plan
+from geometry.formats.plan_json import Plan, read_plan, scene_of
 from geometry.formats.trajectory_csv import read_trajectory
 from geometry.formats.tree_npz import TreeFile, read_tree
 from geometry.pose import interpolate, matrix_to_pose, quat_angle, reference_point_world
@@ -149,21 +149,12 @@ def load_scene(path: Path) -> Scene:
 
 
 def resolve_scene(plan_path: Path, plan: Plan, override: Path | None) -> Path:
-    """The scene.json a plan names: absolute, else relative to the working folder, the plan
-    folder, its parent or the repository (first that exists); ``override`` wins."""
+    """The scene.json a plan names (``geometry.formats.plan_json.scene_of``: absolute, else
+    relative to the working folder, the plan folder, its parent or the repository);
+    ``override`` wins."""
     if override is not None:
         return Path(override)
-    value = plan.scene
-    if not value:
-        raise InputError(f"{plan_path}: missing key 'scene' (path to scene.json)")
-    p = Path(value)
-    if p.is_absolute():
-        return p
-    repo = Path(__file__).resolve().parents[1]
-    for base in (Path.cwd(), plan_path.parent, plan_path.parent.parent, repo):
-        if (base / p).is_file():
-            return base / p
-    return Path.cwd() / p
+    return scene_of(plan_path, plan)
 
 
 def _expected_reference(plan_path: Path, plan: Plan, bbox_centre: Array) -> tuple[Array, str]:

@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from geometry.collision.contacts import ContactReport, ObstacleContact, contact_regions
     from geometry.collision.meshes import WORKBENCH, bvh_model, to_manifold
     from geometry.collision.release import (
+        FIRST_PART_MM,
         TARGET_CLEARANCE_MM,
         VOLUME_TOL_MM3,
         ReleaseError,
@@ -51,6 +52,7 @@ _PUBLIC = {
     "ReleaseError": "release",
     "find_release": "release",
     "certify_release_motion": "release",
+    "FIRST_PART_MM": "release",
     "TARGET_CLEARANCE_MM": "release",
     "VOLUME_TOL_MM3": "release",
 }
@@ -69,6 +71,7 @@ __all__ = [
     "ReleaseError",
     "find_release",
     "certify_release_motion",
+    "FIRST_PART_MM",
     "TARGET_CLEARANCE_MM",
     "VOLUME_TOL_MM3",
 ]

@@ -43,6 +43,7 @@ __all__ = [
     "Separation",
     "TrajectorySummary",
     "read_plan",
+    "scene_of",
     "write_plan",
 ]
 
@@ -348,6 +349,25 @@ class Plan(Record):
         """``timings[key]`` (seconds), None when absent or not a number."""
         v = self.timings.get(key)
         return float(v) if isinstance(v, int | float) and not isinstance(v, bool) else None
+
+
+def scene_of(plan_path: str | os.PathLike[str], plan: Plan) -> Path:
+    """The scene source ``plan.scene`` names for the plan.json at ``plan_path``: absolute,
+    else relative to the working folder, the plan folder, its parent or the repository
+    (the first where it exists; else relative to the working folder). InputError when the
+    plan names no scene."""
+    plan_path = Path(plan_path)
+    value = plan.scene
+    if not value:
+        raise InputError(f"{plan_path}: missing key 'scene' (path to scene.json)")
+    p = Path(value)
+    if p.is_absolute():
+        return p
+    repo = Path(__file__).resolve().parents[2]
+    for base in (Path.cwd(), plan_path.parent, plan_path.parent.parent, repo):
+        if (base / p).is_file():
+            return base / p
+    return Path.cwd() / p
 
 
 def read_plan(path: str | os.PathLike[str]) -> Plan:
