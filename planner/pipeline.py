@@ -13,7 +13,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,12 +67,6 @@ def certify_options(clearance: float = 0.0) -> CertifyOptions:
     discrete check at ``resolution`` already; ``clearance`` (mm, the planner's
     ``clearance`` option) is the certificate's margin."""
     return CertifyOptions.after_discrete(clearance)
-
-
-def certify_kwargs(world: Any = None, clearance: float = 0.0) -> dict[str, Any]:
-    """``certify_options(clearance)`` as keyword arguments of ``world.motion_is_free``
-    (``world`` is ignored), for callers not yet moved to ``CertifyOptions``."""
-    return certify_options(clearance).kwargs()
 
 
 def full_path(

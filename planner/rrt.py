@@ -11,9 +11,8 @@ Runs are deterministic for a seed: the only clock use is the time limit.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -66,20 +65,13 @@ def solve(
     progress: Callable[[Progress], None] | None = None,
     progress_every: int = 25,
     certify: CertifyOptions | None = None,
-    *,
-    certify_kwargs: Mapping[str, Any] | None = None,
 ) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both free poses) with the variant ``opts.planner``.
 
     Stops at the first certified path, at ``opts.max_iterations`` or at ``opts.time_limit``
     seconds. ``progress`` is called every ``progress_every`` iterations. ``certify`` holds
-    the options of every certified check (e.g. ``CertifyOptions.after_discrete``);
-    ``certify_kwargs`` is the same as a plain mapping, for callers not yet moved to it.
+    the options of every certified check (e.g. ``CertifyOptions.after_discrete``).
     """
-    if certify_kwargs is not None:
-        if certify is not None:
-            raise TypeError("give certify or certify_kwargs, not both")
-        certify = CertifyOptions(**certify_kwargs)
     start = np.asarray(start, dtype=np.float64)
     goal = np.asarray(goal, dtype=np.float64)
     t0 = time.perf_counter()

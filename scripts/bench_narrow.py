@@ -95,16 +95,17 @@ def sm465_problem(problem_file: Path) -> Problem:
 
 def run_once(problem: Problem, variant: str, seed: int) -> dict[str, Any]:
     """One planning run of ``variant`` (a key of VARIANTS); its path re-certified."""
-    from planner.pipeline import certify_kwargs
+    from planner.pipeline import certify_options
     from planner.rrt import PlannerOptions, solve
 
     world, space, start, goal, limit = problem
     opts = replace(PlannerOptions(seed=seed, time_limit=limit), **VARIANTS[variant])
-    res = solve(world, space, start, goal, opts, certify_kwargs=certify_kwargs(world))
+    certify = certify_options()
+    res = solve(world, space, start, goal, opts, certify=certify)
     certified = None
     if res.path is not None:
         certified = all(
-            world.motion_is_free(a, b, **certify_kwargs(world)).free
+            world.motion_is_free(a, b, **certify.kwargs()).free
             for a, b in zip(res.path[:-1], res.path[1:], strict=True)
         )
     return {

@@ -35,7 +35,7 @@ def run_ours(world: Any, problem: Any, seed: int, time_limit: float) -> dict[str
     returns status, solved, time_s (to the certified path), time_to_path_s (to the first,
     uncertified one), checks (discrete pose checks), graph_states, iterations and the
     path (N, 7) or None."""
-    from planner.pipeline import certify_kwargs
+    from planner.pipeline import certify_options
     from planner.rrt import solve
     from planner.se3 import SE3Space
 
@@ -47,7 +47,7 @@ def run_ours(world: Any, problem: Any, seed: int, time_limit: float) -> dict[str
         problem.start_state,
         problem.goal_state,
         opts,
-        certify_kwargs=certify_kwargs(world),
+        certify=certify_options(),
     )
     counts = dict(res.counts)
     return {

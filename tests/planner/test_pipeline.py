@@ -10,7 +10,6 @@ import pytest
 
 from geometry.pose import displacement_bound
 from planner.pipeline import (
-    certify_kwargs,
     certify_options,
     full_path,
     plan_only,
@@ -151,8 +150,6 @@ def test_plan_only_certifies_with_the_planner_s_options(tmp_path: Path) -> None:
     assert res.solved and world.seen
     assert all(s["margin"] == 0.4 and s["precheck_resolution_mm"] == 0.0 for s in world.seen)
     assert certify_options(0.4) == CertifyOptions(margin=0.4, precheck_resolution_mm=0.0)
-    # the dict form kept for older callers says the same
-    assert certify_kwargs(world, 0.4) == certify_options(0.4).kwargs()
     # full_path: a free start and an explicit goal add nothing around the planned middle
     np.testing.assert_array_equal(full_path(setup, res.path), res.path)
     assert release_segment_count(setup) == 0

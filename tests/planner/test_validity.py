@@ -62,10 +62,9 @@ def test_solve_certifies_with_the_given_options() -> None:
     for seen in world.seen:
         assert seen["margin"] == 0.3 and seen["precheck_resolution_mm"] == 0.0
         assert seen.get("max_queries") in (None, opts.span_budget, opts.edge_budget)
-    # the plain-mapping form of older callers means the same
+    # the same options as keyword arguments of motion_is_free (what the world is given)
     world.seen.clear()
-    kw = {"margin": 0.3, "precheck_resolution_mm": 0.0}
-    again = solve(world, _space(world), A, B, opts, certify_kwargs=kw)
+    kw = CertifyOptions.after_discrete(0.3).kwargs()
+    assert kw == {"margin": 0.3, "precheck_resolution_mm": 0.0}
+    again = solve(world, _space(world), A, B, opts, certify=CertifyOptions(**kw))
     np.testing.assert_array_equal(again.path, res.path)
-    with pytest.raises(TypeError):
-        solve(world, _space(world), A, B, opts, certify=CertifyOptions(), certify_kwargs=kw)
