@@ -58,15 +58,15 @@ verify: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.bench --n $(N) --time-limit $(BENCH_TIME_LIMIT) --out $(or $(OUT),bench) \
+	$(PY) -m benchmarks.race --n $(N) --time-limit $(BENCH_TIME_LIMIT) --out $(or $(OUT),bench) \
 		$(if $(BENCH_PLANNERS),--planners $(BENCH_PLANNERS))
 
 bench-meshes: $(STAMP)
-	$(PY) scripts/bench_meshes.py
+	$(PY) -m benchmarks.meshes
 
 bench-collision: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) scripts/bench_collision.py
+	$(PY) -m benchmarks.collision
 
 # The C++ OMPL runner (Debian libompl-dev, libfcl-dev, libassimp-dev) in build/ompl_cpp/
 ompl-cpp: $(STAMP)

@@ -1,7 +1,7 @@
 """Our certificate's verdict on a path that any planner returned, and its length in OMPL's metric.
 
 ``certify_poses`` checks every state (``is_free``) and every motion between consecutive
-states (``scripts.bench_common.certify_path``: the continuous, tunnelling-free check) of a
+states (``benchmarks.race.common.certify_path``: the continuous, tunnelling-free check) of a
 path given as poses ``[x, y, z, qw, qx, qy, qz]`` of the world's moving body; a rejected
 motion is re-sampled densely (0.25 units of body-point motion between samples) to tell a
 real collision from a sub-resolution graze. ``ompl_length`` is the length OMPL reports for
@@ -20,7 +20,7 @@ def certify_poses(world: Any, poses: ArrayLike) -> dict[str, Any]:
     """Our verdict on ``poses`` in ``world``: certified (every state free and every motion
     certified), colliding states, rejected motions, rejected motions with a colliding dense
     sample ("real collisions"), seconds spent and the smallest certified clearance."""
-    from scripts.bench_common import certify_path
+    from benchmarks.race.common import certify_path
 
     path = np.asarray(poses, dtype=np.float64)
     free = [bool(world.is_free(p)) for p in path]

@@ -4,7 +4,7 @@
 --cap 30 --out bench/omplapp_cpp`` runs every (problem, planner, seed), one process at a
 time, seeds outermost so machine noise spreads over all planners; the time limit is the
 cfg's, capped at ``--cap`` s. Every exact path is re-certified by our certificate
-(``scripts.bench_common.certify_path`` on ``geometry.omplapp_world.collision_world``,
+(``benchmarks.race.common.certify_path`` on ``geometry.omplapp_world.collision_world``,
 OMPL's interpolation); a rejected motion is re-sampled densely (0.25 body-point spacing)
 to tell a real collision from a sub-resolution graze. Outputs in ``--out``:
 ``runs.jsonl`` (one line per run, appended, so an interrupted measurement resumes),

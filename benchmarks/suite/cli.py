@@ -108,7 +108,7 @@ def available_planners(
     runner: str | None = None
     keep = list(labels)
     if any(family(x) == "py" for x in keep):
-        from scripts.bench_ompl import ompl_available
+        from benchmarks.race.ompl_planners import ompl_available
 
         ok, why = ompl_available()
         if not ok:
@@ -172,7 +172,7 @@ def header_of(
 ) -> dict[str, Any]:
     """The run's facts, written at the top of summary.md and results.json; ``run`` holds
     the start date, the code, the load at the start and how the runs ran."""
-    from scripts.bench import machine_info
+    from benchmarks.race.cli import machine_info
 
     machine = machine_info()
     versions = ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v)
@@ -227,7 +227,7 @@ def main(argv: list[str] | None = None) -> int:
     done = load_journal(journal, specs)
     todo = [s for i, s in enumerate(specs) if i not in done]
     print(f"{len(specs)} runs ({len(done)} already done), {len(todo)} to go", file=sys.stderr)
-    from scripts.bench import code_version
+    from benchmarks.race.cli import code_version
 
     start = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "load": _load()}
     start["code"] = str(code_version())

@@ -2,9 +2,9 @@
 
 Times are ``time_s`` of solved runs (ours: to a certified path; the peers: to any path);
 an unsolved run counts as +inf, the slowest, so a median above the limit reads "> limit".
-Medians get a 95 % percentile-bootstrap interval (``scripts.bench_narrow.bootstrap_median``)
+Medians get a 95 % percentile-bootstrap interval (``benchmarks.narrow.bootstrap_median``)
 and ratios of medians an interval by resampling both sides
-(``scripts.bench_summary.ratio_interval``), with fixed seeds: the same runs give the same text.
+(``benchmarks.race.summary.ratio_interval``), with fixed seeds: the same runs give the same text.
 The best planner of a family on a problem has the most solved runs, then the lowest
 median time (Planner Arena's order).
 """
@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.narrow import bootstrap_median, median
+from benchmarks.race.summary import ratio_interval
 from benchmarks.suite.record import UNFINISHED
 from benchmarks.suite.spec import OURS, family
-from scripts.bench_narrow import bootstrap_median, median
-from scripts.bench_summary import ratio_interval
 
 Record = dict[str, Any]
 

@@ -21,7 +21,7 @@ Array = NDArray[np.float64]
 #: distance error (mm) allowed for coal's threshold tests: a pass at delta certifies
 #: distance >= delta - SLACK_MM only
 SLACK_MM = 1e-6
-#: preferred default backend. Measured by scripts/bench_collision.py on the SM-465
+#: preferred default backend. Measured by benchmarks/collision.py on the SM-465
 #: (2 shared CPUs, load ~4.5): coal's security-margin test costs 30-320 µs against
 #: 6,500-6,700 µs for a python-fcl distance; certified motions with coal/margin took
 #: 3.1-6.4 ms where python-fcl/advance took 9.2-39 ms (3-6x faster), colliding motions

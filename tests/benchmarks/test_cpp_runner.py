@@ -41,8 +41,8 @@ def test_solves_easy_with_rrtconnect(easy_run: CppRun) -> None:
 
 
 def test_the_runner_path_is_certified_by_our_certificate(easy_run: CppRun) -> None:
+    from benchmarks.race.common import certify_path
     from geometry.omplapp_world import collision_world, load_scene
-    from scripts.bench_common import certify_path
 
     world = collision_world(load_scene(suite_file("Easy.cfg")))
     assert easy_run.path is not None

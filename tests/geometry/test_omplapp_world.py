@@ -8,9 +8,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from benchmarks.race.common import certify_path
 from geometry.omplapp import read_path_file
 from geometry.omplapp_world import collision_world, load_scene
-from scripts.bench_common import certify_path
 from tests.omplapp_data import STORED_PATHS, suite_file
 
 

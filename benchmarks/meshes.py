@@ -1,6 +1,6 @@
 """Benchmark: our in-process build of an assembly against ``openscad -o`` on the same file.
 
-``python scripts/bench_meshes.py [--scad X] [--repeats N] [--openscad-repeats M]``: times
+``python -m benchmarks.meshes [--scad X] [--repeats N] [--openscad-repeats M]``: times
 evaluate + mesh build (in memory, nothing written) N times and OpenSCAD's STL export M
 times, prints both medians and the ratio, and writes bench/meshes.json.
 """
@@ -17,13 +17,11 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+from geometry.formats.atomic import write_text_atomic
+from geometry.formats.jsonio import json_text
+from geometry.openscad.scene import build_bodies, evaluate
 
-from geometry.formats.atomic import write_text_atomic  # noqa: E402
-from geometry.formats.jsonio import json_text  # noqa: E402
-from geometry.openscad.scene import build_bodies, evaluate  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

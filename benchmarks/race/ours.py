@@ -9,7 +9,7 @@ limit of the run. The benchmark's task is read from the same ``Setup``
 resolves, and OMPL gets the very same start, goal and set-down. Times start from the
 planner's own: its first path from ``plan_start`` to the approach pose (before lazy
 certification) and its first certified one; the set-down is then charged as for every
-planner (:func:`scripts.bench_common.record_task`), and the benchmark re-certifies the
+planner (:func:`benchmarks.race.common.record_task`), and the benchmark re-certifies the
 returned paths with the same check it applies to OMPL's.
 """
 
@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from scripts.bench_common import BenchProblem, empty_run, path_lengths, record_task
+from benchmarks.race.common import BenchProblem, empty_run, path_lengths, record_task
 
 
 def _prepare(problem_file: str, seed: int | None = None, time_limit: float | None = None) -> Any:

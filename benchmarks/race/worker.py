@@ -1,6 +1,6 @@
-"""One benchmark run in its own process: ``python -m scripts.bench_worker --problem ...``.
+"""One benchmark run in its own process: ``python -m benchmarks.race.worker --problem ...``.
 
-The parent (:mod:`scripts.bench`) starts one worker per run, so every planner gets a fresh
+The parent (:mod:`benchmarks.race`) starts one worker per run, so every planner gets a fresh
 process (no warm caches carried between runs, and OMPL's nanobind leak report at exit is
 avoided by ending with ``os._exit``). The worker loads the collision world from the
 problem's scene, runs the planner, and writes one JSON run record to ``--result``.
@@ -20,19 +20,19 @@ import time
 import traceback
 from typing import Any
 
+from benchmarks.race.common import BenchProblem, empty_run, jsonable, load_world
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
-from scripts.bench_common import BenchProblem, empty_run, jsonable, load_world
 
 
 def run_one(problem: BenchProblem, planner: str, seed: int, time_limit: float) -> dict[str, Any]:
     """Run one planner on ``problem`` in this process and return its run record."""
     world = load_world(problem)
     if planner.startswith("ompl-"):
-        from scripts.bench_ompl import run_ompl
+        from benchmarks.race.ompl_planners import run_ompl
 
         return run_ompl(problem, world, planner, seed, time_limit)
-    from scripts.bench_ours import run_ours
+    from benchmarks.race.ours import run_ours
 
     return run_ours(problem, world, planner, seed, time_limit)
 
@@ -40,7 +40,7 @@ def run_one(problem: BenchProblem, planner: str, seed: int, time_limit: float) -
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run, write the record; always exit through ``os._exit``."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--problem", required=True, help="problem.json written by scripts.bench")
+    ap.add_argument("--problem", required=True, help="problem.json written by benchmarks.race")
     ap.add_argument("--planner", required=True)
     ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--time-limit", type=float, required=True)

@@ -1,7 +1,7 @@
 """Collision benchmark on the transmission: µs per discrete check, clearance query and
 certified motion, python-fcl and coal side by side. Prints a table and writes JSON.
 
-Usage: python scripts/bench_collision.py [--scene build/scene.json] [--out bench/collision.json]
+Usage: python -m benchmarks.collision [--scene build/scene.json] [--out bench/collision.json]
                                          [--repeat 5] [--poses 300]
 """
 
@@ -18,18 +18,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-if __package__ in (None, ""):  # run as a file: make the repo importable
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import fcl
+import numpy as np
 
-import fcl  # noqa: E402
-import numpy as np  # noqa: E402
-
-from geometry.collision import CollisionWorld  # noqa: E402
-from geometry.collision.backends import CoalBackend, FclBackend, coal_available  # noqa: E402
-from geometry.collision.certificate import certify_motion  # noqa: E402
-from geometry.formats.atomic import write_text_atomic  # noqa: E402
-from geometry.formats.jsonio import json_text  # noqa: E402
-from geometry.pose import (  # noqa: E402
+from geometry.collision import CollisionWorld
+from geometry.collision.backends import CoalBackend, FclBackend, coal_available
+from geometry.collision.certificate import certify_motion
+from geometry.formats.atomic import write_text_atomic
+from geometry.formats.jsonio import json_text
+from geometry.pose import (
     make_pose,
     pose_from_reference,
     quat_multiply,

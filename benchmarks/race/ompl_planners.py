@@ -22,18 +22,18 @@ finds a start-goal path that satisfies the optimisation objective, and with the 
 objective (path length, cost threshold infinite) any path does, so PRM too returns its
 first solution instead of growing its roadmap until the time limit.
 
-The task is the benchmark's (:class:`scripts.bench_common.BenchProblem`): OMPL plans from
+The task is the benchmark's (:class:`benchmarks.race.common.BenchProblem`): OMPL plans from
 ``plan_start`` to ``plan_goal``; the prefix (the exact start and the release) and the
 set-down are added around its path as around ours, and the set-down joins the path that
 ``simplifyMax`` shortens, as it joins ours in our shortcutting. OMPL states are poses of
-a frame at the body's reference point (see :mod:`scripts.bench_common`), so OMPL
+a frame at the body's reference point (see :mod:`benchmarks.race.common`), so OMPL
 interpolates exactly like our certified check and its edges are certified as they are.
-Timing (:func:`scripts.bench_common.record_task`): time to a path is the solve plus the
+Timing (:func:`benchmarks.race.common.record_task`): time to a path is the solve plus the
 set-down's discrete check; time to a certified path adds our certification of every
 segment of the path (the set-down's included), counted only when all of them pass.
 
 The nanobind bindings print a leak report at interpreter exit, so every solve runs in a
-worker process that ends with ``os._exit`` (:mod:`scripts.bench_worker`).
+worker process that ends with ``os._exit`` (:mod:`benchmarks.race.worker`).
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from scripts.bench_common import BenchProblem, World, body_to_ref_frame, empty_run, record_task
+from benchmarks.race.common import BenchProblem, World, body_to_ref_frame, empty_run, record_task
 
 #: Benchmark planner name -> OMPL geometric planner class name (``ompl.geometric``).
 OMPL_PLANNERS: dict[str, str] = {

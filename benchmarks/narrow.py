@@ -1,6 +1,6 @@
 """Narrow passages, before and after: the peg series, OMPL.app problems and the SM-465.
 
-    python -m scripts.bench_narrow [--seeds 1-20] [--peg-radii 20,16,12,10,9]
+    python -m benchmarks.narrow [--seeds 1-20] [--peg-radii 20,16,12,10,9]
         [--peg-time 30] [--omplapp ../shared/benchmarks/omplapp] [--problems Twistycool]
         [--sm465 problems/sm465.toml] [--variants before,after] [--out bench/narrow]
         [--cpp-runner build/ompl_cpp/ompl_runner --cpp-planners BiTRRT,LBKPIECE1]
@@ -34,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.race.cli import code_version, machine_info
+from benchmarks.race.summary import ratio_interval
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
-from scripts.bench import code_version, machine_info
-from scripts.bench_summary import ratio_interval
 
 VARIANTS: dict[str, dict[str, Any]] = {"before": {"guide_fraction": 0.0}, "after": {}}
 PEG_TIME_S = 30.0

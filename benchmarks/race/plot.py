@@ -1,6 +1,6 @@
 """``times.png`` of ``make bench``: per planner, the metrics a best OMPL planner is named for.
 
-One panel per :data:`scripts.bench_summary.ROWS` entry with a ``best`` rule (time to any
+One panel per :data:`benchmarks.race.summary.ROWS` entry with a ``best`` rule (time to any
 path, time to a certified path, shortened length): every run as a dot over a box plot,
 runs without a time as a red × at the time limit, the best OMPL planner marked ★ and named
 in the panel's title.
@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.race.summary import ROWS, Bench, Row, Run, summarize
 from geometry.formats.atomic import atomic_path, write_text_atomic
-from scripts.bench_summary import ROWS, Bench, Row, Run, summarize
 
 PANELS: tuple[Row, ...] = tuple(r for r in ROWS if r.best and r.kind != "count")
 

@@ -55,7 +55,7 @@ def parse_seeds(text: str) -> list[int]:
 
 def median_interval(values: list[float], seed: int = 0) -> tuple[float, float, float]:
     """Median and its 95 % percentile-bootstrap interval (``BOOTSTRAP`` resamples)."""
-    from scripts.bench_summary import median_interval as interval
+    from benchmarks.race.summary import median_interval as interval
 
     lo, hi = interval(values, n_boot=BOOTSTRAP, seed=seed)
     return float(np.median(values)), lo, hi

@@ -1,7 +1,7 @@
 """The summary of ``make bench``: tables, the best OMPL planner per metric, targets, plots.
 
 Everything here reads run records (``results.json``'s ``runs``) and writes nothing
-(``scripts.bench_plot.write_outputs`` writes the files). The table is declared as data
+(``benchmarks.race.plot.write_outputs`` writes the files). The table is declared as data
 (:data:`ROWS`), and
 so are the targets (:data:`TARGETS`): each row or target is one small entry, each section
 of ``summary.md`` one small function.
@@ -21,7 +21,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from scripts.bench_ompl import OMPL_PLANNERS
+from benchmarks.race.ompl_planners import OMPL_PLANNERS
 
 Run = dict[str, Any]
 

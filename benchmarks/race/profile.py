@@ -1,6 +1,6 @@
 """Where the planning time goes: collision-library calls versus Python overhead.
 
-    python -m scripts.bench_profile [--problem problems/sm465.toml] [--seeds 1,2,3]
+    python -m benchmarks.race.profile [--problem problems/sm465.toml] [--seeds 1,2,3]
                                     [--planners ours,ompl-rrt] [--time-limit 60]
                                     [--out bench/profile.json]
 
@@ -122,8 +122,8 @@ def _split(total: float, acc: dict[str, float], calls: dict[str, int]) -> dict[s
 
 def profile_ours(problem_file: str, seed: int, time_limit: float, top: int) -> dict[str, Any]:
     """Profile our planner's search (``planner.rrt.solve``) on the problem, for one seed."""
+    from benchmarks.race.ours import _prepare
     from planner.rrt import solve
-    from scripts.bench_ours import _prepare
 
     out: dict[str, Any] = {"planner": "ours", "seed": seed}
     setup = _prepare(problem_file, seed=seed, time_limit=time_limit)
@@ -156,9 +156,9 @@ def profile_ompl(
 
     OMPL can be seeded once per process only, so each mode runs in its own process.
     """
-    from scripts.bench_common import load_world
-    from scripts.bench_ompl import run_ompl
-    from scripts.bench_ours import bench_problem_from_file
+    from benchmarks.race.common import load_world
+    from benchmarks.race.ompl_planners import run_ompl
+    from benchmarks.race.ours import bench_problem_from_file
 
     problem = bench_problem_from_file(problem_file)
     world = load_world(problem)
@@ -198,7 +198,7 @@ def _in_subprocess(args: argparse.Namespace, planner: str, seed: int, mode: str)
         cmd = [
             sys.executable,
             "-m",
-            "scripts.bench_profile",
+            "benchmarks.race.profile",
             "--problem",
             args.problem,
             "--time-limit",
@@ -220,7 +220,7 @@ def _in_subprocess(args: argparse.Namespace, planner: str, seed: int, mode: str)
 def main(argv: list[str] | None = None) -> int:
     """Profile the requested rows; print a short table and write the JSON."""
     ap = argparse.ArgumentParser(
-        prog="python -m scripts.bench_profile", description=__doc__.splitlines()[0]
+        prog="python -m benchmarks.race.profile", description=__doc__.splitlines()[0]
     )
     ap.add_argument("--problem", default="problems/sm465.toml")
     ap.add_argument("--seeds", default="1,2,3")

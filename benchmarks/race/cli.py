@@ -1,26 +1,26 @@
 """``make bench``: our planner against six of OMPL's planners on one task, side by side.
 
-    python -m scripts.bench [--n 20] [--time-limit 60] [--out bench]
+    python -m benchmarks.race [--n 20] [--time-limit 60] [--out bench]
                             [--planners ours,ompl-rrtconnect,ompl-rrt,...]
                             [--seed-base 1] [--problem problems/sm465.toml]
 
-Every planner gets the same task (:class:`scripts.bench_common.BenchProblem`, read from the
+Every planner gets the same task (:class:`benchmarks.race.common.BenchProblem`, read from the
 pipeline's ``Setup``): the scene meshes and workbench, the bounds, the same start
 (``plan_start``: the free end of the release or of its lift-off), the same goal (the
 approach pose above the bench when the problem ends with a set-down) and the same
 completion of its path (the exact start and the release before it, the set-down after it,
 certified and charged to everyone's times).
 Planners: ``ours``, ``ours-parallel`` (the OR-parallel race, not run by default) and
-OMPL's RRTConnect, RRT, KPIECE1, BKPIECE1, LBKPIECE1 and PRM (:mod:`scripts.bench_ompl`).
+OMPL's RRTConnect, RRT, KPIECE1, BKPIECE1, LBKPIECE1 and PRM (:mod:`benchmarks.race.ompl_planners`).
 Each seed runs every planner once, in turn, the order rotated by one place per seed; each
-run is its own worker process (:mod:`scripts.bench_worker`) with the per-run time limit.
+run is its own worker process (:mod:`benchmarks.race.worker`) with the per-run time limit.
 Every path is re-certified afterwards with our certified motion check.
 
 Outputs, written atomically into ``--out``: ``results.json`` (machine, date, config, one
 record per run, rewritten after every run; at the end also the summary data: the best
 OMPL planner per metric and the targets), ``problem.json``, ``summary.md`` (medians,
 ranges, the best OMPL planner per metric, ratios ours / best, the issue's targets met or
-not; :mod:`scripts.bench_summary`), ``times.png`` (distributions), and ``paths/`` (each
+not; :mod:`benchmarks.race.summary`), ``times.png`` (distributions), and ``paths/`` (each
 run's raw and shortened path as ``path.csv`` files). Exit codes: 0 done (whatever the
 results), 2 bad input.
 """
@@ -41,12 +41,12 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.race.common import RUN_FIELDS, BenchProblem, empty_run, jsonable
+from benchmarks.race.plot import write_outputs
+from benchmarks.race.summary import OURS, PLANNERS, THEIRS
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
-from scripts.bench_common import RUN_FIELDS, BenchProblem, empty_run, jsonable
-from scripts.bench_plot import write_outputs
-from scripts.bench_summary import OURS, PLANNERS, THEIRS
 
 #: what runs unless ``--planners`` says otherwise: ours and every OMPL peer
 DEFAULT_PLANNERS: tuple[str, ...] = ("ours", *THEIRS)
@@ -73,7 +73,7 @@ def _planner_list(text: str) -> list[str]:
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Parse and validate the command line; raises InputError on a bad value."""
     ap = argparse.ArgumentParser(
-        prog="python -m scripts.bench", description=__doc__.splitlines()[0]
+        prog="python -m benchmarks.race", description=__doc__.splitlines()[0]
     )
     ap.add_argument("--n", type=int, default=20, help="seeds per planner (default 20)")
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per run (default 60)")
@@ -150,7 +150,7 @@ def run_order(planners: list[str], n: int, seed_base: int) -> list[tuple[str, in
 
 def build_problem(problem_file: str) -> BenchProblem:
     """The shared problem of a planner problem file (scene, start, release, goal, bounds)."""
-    from scripts.bench_ours import bench_problem_from_file
+    from benchmarks.race.ours import bench_problem_from_file
 
     return bench_problem_from_file(problem_file)
 
@@ -177,7 +177,7 @@ def launch(
     cmd = [
         sys.executable,
         "-m",
-        "scripts.bench_worker",
+        "benchmarks.race.worker",
         "--problem",
         str(problem_json),
         "--planner",
@@ -250,7 +250,9 @@ def write_paths_sidecar(out: Path, problem: BenchProblem) -> None:
         moving=problem.moving,
         interpolation=Interpolation(reference_point=tuple(problem.reference_point)),
         release_segment=bool(problem.release),
-        extra={"note": "sidecar for scripts.verify, written by scripts.bench (not a plan output)"},
+        extra={
+            "note": "sidecar for scripts.verify, written by benchmarks.race (not a plan output)"
+        },
     )
     write_plan(out / "paths" / "plan.json", side)
 
@@ -358,7 +360,7 @@ def _load_problem(args: argparse.Namespace) -> BenchProblem:
     """The task of the run (from ``--bench-problem`` or ``--problem``); InputError when the
     OMPL rows are asked for without OMPL, or the problem is unusable."""
     if any(p in THEIRS for p in args.planners):
-        from scripts.bench_ompl import ompl_available
+        from benchmarks.race.ompl_planners import ompl_available
 
         ok, why = ompl_available()
         if not ok:
@@ -376,7 +378,7 @@ def _load_problem(args: argparse.Namespace) -> BenchProblem:
 
 def bench_config(args: argparse.Namespace, problem: BenchProblem) -> dict[str, Any]:
     """The run's configuration as data (``results.json``'s ``config``)."""
-    from scripts.bench_ompl import OMPL_PLANNERS, RESOLUTION, TERMINATION, so3_weight
+    from benchmarks.race.ompl_planners import OMPL_PLANNERS, RESOLUTION, TERMINATION, so3_weight
 
     return {
         "n": args.n,
@@ -481,7 +483,7 @@ def _clear_previous(out: Path) -> None:
 def _ours_config() -> dict[str, Any]:
     """Our planner's default options as data (empty when the planner is not importable)."""
     try:
-        from scripts.bench_ours import ours_config
+        from benchmarks.race.ours import ours_config
 
         return ours_config()
     except Exception as exc:  # noqa: BLE001 - config is informational

@@ -1,4 +1,4 @@
-"""scripts.bench_narrow: a small run end to end, the summary's medians and ratios, bad input."""
+"""benchmarks.narrow: a small run end to end, the summary's medians and ratios, bad input."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from scripts import bench_narrow as bn
+from benchmarks import narrow as bn
 
 
 def test_a_small_run_writes_results_and_summary(tmp_path: Path) -> None:

@@ -1,4 +1,4 @@
-"""The benchmark harness (``scripts.bench``): a smoke run on a small problem, plus its parts.
+"""The benchmark harness (``benchmarks.race``): a smoke run on a small problem, plus its parts.
 
 The smoke run uses a peg in an open box (a few hundred triangles) instead of the SM-465 so
 that one seed per planner takes seconds; the harness is the same one ``make bench`` runs.
@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry.formats.path_csv import read_path
-from scripts import bench, bench_summary
-from scripts.bench_common import (
+from benchmarks.race import cli as bench
+from benchmarks.race import summary as bench_summary
+from benchmarks.race.common import (
     RUN_FIELDS,
     BenchProblem,
     body_to_ref_frame,
@@ -29,9 +29,10 @@ from scripts.bench_common import (
     path_lengths,
     ref_frame_to_body,
 )
-from scripts.bench_summary import OURS, THEIRS
+from benchmarks.race.summary import OURS, THEIRS
+from geometry.formats.path_csv import read_path
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 HAVE_OMPL = importlib.util.find_spec("ompl") is not None
 NO_OMPL = "ompl is not installed (the optional 'bench' extra): OMPL rows skipped"
 HAVE_PARALLEL = importlib.util.find_spec("planner.parallel") is not None
@@ -109,7 +110,7 @@ def smoke(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, str]:
         [
             sys.executable,
             "-m",
-            "scripts.bench",
+            "benchmarks.race",
             "--n",
             "1",
             "--time-limit",
@@ -334,7 +335,7 @@ def test_ompl_interpolation_is_ours_in_the_reference_frame() -> None:
         import os, numpy as np
         from ompl import base as ob
         from geometry.pose import interpolate
-        from scripts.bench_common import body_to_ref_frame, ref_frame_to_body
+        from benchmarks.race.common import body_to_ref_frame, ref_frame_to_body
         rng = np.random.default_rng(1)
         ref = np.array([0.5, -3.0, 165.0])
         space = ob.SE3StateSpace()

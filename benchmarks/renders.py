@@ -1,6 +1,6 @@
 """Benchmark: ``render.pipeline.render_all`` (every figure plus the animation) on real outputs.
 
-``python scripts/bench_render.py [--plan out] [--duration 10] [--fps 30] [--repeats 1]``:
+``python -m benchmarks.renders [--plan out] [--duration 10] [--fps 30] [--repeats 1]``:
 copies the plan files of ``--plan`` into a scratch folder (``out/`` is not touched), renders
 everything there, and writes per-stage seconds, frames and seconds per frame, the machine
 (CPUs, load average) and versions to ``bench/render.json``. Target: ≤ 60 s on 2 cores.
@@ -18,12 +18,10 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+from geometry.formats.atomic import write_text_atomic
+from geometry.formats.jsonio import json_text
 
-from geometry.formats.atomic import write_text_atomic  # noqa: E402
-from geometry.formats.jsonio import json_text  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 PLAN_FILES = ("plan.json", "path.csv", "trajectory.csv", "tree.npz")
 
