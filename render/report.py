@@ -7,6 +7,8 @@ the contract fixes are required, every other number is shown when present.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,101 +23,7 @@ from geometry.formats.plan_json import (
 )
 from render.inputs import PlanOutputs
 from render.output import atomic_path
-
-WROTE = [
-    (
-        "OpenSCAD interpreter",
-        "parser wrapper with located errors, evaluator (scopes, include/use, "
-        "modules, functions, list comprehensions, special variables) to a CSG tree",
-    ),
-    (
-        "mesh builder",
-        "CSG tree → exact manifold meshes with OpenSCAD 2021.01's tessellation "
-        "rules (`$fn`, `$fa`, `$fs`, twisted extrusions), one STL per body plus per-face colours",
-    ),
-    (
-        "collision world",
-        "the moving body against the static bodies and an analytic workbench "
-        "half-space; distances, contacts and exact intersection volumes",
-    ),
-    (
-        "certified motion checker",
-        "tunnelling-free segment checks: if the body is at least d "
-        "from every obstacle at motion parameter s and no body point moves more than "
-        "B = |Δc| + r·Δθ per unit of s, every pose in [s − d/B, s + d/B] is free; the segment "
-        "is covered with such intervals (conservative advancement or threshold tests)",
-    ),
-    (
-        "release segment",
-        "the motion out of the touching assembled start (the gears' outer radii and two "
-        "gear faces touch exactly) that leaves every contact at once: the twist from a "
-        "small LP over the contacts' normals, a first-order proof with exact distances "
-        "for its first 0.01 mm, the certificate after",
-    ),
-    (
-        "planner",
-        "SE(3) space, RRT-Connect (and RRT) with lazily certified edges, "
-        "shortcutting, re-certification of the final path",
-    ),
-    (
-        "smooth trajectory",
-        "constant-speed cruises, jerk-limited S-curve speed changes and corner "
-        "blends (C², bounded jerk), speed, acceleration and jerk limited on every body point; "
-        "each blend certified as a curve, shrunk or turned into a stop where the case is close",
-    ),
-    ("renders", "this report, the figures and the animation (off-screen pyvista, EGL)"),
-]
-INTEGRATED = [
-    ("openscad-parser", "OpenSCAD grammar → syntax tree"),
-    ("manifold3d", "robust mesh booleans, extrusions, hulls"),
-    ("trimesh", "mesh I/O and properties"),
-    ("python-fcl / coal", "collision and distance queries on the meshes' BVHs"),
-    ("numpy / scipy", "maths, rotations, KD-trees"),
-    ("pyvista / VTK", "3D rendering off-screen through EGL + Mesa llvmpipe"),
-    ("matplotlib", "2D tree projections"),
-    ("imageio-ffmpeg", "H.264 encoding with its bundled ffmpeg"),
-]
-
-FIGURES = [
-    (
-        "path",
-        "Path of the reference point",
-        "The reference point (centre of the mainshaft's "
-        "bounding box) along the time-parameterised trajectory, coloured by time; black dots are "
-        "the path's waypoints. Top: 3D view; bottom: orthographic views along y (x–z) and along "
-        "x (y–z), which show the lift, tilt and withdrawal. The mainshaft is ghosted at start "
-        "and goal.",
-    ),
-    (
-        "trees_3d",
-        "RRT-Connect trees in 3D",
-        "Every tree node drawn at its reference point, "
-        "edges to its parent; start tree and goal tree in two colours, the raw path and the "
-        "shortcut solution highlighted.",
-    ),
-    (
-        "trees_2d",
-        "RRT-Connect trees, orthographic projections",
-        "The same trees projected on "
-        "a side view (the vertical plane along the withdrawal) and a top view, equal scales, "
-        "with the case, the countershaft and the mainshaft at start and goal for scale.",
-    ),
-    (
-        "keyposes",
-        "Key poses",
-        "The mainshaft at about six configurations along the path "
-        "(start, release, lift, tilt, clear of the case, at rest): start and rest in the model's "
-        "colours, the poses between as tinted ghosts; same three views as the path figure.",
-    ),
-    (
-        "kinematics",
-        "Speed, acceleration and jerk",
-        "The largest speed, acceleration and jerk over the mainshaft's convex-hull vertices "
-        "(its fastest point at each instant), measured by divided differences of the samples "
-        "in trajectory.csv, with the limits dashed. The motion stops only where it must: at "
-        "the start, at the ends of the release and of the set-down, at the goal.",
-    ),
-]
+from render.report_text import FIGURES, INTEGRATED, SM465_MOVING, WROTE
 
 
 def _fmt(v: Any) -> str:
@@ -319,40 +227,6 @@ def _trajectory_rows(traj: TrajectorySummary | None) -> list[tuple[str, Any]]:
     return rows
 
 
-def build_report(
-    outputs: PlanOutputs, files: list[Path], *, render_times: dict[str, float] | None = None
-) -> str:
-    """The markdown text of report.md; figure links are relative to the output folder."""
-    scene = outputs.scene
-    world = outputs.plan.extra.get("world") or {}
-    if outputs.moving != "primary_shaft_assembly":
-        lines = [f"# Moving `{outputs.moving}`: a certified path", "", "## Problem", ""]
-        lines += [_generic_problem(outputs, world)]
-    else:
-        lines = [
-            "# Taking the SM-465 mainshaft out of its case: a certified disassembly path",
-            "",
-            "## Problem",
-            "",
-            _sm465_problem(outputs),
-        ]
-    lines += [
-        "",
-        "| body | triangles | colour (RGBA) |",
-        "| --- | --- | --- |",
-    ]
-    for name, b in scene.bodies.items():
-        mark = " (moving)" if name == outputs.moving else ""
-        lines.append(f"| `{name}`{mark} | {len(b.mesh.faces):,} | {_fmt(list(b.color))} |")
-    if world.get("surface_only"):
-        lines += [
-            "",
-            f"Open surfaces (not closed solids): {', '.join(world.get('open_surfaces', []))}; "
-            f"checked by {world.get('checked_on_open_surfaces')}; {world.get('not_checked')}.",
-        ]
-    return _report_rest(outputs, files, lines, render_times)
-
-
 def _generic_problem(outputs: PlanOutputs, world: dict[str, Any]) -> str:
     """The problem paragraph of a scene other than the SM-465's."""
     scene = outputs.scene
@@ -385,140 +259,268 @@ def _sm465_problem(outputs: PlanOutputs) -> str:
     )
 
 
-def _report_rest(
-    outputs: PlanOutputs,
-    files: list[Path],
-    lines: list[str],
-    render_times: dict[str, float] | None,
-) -> str:
-    """report.md after the problem's paragraph and body table."""
+@dataclass(frozen=True)
+class _Context:
+    """What the sections of report.md share: the written files (names relative to the
+    output folder), the render times, and plan.json's ``world`` record."""
+
+    files: tuple[Path, ...]
+    rel: dict[str, str]
+    render_times: dict[str, float] | None
+    world: dict[str, Any]
+
+
+Section = Callable[[PlanOutputs, _Context], list[str]]
+
+
+def _problem(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The title and the problem's paragraph (the SM-465's, or any other scene's)."""
+    if outputs.moving != SM465_MOVING:
+        title = f"# Moving `{outputs.moving}`: a certified path"
+        text = _generic_problem(outputs, ctx.world)
+    else:
+        title = "# Taking the SM-465 mainshaft out of its case: a certified disassembly path"
+        text = _sm465_problem(outputs)
+    return [title, "", "## Problem", "", text]
+
+
+def _bodies(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The table of bodies: triangles and colour, the moving one marked."""
+    lines = ["", "| body | triangles | colour (RGBA) |", "| --- | --- | --- |"]
+    for name, b in outputs.scene.bodies.items():
+        mark = " (moving)" if name == outputs.moving else ""
+        lines.append(f"| `{name}`{mark} | {len(b.mesh.faces):,} | {_fmt(list(b.color))} |")
+    return lines
+
+
+def _open_surfaces(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The open surfaces of the world and what is not checked on them (when any)."""
+    w = ctx.world
+    if not w.get("surface_only"):
+        return []
+    return [
+        "",
+        f"Open surfaces (not closed solids): {', '.join(w.get('open_surfaces', []))}; "
+        f"checked by {w.get('checked_on_open_surfaces')}; {w.get('not_checked')}.",
+    ]
+
+
+def _goal(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The goal: the given pose, or the resting-goal options and the pose they gave."""
     plan = outputs.plan
-    out_dir = outputs.out_dir
-    rel = {p.name: os.path.relpath(p, out_dir) for p in files}
     goal_spec = plan.problem.get("goal_spec")
     if plan.problem.get("goal") is not None:  # given: the resting-goal spec is unused
-        lines += ["", f"Goal pose (given): {_fmt(plan.goal_pose)}."]
-    elif isinstance(goal_spec, dict):
-        lines += [
-            "",
-            "Goal: "
-            + ", ".join(f"{_label(k)} {_fmt(v)}" for k, v in goal_spec.items())
-            + f"; goal pose {_fmt(plan.goal_pose)}.",
-        ]
-    lines += ["", "## Method", "", "What we wrote:", ""]
+        return ["", f"Goal pose (given): {_fmt(plan.goal_pose)}."]
+    if isinstance(goal_spec, dict):
+        spec = ", ".join(f"{_label(k)} {_fmt(v)}" for k, v in goal_spec.items())
+        return ["", f"Goal: {spec}; goal pose {_fmt(plan.goal_pose)}."]
+    return []
+
+
+def _method(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """What we wrote, what we integrated, the versions."""
+    lines = ["", "## Method", "", "What we wrote:", ""]
     lines += [f"* **{a}** — {b}" for a, b in WROTE]
     lines += ["", "What we integrated:", ""]
     lines += [f"* **{a}** — {b}" for a, b in INTEGRATED]
-    if plan.versions:
-        lines += [
-            "",
-            "Versions: " + ", ".join(f"{k} {v}" for k, v in plan.versions.items()) + ".",
-        ]
+    versions = outputs.plan.versions
+    if versions:
+        lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + "."]
+    return lines
 
-    lines += ["", "## Results", "", _summary(outputs), "", "### Planning", ""]
-    opts = plan.options.get("planner")
-    rows: list[tuple[str, Any]] = [
-        ("certified (every segment re-checked)", plan.certified),
-        ("solved", plan.solved),
-        ("message", plan.message),
-        ("seed", plan.seed),
-        ("start tree vertices", len(outputs.trees.start_poses)),
-        ("goal tree vertices", len(outputs.trees.goal_poses)),
-        ("raw path waypoints", len(outputs.trees.raw_path)),
-        ("final path waypoints", len(outputs.path)),
-        ("minimum clearance along the path (mm)", plan.min_clearance_mm),
-        ("path starts with the release segment", plan.release_segment),
-        ("trajectory duration (s)", float(outputs.times[-1] - outputs.times[0])),
-    ]
+
+def _duration(outputs: PlanOutputs) -> float:
+    return float(outputs.times[-1] - outputs.times[0])
+
+
+#: the planning table's first rows: (label, value from the outputs); None values are left out
+PLANNING_ROWS: tuple[tuple[str, Callable[[PlanOutputs], Any]], ...] = (
+    ("certified (every segment re-checked)", lambda o: o.plan.certified),
+    ("solved", lambda o: o.plan.solved),
+    ("message", lambda o: o.plan.message),
+    ("seed", lambda o: o.plan.seed),
+    ("start tree vertices", lambda o: len(o.trees.start_poses)),
+    ("goal tree vertices", lambda o: len(o.trees.goal_poses)),
+    ("raw path waypoints", lambda o: len(o.trees.raw_path)),
+    ("final path waypoints", lambda o: len(o.path)),
+    ("minimum clearance along the path (mm)", lambda o: o.plan.min_clearance_mm),
+    ("path starts with the release segment", lambda o: o.plan.release_segment),
+    ("trajectory duration (s)", _duration),
+)
+
+
+def _results(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The summary paragraph and the planning table (outcome, trajectory, options)."""
+    plan = outputs.plan
+    rows = [(label, value(outputs)) for label, value in PLANNING_ROWS]
     rows += _trajectory_rows(plan.trajectory)
     rows = [(k, ", ".join(map(str, v)) if isinstance(v, list) else v) for k, v in rows]
+    opts = plan.options.get("planner")
     if isinstance(opts, dict):
         rows += [(f"option: {_label(k)}", v) for k, v in opts.items() if k in REPORTED_OPTIONS]
     elif plan.options:
         rows += _flat("option:", plan.options)
-    lines += _table(rows)
-    if plan.timings:
-        lines += ["", "### Timings", ""] + _table(_flat("", plan.timings), ("stage", "seconds"))
-    if plan.counts:
-        lines += ["", "### Counts", ""] + _table(_flat("", plan.counts), ("counter", "value"))
-    if plan.lengths:
-        lengths = {
-            name: {k: x for k, x in v.to_json().items() if x is not None}
-            for name, v in plan.lengths.items()
-        }
-        keys = list(dict.fromkeys(k for v in lengths.values() for k in v))
-        lines += [
-            "",
-            "### Path length",
-            "",
-            "| | " + " | ".join(_label(k) for k in keys) + " |",
-            "| --- | " + " | ".join("---" for _ in keys) + " |",
-        ]
-        for name, v in lengths.items():
-            lines.append(f"| {name} | " + " | ".join(_fmt(v.get(k)) for k in keys) + " |")
+    return ["", "## Results", "", _summary(outputs), "", "### Planning", "", *_table(rows)]
 
-    lines += ["", "### Start contact", ""]
-    sc = plan.start_contact
-    if isinstance(sc, dict):
-        lines += _table(_flat("", sc, skip=("obstacles", "pose")))
-        obstacles = _records(
-            sc.get("obstacles"),
-            ("name", "in_collision", "distance_mm", "intersection_volume_mm3", "contact_count"),
-        )
-        if obstacles:
-            lines += ["", *obstacles]
-    else:
-        lines.append(_fmt(sc))
-    lines += ["", "### Release", "", *_release(plan)]
 
-    lines += ["", "## Figures", ""]
+#: the flat tables of plan.json's mappings: (heading, Plan attribute, column headers)
+FLAT_TABLES = (
+    ("Timings", "timings", ("stage", "seconds")),
+    ("Counts", "counts", ("counter", "value")),
+)
+
+
+def _flat_tables(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """Timings and counts, one row per (nested) key."""
+    lines: list[str] = []
+    for heading, attr, header in FLAT_TABLES:
+        values = getattr(outputs.plan, attr)
+        if values:
+            lines += ["", f"### {heading}", "", *_table(_flat("", values), header)]
+    return lines
+
+
+def _path_length(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The raw and shortened paths' lengths, one column per quantity."""
+    if not outputs.plan.lengths:
+        return []
+    lengths = {
+        name: {k: x for k, x in v.to_json().items() if x is not None}
+        for name, v in outputs.plan.lengths.items()
+    }
+    keys = list(dict.fromkeys(k for v in lengths.values() for k in v))
+    lines = [
+        "",
+        "### Path length",
+        "",
+        "| | " + " | ".join(_label(k) for k in keys) + " |",
+        "| --- | " + " | ".join("---" for _ in keys) + " |",
+    ]
+    for name, v in lengths.items():
+        lines.append(f"| {name} | " + " | ".join(_fmt(v.get(k)) for k in keys) + " |")
+    return lines
+
+
+#: the columns of the start contact's obstacle table
+CONTACT_COLUMNS = (
+    "name",
+    "in_collision",
+    "distance_mm",
+    "intersection_volume_mm3",
+    "contact_count",
+)
+
+
+def _start_contact(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The start's contact report, and one row per obstacle."""
+    lines = ["", "### Start contact", ""]
+    sc = outputs.plan.start_contact
+    if not isinstance(sc, dict):
+        return [*lines, _fmt(sc)]
+    lines += _table(_flat("", sc, skip=("obstacles", "pose")))
+    obstacles = _records(sc.get("obstacles"), CONTACT_COLUMNS)
+    return lines + (["", *obstacles] if obstacles else [])
+
+
+def _release_section(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The release out of the touching start (``_release``)."""
+    return ["", "### Release", "", *_release(outputs.plan)]
+
+
+def _figures(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """Each written figure (``FIGURES``): title, image, caption, PDF link."""
+    lines = ["", "## Figures", ""]
     for stem, title, caption in FIGURES:
         png, pdf = f"{stem}.png", f"{stem}.pdf"
-        if png not in rel:
+        if png not in ctx.rel:
             continue
+        link = f" ([PDF]({ctx.rel[pdf]}))" if pdf in ctx.rel else ""
+        lines += [f"### {title}", "", f"![{title}]({ctx.rel[png]})", "", caption + link, ""]
+    return lines
+
+
+def _animation(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The GIF preview and the link to the video (when written)."""
+    mp4 = next((p for p in ctx.files if p.suffix == ".mp4"), None)
+    gif = next((p for p in ctx.files if p.suffix == ".gif"), None)
+    if mp4 is None and gif is None:
+        return []
+    lines = ["### Animation", ""]
+    if gif is not None:
+        lines += [f"![Animation preview]({ctx.rel[gif.name]})", ""]
+    if mp4 is not None:
         lines += [
-            f"### {title}",
-            "",
-            f"![{title}]({rel[png]})",
-            "",
-            caption + (f" ([PDF]({rel[pdf]}))" if pdf in rel else ""),
+            f"The mainshaft moving along the trajectory: [{mp4.name}]({ctx.rel[mp4.name]}) "
+            "(H.264, 1280×720, the trajectory's time scaled to the video length). "
+            "The preview above is a reduced GIF.",
             "",
         ]
-    mp4 = next((p for p in files if p.suffix == ".mp4"), None)
-    gif = next((p for p in files if p.suffix == ".gif"), None)
-    if mp4 is not None or gif is not None:
-        lines += ["### Animation", ""]
-        if gif is not None:
-            lines += [f"![Animation preview]({rel[gif.name]})", ""]
-        if mp4 is not None:
-            lines += [
-                f"The mainshaft moving along the trajectory: [{mp4.name}]({rel[mp4.name]}) "
-                "(H.264, 1280×720, the trajectory's time scaled to the video length). "
-                "The preview above is a reduced GIF.",
-                "",
-            ]
-    if render_times:
-        lines += [
-            "## Rendering",
-            "",
-            "Off-screen (pyvista/VTK through EGL, Mesa llvmpipe) on this machine: "
-            + ", ".join(f"{k} {v:.1f} s" for k, v in render_times.items())
-            + ".",
-            "",
-        ]
-    lines += [
+    return lines
+
+
+def _rendering(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """How long each render stage took (when given)."""
+    if not ctx.render_times:
+        return []
+    times = ", ".join(f"{k} {v:.1f} s" for k, v in ctx.render_times.items())
+    return [
+        "## Rendering",
+        "",
+        f"Off-screen (pyvista/VTK through EGL, Mesa llvmpipe) on this machine: {times}.",
+        "",
+    ]
+
+
+def _reproduce(outputs: PlanOutputs, ctx: _Context) -> list[str]:
+    """The make commands that reproduce the outputs."""
+    plan_line = (
+        "make plan        # meshes, plan, figures, animation"
+        if outputs.moving == SM465_MOVING
+        else f"make plan PROBLEM={outputs.plan.problem.get('file')}  # plan, figures, animation"
+    )
+    return [
         "## Reproduce",
         "",
         "```sh",
-        "make plan        # meshes, plan, figures, animation"
-        if outputs.moving == "primary_shaft_assembly"
-        else f"make plan PROBLEM={plan.problem.get('file')}  # plan, figures, animation",
+        plan_line,
         "make verify      # re-check the path independently",
-        f"make render OUT={out_dir.name}  # figures and video from existing outputs",
+        f"make render OUT={outputs.out_dir.name}  # figures and video from existing outputs",
         "```",
         "",
     ]
-    return "\n".join(lines)
+
+
+#: report.md, section by section in order; each returns its lines (none when it has nothing)
+SECTIONS: tuple[tuple[str, Section], ...] = (
+    ("problem", _problem),
+    ("bodies", _bodies),
+    ("open surfaces", _open_surfaces),
+    ("goal", _goal),
+    ("method", _method),
+    ("results", _results),
+    ("timings and counts", _flat_tables),
+    ("path length", _path_length),
+    ("start contact", _start_contact),
+    ("release", _release_section),
+    ("figures", _figures),
+    ("animation", _animation),
+    ("rendering", _rendering),
+    ("reproduce", _reproduce),
+)
+
+
+def build_report(
+    outputs: PlanOutputs, files: list[Path], *, render_times: dict[str, float] | None = None
+) -> str:
+    """The markdown text of report.md (``SECTIONS`` in order); figure links are relative
+    to the output folder."""
+    ctx = _Context(
+        files=tuple(files),
+        rel={p.name: os.path.relpath(p, outputs.out_dir) for p in files},
+        render_times=render_times,
+        world=outputs.plan.extra.get("world") or {},
+    )
+    return "\n".join(line for _, section in SECTIONS for line in section(outputs, ctx))
 
 
 def write_report(
