@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from geometry.errors import InputError
 from geometry.formats.scene_json import (
@@ -19,6 +22,7 @@ from geometry.formats.scene_json import (
     scene_json_text,
     write_scene_json,
 )
+from tests.geometry.formats.strategies import pose_arrays
 
 
 def test_read_scene_keeps_the_stored_meshes(sm465_scene: Path):
@@ -237,3 +241,42 @@ def test_up_to_date_needs_the_digest_and_every_mesh_hash(tmp_path: Path):
 def test_the_writer_refuses_nan(tmp_path: Path):
     with pytest.raises(ValueError):
         scene_json_text({"bodies": [{"volume": float("nan")}]})
+
+
+_rgba = st.tuples(*[st.floats(0.0, 1.0, allow_nan=False)] * 4)
+
+
+@settings(max_examples=30)
+@given(
+    st.lists(st.tuples(pose_arrays(min_rows=1, max_rows=1), _rgba), min_size=1, max_size=4),
+    st.text(min_size=1, max_size=20),
+)
+def test_any_placements_and_colours_round_trip_exactly(
+    bodies: list[tuple[np.ndarray, tuple[float, ...]]], source: str
+) -> None:
+    """Every rigid placement (from any pose) and RGBA colour reads back bit for bit."""
+    from geometry.pose import pose_to_matrix
+
+    mesh = trimesh.creation.box(extents=(1.0, 2.0, 3.0))
+    with tempfile.TemporaryDirectory() as d:
+        folder = Path(d)
+        mesh.export(folder / "m.stl")
+        records = [
+            BodyRecord(
+                name=f"b{i}",
+                mesh="m.stl",
+                face_colors=None,
+                placement=pose_to_matrix(pose[0]),
+                color=color,
+                triangles=len(mesh.faces),
+                volume=float(mesh.volume),
+                pieces=1,
+                sha256="0" * 64,
+            )
+            for i, (pose, color) in enumerate(bodies)
+        ]
+        scene = read_scene(write_scene_json(folder / "scene.json", records, source, "1" * 64))
+        assert scene.data["source"] == source and scene.names == [r.name for r in records]
+        for body, record in zip(scene.bodies, records, strict=True):
+            np.testing.assert_array_equal(body.placement, record.placement)
+            assert tuple(body.color) == record.color
