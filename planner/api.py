@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from geometry.collision import FIRST_PART_MM
 from planner.problem import Problem
 from planner.verification import Verification, verify_file
 
@@ -147,25 +146,13 @@ def plan(
 
 
 def verify(
-    path_file: PathLike,
-    *,
-    scene: PathLike | Scene | None = None,
-    moving: str | None = None,
-    clearance_mm: float = 0.0,
-    reference_point: tuple[float, float, float] | None = None,
-    backend: str | None = None,
-    max_contact_travel_mm: float = FIRST_PART_MM,
+    path_file: PathLike, *, scene: PathLike | Scene | None = None, **options: Any
 ) -> Verification:
     """Re-check ``path_file`` (path.csv, trajectory.csv or an OMPL.app .path) on its own:
     every motion certified free (``Verification.ok``) or the first failure, with the
-    ``plan.json`` beside it read for the scene, reference point and release
-    (``planner.verification``); InputError for bad input."""
+    ``plan.json`` beside it read for the scene, reference point and release. ``options``
+    are ``planner.verification.verify_file``'s: ``moving``, ``clearance_mm``,
+    ``reference_point``, ``backend``, ``max_contact_travel_mm``. InputError for bad input."""
     return verify_file(
-        path_file,
-        scene=scene.path if isinstance(scene, Scene) else scene,
-        moving=moving,
-        clearance_mm=clearance_mm,
-        reference_point=reference_point,
-        backend=backend,
-        max_contact_travel_mm=max_contact_travel_mm,
+        path_file, scene=scene.path if isinstance(scene, Scene) else scene, **options
     )

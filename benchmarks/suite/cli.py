@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.suite.dispatch import run_specs
-from benchmarks.suite.record import strict_json
 from benchmarks.suite.spec import (
     DEFAULT_PLANNERS,
     RunSpec,
@@ -37,7 +36,7 @@ from benchmarks.suite.spec import (
     run_order,
 )
 from geometry.errors import InputError
-from geometry.formats.jsonio import plain_json
+from geometry.formats.jsonio import json_text, plain_json
 
 DEFAULT_TIME_LIMIT_S = 10.0  # a cfg without [benchmark] time_limit
 JOURNAL = "runs.jsonl"
@@ -237,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     def on_record(spec: RunSpec, record: dict[str, Any]) -> None:
         count[0] += 1
         with journal.open("a", encoding="utf-8") as fh:
-            fh.write(strict_json({"spec": spec.to_json(), "record": record}) + "\n")
+            fh.write(json_text({"spec": spec.to_json(), "record": record}) + "\n")
         print(progress_line(count[0], len(specs), spec, record, t0), file=sys.stderr, flush=True)
 
     try:

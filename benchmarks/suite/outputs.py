@@ -18,11 +18,12 @@ import numpy as np
 from benchmarks.arena_db import build_database
 from benchmarks.ompl_log import STATUS_NAMES, ExperimentLog, write_log
 from benchmarks.run_log import experiment_log, run_row
-from benchmarks.suite.record import FIELDS, strict_json
+from benchmarks.suite.record import FIELDS
 from benchmarks.suite.spec import family, planner_name
 from benchmarks.suite.stats import Row, rows_of
 from benchmarks.suite.summary import summary_text
 from geometry.formats.atomic import atomic_path, write_text_atomic
+from geometry.formats.jsonio import json_text
 
 Record = dict[str, Any]
 LOG_PREFIX = {"ours": "", "py": "pyompl_", "cpp": "geometric_"}
@@ -147,7 +148,9 @@ def write_outputs(out: Path, records: Sequence[Record], header: dict[str, Any]) 
         write_log(out / f"{problem}.log", log)
         logs.append(log)
     build_database(out / "arena.db", logs)
-    write_text_atomic(out / "results.json", strict_json(results_doc(records, header), 1) + "\n")
+    write_text_atomic(
+        out / "results.json", json_text(results_doc(records, header), indent=1) + "\n"
+    )
     rows = rows_of(records)
     write_text_atomic(out / "summary.md", summary_text(rows, header))
     plot_times(rows, out / "times.png")

@@ -10,11 +10,9 @@ that path (ours: to the certified path; the peers: to any path), the time spent 
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 from benchmarks.suite.spec import RunSpec, family
-from geometry.formats.jsonio import plain_json
 
 #: every field of a record, in the order results.json writes them
 FIELDS = (
@@ -90,11 +88,6 @@ def base_record(spec: RunSpec) -> dict[str, Any]:
     return record
 
 
-def strict_json(value: Any, indent: int | None = None) -> str:
-    """Strict JSON text of ``value`` (``plain_json``: NaN and infinities as null)."""
-    return json.dumps(plain_json(value), allow_nan=False, indent=indent)
-
-
 __all__ = [
     "FIELDS",
     "REPRODUCIBLE",
@@ -102,5 +95,4 @@ __all__ = [
     "MEMORY_MARKERS",
     "base_record",
     "failure_status",
-    "strict_json",
 ]

@@ -24,9 +24,10 @@ from typing import Any
 import numpy as np
 
 from benchmarks.certify import certify_poses, ompl_length
-from benchmarks.suite.record import base_record, failure_status, strict_json
+from benchmarks.suite.record import base_record, failure_status
 from benchmarks.suite.spec import RunSpec, family, planner_name
 from geometry.formats.atomic import write_text_atomic
+from geometry.formats.jsonio import json_text
 
 PLANNED = "planned.json"
 RESULT = "result.json"
@@ -85,7 +86,7 @@ def execute(spec: RunSpec, out: Path) -> dict[str, Any]:
         record["path_states"] = len(poses)
         record["length"] = ompl_length(poses)
     record["memory_mb"] = max(_peak_rss_mb(), float(result.get("runner_memory_mb") or 0.0))
-    write_text_atomic(out / PLANNED, strict_json(record))
+    write_text_atomic(out / PLANNED, json_text(record))
     if path is not None:
         record.update(certify_poses(world, record["path"]))
     record["wall_s"] = time.perf_counter() - t0
@@ -114,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         why = f"{type(exc).__name__}: {exc}"
         record = {**base_record(spec), "status": failure_status(why), "error": why}
     record.setdefault("wall_s", time.perf_counter() - t0)
-    write_text_atomic(out / RESULT, strict_json(record))
+    write_text_atomic(out / RESULT, json_text(record))
     return 0
 
 

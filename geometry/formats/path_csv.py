@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.poses import QUAT_TOL, unit_quaternions
+from geometry.text_input import read_text_file
 
 HEADER = ("x", "y", "z", "qw", "qx", "qy", "qz")
 
@@ -30,7 +31,6 @@ __all__ = [
     "parse_float",
     "parse_path",
     "read_path",
-    "read_text",
     "write_path",
 ]
 
@@ -43,18 +43,7 @@ def read_path(path: str | os.PathLike[str]) -> NDArray[np.float64]:
     refused by the rule of ``geometry.formats.poses``, or fewer than two poses.
     """
     p = Path(path)
-    return parse_path(read_text(p, "path file"), str(p))
-
-
-def read_text(path: Path, what: str) -> str:
-    """The UTF-8 text of ``path``; InputError ``"<path>: <what> not found"`` or naming the
-    read error."""
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise InputError(f"{path}: {what} not found") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read {what} ({exc})") from exc
+    return parse_path(read_text_file(p, "path file"), str(p))
 
 
 def parse_path(text: str, name: str = "<path>") -> NDArray[np.float64]:

@@ -21,8 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.path_csv import HEADER as POSE_HEADER
-from geometry.formats.path_csv import parse_float, parse_path, read_text
+from geometry.formats.path_csv import parse_float, parse_path
 from geometry.formats.poses import QUAT_TOL
+from geometry.text_input import read_text_file
 
 VELOCITY_HEADER = ("vx", "vy", "vz", "wx", "wy", "wz")
 HEADER = ("t", *POSE_HEADER, *VELOCITY_HEADER)
@@ -92,7 +93,7 @@ def read_trajectory(path: str | os.PathLike[str]) -> TrajectoryFile:
     header or row, a non-finite value, a quaternion that is not unit, fewer than two
     samples, or times that do not increase."""
     p = Path(path)
-    text = read_text(p, "trajectory file")
+    text = read_text_file(p, "trajectory file")
     lines = text.splitlines()
     first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
     if first is None:

@@ -15,7 +15,7 @@ import pytest
 from benchmarks.certify import ompl_length
 from benchmarks.ompl_log import read_log
 from benchmarks.suite.outputs import log_name, write_outputs
-from benchmarks.suite.record import base_record, strict_json
+from benchmarks.suite.record import base_record
 from benchmarks.suite.spec import RunSpec
 from benchmarks.suite.stats import best, our_ratios, ratio, rows_of
 from benchmarks.suite.summary import fmt_ratio, summary_text
@@ -86,8 +86,10 @@ def test_summary_text() -> None:
     assert "| cpp:BiTRRT | 4 | 1 | 1 |" in text  # rejections per planner
 
 
-def test_strict_json_has_no_nan_or_infinity() -> None:
-    text = strict_json({"a": math.inf, "b": [np.float64("nan"), np.int64(3)], "c": np.ones(2)})
+def test_records_are_written_as_strict_json() -> None:
+    from geometry.formats.jsonio import json_text
+
+    text = json_text({"a": math.inf, "b": [np.float64("nan"), np.int64(3)], "c": np.ones(2)})
     assert json.loads(text) == {"a": None, "b": [None, 3], "c": [1.0, 1.0]}
 
 

@@ -7,24 +7,14 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from geometry import pose as P
 from planner.se3 import SE3Space
+from tests.geometry.strategies import params, poses, positions, quaternions
 
-coords = st.floats(-200.0, 200.0, allow_nan=False)
-points = st.tuples(coords, coords, coords).map(np.array)
-unit_parts = st.floats(-1.0, 1.0, allow_nan=False)
-quaternions = (
-    st.tuples(unit_parts, unit_parts, unit_parts, unit_parts)
-    .filter(lambda q: np.linalg.norm(q) > 0.1)
-    .map(P.quat_normalize)
-)
-poses = st.builds(P.make_pose, points, quaternions)
 spaces = st.builds(
     lambda ref, r: SE3Space(ref, r, [-250.0] * 3, [250.0] * 3),
     st.tuples(*[st.floats(-50.0, 50.0)] * 3).map(np.array),
     st.floats(1.0, 200.0),
 )
-params = st.floats(0.0, 1.0, allow_nan=False)
 
 
 @given(spaces, poses, poses, params)
@@ -34,7 +24,8 @@ def test_the_metric_grows_linearly_along_the_motion(
     """Reference point linear and slerp at constant rate: the pose at s is s of the way."""
     m = space.interpolate(a, b, s)
     total = space.distance(a, b)
-    tol = 1e-6 * (1.0 + total)
+    # the angle between nearby orientations is an arccos: about 1e-8 rad of rounding
+    tol = 1e-9 * (1.0 + total) + 1e-7 * space.radius
     assert abs(space.distance(a, m) - s * total) <= tol
     assert abs(space.distance(m, b) - (1.0 - s) * total) <= tol
 
@@ -48,7 +39,7 @@ def test_batched_distances_are_the_single_ones(
     np.testing.assert_allclose(batch, single, rtol=1e-12, atol=1e-9)
 
 
-@given(spaces, points, quaternions)
+@given(spaces, positions, quaternions)
 def test_a_pose_from_its_centre_has_that_centre(
     space: SE3Space, c: np.ndarray, q: np.ndarray
 ) -> None:
