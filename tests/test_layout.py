@@ -1,6 +1,7 @@
 """The package layout: no import cycle, and data flows one way (geometry <- planner <- scripts,
 geometry <- render <- scripts; render reads files, it never imports the planner; within
-geometry, the OpenSCAD interpreter and the collision world share only files)."""
+geometry, the OpenSCAD interpreter and the collision world share only files). The
+benchmarks use the library, never the command lines of scripts/."""
 
 from __future__ import annotations
 
@@ -8,13 +9,14 @@ import ast
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-PACKAGES = ("geometry", "planner", "render", "scripts")
+PACKAGES = ("geometry", "planner", "render", "scripts", "benchmarks")
 #: package -> the repository packages it may import
 ALLOWED = {
     "geometry": {"geometry"},
     "planner": {"geometry", "planner"},
     "render": {"geometry", "render"},
-    "scripts": set(PACKAGES),
+    "scripts": {"geometry", "planner", "render", "scripts"},
+    "benchmarks": {"geometry", "planner", "render", "benchmarks"},
 }
 #: (importer, imported): rooms of one package that stay apart. The interpreter turns .scad
 #: into meshes and scene.json; the collision world reads those files and never .scad.

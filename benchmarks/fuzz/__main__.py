@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 from benchmarks.fuzz.campaign import Settings, run_campaign, write_report
-from benchmarks.fuzz.kinds import kinds
 from benchmarks.fuzz.process import Limits
+from benchmarks.fuzz.registry import kinds
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

@@ -19,9 +19,10 @@ from collections import Counter
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from benchmarks.fuzz.kinds import InputKind, kinds
+from benchmarks.fuzz.kinds import InputKind
 from benchmarks.fuzz.outcome import GOOD, OUTCOMES, classify, message_kind
 from benchmarks.fuzz.process import ForkServer, Limits, run_exec
+from benchmarks.fuzz.registry import kinds
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -40,10 +40,3 @@ class InputKind:
     make_case: Callable[[random.Random, Path], Case]
     env: dict[str, str]
     warm_up: str = ""
-
-
-def kinds() -> dict[str, InputKind]:
-    """Every kind by name."""
-    from benchmarks.fuzz import scad
-
-    return {k.name: k for k in (scad.KIND,)}

@@ -14,8 +14,6 @@ machine.
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 import time
 import traceback
 from typing import Any
@@ -66,7 +64,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    code = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    from benchmarks.hard_exit import hard_exit
+
+    hard_exit(main())

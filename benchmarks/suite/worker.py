@@ -12,7 +12,6 @@ done. Loading is not counted in any planner's time. The process ends with ``os._
 from __future__ import annotations
 
 import json
-import os
 import resource
 import sys
 import tempfile
@@ -120,7 +119,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    code = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    from benchmarks.hard_exit import hard_exit
+
+    hard_exit(main())

@@ -1,0 +1,11 @@
+"""Every input kind of the fuzz harness by name (``benchmarks.fuzz.kinds.InputKind``)."""
+
+from __future__ import annotations
+
+from benchmarks.fuzz import scad
+from benchmarks.fuzz.kinds import InputKind
+
+
+def kinds() -> dict[str, InputKind]:
+    """Every kind by name."""
+    return {k.name: k for k in (scad.KIND,)}
