@@ -545,10 +545,34 @@ NOTES = (
 )
 
 
+@dataclass(frozen=True)
+class Section:
+    """One section of summary.md: its ``heading`` ("" for none) and its ``lines`` from the
+    bench, the runs and the targets."""
+
+    heading: str
+    lines: Callable[[Bench, list[Run], list[dict[str, Any]]], list[str]]
+
+
+#: summary.md after its header and task lines, section by section
+SECTIONS: tuple[Section, ...] = (
+    Section("", lambda bench, runs, items: [NOTES[0], "", *table_lines(bench)]),
+    Section(
+        "Medians with 95 % bootstrap intervals", lambda bench, runs, items: interval_lines(bench)
+    ),
+    Section("Targets (issue 10)", lambda bench, runs, items: target_lines(items)),
+    Section(
+        "Certification failures",
+        lambda bench, runs, items: [*failure_lines(bench), *error_lines(runs)],
+    ),
+)
+
+
 def summarize(
     runs: list[Run], config: dict[str, Any], machine: dict[str, Any], date: str
 ) -> tuple[str, dict[str, Any]]:
-    """Return the Markdown summary and its data (best OMPL planner per metric, targets)."""
+    """Return the Markdown summary (the header, the task, ``SECTIONS``, the notes) and its
+    data (best OMPL planner per metric, targets)."""
     bench = Bench.of(runs, config)
     items = targets(bench)
     lines = [
@@ -556,24 +580,9 @@ def summarize(
         "",
         *header_lines(bench, runs, machine, date),
         *task_lines(config.get("problem")),
-        "",
-        NOTES[0],
-        "",
-        *table_lines(bench),
-        "",
-        "## Medians with 95 % bootstrap intervals",
-        "",
-        *interval_lines(bench),
-        "",
-        "## Targets (issue 10)",
-        "",
-        *target_lines(items),
-        "",
-        "## Certification failures",
-        "",
-        *failure_lines(bench),
-        *error_lines(runs),
-        "",
-        *[line for note in NOTES[1:] for line in (note, "")],
     ]
+    for section in SECTIONS:
+        lines += ["", f"## {section.heading}", ""] if section.heading else [""]
+        lines += section.lines(bench, runs, items)
+    lines += ["", *[line for note in NOTES[1:] for line in (note, "")]]
     return "\n".join(lines), {"best_ompl": best_ompl(bench), "targets": items}

@@ -548,3 +548,14 @@ def test_summary_gives_each_planner_median_time_with_its_interval() -> None:
     assert "0.30 [0.20, 0.40]" in ours
     rrt = next(line for line in section.splitlines() if line.startswith("| ompl-rrt |"))
     assert "> 5 [1.00, > 5]" in rrt
+
+
+def test_summary_sections_come_in_their_table_order() -> None:
+    runs = [_fake_run("ours", 1, 0.2), _fake_run("ompl-rrt", 1, 1.0)]
+    runs[1]["error"] = "boom"
+    text, _ = bench_summary.summarize(runs, SUMMARY_CFG, {"cpu": "c", "cores": 2}, "today")
+    headings = [line[3:] for line in text.splitlines() if line.startswith("## ")]
+    table = [s.heading for s in bench_summary.SECTIONS if s.heading]
+    assert headings == [*table, "Errors"]  # the errors close the last section
+    assert text.index(bench_summary.NOTES[0]) < text.index("| metric |")
+    assert text.rstrip().endswith(bench_summary.NOTES[-1])
