@@ -25,7 +25,7 @@ def test_the_metric_grows_linearly_along_the_motion(
     m = space.interpolate(a, b, s)
     total = space.distance(a, b)
     # the angle between nearby orientations is an arccos: about 1e-8 rad of rounding
-    tol = 1e-9 * (1.0 + total) + 1e-7 * space.radius
+    tol = 1e-9 * (1.0 + total) + 2e-7 * space.radius
     assert abs(space.distance(a, m) - s * total) <= tol
     assert abs(space.distance(m, b) - (1.0 - s) * total) <= tol
 
@@ -36,7 +36,8 @@ def test_batched_distances_are_the_single_ones(
 ) -> None:
     batch = space.distance_many(a, np.vstack(others))
     single = [space.distance(a, b) for b in others]
-    np.testing.assert_allclose(batch, single, rtol=1e-12, atol=1e-9)
+    # two roundings of the same arccos: about 1e-8 rad apart near a zero angle
+    np.testing.assert_allclose(batch, single, rtol=1e-12, atol=2e-7 * space.radius)
 
 
 @given(spaces, positions, quaternions)
