@@ -59,21 +59,21 @@ verify: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.bench --n $(N) --time-limit $(BENCH_TIME_LIMIT) --out $(or $(OUT),bench) \
+	$(PY) -m benchmarks.race --n $(N) --time-limit $(BENCH_TIME_LIMIT) --out $(or $(OUT),bench) \
 		$(if $(BENCH_PLANNERS),--planners $(BENCH_PLANNERS))
 
 bench-meshes: $(STAMP)
-	$(PY) scripts/bench_meshes.py
+	$(PY) -m benchmarks.meshes
 
 bench-collision: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) scripts/bench_collision.py
+	$(PY) -m benchmarks.collision
 
 # The smooth trajectory against rest-to-rest on seeds 1-N (bench/trajectory.md); BASE=dir
 # (a source tree, e.g. from git worktree add) also times the smoothing against its code
 bench-trajectory: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
-	$(PY) -m scripts.bench_trajectory --seeds 1-$(N) --problem $(PROBLEM) --out $(or $(OUT),bench) \
+	$(PY) -m benchmarks.trajectory --seeds 1-$(N) --problem $(PROBLEM) --out $(or $(OUT),bench) \
 		$(if $(BASE),--compare-with $(BASE))
 
 # The C++ OMPL runner (Debian libompl-dev, libfcl-dev, libassimp-dev) in build/ompl_cpp/

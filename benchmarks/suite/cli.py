@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.suite.dispatch import run_specs
-from benchmarks.suite.record import strict_json
 from benchmarks.suite.spec import (
     DEFAULT_PLANNERS,
     RunSpec,
@@ -37,7 +36,7 @@ from benchmarks.suite.spec import (
     run_order,
 )
 from geometry.errors import InputError
-from geometry.formats.jsonio import plain_json
+from geometry.formats.jsonio import json_text, plain_json
 
 DEFAULT_TIME_LIMIT_S = 10.0  # a cfg without [benchmark] time_limit
 JOURNAL = "runs.jsonl"
@@ -108,7 +107,7 @@ def available_planners(
     runner: str | None = None
     keep = list(labels)
     if any(family(x) == "py" for x in keep):
-        from scripts.bench_ompl import ompl_available
+        from benchmarks.race.ompl_planners import ompl_available
 
         ok, why = ompl_available()
         if not ok:
@@ -172,7 +171,7 @@ def header_of(
 ) -> dict[str, Any]:
     """The run's facts, written at the top of summary.md and results.json; ``run`` holds
     the start date, the code, the load at the start and how the runs ran."""
-    from scripts.bench import machine_info
+    from benchmarks.race.cli import machine_info
 
     machine = machine_info()
     versions = ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v)
@@ -227,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     done = load_journal(journal, specs)
     todo = [s for i, s in enumerate(specs) if i not in done]
     print(f"{len(specs)} runs ({len(done)} already done), {len(todo)} to go", file=sys.stderr)
-    from scripts.bench import code_version
+    from benchmarks.race.cli import code_version
 
     start = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "load": _load()}
     start["code"] = str(code_version())
@@ -237,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     def on_record(spec: RunSpec, record: dict[str, Any]) -> None:
         count[0] += 1
         with journal.open("a", encoding="utf-8") as fh:
-            fh.write(strict_json({"spec": spec.to_json(), "record": record}) + "\n")
+            fh.write(json_text({"spec": spec.to_json(), "record": record}) + "\n")
         print(progress_line(count[0], len(specs), spec, record, t0), file=sys.stderr, flush=True)
 
     try:

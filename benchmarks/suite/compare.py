@@ -5,7 +5,7 @@
 Each folder is a suite's ``--out`` (its ``runs.jsonl``); the two runs are meant to be made
 at the same time on the same machine (two code versions, one each), so that the load is
 shared. Per problem: solved/N, the median time with its 95 % bootstrap interval for each
-side, after/before of the medians with the interval of ``scripts.bench_summary
+side, after/before of the medians with the interval of ``benchmarks.race.summary
 .ratio_interval``, the median of the per-seed ratios with its interval, and whether every
 seed did the same search (same iterations and discrete checks: a change that only makes
 the same work faster). Writes markdown to ``--out`` (default: stdout).
@@ -23,8 +23,8 @@ from typing import Any
 from benchmarks.suite.stats import times_of
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
-from scripts.bench_narrow import bootstrap_median, median
-from scripts.bench_summary import median_interval, ratio_interval
+from benchmarks.narrow import bootstrap_median, median
+from benchmarks.race.summary import median_interval, ratio_interval
 
 Record = dict[str, Any]
 

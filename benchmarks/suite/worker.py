@@ -12,7 +12,6 @@ done. Loading is not counted in any planner's time. The process ends with ``os._
 from __future__ import annotations
 
 import json
-import os
 import resource
 import sys
 import tempfile
@@ -24,9 +23,10 @@ from typing import Any
 import numpy as np
 
 from benchmarks.certify import certify_poses, ompl_length
-from benchmarks.suite.record import base_record, failure_status, strict_json
+from benchmarks.suite.record import base_record, failure_status
 from benchmarks.suite.spec import RunSpec, family, planner_name
 from geometry.formats.atomic import write_text_atomic
+from geometry.formats.jsonio import json_text
 
 PLANNED = "planned.json"
 RESULT = "result.json"
@@ -96,7 +96,7 @@ def execute(spec: RunSpec, out: Path) -> dict[str, Any]:
         record["path_states"] = len(poses)
         record["length"] = ompl_length(poses)
     record["memory_mb"] = max(_peak_rss_mb(), float(result.get("runner_memory_mb") or 0.0))
-    write_text_atomic(out / PLANNED, strict_json(record))
+    write_text_atomic(out / PLANNED, json_text(record))
     if path is not None:
         record.update(certify_poses(world, record["path"]))
     record["wall_s"] = time.perf_counter() - t0
@@ -125,12 +125,11 @@ def main(argv: list[str] | None = None) -> int:
         why = f"{type(exc).__name__}: {exc}"
         record = {**base_record(spec), "status": failure_status(why), "error": why}
     record.setdefault("wall_s", time.perf_counter() - t0)
-    write_text_atomic(out / RESULT, strict_json(record))
+    write_text_atomic(out / RESULT, json_text(record))
     return 0
 
 
 if __name__ == "__main__":
-    code = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    from benchmarks.hard_exit import hard_exit
+
+    hard_exit(main())

@@ -1,6 +1,6 @@
 """Narrow passages, before and after: the peg series, OMPL.app problems and the SM-465.
 
-    python -m scripts.bench_narrow [--seeds 1-20] [--peg-radii 20,16,12,10,9]
+    python -m benchmarks.narrow [--seeds 1-20] [--peg-radii 20,16,12,10,9]
         [--peg-time 30] [--omplapp ../shared/benchmarks/omplapp] [--problems Twistycool]
         [--sm465 problems/sm465.toml] [--variants before,after] [--out bench/narrow]
         [--cpp-runner build/ompl_cpp/ompl_runner --cpp-planners BiTRRT,LBKPIECE1]
@@ -34,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.race.cli import code_version, machine_info
+from benchmarks.race.summary import ratio_interval
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
-from scripts.bench import code_version, machine_info
-from scripts.bench_summary import ratio_interval
 
 VARIANTS: dict[str, dict[str, Any]] = {"before": {"guide_fraction": 0.0}, "after": {}}
 PEG_TIME_S = 30.0
@@ -95,16 +95,17 @@ def sm465_problem(problem_file: Path) -> Problem:
 
 def run_once(problem: Problem, variant: str, seed: int) -> dict[str, Any]:
     """One planning run of ``variant`` (a key of VARIANTS); its path re-certified."""
-    from planner.pipeline import certify_kwargs
+    from planner.pipeline import certify_options
     from planner.rrt import PlannerOptions, solve
 
     world, space, start, goal, limit = problem
     opts = replace(PlannerOptions(seed=seed, time_limit=limit), **VARIANTS[variant])
-    res = solve(world, space, start, goal, opts, certify_kwargs=certify_kwargs(world))
+    certify = certify_options()
+    res = solve(world, space, start, goal, opts, certify=certify)
     certified = None
     if res.path is not None:
         certified = all(
-            world.motion_is_free(a, b, **certify_kwargs(world)).free
+            world.motion_is_free(a, b, **certify.kwargs()).free
             for a, b in zip(res.path[:-1], res.path[1:], strict=True)
         )
     return {

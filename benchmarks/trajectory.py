@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m scripts.bench_trajectory [--seeds 1-20] [--problem problems/sm465.toml]
+    python -m benchmarks.trajectory [--seeds 1-20] [--problem problems/sm465.toml]
                                        [--out bench] [--time-limit 60]
                                        [--compare-with DIR [--rounds 2] [--repeats 3]]
 
@@ -66,7 +66,7 @@ def parse_seeds(text: str) -> list[int]:
 
 def median_interval(values: list[float], seed: int = 0) -> tuple[float, float, float]:
     """Median and its 95 % percentile-bootstrap interval (``BOOTSTRAP`` resamples)."""
-    from scripts.bench_summary import median_interval as interval
+    from benchmarks.race.summary import median_interval as interval
 
     lo, hi = interval(values, n_boot=BOOTSTRAP, seed=seed)
     return float(np.median(values)), lo, hi
@@ -318,7 +318,7 @@ def summary(rows: list[dict[str, Any]], limits: dict[str, float], meta: dict[str
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; 0 when every seed's trajectory certified, 1 otherwise, 2 bad input."""
     ap = argparse.ArgumentParser(
-        prog="python -m scripts.bench_trajectory", description=__doc__.split("\n")[0]
+        prog="python -m benchmarks.trajectory", description=__doc__.split("\n")[0]
     )
     ap.add_argument("--seeds", default="1-20")
     ap.add_argument("--problem", default="problems/sm465.toml")
