@@ -20,11 +20,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from benchmarks.narrow import bootstrap_median, median
+from benchmarks.race.summary import median_interval, ratio_interval
 from benchmarks.suite.stats import times_of
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
-from benchmarks.narrow import bootstrap_median, median
-from benchmarks.race.summary import median_interval, ratio_interval
 
 Record = dict[str, Any]
 
