@@ -7,6 +7,13 @@ Format ``scene/1``: ``source``, ``inputs_sha256`` and a list ``bodies``, each wi
 ``face_colors`` (a ``.npy`` of per-triangle RGBA uint8), ``placement`` (rigid 4x4,
 world = placement . local), ``color`` (RGBA floats 0..1), ``triangles``, ``volume``
 (mm^3), ``pieces`` and ``sha256`` (of the STL). See docs/architecture.md.
+
+What the reader trusts: every STL must have the ``sha256`` its entry records (a mesh
+changed after ``make meshes`` is refused, naming the file; a hand-written entry without
+the key is not checked), and a scene whose ``source`` is a ``.scad`` file must have
+closed meshes, as our OpenSCAD builder writes them (manifold solids): a hole there means
+the file was changed. Open meshes belong to scenes of mesh files (an OMPL.app ``.cfg``,
+a ``[[bodies]]`` TOML, ``geometry.scene_sources``), checked by their surfaces only.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from numpy.typing import NDArray
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import read_json_object
+from geometry.formats.mesh_checks import SHA256_HEX, file_sha256, open_edge_count
 from geometry.pose import is_rigid
 
 if TYPE_CHECKING:  # trimesh is imported when a scene is read (make meshes never needs it)
@@ -182,6 +190,7 @@ class _Entry:
     placement: NDArray[np.float64]
     color: RGBA
     face_colors: Path | None
+    sha256: str | None
 
 
 def read_scene(scene_path: str | os.PathLike[str], *, with_face_colors: bool = False) -> SceneFile:
@@ -194,8 +203,10 @@ def read_scene(scene_path: str | os.PathLike[str], *, with_face_colors: bool = F
     hand-written test scenes), has no bodies, repeats a name, lacks a body's
     name/mesh/placement, has a non-rigid or non-finite placement or a colour that is
     not RGBA floats 0..1, or when a mesh (or face-colour file) is missing, unreadable,
-    empty, non-finite or of the wrong shape. All of the JSON is checked before any mesh
-    is read.
+    empty, non-finite or of the wrong shape. Also refused, naming the STL: a mesh whose
+    bytes do not have the entry's ``sha256``, and an open mesh in a scene built from a
+    ``.scad`` source (see the module docstring). All of the JSON is checked before any
+    mesh is read.
     """
     path = Path(scene_path)
     data = read_json_object(path, "scene file")
@@ -217,7 +228,9 @@ def read_scene(scene_path: str | os.PathLike[str], *, with_face_colors: bool = F
             )
         first[entry.name] = index
         entries.append(entry)
-    bodies = tuple(_read_body(path, e, with_face_colors) for e in entries)
+    source = data.get("source")
+    closed_source = source if isinstance(source, str) and source.endswith(".scad") else None
+    bodies = tuple(_read_body(path, e, with_face_colors, closed_source) for e in entries)
     return SceneFile(path, data, bodies)
 
 
@@ -237,6 +250,9 @@ def _scene_entry(path: Path, index: int, body: Any) -> _Entry:
     if not isinstance(name, str) or not name:
         raise InputError(f"{where}: 'name' {name!r} is not a non-empty string")
     where = f"{path}: bodies[{index}] ({name!r})"
+    digest = body.get("sha256")
+    if digest is not None and not (isinstance(digest, str) and SHA256_HEX.match(digest)):
+        raise InputError(f"{where}: 'sha256' {digest!r} is not 64 lowercase hex digits")
     return _Entry(
         where,
         name,
@@ -246,6 +262,7 @@ def _scene_entry(path: Path, index: int, body: Any) -> _Entry:
         None
         if body.get("face_colors") in (None, "")
         else _relative_file(path, where, "face_colors", body["face_colors"]),
+        digest,
     )
 
 
@@ -279,8 +296,27 @@ def _color(where: str, value: Any) -> RGBA:
     return (r, g, b, alpha[0] if alpha else 1.0)
 
 
-def _read_body(path: Path, entry: _Entry, with_face_colors: bool) -> SceneBody:
-    mesh = _read_stl(entry.mesh, f"body {entry.name!r} of {path}")
+def _read_body(
+    path: Path, entry: _Entry, with_face_colors: bool, closed_source: str | None
+) -> SceneBody:
+    owner = f"body {entry.name!r} of {path}"
+    if entry.sha256 is not None and entry.mesh.is_file():
+        try:
+            actual = file_sha256(entry.mesh)
+        except OSError as exc:
+            raise InputError(f"{entry.mesh}: cannot read mesh file ({exc})") from exc
+        if actual != entry.sha256:
+            raise InputError(
+                f"{entry.mesh}: sha256 {actual[:12]}... is not the {entry.sha256[:12]}... "
+                f"recorded for {owner}: the mesh changed after it was written (run make meshes)"
+            )
+    mesh = _read_stl(entry.mesh, owner)
+    if closed_source is not None and (bad := open_edge_count(mesh.vertices, mesh.faces)):
+        raise InputError(
+            f"{entry.mesh}: not a closed mesh ({bad} edges without their opposite edge, "
+            f"repeated or degenerate), yet {owner} was built from {closed_source}, whose "
+            f"meshes are closed: the file was changed (run make meshes)"
+        )
     face_colors = None
     if with_face_colors and entry.face_colors is not None:
         face_colors = _read_face_colors(

@@ -7,6 +7,7 @@ the case and comes to rest on the bench. Real SM-465 dimensions, few triangles.
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -141,7 +142,7 @@ def write_synthetic(root: Path, *, n_traj: int = 60) -> Path:
                 triangles=len(mesh.faces),
                 volume=float(mesh.volume),
                 pieces=1,
-                sha256="0" * 64,
+                sha256=hashlib.sha256((build / "meshes" / f"{name}.stl").read_bytes()).hexdigest(),
             )
         )
     write_scene_json(build / "scene.json", records, "synthetic", "0" * 64)
