@@ -5,6 +5,7 @@ Usage::
     python -m scripts.verify PATH_FILE [--scene SCENE] [--moving NAME]
                              [--reference-point x,y,z] [--backend fcl|coal]
                              [--clearance-mm D] [--max-contact-travel-mm T]
+                             [--max-rows N]
 
 ``PATH_FILE`` is a ``path.csv`` (header ``x,y,z,...``: every segment is checked), a
 ``trajectory.csv`` (header ``t,x,y,z,...``: every pair of consecutive samples is checked,
@@ -37,7 +38,15 @@ samples (1 when plan.json does not say): the first pair, from the touching start
 release proof; the others, like a release's later segments, the certificate without the
 required clearance.
 
-Exit codes: 0 certified free, 1 not certified free, 2 bad input.
+Exit codes: 0 certified free, 1 not certified free, 2 bad input. Bad input is never
+reported as a verdict: a one-line ``error:`` naming the file, row and column, or the
+option, and exit 2, for (beyond the readers' checks) a file of more than ``--max-rows``
+poses (default ``MAX_ROWS``: a segment takes milliseconds to seconds to certify, so 10^5
+segments can take hours; the limit says so before any work), a pose whose reference
+point lies farther than ``SCENE_SIZES`` scene sizes from the scene's bounding box (the
+scene size: that box's diagonal, the moving body at its start included), and a
+reference point or ``--clearance-mm`` beyond that same bound. A long check prints a
+progress line every ``PROGRESS_S`` seconds.
 """
 
 from __future__ import annotations
@@ -54,10 +63,19 @@ import numpy as np
 from geometry.collision import DEFAULT_MOVING, CollisionWorld
 from geometry.collision.release import FIRST_PART_MM, VOLUME_TOL_MM3, certify_release_motion
 from geometry.errors import InputError
-from geometry.formats.path_csv import read_path
+from geometry.formats.path_csv import RowLimitError, read_path_rows
 from geometry.formats.plan_json import Plan, read_plan
-from geometry.formats.trajectory_csv import is_trajectory_header, read_trajectory
+from geometry.formats.scene_json import SceneFile
+from geometry.formats.trajectory_csv import is_trajectory_header, read_trajectory_rows
+from geometry.pose import reference_point_world
 from planner.world_checks import surface_note
+
+#: default largest number of poses (rows) verify checks; ``--max-rows`` raises it
+MAX_ROWS = 100_000
+#: poses and reference points farther than this many scene sizes from the scene are refused
+SCENE_SIZES = 100.0
+#: seconds between progress lines on a long check
+PROGRESS_S = 10.0
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -104,7 +122,24 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         default=FIRST_PART_MM,
         help="largest contact travel a release may state (default: %(default)s mm)",
     )
+    ap.add_argument(
+        "--max-rows",
+        type=_positive_int,
+        default=MAX_ROWS,
+        help="refuse a file of more poses than this (default: %(default)s)",
+    )
     return ap.parse_args(argv)
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return v
 
 
 def _nonnegative(text: str) -> float:
@@ -144,11 +179,13 @@ def check_path(
     clearance: float = 0.0,
     contact_travel: float = 0.0,
     release_segments: int = 1,
+    progress_s: float = PROGRESS_S,
 ) -> dict[str, Any]:
     """Check the first pose for pieces wholly inside something (surface checks cannot see
     them, and every later pose inherits them), then every segment (those after the
     release keeping ``clearance`` mm); stop at the first failure. The release's first
-    segment may touch for ``contact_travel`` mm. Returns a summary dict."""
+    segment may touch for ``contact_travel`` mm. Every ``progress_s`` seconds a line says
+    how far the check is. Returns a summary dict."""
     if note := surface_note(world):
         print(f"note: {note}; the first pose is not checked for pieces inside them")
     if overlaps := world.piece_overlaps(poses[0], VOLUME_TOL_MM3):
@@ -156,7 +193,17 @@ def check_path(
         return {"ok": False, "segment": 0, "pose": poses[0], "min_clearance": 0.0, "reason": reason}
     min_clear = float("inf")
     n_release = release_segments if release else 0
-    for i in range(len(poses) - 1):
+    total = len(poses) - 1
+    t0 = next_report = time.perf_counter()
+    next_report += progress_s
+    for i in range(total):
+        if (now := time.perf_counter()) >= next_report:
+            next_report = now + progress_s
+            print(
+                f"progress: {i:,} of {total:,} segments certified ({100 * i / total:.1f} %), "
+                f"{now - t0:.0f} s",
+                flush=True,
+            )
         a, b = poses[i], poses[i + 1]
         if i == 0 and release:
             rel = certify_release_motion(world, a, b, contact_travel)
@@ -207,29 +254,59 @@ def _release_text(rel: dict[str, Any]) -> str:
     return f"{head}: {'ok' if rel['ok'] else rel['reason']}"
 
 
-def read_poses(path_file: Path) -> tuple[np.ndarray, str]:
-    """The poses of a path or trajectory file (by its header) and what its rows are."""
+def read_poses(path_file: Path, max_rows: int = MAX_ROWS) -> tuple[np.ndarray, str, list[int]]:
+    """The poses of a path or trajectory file (by its header), what its rows are, and the
+    line of each pose in the file; InputError naming the file, row and column (the row
+    limit's names ``--max-rows``)."""
     try:
         with path_file.open(encoding="utf-8") as fh:
-            first = fh.readline()
-    except OSError:
+            first = fh.readline(4096)
+    except (OSError, UnicodeDecodeError):
         first = ""  # the reader below reports it
-    if is_trajectory_header(first):
-        return read_trajectory(path_file).poses, "sample pairs"
-    if path_file.suffix.lower() == ".path":
-        from geometry.omplapp import read_path_file
+    try:
+        if is_trajectory_header(first):
+            traj, lines = read_trajectory_rows(path_file, max_rows)
+            return traj.poses, "sample pairs", lines
+        if path_file.suffix.lower() == ".path":
+            return _read_ompl_path(path_file, max_rows)
+        poses, lines = read_path_rows(path_file, max_rows)
+        return poses, "segments", lines
+    except RowLimitError as exc:
+        raise InputError(
+            f"{exc} (--max-rows {exc.limit}; each segment takes milliseconds to seconds to "
+            f"certify: give --max-rows N to check more)"
+        ) from None
 
-        return read_path_file(path_file), "segments"
-    return read_path(path_file), "segments"
+
+def _read_ompl_path(path_file: Path, max_rows: int) -> tuple[np.ndarray, str, list[int]]:
+    """An OMPL.app ``.path`` file under the same limits as ours (rows, size, coordinates)."""
+    from geometry.formats.path_csv import check_positions, read_text
+    from geometry.omplapp import read_path_file
+
+    text = read_text(path_file, "path file", max_rows)  # the size limit
+    lines = [i + 1 for i, ln in enumerate(text.splitlines()) if ln.split()]
+    if len(lines) > max_rows:
+        raise RowLimitError(
+            f"{path_file}: {len(lines):,} states, more than the limit of {max_rows:,}", max_rows
+        )
+    poses = read_path_file(path_file)
+    check_positions(poses, str(path_file), lines)
+    return poses, "segments", lines
 
 
 def build_world(
-    args: argparse.Namespace, side: Plan, path_file: Path, poses: np.ndarray
+    args: argparse.Namespace,
+    side: Plan,
+    path_file: Path,
+    poses: np.ndarray,
+    lines: list[int] | None = None,
 ) -> CollisionWorld:
     """The world a path is checked in: the scene source (``--scene``, plan.json's, a
     ``.path`` file's cfg, build/scene.json) built with plan.json's world options (an
     OMPL.app cfg's own without a plan.json) and the reference point of ``--reference-point``
-    or plan.json."""
+    or plan.json. InputError (before the world is built) for poses, a reference point or
+    a clearance beyond ``SCENE_SIZES`` scene sizes (``check_within_scene``); ``lines``
+    are the poses' rows in the file, for the message."""
     from dataclasses import replace
 
     from geometry.scene_sources import ROBOT, read_scene_source
@@ -244,13 +321,78 @@ def build_world(
         options = WorldOptions.from_json(record, f"{path_file.parent / 'plan.json'}: world")
     else:
         options = defaults_for_scene(scene_path)
-    ref = parse_point(args.reference_point) if args.reference_point else side.reference_point
+    if args.reference_point:
+        ref, ref_name = parse_point(args.reference_point), "--reference-point"
+    else:
+        ref = side.reference_point
+        ref_name = f"{path_file.parent / 'plan.json'}: interpolation.reference_point"
     if ref is not None:
-        options = replace(options, reference_point=tuple(float(c) for c in ref))
+        try:
+            options = replace(options, reference_point=tuple(float(c) for c in ref))
+        except ValueError as exc:
+            raise InputError(f"{ref_name}: {exc}") from None
     moving = args.moving or side.moving or (ROBOT if is_cfg else DEFAULT_MOVING)
-    return world_from_source(
-        read_scene_source(scene_path), moving, options, poses=poses, certify_backend=args.backend
-    )
+    scene = read_scene_source(scene_path)
+    local = options.reference_point_local()
+    check_within_scene(scene, moving, poses, path_file, lines, local, ref_name, args.clearance_mm)
+    return world_from_source(scene, moving, options, poses=poses, certify_backend=args.backend)
+
+
+def scene_box(scene: SceneFile, moving: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """The world bounding box (lo, hi) of every body of ``scene`` at its placement (the
+    moving body at its start) and its diagonal, the scene size (mm, at least 1)."""
+    pts = []
+    for b in scene.bodies:
+        v = np.asarray(b.mesh.vertices, dtype=np.float64)
+        pts.append(v @ b.placement[:3, :3].T + b.placement[:3, 3])
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    return lo, hi, max(float(np.linalg.norm(hi - lo)), 1.0)
+
+
+def check_within_scene(
+    scene: SceneFile,
+    moving: str,
+    poses: np.ndarray,
+    path_file: Path,
+    lines: list[int] | None,
+    reference_point: tuple[float, float, float] | None,
+    ref_name: str,
+    clearance_mm: float,
+) -> None:
+    """InputError unless the reference point (local; None: the moving mesh's box centre)
+    lies within ``SCENE_SIZES`` scene sizes of the moving mesh's box, ``clearance_mm`` is
+    at most that, and at every pose the reference point lies within that distance of the
+    scene's box (``scene_box``). The message names the row (``lines[i]``) or option."""
+    from planner.world_setup import moving_body
+
+    lo, hi, size = scene_box(scene, moving)
+    bound = SCENE_SIZES * size
+    limit = f"the limit of {SCENE_SIZES:g} scene sizes ({bound:.6g} mm; scene size {size:.6g} mm)"
+    if clearance_mm > bound:
+        raise InputError(f"--clearance-mm: {clearance_mm:g} mm is beyond {limit}")
+    v = np.asarray(moving_body(scene, moving).mesh.vertices, dtype=np.float64)
+    vlo, vhi = v.min(axis=0), v.max(axis=0)
+    if reference_point is None:
+        ref = (vlo + vhi) / 2.0
+    else:
+        ref = np.asarray(reference_point, dtype=np.float64)
+        off = float(np.linalg.norm(np.maximum(0.0, np.maximum(vlo - ref, ref - vhi))))
+        if off > bound:
+            raise InputError(
+                f"{ref_name}: {ref.tolist()} mm is {off:.6g} mm from the moving body, beyond "
+                f"{limit}"
+            )
+    at = reference_point_world(poses, ref)
+    dist = np.linalg.norm(np.maximum(0.0, np.maximum(lo - at, at - hi)), axis=1)
+    far = np.flatnonzero(~(dist <= bound))
+    if len(far):
+        i = int(far[0])
+        row = f"row {lines[i]}" if lines is not None else f"pose {i}"
+        raise InputError(
+            f"{path_file}: {row}: the reference point is {dist[i]:.6g} mm from the scene, "
+            f"beyond {limit}"
+        )
 
 
 def default_scene(side: Plan, path_file: Path) -> Path:
@@ -271,9 +413,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     try:
         path_file = Path(args.path_file)
-        poses, what = read_poses(path_file)
+        poses, what, lines = read_poses(path_file, args.max_rows)
         side = read_sidecar(path_file) or Plan()
-        world = build_world(args, side, path_file, poses)
+        world = build_world(args, side, path_file, poses, lines)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -5,14 +5,22 @@ quaternion rule of ``geometry.formats.poses``. Floats are written with ``repr``
 (round-trip exact), so equal runs give byte-identical files and a file read back gives
 the poses written. Reading validates everything and raises ``geometry.errors.InputError``
 naming the file, the row (1-based line number in the file) and the column.
+
+Limits (explicit, so no file can exhaust time or memory): at most ``max_rows`` data rows
+(default ``MAX_ROWS``) in a file of at most ``MAX_ROW_BYTES`` bytes per row, refused with
+``RowLimitError`` before the rows are parsed; positions within ``MAX_COORDINATE_MM`` of
+the origin (``geometry.schema``'s bound on every coordinate). Reading is linear: the
+rows go through numpy's C parser, and only a file it refuses is re-read row by row to
+name the first bad cell.
 """
 
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
+import warnings
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -21,35 +29,75 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.poses import QUAT_TOL, unit_quaternions
+from geometry.schema import MAX_COORDINATE_MM
 
 HEADER = ("x", "y", "z", "qw", "qx", "qy", "qz")
+#: default largest number of data rows a pose file may have (``max_rows`` raises it)
+MAX_ROWS = 1_000_000
+#: bytes allowed per row when a file's size is checked against its row limit
+MAX_ROW_BYTES = 1024
 
 __all__ = [
     "HEADER",
+    "MAX_COORDINATE_MM",
+    "MAX_ROWS",
+    "MAX_ROW_BYTES",
+    "RowLimitError",
+    "check_finite",
+    "check_positions",
+    "fast_rows",
     "format_path",
     "parse_float",
     "parse_path",
+    "parse_path_rows",
     "read_path",
+    "read_path_rows",
     "read_text",
     "write_path",
 ]
 
 
-def read_path(path: str | os.PathLike[str]) -> NDArray[np.float64]:
+class RowLimitError(InputError):
+    """A pose file with more rows than its reader's ``max_rows`` (``limit``)."""
+
+    def __init__(self, message: str, limit: int) -> None:
+        super().__init__(message)
+        self.limit = limit
+
+
+def read_path(path: str | os.PathLike[str], max_rows: int = MAX_ROWS) -> NDArray[np.float64]:
     """Read a path file and return its poses as an (N, 7) array, N >= 2.
 
     Raises InputError (file, row, column in the message) for a missing file, a wrong
-    header, a wrong number of fields, a non-numeric or non-finite value, a quaternion
-    refused by the rule of ``geometry.formats.poses``, or fewer than two poses.
+    header, a wrong number of fields, a non-numeric or non-finite value, a position
+    beyond ``MAX_COORDINATE_MM``, a quaternion refused by the rule of
+    ``geometry.formats.poses``, or fewer than two poses; ``RowLimitError`` for more than
+    ``max_rows`` poses.
     """
+    return read_path_rows(path, max_rows)[0]
+
+
+def read_path_rows(
+    path: str | os.PathLike[str], max_rows: int = MAX_ROWS
+) -> tuple[NDArray[np.float64], list[int]]:
+    """``read_path`` and the 1-based line number of each pose in the file."""
     p = Path(path)
-    return parse_path(read_text(p, "path file"), str(p))
+    return parse_path_rows(read_text(p, "path file", max_rows), str(p), max_rows)
 
 
-def read_text(path: Path, what: str) -> str:
+def read_text(path: Path, what: str, max_rows: int | None = None) -> str:
     """The UTF-8 text of ``path``; InputError ``"<path>: <what> not found"`` or naming the
-    read error."""
+    read error; ``RowLimitError`` when the file is larger than ``max_rows`` rows of
+    ``MAX_ROW_BYTES`` can be (nothing read then)."""
     try:
+        if max_rows is not None:
+            size = path.stat().st_size
+            if size > (max_rows + 2) * MAX_ROW_BYTES:
+                raise RowLimitError(
+                    f"{path}: {size:,} bytes, more than a {what} of at most {max_rows:,} rows "
+                    f"({MAX_ROW_BYTES} bytes each) can hold",
+                    max_rows,
+                )
         return path.read_text(encoding="utf-8")
     except FileNotFoundError as exc:
         raise InputError(f"{path}: {what} not found") from exc
@@ -57,28 +105,77 @@ def read_text(path: Path, what: str) -> str:
         raise InputError(f"{path}: cannot read {what} ({exc})") from exc
 
 
-def parse_path(text: str, name: str = "<path>") -> NDArray[np.float64]:
+def parse_path(text: str, name: str = "<path>", max_rows: int = MAX_ROWS) -> NDArray[np.float64]:
     """Parse path CSV text (see ``read_path``); ``name`` labels error messages."""
-    rows = [
-        (i + 1, r)
-        for i, r in enumerate(csv.reader(io.StringIO(text)))
-        if r and any(c.strip() for c in r)
-    ]
-    if not rows:
+    return parse_path_rows(text, name, max_rows)[0]
+
+
+def parse_path_rows(
+    text: str, name: str = "<path>", max_rows: int = MAX_ROWS
+) -> tuple[NDArray[np.float64], list[int]]:
+    """``parse_path`` and the 1-based line number of each pose in ``text``."""
+    raw = text.splitlines()
+    filled = [i for i, ln in enumerate(raw) if ln.strip(" \t,")]
+    if not filled:
         raise InputError(f"{name}: empty path file (expected header {','.join(HEADER)})")
-    line, header = rows[0]
-    cols = tuple(c.strip() for c in header)
+    if len(filled) - 1 > max_rows:
+        raise RowLimitError(
+            f"{name}: {len(filled) - 1:,} poses, more than the limit of {max_rows:,}", max_rows
+        )
+    line = filled[0] + 1
+    cols = tuple(c.strip() for c in next(csv.reader([raw[filled[0]]]), []))
     if cols != HEADER:
         raise InputError(
             f"{name}: row {line}: header must be {','.join(HEADER)}, got {','.join(cols)}"
         )
-    lines = [ln for ln, _ in rows[1:]]
-    poses = np.array([_parse_row(name, ln, r) for ln, r in rows[1:]], dtype=np.float64)
+    lines = [i + 1 for i in filled[1:]]
+    poses = fast_rows([raw[i] for i in filled[1:]], len(HEADER))
+    if poses is None:  # numpy refused a cell: find and name it
+        rows = [(ln, next(csv.reader([raw[ln - 1]]), [])) for ln in lines]
+        poses = np.array([_parse_row(name, ln, r) for ln, r in rows], dtype=np.float64)
     poses = poses.reshape(-1, 7)
+    check_finite(poses, name, lines, HEADER)
+    check_positions(poses, name, lines)
     poses[:, 3:] = unit_quaternions(poses[:, 3:], name, lambda i: f"row {lines[i]}, columns qw..qz")
     if len(poses) < 2:
         raise InputError(f"{name}: a path needs at least 2 poses, found {len(poses)}")
-    return poses
+    return poses, lines
+
+
+def fast_rows(rows: Sequence[str], width: int) -> NDArray[np.float64] | None:
+    """The rows as an (N, width) float array by numpy's C parser; None when it refuses any
+    (the caller then parses row by row to name the bad cell)."""
+    if not rows:
+        return np.zeros((0, width))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "input contained no data": refused below
+            out = np.loadtxt(rows, delimiter=",", dtype=np.float64, comments=None, ndmin=2)
+    except ValueError:
+        return None
+    return out if out.shape == (len(rows), width) else None
+
+
+def check_finite(
+    values: NDArray[np.float64], name: str, lines: Sequence[int], columns: Sequence[str]
+) -> None:
+    """InputError naming the first non-finite cell (row = ``lines[i]``, column name)."""
+    bad = np.argwhere(~np.isfinite(values))
+    if len(bad):
+        i, j = (int(k) for k in bad[0])
+        raise InputError(f"{name}: row {lines[i]}, column {columns[j]}: not finite: {values[i, j]}")
+
+
+def check_positions(poses: NDArray[np.float64], name: str, lines: Sequence[int]) -> None:
+    """InputError naming the first position coordinate (x, y, z of (N, 7) poses) beyond
+    ``MAX_COORDINATE_MM``."""
+    bad = np.argwhere(np.abs(poses[:, :3]) > MAX_COORDINATE_MM)
+    if len(bad):
+        i, j = (int(k) for k in bad[0])
+        raise InputError(
+            f"{name}: row {lines[i]}, column {HEADER[j]}: {poses[i, j]:g} mm is beyond the "
+            f"coordinate limit of ±{MAX_COORDINATE_MM:g} mm"
+        )
 
 
 def parse_float(name: str, line: int, col: str, cell: str) -> float:

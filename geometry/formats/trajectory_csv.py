@@ -21,8 +21,16 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.path_csv import HEADER as POSE_HEADER
-from geometry.formats.path_csv import parse_float, parse_path, read_text
-from geometry.formats.poses import QUAT_TOL
+from geometry.formats.path_csv import (
+    MAX_ROWS,
+    RowLimitError,
+    check_finite,
+    check_positions,
+    fast_rows,
+    parse_float,
+    read_text,
+)
+from geometry.formats.poses import QUAT_TOL, unit_quaternions
 
 VELOCITY_HEADER = ("vx", "vy", "vz", "wx", "wy", "wz")
 HEADER = ("t", *POSE_HEADER, *VELOCITY_HEADER)
@@ -35,6 +43,7 @@ __all__ = [
     "format_trajectory",
     "is_trajectory_header",
     "read_trajectory",
+    "read_trajectory_rows",
     "write_trajectory",
 ]
 
@@ -87,47 +96,58 @@ def write_trajectory(
     write_text_atomic(path, format_trajectory(t, poses, velocity))
 
 
-def read_trajectory(path: str | os.PathLike[str]) -> TrajectoryFile:
+def read_trajectory(path: str | os.PathLike[str], max_rows: int = MAX_ROWS) -> TrajectoryFile:
     """Read a trajectory file (either header); InputError for a missing file, a wrong
-    header or row, a non-finite value, a quaternion that is not unit, fewer than two
-    samples, or times that do not increase."""
+    header or row, a non-finite value, a position beyond ``MAX_COORDINATE_MM``, a
+    quaternion that is not unit, fewer than two samples, or times that do not increase;
+    ``RowLimitError`` for more than ``max_rows`` samples (see ``geometry.formats.path_csv``:
+    the same limits, the same linear reading)."""
+    return read_trajectory_rows(path, max_rows)[0]
+
+
+def read_trajectory_rows(
+    path: str | os.PathLike[str], max_rows: int = MAX_ROWS
+) -> tuple[TrajectoryFile, list[int]]:
+    """``read_trajectory`` and the 1-based line number of each sample in the file."""
     p = Path(path)
-    text = read_text(p, "trajectory file")
-    lines = text.splitlines()
-    first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
-    if first is None:
+    name = str(p)
+    lines = read_text(p, "trajectory file", max_rows).splitlines()
+    filled = [i for i, ln in enumerate(lines) if ln.strip(" \t,")]
+    if not filled:
         raise InputError(f"{p}: empty trajectory file (expected header {','.join(HEADER)})")
+    if len(filled) - 1 > max_rows:
+        raise RowLimitError(
+            f"{p}: {len(filled) - 1:,} samples, more than the limit of {max_rows:,}", max_rows
+        )
+    first = filled[0]
     cols = tuple(c.strip() for c in lines[first].split(","))
     if cols not in (HEADER, POSE_ONLY_HEADER):
         raise InputError(
             f"{p}: row {first + 1}: header must be {','.join(HEADER)}, got {lines[first]}"
         )
-    n_vel = len(cols) - len(POSE_ONLY_HEADER)
-    # the pose columns go through the path reader (same checks, same located errors)
-    body = []
-    times, vels = [], []
-    for i, ln in enumerate(lines[first + 1 :], start=first + 2):
-        if not ln.strip():
-            body.append("")
-            continue
-        cells = ln.split(",")
-        if len(cells) != len(cols):
-            raise InputError(f"{p}: row {i}: expected {len(cols)} values, got {len(cells)}")
-        vals = [
-            parse_float(str(p), i, name, cell)
-            for name, cell in zip(cols[:1] + cols[8:], [cells[0], *cells[8:]], strict=True)
-        ]
-        times.append(vals[0])
-        vels.append(vals[1:])
-        body.append(",".join(cells[1:8]))
-    pose_text = "\n".join([",".join(POSE_HEADER), *body]) + "\n"
-    # rows keep their line numbers: the path parser counts from its own header line
-    poses = parse_path("\n" * first + pose_text, str(p))
-    t = np.array(times, dtype=np.float64)
+    rows = [i + 1 for i in filled[1:]]
+    values = fast_rows([lines[i - 1] for i in rows], len(cols))
+    if values is None:  # numpy refused a cell: find and name it
+        values = np.array([_parse_row(name, i, lines[i - 1], cols) for i in rows])
+    values = values.reshape(-1, len(cols))
+    check_finite(values, name, rows, cols)
+    poses = values[:, 1:8].copy()
+    check_positions(poses, name, rows)
+    poses[:, 3:] = unit_quaternions(poses[:, 3:], name, lambda i: f"row {rows[i]}, columns qw..qz")
+    if len(poses) < 2:
+        raise InputError(f"{p}: a path needs at least 2 poses, found {len(poses)}")
+    t = values[:, 0].copy()
     if np.any(np.diff(t) <= 0.0):
         i = int(np.flatnonzero(np.diff(t) <= 0.0)[0])
-        raise InputError(f"{p}: row {first + 3 + i}, column t: times must increase")
-    vel = (
-        np.array(vels, dtype=np.float64).reshape(len(t), n_vel) if n_vel else np.zeros((len(t), 6))
-    )
-    return TrajectoryFile(t, poses, vel, bool(n_vel))
+        raise InputError(f"{p}: row {rows[i + 1]}, column t: times must increase")
+    n_vel = len(cols) - len(POSE_ONLY_HEADER)
+    vel = values[:, 8:].copy() if n_vel else np.zeros((len(t), 6))
+    return TrajectoryFile(t, poses, vel, bool(n_vel)), rows
+
+
+def _parse_row(name: str, line: int, text: str, cols: tuple[str, ...]) -> list[float]:
+    """One data row (``len(cols)`` finite numbers); InputError naming row and column."""
+    cells = text.split(",")
+    if len(cells) != len(cols):
+        raise InputError(f"{name}: row {line}: expected {len(cols)} values, got {len(cells)}")
+    return [parse_float(name, line, c, cell) for c, cell in zip(cols, cells, strict=True)]
