@@ -184,8 +184,9 @@ def check_path(
     """Check the first pose for pieces wholly inside something (surface checks cannot see
     them, and every later pose inherits them), then every segment (those after the
     release keeping ``clearance`` mm); stop at the first failure. The release's first
-    segment may touch for ``contact_travel`` mm. Every ``progress_s`` seconds a line says
-    how far the check is. Returns a summary dict."""
+    segment may touch for ``contact_travel`` mm. A repeated pose (a segment without
+    motion, after the first) is skipped: it is the end of the segment before it. Every
+    ``progress_s`` seconds a line says how far the check is. Returns a summary dict."""
     if note := surface_note(world):
         print(f"note: {note}; the first pose is not checked for pieces inside them")
     if overlaps := world.piece_overlaps(poses[0], VOLUME_TOL_MM3):
@@ -205,6 +206,8 @@ def check_path(
                 flush=True,
             )
         a, b = poses[i], poses[i + 1]
+        if i > 0 and np.array_equal(a, b):
+            continue  # no motion: the pose is an end of the segments before it
         if i == 0 and release:
             rel = certify_release_motion(world, a, b, contact_travel)
             print(f"segment 0 (release): {_release_text(rel)}")
@@ -454,7 +457,8 @@ def main(argv: list[str] | None = None) -> int:
     mc = out["min_clearance"]
     note = " (after the release, which starts touching)" if release else ""
     text = f"{mc:.4f} mm" if np.isfinite(mc) else "n/a"
-    vertex = min(world.clearance(p) for p in poses[1 if release else 0 :])
+    checked = np.unique(poses[1 if release else 0 :], axis=0)  # a repeated pose once
+    vertex = min(world.clearance(p) for p in checked)
     print(
         f"certified free: min clearance {text} (certified lower bound at the checked "
         f"poses){note}; min exact clearance at the file's poses {vertex:.4f} mm "

@@ -14,7 +14,9 @@ from benchmarks.fuzz.process import Limits
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Command-line options."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--kind", default="scad", choices=sorted(kinds()), help="input kind (scad)")
+    p.add_argument(
+        "--kind", default="scad", choices=sorted(kinds()), help="input kind (default: scad)"
+    )
     p.add_argument("--n", type=int, default=10_000, help="number of cases (10000)")
     p.add_argument("--seed", type=int, default=1, help="campaign seed (1)")
     p.add_argument("--first", type=int, default=0, help="index of the first case (0)")

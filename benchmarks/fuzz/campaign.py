@@ -96,7 +96,13 @@ class _Worker:
             result = run_exec(
                 self.kind.module, case.args, REPO, self.env, self.settings.limits, io_dir
             )
-        outcome, detail = classify(result, self.settings.memory_report_bytes, case.check_output)
+        outcome, detail = classify(
+            result,
+            self.settings.memory_report_bytes,
+            case.check_output,
+            self.kind.ok_codes,
+            case.located,
+        )
         record = Record(
             index,
             case.description,

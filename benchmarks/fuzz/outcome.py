@@ -16,8 +16,8 @@ from benchmarks.fuzz.process import RunResult
 
 # In report order; the first two are the promised endings.
 OUTCOMES: dict[str, str] = {
-    "built": "exit 0 with valid output",
-    "located error": "exit 2, one line naming file, line and column",
+    "built": "a result (exit 0, or verify's 1, plan's 3) with valid output",
+    "located error": "exit 2, one line naming the file (and line and column for .scad)",
     "error without location": "exit 2, one line, no line and column",
     "multi-line error": "exit 2, more than one line on stderr",
     "bad output": "exit 0, but the output is not valid",
@@ -42,11 +42,15 @@ def classify(
     run: RunResult,
     memory_report_bytes: int,
     check_output: Callable[[], str | None] | None = None,
+    ok_codes: tuple[int, ...] = (0,),
+    located: Callable[[str], bool] | None = None,
 ) -> tuple[str, str]:
     """The outcome of ``run`` and a one-line detail (the error line, the signal, ...).
 
-    ``check_output`` (called only after exit 0) returns None when the output is valid,
-    else what is wrong with it.
+    ``check_output`` (called only after an exit code of ``ok_codes``, the results)
+    returns None when the output is valid, else what is wrong with it. ``located``
+    tells whether an error line locates the problem (default: ``LOCATED``,
+    ``error: FILE:LINE:COL: ...``).
     """
     lines = error_lines(run.stderr)
     first = lines[0] if lines else ""
@@ -60,13 +64,14 @@ def classify(
         return "crash", f"signal {signal.Signals(run.signal).name}"
     if "Traceback (most recent call last)" in run.stderr:
         return "traceback", _last_line(run.stderr)
-    if run.returncode == 0:
+    if run.returncode in ok_codes:
         problem = check_output() if check_output is not None else None
         return ("built", "") if problem is None else ("bad output", problem)
     if run.returncode == 2:
         if len(lines) != 1:
             return "multi-line error", f"{len(lines)} lines: {first}"
-        return ("located error" if LOCATED.match(first) else "error without location"), first
+        found = located(first) if located is not None else bool(LOCATED.match(first))
+        return ("located error" if found else "error without location"), first
     return "other exit", f"exit {run.returncode}: {first}"
 
 
@@ -79,7 +84,7 @@ def message_kind(detail: str) -> str:
     """A located error line with file, position, numbers and quoted text removed, so that
     errors of one kind count together."""
     text = re.sub(r"^error: .+?:\d+:\d+: ", "", detail)
-    text = re.sub(r"^error: \S+: ", "", text)
+    text = re.sub(r"^(?:[\w.]+: )?error: \S+: ", "", text)
     text = re.sub(r"'[^']*'|\"[^\"]*\"", "'…'", text)
     text = re.sub(r"\(in body '…'\)", "", text)
     text = re.sub(r"-?\d[\d,.]*(e[-+]?\d+)?", "N", text)

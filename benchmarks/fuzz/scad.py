@@ -27,6 +27,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from benchmarks.fuzz.kinds import Case, InputKind
+from benchmarks.fuzz.mutator import mutate_bytes
 
 REPO = Path(__file__).resolve().parents[2]
 CORPUS_ROOTS = ("scad", "tests/geometry/openscad/scad", "tests/geometry/openscad/data")
@@ -200,26 +201,6 @@ def mutate_name(rng: random.Random, text: str) -> tuple[str, str]:
     if form in ("use", "include"):
         return f"{form} <{long}.scad>\n{text}", f"name {form} <5000 chars>"
     return f'{text}\necho("{"x" * 100_000}");\n', "name string 100000 chars"
-
-
-def mutate_bytes(rng: random.Random, data: bytes) -> tuple[bytes, str]:
-    """Byte-level corruption: non-UTF-8 bytes, a NUL, an invalid sequence, truncation."""
-    if not data:
-        return b"\xff", "bytes: empty -> 0xff"
-    i = rng.randrange(len(data))
-    op = rng.choice(("high", "nul", "invalid", "truncate", "many"))
-    if op == "high":
-        return data[:i] + bytes([rng.randrange(0x80, 0x100)]) + data[i + 1 :], f"bytes high @{i}"
-    if op == "nul":
-        return data[:i] + b"\x00" + data[i:], f"bytes nul @{i}"
-    if op == "invalid":
-        return data[:i] + b"\xc3\x28\xe2\x82" + data[i:], f"bytes invalid @{i}"
-    if op == "truncate":
-        return data[:i], f"bytes truncate @{i}"
-    out = bytearray(data)
-    for _ in range(rng.randint(2, 20)):
-        out[rng.randrange(len(out))] = rng.randrange(256)
-    return bytes(out), "bytes many random"
 
 
 TextMutation = Callable[[random.Random, str], tuple[str, str]]

@@ -123,7 +123,7 @@ def parse_path_rows(
             f"{name}: {len(filled) - 1:,} poses, more than the limit of {max_rows:,}", max_rows
         )
     line = filled[0] + 1
-    cols = tuple(c.strip() for c in next(csv.reader([raw[filled[0]]]), []))
+    cols = tuple(c.strip() for c in _cells(name, line, raw[filled[0]]))
     if cols != HEADER:
         raise InputError(
             f"{name}: row {line}: header must be {','.join(HEADER)}, got {','.join(cols)}"
@@ -131,7 +131,7 @@ def parse_path_rows(
     lines = [i + 1 for i in filled[1:]]
     poses = fast_rows([raw[i] for i in filled[1:]], len(HEADER))
     if poses is None:  # numpy refused a cell: find and name it
-        rows = [(ln, next(csv.reader([raw[ln - 1]]), [])) for ln in lines]
+        rows = [(ln, _cells(name, ln, raw[ln - 1])) for ln in lines]
         poses = np.array([_parse_row(name, ln, r) for ln, r in rows], dtype=np.float64)
     poses = poses.reshape(-1, 7)
     check_finite(poses, name, lines, HEADER)
@@ -140,6 +140,15 @@ def parse_path_rows(
     if len(poses) < 2:
         raise InputError(f"{name}: a path needs at least 2 poses, found {len(poses)}")
     return poses, lines
+
+
+def _cells(name: str, line: int, text: str) -> list[str]:
+    """The CSV cells of one line; InputError naming the row for what csv refuses (a cell
+    beyond its field size limit, 128 KiB)."""
+    try:
+        return next(csv.reader([text]), [])
+    except csv.Error as exc:
+        raise InputError(f"{name}: row {line}: not a CSV row ({exc})") from None
 
 
 def fast_rows(rows: Sequence[str], width: int) -> NDArray[np.float64] | None:
