@@ -80,12 +80,15 @@ bench-ompl-cpp: ompl-cpp
 	$(PY) -m benchmarks.measure_cpp --suite $(SUITE) --seeds $(SEEDS) --cap $(CAP) \
 		$(if $(PLANNERS),--planners $(PLANNERS)) --out $(or $(OUT),bench/omplapp_cpp)
 
-# make fuzz [N=10000] [SEED=1]: N is the bench's variable too, so its default here is
-# 10000 unless N is given on the command line or in the environment.
+# make fuzz [KIND=scad] [N=10000] [SEED=1]: KIND is scad, problem, scene, path, trajectory,
+# plan or render (benchmarks/fuzz); the table goes to bench/fuzz (scad) or bench/fuzz/KIND.
+# N is the bench's variable too, so its default here is 10000 unless N is given on the
+# command line or in the environment.
 FUZZ_N := $(if $(filter command line environment,$(origin N)),$(N),10000)
 
 fuzz: $(STAMP)
-	nice -n 10 $(PY) -m benchmarks.fuzz --kind scad --n $(FUZZ_N) --seed $(SEED) --out $(or $(OUT),bench/fuzz)
+	nice -n 10 $(PY) -m benchmarks.fuzz --kind $(or $(KIND),scad) --n $(FUZZ_N) --seed $(SEED) \
+		--out $(or $(OUT),bench/fuzz$(if $(filter-out scad,$(KIND)),/$(KIND)))
 
 # The suite benchmark (bench/suite/): every problem of SUITE, ours against OMPL with a Python
 # checker and in C++, paths re-certified, runs as Dask tasks (SCHEDULER=tcp://host:8786 for a

@@ -21,7 +21,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=1, help="campaign seed (1)")
     p.add_argument("--first", type=int, default=0, help="index of the first case (0)")
     p.add_argument("--jobs", type=int, default=2, help="parallel workers (2)")
-    p.add_argument("--timeout", type=float, default=10.0, help="wall seconds per case (10)")
+    p.add_argument(
+        "--timeout", type=float, default=None, help="wall seconds per case (the kind's: 10 to 180)"
+    )
     p.add_argument("--memory-gib", type=float, default=4.0, help="address space per case (4)")
     p.add_argument("--report-gib", type=float, default=2.0, help="peak memory reported (2)")
     p.add_argument("--exec", action="store_true", help="a fresh interpreter per case (slow)")
@@ -32,6 +34,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: 0 when every case ended as promised, 1 otherwise."""
     a = parse_args(argv)
+    if a.timeout is None:
+        a.timeout = kinds()[a.kind].seconds
     if a.n < 1 or a.jobs < 1 or a.timeout <= 0 or a.memory_gib <= 0:
         print("error: --n and --jobs must be at least 1, limits positive", file=sys.stderr)
         return 2

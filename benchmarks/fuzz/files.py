@@ -3,13 +3,21 @@ CSV, trajectory CSV and plan.json (``scripts.verify``), and plan folders given t
 ``scripts.render`` (plan.json and tree.npz). Every text is mutated by the one mutator
 (``benchmarks.fuzz.mutator``); tree.npz by its bytes or one of its arrays.
 
-The corpus is ``benchmarks/fuzz/corpus/`` (the seed-1 SM-465 plan: path.csv,
-trajectory.csv, of which the trajectory kind takes the first 24 samples, plan.json,
-tree.npz) and ``problems/*.toml``, against the
-meshes of ``FUZZ_BUILD`` (default ``build/``: ``make meshes``); scene paths in the corpus
-are rewritten to that folder before a case is mutated. A command's results are exit 0
-and, for verify, exit 1 (not certified) and, for plan, exit 3 (no path in the time
-limit); an error must be one line naming a file of the case (``located``).
+Two corpora (``CORPORA``), one drawn per case (``FUZZ_CORPUS=sm465`` or ``box`` keeps
+one):
+
+- ``sm465``: the seed-1 SM-465 plan in ``benchmarks/fuzz/corpus/`` (path.csv,
+  trajectory.csv, of which the trajectory kind takes the header and first 24 samples,
+  plan.json, tree.npz), ``problems/*.toml``, and the scene and meshes of ``FUZZ_BUILD``
+  (default ``build/``: ``make meshes``);
+- ``box``: ``corpus/box/``, a 10 mm cube beside a wall (mesh files, a problem TOML, a
+  scene.json of them, its seed-1 plan in ``plan/``): every command on it takes well under
+  a second, so the test suite's samples use it.
+
+Scene paths in the corpus are made absolute before a case is mutated. A command's
+results are exit 0 and, for verify, exit 1 (not certified) and, for plan, exit 3 (no path
+in the time limit); an error must be one line naming a file of the case (``located``),
+or, for plan, the key it is about.
 """
 
 from __future__ import annotations
@@ -17,7 +25,10 @@ from __future__ import annotations
 import io
 import os
 import random
+import re
 import shutil
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,31 +43,76 @@ JSON = Syntax('{}[],:"', ("[", "]"))
 TOML = Syntax('[]=",.\n{}', ("[", "]"))
 #: the trajectory kind mutates the header and the first samples of the corpus trajectory
 TRAJECTORY_ROWS = 25
+_KEY_FIRST = re.compile(r"(?:^|: )error: [A-Za-z_][\w.\[\]]*: ")
 
 
 def build_dir() -> Path:
-    """The folder of the scene.json and meshes the cases run against."""
+    """The folder of the SM-465 scene.json and meshes (``FUZZ_BUILD``, default build/)."""
     return Path(os.environ.get("FUZZ_BUILD", REPO / "build")).resolve()
 
 
-def located(work: Path) -> object:
-    """A predicate: an error line names a file of the case folder ``work`` or of the build."""
-    names = (str(work), str(build_dir()), "--")
+@dataclass(frozen=True)
+class Corpus:
+    """One corpus: a plan folder, the folder of its scene.json and meshes, verify's extra
+    arguments for that scene, the problem files, and the relative scene paths in its
+    plan.json and problems (made absolute in a case)."""
+
+    name: str
+    plan_dir: Path
+    scene_dir: Callable[[], Path]
+    scene_args: tuple[str, ...]
+    problems: Callable[[], list[Path]]
+    plan_scene: str
+    problem_scene: str
+
+    def plan_json_text(self) -> str:
+        """plan.json with its scene path absolute."""
+        text = (self.plan_dir / "plan.json").read_text(encoding="utf-8")
+        return text.replace(f'"{self.plan_scene}"', f'"{self.absolute(self.plan_scene)}"')
+
+    def absolute(self, scene: str) -> Path:
+        """The absolute path of a scene path of the corpus."""
+        return build_dir() / "scene.json" if scene.startswith("build/") else REPO / scene
+
+
+CORPORA = (
+    Corpus(
+        "sm465",
+        CORPUS,
+        build_dir,
+        (),
+        lambda: sorted((REPO / "problems").glob("*.toml")),
+        "build/scene.json",
+        "../build/scene.json",
+    ),
+    Corpus(
+        "box",
+        CORPUS / "box" / "plan",
+        lambda: CORPUS / "box",
+        ("--moving", "cube"),
+        lambda: [CORPUS / "box" / "problem.toml"],
+        "benchmarks/fuzz/corpus/box/problem.toml",
+        "",
+    ),
+)
+
+
+def corpus(rng: random.Random) -> Corpus:
+    """The corpus of a case: drawn from ``CORPORA``, or the one ``FUZZ_CORPUS`` names."""
+    chosen = [c for c in CORPORA if os.environ.get("FUZZ_CORPUS", c.name) == c.name]
+    return rng.choice(chosen or list(CORPORA))
+
+
+def located(work: Path, keys: bool = False) -> Callable[[str], bool]:
+    """A predicate: an error line names a file of the case folder ``work`` or of a corpus
+    scene, or an option; with ``keys``, also one that starts with the key it is about
+    (``start: pose ...``, ``bounds.hi must ...``)."""
+    names = (str(work), str(build_dir()), str(CORPUS), "--")
 
     def check(line: str) -> bool:
-        return any(n in line for n in names)
+        return any(n in line for n in names) or (keys and bool(_KEY_FIRST.search(line)))
 
     return check
-
-
-def _plan_json_text() -> str:
-    """The corpus plan.json with its scene paths pointing at ``build_dir()``."""
-    scene = str(build_dir() / "scene.json")
-    return (
-        (CORPUS / "plan.json")
-        .read_text(encoding="utf-8")
-        .replace('"build/scene.json"', f'"{scene}"')
-    )
 
 
 def _verify_case(work: Path, target: Path, data: bytes, what: str, args: list[str]) -> Case:
@@ -65,71 +121,75 @@ def _verify_case(work: Path, target: Path, data: bytes, what: str, args: list[st
 
 
 def path_case(rng: random.Random, work: Path) -> Case:
-    """A mutated path.csv beside the corpus plan.json, checked by verify."""
-    (work / "plan.json").write_text(_plan_json_text(), encoding="utf-8")
-    data, done = mutate(rng, (CORPUS / "path.csv").read_text(encoding="utf-8"), CSV)
+    """A mutated path.csv beside its corpus plan.json, checked by verify."""
+    c = corpus(rng)
+    (work / "plan.json").write_text(c.plan_json_text(), encoding="utf-8")
+    data, done = mutate(rng, (c.plan_dir / "path.csv").read_text(encoding="utf-8"), CSV)
     p = work / "path.csv"
-    return _verify_case(work, p, data, "; ".join(done), [str(p)])
+    return _verify_case(work, p, data, f"{c.name}: {'; '.join(done)}", [str(p)])
 
 
 def trajectory_case(rng: random.Random, work: Path) -> Case:
-    """A mutated trajectory.csv beside the corpus plan.json, checked by verify."""
-    (work / "plan.json").write_text(_plan_json_text(), encoding="utf-8")
-    head = (CORPUS / "trajectory.csv").read_text(encoding="utf-8").splitlines()[:TRAJECTORY_ROWS]
+    """A mutated trajectory.csv (its first samples) beside its plan.json, checked by verify."""
+    c = corpus(rng)
+    (work / "plan.json").write_text(c.plan_json_text(), encoding="utf-8")
+    text = (c.plan_dir / "trajectory.csv").read_text(encoding="utf-8")
+    head = text.splitlines()[:TRAJECTORY_ROWS]
     data, done = mutate(rng, "\n".join(head) + "\n", CSV)
     p = work / "trajectory.csv"
-    return _verify_case(work, p, data, "; ".join(done), [str(p)])
+    return _verify_case(work, p, data, f"{c.name}: {'; '.join(done)}", [str(p)])
 
 
 def plan_case(rng: random.Random, work: Path) -> Case:
-    """A mutated plan.json beside the corpus path.csv, checked by verify."""
-    shutil.copyfile(CORPUS / "path.csv", work / "path.csv")
-    data, done = mutate(rng, _plan_json_text(), JSON)
-    return _verify_case(work, work / "plan.json", data, "; ".join(done), [str(work / "path.csv")])
+    """A mutated plan.json beside its corpus path.csv, checked by verify."""
+    c = corpus(rng)
+    shutil.copyfile(c.plan_dir / "path.csv", work / "path.csv")
+    data, done = mutate(rng, c.plan_json_text(), JSON)
+    what = f"{c.name}: {'; '.join(done)}"
+    return _verify_case(work, work / "plan.json", data, what, [str(work / "path.csv")])
 
 
 def scene_case(rng: random.Random, work: Path) -> Case:
-    """A copy of the build with its scene.json mutated (or, one case in ten, an STL's
-    bytes), the corpus path checked against it (no plan.json: the SM-465 defaults)."""
+    """A copy of a corpus scene (scene.json and STL meshes) with its scene.json mutated
+    (or, one case in ten, an STL's bytes), the corpus path checked against it (no
+    plan.json: the scene's default world)."""
+    c = corpus(rng)
     build = work / "build"
-    shutil.copytree(build_dir(), build, ignore=shutil.ignore_patterns("*.colors.npy"))
-    shutil.copyfile(CORPUS / "path.csv", work / "path.csv")
+    (build / "meshes").mkdir(parents=True)
+    src = c.scene_dir()
+    shutil.copyfile(src / "scene.json", build / "scene.json")
+    for stl in [*src.glob("*.stl"), *src.glob("meshes/*.stl")]:
+        shutil.copyfile(stl, build / stl.relative_to(src))
+    shutil.copyfile(c.plan_dir / "path.csv", work / "path.csv")
     scene = build / "scene.json"
-    args = [str(work / "path.csv"), "--scene", str(scene)]
+    args = [str(work / "path.csv"), "--scene", str(scene), *c.scene_args]
     if rng.random() < 0.1:
-        stl = rng.choice(sorted((build / "meshes").glob("*.stl")))
+        stl = rng.choice(sorted(build.rglob("*.stl")))
         data, what = mutate_bytes(rng, stl.read_bytes())
-        return _verify_case(work, stl, data, what, args)
+        return _verify_case(work, stl, data, f"{c.name}: {what}", args)
     data, done = mutate(rng, scene.read_text(encoding="utf-8"), JSON)
-    return _verify_case(work, scene, data, "; ".join(done), args)
-
-
-def problems() -> list[Path]:
-    """The corpus problems: ``problems/*.toml`` and the small ``corpus/box`` problem (a
-    cube beside a wall, mesh files); ``FUZZ_PROBLEMS=box`` keeps only the small one."""
-    small = [CORPUS / "box" / "problem.toml"]
-    if os.environ.get("FUZZ_PROBLEMS") == "box":
-        return small
-    return sorted((REPO / "problems").glob("*.toml")) + small
+    return _verify_case(work, scene, data, f"{c.name}: {'; '.join(done)}", args)
 
 
 def problem_case(rng: random.Random, work: Path) -> Case:
-    """A mutated problem TOML (its scene pointed at ``build_dir()``, or its mesh files
-    copied beside it), planned with a 2 s time limit and no figures; a result must have
-    written a readable plan folder."""
-    source = rng.choice(problems())
+    """A mutated corpus problem TOML (its scene made absolute, or its mesh files copied
+    beside it), planned with a 2 s time limit and no figures; a result must have written
+    a readable plan folder."""
+    c = corpus(rng)
+    source = rng.choice(c.problems())
     for mesh in source.parent.glob("*.stl"):
         shutil.copyfile(mesh, work / mesh.name)
-    scene = build_dir() / "scene.json"
-    text = source.read_text(encoding="utf-8").replace('"../build/scene.json"', f'"{scene}"')
+    text = source.read_text(encoding="utf-8")
+    if c.problem_scene:
+        text = text.replace(f'"{c.problem_scene}"', f'"{build_dir() / "scene.json"}"')
     data, done = mutate(rng, text, TOML)
     problem = work / source.name
     problem.write_bytes(data)
     out = work / "out"
     args = ["--problem", str(problem), "--out", str(out), "--time-limit", "2"]
     args += ["--no-render", "--no-progress"]
-    what = f"{source.parent.name}/{source.name}: {'; '.join(done)}"
-    return Case(args, problem, what, lambda: _plan_written(out), located(work))
+    what = f"{c.name}: {'; '.join(done)}"
+    return Case(args, problem, what, lambda: _plan_written(out), located(work, keys=True))
 
 
 def _plan_written(out: Path) -> str | None:
@@ -177,12 +237,12 @@ def mutate_npz(rng: random.Random, data: bytes) -> tuple[bytes, str]:
 
 
 def render_case(rng: random.Random, work: Path) -> Case:
-    """A plan folder (the corpus) with plan.json or tree.npz mutated, rendered (figures
-    and report only); a result must have written report.md."""
-    for name in ("path.csv", "tree.npz"):
-        shutil.copyfile(CORPUS / name, work / name)
-    shutil.copyfile(CORPUS / "trajectory.csv", work / "trajectory.csv")
-    (work / "plan.json").write_text(_plan_json_text(), encoding="utf-8")
+    """A corpus plan folder with plan.json or tree.npz mutated, rendered (figures and
+    report only); a result must have written report.md."""
+    c = corpus(rng)
+    for name in ("path.csv", "tree.npz", "trajectory.csv"):
+        shutil.copyfile(c.plan_dir / name, work / name)
+    (work / "plan.json").write_text(c.plan_json_text(), encoding="utf-8")
     if rng.random() < 0.5:
         target = work / "tree.npz"
         data, what = mutate_npz(rng, target.read_bytes())
@@ -193,7 +253,7 @@ def render_case(rng: random.Random, work: Path) -> Case:
     target.write_bytes(data)
     args = ["--out", str(work), "--no-animation", "--quiet"]
     check = lambda: None if (work / "report.md").is_file() else "no report.md"  # noqa: E731
-    return Case(args, target, f"{target.name}: {what}", check, located(work))
+    return Case(args, target, f"{c.name}: {target.name}: {what}", check, located(work))
 
 
 def warm_up_verify() -> None:
@@ -228,6 +288,7 @@ KINDS = (
         env={},
         warm_up="benchmarks.fuzz.files:warm_up_plan",
         ok_codes=(0, 3),
+        seconds=60.0,
     ),
     InputKind(
         "render",
@@ -235,5 +296,6 @@ KINDS = (
         make_case=render_case,
         env={},
         warm_up="benchmarks.fuzz.files:warm_up_verify",
+        seconds=180.0,
     ),
 )

@@ -38,7 +38,8 @@ class InputKind:
     command's environment; ``warm_up`` (``"module:function"``, optional) is called once in
     the fork server before any child is forked, to share costly set-up (it must not
     start threads); ``ok_codes`` are the exit codes that are results (verify's 1: not
-    certified; plan's 3: no path within the time limit), their output checked."""
+    certified; plan's 3: no path within the time limit), their output checked;
+    ``seconds`` the default wall-clock limit per case."""
 
     name: str
     module: str
@@ -46,6 +47,7 @@ class InputKind:
     env: dict[str, str]
     warm_up: str = ""
     ok_codes: tuple[int, ...] = (0,)
+    seconds: float = 10.0
 
 
 def kinds() -> dict[str, InputKind]:

@@ -20,7 +20,8 @@ def read_json_object(path: str | Path, what: str = "file") -> dict[str, Any]:
     """Return the JSON object in ``path``.
 
     Raises InputError naming the file when it is missing (``"<path>: <what> not found"``),
-    unreadable, not JSON, or not an object at the top level.
+    unreadable, not JSON (nesting deeper than Python's recursion limit included), or not
+    an object at the top level.
     """
     path = Path(path)
     try:
@@ -29,6 +30,8 @@ def read_json_object(path: str | Path, what: str = "file") -> dict[str, Any]:
         raise InputError(f"{path}: {what} not found") from exc
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"{path}: not readable JSON ({exc})") from exc
+    except RecursionError:
+        raise InputError(f"{path}: not readable JSON (nested too deeply)") from None
     if not isinstance(data, dict):
         raise InputError(f"{path}: top level is not a JSON object")
     return data

@@ -35,6 +35,7 @@ from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import read_json_object
 from geometry.formats.mesh_checks import SHA256_HEX, file_sha256, open_edge_count
 from geometry.pose import is_rigid
+from geometry.schema import MAX_COORDINATE_MM
 
 if TYPE_CHECKING:  # trimesh is imported when a scene is read (make meshes never needs it)
     import trimesh
@@ -135,7 +136,7 @@ def is_up_to_date(scene_path: str | os.PathLike[str], digest: str) -> bool:
             if not (scene_path.parent / body["face_colors"]).is_file():
                 return False
         return bool(data["bodies"])
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
         return False
 
 
@@ -202,7 +203,8 @@ def read_scene(scene_path: str | os.PathLike[str], *, with_face_colors: bool = F
     JSON, of another format than scene/1 (a missing "format" key is accepted, as in
     hand-written test scenes), has no bodies, repeats a name, lacks a body's
     name/mesh/placement, has a non-rigid or non-finite placement or a colour that is
-    not RGBA floats 0..1, or when a mesh (or face-colour file) is missing, unreadable,
+    not RGBA floats 0..1, a placement or vertex beyond ``MAX_COORDINATE_MM``, or when a
+    mesh (or face-colour file) is missing, unreadable,
     empty, non-finite or of the wrong shape. Also refused, naming the STL: a mesh whose
     bytes do not have the entry's ``sha256``, and an open mesh in a scene built from a
     ``.scad`` source (see the module docstring). All of the JSON is checked before any
@@ -281,6 +283,10 @@ def _placement(where: str, value: Any) -> NDArray[np.float64]:
     placement = np.array(rows, dtype=np.float64)
     if not np.all(np.isfinite(placement)):
         raise InputError(f"{where}: 'placement' is not a finite 4x4 matrix")
+    if not np.all(np.abs(placement) <= MAX_COORDINATE_MM):
+        raise InputError(
+            f"{where}: 'placement' has a value beyond the limit ±{MAX_COORDINATE_MM:g} mm"
+        )
     if not is_rigid(placement, atol=PLACEMENT_ATOL):
         raise InputError(f"{where}: 'placement' is not a rigid transform (rotation + translation)")
     return placement
@@ -339,6 +345,8 @@ def _read_stl(stl: Path, owner: str) -> trimesh.Trimesh:
         raise InputError(f"{stl}: no triangles")
     if not np.all(np.isfinite(mesh.vertices)):
         raise InputError(f"{stl}: non-finite vertex coordinates")
+    if not np.all(np.abs(mesh.vertices) <= MAX_COORDINATE_MM):
+        raise InputError(f"{stl}: vertex coordinates beyond the limit ±{MAX_COORDINATE_MM:g} mm")
     return mesh
 
 

@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.fuzz import scad
+from benchmarks.fuzz import files, mutator, scad
 from benchmarks.fuzz.campaign import Settings, report_markdown, run_campaign
+from benchmarks.fuzz.kinds import kinds
 from benchmarks.fuzz.outcome import OUTCOMES, classify, message_kind
 from benchmarks.fuzz.process import ForkServer, Limits, run_exec
 from tests.conftest import REPO
@@ -141,3 +142,88 @@ def test_fresh_process_peak_memory_is_the_commands_own(tmp_path: Path):
     assert classify(result, REPORT_BYTES)[0] == "built"
     assert result.max_rss_bytes < REPORT_BYTES
     del ballast
+
+
+# ---- the other input kinds (benchmarks.fuzz.files) on the one mutator ------------------
+
+#: a short seeded sample per kind: (cases, time limit per case); render draws figures
+#: (about 10 s of CPU per valid case), so it gets few
+SAMPLES = {
+    "path": (20, 60.0),
+    "trajectory": (20, 60.0),
+    "plan": (20, 60.0),
+    "scene": (20, 60.0),
+    "problem": (20, 60.0),
+    "render": (2, 180.0),
+}
+#: what the sample still finds, in files this harness does not own (strict: the mark
+#: must go when the reader is fixed)
+OPEN = {
+    "problem": "planner/problem.py: tomllib's RecursionError on a TOML nested 1000 deep "
+    "is a traceback, not an InputError",
+}
+
+
+def test_every_kind_has_a_sample() -> None:
+    assert set(SAMPLES) | {"scad"} == set(kinds())
+
+
+@pytest.mark.parametrize("name", sorted(mutator.MUTATIONS))
+def test_every_text_mutation_runs_on_every_corpus_text(name: str) -> None:
+    rng = random.Random(name)
+    texts = [p.read_text(encoding="utf-8") for p in sorted(files.CORPUS.rglob("*.*"))
+             if p.suffix in (".csv", ".json", ".toml")]  # fmt: skip
+    for text in texts:
+        fn = mutator.MUTATIONS[name][1]
+        if fn is None:
+            data, what = mutator.mutate_bytes(rng, text.encode())
+            assert isinstance(data, bytes) and what.startswith("bytes")
+        else:
+            mutated, what = fn(rng, text, files.CSV)
+            assert isinstance(mutated, str) and what
+
+
+def test_npz_mutations_give_loadable_archives_or_bytes() -> None:
+    data = (files.CORPUS / "tree.npz").read_bytes()
+    seen = set()
+    for i in range(40):
+        out, what = files.mutate_npz(random.Random(i), data)
+        seen.add(what.split()[1] if what.startswith("npz") else "bytes")
+        assert isinstance(out, bytes)
+    assert {"value", "cut", "drop", "bytes"} <= seen
+
+
+def test_file_cases_are_a_function_of_seed_and_index(tmp_path: Path) -> None:
+    for kind in ("path", "plan", "scene", "problem"):
+        made = []
+        for attempt in range(2):
+            work = tmp_path / f"{kind}{attempt}"
+            work.mkdir()
+            case = kinds()[kind].make_case(random.Random("3:11"), work)
+            made.append((case.input_file.read_bytes(), case.description))
+        assert made[0] == made[1], kind
+
+
+@pytest.mark.parametrize(
+    "kind",
+    [
+        pytest.param(k, marks=pytest.mark.xfail(strict=True, reason=OPEN[k])) if k in OPEN else k
+        for k in sorted(SAMPLES)
+    ],
+)
+def test_file_kind_sample_ends_as_promised(
+    kind: str, tmp_path: Path, sm465_scene: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A short seeded sample of each kind ends in results or located one-line errors."""
+    monkeypatch.setenv("FUZZ_BUILD", str(sm465_scene.parent))
+    monkeypatch.setenv("FUZZ_CORPUS", "box")  # the small corpus: every command < 1 s
+    n, seconds = SAMPLES[kind]
+    settings = Settings(
+        kind=kind, n=n, seed=20260102, jobs=2, limits=Limits(seconds=seconds, memory_bytes=4 << 30)
+    )
+    summary = run_campaign(settings, tmp_path, progress=False)
+    counts = summary.counts()
+    assert sum(counts.values()) == n
+    assert not summary.failures(), report_markdown(summary)
+    if n >= 20:  # the mutations reach the checks and leave some inputs valid
+        assert counts["located error"] >= n // 3 and counts["built"] >= 1, counts

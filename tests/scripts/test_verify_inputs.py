@@ -185,3 +185,15 @@ def test_changed_mesh_is_refused(capsys, tmp_path: Path, sm465_scene: Path, lift
     write_path(f, lifted)
     line = _one_line_error(*_run(capsys, f, "--scene", folder / sm465_scene.name)[::2])
     assert line.startswith(f"error: {stl}: sha256 ") and "recorded for body" in line
+
+
+def test_repeated_poses_are_checked_once(sm465_scene: Path, lifted, capsys) -> None:
+    """10,000 copies of a pose took minutes (each one re-certified, its clearance
+    recomputed): a segment without motion is its end pose, checked once."""
+    from geometry.collision import CollisionWorld
+
+    world = CollisionWorld.from_scene(sm465_scene)
+    poses = np.vstack([np.repeat(lifted[:1], 5000, axis=0), np.repeat(lifted[1:], 5000, axis=0)])
+    before = world.stats["motion_checks"]
+    assert verify.check_path(world, poses, False)["ok"]
+    assert world.stats["motion_checks"] - before == 2  # the first segment and the move

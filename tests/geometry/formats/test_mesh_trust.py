@@ -104,3 +104,25 @@ def test_sm465_build_with_ten_triangles_removed(sm465_scene: Path, tmp_path: Pat
     scene.write_text(json.dumps(data))
     with pytest.raises(InputError, match=rf"^{stl}: not a closed mesh"):
         read_scene_source(scene)
+
+
+def test_placement_and_vertices_beyond_the_coordinate_limit(tmp_path: Path) -> None:
+    """A body 1e15 mm away made verify hang, 1e300 overflowed the rigidity check."""
+    path = _cube_scene(tmp_path, trimesh.creation.box((2.0, 2.0, 2.0)), "tests", None)
+    data = json.loads(path.read_text())
+    data["bodies"][0]["placement"][1][3] = 1e15
+    path.write_text(json.dumps(data))
+    with pytest.raises(InputError, match=r"'placement' has a value beyond the limit ±1e\+06 mm"):
+        read_scene(path)
+    far = trimesh.creation.box((2.0, 2.0, 2.0))
+    far.vertices[0] = [1e7, 0.0, 0.0]
+    path = _cube_scene(tmp_path / "far", far, "tests", None)
+    with pytest.raises(InputError, match=r"cube.stl: vertex coordinates beyond the limit"):
+        read_scene(path)
+
+
+def test_deeply_nested_json_is_an_input_error(tmp_path: Path) -> None:
+    path = tmp_path / "scene.json"
+    path.write_text('{"bodies": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    with pytest.raises(InputError, match=r"not readable JSON \(nested too deeply\)"):
+        read_scene(path)

@@ -115,3 +115,9 @@ def test_trajectory_limits_and_rows(tmp_path: Path) -> None:
     f.write_text("\n".join(lines) + "\n")
     with pytest.raises(InputError, match=r"row 11, column vy: not a number: 'zz'"):
         read_trajectory(f)
+
+
+def test_a_cell_beyond_the_csv_field_limit_is_located() -> None:
+    text = HEAD + "0,0,0,1,0,0,0\n" + '0,"' + "1" * 200_000 + '",0,1,0,0,0\n'
+    with pytest.raises(InputError, match=r"^x: row 3: not a CSV row \(field larger"):
+        parse_path_rows(text, "x")
