@@ -7,7 +7,8 @@ stage and by the test fixtures (formats in docs/architecture.md):
     tree_npz        out/tree.npz (both RRT trees, the raw and the solution path)
     plan_json       out/plan.json (a typed record: the plan's facts and proofs)
 
-with the rule every pose reader applies (``poses``), atomic writes (``atomic``) and JSON
-objects read with located errors (``jsonio``). Errors are ``geometry.errors.InputError``
+with the rule every pose reader applies (``poses``), atomic writes (``atomic``), JSON
+objects read with located errors (``jsonio``) and the checks on the meshes a scene names
+(``mesh_checks``: recorded hashes, closed surfaces). Errors are ``geometry.errors.InputError``
 naming the file and the row, key or array.
 """
