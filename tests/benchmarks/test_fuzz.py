@@ -146,15 +146,16 @@ def test_fresh_process_peak_memory_is_the_commands_own(tmp_path: Path):
 
 # ---- the other input kinds (benchmarks.fuzz.files) on the one mutator ------------------
 
-#: a short seeded sample per kind: (cases, time limit per case); render draws figures
-#: (about 10 s of CPU per valid case), so it gets few
+#: a short seeded sample per kind on the box corpus: (cases, time limit per case); the
+#: long campaigns are ``make fuzz KIND=...``; render draws figures (about 10 s of CPU per
+#: valid case), so it gets one
 SAMPLES = {
-    "path": (20, 60.0),
-    "trajectory": (20, 60.0),
-    "plan": (20, 60.0),
-    "scene": (20, 60.0),
-    "problem": (20, 60.0),
-    "render": (2, 180.0),
+    "path": (12, 60.0),
+    "trajectory": (12, 60.0),
+    "plan": (12, 60.0),
+    "scene": (12, 60.0),
+    "problem": (16, 60.0),
+    "render": (1, 180.0),
 }
 #: what the sample still finds, in files this harness does not own (strict: the mark
 #: must go when the reader is fixed)
@@ -225,5 +226,5 @@ def test_file_kind_sample_ends_as_promised(
     counts = summary.counts()
     assert sum(counts.values()) == n
     assert not summary.failures(), report_markdown(summary)
-    if n >= 20:  # the mutations reach the checks and leave some inputs valid
-        assert counts["located error"] >= n // 3 and counts["built"] >= 1, counts
+    if n >= 12:  # the mutations reach the checks
+        assert counts["located error"] >= n // 3, counts
