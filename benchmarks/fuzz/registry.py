@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from benchmarks.fuzz import scad
+from benchmarks.fuzz import files, scad
 from benchmarks.fuzz.kinds import InputKind
 
 
 def kinds() -> dict[str, InputKind]:
     """Every kind by name."""
-    return {k.name: k for k in (scad.KIND,)}
+    return {k.name: k for k in (scad.KIND, *files.KINDS)}
