@@ -153,7 +153,8 @@ def _cells(name: str, line: int, text: str) -> list[str]:
 
 def fast_rows(rows: Sequence[str], width: int) -> NDArray[np.float64] | None:
     """The rows as an (N, width) float array by numpy's C parser; None when it refuses any
-    (the caller then parses row by row to name the bad cell)."""
+    or reads a non-finite value (the caller then parses row by row to name the bad cell as
+    it is written: ``1e400``, not the ``inf`` numpy made of it)."""
     if not rows:
         return np.zeros((0, width))
     try:
@@ -162,7 +163,9 @@ def fast_rows(rows: Sequence[str], width: int) -> NDArray[np.float64] | None:
             out = np.loadtxt(rows, delimiter=",", dtype=np.float64, comments=None, ndmin=2)
     except ValueError:
         return None
-    return out if out.shape == (len(rows), width) else None
+    if out.shape != (len(rows), width) or not np.isfinite(out).all():
+        return None
+    return out
 
 
 def check_finite(

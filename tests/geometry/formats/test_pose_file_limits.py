@@ -59,7 +59,7 @@ def test_blank_lines_keep_the_row_numbers(tmp_path: Path) -> None:
     [
         ("nan", "row 3, column y: not finite: nan"),
         ("inf", "row 3, column y: not finite: inf"),
-        ("1e400", "row 3, column y: not finite: inf"),
+        ("1e400", "row 3, column y: not finite: 1e400"),
         ("1e300", "row 3, column y: 1e+300 mm is beyond the coordinate limit of ±1e+06 mm"),
         ("-1000001", "row 3, column y: -1e+06 mm is beyond the coordinate limit"),
     ],

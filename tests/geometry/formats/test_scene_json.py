@@ -261,6 +261,7 @@ def test_any_placements_and_colours_round_trip_exactly(
     with tempfile.TemporaryDirectory() as d:
         folder = Path(d)
         mesh.export(folder / "m.stl")
+        digest = hashlib.sha256((folder / "m.stl").read_bytes()).hexdigest()  # it is checked
         records = [
             BodyRecord(
                 name=f"b{i}",
@@ -271,7 +272,7 @@ def test_any_placements_and_colours_round_trip_exactly(
                 triangles=len(mesh.faces),
                 volume=float(mesh.volume),
                 pieces=1,
-                sha256="0" * 64,
+                sha256=digest,
             )
             for i, (pose, color) in enumerate(bodies)
         ]
