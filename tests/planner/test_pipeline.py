@@ -115,9 +115,9 @@ def test_required_clearance_with_a_release(resting: Path, tmp_path: Path) -> Non
 
 def test_a_two_segment_release_through_the_pipeline_and_verify(tmp_path: Path) -> None:
     """A cube on a pedestal under a ceiling 0.2 mm above it: the release goes up 0.08 mm,
-    then out +x; both segments start the path, the final checks cover them, and
-    scripts.verify accepts the path with the release's two segments stated."""
-    from scripts.verify import check_path
+    then out +x; both segments start the path, the final checks cover them, and verify's
+    checks (planner.verification) accept the path with the release's two segments stated."""
+    from planner.verification import check_poses
 
     scene = write_scene(
         tmp_path / "scene",
@@ -134,8 +134,7 @@ def test_a_two_segment_release_through_the_pipeline_and_verify(tmp_path: Path) -
     assert out.path is not None
     np.testing.assert_array_equal(out.path[:3], np.asarray(rel.waypoints))
     assert out.dense_certified == len(out.trajectory.poses) - 1
-    res = check_path(setup.world, out.path, True, 0.0, rel.contact_travel_mm, 2)
-    assert res["ok"]
+    assert check_poses(setup.world, out.path, True, 0.0, rel.contact_travel_mm, 2).ok
 
 
 def test_plan_only_certifies_with_the_planner_s_options(tmp_path: Path) -> None:

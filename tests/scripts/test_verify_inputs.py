@@ -21,6 +21,7 @@ from geometry.formats.plan_json import Interpolation, Plan, write_plan
 from geometry.formats.scene_json import read_scene
 from geometry.formats.trajectory_csv import write_trajectory
 from geometry.pose import matrix_to_pose
+from planner.verification import check_poses
 from scripts import verify
 
 REPO = Path(__file__).resolve().parents[2]
@@ -127,8 +128,8 @@ def test_progress_is_reported_on_a_long_check(sm465_scene: Path, lifted, capsys)
     world = CollisionWorld.from_scene(sm465_scene)
     poses = np.repeat(lifted[:1], 4, axis=0)
     poses[:, 2] += np.arange(4) * 5.0
-    out = verify.check_path(world, poses, False, progress_s=0.0)
-    assert out["ok"]
+    out = check_poses(world, poses, False, progress=verify.report, progress_s=0.0)
+    assert out.ok
     lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("progress:")]
     assert lines[0].startswith("progress: 0 of 3 segments certified (0.0 %)")
     assert len(lines) == 3
@@ -195,5 +196,5 @@ def test_repeated_poses_are_checked_once(sm465_scene: Path, lifted, capsys) -> N
     world = CollisionWorld.from_scene(sm465_scene)
     poses = np.vstack([np.repeat(lifted[:1], 5000, axis=0), np.repeat(lifted[1:], 5000, axis=0)])
     before = world.stats["motion_checks"]
-    assert verify.check_path(world, poses, False)["ok"]
+    assert check_poses(world, poses, False).ok
     assert world.stats["motion_checks"] - before == 2  # the first segment and the move
