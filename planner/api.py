@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Iterable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -55,7 +56,9 @@ class Scene:
 class Planned:
     """The outcome of ``plan``: ``solved`` with a certified ``path`` ((N, 7) poses, x y z
     qw qx qy qz, mm), its trajectory's ``duration_s`` and smallest certified clearance
-    (mm); else ``path`` None. ``out_dir`` is where the files went (None: not written)."""
+    (mm) and the search's ``time_to_certified_s``; else ``path`` None. ``iterations`` and
+    ``tree_vertices`` (start tree, goal tree) are the search's; ``out_dir`` is where the
+    files went (None: not written)."""
 
     solved: bool
     path: NDArray[np.float64] | None
@@ -65,6 +68,8 @@ class Planned:
     elapsed_s: float
     out_dir: Path | None
     files: tuple[Path, ...] = ()
+    time_to_certified_s: float | None = None
+    tree_vertices: tuple[int, int] = (0, 0)
 
 
 def build_scene(source: PathLike, out_dir: PathLike = "build") -> Scene:
@@ -109,28 +114,38 @@ def plan(
     problem: Problem,
     out_dir: PathLike | None = None,
     progress: Callable[[Any], None] | None = None,
+    *,
+    on_ready: Callable[[Any], None] | None = None,
+    write_guard: Callable[[], AbstractContextManager[Any]] | None = None,
 ) -> Planned:
     """Plan a certified path for ``problem``: set up (InputError for anything to fix),
     search, shorten, time-parameterise and re-certify. With ``out_dir``, write path.csv,
     trajectory.csv, tree.npz and plan.json there (tree.npz and plan.json only when
-    unsolved), each atomically. ``progress`` receives ``planner.rrt.Progress`` reports."""
+    unsolved, stale path files removed), each atomically. ``progress`` receives
+    ``planner.rrt.Progress`` reports; ``on_ready`` the ``planner.setup.Setup`` once the
+    problem is set up, before the search (the world, its release, the derived lengths: what
+    a command prints); ``write_guard`` makes the context the files are written in (e.g.
+    ``scripts.cli.signals_deferred``: all of them or none)."""
     from planner.output import remove_stale, write_failure, write_success
     from planner.pipeline import prepare, run
 
     t0 = time.perf_counter()
     setup = prepare(problem)
+    if on_ready is not None:
+        on_ready(setup)
     outcome = run(setup, progress)
     r = outcome.result
     folder = None if out_dir is None else Path(out_dir)
     files: tuple[Path, ...] = ()
     if folder is not None:
-        if outcome.path is None:
-            remove_stale(folder)
-            write_failure(folder, setup, outcome, time.perf_counter() - t0)
-            names: tuple[str, ...] = ("tree.npz", "plan.json")
-        else:
-            write_success(folder, setup, outcome, time.perf_counter() - t0)
-            names = ("path.csv", "trajectory.csv", "tree.npz", "plan.json")
+        with (write_guard or nullcontext)():
+            if outcome.path is None:
+                remove_stale(folder)
+                write_failure(folder, setup, outcome, time.perf_counter() - t0)
+                names: tuple[str, ...] = ("tree.npz", "plan.json")
+            else:
+                write_success(folder, setup, outcome, time.perf_counter() - t0)
+                names = ("path.csv", "trajectory.csv", "tree.npz", "plan.json")
         files = tuple(folder / n for n in names)
     traj = outcome.trajectory
     return Planned(
@@ -142,6 +157,13 @@ def plan(
         elapsed_s=time.perf_counter() - t0,
         out_dir=folder,
         files=files,
+        time_to_certified_s=(
+            None if r.time_to_certified_s is None else float(r.time_to_certified_s)
+        ),
+        tree_vertices=(
+            int(r.counts["start_tree_vertices"]),
+            int(r.counts["goal_tree_vertices"]),
+        ),
     )
 
 

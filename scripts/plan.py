@@ -7,7 +7,8 @@ Usage::
                            [--out out] [--scene SCENE] [--no-render] [--no-progress]
 
 Writes ``OUT/path.csv``, ``OUT/trajectory.csv``, ``OUT/tree.npz`` and ``OUT/plan.json``
-(each atomically), then renders the figures when ``render.pipeline.render_all`` exists.
+(each atomically: ``planner.api.plan``), then renders the figures
+(``render.api.render_folder``; a failure there keeps the plan).
 
 The time limit covers the search and the certification of the path it finds: a path
 is accepted only when certified within the limit; shortening, the final re-checks and the
@@ -23,8 +24,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
+from typing import Any
 
 from geometry.errors import InputError
 from scripts import cli
@@ -66,17 +67,22 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 
 class _Bar:
-    """tqdm progress display: iterations, tree sizes, checks, elapsed."""
+    """tqdm progress display: iterations, tree sizes, checks, elapsed (drawn from
+    ``start``, when enabled)."""
 
     def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
         self.bar = None
-        if enabled:
+        self.last = 0
+
+    def start(self) -> None:
+        """Draw the bar (tqdm draws at once: after the set-up lines)."""
+        if self.enabled:
             from tqdm import tqdm
 
             self.bar = tqdm(
                 desc="planning", unit="it", file=sys.stderr, mininterval=0.2, dynamic_ncols=True
             )
-        self.last = 0
 
     def __call__(self, p: object) -> None:
         if self.bar is None:
@@ -98,20 +104,13 @@ class _Bar:
 
 
 def _render(out_dir: Path) -> None:
-    """Call render.pipeline.render_all(out_dir) when it exists; never lose the plan on failure."""
+    """Render the figures (``render.api.render_folder``); never lose the plan on failure."""
     try:
-        import importlib
+        from render.api import render_folder
 
-        mod = importlib.import_module("render.pipeline")
+        render_folder(out_dir, progress=True)
     except ImportError:
         print("plan: render.pipeline not available; figures skipped", file=sys.stderr)
-        return
-    fn = getattr(mod, "render_all", None)
-    if fn is None:
-        print("plan: render.pipeline has no render_all; figures skipped", file=sys.stderr)
-        return
-    try:
-        fn(out_dir)
     except Exception as e:  # noqa: BLE001 - rendering must not lose the plan
         print(
             f"plan: rendering failed ({type(e).__name__}: {e}); plan outputs are kept",
@@ -142,29 +141,8 @@ def _world_lines(setup: object) -> None:
         )
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code."""
-    from dataclasses import replace
-
-    from planner.omplapp_problem import load_any_problem as load_problem
-    from planner.output import remove_stale, write_failure, write_success
-    from planner.pipeline import prepare, run
-    from planner.problem import apply_overrides, apply_settings
-
-    args = parse_args(argv)
-    t0 = time.perf_counter()
-    out_dir = Path(args.out)
-    try:
-        cli.check_output_dir(out_dir)
-        problem = load_problem(args.problem)
-        if args.scene is not None:
-            problem = replace(problem, scene=Path(args.scene))
-        problem = apply_settings(problem, args.set)
-        problem = apply_overrides(problem, args.seed, args.time_limit, args.planner)
-        setup = prepare(problem)
-    except InputError as e:
-        print(f"plan: error: {e}", file=sys.stderr)
-        return 2
+def _ready_lines(problem: Any, setup: Any) -> None:
+    """Print what was set up: the problem, the world, the release."""
     o = problem.planner
     print(
         f"plan: {problem.moving} in {problem.scene}: {o.planner}, seed {o.seed}, "
@@ -172,8 +150,8 @@ def main(argv: list[str] | None = None) -> int:
         file=sys.stderr,
     )
     _world_lines(setup)
-    if setup.release is not None:
-        rel = setup.release
+    rel = setup.release
+    if rel is not None:
         print(
             f"plan: the start touches {', '.join(setup.start_contact['colliding'])}; the "
             f"release leaves every contact at once ({rel.contact_travel_mm:g} mm of contact "
@@ -181,31 +159,55 @@ def main(argv: list[str] | None = None) -> int:
             f"{rel.end_clearance_mm:.4g} mm clearance in {setup.timings['release_s']:.3f} s",
             file=sys.stderr,
         )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    from planner.api import load_problem, plan
+
+    args = parse_args(argv)
+    out_dir = Path(args.out)
     bar = _Bar(not args.no_progress)
+
+    def ready(setup: Any) -> None:
+        _ready_lines(problem, setup)
+        bar.start()
+
     try:
-        outcome = run(setup, bar)
+        cli.check_output_dir(out_dir)
+        problem = load_problem(
+            args.problem,
+            scene=args.scene,
+            seed=args.seed,
+            time_limit=args.time_limit,
+            planner=args.planner,
+            settings=args.set,
+        )
+        result = plan(
+            problem,
+            out_dir,
+            bar,
+            on_ready=ready,
+            write_guard=cli.signals_deferred,  # all of the outputs or none
+        )
+    except InputError as e:
+        print(f"plan: error: {e}", file=sys.stderr)
+        return 2
     finally:
         bar.close()
-    total = time.perf_counter() - t0
-    if outcome.path is None:
-        with cli.signals_deferred():  # all of the outputs or none
-            remove_stale(out_dir)
-            write_failure(out_dir, setup, outcome, total)
-        r = outcome.result
+    if not result.solved:
+        start, goal = result.tree_vertices
         print(
-            f"plan: no path found within the time limit of {o.time_limit:g} s "
-            f"({r.iterations} iterations, trees {r.counts['start_tree_vertices']} + "
-            f"{r.counts['goal_tree_vertices']} vertices); trees written to {out_dir}",
+            f"plan: no path found within the time limit of {problem.planner.time_limit:g} s "
+            f"({result.iterations} iterations, trees {start} + {goal} vertices); trees "
+            f"written to {out_dir}",
             file=sys.stderr,
         )
         return 3
-    with cli.signals_deferred():
-        write_success(out_dir, setup, outcome, time.perf_counter() - t0)
-    r = outcome.result
     print(
-        f"plan: certified path in {r.time_to_certified_s:.2f} s "
-        f"({r.iterations} iterations), {len(outcome.path)} waypoints, trajectory "
-        f"{outcome.trajectory.duration:.1f} s; wrote {out_dir}/",
+        f"plan: certified path in {result.time_to_certified_s:.2f} s "
+        f"({result.iterations} iterations), {len(result.path)} waypoints, trajectory "
+        f"{result.duration_s:.1f} s; wrote {out_dir}/",
         file=sys.stderr,
     )
     if not args.no_render:
