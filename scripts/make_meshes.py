@@ -51,13 +51,13 @@ def report(scene_path: Path, seconds: float) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code."""
     args = parse_args(argv)
-    from geometry.openscad import build_scene
+    from geometry.openscad import update_scene
 
     start = time.perf_counter()
     try:
         cli.check_output_dir(args.out)
         cli.check_output_dir(Path(args.out) / "meshes", "--out")
-        scene_path = build_scene(args.scad, args.out)
+        update = update_scene(args.scad, args.out)
     except InputError as exc:
         print(f"make_meshes: error: {exc}", file=sys.stderr)
         return cli.EXIT_INPUT
@@ -68,7 +68,9 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    print(report(scene_path, time.perf_counter() - start))
+    if update.up_to_date:
+        print(f"{update.path}: up to date")
+    print(report(update.path, time.perf_counter() - start))
     return 0
 
 

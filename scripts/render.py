@@ -40,12 +40,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from geometry.errors import InputError
+    from render.api import render_folder
     from render.offscreen import OffscreenUnavailable
-    from render.pipeline import render_all
 
     try:
         cli.check_output_dir(args.out / "figures", "--out")
-        files = render_all(
+        rendered = render_folder(
             args.out,
             duration_s=args.duration,
             fps=args.fps,
@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"render: error: {exc}", file=sys.stderr)
         return 3
     if not args.quiet:
-        for f in files:
+        for f in rendered.files:
             print(f)
     return 0
 

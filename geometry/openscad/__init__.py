@@ -3,6 +3,7 @@
     from geometry.openscad import build_scene
 
     build_scene("scad/sm465_assembled.scad", "build")  # build/scene.json, build/meshes/
+    update_scene("scad/sm465_assembled.scad", "build").up_to_date  # True: nothing rebuilt
 
 ``evaluate_file`` / ``evaluate_source`` stop at the CSG tree (``EvalResult``: nodes, files
 read, echoes); ``build_bodies`` meshes its bodies in memory. Bad input raises
@@ -33,14 +34,16 @@ Modules, each importing only those above it::
 
 from geometry.openscad.evaluator import EvalResult, evaluate_file, evaluate_source
 from geometry.openscad.limits import Budget, Limits
-from geometry.openscad.scene import build_bodies, build_scene
+from geometry.openscad.scene import SceneUpdate, build_bodies, build_scene, update_scene
 
 __all__ = [
     "Budget",
     "EvalResult",
     "Limits",
+    "SceneUpdate",
     "build_bodies",
     "build_scene",
     "evaluate_file",
     "evaluate_source",
+    "update_scene",
 ]

@@ -318,13 +318,20 @@ def evaluate(scad_path: str | os.PathLike[str], budget: Budget | None = None) ->
         raise ScadError("recursion too deep while evaluating", str(path)) from exc
 
 
-def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]) -> Path:
-    """Evaluate ``scad_path``, mesh its bodies and write ``out_dir``/scene.json + meshes.
+@dataclass(frozen=True)
+class SceneUpdate:
+    """What ``update_scene`` did: the scene.json ``path``, and ``up_to_date`` when the
+    inputs had not changed (nothing rebuilt, nothing written)."""
 
-    Skips the work (printing "up to date") when the inputs hash matches the existing
-    scene.json and every mesh file has its recorded hash. Any error raises before a file
-    is written.
-    """
+    path: Path
+    up_to_date: bool
+
+
+def update_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]) -> SceneUpdate:
+    """Evaluate ``scad_path``, mesh its bodies and write ``out_dir``/scene.json + meshes,
+    unless the inputs hash matches the existing scene.json and every mesh file has its
+    recorded hash (then ``up_to_date``, nothing written). Prints nothing; any error raises
+    before a file is written."""
     scad = Path(scad_path)
     out = Path(out_dir)
     budget = Budget()  # one time limit and triangle count for evaluation and meshing
@@ -333,10 +340,16 @@ def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[st
     digest = inputs_sha256(files)
     scene_path = out / "scene.json"
     if is_up_to_date(scene_path, digest):
-        print(f"{scene_path}: up to date")
-        return scene_path
+        return SceneUpdate(scene_path, up_to_date=True)
     built = build_bodies(result.nodes, str(scad), budget)
-    return write_scene(built, out, _source_label(scad), digest)
+    return SceneUpdate(write_scene(built, out, _source_label(scad), digest), up_to_date=False)
+
+
+def build_scene(scad_path: str | os.PathLike[str], out_dir: str | os.PathLike[str]) -> Path:
+    """Evaluate ``scad_path``, mesh its bodies and write ``out_dir``/scene.json + meshes;
+    returns the scene.json path. Skips the work when it is up to date (``update_scene``,
+    which also says whether it was); prints nothing."""
+    return update_scene(scad_path, out_dir).path
 
 
 if __name__ == "__main__":  # pragma: no cover - convenience

@@ -14,7 +14,13 @@ import trimesh
 from geometry.errors import InputError
 from geometry.formats.scene_json import read_scene
 from geometry.openscad import csg
-from geometry.openscad.scene import build_bodies, build_scene, extract_bodies
+from geometry.openscad.scene import (
+    SceneUpdate,
+    build_bodies,
+    build_scene,
+    extract_bodies,
+    update_scene,
+)
 from tests.conftest import SCAD_DIR
 from tests.geometry.openscad.data import sm465_csg as S
 
@@ -255,20 +261,19 @@ def test_up_to_date_skips_and_changes_rebuild(scad_copy: Path, tmp_path: Path, c
         ]
     )
     capsys.readouterr()
+    assert update_scene(scad_copy / "sm465_assembled.scad", out) == SceneUpdate(scene, True)
     assert build_scene(scad_copy / "sm465_assembled.scad", out) == scene
-    assert "up to date" in capsys.readouterr().out
+    assert capsys.readouterr().out == ""  # a library reports, it does not print
     assert _mtimes(out) == before
     # a tampered mesh is rebuilt
     (out / "meshes" / "case.stl").write_bytes(b"junk")
-    build_scene(scad_copy / "sm465_assembled.scad", out)
-    assert "up to date" not in capsys.readouterr().out
+    assert not update_scene(scad_copy / "sm465_assembled.scad", out).up_to_date
     assert trimesh.load(out / "meshes" / "case.stl").is_watertight
     # an edited library (an included file) is rebuilt
     lib = scad_copy / "sm465_lib.scad"
     lib.write_text(lib.read_text().replace("bore_radius = 40;", "bore_radius = 39;"))
     old = json.loads(scene.read_text())
-    build_scene(scad_copy / "sm465_assembled.scad", out)
-    assert "up to date" not in capsys.readouterr().out
+    assert not update_scene(scad_copy / "sm465_assembled.scad", out).up_to_date
     new = json.loads(scene.read_text())
     assert new["inputs_sha256"] != old["inputs_sha256"]
     assert new["bodies"][2]["volume"] > old["bodies"][2]["volume"]
