@@ -174,7 +174,9 @@ def verify(
     every motion certified free (``Verification.ok``) or the first failure, with the
     ``plan.json`` beside it read for the scene, reference point and release. ``options``
     are ``planner.verification.verify_file``'s: ``moving``, ``clearance_mm``,
-    ``reference_point``, ``backend``, ``max_contact_travel_mm``. InputError for bad input."""
+    ``reference_point``, ``backend``, ``max_contact_travel_mm``, ``max_rows`` and
+    ``progress`` (a callback getting ``planner.verification.Report``s). InputError for bad
+    input (``scripts.verify``'s checks and limits)."""
     return verify_file(
         path_file, scene=scene.path if isinstance(scene, Scene) else scene, **options
     )
