@@ -257,14 +257,15 @@ def render_case(rng: random.Random, work: Path) -> Case:
 
 
 def warm_up_verify() -> None:
-    """Import what verify uses (the collision backends, trimesh's STL loader) once, before
-    the fork server forks."""
+    """Import what verify and render use (the collision backends, trimesh's STL loader,
+    planner.verification, render's readers) once, before the fork server forks."""
     import trimesh
 
     import geometry.collision  # noqa: F401
     import geometry.scene_sources  # noqa: F401
+    import planner.verification  # noqa: F401
     import planner.world_setup  # noqa: F401
-    import render.inputs  # noqa: F401
+    import render.inputs  # noqa: F401 - the render kind's warm-up too
 
     trimesh.creation.box().export(file_type="stl")
 
