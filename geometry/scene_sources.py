@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +47,7 @@ from geometry.formats.scene_json import (
     read_scene,
 )
 from geometry.pose import pose_to_matrix
-from geometry.text_input import read_text_file
+from geometry.text_input import parse_toml, read_text_file
 
 __all__ = [
     "BODY_KEYS",
@@ -88,10 +87,7 @@ def read_scene_source(path: str | os.PathLike[str], *, with_face_colors: bool = 
         return read_scene(path, with_face_colors=with_face_colors)
     if kind == "OMPL.app cfg":
         return _omplapp_bodies(path)
-    try:
-        data = tomllib.loads(read_text_file(path, "scene file"))
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{path}: not valid TOML: {e}") from None
+    data = parse_toml(read_text_file(path, "scene file"), str(path))
     if "bodies" not in data:
         raise InputError(f"{path}: no [[bodies]] (the mesh files of the scene)")
     return SceneFile(path, {"source": kind}, mesh_bodies(path, data["bodies"]))

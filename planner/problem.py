@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -67,6 +66,7 @@ from geometry.schema import (
     read_section,
     to_table,
 )
+from geometry.text_input import parse_toml
 from geometry.world_options import WorldOptions, defaults_for_scene, read_world_options
 from planner.bounds import BoundsSpec
 from planner.goal import GoalSpec
@@ -264,13 +264,12 @@ def _section(
 def _read_toml(path: Path) -> dict[str, Any]:
     src = str(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(f"{src}: problem file not found") from None
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"{src}: cannot read problem file: {e}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{src}: not valid TOML: {e}") from None
+    return parse_toml(text, src)
 
 
 def load_problem(path: str | Path) -> Problem:

@@ -160,10 +160,7 @@ SAMPLES = {
 }
 #: what the sample still finds, in files this harness does not own (strict: the mark
 #: must go when the reader is fixed)
-OPEN = {
-    "problem": "planner/problem.py: tomllib's RecursionError on a TOML nested 1000 deep "
-    "is a traceback, not an InputError",
-}
+OPEN: dict[str, str] = {}
 
 
 def test_every_kind_has_a_sample() -> None:

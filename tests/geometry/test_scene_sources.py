@@ -88,6 +88,14 @@ def test_bad_body_entries_name_the_key(tmp_path: Path, body: str, message: str) 
         read_scene_source(_write(tmp_path, f"[[bodies]]\n{body}\n"))
 
 
+def test_deeply_nested_scene_toml_is_a_located_error(tmp_path: Path) -> None:
+    """A RecursionError in tomllib was a traceback; now one line naming the file."""
+    path = _write(tmp_path, "[[bodies]]\nname = " + "[" * 2000 + "]" * 2000 + "\n")
+    with pytest.raises(InputError, match="TOML nested too deeply") as e:
+        read_scene_source(path)
+    assert str(e.value).startswith(f"{path}: ")
+
+
 def test_duplicate_names_and_missing_bodies(tmp_path: Path) -> None:
     _tetra().export(tmp_path / "t.stl")
     twice = '[[bodies]]\nname = "t"\nmesh = "t.stl"\n' * 2

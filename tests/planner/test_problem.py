@@ -164,6 +164,19 @@ def test_missing_fields_and_malformed_files(tmp_path: Path, text: str, words: li
         assert w in str(e.value)
 
 
+@pytest.mark.parametrize("kind", ["arrays", "inline tables"])
+@pytest.mark.parametrize("depth", [1_000, 100_000])
+def test_deeply_nested_toml_is_a_located_error(tmp_path: Path, kind: str, depth: int) -> None:
+    """tomllib recurses per level: 1,000 nested arrays or inline tables raised
+    RecursionError (a traceback) before; now one line naming the file."""
+    value = "[" * depth + "]" * depth if kind == "arrays" else "{b = " * depth + "1" + "}" * depth
+    path = _write(tmp_path, f'scene = "x.json"\nmoving = "m"\na = {value}\n')
+    with pytest.raises(InputError) as e:
+        load_problem(path)
+    msg = str(e.value)
+    assert msg.startswith(f"{path}: TOML nested too deeply") and "\n" not in msg
+
+
 def test_missing_problem_file(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="not found"):
         load_problem(tmp_path / "none.toml")
