@@ -32,7 +32,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from geometry import pose as P
-from geometry.schema import MAX_LENGTH_MM, MIN_STEP_MM, Number, check_fields, option, to_table
+from geometry.errors import InputError
+from geometry.formats.path_csv import MAX_ROWS
+from geometry.schema import (
+    MAX_LENGTH_MM,
+    MIN_STEP_MM,
+    Integer,
+    Number,
+    check_fields,
+    option,
+    to_table,
+)
 from planner.blend import Blend, Cruise
 from planner.se3 import SE3Space
 from planner.speedplan import (
@@ -58,6 +68,8 @@ __all__ = [
     "resample",
     "Motion",
     "corner_waypoints",
+    "MAX_SAMPLES",
+    "SampleLimitError",
 ]
 
 Array = NDArray[np.float64]
@@ -72,8 +84,19 @@ CHECK_H = 2e-4
 CHECK_SPACING = 0.02
 
 
-#: a body-point rate limit (mm/s, mm/s^2, mm/s^3): > 0, at most 1e9
-RATE = Number(0.0, 1e9, lo_open=True)
+#: a body-point rate limit (mm/s, mm/s^2, mm/s^3): at least 1e-3 (a micrometre per
+#: second: slower motions last for days and only reach the sample limit), at most 1e9
+RATE = Number(1e-3, 1e9)
+#: the default limit on samples per trajectory: what ``verify`` checks by default (every
+#: pair of samples is re-certified, a few ms each: 100,000 pairs take minutes)
+DEFAULT_MAX_SAMPLES = 100_000
+#: the largest ``trajectory.max_samples``: the trajectory file readers' row limit
+#: (``geometry.formats.path_csv.MAX_ROWS``), so every trajectory written can be read back
+MAX_SAMPLES = MAX_ROWS
+
+
+class SampleLimitError(InputError):
+    """A trajectory that would need more samples than ``trajectory.max_samples``."""
 
 
 @dataclass(frozen=True)
@@ -107,6 +130,13 @@ class TrajectoryOptions:
         Number(MIN_STEP_MM, MAX_LENGTH_MM),
         unit="mm",
         help="most body-point motion between samples of trajectory.csv",
+    )
+    max_samples: int = option(
+        "max_samples",
+        DEFAULT_MAX_SAMPLES,
+        Integer(2, MAX_SAMPLES, hi_open=False),
+        help="most samples in trajectory.csv, counted before sampling (each pair is "
+        "re-certified, a few ms per pair); more is an error naming the limits",
     )
 
     def __post_init__(self) -> None:
@@ -318,22 +348,47 @@ def plan_motion(
     return Motion(tuple(pieces), tuple(int(idx[i]) for i in np.flatnonzero(stops)))
 
 
+def _ceil(x: float) -> float:
+    """``ceil(x - 1e-9)`` as a float; inf for anything not finite or beyond 1e300."""
+    return float(math.ceil(x - 1e-9)) if x < 1e300 else math.inf
+
+
+def _sample_counts(pieces: tuple[Blend | Cruise, ...], opts: TrajectoryOptions) -> list[int]:
+    """Samples of each piece (spacing at most ``opts.dt`` and ``opts.max_step_mm`` at
+    ``opts.max_velocity``; 0 for a piece far shorter than the spacing: a near-zero blend
+    where two segments meet in line gets no samples of its own, its neighbours' samples
+    continue through it, and samples microseconds apart only amplify rounding in anything
+    that differentiates them). ``SampleLimitError`` when they and the end sample add up
+    to more than ``opts.max_samples``, before anything is allocated."""
+    wanted = []
+    for p in pieces:
+        if p.duration <= MIN_SAMPLED_FRACTION * opts.dt:
+            wanted.append(0.0)
+            continue
+        by_time = _ceil(p.duration / opts.dt)
+        by_step = _ceil(opts.max_velocity * p.duration / opts.max_step_mm)
+        wanted.append(max(1.0, by_time, by_step))
+    total = sum(wanted) + 1.0
+    if not total <= opts.max_samples:  # inf and nan too
+        duration = sum(p.duration for p in pieces)
+        raise SampleLimitError(
+            f"trajectory: {total:,.0f} samples over the motion's {duration:.6g} s "
+            f"(at most trajectory.dt_s = {opts.dt:g} s apart and "
+            f"trajectory.max_step_mm = {opts.max_step_mm:g} mm at "
+            f"trajectory.max_velocity_mm_s = {opts.max_velocity:g}), more than "
+            f"trajectory.max_samples = {opts.max_samples:,}: raise dt_s or max_step_mm, "
+            f"or max_samples (at most {MAX_SAMPLES:,})"
+        )
+    return [int(n) for n in wanted]
+
+
 def _sample(
     space: SE3Space, pieces: tuple[Blend | Cruise, ...], path: Array, opts: TrajectoryOptions
 ) -> tuple[Array, Array, Array, NDArray[np.int64]]:
     ts, ps, vs, segs = [], [], [], []
-    for p in pieces:
-        # a piece far shorter than the sample spacing (a near-zero blend where two
-        # segments meet in line) gets no samples of its own: its neighbours' samples
-        # continue through it, and samples microseconds apart only amplify rounding in
-        # anything that differentiates them
-        if p.duration <= MIN_SAMPLED_FRACTION * opts.dt:
+    for p, n in zip(pieces, _sample_counts(pieces, opts), strict=True):
+        if n == 0:
             continue
-        n = max(
-            1,
-            int(np.ceil(p.duration / opts.dt - 1e-9)),
-            int(np.ceil(opts.max_velocity * p.duration / opts.max_step_mm - 1e-9)),
-        )
         t = p.t0 + p.duration * np.arange(n) / n
         poses, vel = p.evaluate(space, t)
         if isinstance(p, Cruise) and p.u_a == 0.0 and p.s0 == 0.0:

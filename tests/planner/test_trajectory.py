@@ -14,6 +14,8 @@ from geometry.schema import MAX_LENGTH_MM
 from planner.blend import SCurve, quat_exp, right_jacobian_apply
 from planner.se3 import SE3Space
 from planner.trajectory import (
+    MAX_SAMPLES,
+    SampleLimitError,
     TrajectoryOptions,
     corner_waypoints,
     rest_to_rest_duration,
@@ -233,6 +235,45 @@ def test_deterministic_and_endpoints_exact() -> None:
 def test_bad_limits_are_refused_naming_the_option(name: str, value: float) -> None:
     with pytest.raises(ValueError, match=name):
         TrajectoryOptions(**{name: value})
+
+
+@pytest.mark.parametrize("name", ["max_velocity", "max_acceleration", "max_jerk"])
+def test_rates_below_a_micrometre_per_second_are_refused(name: str) -> None:
+    """A rate of 1e-300 made the motion last ~1e300 s (samples beyond any int)."""
+    with pytest.raises(ValueError, match=name):
+        TrajectoryOptions(**{name: 1e-300})
+    assert getattr(TrajectoryOptions(**{name: 1e-3}), name) == 1e-3
+
+
+def test_too_many_samples_is_an_error_naming_the_limits_before_sampling() -> None:
+    """max_velocity_mm_s 1e9 over max_step_mm 5 asks for 2e8 samples a second; the count
+    is refused before any array is made (the fuzz case allocated 25-28 million samples)."""
+    _, space = _bar()
+    path = np.array([_pose(space, (0, 0, 0)), _pose(space, (200, 0, 0))])
+    fast = TrajectoryOptions(max_velocity=1e9)
+    with pytest.raises(SampleLimitError) as e:
+        time_parameterize(space, path, fast)
+    msg = str(e.value)
+    assert msg.startswith("trajectory: ") and "\n" not in msg
+    for word in ("trajectory.max_samples = 100,000", "dt_s", "max_step_mm = 5", "1e+09"):
+        assert word in msg, msg
+    assert f"{MAX_SAMPLES:,}" in msg
+    # a count within the raised limit: sampled, exactly the count the error gives
+    slower = TrajectoryOptions(max_velocity=3e5, max_samples=100_000)
+    with pytest.raises(SampleLimitError) as e:
+        time_parameterize(space, path, slower)
+    count = int(str(e.value).split()[1].replace(",", ""))
+    assert 100_000 < count <= MAX_SAMPLES
+    tr = time_parameterize(space, path, TrajectoryOptions(max_velocity=3e5, max_samples=count))
+    assert len(tr.t) == count
+    with pytest.raises(SampleLimitError, match="max_samples = 1,000"):
+        time_parameterize(space, path, TrajectoryOptions(max_samples=1_000, dt=1e-4))
+
+
+@pytest.mark.parametrize("value", [1, MAX_SAMPLES + 1, 2.5, True])
+def test_sample_limit_range(value: object) -> None:
+    with pytest.raises(ValueError, match="max_samples"):
+        TrajectoryOptions(max_samples=value)  # type: ignore[arg-type]
 
 
 def test_rest_to_rest_reference_kept() -> None:
