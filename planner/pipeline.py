@@ -19,12 +19,13 @@ from numpy.typing import NDArray
 
 from geometry import pose as P
 from planner.motion import MotionValidator
+from planner.problem import locate_error
 from planner.rrt import PlannerOptions, PlanResult, Progress, solve
 from planner.se3 import SE3Space
 from planner.setup import Setup, prepare, static_box
 from planner.shortcut import ShortcutStats, path_length, shortcut
 from planner.smooth import SmoothReport, smooth_trajectory
-from planner.trajectory import Trajectory, rest_to_rest_duration
+from planner.trajectory import SampleLimitError, Trajectory, rest_to_rest_duration
 from planner.validity import CertifyOptions
 
 __all__ = [
@@ -207,15 +208,18 @@ def _trajectory(
     t3 = time.perf_counter()
     margin = max(opts.clearance, out.min_clearance_mm or 0.0)
     out.smooth_margin_mm = margin
-    traj, out.smooth = smooth_trajectory(
-        setup.world,
-        setup.space,
-        path,
-        setup.problem.trajectory,
-        head=out.release_segments,
-        tail=1,
-        margin=margin,
-    )
+    try:
+        traj, out.smooth = smooth_trajectory(
+            setup.world,
+            setup.space,
+            path,
+            setup.problem.trajectory,
+            head=out.release_segments,
+            tail=1,
+            margin=margin,
+        )
+    except SampleLimitError as e:  # the file's [trajectory] limits, or the command line's
+        raise SampleLimitError(locate_error(setup.problem, str(e))) from None
     out.timings["trajectory_s"] = time.perf_counter() - t3
     out.rest_to_rest_s = rest_to_rest_duration(setup.space, path, setup.problem.trajectory)
     out.motion_min_clearance_mm = min([*seg_clear, out.smooth.min_clearance], default=None)

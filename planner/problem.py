@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -59,6 +60,7 @@ from geometry.schema import (
     Vector,
     check_fields,
     check_value,
+    declared,
     docs_rows,
     option,
     parse_override,
@@ -83,6 +85,7 @@ __all__ = [
     "apply_settings",
     "options_table",
     "rotation_deg_to_quat",
+    "locate_error",
 ]
 
 #: keys of [start] and [goal] that give a pose (read here, not declared options)
@@ -174,6 +177,10 @@ class Problem:
     #: the PlannerOptions fields the file (or the command line) gave; the others are
     #: defaults, some of them derived from the problem's scale (planner.scale_defaults)
     planner_given: frozenset[str] = frozenset()
+    #: the problem-file keys (``planner.seed``, ``bounds.lo``) set on the command line
+    #: (``apply_settings``, ``apply_overrides``): errors about them name the option, not
+    #: the file (``locate_error``)
+    overridden: frozenset[str] = frozenset()
 
     @property
     def liftoff_mm(self) -> float:
@@ -315,11 +322,41 @@ def _with(problem: Problem, section: str, where: str, **changes: Any) -> Problem
     set count as given (``planner_given``)."""
     name = FIELDS[section]
     given = problem.planner_given | (frozenset(changes) if section == "planner" else frozenset())
+    keys = {f: opt.key for f, opt, _ in declared(SECTIONS[section])}
+    overridden = problem.overridden | {f"{section}.{keys[f]}" for f in changes}
     try:
         spec = replace(getattr(problem, name), **changes)
     except ValueError as e:
         raise InputError(f"{where}: {e}") from None
-    return replace(problem, **{name: spec}, planner_given=given)
+    return replace(problem, **{name: spec}, planner_given=given, overridden=overridden)
+
+
+#: the leading key of a problem-level error (``start: pose ... is outside the bounds``,
+#: ``planner.clearance_mm = 2: the goal is only ...``, ``trajectory: ... samples ...``)
+_LEADING_KEY = re.compile(r"^(goal approach|\w+(?:\.\w+)?)(?: = [^:]*)?: ")
+#: leading keys whose value only the file (or the scene) gives, never the command line
+_FILE_ONLY = ("start", "goal", "goal approach")
+#: every leading key ``locate_error`` knows: the sections and their declared keys
+_KEYS = frozenset(
+    [*_FILE_ONLY, *SECTIONS]
+    + [f"{sec}.{opt.key}" for sec, cls in SECTIONS.items() for _, opt, _ in declared(cls)]
+)
+
+
+def locate_error(problem: Problem, message: str) -> str:
+    """``message`` prefixed with the problem file's path when it begins with a
+    problem-level key (``start: ...``, ``bounds.around: ...``, ``planner.clearance_mm =
+    2: ...``) that the command line did not set (``Problem.overridden``: then the
+    message, naming the option, is right as it is); any other message unchanged."""
+    m = _LEADING_KEY.match(message)
+    if m is None or m.group(1) not in _KEYS:
+        return message
+    key = m.group(1)
+    if key not in _FILE_ONLY and any(
+        k == key or k.startswith(key + ".") for k in problem.overridden
+    ):
+        return message
+    return f"{problem.source}: {message}"
 
 
 def apply_overrides(

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from geometry import pose as P
 from geometry.errors import InputError
 from planner.goal import approach_pose, goal_pose
-from planner.problem import Problem
+from planner.problem import Problem, locate_error
 from planner.scale_defaults import Scale, ScaledDefaults, derive
 from planner.se3 import SE3Space
 from planner.validity import SceneWorld
@@ -296,8 +296,18 @@ def check_clearance(
 
 
 def prepare(problem: Problem) -> Setup:
-    """Load the world; resolve bounds, start, release, goal and approach (else InputError);
-    the planner's lengths not given are derived from the problem's scale."""
+    """Load the world; resolve bounds, start, release, goal and approach (else InputError,
+    prefixed with the problem file where its leading key came from the file:
+    ``planner.problem.locate_error``); the planner's lengths not given are derived from
+    the problem's scale."""
+    try:
+        return _prepare(problem)
+    except InputError as e:
+        raise InputError(locate_error(problem, str(e))) from None
+
+
+def _prepare(problem: Problem) -> Setup:
+    """``prepare`` without the errors' file prefix."""
     from planner.world_checks import world_record
 
     t0 = time.perf_counter()

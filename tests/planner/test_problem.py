@@ -9,7 +9,13 @@ import pytest
 
 from geometry.errors import InputError
 from planner.pipeline import prepare
-from planner.problem import apply_overrides, apply_settings, load_problem, rotation_deg_to_quat
+from planner.problem import (
+    apply_overrides,
+    apply_settings,
+    load_problem,
+    locate_error,
+    rotation_deg_to_quat,
+)
 from scripts import plan as plan_cli
 from tests.planner.scenes import box, cubes, write_scene
 
@@ -261,6 +267,44 @@ def test_a_piece_inside_an_obstacle_is_refused(
     pieces_scene: Path, tmp_path: Path, edit: tuple[str, str], words: list[str]
 ) -> None:
     _assert_refused(pieces_scene, tmp_path, edit, words)
+
+
+def _refusal(problem) -> str:
+    with pytest.raises(InputError) as e:
+        prepare(problem)
+    assert "\n" not in str(e.value)
+    return str(e.value)
+
+
+def test_problem_level_errors_name_the_file_unless_the_command_line_set_the_key(
+    scene: Path, tmp_path: Path
+) -> None:
+    """``start: pose ... outside the bounds`` named the key, not the file it came from;
+    a key set with --set keeps the option's name alone."""
+    far = _write(tmp_path, BASE.format(scene=scene).replace("[-100.0, 0.0", "[-300.0, 0.0"))
+    assert _refusal(load_problem(far)).startswith(f"{far}: start: pose ")
+    path = _write(tmp_path, BASE.format(scene=scene))
+    tight = apply_settings(load_problem(path), ["bounds.lo=-50,-200,-200"])
+    assert _refusal(tight).startswith(f"{path}: start: pose ")  # the start: the file's
+    text = BASE.format(scene=scene) + "[planner]\nclearance_mm = 95.0\n"
+    path = _write(tmp_path, text)
+    assert _refusal(load_problem(path)).startswith(f"{path}: planner.clearance_mm = 95: ")
+    prob = apply_settings(load_problem(_write(tmp_path, BASE.format(scene=scene))),
+                          ["planner.clearance_mm=95"])  # fmt: skip
+    assert _refusal(prob).startswith("planner.clearance_mm = 95: ")
+    prob = apply_settings(load_problem(path), ["bounds.around=ghost"])
+    assert _refusal(prob).startswith("bounds.around: body 'ghost'")
+
+
+def test_locate_error_knows_only_problem_keys(scene: Path, tmp_path: Path) -> None:
+    prob = apply_settings(load_problem(_write(tmp_path, BASE.format(scene=scene))),
+                          ["trajectory.dt_s=0.5"])  # fmt: skip
+    src = str(prob.source)
+    assert locate_error(prob, "start.toml: not found") == "start.toml: not found"
+    assert locate_error(prob, "goal approach: pose x") == f"{src}: goal approach: pose x"
+    assert locate_error(prob, "trajectory: 9 samples") == "trajectory: 9 samples"
+    assert locate_error(prob, "bounds: no static bodies") == f"{src}: bounds: no static bodies"
+    assert locate_error(prob, "moving: x") == "moving: x"
 
 
 def test_a_body_of_pieces_prepares(pieces_scene: Path, tmp_path: Path) -> None:
