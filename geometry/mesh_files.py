@@ -15,6 +15,13 @@ OMPL.app reads meshes with assimp (flags GenNormals | Triangulate | JoinIdentica
 every triangle kept) and the vertex mean with its count. trimesh's own COLLADA loader
 ignores the up axis, the unit and ``<lines>``, so COLLADA is read here with pycollada.
 Meshes are open triangle soups in general: no watertightness is assumed or enforced.
+
+Limits (explicit, so no file can exhaust memory or carry a coordinate the collision
+libraries cannot take): a file of at most ``MAX_MESH_BYTES`` (checked before parsing),
+at most ``MAX_MESH_TRIANGLES`` triangles, and every vertex finite and within
+``MAX_COORDINATE_MM`` of the origin on each axis (``geometry.schema``'s bound on every
+coordinate, here in the file's units after COLLADA's unit and up axis); each refused
+with an ``InputError`` naming the file.
 """
 
 from __future__ import annotations
@@ -28,8 +35,16 @@ import trimesh
 from numpy.typing import NDArray
 
 from geometry.errors import InputError
+from geometry.schema import MAX_COORDINATE_MM
 
 Array = NDArray[np.float64]
+
+#: the largest mesh file read (bytes): 256 MiB, a binary STL of 5 million triangles; the
+#: parsers hold several times a file's size while they read it
+MAX_MESH_BYTES = 256 << 20
+#: the most triangles one mesh file may hold (the SM-465's heaviest body has 6,000; a
+#: collision model takes about 1 KiB per triangle)
+MAX_MESH_TRIANGLES = 2_000_000
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply", ".off", ".3mf", ".dae")
 #: assimp's JoinIdenticalVertices tolerance on normals and texture coordinates
@@ -88,8 +103,16 @@ def load_mesh_file(path: str | os.PathLike[str]) -> MeshFile:
         )
     if not p.is_file():
         raise InputError(f"{p}: mesh file not found")
+    size = p.stat().st_size
+    if size > MAX_MESH_BYTES:
+        raise InputError(
+            f"{p}: {size:,} bytes, more than a mesh file may have ({MAX_MESH_BYTES:,}, "
+            f"geometry.mesh_files.MAX_MESH_BYTES)"
+        )
     try:
-        parts = _dae_parts(p) if suffix == ".dae" else _trimesh_parts(p)
+        # a vertex of inf or 1e300 makes the normals overflow: refused below, silently
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            parts = _dae_parts(p) if suffix == ".dae" else _trimesh_parts(p)
     except InputError:
         raise
     except Exception as exc:  # parsers raise many types; one located message for all
@@ -100,9 +123,17 @@ def load_mesh_file(path: str | os.PathLike[str]) -> MeshFile:
 
 def _assemble(path: Path, parts: list[_Part]) -> MeshFile:
     """Join the parts into one MeshFile (triangles merged, assimp's vertex statistics)."""
-    tris = [t for part in parts for t in part.triangles]
-    if not tris:
+    count = sum(len(part.triangles) for part in parts)
+    if count == 0:
         raise InputError(f"{path}: the file has no triangle")
+    if count > MAX_MESH_TRIANGLES:
+        raise InputError(
+            f"{path}: {count:,} triangles, more than a mesh file may have "
+            f"({MAX_MESH_TRIANGLES:,}, geometry.mesh_files.MAX_MESH_TRIANGLES)"
+        )
+    for part in parts:
+        _check_vertices(path, part.corners)
+    tris = [t for part in parts for t in part.triangles]
     kept = [_joined_positions(part.corners, part.attributes) for part in parts]
     kept = [k for k in kept if len(k)]
     allkept = np.vstack(kept)
@@ -116,6 +147,27 @@ def _assemble(path: Path, parts: list[_Part]) -> MeshFile:
         vertex_count=int(len(allkept)),
         mesh_count=len(parts),
     )
+
+
+def _check_vertices(path: Path, corners: Array) -> None:
+    """InputError naming ``path`` and the first vertex that is not finite or lies beyond
+    ``MAX_COORDINATE_MM`` on an axis."""
+    c = np.asarray(corners, dtype=np.float64).reshape(-1, 3)
+    bad = ~np.isfinite(c).all(axis=1)
+    if bad.any():
+        v = c[int(np.flatnonzero(bad)[0])]
+        raise InputError(f"{path}: a vertex is not finite: {_vec(v)}")
+    far = np.abs(c).max(axis=1) > MAX_COORDINATE_MM
+    if far.any():
+        v = c[int(np.flatnonzero(far)[0])]
+        raise InputError(
+            f"{path}: vertex {_vec(v)} lies beyond ±{MAX_COORDINATE_MM:g} on an axis "
+            f"(file units; the bound on every coordinate, geometry.schema.MAX_COORDINATE_MM)"
+        )
+
+
+def _vec(v: Array) -> str:
+    return "[" + ", ".join(f"{float(x):g}" for x in v) + "]"
 
 
 def _joined_positions(corners: Array, attributes: Array) -> Array:
@@ -267,4 +319,12 @@ def _trimesh_part(mesh: trimesh.Trimesh, path: Path) -> _Part:
     return _Part(vertices[used], normals[used], triangles)
 
 
-__all__ = ["MeshFile", "MESH_SUFFIXES", "load_mesh_file", "face_normals", "UP_AXIS_TO_Y"]
+__all__ = [
+    "MeshFile",
+    "MESH_SUFFIXES",
+    "MAX_MESH_BYTES",
+    "MAX_MESH_TRIANGLES",
+    "load_mesh_file",
+    "face_normals",
+    "UP_AXIS_TO_Y",
+]

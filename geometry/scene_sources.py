@@ -47,6 +47,7 @@ from geometry.formats.scene_json import (
     read_scene,
 )
 from geometry.pose import pose_to_matrix
+from geometry.schema import MAX_COORDINATE_MM
 from geometry.text_input import parse_toml, read_text_file
 
 __all__ = [
@@ -155,6 +156,16 @@ def _mesh_body(path: Path, where: str, name: str, entry: dict[str, Any]) -> Scen
         raise InputError(f"{where}.color must be 3 or 4 numbers in 0..1, got {color!r}")
     rgba = (*(float(c) for c in color), 1.0)[:4]
     mesh = load_mesh_file(path.parent / mesh_name).mesh.copy()
+    local = np.asarray(mesh.vertices, dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):  # a scale of 1e300: inf, refused
+        world = (float(scale) * local) @ placement[:3, :3].T + placement[:3, 3]
+        reach = float(np.abs(world).max()) if len(world) else 0.0
+    if not reach <= MAX_COORDINATE_MM:  # inf and nan too
+        raise InputError(
+            f"{where}: mesh {mesh_name!r} scaled by {float(scale):g} and placed reaches "
+            f"{reach:.6g} mm on an axis, beyond ±{MAX_COORDINATE_MM:g} mm (check "
+            f"{where.split(': ')[-1]}.scale and its placement)"
+        )
     if scale != 1.0:
         mesh.apply_scale(float(scale))
     return SceneBody(name, mesh, placement, rgba)  # type: ignore[arg-type]

@@ -136,6 +136,64 @@ def test_bad_mesh_files_give_one_located_line(
     assert needle in message and str(path) in message and "\n" not in message
 
 
+def _tri_file(path: Path, corner: str) -> Path:
+    """A one-triangle file of ``path``'s format with ``corner`` (text) as its first vertex."""
+    if path.suffix == ".obj":
+        path.write_text(f"v {corner}\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    else:
+        path.write_text(f"OFF\n3 1 0\n{corner}\n1 0 0\n0 1 0\n3 0 1 2\n")
+    return path
+
+
+@pytest.mark.parametrize("suffix", [".off", ".obj"])
+@pytest.mark.parametrize(
+    ("corner", "needle"),
+    [
+        ("nan 0 0", "a vertex is not finite: [nan, 0, 0]"),
+        ("0 inf 0", "a vertex is not finite"),
+        ("0 0 1e300", "vertex [0, 0, 1e+300] lies beyond ±1e+06"),
+        ("-1000001 0 0", "beyond ±1e+06 on an axis"),
+    ],
+)
+def test_vertices_must_be_finite_and_within_the_coordinate_bound(
+    tmp_path: Path, suffix: str, corner: str, needle: str
+) -> None:
+    path = _tri_file(tmp_path / f"t{suffix}", corner)
+    with pytest.raises(InputError) as err:
+        load_mesh_file(path)
+    message = str(err.value)
+    assert message.startswith(f"{path}: ") and needle in message and "\n" not in message
+    assert load_mesh_file(_tri_file(tmp_path / f"ok{suffix}", "-1000000 0 0")).mesh.faces.shape == (
+        1,
+        3,
+    )
+
+
+def test_stl_with_a_nan_vertex_is_refused(tmp_path: Path) -> None:
+    mesh = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
+    data = bytearray(trimesh.exchange.stl.export_stl(mesh))
+    data[84 + 12 : 84 + 16] = np.float32(np.nan).tobytes()  # the first vertex's x
+    path = tmp_path / "nan.stl"
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError, match="a vertex is not finite"):
+        load_mesh_file(path)
+
+
+def test_size_and_triangle_limits(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import geometry.mesh_files as mf
+
+    path = tmp_path / "box.stl"
+    _box().export(path)
+    monkeypatch.setattr(mf, "MAX_MESH_TRIANGLES", 11)
+    with pytest.raises(InputError, match=r"12 triangles, more than a mesh file may have \(11"):
+        load_mesh_file(path)
+    monkeypatch.setattr(mf, "MAX_MESH_TRIANGLES", 12)
+    assert len(load_mesh_file(path).mesh.faces) == 12
+    monkeypatch.setattr(mf, "MAX_MESH_BYTES", path.stat().st_size - 1)
+    with pytest.raises(InputError, match="bytes, more than a mesh file may have"):
+        load_mesh_file(path)
+
+
 def _assimp(runner: Path, paths: list[Path]) -> list[dict]:
     out = subprocess.run(
         [str(runner), "--describe", *map(str, paths)],

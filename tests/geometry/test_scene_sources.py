@@ -96,6 +96,27 @@ def test_deeply_nested_scene_toml_is_a_located_error(tmp_path: Path) -> None:
     assert str(e.value).startswith(f"{path}: ")
 
 
+@pytest.mark.parametrize(
+    ("extra", "reach"),
+    [
+        ("scale = 1e300", "reaches 1e+301 mm"),
+        ("scale = 1e6", "mm on an axis"),
+        ("position = [1e6, 0, 0]", ""),
+    ],
+)
+def test_placed_meshes_stay_within_the_coordinate_bound(
+    tmp_path: Path, extra: str, reach: str
+) -> None:
+    _tetra().export(tmp_path / "t.stl")
+    path = _write(tmp_path, f'[[bodies]]\nname = "t"\nmesh = "t.stl"\n{extra}\n')
+    with pytest.raises(InputError) as e:
+        read_scene_source(path)
+    msg = str(e.value)
+    assert msg.startswith(f"{path}: bodies[0]: mesh 't.stl' scaled by ") and reach in msg
+    assert "beyond ±1e+06 mm (check bodies[0].scale and its placement)" in msg
+    assert "\n" not in msg
+
+
 def test_duplicate_names_and_missing_bodies(tmp_path: Path) -> None:
     _tetra().export(tmp_path / "t.stl")
     twice = '[[bodies]]\nname = "t"\nmesh = "t.stl"\n' * 2
