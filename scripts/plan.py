@@ -184,6 +184,9 @@ def main(argv: list[str] | None = None) -> int:
     bar = _Bar(not args.no_progress)
     try:
         outcome = run(setup, bar)
+    except InputError as e:  # limits only the found path reaches (trajectory.max_samples)
+        print(f"plan: error: {e}", file=sys.stderr)
+        return 2
     finally:
         bar.close()
     total = time.perf_counter() - t0

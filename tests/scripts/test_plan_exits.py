@@ -160,3 +160,48 @@ def test_a_signal_mid_plan_is_one_line_and_leaves_nothing(
     assert _last_line(r.stderr) == f"plan: {word}"
     assert sorted(p.name for p in out.iterdir()) == ["path.csv"]
     assert (out / "path.csv").read_text() == "earlier run\n"
+
+
+@pytest.fixture(scope="module")
+def open_field(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A problem solved at once: a cube moved 200 mm past a block far off its line."""
+    folder = tmp_path_factory.mktemp("field")
+    block = box((20.0, 20.0, 20.0))
+    block.apply_translation((0.0, 150.0, 0.0))
+    scene = write_scene(
+        folder, {"cube": (box((10.0, 10.0, 10.0)), np.eye(4)), "block": (block, np.eye(4))}
+    )
+    problem = folder / "problem.toml"
+    problem.write_text(
+        f'scene = "{scene}"\nmoving = "cube"\n[world]\nworkbench = false\n'
+        "[start]\nposition = [-100.0, 0.0, 0.0]\n[goal]\nposition = [100.0, 0.0, 0.0]\n"
+        "[bounds]\nlo = [-200.0, -200.0, -200.0]\nhi = [200.0, 200.0, 200.0]\n"
+        "[trajectory]\nmax_velocity_mm_s = 1e9\n"
+    )
+    return problem
+
+
+@pytest.mark.parametrize("from_file", [True, False])
+def test_too_many_trajectory_samples_is_one_line_exit_2_and_nothing_written(
+    open_field: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], from_file: bool
+) -> None:
+    """The sample limit is met after the path is found: ``main`` itself (as the fuzz
+    harness's server calls it, without ``cli.run``) returns 2 with one error line, which
+    names the problem file when the limit came from it, the option alone after --set."""
+    problem = open_field
+    extra = []
+    if not from_file:
+        problem = tmp_path / "p.toml"
+        problem.write_text(open_field.read_text().replace("max_velocity_mm_s = 1e9\n", ""))
+        extra = ["--set", "trajectory.max_velocity_mm_s=1e9"]
+    out = tmp_path / "out"
+    capsys.readouterr()
+    code = plan_cli.main(
+        ["--no-render", "--no-progress", "--problem", str(problem), "--out", str(out), *extra]
+    )
+    err = capsys.readouterr().err
+    assert code == 2, err
+    line = _last_line(err)
+    prefix = f"plan: error: {problem}: trajectory: " if from_file else "plan: error: trajectory: "
+    assert line.startswith(prefix) and "more than trajectory.max_samples = 100,000" in line, line
+    assert not (out / "trajectory.csv").exists() and not (out / "plan.json").exists()
