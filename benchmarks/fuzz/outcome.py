@@ -5,7 +5,9 @@ result (exit 0, valid output) or in one line on stderr,
 ``make_meshes: error: FILE:LINE:COL: ...`` for OpenSCAD input (the command's name first,
 ``scripts.cli``; lines without it are accepted too), with exit code 2, within the time
 and memory limits. Lines the program under test prints on purpose (OpenSCAD ``ECHO:``
-lines) are not error lines.
+lines, and a command's own progress lines, ``plan: lengths derived ...``, before an
+error that only planning can meet, such as ``trajectory.max_samples``) are not error
+lines; its ``NAME: error:`` lines always are.
 """
 
 from __future__ import annotations
@@ -37,9 +39,18 @@ LOCATED = re.compile(_PREFIX + r".+?:\d+:\d+: \S")
 _MEMORY_SIGNS = ("MemoryError", "std::bad_alloc", "Cannot allocate memory")
 
 
+#: a progress line of one of our commands (``plan: seed 1, ...``), not its error line
+_PROGRESS = re.compile(r"^(?:plan|verify|render|make_meshes): (?!error: )")
+
+
 def error_lines(stderr: str) -> list[str]:
-    """The lines of ``stderr`` that are not deliberate output (``ECHO:`` lines)."""
-    return [x for x in stderr.splitlines() if x.strip() and not x.startswith("ECHO:")]
+    """The lines of ``stderr`` that are not deliberate output (``ECHO:`` lines and our
+    commands' progress lines)."""
+    return [
+        x
+        for x in stderr.splitlines()
+        if x.strip() and not x.startswith("ECHO:") and not _PROGRESS.match(x)
+    ]
 
 
 def classify(

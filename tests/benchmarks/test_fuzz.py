@@ -12,7 +12,7 @@ import pytest
 
 from benchmarks.fuzz import files, mutator, scad
 from benchmarks.fuzz.campaign import Settings, report_markdown, run_campaign
-from benchmarks.fuzz.outcome import OUTCOMES, classify, message_kind
+from benchmarks.fuzz.outcome import OUTCOMES, classify, error_lines, message_kind
 from benchmarks.fuzz.process import ForkServer, Limits, run_exec
 from benchmarks.fuzz.registry import kinds
 from tests.conftest import REPO
@@ -67,6 +67,21 @@ def test_forked_runs_are_isolated_and_classified(server: ForkServer, tmp_path: P
 def test_fresh_process_runs_match(tmp_path: Path, what: str):
     result = run_exec(MODULE, [what], REPO, dict(os.environ), limits_for(what), tmp_path / "io")
     assert classify(result, REPORT_BYTES)[0] == EXPECTED[what]
+
+
+def test_progress_lines_are_not_error_lines() -> None:
+    """plan's progress lines before an error only planning meets (trajectory.max_samples)
+    are deliberate output, like ECHO:; error lines and anything else still count."""
+    err = (
+        "plan: cube in s.json: rrtconnect, seed 1\nECHO: 1\n"
+        "plan: error: p.toml: trajectory: 9 samples\n"
+    )
+    assert error_lines(err) == ["plan: error: p.toml: trajectory: 9 samples"]
+    twice = "plan: error: a\nplan: error: b\n"
+    assert len(error_lines(twice)) == 2
+    warned = "x.py:3: RuntimeWarning: overflow\n  y = a * b\nplan: error: c\n"
+    assert len(error_lines(warned)) == 3
+    assert len(error_lines("planner: x\nplan: error: c\n")) == 2
 
 
 def test_bad_output_is_its_own_outcome(server: ForkServer, tmp_path: Path):
