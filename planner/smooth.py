@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,9 @@ from planner.trajectory import (
     plan_motion,
     sample_motion,
 )
+
+if TYPE_CHECKING:
+    from geometry.collision import CollisionWorld
 
 __all__ = ["SmoothReport", "certify_blend", "smooth_trajectory", "TUBE_FRACTION"]
 
@@ -60,7 +63,7 @@ class BlendCurve(MotionCurve):
     """A blend as the curve ``s -> pose(t0 + s * duration)``, s in [0, 1], with the bound
     ``speed * duration`` on body-point motion per unit of s."""
 
-    def __init__(self, world: Any, space: SE3Space, blend: Blend) -> None:
+    def __init__(self, world: CollisionWorld, space: SE3Space, blend: Blend) -> None:
         """The curve of ``blend`` (in ``space``) in ``world``."""
         self.space = space
         self.blend = blend
@@ -79,7 +82,7 @@ class BlendCurve(MotionCurve):
 
 
 def certify_blend(
-    world: Any,
+    world: CollisionWorld,
     space: SE3Space,
     blend: Blend,
     margin: float = 0.0,
@@ -127,7 +130,7 @@ CLEARANCE_LADDER = tuple(float(2.0 ** (k / 4.0)) for k in range(-16, 17))
 BLEND_PRECHECK_MM = 8.0
 
 
-def _clearance_above(world: Any, pose: Array, margin: float) -> tuple[float, int]:
+def _clearance_above(world: CollisionWorld, pose: Array, margin: float) -> tuple[float, int]:
     """A certified lower bound on the clearance above ``margin`` at ``pose`` (mm; 0 when
     not even the ladder's first rung clears) from a few cheap threshold tests, and the
     number of tests made."""
@@ -145,7 +148,7 @@ def _clearance_above(world: Any, pose: Array, margin: float) -> tuple[float, int
 
 
 def _corner_allowances(
-    world: Any, path: Array, margin: float, corners: list[int] | None = None
+    world: CollisionWorld, path: Array, margin: float, corners: list[int] | None = None
 ) -> tuple[Array, int]:
     """``TUBE_FRACTION`` of the certified clearance above the margin at each of the
     ``corners`` (default: every interior waypoint; 0 elsewhere), and the threshold tests
@@ -160,7 +163,7 @@ def _corner_allowances(
 
 
 def smooth_trajectory(
-    world: Any,
+    world: CollisionWorld,
     space: SE3Space,
     path: Array,
     opts: TrajectoryOptions,
