@@ -11,11 +11,17 @@ was measured (the workbench's depth is exact for any body: it is a half-space).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from geometry.collision.meshes import WORKBENCH
 from geometry.errors import InputError
 from geometry.scene_sources import source_kind
+
+if TYPE_CHECKING:
+    from geometry.collision import CollisionWorld
+    from geometry.collision.contacts import ContactReport
+    from planner.problem import Problem
+    from planner.world_setup import BuiltWorld
 
 __all__ = ["SURFACE_CHECKS", "check_start_contact", "surface_note", "world_record"]
 
@@ -32,7 +38,7 @@ def _are(names: list[str]) -> str:
     return f"{', '.join(names)} {'is an open surface' if len(names) == 1 else 'are open surfaces'}"
 
 
-def surface_note(world: Any) -> str | None:
+def surface_note(world: CollisionWorld) -> str | None:
     """One line on the open surfaces of ``world`` (None when every body is a solid)."""
     opened = world.open_meshes
     if not opened:
@@ -40,7 +46,7 @@ def surface_note(world: Any) -> str | None:
     return f"{_are(opened)} (not closed solids): checked by {SURFACE_CHECKS}; {NOT_CHECKED}"
 
 
-def check_start_contact(world: Any, report: Any) -> None:
+def check_start_contact(world: CollisionWorld, report: ContactReport) -> None:
     """InputError for a colliding start that no release can leave: below the workbench
     top (by its exact depth), penetrating a solid (by its exact volume), or touching an
     open surface (which cannot be told from penetrating it). Returns when the start only
@@ -70,7 +76,7 @@ def check_start_contact(world: Any, report: Any) -> None:
         )
 
 
-def world_record(problem: Any, built: Any) -> dict[str, Any]:
+def world_record(problem: Problem, built: BuiltWorld) -> dict[str, Any]:
     """plan.json's ``world``: the options, the scene source and its kind, the workbench
     top used (None: no workbench), the open surfaces and what was checked on them."""
     world = built.world
