@@ -22,10 +22,21 @@ from __future__ import annotations
 
 import random
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import partial
 
-__all__ = ["EXTREME_VALUES", "MUTATIONS", "Syntax", "mutate", "mutate_bytes"]
+__all__ = [
+    "EXTREME_VALUES",
+    "MUTATIONS",
+    "Syntax",
+    "apply_mutations",
+    "mutate",
+    "mutate_bytes",
+    "mutate_line",
+    "splice",
+    "line_column",
+]
 
 EXTREME_VALUES = (
     "1e300",
@@ -63,11 +74,13 @@ _NUMBER = re.compile(r"(?<![A-Za-z0-9_.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+
 _STRING_OR_NAME = re.compile(r'"(?:[^"\\\n]|\\.)*"|(?<![A-Za-z0-9_])[A-Za-z_][A-Za-z0-9_]*')
 
 
-def _splice(text: str, start: int, end: int, new: str) -> str:
+def splice(text: str, start: int, end: int, new: str) -> str:
+    """``text`` with ``text[start:end]`` replaced by ``new``."""
     return text[:start] + new + text[end:]
 
 
-def _where(text: str, offset: int) -> str:
+def line_column(text: str, offset: int) -> str:
+    """``line:column`` (1-based) of ``offset`` in ``text``, for a mutation's description."""
     line = text.count("\n", 0, offset) + 1
     return f"{line}:{offset - text.rfind(chr(10), 0, offset)}"
 
@@ -79,8 +92,8 @@ def mutate_number(rng: random.Random, text: str, syntax: Syntax) -> tuple[str, s
         return text, "number: none"
     m = rng.choice(found)
     value = rng.choice(EXTREME_VALUES)
-    return _splice(text, m.start(), m.end(), value), (
-        f"number {m.group()[:20]!r}->{value} @{_where(text, m.start())}"
+    return splice(text, m.start(), m.end(), value), (
+        f"number {m.group()[:20]!r}->{value} @{line_column(text, m.start())}"
     )
 
 
@@ -91,12 +104,12 @@ def mutate_token(rng: random.Random, text: str, syntax: Syntax) -> tuple[str, st
         return text, "token: none"
     m = rng.choice(tokens)
     op = rng.choice(("delete", "duplicate", "swap"))
-    where = _where(text, m.start())
+    where = line_column(text, m.start())
     if op == "delete":
-        return _splice(text, m.start(), m.end(), ""), f"token delete {m.group()[:20]!r} @{where}"
+        return splice(text, m.start(), m.end(), ""), f"token delete {m.group()[:20]!r} @{where}"
     if op == "duplicate":
         new = m.group() + rng.choice(("", " ", ",")) + m.group()
-        return _splice(text, m.start(), m.end(), new), f"token dup {m.group()[:20]!r} @{where}"
+        return splice(text, m.start(), m.end(), new), f"token dup {m.group()[:20]!r} @{where}"
     a, b = sorted((m, rng.choice(tokens)), key=lambda t: t.start())
     if a.start() == b.start():
         return text, "token swap: same"
@@ -130,10 +143,10 @@ def mutate_bracket(rng: random.Random, text: str, syntax: Syntax) -> tuple[str, 
     spots = [i for i, c in enumerate(text) if c in syntax.separators]
     if spots and rng.random() < 0.5:
         i = rng.choice(spots)
-        return _splice(text, i, i + 1, ""), f"separator delete {text[i]!r} @{_where(text, i)}"
+        return splice(text, i, i + 1, ""), f"separator delete {text[i]!r} @{line_column(text, i)}"
     i = rng.randrange(len(text) + 1)
     c = rng.choice(syntax.separators)
-    return _splice(text, i, i, c), f"separator insert {c!r} @{_where(text, i)}"
+    return splice(text, i, i, c), f"separator insert {c!r} @{line_column(text, i)}"
 
 
 def mutate_nesting(rng: random.Random, text: str, syntax: Syntax) -> tuple[str, str]:
@@ -144,8 +157,8 @@ def mutate_nesting(rng: random.Random, text: str, syntax: Syntax) -> tuple[str, 
     m = rng.choice(found)
     depth = rng.choice(NESTING_DEPTHS)
     o, c = syntax.nesting
-    return _splice(text, m.start(), m.end(), o * depth + m.group() + c * depth), (
-        f"nesting x{depth} @{_where(text, m.start())}"
+    return splice(text, m.start(), m.end(), o * depth + m.group() + c * depth), (
+        f"nesting x{depth} @{line_column(text, m.start())}"
     )
 
 
@@ -157,7 +170,7 @@ def mutate_name(rng: random.Random, text: str, syntax: Syntax) -> tuple[str, str
     m = rng.choice(found)
     long = "n" * 100_000
     new = f'"{long}"' if m.group().startswith('"') else long
-    return _splice(text, m.start(), m.end(), new), f"name {m.group()[:20]!r} long"
+    return splice(text, m.start(), m.end(), new), f"name {m.group()[:20]!r} long"
 
 
 def mutate_bytes(rng: random.Random, data: bytes) -> tuple[bytes, str]:
@@ -193,19 +206,35 @@ MUTATIONS: dict[str, tuple[float, TextMutation | None]] = {
 }
 
 
-def mutate(rng: random.Random, text: str, syntax: Syntax) -> tuple[bytes, list[str]]:
-    """``text`` after one to three mutations drawn from ``MUTATIONS``; their descriptions."""
-    names = list(MUTATIONS)
-    weights = [MUTATIONS[n][0] for n in names]
+def apply_mutations(
+    rng: random.Random,
+    text: str,
+    table: Mapping[str, tuple[float, Callable[[random.Random, str], tuple[str, str]] | None]],
+) -> tuple[bytes, list[str]]:
+    """``text`` after one to three mutations drawn by weight from ``table`` (name ->
+    (weight, text mutation; None for ``mutate_bytes`` on the encoded text, applied last));
+    the encoded result and the mutations' descriptions."""
+    names = list(table)
+    weights = [table[n][0] for n in names]
     chosen = rng.choices(names, weights, k=rng.choice((1, 1, 1, 2, 3)))
     done: list[str] = []
     for name in chosen:
-        fn = MUTATIONS[name][1]
+        fn = table[name][1]
         if fn is not None:
-            text, what = fn(rng, text, syntax)
+            text, what = fn(rng, text)
             done.append(what)
     data = text.encode("utf-8")
-    if "bytes" in chosen:
+    if None in (table[n][1] for n in chosen):
         data, what = mutate_bytes(rng, data)
         done.append(what)
     return data, done
+
+
+def mutate(rng: random.Random, text: str, syntax: Syntax) -> tuple[bytes, list[str]]:
+    """``text`` after one to three mutations drawn from ``MUTATIONS`` in ``syntax``; their
+    descriptions (``apply_mutations``)."""
+    table = {
+        name: (weight, None if fn is None else partial(fn, syntax=syntax))
+        for name, (weight, fn) in MUTATIONS.items()
+    }
+    return apply_mutations(rng, text, table)

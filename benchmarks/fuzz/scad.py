@@ -24,10 +24,11 @@ import random
 import re
 import shutil
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 from benchmarks.fuzz.kinds import Case, InputKind
-from benchmarks.fuzz.mutator import mutate_bytes
+from benchmarks.fuzz.mutator import Syntax, apply_mutations, line_column, mutate_line, splice
 
 REPO = Path(__file__).resolve().parents[2]
 CORPUS_ROOTS = ("scad", "tests/geometry/openscad/scad", "tests/geometry/openscad/data")
@@ -66,15 +67,6 @@ def _pick(rng: random.Random, matches: list[re.Match[str]]) -> re.Match[str] | N
     return rng.choice(matches) if matches else None
 
 
-def _splice(text: str, start: int, end: int, new: str) -> str:
-    return text[:start] + new + text[end:]
-
-
-def _where(text: str, offset: int) -> str:
-    line = text.count("\n", 0, offset) + 1
-    return f"{line}:{offset - text.rfind(chr(10), 0, offset)}"
-
-
 # ---- text mutations: (rng, text) -> (text, description) ------------------------------
 
 
@@ -84,8 +76,8 @@ def mutate_number(rng: random.Random, text: str) -> tuple[str, str]:
     if m is None:
         return text, "number: none"
     value = rng.choice(EXTREME_NUMBERS)
-    where = _where(text, m.start())
-    return _splice(text, m.start(), m.end(), value), f"number {m.group()!r}->{value} @{where}"
+    where = line_column(text, m.start())
+    return splice(text, m.start(), m.end(), value), f"number {m.group()!r}->{value} @{where}"
 
 
 def mutate_special(rng: random.Random, text: str) -> tuple[str, str]:
@@ -96,8 +88,8 @@ def mutate_special(rng: random.Random, text: str) -> tuple[str, str]:
     if calls and rng.random() < 0.6:
         m = rng.choice(calls)
         new = f"{m.group()}{name} = {value}, "
-        where = _where(text, m.start())
-        return _splice(text, m.start(), m.end(), new), f"special {name}={value} in call @{where}"
+        where = line_column(text, m.start())
+        return splice(text, m.start(), m.end(), new), f"special {name}={value} in call @{where}"
     return f"{name} = {value};\n{text}", f"special {name}={value} global"
 
 
@@ -108,12 +100,12 @@ def mutate_token(rng: random.Random, text: str) -> tuple[str, str]:
         return text, "token: none"
     m = rng.choice(tokens)
     op = rng.choice(("delete", "duplicate", "swap"))
-    where = _where(text, m.start())
+    where = line_column(text, m.start())
     if op == "delete":
-        return _splice(text, m.start(), m.end(), ""), f"token delete {m.group()[:20]!r} @{where}"
+        return splice(text, m.start(), m.end(), ""), f"token delete {m.group()[:20]!r} @{where}"
     if op == "duplicate":
         new = m.group() + " " + m.group()
-        return _splice(text, m.start(), m.end(), new), f"token dup {m.group()[:20]!r} @{where}"
+        return splice(text, m.start(), m.end(), new), f"token dup {m.group()[:20]!r} @{where}"
     other = rng.choice(tokens)
     a, b = sorted((m, other), key=lambda t: t.start())
     if a.start() == b.start():
@@ -123,27 +115,15 @@ def mutate_token(rng: random.Random, text: str) -> tuple[str, str]:
     return swapped, f"token swap {a.group()[:10]!r}<->{b.group()[:10]!r} @{where}"
 
 
-def mutate_line(rng: random.Random, text: str) -> tuple[str, str]:
-    """Delete or duplicate a line (or a block of up to 5)."""
-    lines = text.split("\n")
-    i = rng.randrange(len(lines))
-    n = rng.choice((1, 1, 2, 5))
-    if rng.random() < 0.5:
-        del lines[i : i + n]
-        return "\n".join(lines), f"line delete {i + 1}+{n}"
-    lines[i:i] = lines[i : i + n]
-    return "\n".join(lines), f"line dup {i + 1}+{n}"
-
-
 def mutate_bracket(rng: random.Random, text: str) -> tuple[str, str]:
     """Delete or insert a bracket, semicolon or comma."""
     spots = [i for i, c in enumerate(text) if c in _BRACKETS]
     if spots and rng.random() < 0.5:
         i = rng.choice(spots)
-        return _splice(text, i, i + 1, ""), f"bracket delete {text[i]!r} @{_where(text, i)}"
+        return splice(text, i, i + 1, ""), f"bracket delete {text[i]!r} @{line_column(text, i)}"
     i = rng.randrange(len(text) + 1)
     c = rng.choice(_BRACKETS)
-    return _splice(text, i, i, c), f"bracket insert {c!r} @{_where(text, i)}"
+    return splice(text, i, i, c), f"bracket insert {c!r} @{line_column(text, i)}"
 
 
 def mutate_nesting(rng: random.Random, text: str) -> tuple[str, str]:
@@ -154,7 +134,7 @@ def mutate_nesting(rng: random.Random, text: str) -> tuple[str, str]:
         starts = list(_STATEMENT_START.finditer(text))
         m = _pick(rng, starts)
         at = m.end() if m else 0
-        return _splice(text, at, at, "translate([0, 0, 0]) " * depth), f"nesting translate x{depth}"
+        return splice(text, at, at, "translate([0, 0, 0]) " * depth), f"nesting translate x{depth}"
     if form == "union":
         return "union() {" * depth + text + "}" * depth, f"nesting union x{depth}"
     if form in ("paren", "vector"):
@@ -163,7 +143,7 @@ def mutate_nesting(rng: random.Random, text: str) -> tuple[str, str]:
             return text, f"nesting {form}: no number"
         o, c = ("(", ")") if form == "paren" else ("[", "]")
         new = o * depth + m.group() + c * depth
-        return _splice(text, m.start(), m.end(), new), f"nesting {form} x{depth}"
+        return splice(text, m.start(), m.end(), new), f"nesting {form} x{depth}"
     if form == "module":
         extra = (
             "\nmodule fuzz_deep(n) { if (n > 0) translate([0, 0, 1]) fuzz_deep(n - 1); "
@@ -197,7 +177,7 @@ def mutate_name(rng: random.Random, text: str) -> tuple[str, str]:
     if form == "ident":
         m = _pick(rng, list(_IDENT.finditer(text)))
         if m is not None:
-            return _splice(text, m.start(), m.end(), long), f"name ident {m.group()!r} long"
+            return splice(text, m.start(), m.end(), long), f"name ident {m.group()!r} long"
     if form in ("use", "include"):
         return f"{form} <{long}.scad>\n{text}", f"name {form} <5000 chars>"
     return f'{text}\necho("{"x" * 100_000}");\n', "name string 100000 chars"
@@ -208,7 +188,7 @@ MUTATIONS: dict[str, tuple[float, TextMutation | None]] = {
     "number": (6.0, mutate_number),
     "special": (2.0, mutate_special),
     "token": (3.0, mutate_token),
-    "line": (1.5, mutate_line),
+    "line": (1.5, partial(mutate_line, syntax=Syntax(_BRACKETS))),
     "bracket": (1.5, mutate_bracket),
     "nesting": (1.0, mutate_nesting),
     "loop": (0.5, mutate_loop),
@@ -218,21 +198,9 @@ MUTATIONS: dict[str, tuple[float, TextMutation | None]] = {
 
 
 def mutate(rng: random.Random, text: str) -> tuple[bytes, list[str]]:
-    """``text`` after one to three mutations drawn from ``MUTATIONS``; their descriptions."""
-    names = list(MUTATIONS)
-    weights = [MUTATIONS[n][0] for n in names]
-    chosen = rng.choices(names, weights, k=rng.choice((1, 1, 1, 2, 3)))
-    done: list[str] = []
-    for name in chosen:
-        fn = MUTATIONS[name][1]
-        if fn is not None:
-            text, what = fn(rng, text)
-            done.append(what)
-    data = text.encode("utf-8")
-    if "bytes" in chosen:
-        data, what = mutate_bytes(rng, data)
-        done.append(what)
-    return data, done
+    """``text`` after one to three mutations drawn from ``MUTATIONS``; their descriptions
+    (``benchmarks.fuzz.mutator.apply_mutations``)."""
+    return apply_mutations(rng, text, MUTATIONS)
 
 
 # ---- the corpus and the case -----------------------------------------------------------

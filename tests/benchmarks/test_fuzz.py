@@ -126,7 +126,7 @@ def test_every_mutation_runs_on_every_corpus_file(name: str):
         text = (root / entry).read_text(encoding="utf-8")
         fn = scad.MUTATIONS[name][1]
         if fn is None:
-            data, what = scad.mutate_bytes(rng, text.encode())
+            data, what = mutator.mutate_bytes(rng, text.encode())
             assert isinstance(data, bytes) and what.startswith("bytes")
         else:
             mutated, what = fn(rng, text)
