@@ -45,7 +45,6 @@ __all__ = [
     "MAX_ROWS",
     "MAX_ROW_BYTES",
     "RowLimitError",
-    "check_finite",
     "check_positions",
     "fast_rows",
     "format_path",
@@ -130,11 +129,10 @@ def parse_path_rows(
         )
     lines = [i + 1 for i in filled[1:]]
     poses = fast_rows([raw[i] for i in filled[1:]], len(HEADER))
-    if poses is None:  # numpy refused a cell: find and name it
+    if poses is None:  # numpy refused a cell or read a non-finite one: name it
         rows = [(ln, _cells(name, ln, raw[ln - 1])) for ln in lines]
         poses = np.array([_parse_row(name, ln, r) for ln, r in rows], dtype=np.float64)
     poses = poses.reshape(-1, 7)
-    check_finite(poses, name, lines, HEADER)
     check_positions(poses, name, lines)
     poses[:, 3:] = unit_quaternions(poses[:, 3:], name, lambda i: f"row {lines[i]}, columns qw..qz")
     if len(poses) < 2:
@@ -166,16 +164,6 @@ def fast_rows(rows: Sequence[str], width: int) -> NDArray[np.float64] | None:
     if out.shape != (len(rows), width) or not np.isfinite(out).all():
         return None
     return out
-
-
-def check_finite(
-    values: NDArray[np.float64], name: str, lines: Sequence[int], columns: Sequence[str]
-) -> None:
-    """InputError naming the first non-finite cell (row = ``lines[i]``, column name)."""
-    bad = np.argwhere(~np.isfinite(values))
-    if len(bad):
-        i, j = (int(k) for k in bad[0])
-        raise InputError(f"{name}: row {lines[i]}, column {columns[j]}: not finite: {values[i, j]}")
 
 
 def check_positions(poses: NDArray[np.float64], name: str, lines: Sequence[int]) -> None:

@@ -24,7 +24,6 @@ from geometry.formats.path_csv import HEADER as POSE_HEADER
 from geometry.formats.path_csv import (
     MAX_ROWS,
     RowLimitError,
-    check_finite,
     check_positions,
     fast_rows,
     parse_float,
@@ -127,10 +126,9 @@ def read_trajectory_rows(
         )
     rows = [i + 1 for i in filled[1:]]
     values = fast_rows([lines[i - 1] for i in rows], len(cols))
-    if values is None:  # numpy refused a cell: find and name it
+    if values is None:  # numpy refused a cell or read a non-finite one: name it
         values = np.array([_parse_row(name, i, lines[i - 1], cols) for i in rows])
     values = values.reshape(-1, len(cols))
-    check_finite(values, name, rows, cols)
     poses = values[:, 1:8].copy()
     check_positions(poses, name, rows)
     poses[:, 3:] = unit_quaternions(poses[:, 3:], name, lambda i: f"row {rows[i]}, columns qw..qz")
