@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 __all__ = ["DistanceGrid", "WorkspaceGuide", "mark_surfaces"]
@@ -48,27 +48,49 @@ def mark_surfaces(
 ) -> NDArray[np.bool_]:
     """Boolean grid (``shape``) of voxels (origin ``lo``, side ``pitch`` mm) touched by
     any of the (T, 3, 3) triangles, sampled at most ``pitch`` apart (triangles of the
-    same subdivision count are sampled together)."""
-    grid = np.zeros(shape, dtype=bool)
+    same subdivision count are sampled together).
+
+    A triangle of longest edge ``L`` is sampled at ``p0 + (i/n (p1 - p0) + j/n (p2 - p0))``
+    (``i + j <= n``, ``n = ceil(L / pitch)``) and the voxel ``floor((p - lo) / pitch)`` of
+    each sample is marked. Each axis is computed on its own, in place, and samples outside
+    the grid land in a one-voxel border (clamped there, NaN included) that is cut off at the
+    end, so one flat write marks them all without any bounds test."""
+    nx, ny, nz = shape
+    padded = np.zeros((nx + 2) * (ny + 2) * (nz + 2), dtype=bool)
     tris = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
-    if len(tris) == 0:
-        return grid
-    dims = np.array(shape)
-    e = np.stack([tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0], tris[:, 2] - tris[:, 1]], 1)
-    counts = np.maximum(1, np.ceil(np.linalg.norm(e, axis=2).max(axis=1) / pitch))
-    for n in np.unique(counts).astype(int):
-        group = tris[counts == n]
-        i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
-        keep = i + j <= n
-        uv = np.stack([i[keep], j[keep]], axis=1) / n  # (S, 2) barycentric samples
-        for chunk in range(0, len(group), max(1, 200_000 // len(uv))):
-            g = group[chunk : chunk + max(1, 200_000 // len(uv))]
-            e1, e2 = g[:, None, 1] - g[:, None, 0], g[:, None, 2] - g[:, None, 0]
-            pts = g[:, None, 0] + (uv[None, :, 0, None] * e1 + uv[None, :, 1, None] * e2)
-            idx = np.floor((pts.reshape(-1, 3) - lo) / pitch).astype(np.int64)
-            idx = idx[np.all((idx >= 0) & (idx < dims), axis=1)]
-            grid[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    return grid
+    origin = np.asarray(lo, dtype=np.float64)
+    if len(tris):
+        e = np.stack([tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0], tris[:, 2] - tris[:, 1]], 1)
+        counts = np.maximum(1, np.ceil(np.linalg.norm(e, axis=2).max(axis=1) / pitch))
+        # flat index in the padded grid of voxel (a, b, c): a*sx + b*sy + c + border, exact
+        # in float64 (the grid is far below 2**53 voxels)
+        strides = (float((ny + 2) * (nz + 2)), float(nz + 2))
+        border = strides[0] + strides[1] + 1.0
+        order = np.argsort(counts, kind="stable")
+        sizes, first = np.unique(counts[order], return_index=True)
+        for n, a, b in zip(sizes.astype(int), first, [*first[1:], len(tris)], strict=True):
+            group = tris[order[a:b]]
+            i, j = np.divmod(np.arange((n + 1) * (n + 1)), n + 1)
+            keep = i + j <= n
+            u, v = i[keep] / n, j[keep] / n  # (S,) barycentric samples, i then j ascending
+            step = max(1, 200_000 // len(u))
+            for chunk in range(0, len(group), step):
+                g = group[chunk : chunk + step]
+                flat = np.full((len(g), len(u)), border)
+                for k in range(3):
+                    p = u * (g[:, 1, k] - g[:, 0, k])[:, None]
+                    p += v * (g[:, 2, k] - g[:, 0, k])[:, None]
+                    p += g[:, 0, k, None]
+                    p -= origin[k]
+                    p /= pitch
+                    np.floor(p, out=p)
+                    np.fmin(p, float(shape[k]), out=p)  # NaN -> the border too
+                    np.fmax(p, -1.0, out=p)
+                    if k < 2:
+                        p *= strides[k]
+                    flat += p
+                padded[flat.astype(np.intp).ravel()] = True
+    return padded.reshape(nx + 2, ny + 2, nz + 2)[1:-1, 1:-1, 1:-1].copy()
 
 
 @dataclass(frozen=True)
@@ -139,7 +161,10 @@ class WorkspaceGuide:
             labels, _ = ndimage.label(free)  # 6-connected components: cheaper than Dijkstra
             if labels[grid.start] != labels[grid.goal]:
                 continue
-            route = _route(free, grid.dist, grid.start, grid.goal, grid.radius)
+            # Dijkstra only reaches the start's component: its graph is all it needs (the
+            # voxels keep their order, so the search and its ties are the same)
+            reach = labels == labels[grid.start]
+            route = _route(reach, grid.dist, grid.start, grid.goal, grid.radius)
             if route is not None:
                 break
         if route is None:
@@ -160,8 +185,10 @@ class WorkspaceGuide:
         j = int(np.argmin(self.clearance))
         g = self.grid
         reach = float(self.clearance[j]) + 1.5 * g.pitch
-        offset = np.indices(g.dist.shape) - self.voxels[j][:, None, None, None]
-        d2 = np.einsum("kxyz,kxyz->xyz", offset, offset) * g.pitch**2
+        sq = [
+            (np.arange(m) - int(c)) ** 2 for m, c in zip(g.dist.shape, self.voxels[j], strict=True)
+        ]
+        d2 = (sq[0][:, None, None] + sq[1][None, :, None] + sq[2][None, None, :]) * g.pitch**2
         blocked = g.blocked | (d2 <= reach * reach)
         blocked[g.start] = blocked[g.goal] = False
         nxt = WorkspaceGuide.on_grid(replace(g, blocked=blocked))
@@ -200,7 +227,7 @@ def _distance_grid(
         kz = int(np.floor((float(bench_z) - lo[2]) / pitch))
         if kz >= 0:
             solid[:, :, : kz + 1] = True
-    dist = ndimage.distance_transform_edt(~solid) * pitch
+    dist = _distance(solid) * pitch
     centres = [lo[k] + (np.arange(shape[k]) + 0.5) * pitch for k in range(3)]
     within = [(c >= bounds[0][k]) & (c <= bounds[1][k]) for k, c in enumerate(centres)]
     inside = within[0][:, None, None] & within[1][None, :, None] & within[2][None, None, :]
@@ -223,6 +250,20 @@ def _voxel(p: ArrayLike, lo: Array, pitch: float, shape: tuple[int, ...]) -> tup
     return int(idx[0]), int(idx[1]), int(idx[2])
 
 
+def _distance(solid: NDArray[np.bool_]) -> Array:
+    """Each voxel's distance (in voxel sides) to the nearest ``solid`` voxel: scipy's
+    Euclidean feature transform, its squared offsets summed in integers (the same values
+    as ``ndimage.distance_transform_edt``, without its float temporaries)."""
+    ft = ndimage.distance_transform_edt(~solid, return_distances=False, return_indices=True)
+    d2 = np.zeros(solid.shape, dtype=np.int32 if max(solid.shape) < 20_000 else np.int64)
+    for k in range(3):
+        along = [1, 1, 1]
+        along[k] = solid.shape[k]
+        off = ft[k] - np.arange(solid.shape[k], dtype=np.int32).reshape(along)
+        d2 += np.square(off, dtype=d2.dtype)
+    return np.sqrt(d2, dtype=np.float64)
+
+
 def _route(
     free: NDArray[np.bool_],
     dist: Array,
@@ -230,37 +271,41 @@ def _route(
     goal: tuple[int, int, int],
     radius: float,
 ) -> NDArray[np.int64] | None:
-    """Voxel indices (P, 3) of the cheapest 6-connected route through ``free`` voxels."""
+    """Voxel indices (P, 3) of the cheapest 6-connected route through ``free`` voxels.
+
+    The free voxels are numbered in C order and the graph is built straight in CSR form:
+    each voxel's neighbours in increasing number (-x, -y, -z, +z, +y, +x), each edge
+    weighing the mean of its ends' costs (what a COO graph converted to CSR holds)."""
     shape = free.shape
-    ids = -np.ones(shape, dtype=np.int64)
-    cells = np.argwhere(free)
-    ids[free] = np.arange(len(cells))
-    cost = 1.0 + radius / np.maximum(dist, 1e-9)
-    rows, cols, vals = [], [], []
-    for axis in range(3):
-        a = [slice(None)] * 3
-        b = [slice(None)] * 3
-        a[axis] = slice(0, shape[axis] - 1)
-        b[axis] = slice(1, shape[axis])
-        both = free[tuple(a)] & free[tuple(b)]
-        ia = ids[tuple(a)][both]
-        ib = ids[tuple(b)][both]
-        w = 0.5 * (cost[tuple(a)][both] + cost[tuple(b)][both])
-        rows += [ia, ib]
-        cols += [ib, ia]
-        vals += [w, w]
-    n = len(cells)
-    graph = coo_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
-    ).tocsr()
-    s, g = int(ids[start]), int(ids[goal])
-    d, pred = dijkstra(graph, indices=s, return_predecessors=True)
-    if not np.isfinite(d[g]):
+    pad = np.zeros(tuple(s + 2 for s in shape), dtype=bool)  # no neighbour wraps around
+    pad[1:-1, 1:-1, 1:-1] = free
+    flat = np.flatnonzero(pad)  # the free voxels in C order (padded grid), numbered so
+    n = len(flat)
+    ids = np.full(pad.size, -1, dtype=np.int32 if n < 2**31 - 1 else np.int64)
+    ids[flat] = np.arange(n)
+    sy, sx = shape[2] + 2, (shape[1] + 2) * (shape[2] + 2)
+    nbr = ids[flat[:, None] + np.array([-sx, -sy, -1, 1, sy, sx])]  # (n, 6), -1: none
+    edge = nbr >= 0
+    cost = np.zeros(n + 1)  # cost[-1]: a missing neighbour's (its edges are dropped)
+    cost[:n] = 1.0 + radius / np.maximum(dist.ravel()[np.flatnonzero(free)], 1e-9)
+    weight = 0.5 * (cost[:n, None] + cost[nbr])
+    indptr = np.zeros(n + 1, dtype=ids.dtype)
+    np.cumsum(np.count_nonzero(edge, axis=1), out=indptr[1:])
+    graph = csr_matrix((weight[edge], nbr[edge], indptr), shape=(n, n))
+    s, g = int(ids[flat_index(start, pad.shape)]), int(ids[flat_index(goal, pad.shape)])
+    dd, pred = dijkstra(graph, indices=s, return_predecessors=True)
+    if not np.isfinite(dd[g]):
         return None
     out = [g]
     while out[-1] != s:
         out.append(int(pred[out[-1]]))
-    return cells[np.array(out[::-1])]
+    route = np.stack(np.unravel_index(flat[np.array(out[::-1])], pad.shape), axis=1) - 1
+    return route.astype(np.int64)
+
+
+def flat_index(voxel: tuple[int, int, int], padded: tuple[int, ...]) -> int:
+    """Flat C-order index, in a grid of shape ``padded`` (one voxel of border), of ``voxel``."""
+    return int(np.ravel_multi_index(tuple(k + 1 for k in voxel), padded))
 
 
 def _tangents(points: Array, span: int = 3) -> Array:
