@@ -53,11 +53,12 @@ def mark_surfaces(
     A triangle of longest edge ``L`` is sampled at ``p0 + (i/n (p1 - p0) + j/n (p2 - p0))``
     (``i + j <= n``, ``n = ceil(L / pitch)``) and the voxel ``floor((p - lo) / pitch)`` of
     each sample is marked. Each axis is computed on its own, in place, and samples outside
-    the grid land in a one-voxel border (clamped there, NaN included) that is cut off at the
-    end, so one flat write marks them all without any bounds test."""
+    the grid land in a one-voxel border (clamped there) cut off at the end, so one flat
+    write marks them all without a bounds test. Non-finite triangles mark nothing."""
     nx, ny, nz = shape
     padded = np.zeros((nx + 2) * (ny + 2) * (nz + 2), dtype=bool)
     tris = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
+    tris = tris[np.isfinite(tris).all(axis=(1, 2))]  # a non-finite triangle marks nothing
     origin = np.asarray(lo, dtype=np.float64)
     if len(tris):
         e = np.stack([tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0], tris[:, 2] - tris[:, 1]], 1)
@@ -84,7 +85,7 @@ def mark_surfaces(
                     p -= origin[k]
                     p /= pitch
                     np.floor(p, out=p)
-                    np.fmin(p, float(shape[k]), out=p)  # NaN -> the border too
+                    np.fmin(p, float(shape[k]), out=p)
                     np.fmax(p, -1.0, out=p)
                     if k < 2:
                         p *= strides[k]
