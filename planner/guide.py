@@ -282,7 +282,8 @@ def _route(
     pad[1:-1, 1:-1, 1:-1] = free
     flat = np.flatnonzero(pad)  # the free voxels in C order (padded grid), numbered so
     n = len(flat)
-    ids = np.full(pad.size, -1, dtype=np.int32 if n < 2**31 - 1 else np.int64)
+    itype = np.int32 if 6 * n < 2**31 else np.int64  # indices and edge counts fit
+    ids = np.full(pad.size, -1, dtype=itype)
     ids[flat] = np.arange(n)
     sy, sx = shape[2] + 2, (shape[1] + 2) * (shape[2] + 2)
     nbr = ids[flat[:, None] + np.array([-sx, -sy, -1, 1, sy, sx])]  # (n, 6), -1: none
@@ -290,10 +291,10 @@ def _route(
     cost = np.zeros(n + 1)  # cost[-1]: a missing neighbour's (its edges are dropped)
     cost[:n] = 1.0 + radius / np.maximum(dist.ravel()[np.flatnonzero(free)], 1e-9)
     weight = 0.5 * (cost[:n, None] + cost[nbr])
-    indptr = np.zeros(n + 1, dtype=ids.dtype)
+    indptr = np.zeros(n + 1, dtype=itype)
     np.cumsum(np.count_nonzero(edge, axis=1), out=indptr[1:])
     graph = csr_matrix((weight[edge], nbr[edge], indptr), shape=(n, n))
-    s, g = int(ids[flat_index(start, pad.shape)]), int(ids[flat_index(goal, pad.shape)])
+    s, g = int(ids[_padded_index(start, pad.shape)]), int(ids[_padded_index(goal, pad.shape)])
     dd, pred = dijkstra(graph, indices=s, return_predecessors=True)
     if not np.isfinite(dd[g]):
         return None
@@ -301,10 +302,10 @@ def _route(
     while out[-1] != s:
         out.append(int(pred[out[-1]]))
     route = np.stack(np.unravel_index(flat[np.array(out[::-1])], pad.shape), axis=1) - 1
-    return route.astype(np.int64)
+    return route.astype(np.int64, copy=False)
 
 
-def flat_index(voxel: tuple[int, int, int], padded: tuple[int, ...]) -> int:
+def _padded_index(voxel: tuple[int, int, int], padded: tuple[int, ...]) -> int:
     """Flat C-order index, in a grid of shape ``padded`` (one voxel of border), of ``voxel``."""
     return int(np.ravel_multi_index(tuple(k + 1 for k in voxel), padded))
 
