@@ -43,6 +43,7 @@ __all__ = [
     "reference_point_world",
     "pose_from_reference",
     "interpolate",
+    "MotionInterpolator",
     "se3_metric",
     "displacement_bound",
     "transform_points",
@@ -347,6 +348,85 @@ def interpolate(
         out[ss == 0.0] = a
         out[ss == 1.0] = b
     return out
+
+
+class MotionInterpolator:
+    """``interpolate(a, b, s, ref)`` at one parameter s at a time, bit for bit.
+
+    The motion's constants (end reference points, the slerp's sign, angle and sine) are
+    computed once; each ``pose(s)`` is then a few Python float operations, the same IEEE
+    operations in the same order as the scalar ``interpolate`` (its norms by the same numpy
+    dot), so the same bits. For a certified check's sweep: one pose per query, hundreds per
+    motion, where ``interpolate``'s per-call array overhead dominates.
+    """
+
+    __slots__ = ("_a", "_b", "_ca", "_dc", "_qa", "_qb", "_dq", "_theta", "_sin_t", "_ref")
+
+    def __init__(
+        self,
+        a: ArrayLike,
+        b: ArrayLike,
+        ref: ArrayLike,
+        ca: ArrayLike | None = None,
+        cb: ArrayLike | None = None,
+    ) -> None:
+        """The motion a -> b of reference point ``ref`` (local mm); ``ca``/``cb`` its
+        world reference points at a and b if known (as ``interpolate`` takes them)."""
+        self._a = np.asarray(a, dtype=np.float64)
+        self._b = np.asarray(b, dtype=np.float64)
+        ca = reference_point_world(self._a, ref) if ca is None else np.asarray(ca, np.float64)
+        cb = reference_point_world(self._b, ref) if cb is None else np.asarray(cb, np.float64)
+        self._ca: list[float] = ca.tolist()
+        self._dc: list[float] = (cb - ca).tolist()
+        qa, qb = self._a[3:7], self._b[3:7]
+        dot = float(qa @ qb)  # as _slerp_one: the shorter arc
+        if dot < 0.0:
+            qb = -qb
+            dot = -dot
+        self._qa: list[float] = qa.tolist()
+        self._qb: list[float] = qb.tolist()
+        self._dq: list[float] | None = None  # the linear branch's qb - qa
+        self._theta = self._sin_t = 0.0
+        if dot > 1.0 - 1e-12:
+            self._dq = (qb - qa).tolist()
+        else:
+            self._theta = math.acos(min(dot, 1.0))
+            self._sin_t = math.sin(self._theta)
+        self._ref: list[float] = np.asarray(ref, dtype=np.float64).ravel().tolist()
+
+    def pose(self, s: float) -> Array:
+        """The pose (7,) at parameter s: ``interpolate(a, b, s, ref)``'s bits (a copy of a
+        or b at s = 0 or 1)."""
+        if s == 0.0:
+            return self._a.copy()
+        if s == 1.0:
+            return self._b.copy()
+        qa, qb = self._qa, self._qb
+        if self._dq is not None:
+            raw = [ak + s * dk for ak, dk in zip(qa, self._dq, strict=True)]
+        else:
+            u = math.sin((1.0 - s) * self._theta) / self._sin_t
+            v = math.sin(s * self._theta) / self._sin_t
+            raw = [u * ak + v * bk for ak, bk in zip(qa, qb, strict=True)]
+        out = np.array(raw)
+        norm = math.sqrt(float(out.dot(out)))  # ``out @ out``: the same BLAS dot
+        w, x, y, z = (r / norm for r in raw)
+        vx, vy, vz = self._ref
+        tx = 2.0 * (y * vz - z * vy)
+        ty = 2.0 * (z * vx - x * vz)
+        tz = 2.0 * (x * vy - y * vx)
+        (c0, c1, c2), (d0, d1, d2) = self._ca, self._dc
+        return np.array(
+            [
+                (c0 + s * d0) - (vx + w * tx + (y * tz - z * ty)),
+                (c1 + s * d1) - (vy + w * ty + (z * tx - x * tz)),
+                (c2 + s * d2) - (vz + w * tz + (x * ty - y * tx)),
+                w,
+                x,
+                y,
+                z,
+            ]
+        )
 
 
 def se3_metric(

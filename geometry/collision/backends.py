@@ -97,28 +97,41 @@ class CoalBackend:
             )
         self._dreq = coal.DistanceRequest(False, self.rel_err, math.inf if rel_err > 0 else 0.0)
         self._req = coal.CollisionRequest()
+        # clear_by's reused objects: one transform and one result (cleared before each call)
+        self._collides = [collide for collide, _ in self._pairs]
+        self._tf_reused = coal.Transform3s()
+        self._res = coal.CollisionResult()
 
     def _tf(self, pose: Array) -> Any:
         p = np.asarray(pose, dtype=np.float64)
         return self._coal.Transform3s(quat_to_matrix(p[3:7]), p[:3].copy())
 
+    def _place(self, pose: Array) -> Any:
+        """The reused transform set to ``pose`` (the same matrix as ``_tf``'s)."""
+        p = np.asarray(pose, dtype=np.float64)
+        tf = self._tf_reused
+        tf.setRotation(quat_to_matrix(p[3:7]))
+        tf.setTranslation(p[:3])
+        return tf
+
     def clear_by(self, pose: Array, delta: float) -> tuple[bool, float]:
         """One coal collision call per obstacle with ``security_margin = delta``; the
         result's ``distance_lower_bound`` (>= delta when clear) is returned as the bonus."""
-        stats = self.world.stats
-        stats["margin_checks"] += 1
-        lb = self.world.bench_distance_lb(pose)
+        world = self.world
+        world.stats["margin_checks"] += 1
+        lb = world.bench_distance_lb(pose)
         if lb < delta:  # the cheap bound is not enough: the exact distance decides
-            lb = self.world.bench_distance(pose)
+            lb = world.bench_distance(pose)
             if lb < delta:
                 return False, lb
-        tf = self._tf(pose)
-        self._req.security_margin = float(delta)
-        for collide, _ in self._pairs:
-            res = self._coal.CollisionResult()
-            if collide(tf, self._identity, self._req, res):
+        tf = self._place(pose)
+        identity, req, res = self._identity, self._req, self._res
+        req.security_margin = float(delta)
+        for collide in self._collides:
+            res.clear()
+            if collide(tf, identity, req, res):
                 return False, 0.0
-            lb = min(lb, float(res.distance_lower_bound))
+            lb = min(lb, res.distance_lower_bound)
         return True, max(lb, delta)
 
     def near_pairs(self, pose: Array, margin: float, max_pairs: int) -> list[NDArray[np.int64]]:

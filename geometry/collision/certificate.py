@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from geometry.collision.backends import CertifyBackend
 from geometry.collision.queries import WorldQueries
-from geometry.pose import displacement_bound, interpolate
+from geometry.pose import MotionInterpolator, interpolate, reference_point_world, se3_metric
 
 Array = NDArray[np.float64]
 
@@ -145,9 +145,15 @@ class StraightMotion(MotionCurve):
         """The motion between poses a and b of ``world``'s body."""
         pa = np.asarray(a, dtype=np.float64).reshape(7)
         pb = np.asarray(b, dtype=np.float64).reshape(7)
-        # a tiny relative pad keeps B an upper bound under rounding
-        bound = displacement_bound(pa, pb, world.reference_point, world.radius * (1.0 + 1e-12))
+        ref = world.reference_point
+        self._ca = reference_point_world(pa, ref)
+        self._cb = reference_point_world(pb, ref)
+        # ``displacement_bound``; a tiny relative pad keeps B an upper bound under rounding
+        bound = float(
+            se3_metric(self._ca, pa[3:7], self._cb, pb[3:7], world.radius * (1.0 + 1e-12))
+        )
         super().__init__(world, pa, pb, bound * (1.0 + 1e-12))
+        self._line = MotionInterpolator(pa, pb, ref, self._ca, self._cb)
 
     def pose(self, s: float) -> Array:
         """The pose at motion parameter s (the exact end poses at s <= 0 and s >= 1)."""
@@ -155,11 +161,12 @@ class StraightMotion(MotionCurve):
             return self.a
         if s >= 1.0:
             return self.b
-        return interpolate(self.a, self.b, s, self.world.reference_point)
+        return self._line.pose(s)
 
     def poses(self, s: NDArray[np.float64]) -> Array:
         """Poses at an array of parameters (one vectorised interpolation)."""
-        out = interpolate(self.a, self.b, s, self.world.reference_point).reshape(-1, 7)
+        ref = self.world.reference_point
+        out = interpolate(self.a, self.b, s, ref, self._ca, self._cb).reshape(-1, 7)
         out[s <= 0.0] = self.a
         out[s >= 1.0] = self.b
         return out

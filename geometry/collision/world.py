@@ -211,11 +211,22 @@ class CollisionWorld:
     def bench_distance_lb(self, pose: ArrayLike) -> float:
         """A cheap lower bound (mm) on ``bench_distance``: the reference point's height above
         the bench minus the body radius (may be far below the exact value, or negative)."""
-        return self._bench_distance_lb_rt(*pose_transform(pose))
+        p = np.asarray(pose, dtype=np.float64)
+        if p.shape != (7,):
+            raise ValueError(f"pose must have shape (7,), got {p.shape}")
+        # the rotation's last row only (``quat_to_matrix``'s expressions): one certified
+        # threshold test each, so no full matrix
+        tz, w, x, y, z = p[2:].tolist()
+        row = np.array([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
+        return self._bench_distance_lb_z(tz, row)
 
     def _bench_distance_lb_rt(self, rot: Array, t: Array) -> float:
+        return self._bench_distance_lb_z(t[2], rot[2])
+
+    def _bench_distance_lb_z(self, tz: float, row: Array) -> float:
         # every body point lies within ``radius`` of the reference point
-        return float(t[2] + rot[2] @ self.reference_point) - self._radius_pad - self.bench_z
+        # ``.dot``: the same BLAS dot as ``@``, without the matmul ufunc's dispatch
+        return float(tz + row.dot(self.reference_point)) - self._radius_pad - self.bench_z
 
     def _clear_of_bench(self, rot: Array, t: Array) -> bool:
         # the hull test only when the cheap bound cannot decide

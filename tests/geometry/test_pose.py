@@ -173,3 +173,23 @@ def test_displacement_bound_bounds_every_vertex(
     for si in s:
         moved = np.linalg.norm(P.transform_points(P.interpolate(a, b, si, ref), pts) - x0, axis=1)
         assert moved.max() <= si * bound + 1e-9 * (1.0 + bound)
+
+
+@settings(max_examples=300)
+@given(poses, poses, positions, st.lists(params, min_size=1, max_size=6))
+def test_motion_interpolator_gives_interpolates_bits(
+    a: np.ndarray, b: np.ndarray, ref: np.ndarray, s: list[float]
+) -> None:
+    """The certificate's per-query poses (``MotionInterpolator``, plain floats with the
+    motion's constants kept) are the scalar ``interpolate``'s bits: on the slerp branch, on
+    the linear one (nearly equal orientations) and across the antipodal sign flip."""
+    near = P.make_pose(b[:3], P.quat_normalize(a[3:] + 1e-13))
+    flipped = np.concatenate([b[:3], -b[3:]])
+    for end in (b, near, flipped):
+        line = P.MotionInterpolator(a, end, ref)
+        for si in [*s, 0.0, 1.0]:
+            assert np.array_equal(line.pose(si), P.interpolate(a, end, si, ref))
+    # the end reference points may be passed in, as ``interpolate`` takes them
+    ca, cb = P.reference_point_world(a, ref), P.reference_point_world(b, ref)
+    line = P.MotionInterpolator(a, b, ref, ca, cb)
+    assert np.array_equal(line.pose(s[0]), P.interpolate(a, b, s[0], ref, ca, cb))

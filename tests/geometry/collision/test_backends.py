@@ -58,6 +58,23 @@ def test_backends_agree_on_thresholds(clutter_world: CollisionWorld) -> None:
 
 
 @needs_coal
+def test_clear_by_reuses_nothing_of_the_last_call(clutter_world: CollisionWorld) -> None:
+    """``clear_by`` reuses one coal transform and one result: each verdict and bound is the
+    one a fresh backend (new objects) gives for that pose alone, whatever came before."""
+    rng = np.random.default_rng(11)
+    reused = CoalBackend(clutter_world)
+    cases = [(scenes.clutter_pose(rng), float(delta)) for delta in rng.uniform(0.1, 4.0, 60)]
+    # close poses (small bounds) before far ones: a bound left over would show
+    cases.sort(key=lambda c: clutter_world.clearance(c[0]))
+    passed = 0
+    for pose, delta in cases:
+        got = reused.clear_by(pose, delta)
+        assert got == CoalBackend(clutter_world).clear_by(pose, delta)
+        passed += got[0]
+    assert 0 < passed < len(cases)
+
+
+@needs_coal
 def test_near_pairs_are_the_close_triangles(clutter_world: CollisionWorld) -> None:
     """A pose 0.5 mm from block a: its facing triangles are listed within 1 mm, none
     within 0.25 mm; the pairs index real faces of both meshes."""

@@ -113,6 +113,25 @@ def test_bench_quick_bound_never_decides_wrongly() -> None:
     assert decided_by_bound > 20  # the quick path was exercised
 
 
+def test_bench_lower_bound_is_the_matrix_formulas_bits() -> None:
+    """``bench_distance_lb`` computes the rotation's last row only: the bits of the full
+    matrix's formula (``_bench_distance_lb_rt``, which ``is_free`` uses); bad shapes fail."""
+    from geometry.pose import quat_to_matrix
+
+    far = _box((1.0, 1.0, 1.0), center=(500.0, 500.0, 500.0))
+    world = CollisionWorld.from_meshes(_box((10.0, 20.0, 30.0)), {"far": far}, bench_z=-12.5)
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        q = rng.normal(size=4)
+        pose = make_pose(rng.uniform(-50.0, 50.0, 3), q / np.linalg.norm(q))
+        rot, t = quat_to_matrix(pose[3:]), pose[:3]
+        expect = float(t[2] + rot[2] @ world.reference_point) - world._radius_pad - world.bench_z
+        assert world.bench_distance_lb(pose) == expect
+        assert world._bench_distance_lb_rt(rot, t) == expect
+    with pytest.raises(ValueError, match="shape"):
+        world.bench_distance_lb(np.zeros(6))
+
+
 @pytest.mark.parametrize("backend", ["fcl", "coal"])
 def test_is_clear_by_matches_the_exact_distance(backend: str) -> None:
     """The threshold test agrees with the exact distance on both sides of it, for the
