@@ -33,6 +33,7 @@ __all__ = [
     "quat_multiply",
     "quat_conjugate",
     "quat_to_matrix",
+    "rotation_matrix",
     "matrix_to_quat",
     "pose_to_matrix",
     "is_rigid",
@@ -90,18 +91,23 @@ def quat_conjugate(q: ArrayLike) -> Array:
     return q
 
 
+def rotation_matrix(w: float, x: float, y: float, z: float) -> Array:
+    """The 3x3 rotation matrix of one unit quaternion given as floats (``quat_to_matrix``'s
+    scalar path, for callers that hold the floats already)."""
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
 def quat_to_matrix(q: ArrayLike) -> Array:
     """Return the 3x3 rotation matrix (or (N, 3, 3)) of unit quaternion(s) (w, x, y, z)."""
     q = np.asarray(q, dtype=np.float64)
     if q.ndim == 1:  # scalar fast path: the certified check calls this once per pose
-        w, x, y, z = q.tolist()
-        return np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-            ]
-        )
+        return rotation_matrix(*q.tolist())
     w, x, y, z = np.moveaxis(q, -1, 0)
     m = np.stack(
         [
@@ -401,16 +407,18 @@ class MotionInterpolator:
             return self._a.copy()
         if s == 1.0:
             return self._b.copy()
-        qa, qb = self._qa, self._qb
+        a0, a1, a2, a3 = self._qa
         if self._dq is not None:
-            raw = [ak + s * dk for ak, dk in zip(qa, self._dq, strict=True)]
+            d0, d1, d2, d3 = self._dq
+            w, x, y, z = a0 + s * d0, a1 + s * d1, a2 + s * d2, a3 + s * d3
         else:
+            b0, b1, b2, b3 = self._qb
             u = math.sin((1.0 - s) * self._theta) / self._sin_t
             v = math.sin(s * self._theta) / self._sin_t
-            raw = [u * ak + v * bk for ak, bk in zip(qa, qb, strict=True)]
-        out = np.array(raw)
+            w, x, y, z = u * a0 + v * b0, u * a1 + v * b1, u * a2 + v * b2, u * a3 + v * b3
+        out = np.array((w, x, y, z))
         norm = math.sqrt(float(out.dot(out)))  # ``out @ out``: the same BLAS dot
-        w, x, y, z = (r / norm for r in raw)
+        w, x, y, z = w / norm, x / norm, y / norm, z / norm
         vx, vy, vz = self._ref
         tx = 2.0 * (y * vz - z * vy)
         ty = 2.0 * (z * vx - x * vz)

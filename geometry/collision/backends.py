@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from geometry.collision.queries import WorldQueries
-from geometry.pose import quat_to_matrix
+from geometry.pose import quat_to_matrix, rotation_matrix
 
 Array = NDArray[np.float64]
 
@@ -108,10 +108,10 @@ class CoalBackend:
 
     def _place(self, pose: Array) -> Any:
         """The reused transform set to ``pose`` (the same matrix as ``_tf``'s)."""
-        p = np.asarray(pose, dtype=np.float64)
+        _, _, _, w, x, y, z = pose.tolist()  # a (7,) float array (``clear_by``'s)
         tf = self._tf_reused
-        tf.setRotation(quat_to_matrix(p[3:7]))
-        tf.setTranslation(p[:3])
+        tf.setRotation(rotation_matrix(w, x, y, z))
+        tf.setTranslation(pose[:3])
         return tf
 
     def clear_by(self, pose: Array, delta: float) -> tuple[bool, float]:
@@ -119,6 +119,7 @@ class CoalBackend:
         result's ``distance_lower_bound`` (>= delta when clear) is returned as the bonus."""
         world = self.world
         world.stats["margin_checks"] += 1
+        pose = np.asarray(pose, dtype=np.float64)
         lb = world.bench_distance_lb(pose)
         if lb < delta:  # the cheap bound is not enough: the exact distance decides
             lb = world.bench_distance(pose)
