@@ -148,7 +148,8 @@ class StraightMotion(MotionCurve):
         ref = world.reference_point
         self._ca = reference_point_world(pa, ref)
         self._cb = reference_point_world(pb, ref)
-        # ``displacement_bound``; a tiny relative pad keeps B an upper bound under rounding
+        # B as ``displacement_bound`` computes it (the end reference points kept for the
+        # poses); a tiny relative pad keeps B an upper bound under rounding
         bound = float(
             se3_metric(self._ca, pa[3:7], self._cb, pb[3:7], world.radius * (1.0 + 1e-12))
         )

@@ -214,8 +214,8 @@ class CollisionWorld:
         p = np.asarray(pose, dtype=np.float64)
         if p.shape != (7,):
             raise ValueError(f"pose must have shape (7,), got {p.shape}")
-        # the rotation's last row only (``quat_to_matrix``'s expressions): one certified
-        # threshold test each, so no full matrix
+        # the rotation's last row only (``quat_to_matrix``'s expressions, so the same bits):
+        # every certified threshold test (``backends.CoalBackend.clear_by``) starts here
         tz, w, x, y, z = p[2:].tolist()
         row = np.array([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
         return self._bench_distance_lb_z(tz, row)

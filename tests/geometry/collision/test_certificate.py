@@ -321,3 +321,25 @@ def test_certificate_needs_only_the_query_protocol(method: str) -> None:
     # the wall is reached at x = 25, i.e. s = 0.625; nothing before it is reported colliding
     assert hit.s_collision >= 0.625 - 1e-9
     assert world.stats["clearance_queries"] > 0
+
+
+def test_straight_motion_is_the_interpolation_bit_for_bit(plate_world: CollisionWorld) -> None:
+    """The sweep's per-query poses (plain floats) and its bound B are those of
+    ``interpolate`` and ``displacement_bound`` exactly, so the certificate proves the very
+    motion the planner and the outputs use."""
+    from geometry.collision.certificate import StraightMotion
+
+    rng = np.random.default_rng(21)
+    ref, radius = plate_world.reference_point, plate_world.radius
+    for _ in range(40):
+        qa, qb = rng.normal(size=4), rng.normal(size=4)
+        a = make_pose(rng.uniform(-50, 50, 3), qa)
+        b = make_pose(rng.uniform(-50, 50, 3), qb)
+        m = StraightMotion(plate_world, a, b)
+        bound = displacement_bound(a, b, ref, radius * (1.0 + 1e-12)) * (1.0 + 1e-12)
+        assert m.bound == bound
+        s = rng.uniform(size=12)
+        for si in s:
+            assert np.array_equal(m.pose(float(si)), interpolate(a, b, float(si), ref))
+        assert np.array_equal(m.poses(s), interpolate(a, b, s, ref))
+        assert m.pose(0.0) is m.a and m.pose(1.0) is m.b
