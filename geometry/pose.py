@@ -43,6 +43,10 @@ __all__ = [
     "reference_point_world",
     "pose_from_reference",
     "interpolate",
+    "interpolate_point",
+    "MotionSamples",
+    "rotation_rows",
+    "rotate_floats",
     "se3_metric",
     "displacement_bound",
     "transform_points",
@@ -93,14 +97,7 @@ def quat_to_matrix(q: ArrayLike) -> Array:
     """Return the 3x3 rotation matrix (or (N, 3, 3)) of unit quaternion(s) (w, x, y, z)."""
     q = np.asarray(q, dtype=np.float64)
     if q.ndim == 1:  # scalar fast path: the certified check calls this once per pose
-        w, x, y, z = q.tolist()
-        return np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-            ]
-        )
+        return np.array(rotation_rows(*q.tolist()))
     w, x, y, z = np.moveaxis(q, -1, 0)
     m = np.stack(
         [
@@ -117,6 +114,16 @@ def quat_to_matrix(q: ArrayLike) -> Array:
         axis=-1,
     )
     return m.reshape(q.shape[:-1] + (3, 3))
+
+
+def rotation_rows(w: float, x: float, y: float, z: float) -> list[list[float]]:
+    """The rows of ``quat_to_matrix`` for one unit quaternion (w, x, y, z), as Python floats
+    (the same elementwise arithmetic as the batched path, so the same bits)."""
+    return [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ]
 
 
 def matrix_to_quat(m: ArrayLike) -> Array:
@@ -200,37 +207,54 @@ def slerp(qa: ArrayLike, qb: ArrayLike, s: ArrayLike) -> Array:
 
 
 def _slerp_one(qa: Array, qb: Array, s: float) -> Array:
-    """``slerp`` at one parameter, in plain floats (one pose per planner step)."""
+    """``slerp`` at one parameter (one pose per planner step)."""
+    return np.array(_slerp_one_floats(qa, qb, s))
+
+
+def _slerp_one_floats(qa: Array, qb: Array, s: float) -> list[float]:
+    """``_slerp_one`` as four Python floats: the dot products by numpy (reductions keep
+    numpy's summation), every elementwise product, sum and quotient in floats in the
+    array arithmetic's order (so the array path's bits)."""
     dot = float(qa @ qb)
+    a, b = qa.tolist(), qb.tolist()
     if dot < 0.0:
-        qb = -qb
+        b = [-v for v in b]
         dot = -dot
     if dot > 1.0 - 1e-12:
-        out = qa + s * (qb - qa)
+        out = [ak + s * (bk - ak) for ak, bk in zip(a, b, strict=True)]
     else:
         theta = math.acos(min(dot, 1.0))
         sin_t = math.sin(theta)
-        out = (math.sin((1.0 - s) * theta) / sin_t) * qa + (math.sin(s * theta) / sin_t) * qb
-    return out / math.sqrt(float(out @ out))
+        u = math.sin((1.0 - s) * theta) / sin_t
+        v = math.sin(s * theta) / sin_t
+        out = [u * ak + v * bk for ak, bk in zip(a, b, strict=True)]
+    arr = np.array(out)
+    n = math.sqrt(float(arr @ arr))
+    return [o / n for o in out]
 
 
 def _slerp_many(qa: Array, qb: Array, s: Array) -> Array:
     """``slerp`` at an array of parameters, batched."""
+    flat = _slerp_unnormalised(qa, qb, s)
+    return (flat / np.sqrt(np.einsum("ij,ij->i", flat, flat))[:, None]).reshape(s.shape + (4,))
+
+
+def _slerp_unnormalised(qa: Array, qb: Array, s: Array) -> Array:
+    """``_slerp_many``'s rows before their normalisation, ``(s.size, 4)``: row by row in
+    floats for a few parameters (1-D ``s``), in numpy beyond (the same arithmetic)."""
     dot = float(qa @ qb)
     if dot < 0.0:
         qb = -qb
         dot = -dot
     if s.ndim == 1 and len(s) <= SMALL_BATCH:  # a motion's few poses: the same arithmetic
-        out = np.array(_slerp_rows(qa, qb, dot, s), dtype=np.float64).reshape(len(s), 4)
-        return out / np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
+        return np.array(_slerp_rows(qa, qb, dot, s), dtype=np.float64).reshape(len(s), 4)
     ss = s[..., None]
     if dot > 1.0 - 1e-12:
         out = qa + ss * (qb - qa)
     else:
         theta = math.acos(min(dot, 1.0))
         out = (np.sin((1.0 - ss) * theta) * qa + np.sin(ss * theta) * qb) / math.sin(theta)
-    flat = out.reshape(-1, 4)
-    return (flat / np.sqrt(np.einsum("ij,ij->i", flat, flat))[:, None]).reshape(out.shape)
+    return out.reshape(-1, 4)
 
 
 def _slerp_rows(qa: Array, qb: Array, dot: float, s: Array) -> list[list[float]]:
@@ -260,30 +284,9 @@ def rotate_vector(q: ArrayLike, v: ArrayLike) -> Array:
     q = np.asarray(q, dtype=np.float64)
     vx, vy, vz = np.asarray(v, dtype=np.float64).ravel().tolist()
     if q.ndim == 1:  # scalar fast path: plain floats
-        w, x, y, z = q.tolist()
-        tx = 2.0 * (y * vz - z * vy)
-        ty = 2.0 * (z * vx - x * vz)
-        tz = 2.0 * (x * vy - y * vx)
-        return np.array(
-            [
-                vx + w * tx + (y * tz - z * ty),
-                vy + w * ty + (z * tx - x * tz),
-                vz + w * tz + (x * ty - y * tx),
-            ]
-        )
+        return np.array(rotate_floats(*q.tolist(), vx, vy, vz))
     if q.ndim == 2 and len(q) <= SMALL_BATCH:  # a motion's few poses: per row, in floats
-        rows = []
-        for w, x, y, z in q.tolist():
-            tx = 2.0 * (y * vz - z * vy)
-            ty = 2.0 * (z * vx - x * vz)
-            tz = 2.0 * (x * vy - y * vx)
-            rows.append(
-                (
-                    vx + w * tx + (y * tz - z * ty),
-                    vy + w * ty + (z * tx - x * tz),
-                    vz + w * tz + (x * ty - y * tx),
-                )
-            )
+        rows = [rotate_floats(w, x, y, z, vx, vy, vz) for w, x, y, z in q.tolist()]
         return np.array(rows, dtype=np.float64).reshape(len(q), 3)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     tx = 2.0 * (y * vz - z * vy)
@@ -294,6 +297,21 @@ def rotate_vector(q: ArrayLike, v: ArrayLike) -> Array:
     out[..., 1] = vy + w * ty + (z * tx - x * tz)
     out[..., 2] = vz + w * tz + (x * ty - y * tx)
     return out
+
+
+def rotate_floats(
+    w: float, x: float, y: float, z: float, vx: float, vy: float, vz: float
+) -> tuple[float, float, float]:
+    """R(q) v for one unit quaternion (w, x, y, z) and vector (vx, vy, vz), in Python floats:
+    ``rotate_vector``'s arithmetic (the batched path's operations in the same order)."""
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    return (
+        vx + w * tx + (y * tz - z * ty),
+        vy + w * ty + (z * tx - x * tz),
+        vz + w * tz + (x * ty - y * tx),
+    )
 
 
 def reference_point_world(pose: ArrayLike, ref: ArrayLike) -> Array:
@@ -339,7 +357,7 @@ def interpolate(
             return a.copy()
         if sf == 1.0:
             return b.copy()
-        return pose_from_reference(ca + sf * (cb - ca), _slerp_one(a[3:7], b[3:7], sf), ref)
+        return np.array(_interpolate_floats(a, b, sf, ref, ca, cb)[0])
     ss = np.asarray(s, dtype=np.float64)
     q = _slerp_many(a[3:7], b[3:7], ss)
     out = pose_from_reference(ca + ss[..., None] * (cb - ca), q, ref)
@@ -347,6 +365,88 @@ def interpolate(
         out[ss == 0.0] = a
         out[ss == 1.0] = b
     return out
+
+
+def _interpolate_floats(
+    a: Array, b: Array, s: float, ref: ArrayLike, ca: Array, cb: Array
+) -> tuple[list[float], list[float]]:
+    """The pose at one parameter 0 < s < 1 of a -> b and its reference point, as Python
+    floats: ``pose_from_reference(ca + s * (cb - ca), slerp, ref)``'s elementwise arithmetic
+    in the same order (the array path's bits)."""
+    q = _slerp_one_floats(a[3:7], b[3:7], s)
+    c = [u + s * (v - u) for u, v in zip(ca.tolist(), cb.tolist(), strict=True)]
+    r = rotate_floats(*q, *np.asarray(ref, dtype=np.float64).ravel().tolist())
+    return [c[0] - r[0], c[1] - r[1], c[2] - r[2], *q], c
+
+
+def interpolate_point(
+    a: ArrayLike, b: ArrayLike, s: float, ref: ArrayLike, ca: ArrayLike, cb: ArrayLike
+) -> tuple[Array, Array]:
+    """The pose at one parameter s of a -> b (``interpolate``, exact ends included) and
+    ``ca + s * (cb - ca)``, its reference point (world mm), from the end poses and their
+    reference points ``ca``/``cb``: ``(pose (7,), point (3,))``."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    ca = np.asarray(ca, dtype=np.float64)
+    cb = np.asarray(cb, dtype=np.float64)
+    sf = float(s)
+    if sf == 0.0 or sf == 1.0:
+        return interpolate(a, b, sf, ref, ca, cb), ca + sf * (cb - ca)
+    pose, c = _interpolate_floats(a, b, sf, ref, ca, cb)
+    return np.array(pose), np.array(c)
+
+
+class MotionSamples:
+    """The poses at s = k / n (k = 1 .. n - 1) of the motion a -> b, each computed when
+    asked: ``pose(k)`` has the bits of ``interpolate(a, b, np.arange(1, n) / n, ref, ca,
+    cb)[k - 1]``.
+
+    The slerp's unnormalised rows and their squared norms are computed for every k at
+    once as ``interpolate`` computes them (the reductions by numpy); the rest (the
+    normalisation, the reference point's line and rotation) per pose in Python floats,
+    in the same order: a discrete check that fails at its first poses skips the others.
+    """
+
+    def __init__(
+        self,
+        a: ArrayLike,
+        b: ArrayLike,
+        n: int,
+        ref: ArrayLike,
+        ca: ArrayLike | None = None,
+        cb: ArrayLike | None = None,
+    ) -> None:
+        """Samples of a -> b at s = k / n for ``n`` >= 1 steps (reference point ``ref``,
+        local mm; the ends' world reference points ``ca``/``cb`` may be passed in)."""
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        ca = reference_point_world(a, ref) if ca is None else np.asarray(ca, dtype=np.float64)
+        cb = reference_point_world(b, ref) if cb is None else np.asarray(cb, dtype=np.float64)
+        self.n = int(n)
+        s = np.arange(1, self.n, dtype=np.float64) / self.n
+        rows = _slerp_unnormalised(a[3:7], b[3:7], s)
+        self._s: list[float] = s.tolist()
+        self._rows: list[list[float]] = rows.tolist()
+        self._norm2: list[float] = np.einsum("ij,ij->i", rows, rows).tolist()
+        self._ca: list[float] = ca.tolist()
+        self._delta: list[float] = (cb - ca).tolist()
+        self._ref: list[float] = np.asarray(ref, dtype=np.float64).ravel().tolist()
+
+    def __len__(self) -> int:
+        """Number of samples (n - 1)."""
+        return len(self._s)
+
+    def pose(self, k: int) -> Array:
+        """The pose (7,) at s = k / n, 1 <= k <= n - 1."""
+        if not 1 <= k < self.n:
+            raise IndexError(f"sample {k} outside 1..{self.n - 1}")
+        i = k - 1
+        norm = math.sqrt(self._norm2[i])
+        q = [v / norm for v in self._rows[i]]
+        s = self._s[i]
+        r = rotate_floats(*q, *self._ref)
+        (c0, c1, c2), (d0, d1, d2) = self._ca, self._delta
+        return np.array([c0 + s * d0 - r[0], c1 + s * d1 - r[1], c2 + s * d2 - r[2], *q])
 
 
 def se3_metric(

@@ -85,11 +85,11 @@ class MotionValidator:
         n = self.n_steps(d)
         if n == 1:
             return True
-        s = np.arange(1, n, dtype=np.float64) / n
-        poses = self.space.interpolate(a, b, s, ca, cb)
+        # each pose when its turn comes (most failing motions fail at the first ones)
+        poses = self.space.motion_samples(a, b, n, ca, cb)
         for k in bisection_order(n)[1:]:
             self.discrete_checks += 1
-            if not is_free(poses[k - 1]):
+            if not is_free(poses.pose(k)):
                 return False
         return True
 

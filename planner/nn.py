@@ -101,8 +101,8 @@ class NearestNeighbors:
         lo = self._kd_n if self._kd is not None else 0
         best_i, best_d = -1, np.inf
         if self._n > lo:  # brute-force part (everything when there is no kd-tree)
-            d = se3_metric(c0, q0, self._c[lo : self._n], self._q[lo : self._n], self.radius)
-            j = int(np.argmin(d))
+            d = self._metric_rows(c0, q0, lo, self._n)
+            j = int(d.argmin())
             best_i, best_d = lo + j, float(d[j])
         if self._kd is not None:
             e_pos = np.concatenate([c0, 2.0 * self.radius * q0])
@@ -124,6 +124,23 @@ class NearestNeighbors:
                 if d[k] < best_d:
                     best_i, best_d = int(idx[k]), float(d[k])
         return int(self._ids[best_i]), best_d
+
+    def _metric_rows(
+        self, c0: NDArray[np.float64], q0: NDArray[np.float64], lo: int, hi: int
+    ) -> NDArray[np.float64]:
+        """``se3_metric`` from (c0, q0) to rows lo..hi, its numpy operations in its order
+        (so its bits) with fewer temporaries: ``sqrt(sum(dc * dc)) + r * 2 acos(|q . q0|)``."""
+        dc = self._c[lo:hi] - c0
+        np.multiply(dc, dc, out=dc)
+        d = np.add.reduce(dc, axis=-1)
+        np.sqrt(d, out=d)
+        ang = self._q[lo:hi] @ q0
+        np.abs(ang, out=ang)
+        np.minimum(ang, 1.0, out=ang)
+        np.arccos(ang, out=ang)
+        np.multiply(2.0, ang, out=ang)
+        np.multiply(self.radius, ang, out=ang)
+        return np.add(d, ang, out=d)
 
     def brute_force(self, center: ArrayLike, quat: ArrayLike) -> tuple[int, float]:
         """Reference answer by a full linear scan (for tests)."""

@@ -104,6 +104,25 @@ class SE3Space:
         point linear, orientation slerp); the end centres ``ca``/``cb`` may be passed in."""
         return P.interpolate(a, b, s, self.ref, ca, cb)
 
+    def interpolate_point(
+        self, a: ArrayLike, b: ArrayLike, s: float, ca: ArrayLike, cb: ArrayLike
+    ) -> tuple[Array, Array]:
+        """The pose at one parameter s of a -> b (``interpolate``) and its reference point
+        ``ca + s * (cb - ca)`` from the end centres: ``geometry.pose.interpolate_point``."""
+        return P.interpolate_point(a, b, s, self.ref, ca, cb)
+
+    def motion_samples(
+        self,
+        a: ArrayLike,
+        b: ArrayLike,
+        n: int,
+        ca: ArrayLike | None = None,
+        cb: ArrayLike | None = None,
+    ) -> P.MotionSamples:
+        """The poses at s = k / n (k = 1 .. n - 1) of a -> b, computed on demand
+        (``geometry.pose.MotionSamples``: the bits of ``interpolate`` at those s)."""
+        return P.MotionSamples(a, b, n, self.ref, ca, cb)
+
     # -- sampling -----------------------------------------------------------------------
 
     def contains(self, pose: ArrayLike) -> bool:

@@ -32,5 +32,5 @@ def steer(
     d = space.distance(a, b, ca, cb) if dist is None else float(dist)
     if d <= step:
         return b.copy(), cb.copy(), True, d
-    f = step / d
-    return space.interpolate(a, b, f, ca, cb), ca + f * (cb - ca), False, step
+    pose, c = space.interpolate_point(a, b, step / d, ca, cb)
+    return pose, c, False, step

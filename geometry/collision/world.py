@@ -55,7 +55,7 @@ from geometry.collision.meshes import (
 from geometry.collision.pieces import PieceOverlap, piece_overlaps
 from geometry.errors import InputError
 from geometry.formats.scene_json import read_scene
-from geometry.pose import matrix_to_pose
+from geometry.pose import matrix_to_pose, rotation_rows
 from geometry.solids import solid_pieces
 
 DEFAULT_MOVING = "primary_shaft_assembly"
@@ -127,6 +127,11 @@ class CollisionWorld:
         }
         self._check_order: list[str] = list(self._obstacle_objs)
         self._creq = fcl.CollisionRequest()
+        # python-fcl accumulates into a result (``is_collision`` ORed, contacts appended):
+        # one is reused while the queries miss and replaced after a hit
+        self._cres = fcl.CollisionResult()
+        self._tf = fcl.Transform()  # reused: setTransform copies it into the object
+        self._ref_floats: list[float] = self.reference_point.tolist()
         self._dreq = fcl.DistanceRequest(enable_nearest_points=True)
         self._manifolds: dict[str, manifold3d.Manifold] = {}
         self._moving_manifold: manifold3d.Manifold | None = None
@@ -194,9 +199,17 @@ class CollisionWorld:
     # -- transforms --------------------------------------------------------------------
 
     def _place(self, pose: ArrayLike) -> tuple[Array, Array]:
-        """Set the moving object's transform to ``pose``; return (R, t)."""
-        rot, t = pose_transform(pose)
-        self._moving_obj.setTransform(fcl.Transform(rot, t))
+        """Set the moving object's transform to ``pose``; return (R, t) (as
+        ``meshes.pose_transform``: ``quat_to_matrix``'s bits, from ``rotation_rows``)."""
+        p = np.asarray(pose, dtype=np.float64)
+        if p.shape != (7,):
+            raise ValueError(f"pose must have shape (7,), got {p.shape}")
+        rot = np.array(rotation_rows(*p[3:7].tolist()))
+        t = p[:3].copy()
+        tf = self._tf
+        tf.setRotation(rot)
+        tf.setTranslation(t)
+        self._moving_obj.setTransform(tf)
         return rot, t
 
     def bench_distance(self, pose: ArrayLike) -> float:
@@ -218,15 +231,23 @@ class CollisionWorld:
         return float(t[2] + rot[2] @ self.reference_point) - self._radius_pad - self.bench_z
 
     def _clear_of_bench(self, rot: Array, t: Array) -> bool:
-        # the hull test only when the cheap bound cannot decide
-        return self._bench_distance_lb_rt(rot, t) > 0.0 or self._bench_distance_rt(rot, t) > 0.0
+        # the hull test only when the cheap bound cannot decide; the bound is
+        # ``_bench_distance_lb_rt``'s in floats (numpy's 3-term dot sums in this order, and
+        # it is a lower bound either way, so the verdict is the same)
+        r20, r21, r22 = rot[2].tolist()
+        c0, c1, c2 = self._ref_floats
+        lb = float(t[2]) + (r20 * c0 + r21 * c1 + r22 * c2) - self._radius_pad - self.bench_z
+        return lb > 0.0 or self._bench_distance_rt(rot, t) > 0.0
 
     # -- discrete queries --------------------------------------------------------------
 
     def _collides_obstacle(self, name: str) -> bool:
         self.stats["collide_calls"] += 1
-        res = fcl.CollisionResult()
-        return fcl.collide(self._moving_obj, self._obstacle_objs[name], self._creq, res) > 0
+        res = self._cres
+        hit = fcl.collide(self._moving_obj, self._obstacle_objs[name], self._creq, res) > 0
+        if hit or res.is_collision or res.contacts or res.cost_sources:
+            self._cres = fcl.CollisionResult()  # a hit accumulated into it: a fresh one
+        return hit
 
     def is_free(self, pose: ArrayLike) -> bool:
         """True when the body at ``pose`` neither touches nor penetrates any obstacle."""

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from geometry.pose import se3_metric
 from planner.graph import Tree
 from planner.nn import NearestNeighbors
 from planner.se3 import SE3Space
@@ -53,3 +56,24 @@ def test_nearest_is_the_true_metric_minimum_and_removal() -> None:
         dists = space.distance_many(q, tree.poses[alive])
         assert tree.alive[i]
         assert d == pytest.approx(dists.min(), abs=1e-6)
+
+
+@settings(max_examples=60)
+@given(st.integers(1, 300), st.integers(0, 2**32 - 1), st.booleans())
+def test_brute_force_rows_have_the_metrics_bits(n: int, seed: int, flip: bool) -> None:
+    """The scan's in-place arithmetic is ``se3_metric``'s: the same distances, bit for bit,
+    so the same nearest vertex and step."""
+    space = SE3Space([3.0, -1.0, 7.0], 120.0, [-400.0] * 3, [400.0] * 3)
+    rng = np.random.default_rng(seed)
+    nn = NearestNeighbors(space.radius)
+    poses = space.sample_uniform(rng, n)
+    for i, p in enumerate(poses):
+        nn.add(i, space.center(p), p[3:])
+    q = space.sample_uniform(rng)
+    if flip:
+        q[3:] *= -1.0
+    c0 = space.center(q)
+    want = se3_metric(c0, q[3:], nn._c[:n], nn._q[:n], space.radius)
+    assert np.array_equal(nn._metric_rows(c0, q[3:], 0, n), want)
+    j = int(np.argmin(want))
+    assert nn.nearest(c0, q[3:]) == (int(nn._ids[j]), float(want[j]))
