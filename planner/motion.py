@@ -9,6 +9,7 @@ returned path is certified either way.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -60,7 +61,7 @@ class MotionValidator:
 
     def n_steps(self, dist: float) -> int:
         """Number of checked poses for a motion of body displacement ``dist`` (mm)."""
-        return max(1, int(np.ceil(dist / self.resolution - 1e-9)))
+        return max(1, math.ceil(dist / self.resolution - 1e-9))
 
     def discrete(
         self,

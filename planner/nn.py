@@ -40,6 +40,7 @@ class NearestNeighbors:
         self.rebuild_fraction = float(rebuild_fraction)
         self.min_buffer = int(min_buffer)
         self._c = np.empty((256, 3))
+        self._ct = np.empty((3, 256))  # the centres by coordinate, for the scan
         self._q = np.empty((256, 4))
         self._ids = np.empty(256, dtype=np.int64)
         self._n = 0
@@ -60,8 +61,12 @@ class NearestNeighbors:
                 new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
                 new[: self._n] = old[: self._n]
                 setattr(self, name, new)
+            ct = np.empty((3, cap))
+            ct[:, : self._n] = self._ct[:, : self._n]
+            self._ct = ct
         q = np.asarray(quat, dtype=np.float64)
         self._c[self._n] = center
+        self._ct[:, self._n] = self._c[self._n]
         self._q[self._n] = -q if q[0] < 0 else q
         self._ids[self._n] = ident
         self._n += 1
@@ -84,6 +89,7 @@ class NearestNeighbors:
         keep = keep_ids[self._ids[: self._n]]
         m = int(keep.sum())
         self._c[:m] = self._c[: self._n][keep]
+        self._ct[:, :m] = self._c[:m].T
         self._q[:m] = self._q[: self._n][keep]
         self._ids[:m] = self._ids[: self._n][keep]
         self._n = m
@@ -128,19 +134,25 @@ class NearestNeighbors:
     def _metric_rows(
         self, c0: NDArray[np.float64], q0: NDArray[np.float64], lo: int, hi: int
     ) -> NDArray[np.float64]:
-        """``se3_metric`` from (c0, q0) to rows lo..hi, its numpy operations in its order
-        (so its bits) with fewer temporaries: ``sqrt(sum(dc * dc)) + r * 2 acos(|q . q0|)``."""
-        dc = self._c[lo:hi] - c0
-        np.multiply(dc, dc, out=dc)
-        d = np.add.reduce(dc, axis=-1)
-        np.sqrt(d, out=d)
+        """``se3_metric`` from (c0, q0) to rows lo..hi with its bits, in place on the centres'
+        coordinate rows: ``sqrt(dx^2 + dy^2 + dz^2) + r * 2 acos(min(|q . q0|, 1))``."""
+        x, y, z = c0.tolist()
+        ct = self._ct
+        dx = ct[0, lo:hi] - x
+        dy = ct[1, lo:hi] - y
+        dz = ct[2, lo:hi] - z
+        np.multiply(dx, dx, out=dx)
+        np.multiply(dy, dy, out=dy)
+        np.multiply(dz, dz, out=dz)
+        np.add(dx, dy, out=dx)  # numpy's norm sums a row's squares in this order
+        np.add(dx, dz, out=dx)
+        np.sqrt(dx, out=dx)
         ang = self._q[lo:hi] @ q0
         np.abs(ang, out=ang)
         np.minimum(ang, 1.0, out=ang)
         np.arccos(ang, out=ang)
-        np.multiply(2.0, ang, out=ang)
-        np.multiply(self.radius, ang, out=ang)
-        return np.add(d, ang, out=d)
+        np.multiply(ang, 2.0 * self.radius, out=ang)  # = r * (2 a): scaling by 2 is exact
+        return np.add(dx, ang, out=dx)
 
     def brute_force(self, center: ArrayLike, quat: ArrayLike) -> tuple[int, float]:
         """Reference answer by a full linear scan (for tests)."""

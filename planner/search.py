@@ -316,7 +316,7 @@ class Search:
         new, newc, reached, dd = steer(self.space, near, target, step, d, nc, tc)
         if not self._edge_ok(near, new, dd, nc, newc):
             return TRAPPED, -1
-        i = self._add(k, np.array(new), np.array(newc), i_near)
+        i = self._add(k, new, newc, i_near)  # fresh arrays from steer, copied into the tree
         return (REACHED if reached else ADVANCED), i
 
     def connect(

@@ -63,6 +63,9 @@ DEFAULT_MOVING = "primary_shaft_assembly"
 MAX_CONTACTS = 2000
 
 Array = NDArray[np.float64]
+#: quaternion components at least this large (or all) keep products of two of them normal
+#: (>= 2.2e-308), where scaling by 2 before or after a product gives the same bits
+_NO_SUBNORMAL = 1.5e-154
 
 
 # ---------------------------------------------------------------------------------------
@@ -230,14 +233,18 @@ class CollisionWorld:
         # every body point lies within ``radius`` of the reference point
         return float(t[2] + rot[2] @ self.reference_point) - self._radius_pad - self.bench_z
 
-    def _clear_of_bench(self, rot: Array, t: Array) -> bool:
-        # the hull test only when the cheap bound cannot decide; the bound is
-        # ``_bench_distance_lb_rt``'s in floats (numpy's 3-term dot sums in this order, and
-        # it is a lower bound either way, so the verdict is the same)
-        r20, r21, r22 = rot[2].tolist()
+    def _clear_of_bench(self, pose: list[float], t: Array) -> bool:
+        """The bench test of ``is_free`` for a pose as 7 floats (``t``: its position): the
+        cheap bound (``_bench_distance_lb_rt`` on ``rotation_rows``' last row, in floats:
+        numpy's 3-term dot sums in this order, and a lower bound either way, so the same
+        verdict), the hull only when the bound cannot decide."""
+        _, _, z, w, qx, qy, qz = pose
+        r20, r21, r22 = 2 * (qx * qz - w * qy), 2 * (qy * qz + w * qx), 1 - 2 * (qx * qx + qy * qy)
         c0, c1, c2 = self._ref_floats
-        lb = float(t[2]) + (r20 * c0 + r21 * c1 + r22 * c2) - self._radius_pad - self.bench_z
-        return lb > 0.0 or self._bench_distance_rt(rot, t) > 0.0
+        lb = z + (r20 * c0 + r21 * c1 + r22 * c2) - self._radius_pad - self.bench_z
+        if lb > 0.0:
+            return True
+        return self._bench_distance_rt(np.array(rotation_rows(w, qx, qy, qz)), t) > 0.0
 
     # -- discrete queries --------------------------------------------------------------
 
@@ -252,8 +259,23 @@ class CollisionWorld:
     def is_free(self, pose: ArrayLike) -> bool:
         """True when the body at ``pose`` neither touches nor penetrates any obstacle."""
         self.stats["pose_checks"] += 1
-        rot, t = self._place(pose)
-        if not self._clear_of_bench(rot, t):
+        p = np.asarray(pose, dtype=np.float64)
+        if p.shape != (7,):
+            raise ValueError(f"pose must have shape (7,), got {p.shape}")
+        floats = p.tolist()
+        _, _, _, w, qx, qy, qz = floats
+        tf = self._tf
+        if min(abs(w), abs(qx), abs(qy), abs(qz)) >= _NO_SUBNORMAL:
+            # FCL turns the quaternion into ``rotation_rows``' matrix (Eigen's
+            # toRotationMatrix: the same products with the factor 2 applied first, exact
+            # unless a product is subnormal; tested bit for bit), not built here
+            tf.setQuatRotation(floats[3:7])
+        else:
+            tf.setRotation(np.array(rotation_rows(w, qx, qy, qz)))
+        t = p[:3]
+        tf.setTranslation(t)
+        self._moving_obj.setTransform(tf)
+        if not self._clear_of_bench(floats, t):
             return False
         order = self._check_order
         for i, name in enumerate(order):

@@ -77,3 +77,22 @@ def test_brute_force_rows_have_the_metrics_bits(n: int, seed: int, flip: bool) -
     assert np.array_equal(nn._metric_rows(c0, q[3:], 0, n), want)
     j = int(np.argmin(want))
     assert nn.nearest(c0, q[3:]) == (int(nn._ids[j]), float(want[j]))
+    nn.remove_where(np.arange(n) % 3 != 1)  # the coordinate rows follow a removal
+    m = len(nn)
+    want = se3_metric(c0, q[3:], nn._c[:m], nn._q[:m], space.radius)
+    assert np.array_equal(nn._metric_rows(c0, q[3:], 0, m), want)
+
+
+def test_scan_sums_like_numpy_at_every_size() -> None:
+    """The scan adds a row's squared coordinates as numpy's norm does, at any row count."""
+    rng = np.random.default_rng(9)
+    for n in (1, 2, 7, 8, 9, 255, 256, 257, 1500, 8193):
+        nn = NearestNeighbors(50.0, brute_force_max=10**6)
+        c = rng.normal(size=(n, 3)) * 300.0
+        q = rng.normal(size=(n, 4))
+        q /= np.linalg.norm(q, axis=1)[:, None]
+        for i in range(n):
+            nn.add(i, c[i], q[i])
+        c0, q0 = rng.normal(size=3) * 300.0, np.array([0.5, 0.5, 0.5, 0.5])
+        want = se3_metric(c0, q0, nn._c[:n], nn._q[:n], 50.0)
+        assert np.array_equal(nn._metric_rows(c0, q0, 0, n), want)

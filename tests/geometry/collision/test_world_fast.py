@@ -7,11 +7,12 @@ import fcl
 import numpy as np
 import trimesh
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from geometry.collision import CollisionWorld
 from geometry.collision.meshes import pose_transform
 from geometry.pose import make_pose
-from tests.geometry.strategies import poses
+from tests.geometry.strategies import poses, unit_parts
 
 
 def _world() -> CollisionWorld:
@@ -52,11 +53,30 @@ def test_placement_and_verdict_are_the_former_ones(pose: np.ndarray) -> None:
     obj = WORLD._moving_obj
     assert np.array_equal(obj.getRotation(), want_rot)
     assert np.array_equal(obj.getTranslation(), want_t)
-    free = WORLD.is_free(pose)
+    free = WORLD.is_free(pose)  # FCL's own quaternion-to-matrix: the same bits
+    assert np.array_equal(obj.getRotation(), want_rot)
+    assert np.array_equal(obj.getTranslation(), want_t)
     assert free == _former_is_free(WORLD, pose)
     # the reused result is pristine after every query, hit or miss
     res = WORLD._cres
     assert not res.is_collision and not res.contacts and not res.cost_sources
+
+
+@settings(max_examples=300)
+@given(
+    st.one_of(st.floats(1e-320, 1e-150), st.just(0.0)),
+    st.integers(0, 3),
+    st.tuples(unit_parts, unit_parts, unit_parts).filter(lambda v: np.linalg.norm(v) > 0.1),
+)
+def test_tiny_quaternion_components_keep_the_matrix_bits(
+    tiny: float, i: int, rest: tuple[float, float, float]
+) -> None:
+    """Subnormal products make Eigen's factor-2-first matrix differ: such poses take the
+    matrix path."""
+    q = np.insert(np.array(rest) / np.linalg.norm(rest), i, tiny)
+    pose = np.concatenate([[0.0, 0.0, 20.0], q])
+    WORLD.is_free(pose)
+    assert np.array_equal(WORLD._moving_obj.getRotation(), pose_transform(pose)[0])
 
 
 @given(poses)
@@ -67,7 +87,7 @@ def test_float_bench_bound_is_the_numpy_bound(pose: np.ndarray) -> None:
     c0, c1, c2 = WORLD.reference_point.tolist()
     lb = float(t[2]) + (r20 * c0 + r21 * c1 + r22 * c2) - WORLD._radius_pad - WORLD.bench_z
     assert lb == numpy_lb
-    assert WORLD._clear_of_bench(rot, t) == (WORLD.bench_distance(pose) > 0.0)
+    assert WORLD._clear_of_bench(pose.tolist(), t) == (WORLD.bench_distance(pose) > 0.0)
 
 
 def test_python_fcl_accumulates_into_a_result() -> None:
