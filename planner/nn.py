@@ -136,23 +136,17 @@ class NearestNeighbors:
     ) -> NDArray[np.float64]:
         """``se3_metric`` from (c0, q0) to rows lo..hi with its bits, in place on the centres'
         coordinate rows: ``sqrt(dx^2 + dy^2 + dz^2) + r * 2 acos(min(|q . q0|, 1))``."""
-        x, y, z = c0.tolist()
-        ct = self._ct
-        dx = ct[0, lo:hi] - x
-        dy = ct[1, lo:hi] - y
-        dz = ct[2, lo:hi] - z
-        np.multiply(dx, dx, out=dx)
-        np.multiply(dy, dy, out=dy)
-        np.multiply(dz, dz, out=dz)
-        np.add(dx, dy, out=dx)  # numpy's norm sums a row's squares in this order
-        np.add(dx, dz, out=dx)
-        np.sqrt(dx, out=dx)
+        d = self._ct[:, lo:hi] - c0.reshape(3, 1)
+        np.multiply(d, d, out=d)
+        dist = d[0] + d[1]  # numpy's norm adds a row's squares in this order
+        np.add(dist, d[2], out=dist)
+        np.sqrt(dist, out=dist)
         ang = self._q[lo:hi] @ q0
         np.abs(ang, out=ang)
         np.minimum(ang, 1.0, out=ang)
         np.arccos(ang, out=ang)
         np.multiply(ang, 2.0 * self.radius, out=ang)  # = r * (2 a): scaling by 2 is exact
-        return np.add(dx, ang, out=dx)
+        return np.add(dist, ang, out=dist)
 
     def brute_force(self, center: ArrayLike, quat: ArrayLike) -> tuple[int, float]:
         """Reference answer by a full linear scan (for tests)."""

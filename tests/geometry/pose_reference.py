@@ -8,21 +8,15 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry import pose as P
+
 Array = NDArray[np.float64]
 
 
 def rotate_vector(q: Array, v: Array) -> Array:
-    """R(q) v for quaternions (..., 4) by numpy elementwise arithmetic."""
-    vx, vy, vz = np.asarray(v, dtype=np.float64).ravel()
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    out = np.empty(q.shape[:-1] + (3,))
-    out[..., 0] = vx + w * tx + (y * tz - z * ty)
-    out[..., 1] = vy + w * ty + (z * tx - x * tz)
-    out[..., 2] = vz + w * tz + (x * ty - y * tx)
-    return out
+    """R(q) v for quaternions (..., 4) by ``geometry.pose.rotate_vector``'s numpy path (the
+    one it takes for arrays of three or more dimensions), unchanged by the fast paths."""
+    return P.rotate_vector(q[None, None], v)[0, 0]
 
 
 def slerp_one(qa: Array, qb: Array, s: float) -> Array:
