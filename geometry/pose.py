@@ -397,14 +397,15 @@ def interpolate_point(
 
 
 class MotionSamples:
-    """The poses at s = k / n (k = 1 .. n - 1) of the motion a -> b, each computed when
-    asked: ``pose(k)`` has the bits of ``interpolate(a, b, np.arange(1, n) / n, ref, ca,
-    cb)[k - 1]``.
+    """The poses at s = k / n (k = 1 .. n - 1) of the motion a -> b, computed when asked:
+    ``pose(k)`` has the bits of ``interpolate(a, b, np.arange(1, n) / n, ref, ca, cb)[k - 1]``.
 
     The slerp's unnormalised rows and their squared norms are computed for every k at
-    once as ``interpolate`` computes them (the reductions by numpy); the rest (the
-    normalisation, the reference point's line and rotation) per pose in Python floats,
-    in the same order: a discrete check that fails at its first poses skips the others.
+    once as ``interpolate`` computes them (the reductions by numpy). The first pose asked
+    is finished alone in Python floats (the normalisation, the reference point's line and
+    rotation, in the same order): most discrete checks that fail, fail there. Past it a
+    motion of more than ``SMALL_BATCH`` samples finishes them all in numpy, as
+    ``interpolate`` does; fewer stay one by one in floats.
     """
 
     def __init__(
@@ -423,14 +424,14 @@ class MotionSamples:
         ca = reference_point_world(a, ref) if ca is None else np.asarray(ca, dtype=np.float64)
         cb = reference_point_world(b, ref) if cb is None else np.asarray(cb, dtype=np.float64)
         self.n = int(n)
-        s = np.arange(1, self.n, dtype=np.float64) / self.n
-        rows = _slerp_unnormalised(a[3:7], b[3:7], s)
-        self._s: list[float] = s.tolist()
-        self._rows: list[list[float]] = rows.tolist()
-        self._norm2: list[float] = np.einsum("ij,ij->i", rows, rows).tolist()
-        self._ca: list[float] = ca.tolist()
-        self._delta: list[float] = (cb - ca).tolist()
-        self._ref: list[float] = np.asarray(ref, dtype=np.float64).ravel().tolist()
+        self._s = np.arange(1, self.n, dtype=np.float64) / self.n
+        self._rows = _slerp_unnormalised(a[3:7], b[3:7], self._s)
+        self._norm2 = np.einsum("ij,ij->i", self._rows, self._rows)
+        self._ca = ca
+        self._delta = cb - ca
+        self._ref = np.asarray(ref, dtype=np.float64).ravel()
+        self._asked = 0
+        self._all: Array | None = None
 
     def __len__(self) -> int:
         """Number of samples (n - 1)."""
@@ -440,13 +441,27 @@ class MotionSamples:
         """The pose (7,) at s = k / n, 1 <= k <= n - 1."""
         if not 1 <= k < self.n:
             raise IndexError(f"sample {k} outside 1..{self.n - 1}")
-        i = k - 1
-        norm = math.sqrt(self._norm2[i])
-        q = [v / norm for v in self._rows[i]]
-        s = self._s[i]
-        r = rotate_floats(*q, *self._ref)
-        (c0, c1, c2), (d0, d1, d2) = self._ca, self._delta
+        if self._all is None:
+            self._asked += 1
+            if self._asked == 1 or len(self._s) <= SMALL_BATCH:
+                return self._one(k - 1)
+            self._all = self._batch()
+        return self._all[k - 1]
+
+    def _one(self, i: int) -> Array:
+        """Sample row i in Python floats."""
+        norm = math.sqrt(float(self._norm2[i]))
+        q = [v / norm for v in self._rows[i].tolist()]
+        s = float(self._s[i])
+        r = rotate_floats(*q, *self._ref.tolist())
+        (c0, c1, c2), (d0, d1, d2) = self._ca.tolist(), self._delta.tolist()
         return np.array([c0 + s * d0 - r[0], c1 + s * d1 - r[1], c2 + s * d2 - r[2], *q])
+
+    def _batch(self) -> Array:
+        """Every sample, (n - 1, 7), in numpy: ``interpolate``'s remaining operations."""
+        q = self._rows / np.sqrt(self._norm2)[:, None]
+        c = self._ca + self._s[:, None] * self._delta
+        return np.concatenate([c - rotate_vector(q, self._ref), q], axis=-1)
 
 
 def se3_metric(
