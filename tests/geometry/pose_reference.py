@@ -35,7 +35,7 @@ def slerp_one(qa: Array, qb: Array, s: float) -> Array:
 
 
 def interpolate_one(a: Array, b: Array, s: float, ref: Array, ca: Array, cb: Array) -> Array:
-    """The former scalar path of ``interpolate`` for 0 < s < 1."""
+    """The former scalar path of ``interpolate`` for s other than 0 and 1."""
     c = ca + s * (cb - ca)
     q = slerp_one(a[3:7], b[3:7], s)
     return np.concatenate([c - rotate_vector(q, ref), q])

@@ -12,7 +12,8 @@ from geometry import pose as P
 from tests.geometry import pose_reference as R
 from tests.geometry.strategies import params, poses, positions, quaternions
 
-inner = st.floats(1e-9, 1.0 - 1e-9, allow_nan=False)
+#: motion parameters off the ends (s > 1 extrapolates, as the goal-region setup does)
+inner = st.floats(-0.5, 1.5, allow_nan=False).filter(lambda s: s not in (0.0, 1.0))
 
 
 def _near(a: np.ndarray, b: np.ndarray) -> np.ndarray:
