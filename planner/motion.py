@@ -9,6 +9,7 @@ returned path is certified either way.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -60,7 +61,7 @@ class MotionValidator:
 
     def n_steps(self, dist: float) -> int:
         """Number of checked poses for a motion of body displacement ``dist`` (mm)."""
-        return max(1, int(np.ceil(dist / self.resolution - 1e-9)))
+        return max(1, math.ceil(dist / self.resolution - 1e-9))
 
     def discrete(
         self,
@@ -85,11 +86,11 @@ class MotionValidator:
         n = self.n_steps(d)
         if n == 1:
             return True
-        s = np.arange(1, n, dtype=np.float64) / n
-        poses = self.space.interpolate(a, b, s, ca, cb)
+        # each pose when its turn comes (most failing motions fail at the first ones)
+        poses = self.space.motion_samples(a, b, n, ca, cb)
         for k in bisection_order(n)[1:]:
             self.discrete_checks += 1
-            if not is_free(poses[k - 1]):
+            if not is_free(poses.pose(k)):
                 return False
         return True
 

@@ -40,6 +40,7 @@ class NearestNeighbors:
         self.rebuild_fraction = float(rebuild_fraction)
         self.min_buffer = int(min_buffer)
         self._c = np.empty((256, 3))
+        self._ct = np.empty((3, 256))  # the centres by coordinate, for the scan
         self._q = np.empty((256, 4))
         self._ids = np.empty(256, dtype=np.int64)
         self._n = 0
@@ -60,8 +61,12 @@ class NearestNeighbors:
                 new = np.empty((cap,) + old.shape[1:], dtype=old.dtype)
                 new[: self._n] = old[: self._n]
                 setattr(self, name, new)
+            ct = np.empty((3, cap))
+            ct[:, : self._n] = self._ct[:, : self._n]
+            self._ct = ct
         q = np.asarray(quat, dtype=np.float64)
         self._c[self._n] = center
+        self._ct[:, self._n] = self._c[self._n]
         self._q[self._n] = -q if q[0] < 0 else q
         self._ids[self._n] = ident
         self._n += 1
@@ -84,6 +89,7 @@ class NearestNeighbors:
         keep = keep_ids[self._ids[: self._n]]
         m = int(keep.sum())
         self._c[:m] = self._c[: self._n][keep]
+        self._ct[:, :m] = self._c[:m].T
         self._q[:m] = self._q[: self._n][keep]
         self._ids[:m] = self._ids[: self._n][keep]
         self._n = m
@@ -101,8 +107,8 @@ class NearestNeighbors:
         lo = self._kd_n if self._kd is not None else 0
         best_i, best_d = -1, np.inf
         if self._n > lo:  # brute-force part (everything when there is no kd-tree)
-            d = se3_metric(c0, q0, self._c[lo : self._n], self._q[lo : self._n], self.radius)
-            j = int(np.argmin(d))
+            d = self._metric_rows(c0, q0, lo, self._n)
+            j = int(d.argmin())
             best_i, best_d = lo + j, float(d[j])
         if self._kd is not None:
             e_pos = np.concatenate([c0, 2.0 * self.radius * q0])
@@ -124,6 +130,23 @@ class NearestNeighbors:
                 if d[k] < best_d:
                     best_i, best_d = int(idx[k]), float(d[k])
         return int(self._ids[best_i]), best_d
+
+    def _metric_rows(
+        self, c0: NDArray[np.float64], q0: NDArray[np.float64], lo: int, hi: int
+    ) -> NDArray[np.float64]:
+        """``se3_metric`` from (c0, q0) to rows lo..hi with its bits, in place on the centres'
+        coordinate rows: ``sqrt(dx^2 + dy^2 + dz^2) + r * 2 acos(min(|q . q0|, 1))``."""
+        d = self._ct[:, lo:hi] - c0.reshape(3, 1)
+        np.multiply(d, d, out=d)
+        dist = d[0] + d[1]  # numpy's norm adds a row's squares in this order
+        np.add(dist, d[2], out=dist)
+        np.sqrt(dist, out=dist)
+        ang = self._q[lo:hi] @ q0
+        np.abs(ang, out=ang)
+        np.minimum(ang, 1.0, out=ang)
+        np.arccos(ang, out=ang)
+        np.multiply(ang, 2.0 * self.radius, out=ang)  # = r * (2 a): scaling by 2 is exact
+        return np.add(dist, ang, out=dist)
 
     def brute_force(self, center: ArrayLike, quat: ArrayLike) -> tuple[int, float]:
         """Reference answer by a full linear scan (for tests)."""
