@@ -6,6 +6,7 @@ import numpy as np
 
 from planner.guide import WorkspaceGuide, mark_surfaces
 from tests.planner.scenes import box, plate_with_holes
+from tests.planner.test_guide_reference import reference_marks
 
 LO, HI = np.array([-120.0, -100.0, -100.0]), np.array([120.0, 100.0, 100.0])
 START, GOAL = np.array([-70.0, 0.0, 0.0]), np.array([70.0, 0.0, 0.0])
@@ -74,16 +75,7 @@ def test_marks_exactly_the_voxels_of_the_barycentric_samples() -> None:
     rng = np.random.default_rng(2)
     tris = rng.uniform(-20.0, 20.0, (40, 3, 3)) * rng.choice([0.05, 0.3, 1.0], (40, 1, 1))
     lo, pitch, shape = np.full(3, -15.0), 0.7, (40, 38, 42)
-    want = np.zeros(shape, dtype=bool)
-    for t in tris:
-        edges = [t[1] - t[0], t[2] - t[0], t[2] - t[1]]
-        n = max(1, int(np.ceil(max(np.linalg.norm(e) for e in edges) / pitch)))
-        for i in range(n + 1):
-            for j in range(n + 1 - i):
-                p = t[0] + ((i / n) * (t[1] - t[0]) + (j / n) * (t[2] - t[0]))
-                k = np.floor((p - lo) / pitch).astype(int)
-                if np.all((k >= 0) & (k < shape)):
-                    want[tuple(k)] = True
+    want = reference_marks(tris, lo, pitch, shape)
     got = mark_surfaces(tris, lo, pitch, shape)
     assert want.sum() > 500
     assert np.array_equal(got, want)
