@@ -7,7 +7,6 @@ Usage: python -m benchmarks.collision [--scene build/scene.json] [--out bench/co
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import platform
@@ -21,6 +20,7 @@ from typing import Any
 import fcl
 import numpy as np
 
+from geometry.arguments import ArgumentParser
 from geometry.collision import CollisionWorld
 from geometry.collision.backends import CoalBackend, FclBackend, coal_available
 from geometry.collision.certificate import certify_motion
@@ -207,7 +207,7 @@ def print_report(out: dict[str, Any]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and save it."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scene", default="build/scene.json")
     ap.add_argument("--out", default="bench/collision.json")
     ap.add_argument("--repeat", type=int, default=5)

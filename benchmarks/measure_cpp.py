@@ -30,6 +30,7 @@ from benchmarks.certify import certify_poses
 from benchmarks.cpp_runner import CppRun, parse_run, run_planner
 from benchmarks.ompl_log import write_log
 from benchmarks.run_log import log_from_runs
+from geometry.arguments import ArgumentParser
 from geometry.collision import CollisionWorld
 from geometry.omplapp_world import collision_world, load_scene
 
@@ -39,7 +40,7 @@ DEFAULT_PLANNERS += ("PRM", "BiTRRT", "STRIDE", "PDST")
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The command line (see the module docstring)."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--suite", default="../shared/benchmarks/omplapp", type=Path)
     ap.add_argument("--problems", default="", help="comma-separated cfg stems (default: all)")
     ap.add_argument("--planners", default=",".join(DEFAULT_PLANNERS))

@@ -17,6 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from geometry.arguments import ArgumentParser
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
 from geometry.openscad.scene import build_bodies, evaluate
@@ -26,7 +27,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Command-line options."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scad", default=str(REPO / "scad" / "sm465_assembled.scad"))
     parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--openscad-repeats", type=int, default=1)

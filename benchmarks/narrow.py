@@ -36,6 +36,7 @@ import numpy as np
 
 from benchmarks.race.cli import code_version, machine_info
 from benchmarks.race.summary import ratio_interval
+from geometry.arguments import ArgumentParser
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 
@@ -225,7 +226,7 @@ def _seeds(text: str) -> list[int]:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """The command line (see the module docstring)."""
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", default="1-20")
     ap.add_argument("--peg-radii", default="20,16,12,10,9")
     ap.add_argument("--peg-time", type=float, default=PEG_TIME_S)

@@ -10,7 +10,6 @@ test suite asserts on. Writes ``bench/nesting_depth.json`` and prints a markdown
 
 from __future__ import annotations
 
-import argparse
 import json
 import random
 import statistics
@@ -20,6 +19,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from geometry.arguments import ArgumentParser
 from geometry.formats.atomic import write_text_atomic
 from geometry.openscad import Budget, Limits, evaluate_source
 from geometry.openscad.mesh_build import build
@@ -131,7 +131,7 @@ def markdown(record: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point."""
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--depths", default="250,500,1000,2000", help="comma-separated depths")
     p.add_argument("--reps", type=int, default=5, help="repetitions per depth (5)")
     p.add_argument("--forms", default=",".join(FORMS), help="comma-separated forms")

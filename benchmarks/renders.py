@@ -18,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from geometry.arguments import ArgumentParser
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
 
@@ -28,7 +29,7 @@ PLAN_FILES = ("plan.json", "path.csv", "trajectory.csv", "tree.npz")
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Command-line options."""
-    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap = ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--plan", default=str(REPO / "out"), help="folder with the plan outputs")
     ap.add_argument("--scene", default=None, help="scene.json (default: from plan.json)")
     ap.add_argument("--duration", type=float, default=10.0)

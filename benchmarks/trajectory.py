@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from geometry.arguments import ArgumentParser
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.schema import MAX_LENGTH_MM
@@ -317,9 +318,7 @@ def summary(rows: list[dict[str, Any]], limits: dict[str, float], meta: dict[str
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; 0 when every seed's trajectory certified, 1 otherwise, 2 bad input."""
-    ap = argparse.ArgumentParser(
-        prog="python -m benchmarks.trajectory", description=__doc__.split("\n")[0]
-    )
+    ap = ArgumentParser(prog="python -m benchmarks.trajectory", description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", default="1-20")
     ap.add_argument("--problem", default="problems/sm465.toml")
     ap.add_argument("--out", default="bench")

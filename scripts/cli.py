@@ -18,7 +18,6 @@ unusable output folder before any work is done.
 
 from __future__ import annotations
 
-import argparse
 import os
 import signal
 import sys
@@ -26,8 +25,9 @@ import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
+from geometry.arguments import ArgumentParser, command_name
 from geometry.errors import InputError, one_line
 
 __all__ = [
@@ -53,25 +53,6 @@ EXIT_NO_PATH = 3
 EXIT_INTERNAL = 70  # EX_SOFTWARE of sysexits.h
 EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a SIGINT death
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
-
-
-def command_name(prog: str) -> str:
-    """The short name errors start with: ``plan`` for ``python -m scripts.plan`` or
-    ``plan.py``."""
-    name = prog.split()[-1] if prog.strip() else "command"
-    name = name.removesuffix(".py")
-    return name.rsplit(".", 1)[-1].rsplit("/", 1)[-1] or "command"
-
-
-class ArgumentParser(argparse.ArgumentParser):
-    """``argparse.ArgumentParser`` whose usage errors are one line on stderr,
-    ``NAME: error: MESSAGE (see --help)``, and exit 2, like every other bad input
-    (argparse prints the whole usage first)."""
-
-    def error(self, message: str) -> NoReturn:
-        """Print the one-line error and exit 2."""
-        name = command_name(self.prog)
-        self.exit(EXIT_INPUT, f"{name}: error: {one_line(message)} (see {self.prog} --help)\n")
 
 
 class Terminated(BaseException):

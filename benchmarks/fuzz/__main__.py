@@ -9,11 +9,12 @@ from pathlib import Path
 from benchmarks.fuzz.campaign import Settings, run_campaign, write_report
 from benchmarks.fuzz.process import Limits
 from benchmarks.fuzz.registry import kinds
+from geometry.arguments import ArgumentParser
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """Command-line options."""
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = ArgumentParser(prog="python -m benchmarks.fuzz", description=__doc__.splitlines()[0])
     p.add_argument(
         "--kind", default="scad", choices=sorted(kinds()), help="input kind (default: scad)"
     )

@@ -44,6 +44,7 @@ import numpy as np
 from benchmarks.race.common import RUN_FIELDS, BenchProblem, empty_run, jsonable
 from benchmarks.race.plot import write_outputs
 from benchmarks.race.summary import OURS, PLANNERS, THEIRS
+from geometry.arguments import ArgumentParser
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
@@ -72,9 +73,7 @@ def _planner_list(text: str) -> list[str]:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """Parse and validate the command line; raises InputError on a bad value."""
-    ap = argparse.ArgumentParser(
-        prog="python -m benchmarks.race", description=__doc__.splitlines()[0]
-    )
+    ap = ArgumentParser(prog="python -m benchmarks.race", description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20, help="seeds per planner (default 20)")
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per run (default 60)")
     ap.add_argument("--out", default="bench", help="output folder (default bench)")

@@ -27,6 +27,7 @@ import time
 from collections import defaultdict
 from typing import Any
 
+from geometry.arguments import ArgumentParser
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
@@ -219,7 +220,7 @@ def _in_subprocess(args: argparse.Namespace, planner: str, seed: int, mode: str)
 
 def main(argv: list[str] | None = None) -> int:
     """Profile the requested rows; print a short table and write the JSON."""
-    ap = argparse.ArgumentParser(
+    ap = ArgumentParser(
         prog="python -m benchmarks.race.profile", description=__doc__.splitlines()[0]
     )
     ap.add_argument("--problem", default="problems/sm465.toml")

@@ -13,12 +13,12 @@ machine.
 
 from __future__ import annotations
 
-import argparse
 import time
 import traceback
 from typing import Any
 
 from benchmarks.race.common import BenchProblem, empty_run, jsonable, load_world
+from geometry.arguments import ArgumentParser
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.jsonio import json_text
 
@@ -37,7 +37,7 @@ def run_one(problem: BenchProblem, planner: str, seed: int, time_limit: float) -
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run, write the record; always exit through ``os._exit``."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problem", required=True, help="problem.json written by benchmarks.race")
     ap.add_argument("--planner", required=True)
     ap.add_argument("--seed", type=int, required=True)

@@ -35,6 +35,7 @@ from benchmarks.suite.spec import (
     parse_problems,
     run_order,
 )
+from geometry.arguments import ArgumentParser
 from geometry.errors import InputError
 from geometry.formats.jsonio import json_text, plain_json
 
@@ -44,9 +45,7 @@ JOURNAL = "runs.jsonl"
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The command line (see the module docstring)."""
-    ap = argparse.ArgumentParser(
-        prog="python -m benchmarks.suite", description=__doc__.split("\n")[0]
-    )
+    ap = ArgumentParser(prog="python -m benchmarks.suite", description=__doc__.split("\n")[0])
     ap.add_argument("--suite", type=Path, default=Path("../shared/benchmarks/omplapp"))
     ap.add_argument("--n", type=int, default=20, help="seeds 1..N (default 20)")
     ap.add_argument("--seeds", default="", help="explicit seeds: 1-5 or 1,3,7 (overrides --n)")

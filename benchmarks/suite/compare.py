@@ -13,7 +13,6 @@ the same work faster). Writes markdown to ``--out`` (default: stdout).
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
@@ -23,6 +22,7 @@ from typing import Any
 from benchmarks.narrow import bootstrap_median, median
 from benchmarks.race.summary import median_interval, ratio_interval
 from benchmarks.suite.stats import times_of
+from geometry.arguments import ArgumentParser
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 
@@ -90,7 +90,7 @@ def compare_lines(
 
 def main(argv: list[str] | None = None) -> int:
     """The command line (see the module docstring); 0, or 2 with one line for bad input."""
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.suite.compare")
+    ap = ArgumentParser(prog="python -m benchmarks.suite.compare")
     ap.add_argument("before", type=Path)
     ap.add_argument("after", type=Path)
     ap.add_argument("--planner", default="ours")
