@@ -223,21 +223,39 @@ def _slerp_one_floats(qa: Array, qb: Array, s: float) -> list[float]:
     """``_slerp_one`` as four Python floats: the dot products by numpy (reductions keep
     numpy's summation), every elementwise product, sum and quotient in floats in the
     array arithmetic's order (so the array path's bits)."""
+    return _slerp_at(_slerp_constants(qa, qb), s)
+
+
+#: a slerp's constants: qa, qb on the shorter arc, qb - qa (the linear branch) or None,
+#: the angle and its sine (``_slerp_constants``)
+SlerpConstants = tuple[list[float], list[float], list[float] | None, float, float]
+
+
+def _slerp_constants(qa: Array, qb: Array) -> SlerpConstants:
+    """What a slerp qa -> qb needs at every parameter, computed once (the sign of the
+    shorter arc, the linear branch's difference or the angle and its sine)."""
     dot = float(qa @ qb)
-    a, b = qa.tolist(), qb.tolist()
     if dot < 0.0:
-        b = [-v for v in b]
+        qb = -qb
         dot = -dot
     if dot > 1.0 - 1e-12:
-        out = [ak + s * (bk - ak) for ak, bk in zip(a, b, strict=True)]
+        return qa.tolist(), qb.tolist(), (qb - qa).tolist(), 0.0, 0.0
+    theta = math.acos(min(dot, 1.0))
+    return qa.tolist(), qb.tolist(), None, theta, math.sin(theta)
+
+
+def _slerp_at(k: SlerpConstants, s: float) -> list[float]:
+    """The normalised slerp at one parameter s from its constants, in Python floats (the
+    norm by numpy's dot, as the array path)."""
+    a, b, diff, theta, sin_t = k
+    if diff is not None:
+        out = [ak + s * dk for ak, dk in zip(a, diff, strict=True)]
     else:
-        theta = math.acos(min(dot, 1.0))
-        sin_t = math.sin(theta)
         u = math.sin((1.0 - s) * theta) / sin_t
         v = math.sin(s * theta) / sin_t
         out = [u * ak + v * bk for ak, bk in zip(a, b, strict=True)]
     arr = np.array(out)
-    n = math.sqrt(float(arr @ arr))
+    n = math.sqrt(float(arr.dot(arr)))
     return [o / n for o in out]
 
 
@@ -379,12 +397,8 @@ def _interpolate_floats(
     a: Array, b: Array, s: float, ref: ArrayLike, ca: Array, cb: Array
 ) -> tuple[list[float], list[float]]:
     """The pose at one parameter 0 < s < 1 of a -> b and its reference point, as Python
-    floats: ``pose_from_reference(ca + s * (cb - ca), slerp, ref)``'s elementwise arithmetic
-    in the same order (the array path's bits)."""
-    q = _slerp_one_floats(a[3:7], b[3:7], s)
-    c = [u + s * (v - u) for u, v in zip(ca.tolist(), cb.tolist(), strict=True)]
-    r = rotate_floats(*q, *np.asarray(ref, dtype=np.float64).ravel().tolist())
-    return [c[0] - r[0], c[1] - r[1], c[2] - r[2], *q], c
+    floats (``MotionInterpolator.floats``)."""
+    return MotionInterpolator(a, b, ref, ca, cb).floats(s)
 
 
 def interpolate_point(
@@ -477,12 +491,12 @@ class MotionInterpolator:
 
     The motion's constants (end reference points, the slerp's sign, angle and sine) are
     computed once; each ``pose(s)`` is then a few Python float operations, the same IEEE
-    operations in the same order as the scalar ``interpolate`` (its norms by the same numpy
+    operations in the same order as the array ``interpolate`` (its norms by the same numpy
     dot), so the same bits. For a certified check's sweep: one pose per query, hundreds per
     motion, where ``interpolate``'s per-call array overhead dominates.
     """
 
-    __slots__ = ("_a", "_b", "_ca", "_dc", "_qa", "_qb", "_dq", "_theta", "_sin_t", "_ref")
+    __slots__ = ("_a", "_b", "_ca", "_dc", "_slerp", "_ref")
 
     def __init__(
         self,
@@ -500,21 +514,16 @@ class MotionInterpolator:
         cb = reference_point_world(self._b, ref) if cb is None else np.asarray(cb, np.float64)
         self._ca: list[float] = ca.tolist()
         self._dc: list[float] = (cb - ca).tolist()
-        qa, qb = self._a[3:7], self._b[3:7]
-        dot = float(qa @ qb)  # as _slerp_one: the shorter arc
-        if dot < 0.0:
-            qb = -qb
-            dot = -dot
-        self._qa: list[float] = qa.tolist()
-        self._qb: list[float] = qb.tolist()
-        self._dq: list[float] | None = None  # the linear branch's qb - qa
-        self._theta = self._sin_t = 0.0
-        if dot > 1.0 - 1e-12:
-            self._dq = (qb - qa).tolist()
-        else:
-            self._theta = math.acos(min(dot, 1.0))
-            self._sin_t = math.sin(self._theta)
+        self._slerp = _slerp_constants(self._a[3:7], self._b[3:7])
         self._ref: list[float] = np.asarray(ref, dtype=np.float64).ravel().tolist()
+
+    def floats(self, s: float) -> tuple[list[float], list[float]]:
+        """The pose (7 floats) at a parameter 0 < s < 1 and its reference point (3 floats,
+        world mm): ``ca + s * (cb - ca)`` and ``pose_from_reference``'s arithmetic."""
+        q = _slerp_at(self._slerp, s)
+        c = [u + s * d for u, d in zip(self._ca, self._dc, strict=True)]
+        r = rotate_floats(*q, *self._ref)
+        return [c[0] - r[0], c[1] - r[1], c[2] - r[2], *q], c
 
     def pose(self, s: float) -> Array:
         """The pose (7,) at parameter s: ``interpolate(a, b, s, ref)``'s bits (a copy of a
@@ -523,21 +532,7 @@ class MotionInterpolator:
             return self._a.copy()
         if s == 1.0:
             return self._b.copy()
-        a0, a1, a2, a3 = self._qa
-        if self._dq is not None:
-            d0, d1, d2, d3 = self._dq
-            w, x, y, z = a0 + s * d0, a1 + s * d1, a2 + s * d2, a3 + s * d3
-        else:
-            b0, b1, b2, b3 = self._qb
-            u = math.sin((1.0 - s) * self._theta) / self._sin_t
-            v = math.sin(s * self._theta) / self._sin_t
-            w, x, y, z = u * a0 + v * b0, u * a1 + v * b1, u * a2 + v * b2, u * a3 + v * b3
-        out = np.array((w, x, y, z))
-        norm = math.sqrt(float(out.dot(out)))  # ``out @ out``: the same BLAS dot
-        w, x, y, z = w / norm, x / norm, y / norm, z / norm
-        r0, r1, r2 = rotate_floats(w, x, y, z, *self._ref)
-        (c0, c1, c2), (d0, d1, d2) = self._ca, self._dc
-        return np.array([(c0 + s * d0) - r0, (c1 + s * d1) - r1, (c2 + s * d2) - r2, w, x, y, z])
+        return np.array(self.floats(s)[0])
 
 
 def se3_metric(
