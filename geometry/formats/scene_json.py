@@ -18,7 +18,6 @@ a ``[[bodies]]`` TOML, ``geometry.scene_sources``), checked by their surfaces on
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
@@ -131,7 +130,7 @@ def is_up_to_date(scene_path: str | os.PathLike[str], digest: str) -> bool:
             return False
         for body in data["bodies"]:
             stl = scene_path.parent / body["mesh"]
-            if hashlib.sha256(stl.read_bytes()).hexdigest() != body["sha256"]:
+            if file_sha256(stl) != body["sha256"]:
                 return False
             if not (scene_path.parent / body["face_colors"]).is_file():
                 return False

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 import trimesh
 
-from geometry.formats.mesh_checks import file_sha256
 from geometry.formats.path_csv import write_path
 from geometry.formats.plan_json import Interpolation, Plan, write_plan
 from geometry.formats.scene_json import read_scene
@@ -23,6 +22,7 @@ from geometry.formats.trajectory_csv import write_trajectory
 from geometry.pose import matrix_to_pose
 from planner.verification import check_poses
 from scripts import verify
+from tests.broken_builds import holed_build
 
 REPO = Path(__file__).resolve().parents[2]
 MOVING = "primary_shaft_assembly"
@@ -135,24 +135,10 @@ def test_progress_is_reported_on_a_long_check(sm465_scene: Path, lifted, capsys)
     assert len(lines) == 3
 
 
-def _holed_build(sm465_scene: Path, folder: Path) -> tuple[Path, Path]:
-    """A copy of the build with 10 triangles of the case removed, its hash updated."""
-    shutil.copytree(sm465_scene.parent, folder)
-    scene = folder / sm465_scene.name
-    data = json.loads(scene.read_text())
-    body = next(b for b in data["bodies"] if b["name"] == "case")
-    stl = folder / body["mesh"]
-    m = trimesh.load(stl, process=False, force="mesh")
-    trimesh.Trimesh(m.vertices, m.faces[10:], process=False).export(stl)
-    body["sha256"] = file_sha256(stl)
-    scene.write_text(json.dumps(data))
-    return scene, stl
-
-
 def test_holed_case_is_refused_by_verify_and_plan(
     capsys, tmp_path: Path, sm465_scene: Path, lifted
 ) -> None:
-    scene, stl = _holed_build(sm465_scene, tmp_path / "build")
+    scene, stl = holed_build(sm465_scene, tmp_path / "build")
     f = tmp_path / "path.csv"
     write_path(f, lifted)
     line = _one_line_error(*_run(capsys, f, "--scene", scene)[::2])

@@ -4,7 +4,6 @@ from .scad (the shared loading path of plan, verify and render)."""
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ from geometry.errors import InputError
 from geometry.formats.mesh_checks import file_sha256, open_edge_count
 from geometry.formats.scene_json import read_scene
 from geometry.scene_sources import read_scene_source
+from tests.broken_builds import holed_build
 
 
 def _cube_scene(folder: Path, mesh: trimesh.Trimesh, source: str, digest: str | None) -> Path:
@@ -92,16 +92,7 @@ def test_open_meshes_stay_accepted_where_the_scene_is_not_from_scad(tmp_path: Pa
 
 def test_sm465_build_with_ten_triangles_removed(sm465_scene: Path, tmp_path: Path) -> None:
     """The issue's case: the case STL minus 10 triangles, its hash updated in scene.json."""
-    copy = tmp_path / "build"
-    shutil.copytree(sm465_scene.parent, copy)
-    scene = copy / sm465_scene.name
-    data = json.loads(scene.read_text())
-    body = next(b for b in data["bodies"] if b["name"] == "case")
-    stl = copy / body["mesh"]
-    m = trimesh.load(stl, process=False, force="mesh")
-    trimesh.Trimesh(m.vertices, m.faces[10:], process=False).export(stl)
-    body["sha256"] = file_sha256(stl)
-    scene.write_text(json.dumps(data))
+    scene, stl = holed_build(sm465_scene, tmp_path / "build")
     with pytest.raises(InputError, match=rf"^{stl}: not a closed mesh"):
         read_scene_source(scene)
 
