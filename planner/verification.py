@@ -193,7 +193,7 @@ def _read_ompl_path(path_file: Path, max_rows: int) -> tuple[Array, str, list[in
     return poses, "segments", lines
 
 
-def scene_box(scene: SceneFile, moving: str) -> tuple[Array, Array, float]:
+def scene_box(scene: SceneFile) -> tuple[Array, Array, float]:
     """The world bounding box (lo, hi) of every body of ``scene`` at its placement (the
     moving body at its start) and its diagonal, the scene size (mm, at least 1)."""
     pts = []
@@ -221,7 +221,7 @@ def check_within_scene(
     scene's box (``scene_box``). The message names the row (``lines[i]``) or option."""
     from planner.world_setup import moving_body
 
-    lo, hi, size = scene_box(scene, moving)
+    lo, hi, size = scene_box(scene)
     bound = SCENE_SIZES * size
     limit = f"the limit of {SCENE_SIZES:g} scene sizes ({bound:.6g} mm; scene size {size:.6g} mm)"
     if clearance_mm > bound:

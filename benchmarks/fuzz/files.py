@@ -122,21 +122,24 @@ def _verify_case(work: Path, target: Path, data: bytes, what: str, args: list[st
 
 def path_case(rng: random.Random, work: Path) -> Case:
     """A mutated path.csv beside its corpus plan.json, checked by verify."""
-    c = corpus(rng)
-    (work / "plan.json").write_text(c.plan_json_text(), encoding="utf-8")
-    data, done = mutate(rng, (c.plan_dir / "path.csv").read_text(encoding="utf-8"), CSV)
-    p = work / "path.csv"
-    return _verify_case(work, p, data, f"{c.name}: {'; '.join(done)}", [str(p)])
+    return _csv_case(rng, work, "path.csv")
 
 
 def trajectory_case(rng: random.Random, work: Path) -> Case:
     """A mutated trajectory.csv (its first samples) beside its plan.json, checked by verify."""
+    return _csv_case(rng, work, "trajectory.csv", TRAJECTORY_ROWS)
+
+
+def _csv_case(rng: random.Random, work: Path, name: str, rows: int | None = None) -> Case:
+    """The corpus plan's ``name`` (its first ``rows`` lines when given), mutated, beside
+    the plan's plan.json, checked by verify."""
     c = corpus(rng)
     (work / "plan.json").write_text(c.plan_json_text(), encoding="utf-8")
-    text = (c.plan_dir / "trajectory.csv").read_text(encoding="utf-8")
-    head = text.splitlines()[:TRAJECTORY_ROWS]
-    data, done = mutate(rng, "\n".join(head) + "\n", CSV)
-    p = work / "trajectory.csv"
+    text = (c.plan_dir / name).read_text(encoding="utf-8")
+    if rows is not None:
+        text = "\n".join(text.splitlines()[:rows]) + "\n"
+    data, done = mutate(rng, text, CSV)
+    p = work / name
     return _verify_case(work, p, data, f"{c.name}: {'; '.join(done)}", [str(p)])
 
 
