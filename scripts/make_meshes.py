@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
             "SCAD_MAX_* limits; see the README's Limits)",
             file=sys.stderr,
         )
-        return 2
+        return cli.EXIT_INPUT
     if update.up_to_date:
         print(f"{update.path}: up to date")
     print(report(update.path, time.perf_counter() - start))

@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     except InputError as e:
         print(f"plan: error: {e}", file=sys.stderr)
-        return 2
+        return cli.EXIT_INPUT
     finally:
         bar.close()
     if not result.solved:
@@ -203,7 +203,7 @@ def main(argv: list[str] | None = None) -> int:
             f"written to {out_dir}",
             file=sys.stderr,
         )
-        return 3
+        return cli.EXIT_NO_PATH
     print(
         f"plan: certified path in {result.time_to_certified_s:.2f} s "
         f"({result.iterations} iterations), {len(result.path)} waypoints, trajectory "

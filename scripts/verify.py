@@ -239,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     except InputError as exc:
         print(f"verify: error: {exc}", file=sys.stderr)
-        return 2
+        return cli.EXIT_INPUT
     out = run_checks(job, args.clearance_mm, args.max_contact_travel_mm, report, PROGRESS_S)
     print(verdict(out, job.release))
     return 0 if out.ok else 1
