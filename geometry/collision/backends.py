@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from geometry.collision.queries import WorldQueries
-from geometry.pose import quat_to_matrix, rotation_matrix
+from geometry.pose import rotation_matrix
 
 Array = NDArray[np.float64]
 
@@ -102,13 +102,10 @@ class CoalBackend:
         self._tf_reused = coal.Transform3s()
         self._res = coal.CollisionResult()
 
-    def _tf(self, pose: Array) -> Any:
-        p = np.asarray(pose, dtype=np.float64)
-        return self._coal.Transform3s(quat_to_matrix(p[3:7]), p[:3].copy())
-
     def _place(self, pose: Array) -> Any:
-        """The reused transform set to ``pose`` (the same matrix as ``_tf``'s)."""
-        _, _, _, w, x, y, z = pose.tolist()  # a (7,) float array (``clear_by``'s)
+        """The backend's one reused transform set to ``pose``, a (7,) float array (each
+        query uses it at once: nothing keeps it across calls)."""
+        _, _, _, w, x, y, z = pose.tolist()
         tf = self._tf_reused
         tf.setRotation(rotation_matrix(w, x, y, z))
         tf.setTranslation(pose[:3])
@@ -142,7 +139,7 @@ class CoalBackend:
         or more (the list would be cut short)."""
         req = self._coal.CollisionRequest(self._coal.CollisionRequestFlag.CONTACT, max_pairs)
         req.security_margin = float(margin)
-        tf = self._tf(pose)
+        tf = self._place(np.asarray(pose, dtype=np.float64))
         out = []
         for collide, _ in self._pairs:
             res = self._coal.CollisionResult()
@@ -160,7 +157,7 @@ class CoalBackend:
         best = self.world.bench_distance(pose)
         if best <= 0.0 or not self.world.is_free(pose):
             return 0.0
-        tf = self._tf(pose)
+        tf = self._place(np.asarray(pose, dtype=np.float64))
         for _, dist in self._pairs:
             stats["distance_calls"] += 1
             res = self._coal.DistanceResult()
