@@ -48,6 +48,7 @@ __all__ = [
     "interpolate_point",
     "MotionSamples",
     "rotation_rows",
+    "rotation_z_row",
     "rotate_floats",
     "se3_metric",
     "displacement_bound",
@@ -130,8 +131,14 @@ def rotation_rows(w: float, x: float, y: float, z: float) -> list[list[float]]:
     return [
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        list(rotation_z_row(w, x, y, z)),
     ]
+
+
+def rotation_z_row(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """The last row of ``rotation_rows`` (what a rotated vector's z is made of), alone:
+    height tests need no more."""
+    return 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
 
 
 def matrix_to_quat(m: ArrayLike) -> Array:

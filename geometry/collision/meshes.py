@@ -21,7 +21,7 @@ Array = NDArray[np.float64]
 #: the name of the workbench half-space among the obstacles
 WORKBENCH = "workbench"
 
-__all__ = ["WORKBENCH", "bvh_model", "clean_mesh", "pose_transform", "to_manifold"]
+__all__ = ["WORKBENCH", "bvh_model", "clean_mesh", "pose_array", "pose_transform", "to_manifold"]
 
 
 def clean_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
@@ -63,9 +63,15 @@ def to_manifold(vertices: Array, faces: NDArray[np.int64]) -> manifold3d.Manifol
     return solid
 
 
-def pose_transform(pose: ArrayLike) -> tuple[Array, Array]:
-    """Return (R, t) of a pose (unit quaternion assumed), validating its shape (7,)."""
+def pose_array(pose: ArrayLike) -> Array:
+    """``pose`` as a float array of shape (7,); ValueError for any other shape."""
     p = np.asarray(pose, dtype=np.float64)
     if p.shape != (7,):
         raise ValueError(f"pose must have shape (7,), got {p.shape}")
+    return p
+
+
+def pose_transform(pose: ArrayLike) -> tuple[Array, Array]:
+    """Return (R, t) of a pose (unit quaternion assumed), validating its shape (7,)."""
+    p = pose_array(pose)
     return quat_to_matrix(p[3:7]), p[:3].copy()

@@ -49,13 +49,14 @@ from geometry.collision.meshes import (
     WORKBENCH,
     bvh_model,
     clean_mesh,
+    pose_array,
     pose_transform,
     to_manifold,
 )
 from geometry.collision.pieces import PieceOverlap, piece_overlaps
 from geometry.errors import InputError
 from geometry.formats.scene_json import read_scene
-from geometry.pose import matrix_to_pose, rotation_rows
+from geometry.pose import matrix_to_pose, rotation_rows, rotation_z_row
 from geometry.solids import solid_pieces
 
 DEFAULT_MOVING = "primary_shaft_assembly"
@@ -204,9 +205,7 @@ class CollisionWorld:
     def _place(self, pose: ArrayLike) -> tuple[Array, Array]:
         """Set the moving object's transform to ``pose``; return (R, t) (as
         ``meshes.pose_transform``: ``quat_to_matrix``'s bits, from ``rotation_rows``)."""
-        p = np.asarray(pose, dtype=np.float64)
-        if p.shape != (7,):
-            raise ValueError(f"pose must have shape (7,), got {p.shape}")
+        p = pose_array(pose)
         rot = np.array(rotation_rows(*p[3:7].tolist()))
         t = p[:3].copy()
         tf = self._tf
@@ -227,13 +226,11 @@ class CollisionWorld:
     def bench_distance_lb(self, pose: ArrayLike) -> float:
         """A cheap lower bound (mm) on ``bench_distance``: the reference point's height above
         the bench minus the body radius (may be far below the exact value, or negative)."""
-        p = np.asarray(pose, dtype=np.float64)
-        if p.shape != (7,):
-            raise ValueError(f"pose must have shape (7,), got {p.shape}")
+        p = pose_array(pose)
         # the rotation's last row only (``quat_to_matrix``'s expressions, so the same bits):
         # every certified threshold test (``backends.CoalBackend.clear_by``) starts here
         tz, w, x, y, z = p[2:].tolist()
-        row = np.array([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])
+        row = np.array(rotation_z_row(w, x, y, z))
         return self._bench_distance_lb_z(tz, row)
 
     def _bench_distance_lb_rt(self, rot: Array, t: Array) -> float:
@@ -250,7 +247,7 @@ class CollisionWorld:
         numpy's 3-term dot sums in this order, and a lower bound either way, so the same
         verdict), the hull only when the bound cannot decide."""
         _, _, z, w, qx, qy, qz = pose
-        r20, r21, r22 = 2 * (qx * qz - w * qy), 2 * (qy * qz + w * qx), 1 - 2 * (qx * qx + qy * qy)
+        r20, r21, r22 = rotation_z_row(w, qx, qy, qz)
         c0, c1, c2 = self._ref_floats
         lb = z + (r20 * c0 + r21 * c1 + r22 * c2) - self._radius_pad - self.bench_z
         if lb > 0.0:
@@ -270,9 +267,7 @@ class CollisionWorld:
     def is_free(self, pose: ArrayLike) -> bool:
         """True when the body at ``pose`` neither touches nor penetrates any obstacle."""
         self.stats["pose_checks"] += 1
-        p = np.asarray(pose, dtype=np.float64)
-        if p.shape != (7,):
-            raise ValueError(f"pose must have shape (7,), got {p.shape}")
+        p = pose_array(pose)
         floats = p.tolist()
         _, _, _, w, qx, qy, qz = floats
         tf = self._tf
