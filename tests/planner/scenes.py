@@ -84,3 +84,13 @@ def resting_cube(folder: Path, cube_z: float = 0.0) -> Path:
             "post": (box((10.0, 10.0, 40.0), (30.0, 0.0, 20.0)), np.eye(4)),
         },
     )
+
+
+def box_in_closed_box(folder: Path) -> Path:
+    """A 20 mm box ("inner") inside a closed hollow box ("shell", 100 mm outside, 80 mm
+    inside), both at the origin: no way out."""
+    shell = trimesh.boolean.difference(
+        [box((100.0, 100.0, 100.0)), box((80.0, 80.0, 80.0))], engine="manifold"
+    )
+    inner = box((20.0, 20.0, 20.0))
+    return write_scene(folder, {"inner": (inner, np.eye(4)), "shell": (shell, np.eye(4))})

@@ -16,7 +16,7 @@ from geometry.formats.path_csv import read_path
 from geometry.formats.tree_npz import KEYS
 from scripts import plan as plan_cli
 from scripts import verify as verify_cli
-from tests.planner.scenes import box, write_scene
+from tests.planner.scenes import box, box_in_closed_box, write_scene
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -263,10 +263,7 @@ def test_a_body_of_two_pieces_through_a_slot(tmp_path: Path) -> None:
 @pytest.fixture(scope="module")
 def closed_box_scene(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A small box inside a closed hollow box: no way out."""
-    folder = tmp_path_factory.mktemp("closed")
-    shell = _diff(box((100.0, 100.0, 100.0)), box((80.0, 80.0, 80.0)))
-    inner = box((20.0, 20.0, 20.0))
-    return write_scene(folder, {"inner": (inner, np.eye(4)), "shell": (shell, np.eye(4))})
+    return box_in_closed_box(tmp_path_factory.mktemp("closed"))
 
 
 def test_box_in_a_closed_box_is_refused_with_exit_3(closed_box_scene: Path, tmp_path: Path) -> None:

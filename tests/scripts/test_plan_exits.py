@@ -12,11 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import trimesh
 
 from scripts import cli
 from scripts import plan as plan_cli
-from tests.planner.scenes import box, write_scene
+from tests.planner.scenes import box, box_in_closed_box, write_scene
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -26,12 +25,7 @@ def closed_box(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A problem with no solution (a box inside a closed hollow box) and an hour of time
     limit: the planner runs until it is stopped."""
     folder = tmp_path_factory.mktemp("closed")
-    shell = trimesh.boolean.difference(
-        [box((100.0, 100.0, 100.0)), box((80.0, 80.0, 80.0))], engine="manifold"
-    )
-    scene = write_scene(
-        folder, {"inner": (box((20.0, 20.0, 20.0)), np.eye(4)), "shell": (shell, np.eye(4))}
-    )
+    scene = box_in_closed_box(folder)
     problem = folder / "problem.toml"
     problem.write_text(
         f'scene = "{scene}"\nmoving = "inner"\n[start]\nposition = [0.0, 0.0, 0.0]\n'
