@@ -51,6 +51,7 @@ __all__ = [
     "parse_float",
     "parse_path",
     "parse_path_rows",
+    "parse_pose_table",
     "read_path",
     "read_path_rows",
     "read_limited_text",
@@ -113,31 +114,56 @@ def parse_path_rows(
     text: str, name: str = "<path>", max_rows: int = MAX_ROWS
 ) -> tuple[NDArray[np.float64], list[int]]:
     """``parse_path`` and the 1-based line number of each pose in ``text``."""
+    poses, lines, _ = parse_pose_table(text, name, max_rows, (HEADER,), "path file", "poses")
+    return poses, lines
+
+
+def parse_pose_table(
+    text: str,
+    name: str,
+    max_rows: int,
+    headers: Sequence[tuple[str, ...]],
+    what: str,
+    noun: str,
+    pose_at: int = 0,
+) -> tuple[NDArray[np.float64], list[int], tuple[str, ...]]:
+    """The rows of a pose table (``path.csv``, ``trajectory.csv``) in ``text``.
+
+    Blank lines (nothing but spaces, tabs and commas) are skipped; the first line left
+    must be one of ``headers`` (the first is the one named in errors); every data row
+    holds one finite number per header column, and the seven columns from ``pose_at``
+    are a pose (positions within ``MAX_COORDINATE_MM``, quaternions under the rule of
+    ``geometry.formats.poses``, normalised in place). Returns the (N >= 2, columns)
+    values, the 1-based line of each row and the header found. InputError naming
+    ``name``, the row and the column; ``RowLimitError`` for more than ``max_rows`` rows
+    (``noun`` says what a row is, ``what`` what the file is).
+    """
     raw = text.splitlines()
     filled = [i for i, ln in enumerate(raw) if ln.strip(" \t,")]
     if not filled:
-        raise InputError(f"{name}: empty path file (expected header {','.join(HEADER)})")
+        raise InputError(f"{name}: empty {what} (expected header {','.join(headers[0])})")
     if len(filled) - 1 > max_rows:
         raise RowLimitError(
-            f"{name}: {len(filled) - 1:,} poses, more than the limit of {max_rows:,}", max_rows
+            f"{name}: {len(filled) - 1:,} {noun}, more than the limit of {max_rows:,}", max_rows
         )
     line = filled[0] + 1
     cols = tuple(c.strip() for c in _cells(name, line, raw[filled[0]]))
-    if cols != HEADER:
+    if cols not in headers:
         raise InputError(
-            f"{name}: row {line}: header must be {','.join(HEADER)}, got {','.join(cols)}"
+            f"{name}: row {line}: header must be {','.join(headers[0])}, got {','.join(cols)}"
         )
     lines = [i + 1 for i in filled[1:]]
-    poses = fast_rows([raw[i] for i in filled[1:]], len(HEADER))
-    if poses is None:  # numpy refused a cell or read a non-finite one: name it
+    values = fast_rows([raw[i] for i in filled[1:]], len(cols))
+    if values is None:  # numpy refused a cell or read a non-finite one: name it
         rows = [(ln, _cells(name, ln, raw[ln - 1])) for ln in lines]
-        poses = np.array([_parse_row(name, ln, r) for ln, r in rows], dtype=np.float64)
-    poses = poses.reshape(-1, 7)
+        values = np.array([_parse_row(name, ln, r, cols) for ln, r in rows], dtype=np.float64)
+    values = values.reshape(-1, len(cols))
+    poses = values[:, pose_at : pose_at + 7]  # a view: the quaternions are fixed in place
     check_positions(poses, name, lines)
     poses[:, 3:] = unit_quaternions(poses[:, 3:], name, lambda i: f"row {lines[i]}, columns qw..qz")
-    if len(poses) < 2:
-        raise InputError(f"{name}: a path needs at least 2 poses, found {len(poses)}")
-    return poses, lines
+    if len(values) < 2:
+        raise InputError(f"{name}: a path needs at least 2 poses, found {len(values)}")
+    return values, lines, cols
 
 
 def _cells(name: str, line: int, text: str) -> list[str]:
@@ -197,11 +223,11 @@ def parse_float(name: str, line: int, col: str, cell: str) -> float:
     return v
 
 
-def _parse_row(name: str, line: int, row: list[str]) -> list[float]:
-    """Parse one data row (seven finite numbers)."""
-    if len(row) != len(HEADER):
-        raise InputError(f"{name}: row {line}: expected {len(HEADER)} values, got {len(row)}")
-    return [parse_float(name, line, col, cell) for col, cell in zip(HEADER, row, strict=True)]
+def _parse_row(name: str, line: int, row: list[str], cols: tuple[str, ...]) -> list[float]:
+    """Parse one data row (one finite number per column of ``cols``)."""
+    if len(row) != len(cols):
+        raise InputError(f"{name}: row {line}: expected {len(cols)} values, got {len(row)}")
+    return [parse_float(name, line, col, cell) for col, cell in zip(cols, row, strict=True)]
 
 
 def format_path(poses: ArrayLike) -> str:

@@ -21,15 +21,8 @@ from numpy.typing import ArrayLike, NDArray
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.formats.path_csv import HEADER as POSE_HEADER
-from geometry.formats.path_csv import (
-    MAX_ROWS,
-    RowLimitError,
-    check_positions,
-    fast_rows,
-    parse_float,
-    read_limited_text,
-)
-from geometry.formats.poses import QUAT_TOL, unit_quaternions
+from geometry.formats.path_csv import MAX_ROWS, parse_pose_table, read_limited_text
+from geometry.formats.poses import QUAT_TOL
 
 VELOCITY_HEADER = ("vx", "vy", "vz", "wx", "wy", "wz")
 HEADER = ("t", *POSE_HEADER, *VELOCITY_HEADER)
@@ -109,31 +102,12 @@ def read_trajectory_rows(
 ) -> tuple[TrajectoryFile, list[int]]:
     """``read_trajectory`` and the 1-based line number of each sample in the file."""
     p = Path(path)
-    name = str(p)
-    lines = read_limited_text(p, "trajectory file", max_rows).splitlines()
-    filled = [i for i, ln in enumerate(lines) if ln.strip(" \t,")]
-    if not filled:
-        raise InputError(f"{p}: empty trajectory file (expected header {','.join(HEADER)})")
-    if len(filled) - 1 > max_rows:
-        raise RowLimitError(
-            f"{p}: {len(filled) - 1:,} samples, more than the limit of {max_rows:,}", max_rows
-        )
-    first = filled[0]
-    cols = tuple(c.strip() for c in lines[first].split(","))
-    if cols not in (HEADER, POSE_ONLY_HEADER):
-        raise InputError(
-            f"{p}: row {first + 1}: header must be {','.join(HEADER)}, got {lines[first]}"
-        )
-    rows = [i + 1 for i in filled[1:]]
-    values = fast_rows([lines[i - 1] for i in rows], len(cols))
-    if values is None:  # numpy refused a cell or read a non-finite one: name it
-        values = np.array([_parse_row(name, i, lines[i - 1], cols) for i in rows])
-    values = values.reshape(-1, len(cols))
+    text = read_limited_text(p, "trajectory file", max_rows)
+    headers = (HEADER, POSE_ONLY_HEADER)
+    values, rows, cols = parse_pose_table(
+        text, str(p), max_rows, headers, "trajectory file", "samples", pose_at=1
+    )
     poses = values[:, 1:8].copy()
-    check_positions(poses, name, rows)
-    poses[:, 3:] = unit_quaternions(poses[:, 3:], name, lambda i: f"row {rows[i]}, columns qw..qz")
-    if len(poses) < 2:
-        raise InputError(f"{p}: a path needs at least 2 poses, found {len(poses)}")
     t = values[:, 0].copy()
     if np.any(np.diff(t) <= 0.0):
         i = int(np.flatnonzero(np.diff(t) <= 0.0)[0])
@@ -141,11 +115,3 @@ def read_trajectory_rows(
     n_vel = len(cols) - len(POSE_ONLY_HEADER)
     vel = values[:, 8:].copy() if n_vel else np.zeros((len(t), 6))
     return TrajectoryFile(t, poses, vel, bool(n_vel)), rows
-
-
-def _parse_row(name: str, line: int, text: str, cols: tuple[str, ...]) -> list[float]:
-    """One data row (``len(cols)`` finite numbers); InputError naming row and column."""
-    cells = text.split(",")
-    if len(cells) != len(cols):
-        raise InputError(f"{name}: row {line}: expected {len(cols)} values, got {len(cells)}")
-    return [parse_float(name, line, c, cell) for c, cell in zip(cols, cells, strict=True)]
