@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
+from geometry.formats.path_csv import MAX_ROWS, RowLimitError, read_limited_text
 from geometry.pose import quat_to_matrix
 from geometry.text_input import read_text_file
 
@@ -284,21 +285,35 @@ def with_meshes(problem: OmplAppProblem, robot: Path, world: Path | None) -> Omp
 # .path
 
 
-def read_path_file(path: str | os.PathLike[str]) -> Array:
+def read_path_file(path: str | os.PathLike[str], max_rows: int = MAX_ROWS) -> Array:
     """Read an OMPL.app ``.path`` (``x y z qx qy qz qw`` per line) as (N, 7) poses
     ``[x, y, z, qw, qx, qy, qz]`` of the robot frame.
 
     Blank lines are skipped. Raises InputError ``file:line: reason`` for a line without
     7 numbers, a non-finite value, a quaternion whose norm is off 1 by more than
-    QUAT_TOL (smaller errors are normalised away) or fewer than 2 states.
+    QUAT_TOL (smaller errors are normalised away) or fewer than 2 states;
+    ``RowLimitError`` (``geometry.formats.path_csv``'s limits) for more than
+    ``max_rows`` states or a file larger than that many rows can be.
     """
+    return read_path_file_rows(path, max_rows)[0]
+
+
+def read_path_file_rows(
+    path: str | os.PathLike[str], max_rows: int = MAX_ROWS
+) -> tuple[Array, list[int]]:
+    """``read_path_file`` and the 1-based line number of each state in the file (the
+    file is read once; its size and its number of states are checked before any state
+    is parsed)."""
     p = Path(path)
-    text = read_text_file(p, "path file")
+    text = read_limited_text(p, "path file", max_rows)
+    numbered = [(n, raw) for n, raw in enumerate(text.splitlines(), start=1) if raw.split()]
+    if len(numbered) > max_rows:
+        raise RowLimitError(
+            f"{p}: {len(numbered):,} states, more than the limit of {max_rows:,}", max_rows
+        )
     rows = []
-    for number, raw in enumerate(text.splitlines(), start=1):
+    for number, raw in numbered:
         fields = raw.split()
-        if not fields:
-            continue
         if len(fields) != 7:
             raise InputError(
                 f"{p}:{number}: expected 7 values (x y z qx qy qz qw), got {len(fields)}"
@@ -318,7 +333,7 @@ def read_path_file(path: str | os.PathLike[str]) -> Array:
         rows.append(values)
     if len(rows) < 2:
         raise InputError(f"{p}: a path needs at least 2 states, found {len(rows)}")
-    return np.array(rows)
+    return np.array(rows), [n for n, _ in numbered]
 
 
 def format_path_file(states: ArrayLike) -> str:
@@ -376,6 +391,7 @@ __all__ = [
     "write_cfg",
     "with_meshes",
     "read_path_file",
+    "read_path_file_rows",
     "format_path_file",
     "write_path_file",
     "mesh_frame_poses",

@@ -179,16 +179,10 @@ def read_poses(path_file: Path, max_rows: int = MAX_ROWS) -> tuple[Array, str, l
 
 def _read_ompl_path(path_file: Path, max_rows: int) -> tuple[Array, str, list[int]]:
     """An OMPL.app ``.path`` file under the same limits as ours (rows, size, coordinates)."""
-    from geometry.formats.path_csv import check_positions, read_limited_text
-    from geometry.omplapp import read_path_file
+    from geometry.formats.path_csv import check_positions
+    from geometry.omplapp import read_path_file_rows
 
-    text = read_limited_text(path_file, "path file", max_rows)  # the size limit
-    lines = [i + 1 for i, ln in enumerate(text.splitlines()) if ln.split()]
-    if len(lines) > max_rows:
-        raise RowLimitError(
-            f"{path_file}: {len(lines):,} states, more than the limit of {max_rows:,}", max_rows
-        )
-    poses = read_path_file(path_file)
+    poses, lines = read_path_file_rows(path_file, max_rows)
     check_positions(poses, str(path_file), lines)
     return poses, "segments", lines
 

@@ -11,6 +11,7 @@ import pytest
 import trimesh
 
 from geometry.errors import InputError
+from geometry.formats.path_csv import MAX_ROW_BYTES, RowLimitError
 from geometry.mesh_files import load_mesh_file
 from geometry.omplapp import (
     axis_angle_state,
@@ -18,6 +19,7 @@ from geometry.omplapp import (
     mesh_frame_poses,
     read_cfg,
     read_path_file,
+    read_path_file_rows,
     robot_frame_poses,
     write_cfg,
     write_path_file,
@@ -156,6 +158,19 @@ def test_bad_path_files_give_located_errors(tmp_path: Path, text: str, needle: s
     with pytest.raises(InputError) as err:
         read_path_file(tmp_path / "b.path")
     assert needle in str(err.value) and str(tmp_path / "b.path") in str(err.value)
+
+
+def test_path_file_rows_and_limits_are_checked_in_one_read(tmp_path: Path) -> None:
+    f = tmp_path / "c.path"
+    f.write_text("\n" + format_path_file(_states(3)).replace("\n", "\n\n", 1))
+    states, lines = read_path_file_rows(f)
+    assert lines == [2, 4, 5] and np.array_equal(states, _states(3))
+    with pytest.raises(RowLimitError) as err:
+        read_path_file(f, max_rows=2)  # counted before any state is parsed
+    assert str(err.value) == f"{f}: 3 states, more than the limit of 2" and err.value.limit == 2
+    f.write_text(format_path_file(_states(2)) + " " * (4 * MAX_ROW_BYTES) + "\n")
+    with pytest.raises(RowLimitError, match=r"bytes, more than a path file of at most 2 rows"):
+        read_path_file(f, max_rows=2)
 
 
 def test_mesh_frame_poses_place_the_file_mesh_where_the_state_puts_the_robot() -> None:
