@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry.boxes import placed_vertices
 from geometry.errors import InputError
 from geometry.formats.scene_json import (
     DEFAULT_BODY_RGBA,
@@ -158,7 +159,7 @@ def _mesh_body(path: Path, where: str, name: str, entry: dict[str, Any]) -> Scen
     mesh = load_mesh_file(path.parent / mesh_name).mesh.copy()
     local = np.asarray(mesh.vertices, dtype=np.float64)
     with np.errstate(over="ignore", invalid="ignore"):  # a scale of 1e300: inf, refused
-        world = (float(scale) * local) @ placement[:3, :3].T + placement[:3, 3]
+        world = placed_vertices(float(scale) * local, placement)
         reach = float(np.abs(world).max()) if len(world) else 0.0
     if not reach <= MAX_COORDINATE_MM:  # inf and nan too
         raise InputError(

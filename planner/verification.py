@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry.boxes import box_centre, placed_box
 from geometry.collision import (
     DEFAULT_MOVING,
     FIRST_PART_MM,
@@ -190,12 +191,7 @@ def _read_ompl_path(path_file: Path, max_rows: int) -> tuple[Array, str, list[in
 def scene_box(scene: SceneFile) -> tuple[Array, Array, float]:
     """The world bounding box (lo, hi) of every body of ``scene`` at its placement (the
     moving body at its start) and its diagonal, the scene size (mm, at least 1)."""
-    pts = []
-    for b in scene.bodies:
-        v = np.asarray(b.mesh.vertices, dtype=np.float64)
-        pts.append(v @ b.placement[:3, :3].T + b.placement[:3, 3])
-    allp = np.vstack(pts)
-    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    lo, hi = placed_box((b.mesh.vertices, b.placement) for b in scene.bodies)
     return lo, hi, max(float(np.linalg.norm(hi - lo)), 1.0)
 
 
@@ -223,7 +219,7 @@ def check_within_scene(
     v = np.asarray(moving_body(scene, moving).mesh.vertices, dtype=np.float64)
     vlo, vhi = v.min(axis=0), v.max(axis=0)
     if reference_point is None:
-        ref = (vlo + vhi) / 2.0
+        ref = box_centre(v)
     else:
         ref = np.asarray(reference_point, dtype=np.float64)
         off = float(np.linalg.norm(np.maximum(0.0, np.maximum(vlo - ref, ref - vhi))))

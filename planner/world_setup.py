@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry.boxes import box_centre, placed_box
 from geometry.errors import InputError
 from geometry.formats.scene_json import SceneBody, SceneFile
 from geometry.pose import matrix_to_pose, reference_point_world
@@ -74,13 +75,7 @@ def static_box_of(
             )
     if not names:
         raise InputError("bounds: the scene has no static bodies; give bounds.lo and bounds.hi")
-    pts = []
-    for n in names:
-        v = np.asarray(bodies[n].mesh.vertices, dtype=np.float64)
-        m = bodies[n].placement
-        pts.append(v @ m[:3, :3].T + m[:3, 3])
-    allp = np.vstack(pts)
-    return allp.min(axis=0), allp.max(axis=0)
+    return placed_box((bodies[n].mesh.vertices, bodies[n].placement) for n in names)
 
 
 def unreachable_floor(
@@ -91,7 +86,7 @@ def unreachable_floor(
     (default: its bounding-box centre), minus 1. Where a world without a workbench puts
     the (never touched) half-space."""
     v = np.asarray(vertices, dtype=np.float64)
-    ref = (v.min(axis=0) + v.max(axis=0)) / 2.0 if reference_point is None else reference_point
+    ref = box_centre(v) if reference_point is None else reference_point
     radius = float(np.linalg.norm(v - np.asarray(ref, dtype=np.float64), axis=1).max())
     return float(reference_z_lo) - 2.0 * radius - 1.0
 
@@ -123,8 +118,7 @@ def world_from_source(
         bench_z = options.workbench_z
     else:
         if reference_z_lo is None and poses is not None:
-            v = np.asarray(moving_mesh.vertices, dtype=np.float64)
-            local = (v.min(axis=0) + v.max(axis=0)) / 2.0 if ref_arr is None else ref_arr
+            local = box_centre(moving_mesh.vertices) if ref_arr is None else ref_arr
             at = reference_point_world(np.asarray(poses, dtype=np.float64).reshape(-1, 7), local)
             reference_z_lo = float(at[:, 2].min())
         if reference_z_lo is None:

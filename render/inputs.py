@@ -16,6 +16,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from geometry.boxes import box_centre, placed_box
 from geometry.errors import InputError
 from geometry.formats.path_csv import read_path
 from geometry.formats.plan_json import Plan, read_plan, scene_of
@@ -95,8 +96,10 @@ class PlanOutputs:
         top = (self.plan.extra.get("world") or {}).get("workbench_top_mm")
         if self.has_workbench and isinstance(top, int | float):
             return float(top)
-        zs = [world_bounds(b.mesh, b.placement)[0][2] for b in self.static_bodies]
-        return float(min(zs)) if zs else 0.0
+        static = self.static_bodies
+        if not static:
+            return 0.0
+        return float(placed_box((b.mesh.vertices, b.placement) for b in static)[0][2])
 
     def poses_at(self, t: ArrayLikeFloat) -> Array:
         """Poses at times t along the trajectory (reference point linear, orientation slerp)."""
@@ -107,9 +110,9 @@ ArrayLikeFloat = float | list[float] | NDArray[np.float64]
 
 
 def world_bounds(mesh: trimesh.Trimesh, placement: Array) -> tuple[Array, Array]:
-    """Axis-aligned world bounds (lo, hi) of a local mesh under a 4x4 placement."""
-    v = np.asarray(mesh.vertices) @ placement[:3, :3].T + placement[:3, 3]
-    return v.min(axis=0), v.max(axis=0)
+    """Axis-aligned world bounds (lo, hi) of a local mesh under a 4x4 placement
+    (``geometry.boxes.placed_box`` of the one body)."""
+    return placed_box([(mesh.vertices, placement)])
 
 
 def sample_trajectory(times: Array, poses: Array, t: ArrayLikeFloat, ref: Array) -> Array:
@@ -201,7 +204,7 @@ def load_outputs(out_dir: Path, scene: Path | None = None) -> PlanOutputs:
             f"(bodies: {', '.join(sc.bodies)})"
         )
     body = sc.bodies[moving]
-    bbox_centre = (np.asarray(body.mesh.bounds[0]) + np.asarray(body.mesh.bounds[1])) / 2.0
+    bbox_centre = box_centre(body.mesh.bounds)  # trimesh's bounds: referenced vertices only
     if plan.reference_point is None:
         raise InputError(f"{files['plan']}: missing interpolation.reference_point")
     ref = np.array(plan.reference_point, dtype=np.float64)

@@ -42,6 +42,7 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
 
+from geometry.boxes import box_centre
 from geometry.collision.backends import CoalBackend, make_backend
 from geometry.collision.certificate import MotionCheck, certify_motion, discrete_motion
 from geometry.collision.contacts import ContactReport, ObstacleContact, contact_regions
@@ -110,9 +111,8 @@ class CollisionWorld:
         self.workbench = bool(workbench)
         self.obstacle_names: list[str] = [*self._obstacle_meshes, WORKBENCH]
         verts = self.moving_mesh.vertices
-        lo, hi = verts.min(axis=0), verts.max(axis=0)
         self.reference_point: Array = (
-            (lo + hi) / 2.0
+            box_centre(verts)
             if reference_point is None
             else np.asarray(reference_point, float).reshape(3)
         )
