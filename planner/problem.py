@@ -68,7 +68,7 @@ from geometry.schema import (
     read_section,
     to_table,
 )
-from geometry.text_input import parse_toml
+from geometry.text_input import parse_toml, read_text_file
 from geometry.world_options import WorldOptions, defaults_for_scene, read_world_options
 from planner.bounds import BoundsSpec
 from planner.goal import GoalSpec
@@ -269,14 +269,9 @@ def _section(
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    src = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{src}: problem file not found") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{src}: cannot read problem file: {e}") from None
-    return parse_toml(text, src)
+    """The TOML table of the problem file ``path`` (``geometry.text_input``'s reading and
+    one-line errors naming the file)."""
+    return parse_toml(read_text_file(path, "problem file"), str(path))
 
 
 def load_problem(path: str | Path) -> Problem:

@@ -188,6 +188,15 @@ def test_missing_problem_file(tmp_path: Path) -> None:
         load_problem(tmp_path / "none.toml")
 
 
+def test_unreadable_problem_file_is_a_one_line_error_naming_it(tmp_path: Path) -> None:
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b'moving = "caf\xe9"\n')
+    with pytest.raises(InputError) as e:
+        load_problem(bad)
+    message = str(e.value)
+    assert message.startswith(f"{bad}: cannot read problem file (") and "\n" not in message
+
+
 def _assert_refused(scene: Path, tmp_path: Path, edit: tuple[str, str], words: list[str]) -> None:
     """Preparing BASE with ``edit`` raises a one-line InputError holding every word."""
     text = BASE.format(scene=scene).replace(*edit)
