@@ -18,6 +18,8 @@ a ``[[bodies]]`` TOML, ``geometry.scene_sources``), checked by their surfaces on
 
 from __future__ import annotations
 
+import hashlib
+import io
 import json
 import os
 import re
@@ -305,17 +307,13 @@ def _read_body(
     path: Path, entry: _Entry, with_face_colors: bool, closed_source: str | None
 ) -> SceneBody:
     owner = f"body {entry.name!r} of {path}"
-    if entry.sha256 is not None and entry.mesh.is_file():
-        try:
-            actual = file_sha256(entry.mesh)
-        except OSError as exc:
-            raise InputError(f"{entry.mesh}: cannot read mesh file ({exc})") from exc
-        if actual != entry.sha256:
-            raise InputError(
-                f"{entry.mesh}: sha256 {actual[:12]}... is not the {entry.sha256[:12]}... "
-                f"recorded for {owner}: the mesh changed after it was written (run make meshes)"
-            )
-    mesh = _read_stl(entry.mesh, owner)
+    data = _mesh_bytes(entry.mesh, owner)  # read once: the bytes hashed are the bytes loaded
+    if entry.sha256 is not None and (actual := hashlib.sha256(data).hexdigest()) != entry.sha256:
+        raise InputError(
+            f"{entry.mesh}: sha256 {actual[:12]}... is not the {entry.sha256[:12]}... "
+            f"recorded for {owner}: the mesh changed after it was written (run make meshes)"
+        )
+    mesh = _read_stl(entry.mesh, data)
     if closed_source is not None and (bad := open_edge_count(mesh.vertices, mesh.faces)):
         raise InputError(
             f"{entry.mesh}: not a closed mesh ({bad} edges without their opposite edge, "
@@ -330,14 +328,25 @@ def _read_body(
     return SceneBody(entry.name, mesh, entry.placement, entry.color, entry.face_colors, face_colors)
 
 
-def _read_stl(stl: Path, owner: str) -> trimesh.Trimesh:
-    """The STL as stored (``process=False``); InputError naming it if bad."""
-    import trimesh
-
+def _mesh_bytes(stl: Path, owner: str) -> bytes:
+    """The bytes of the mesh file ``stl``; InputError naming it when it is missing or
+    cannot be read."""
     if not stl.is_file():
         raise InputError(f"{stl}: mesh file not found ({owner})")
     try:
-        mesh = trimesh.load(stl, process=False, force="mesh")
+        return stl.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{stl}: cannot read mesh file ({exc})") from exc
+
+
+def _read_stl(stl: Path, data: bytes) -> trimesh.Trimesh:
+    """The mesh in ``data``, the bytes of ``stl`` (of the type its suffix names), as stored
+    (``process=False``); InputError naming ``stl`` if bad."""
+    import trimesh
+
+    file_type = stl.suffix.lstrip(".").lower() or None
+    try:
+        mesh = trimesh.load(io.BytesIO(data), file_type=file_type, process=False, force="mesh")
     except Exception as exc:  # noqa: BLE001 - trimesh raises many types on bad files
         raise InputError(f"{stl}: not a readable mesh ({exc})") from exc
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
