@@ -66,17 +66,19 @@ def _raise_terminated(signum: int, frame: Any) -> None:
 
 
 @contextmanager
-def signals_as_exceptions() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` (and SIGINT KeyboardInterrupt, Python's default)
-    inside the block; the earlier handlers come back after it. Only in the main thread
-    (elsewhere signals cannot be handled and the block runs unchanged)."""
+def _signal_handlers(
+    on_term: Callable[[int, Any], Any], on_int: Callable[[int, Any], Any]
+) -> Iterator[None]:
+    """SIGTERM handled by ``on_term`` and SIGINT by ``on_int`` inside the block; the
+    earlier handlers come back after it. Only in the main thread (elsewhere signals
+    cannot be handled and the block runs unchanged)."""
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old_term = signal.signal(signal.SIGTERM, _raise_terminated)
-    old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+    old_term = signal.signal(signal.SIGTERM, on_term)
+    old_int = signal.signal(signal.SIGINT, on_int)
     try:
         yield
     finally:
@@ -85,27 +87,26 @@ def signals_as_exceptions() -> Iterator[None]:
 
 
 @contextmanager
+def signals_as_exceptions() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` (and SIGINT KeyboardInterrupt, Python's default)
+    inside the block; the earlier handlers come back after it. Only in the main thread
+    (elsewhere signals cannot be handled and the block runs unchanged)."""
+    with _signal_handlers(_raise_terminated, signal.default_int_handler):
+        yield
+
+
+@contextmanager
 def signals_deferred() -> Iterator[None]:
     """SIGINT and SIGTERM that arrive inside the block take effect at its end (as
     KeyboardInterrupt or :class:`Terminated`): for a few output files that belong
     together, written all or none. Only in the main thread (elsewhere: unchanged)."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
     pending: list[int] = []
 
     def note(signum: int, frame: Any) -> None:
         pending.append(signum)
 
-    old_term = signal.signal(signal.SIGTERM, note)
-    old_int = signal.signal(signal.SIGINT, note)
-    try:
+    with _signal_handlers(note, note):
         yield
-    finally:
-        signal.signal(signal.SIGTERM, old_term)
-        signal.signal(signal.SIGINT, old_int)
     if signal.SIGINT in pending:
         raise KeyboardInterrupt
     if pending:

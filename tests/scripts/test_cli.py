@@ -116,12 +116,14 @@ def test_deferred_signals_take_effect_after_the_block(
     sig: int, raised: type[BaseException]
 ) -> None:
     done = []
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     with pytest.raises(raised), cli.signals_deferred():
         os.kill(os.getpid(), sig)
         for _ in range(10**6):
             pass
         done.append(True)
     assert done == [True]
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
     with cli.signals_deferred():  # nothing pending: nothing raised
         pass
 
