@@ -141,8 +141,10 @@ def _world_lines(setup: object) -> None:
         )
 
 
-def _ready_lines(problem: Any, setup: Any) -> None:
-    """Print what was set up: the problem, the world, the release."""
+def _ready_lines(setup: Any) -> None:
+    """Print what was set up (a ``planner.setup.Setup``): the problem, the world, the
+    release."""
+    problem = setup.problem
     o = problem.planner
     print(
         f"plan: {problem.moving} in {problem.scene}: {o.planner}, seed {o.seed}, "
@@ -170,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     bar = _Bar(not args.no_progress)
 
     def ready(setup: Any) -> None:
-        _ready_lines(problem, setup)
+        _ready_lines(setup)
         bar.start()
 
     try:
