@@ -41,6 +41,8 @@ MAX_CELLS = 150_000
 MIN_CLEARANCE_FACTORS = (1.5, 1.0)
 #: when the grid finds no route, one more try with this many times the voxels
 FINE_FACTOR = 8
+#: voxels of the coarse grid that tells whether the route is a detour (``probe_detour``)
+PROBE_CELLS = MAX_CELLS // 8
 
 
 def mark_surfaces(
@@ -152,6 +154,27 @@ class WorkspaceGuide:
         return None
 
     @classmethod
+    def probe_detour(
+        cls,
+        triangles: ArrayLike,
+        lo: ArrayLike,
+        hi: ArrayLike,
+        start: ArrayLike,
+        goal: ArrayLike,
+        radius: float,
+        bench_z: float | None = None,
+        cells: int = PROBE_CELLS,
+    ) -> float | None:
+        """The ``detour`` of the route on a coarse grid of ``cells`` voxels (arguments as
+        for ``build``): a few ms where the guide's grid takes tens, and within a few percent
+        of its value on the OMPL.app problems and the SM-465. None when that grid has no
+        route (the passage is narrower than its voxels) or the route no narrow part."""
+        box = (np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64))
+        tris = np.asarray(triangles, dtype=np.float64)
+        guide = cls.on_grid(_distance_grid(tris, box, start, goal, radius, bench_z, cells))
+        return None if guide is None else guide.detour
+
+    @classmethod
     def on_grid(cls, grid: DistanceGrid) -> WorkspaceGuide | None:
         """The cheapest route on ``grid`` avoiding its blocked voxels (None: no route, or
         no narrow part)."""
@@ -177,6 +200,14 @@ class WorkspaceGuide:
             return None
         w = 1.0 / np.maximum(clear[narrow], grid.pitch)
         return cls(points, clear, _tangents(points), narrow, w / w.sum(), route, grid)
+
+    @property
+    def detour(self) -> float:
+        """The route's length over the straight distance between its ends (at least a
+        voxel): about 1 when the way is straight, large in a maze."""
+        length = float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
+        straight = float(np.linalg.norm(self.points[-1] - self.points[0]))
+        return length / max(straight, self.pitch)
 
     def reroute(self) -> WorkspaceGuide | None:
         """Another route: this one's bottleneck (the ball around its narrowest voxel that

@@ -199,6 +199,20 @@ class PlannerOptions:
     guide_after: int = option(
         "guide_after", 1000, COUNT, help="guided iterations start once this many found no path"
     )
+    guide_early_after: int = option(
+        "guide_early_after",
+        200,
+        COUNT,
+        help="the guide is built once this many found no path, and guided iterations start "
+        "then if its route is a detour (guide_detour)",
+    )
+    guide_detour: float = option(
+        "guide_detour",
+        2.0,
+        Number(1.0, 1e6),
+        help="route length over the straight start-goal distance from which the guide starts "
+        "early (a maze: the workspace route winds)",
+    )
     guide_tries: int = option(
         "guide_tries",
         8,

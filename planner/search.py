@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -116,6 +117,7 @@ class Search:
         self.passage_poses = 0
         self.thread_calls = 0
         self.reroutes = 0
+        self._early: bool | None = None  # guided iterations before guide_after (a detour)
 
     def out_of_time(self) -> bool:
         """True once the time limit has passed (``deadline``)."""
@@ -125,27 +127,52 @@ class Search:
         """The workspace guide, built on first use; None when the world has no triangles
         to build it from or the route has no narrow part."""
         if self._guide is None:
-            tris = getattr(self.world, "obstacle_triangles", None)
-            mesh = getattr(self.world, "moving_mesh", None)
+            args = self._guide_inputs()
             g = None
-            if tris is not None and mesh is not None:
-                t0, t1 = self.trees
-                g = WorkspaceGuide.build(
-                    tris(),
-                    self.space.lo,
-                    self.space.hi,
-                    t0.centers[0],
-                    t1.centers[0],
-                    self.space.radius,
-                    getattr(self.world, "bench_z", None),
-                )
-                self._axes = principal_axes(mesh.vertices, self.space.ref)
+            if args is not None:
+                g = WorkspaceGuide.build(*args)
+                self._axes = principal_axes(self.world.moving_mesh.vertices, self.space.ref)
             self._guide = g if g is not None else False
         return self._guide or None
+
+    def _guide_inputs(self) -> tuple[Any, ...] | None:
+        """``WorkspaceGuide.build``'s arguments (obstacle triangles, bounds, the roots'
+        reference points, body radius, bench height), or None when the world has no
+        triangles or no moving mesh."""
+        tris = getattr(self.world, "obstacle_triangles", None)
+        if tris is None or getattr(self.world, "moving_mesh", None) is None:
+            return None
+        t0, t1 = self.trees
+        sp = self.space
+        bench_z = getattr(self.world, "bench_z", None)
+        return (tris(), sp.lo, sp.hi, t0.centers[0], t1.centers[0], sp.radius, bench_z)
 
     def has_guide(self) -> bool:
         """True when the workspace guide exists (built on first call)."""
         return self.guide() is not None
+
+    def guided(self, it: int) -> bool:
+        """True when guided iterations are on at iteration ``it``: past ``guide_after``, or
+        past ``guide_early_after`` when the route is a detour of at least ``guide_detour``
+        (a maze, where uniform sampling rarely finds the way); False without a guide.
+
+        Past ``guide_early_after`` the detour is first read on a coarse grid (a few ms:
+        ``WorkspaceGuide.probe_detour``), so a straight problem that needs no guide does
+        not pay for one; when that grid sees no route (a passage narrower than its
+        voxels), the guide is built and its own route decides."""
+        o = self.opts
+        if it <= min(o.guide_after, o.guide_early_after):
+            return False
+        if it > o.guide_after:
+            return self.has_guide()
+        if self._early is None:
+            args = self._guide_inputs()
+            detour = None if args is None else WorkspaceGuide.probe_detour(*args)
+            if detour is None:
+                g = self.guide()
+                detour = 0.0 if g is None else g.detour
+            self._early = detour >= o.guide_detour
+        return self._early and self.has_guide()
 
     def can_explore(self) -> bool:
         """True when projection cells are kept (``explore_fraction`` > 0)."""

@@ -41,6 +41,10 @@ class Settings(Protocol):
     @property
     def guide_after(self) -> int: ...
     @property
+    def guide_early_after(self) -> int: ...
+    @property
+    def guide_detour(self) -> float: ...
+    @property
     def explore_fraction(self) -> float: ...
 
 
@@ -79,8 +83,10 @@ class Core(Protocol):
         """Expand tree k from a vertex its projection cells pick: (status, vertex or -1)."""
         ...
 
-    def has_guide(self) -> bool:
-        """True when a workspace guide exists (built on first call)."""
+    def guided(self, it: int) -> bool:
+        """True when guided iterations are on at iteration ``it`` and a guide exists: past
+        ``guide_after``, or past ``guide_early_after`` when its route is a detour of at
+        least ``guide_detour`` (the guide is built on the first call past that)."""
         ...
 
     def thread(self) -> list[tuple[int, int]] | None:
@@ -105,12 +111,7 @@ def rrt_connect(s: Core, it: int) -> bool:
     if o.balance:
         s.active = 0 if len(s.trees[0]) <= len(s.trees[1]) else 1
     k = s.active
-    if (
-        o.guide_fraction > 0
-        and it > o.guide_after
-        and s.has_guide()
-        and s.rng.random() < o.guide_fraction
-    ):
+    if o.guide_fraction > 0 and s.guided(it) and s.rng.random() < o.guide_fraction:
         pairs = s.thread()
         return pairs is not None and s.found(pairs)
     if s.can_explore() and s.rng.random() < o.explore_fraction:

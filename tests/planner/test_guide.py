@@ -79,3 +79,24 @@ def test_marks_exactly_the_voxels_of_the_barycentric_samples() -> None:
     got = mark_surfaces(tris, lo, pitch, shape)
     assert want.sum() > 500
     assert np.array_equal(got, want)
+
+
+def test_detour_is_about_one_through_a_straight_hole_and_more_round_a_far_one() -> None:
+    straight = _guide(plate_with_holes([(0.0, 0.0, 14.0)]))
+    far = _guide(plate_with_holes([(75.0, 75.0, 14.0)]))  # near the bounds' corner
+    assert straight is not None and far is not None
+    assert 1.0 <= straight.detour < 1.2
+    # the route climbs to the hole and back: more than the straight 140 mm by far
+    assert far.detour > 1.5 * straight.detour
+
+
+def test_the_coarse_probe_reads_the_guides_detour_or_none_without_a_route() -> None:
+    for hole in ((0.0, 0.0, 20.0), (75.0, 75.0, 20.0)):
+        plate = plate_with_holes([hole])
+        g = _guide(plate)
+        probe = WorkspaceGuide.probe_detour(plate.triangles, LO, HI, START, GOAL, 41.0)
+        assert g is not None and probe is not None
+        assert abs(probe - g.detour) < 0.15 * g.detour
+    closed = plate_with_holes([])
+    assert WorkspaceGuide.probe_detour(closed.triangles, LO, HI, START, GOAL, 41.0) is None
+

@@ -127,3 +127,17 @@ def test_a_world_without_triangles_plans_as_without_the_guide() -> None:
     assert runs[0].solved and runs[1].solved
     np.testing.assert_array_equal(runs[0].path, runs[1].path)
     assert runs[0].counts["passage_poses"] == 0
+
+
+def test_guided_iterations_start_early_only_when_the_route_is_a_detour() -> None:
+    from planner.search import Search
+
+    opts = PlannerOptions(guide_early_after=5, guide_after=50)
+    for hole, early in (((0.0, 0.0, 10.0), False), ((75.0, 75.0, 14.0), True)):
+        world = CollisionWorld.from_meshes(peg(), {"plate": plate_with_holes([hole])})
+        space = SE3Space(world.reference_point, world.radius, LO, HI)
+        s = Search(world, space, START, GOAL, opts)
+        assert not s.guided(5)
+        assert s.guided(6) is early and s.guided(50) is early
+        assert s.guided(51)  # past guide_after: on with any route
+
