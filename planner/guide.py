@@ -41,7 +41,7 @@ MAX_CELLS = 150_000
 MIN_CLEARANCE_FACTORS = (1.5, 1.0)
 #: when the grid finds no route, one more try with this many times the voxels
 FINE_FACTOR = 8
-#: voxels of the coarse grid that tells whether the route is a detour (``probe_detour``)
+#: voxels of the coarse grid that tells whether the route is a detour (``Search.guided``)
 PROBE_CELLS = MAX_CELLS // 8
 
 
@@ -139,40 +139,24 @@ class WorkspaceGuide:
         radius: float,
         bench_z: float | None = None,
         max_cells: int = MAX_CELLS,
+        finer: bool = True,
     ) -> WorkspaceGuide | None:
         """The guide for a body of ``radius`` mm whose reference point goes from ``start``
         to ``goal`` (world mm) inside the bounds ``lo``..``hi``, among obstacle
         ``triangles`` ((T, 3, 3) world mm) and the half-space z <= ``bench_z``. None when
         the route has no narrow part or no route exists at the grid's resolution (a grid of
-        ``max_cells`` voxels, then one of ``FINE_FACTOR`` times as many)."""
+        ``max_cells`` voxels, then, with ``finer``, one of ``FINE_FACTOR`` times as many).
+        With ``max_cells = PROBE_CELLS, finer = False``: a coarse guide whose ``detour``
+        is within 8 % of the real one's on the OMPL.app problems and the SM-465, in a few
+        ms where the real one takes tens."""
         box = (np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64))
         tris = np.asarray(triangles, dtype=np.float64)
-        for cells in (max_cells, FINE_FACTOR * max_cells):  # a finer grid for thin gaps
+        sizes = (max_cells, FINE_FACTOR * max_cells) if finer else (max_cells,)
+        for cells in sizes:  # a finer grid for thin gaps
             guide = cls.on_grid(_distance_grid(tris, box, start, goal, radius, bench_z, cells))
             if guide is not None:
                 return guide
         return None
-
-    @classmethod
-    def probe_detour(
-        cls,
-        triangles: ArrayLike,
-        lo: ArrayLike,
-        hi: ArrayLike,
-        start: ArrayLike,
-        goal: ArrayLike,
-        radius: float,
-        bench_z: float | None = None,
-        cells: int = PROBE_CELLS,
-    ) -> float | None:
-        """The ``detour`` of the route on a coarse grid of ``cells`` voxels (arguments as
-        for ``build``): a few ms where the guide's grid takes tens, and within a few percent
-        of its value on the OMPL.app problems and the SM-465. None when that grid has no
-        route (the passage is narrower than its voxels) or the route no narrow part."""
-        box = (np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64))
-        tris = np.asarray(triangles, dtype=np.float64)
-        guide = cls.on_grid(_distance_grid(tris, box, start, goal, radius, bench_z, cells))
-        return None if guide is None else guide.detour
 
     @classmethod
     def on_grid(cls, grid: DistanceGrid) -> WorkspaceGuide | None:

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from geometry.pose import quat_to_matrix
 from planner.escape import escape_chain, escape_directions
 from planner.graph import Tree
-from planner.guide import WorkspaceGuide
+from planner.guide import PROBE_CELLS, WorkspaceGuide
 from planner.motion import MotionValidator
 from planner.nn import NearestNeighbors
 from planner.options import PlannerOptions
@@ -157,7 +157,7 @@ class Search:
         (a maze, where uniform sampling rarely finds the way); False without a guide.
 
         Past ``guide_early_after`` the detour is first read on a coarse grid (a few ms:
-        ``WorkspaceGuide.probe_detour``), so a straight problem that needs no guide does
+        ``PROBE_CELLS`` voxels), so a straight problem that needs no guide does
         not pay for one; when that grid sees no route (a passage narrower than its
         voxels), the guide is built and its own route decides."""
         o = self.opts
@@ -167,7 +167,10 @@ class Search:
             return self.has_guide()
         if self._early is None:
             args = self._guide_inputs()
-            detour = None if args is None else WorkspaceGuide.probe_detour(*args)
+            coarse = None
+            if args is not None:
+                coarse = WorkspaceGuide.build(*args, max_cells=PROBE_CELLS, finer=False)
+            detour = None if coarse is None else coarse.detour
             if detour is None:
                 g = self.guide()
                 detour = 0.0 if g is None else g.detour

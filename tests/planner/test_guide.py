@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.guide import WorkspaceGuide, mark_surfaces
+from planner.guide import PROBE_CELLS, WorkspaceGuide, mark_surfaces
 from tests.planner.scenes import box, plate_with_holes
 from tests.planner.test_guide_reference import reference_marks
 
@@ -94,9 +94,16 @@ def test_the_coarse_probe_reads_the_guides_detour_or_none_without_a_route() -> N
     for hole in ((0.0, 0.0, 20.0), (75.0, 75.0, 20.0)):
         plate = plate_with_holes([hole])
         g = _guide(plate)
-        probe = WorkspaceGuide.probe_detour(plate.triangles, LO, HI, START, GOAL, 41.0)
-        assert g is not None and probe is not None
-        assert abs(probe - g.detour) < 0.15 * g.detour
-    closed = plate_with_holes([])
-    assert WorkspaceGuide.probe_detour(closed.triangles, LO, HI, START, GOAL, 41.0) is None
+        probe = _coarse(plate)
+        assert g is not None and probe is not None and probe.pitch > 1.9 * g.pitch
+        assert abs(probe.detour - g.detour) < 0.15 * g.detour
+    assert _coarse(plate_with_holes([])) is None  # no route
+    # a hole the coarse grid cannot see (the guide's own grid sees it)
+    small = plate_with_holes([(0.0, 0.0, 9.0)])
+    assert _coarse(small) is None and _guide(small, radius=8.0) is not None
 
+
+def _coarse(plate) -> WorkspaceGuide | None:
+    return WorkspaceGuide.build(
+        plate.triangles, LO, HI, START, GOAL, 41.0, max_cells=PROBE_CELLS, finer=False
+    )

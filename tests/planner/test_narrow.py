@@ -140,4 +140,3 @@ def test_guided_iterations_start_early_only_when_the_route_is_a_detour() -> None
         assert not s.guided(5)
         assert s.guided(6) is early and s.guided(50) is early
         assert s.guided(51)  # past guide_after: on with any route
-
