@@ -104,18 +104,35 @@ def scaled_cos(geo: Geometry, i: int, j: int) -> float:
 
 @dataclass(frozen=True)
 class Limits:
+    """Body-point speed, acceleration and jerk limits (mm/s, mm/s^2, mm/s^3)."""
+
     v: float
     a: float
     j: float
 
 
-def _budget(radius: float, w: float, rho: float, lim: Limits) -> tuple[float, float, bool]:
-    """Chart acceleration and jerk left for a velocity change once the rotation has taken
-    its share: ``r w^2`` of the acceleration, ``r w^3 + 3 w rho a`` of the jerk (w the
-    largest angular speed, rho the rotational share of the change); False when too little
-    is left."""
+def _budget(
+    radius: float, w: float, rho: float, lim: Limits, size: float
+) -> tuple[float, float, bool]:
+    """Chart acceleration and jerk left for a velocity change of ``size`` once the rotation
+    has taken its share: ``r w^2`` of the acceleration, ``r w^3 + 3 w rho A`` of the jerk
+    (w the largest angular speed, rho the rotational share of the change, A the change's
+    peak chart acceleration); False when too little is left.
+
+    A is first bounded by the whole acceleration budget. When that leaves under a quarter
+    of the jerk, A is taken as the peak the change reaches: a jerk-limited change (size <
+    acc^2 / J) peaks at ``sqrt(size J)``, so J = j0 - c sqrt(size J) (j0 = j - r w^3,
+    c = 3 w rho), a quadratic in sqrt(J). Without it a large acceleration limit beside a
+    small jerk one (1e9 mm/s^2, 1e-3 mm/s^3) left no jerk for any turn, and the speed plan
+    crawled at 1e-11 mm/s (a motion lasting 90,000 years)."""
     acc = lim.a - radius * w * w
-    jerk = lim.j - radius * w**3 - 3.0 * w * rho * acc
+    j0 = lim.j - radius * w**3
+    jerk = j0 - 3.0 * w * rho * acc
+    if jerk < 0.25 * lim.j and j0 > 0.0 and acc > 0.0 and size > 0.0:
+        c_root = 3.0 * w * rho * math.sqrt(size)
+        x = 2.0 * j0 / (c_root + math.sqrt(c_root * c_root + 4.0 * j0))  # sqrt(J), stably
+        if size * x * x < acc * acc:  # jerk-limited indeed: the peak is sqrt(size J) < acc
+            jerk = x * x
     ok = acc >= 0.25 * lim.a and jerk >= 0.25 * lim.j
     return max(acc, 0.25 * lim.a), max(jerk, 0.25 * lim.j), ok
 
@@ -186,7 +203,7 @@ def _junction(geo: Geometry, a: int, b: int, v: float, lim: Limits) -> tuple[SCu
     if shape is None:
         return SCurve(0.0, 0.0), 0.0, True
     total, rho, rot, kappa = shape
-    acc, jerk, ok = _budget(geo.radius, v * rot, rho, lim)
+    acc, jerk, ok = _budget(geo.radius, v * rot, rho, lim, v * total)
     prof = SCurve.fastest(v * total, acc, jerk)
     return prof, float(kappa * v * prof.half_integral), ok
 
@@ -195,7 +212,7 @@ def _ramp(geo: Geometry, i: int, x: float, y: float, lim: Limits) -> SCurve:
     """The speed change x -> y (body-point speed bounds) along segment i."""
     rot = _floats(geo, "rot")[i]
     w = max(x, y) * rot
-    acc, jerk, _ = _budget(geo.radius, w, geo.radius * rot, lim)
+    acc, jerk, _ = _budget(geo.radius, w, geo.radius * rot, lim, abs(y - x))
     return SCurve.fastest(abs(y - x), acc, jerk)
 
 
@@ -208,10 +225,35 @@ def _floats(geo: Geometry, name: str) -> list[float]:
     return geo.memo[key]  # type: ignore[no-any-return]
 
 
-def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 24) -> float:
-    """Largest v in [lo, hi] with ok(v) (ok monotone: true up to a threshold); lo if none."""
+#: ``_bisect_max(positive=True)`` steps down by this factor when its halvings found nothing
+_DOWN = 16.0
+
+
+def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 24, positive: bool = False) -> float:
+    """Largest v in [lo, hi] with ok(v) (ok monotone: true up to a threshold); lo if none.
+
+    ``iters`` halvings of [lo, hi] find a threshold to ``(hi - lo) / 2^iters``. From
+    lo = 0 a threshold below that step is lost: with limits far apart (1e9 mm/s with
+    0.1 mm/s^2 allows ~6 mm/s at a corner, below 1e9 / 2^24) a segment's speed stayed 0
+    and the segment was never travelled. ``positive`` (0 is no answer: some v > 0 is ok)
+    then steps down by ``_DOWN`` until ok (at most ~270 steps, to the smallest float)
+    and halves that step ``iters`` times (the same relative precision)."""
     if ok(hi):
         return hi
+    start = lo
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    if lo > 0.0 or start != 0.0 or not positive:
+        return lo
+    while not ok(hi / _DOWN):
+        hi /= _DOWN
+        if hi == 0.0:
+            return 0.0
+    lo = hi / _DOWN
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
         if ok(mid):
@@ -223,14 +265,15 @@ def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 24) -> float:
 
 def _cruise_cap(geo: Geometry, i: int, lim: Limits) -> float:
     """Largest body-point speed bound on segment i: the limit, and room left by the
-    rotation for speed changes (``_budget`` feasible at that speed)."""
+    rotation for speed changes (``_budget`` feasible at that speed, for a change of up to
+    that speed: a ramp to rest)."""
     rot = _floats(geo, "rot")[i]
     rho = geo.radius * rot
 
     def ok(v: float) -> bool:
-        return _budget(geo.radius, v * rot, rho, lim)[2]
+        return _budget(geo.radius, v * rot, rho, lim, v)[2]
 
-    return _bisect_max(ok, 0.0, lim.v)
+    return _bisect_max(ok, 0.0, lim.v, positive=True)
 
 
 def _caps(geo: Geometry, lim: Limits) -> Array:
@@ -335,6 +378,7 @@ def _plan_runs(
             lambda v, i=i, p=p, ta=ta, tb=tb: need(i, vj[p], v, vj[p + 1], ta, tb) <= length[i],
             lo,
             max(cap[i], lo),
+            positive=True,  # a segment between two rests is still travelled
         )
     for p, (a, b) in enumerate(runs):
         vp[a:b] = vj[p]  # segments inside a junction: passed at its speed
