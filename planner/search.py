@@ -130,7 +130,8 @@ class Search:
             args = self._guide_inputs()
             g = None
             if args is not None:
-                g = WorkspaceGuide.build(*args)
+                # past the deadline: no guide (the run is over)
+                g = WorkspaceGuide.build(*args, deadline=self.deadline)
                 self._axes = principal_axes(self.world.moving_mesh.vertices, self.space.ref)
             self._guide = g if g is not None else False
         return self._guide or None
@@ -169,7 +170,9 @@ class Search:
             args = self._guide_inputs()
             coarse = None
             if args is not None:
-                coarse = WorkspaceGuide.build(*args, max_cells=PROBE_CELLS, finer=False)
+                coarse = WorkspaceGuide.build(
+                    *args, max_cells=PROBE_CELLS, finer=False, deadline=self.deadline
+                )
             detour = None if coarse is None else coarse.detour
             if detour is None:
                 g = self.guide()

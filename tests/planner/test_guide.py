@@ -1,8 +1,12 @@
-"""The workspace guide: a route through the hole, its narrow part, rerouting, determinism."""
+"""The workspace guide: a route through the hole, its narrow part, rerouting, determinism,
+and its deadline."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
+import pytest
 
 from planner.guide import PROBE_CELLS, WorkspaceGuide, mark_surfaces
 from tests.planner.scenes import box, plate_with_holes
@@ -107,3 +111,45 @@ def _coarse(plate) -> WorkspaceGuide | None:
     return WorkspaceGuide.build(
         plate.triangles, LO, HI, START, GOAL, 41.0, max_cells=PROBE_CELLS, finer=False
     )
+
+
+class CountingClock:
+    """``time.perf_counter`` stand-in: 1 us per reading, counted."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0
+        self.readings = 0
+
+    def __call__(self) -> float:
+        self.readings += 1
+        self.now += 1e-6
+        return self.now
+
+
+def test_the_build_stops_at_the_first_check_past_its_deadline(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The deadline is read between the stages and in their loops: a deadline passing at
+    any of those readings stops the build right there (no further reading: nothing more
+    is computed) with no guide. One never reached changes nothing, bit for bit."""
+    plate = plate_with_holes([(30.0, -20.0, 12.0)])
+    ref = _guide(plate)
+    assert ref is not None
+    clock = CountingClock()
+    monkeypatch.setattr(time, "perf_counter", clock)
+    full = WorkspaceGuide.build(plate.triangles, LO, HI, START, GOAL, 41.0, deadline=1e9)
+    assert full is not None
+    for name in ("points", "clearance", "tangents", "narrow", "weights", "voxels"):
+        assert np.array_equal(getattr(full, name), getattr(ref, name)), name
+    checks = clock.readings
+    assert checks >= 10  # every stage, and inside the marking, distances and route
+    for k in range(checks):
+        clock.readings = 0
+        deadline = clock.now + (k + 0.5) * 1e-6  # reading k + 1 is the first past it
+        late = WorkspaceGuide.build(plate.triangles, LO, HI, START, GOAL, 41.0, deadline=deadline)
+        assert late is None and clock.readings == k + 1, k
+    # a guide keeps its deadline for reroute: past it, no new route
+    g = WorkspaceGuide.build(plate.triangles, LO, HI, START, GOAL, 41.0, deadline=clock.now + 1.0)
+    assert g is not None and g.reroute() is not None
+    clock.now += 2.0
+    assert g.reroute() is None

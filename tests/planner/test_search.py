@@ -7,16 +7,21 @@ world cost one second, so the tests decide by counting, not by the machine's spe
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import pytest
+import trimesh
 
+from planner import guide as guide_module
 from planner.options import PlannerOptions
 from planner.rrt import solve
 from planner.se3 import SE3Space
 from planner.search import Search
 from planner.variants import ADVANCED
 from tests.planner.fakes import FakeCheck, FakeWorld, RecordingWorld
+from tests.planner.scenes import plate_with_holes
 
 A = np.array([-50.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 B = np.array([50.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
@@ -106,3 +111,58 @@ def test_an_edge_check_stopped_by_the_limit_keeps_the_edge(clock: FakeClock) -> 
         clock.spend(spend)
         assert not s.certify_edge(0, i)
         assert s.edges_removed == removed and s.trees[0].n_alive() == 2 - removed
+
+
+@dataclass
+class PlateWorld(FakeWorld):
+    """Open space for every check; for the workspace guide, a plate with a hole between
+    A and B (the guide's scene of tests/planner/test_guide.py)."""
+
+    radius: float = 41.0
+    plate: trimesh.Trimesh = field(default_factory=lambda: plate_with_holes([(30.0, -20.0, 12.0)]))
+    moving_mesh: trimesh.Trimesh = field(default_factory=lambda: trimesh.creation.box((60, 20, 20)))
+
+    def obstacle_triangles(self) -> np.ndarray:
+        return np.asarray(self.plate.triangles)
+
+
+def _plate_space(world: FakeWorld) -> SE3Space:
+    return SE3Space(world.reference_point, world.radius, [-120, -100, -100], [120, 100, 100])
+
+
+def test_no_guide_is_built_past_the_limit(
+    clock: FakeClock, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Before the limit the scene has a guide; past it the build stops before marking a
+    voxel and the search goes on without one."""
+    world = PlateWorld(visible=[])
+    assert Search(world, _plate_space(world), A, B, _opts(10.0)).guide() is not None
+    marked: list[int] = []
+    mark = guide_module.mark_surfaces
+    monkeypatch.setattr(guide_module, "mark_surfaces", lambda *a: marked.append(1) or mark(*a))
+    late = Search(world, _plate_space(world), A, B, _opts(10.0))
+    clock.spend(11.0)
+    assert late.guide() is None and not late.has_guide() and marked == []
+
+
+def test_a_slow_guide_build_ends_the_run_within_one_stage_of_its_limit(
+    clock: FakeClock, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each stage of the build (marking, distances, each route) takes 0.4 fake seconds and
+    the limit is 0.5 s: the build, asked for at the first iteration, stops after the
+    distances (0.8 s), the run ends unsolved; the whole build took 1.2 s or more."""
+
+    def slow(f: Any) -> Any:
+        def run(*args: Any) -> Any:
+            clock.spend(0.4)
+            return f(*args)
+
+        return run
+
+    for name in ("mark_surfaces", "_distance", "_route"):
+        monkeypatch.setattr(guide_module, name, slow(getattr(guide_module, name)))
+    world = PlateWorld(visible=[])
+    opts = replace(_opts(0.5), guide_after=0, guide_fraction=1.0)
+    late = solve(world, _plate_space(world), A, B, opts)
+    assert not late.solved and late.path is None
+    assert late.elapsed_s <= 0.5 + 0.4 + 0.01
