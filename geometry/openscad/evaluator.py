@@ -191,7 +191,10 @@ class Evaluator(ExpressionEvaluator):
         if not order:
             return
         for name, expr in order.items():
-            scope.vars[name] = self.eval(expr, scope)
+            try:
+                scope.vars[name] = self.eval(expr, scope)
+            except RecursionError:
+                raise _nested_too_deeply(expr) from None
 
     def run_block(self, stmts: Sequence[Any], scope: Scope) -> list[csg.Node]:
         """Hoist definitions, run assignments, then instantiate the statements in order."""
@@ -203,7 +206,11 @@ class Evaluator(ExpressionEvaluator):
         for st in stmts:
             handler = dispatch.get(type(st))
             if handler is not None:
-                nodes.extend(self._counted(handler(st, scope), st))
+                try:
+                    made = handler(st, scope)
+                except RecursionError:
+                    raise _nested_too_deeply(st) from None
+                nodes.extend(self._counted(made, st))
             elif not isinstance(
                 st,
                 (ast.Assignment, ast.FunctionDeclaration, ast.ModuleDeclaration, ast.UseStatement),
@@ -411,6 +418,13 @@ class Evaluator(ExpressionEvaluator):
     def child_nodes(self, st: Any, scope: Scope) -> tuple[csg.Node, ...]:
         """The nodes of a builtin module instance's children (in their own block scope)."""
         return tuple(self._child_block(st.children, scope))
+
+
+def _nested_too_deeply(node: Any) -> ScadError:
+    """The error, at the statement or assignment ``node``, for Python's stack running out
+    inside one expression (a chain of thousands of unary operators, binary operators or
+    ternaries: a bracket-free nesting that ``parse.check_nesting`` does not count)."""
+    return error_at("expression nested too deeply: the interpreter's stack ran out", node)
 
 
 def _run(action: Callable[[Evaluator], tuple[csg.Node, ...]], budget: Budget | None) -> EvalResult:

@@ -276,6 +276,28 @@ def test_nesting_within_the_limit_builds() -> None:
     assert shape.volume() == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize(
+    ("src", "where"),
+    [
+        ("x = " + "-" * 2000 + "1;\ncube(1);", (1, 5)),  # an assignment's expression
+        ("x = 1" + " + 1" * 2000 + ";\ncube(1);", (1, 5)),  # a left-deep operator chain
+        ("cube(1);\ncube(" + "!" * 2000 + "true);", (2, 1)),  # an instance's argument
+        ("module m() cube(" + "-" * 2000 + "1);\nm();", (1, 12)),  # inside a module's body
+    ],
+)
+def test_an_expression_deeper_than_the_stack_is_a_located_error(
+    src: str, where: tuple[int, int], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Unary operators and operator chains nest without brackets (``check_nesting`` does
+    not see them): 200,000 of them parsed, then ran the evaluator out of stack and gave
+    "recursion too deep (expression nesting)" with no file, line or column. The stack is
+    made small here (3,000 frames: enough to parse 2,000 levels, not to evaluate them)."""
+    monkeypatch.setattr(Budget, "recursion_limit", lambda self: 3000)
+    err = located(src)
+    assert err.message == "expression nested too deeply: the interpreter's stack ran out"
+    assert (err.line, err.column) == where
+
+
 def count_calls(src: str, limits: Limits) -> Counter:
     """Calls of every Python and C function while evaluating and meshing ``src``."""
     counts: Counter = Counter()
