@@ -13,6 +13,7 @@ import math
 import re
 import sys
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 from geometry.openscad.limits import Limits, limit_text
@@ -43,17 +44,28 @@ class Range:
         if math.isinf(b) or math.isinf(e) or s == 0:
             return sys.maxsize
         steps = math.nextafter((e - b) / s, math.inf)
+        if math.isinf(steps):  # e - b or its quotient beyond the floats: count exactly
+            return int((Fraction(e) - Fraction(b)) / Fraction(s)) + 1
         return int(steps) + 1
 
     def values(self, limit: int = MAX_RANGE_VALUES) -> list[float]:
         """The values ``begin + step * i``; ValueError if there are more than ``limit``."""
         n = self.count()
         if n > limit:
-            shown = "infinitely many" if n == sys.maxsize else f"{n:,}"
+            shown = "infinitely many" if n == sys.maxsize else _count_text(n)
             raise ValueError(
                 limit_text(f"range has too many elements ({shown})", "elements", limit)
             )
         return [self.begin + self.step * i for i in range(n)]
+
+
+def _count_text(n: int) -> str:
+    """``n`` with thousands separators, or about ``d.dde+X`` from 10^15 on (a range over
+    the whole float line counts 600-digit numbers of values)."""
+    if n < 10**15:
+        return f"{n:,}"
+    digits = str(n)
+    return f"about {digits[0]}.{digits[1:3]}e+{len(digits) - 1}"
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 import threading
 from collections import Counter
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -21,6 +22,7 @@ from geometry.openscad.evaluator import evaluate_source
 from geometry.openscad.limits import Budget, Limits
 from geometry.openscad.mesh_build import build
 from geometry.openscad.transforms import mirror_matrix
+from geometry.openscad.values import Range
 
 HERE = Path(__file__).resolve().parent
 
@@ -274,6 +276,24 @@ def test_nesting_within_the_limit_builds() -> None:
     nested = "union() {" * 240 + "cube(1);" + "}" * 240
     shape, _ = build(run(nested, limits).nodes)
     assert shape.volume() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("src", "about"),
+    [
+        ("for (i = [1.7976931348623157e308 : 2]) cube(1);", "about 1.79e+308"),  # swapped
+        ("for (i = [-1e308 : 1e308]) cube(1);", "about 2.00e+308"),
+        ("x = [for (i = [0 : 1e-320 : 1]) i];", "about 1.00e+320"),
+    ],
+)
+def test_ranges_beyond_the_floats_are_too_many_elements(src: str, about: str) -> None:
+    """A range whose (end - begin) / step overflows to inf (found by the .scad fuzz kind's
+    edge literals) raised OverflowError converting inf to int: a traceback. It is counted
+    exactly and refused by the elements limit."""
+    err = located(src)
+    assert err.message.startswith(f"range has too many elements ({about})"), err.message
+    assert Range(-1e308, 1.0, 1e308).count() == int(Fraction(1e308) * 2) + 1
+    assert Range(0.0, 1.0, 10.0).count() == 11
 
 
 @pytest.mark.parametrize(
