@@ -15,6 +15,21 @@ applies one to three mutations, drawn by weight from ``MUTATIONS``:
 - ``loop``: a loop or list comprehension of up to 10^12 iterations
 - ``name``: a 5,000-character identifier, ``use``/``include`` name or string
 - ``bytes``: non-UTF-8 bytes, NUL bytes or truncation, at the byte level
+
+and, on the tokens of the source (``_TOKEN``: strings, comments, names, numbers, one
+character otherwise):
+
+- ``literal``: a number literal becomes one at the edge of the float range or beyond
+  (1e308, 1.7976931348623157e308, 5e-324, -0.0, 2^53 + 1, 2^64 + 1, a 400-digit and a
+  5,000-digit integer: past Python's 4,300-digit ``int`` conversion limit, 1e-400, an
+  overflowing product such as ``(1e308 * 10)``) or the name ``nan`` / ``inf``
+- ``chain``: nesting without brackets (which ``parse.check_nesting`` does not count):
+  1,000 to 200,000 unary minuses or nots, binary operators, ternaries, ``let``/``each``
+  prefixes or modifiers (``! # % *``) before a statement; or 10,000 to 100,000 brackets,
+  balanced or left open
+- ``repeat``: one token repeated 10 to 100,000 times (joined by nothing, spaces or commas)
+- ``replace``: one token replaced by another of the file's tokens or by a keyword,
+  builtin or punctuation of the language (``KEYWORDS``)
 """
 
 from __future__ import annotations
@@ -49,6 +64,41 @@ EXTREME_NUMBERS = (
 )
 SPECIAL_VALUES = ("(1/0)", "(0/0)", "1e9", "1e6", "1e300", "-1", "0", "1e-300", "100000")
 NESTING_DEPTHS = (50, 500, 1000, 1001, 3000)
+#: literals at the edges of the float range and beyond, and overflowing products
+EDGE_LITERALS = (
+    "1e308",
+    "-1e308",
+    "1.7976931348623157e308",
+    "1.8e308",
+    "5e-324",
+    "2.2250738585072014e-308",
+    "1e-400",
+    "-0.0",
+    "9007199254740993",
+    "18446744073709551617",
+    "1" + "0" * 400,
+    "9" * 5000,
+    "0." + "0" * 400 + "1",
+    "(1e308 * 10)",
+    "(1e308 + 1e308)",
+    "(-1e308 * 1e308)",
+    "(5e-324 / 2)",
+    "(1e308 / 5e-324)",
+    "nan",
+    "inf",
+)
+#: lengths of the bracket-free chains, and of the bracket runs
+CHAIN_LENGTHS = (1_000, 10_000, 50_000, 200_000)
+BRACKET_RUNS = (10_000, 100_000)
+REPEAT_COUNTS = (10, 1_000, 100_000)
+#: what ``replace`` may put in a token's place, besides the file's own tokens
+KEYWORDS = (
+    *("module", "function", "include", "use", "for", "intersection_for", "let", "each"),
+    *("if", "else", "assert", "echo", "undef", "true", "false", "children", "$children"),
+    *("$fn", "$fa", "$fs", "$t", "$preview", "PI", "cube", "sphere", "union", "hull"),
+    *("{", "}", "(", ")", "[", "]", ";", ",", "=", "?", ":", "<", ">", "==", "&&", "||"),
+    *("!", "#", "%", "*", "/", "^", "-", "+", ".", '"', "//", "/*", "*/", "\\"),
+)
 
 _TOKEN = re.compile(
     r'"(?:[^"\\]|\\.)*"|//[^\n]*|/\*.*?\*/|[A-Za-z_$][A-Za-z0-9_$]*'
@@ -183,6 +233,89 @@ def mutate_name(rng: random.Random, text: str) -> tuple[str, str]:
     return f'{text}\necho("{"x" * 100_000}");\n', "name string 100000 chars"
 
 
+def mutate_literal(rng: random.Random, text: str) -> tuple[str, str]:
+    """Replace a number literal with one at the edge of the float range or beyond."""
+    m = _pick(rng, list(_NUMBER.finditer(text)))
+    if m is None:
+        return text, "literal: none"
+    value = rng.choice(EDGE_LITERALS)
+    where = line_column(text, m.start())
+    return splice(text, m.start(), m.end(), value), (
+        f"literal {m.group()[:20]!r}->{value[:24]}({len(value)} chars) @{where}"
+    )
+
+
+def _chain(form: str, n: int, operand: str) -> str:
+    """``operand`` nested ``n`` deep without brackets, in the expression ``form``."""
+    if form == "minus":
+        return "-" * n + operand
+    if form == "not":
+        return "!" * n + operand
+    if form in ("+", "*", "^", "&&", "<"):
+        return operand + f" {form} {operand}" * n
+    if form == "then":
+        return "true ? " * n + operand + " : 0" * n
+    if form == "else":
+        return "false ? 0 : " * n + operand
+    return "let (fuzz_a = 1) " * n + operand
+
+
+def mutate_chain(rng: random.Random, text: str) -> tuple[str, str]:
+    """Nesting without brackets (operator chains, prefixes, modifiers), or a long run of
+    brackets, balanced or left open."""
+    form = rng.choice(("minus", "not", "+", "*", "^", "&&", "<", "then", "else", "let"))
+    form = rng.choice((form, form, "modifier", "brackets"))
+    if form == "modifier":
+        n = rng.choice(CHAIN_LENGTHS)
+        m = _pick(rng, list(_STATEMENT_START.finditer(text)))
+        at = m.end() if m else 0
+        mark = rng.choice("!#%*")
+        return splice(text, at, at, mark * n), f"chain modifier {mark!r} x{n}"
+    if form == "brackets":
+        n = rng.choice(BRACKET_RUNS)
+        o, c = rng.choice((("(", ")"), ("[", "]"), ("{", "}")))
+        m = _pick(rng, list(_NUMBER.finditer(text)))
+        at, end, inner = (m.start(), m.end(), m.group()) if m else (len(text), len(text), "1")
+        closed = rng.random() < 0.5
+        new = o * n + inner + (c * n if closed else "")
+        what = "balanced" if closed else "open"
+        return splice(text, at, end, new), f"chain brackets {o!r} x{n} {what}"
+    m = _pick(rng, list(_NUMBER.finditer(text)))
+    if m is None:
+        return text, f"chain {form}: no number"
+    n = rng.choice(CHAIN_LENGTHS)
+    new = _chain(form, n, m.group())
+    return splice(text, m.start(), m.end(), new), (
+        f"chain {form} x{n} @{line_column(text, m.start())}"
+    )
+
+
+def mutate_repeat(rng: random.Random, text: str) -> tuple[str, str]:
+    """Repeat one token 10 to 100,000 times."""
+    m = _pick(rng, list(_TOKEN.finditer(text)))
+    if m is None:
+        return text, "repeat: none"
+    k = rng.choice(REPEAT_COUNTS)
+    sep = rng.choice(("", " ", ", "))
+    where = line_column(text, m.start())
+    new = sep.join([m.group()] * k)
+    return splice(text, m.start(), m.end(), new), f"repeat {m.group()[:20]!r} x{k} @{where}"
+
+
+def mutate_replace(rng: random.Random, text: str) -> tuple[str, str]:
+    """Replace one token with another of the file's tokens or with a keyword, builtin or
+    punctuation of the language."""
+    tokens = list(_TOKEN.finditer(text))
+    if not tokens:
+        return text, "replace: none"
+    m = rng.choice(tokens)
+    new = rng.choice(tokens).group() if rng.random() < 0.5 else rng.choice(KEYWORDS)
+    where = line_column(text, m.start())
+    return splice(text, m.start(), m.end(), new), (
+        f"replace {m.group()[:20]!r}->{new[:20]!r} @{where}"
+    )
+
+
 TextMutation = Callable[[random.Random, str], tuple[str, str]]
 MUTATIONS: dict[str, tuple[float, TextMutation | None]] = {
     "number": (6.0, mutate_number),
@@ -193,6 +326,10 @@ MUTATIONS: dict[str, tuple[float, TextMutation | None]] = {
     "nesting": (1.0, mutate_nesting),
     "loop": (0.5, mutate_loop),
     "name": (0.5, mutate_name),
+    "literal": (2.0, mutate_literal),
+    "chain": (1.0, mutate_chain),
+    "repeat": (1.0, mutate_repeat),
+    "replace": (2.0, mutate_replace),
     "bytes": (1.0, None),  # applied to the encoded text, last
 }
 

@@ -4,6 +4,7 @@ runs the long campaign)."""
 
 from __future__ import annotations
 
+import ast
 import os
 import random
 from pathlib import Path
@@ -12,6 +13,7 @@ import pytest
 
 from benchmarks.fuzz import files, mutator, scad
 from benchmarks.fuzz.campaign import Settings, report_markdown, run_campaign
+from benchmarks.fuzz.mutator import splice
 from benchmarks.fuzz.outcome import OUTCOMES, classify, error_lines, message_kind
 from benchmarks.fuzz.process import ForkServer, Limits, run_exec
 from benchmarks.fuzz.registry import kinds
@@ -131,6 +133,30 @@ def test_every_mutation_runs_on_every_corpus_file(name: str):
         else:
             mutated, what = fn(rng, text)
             assert isinstance(mutated, str) and what
+
+
+def test_token_mutations_do_what_they_say() -> None:
+    """literal: one number becomes an edge literal; chain: a bracket-free chain or a run
+    of brackets thousands long; repeat: one token many times; replace: one token another."""
+    text = "x = 2;\ncube([1, 2, 3]);\n"
+    for seed in range(40):
+        rng = random.Random(seed)
+        out, what = scad.mutate_literal(rng, text)
+        assert any(v in out for v in scad.EDGE_LITERALS) and what.startswith("literal")
+        assert len(scad._NUMBER.findall(text)) - 1 <= len(scad._NUMBER.findall(out))
+        out, what = scad.mutate_chain(rng, text)
+        assert len(out) >= len(text) + 1000 and what.startswith("chain"), what
+        out, what = scad.mutate_repeat(rng, text)
+        n = int(what.split(" x")[1].split()[0])
+        assert n in scad.REPEAT_COUNTS and len(out) >= len(text) + n - 1
+        out, what = scad.mutate_replace(rng, text)
+        pair, where = what.removeprefix("replace ").split(" @")
+        old, new = (ast.literal_eval(t) for t in pair.split("->"))
+        line, col = (int(k) for k in where.split(":"))
+        at = sum(len(t) + 1 for t in text.split("\n")[: line - 1]) + col - 1
+        assert text[at : at + len(old)] == old and out == splice(text, at, at + len(old), new)
+    rng = random.Random(3)
+    assert scad.mutate_literal(rng, "cube(a);")[1] == "literal: none"
 
 
 def test_seeded_sample_ends_as_promised(tmp_path: Path):
