@@ -12,8 +12,8 @@ certified when it is added. Either way an accepted path is certified edge by edg
 The time limit (``opts.time_limit``, from ``started``) covers the certification too: once
 it has passed, ``connect`` stops extending, a certified check in progress stops (its
 ``deadline``) and a found path's certification stops: the path is not accepted and no
-edge is removed for it. A run ends within one extension (or the workspace guide's
-construction) of its limit.
+edge is removed for it. A run ends within one extension (or one stage of the workspace
+guide's construction, which stops at the deadline: ``WorkspaceGuide.build``) of its limit.
 """
 
 from __future__ import annotations
