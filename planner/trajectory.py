@@ -275,11 +275,31 @@ class Motion:
         return [p for p in self.pieces if isinstance(p, Blend)]
 
 
+#: 1 - |q_a . q_b| at or below this is no rotation: the rounding of the dot product of two
+#: unit quaternions (``SE3Space.distance`` reads it through arccos, so an exact repeat measures
+#: up to ~3e-8 rad, several um on a large body: not 0)
+_SAME_ROTATION = 8.0 * np.finfo(np.float64).eps
+
+
+def _is_repeat(space: SE3Space, a: Array, b: Array) -> bool:
+    """True when b is a pose that a stays at: the same bits, or reference points within
+    1e-9 mm and quaternions within the dot product's rounding (``_SAME_ROTATION``), or
+    ``SE3Space.distance`` within 1e-9 mm."""
+    if np.array_equal(a, b):
+        return True
+    ca, cb = space.center(a), space.center(b)
+    if float(np.linalg.norm(cb - ca)) <= 1e-9:
+        if 1.0 - min(abs(float(a[3:7] @ b[3:7])), 1.0) <= _SAME_ROTATION:
+            return True
+    return space.distance(a, b) <= 1e-9
+
+
 def _dedupe(space: SE3Space, path: Array) -> Array:
-    """Indices of the waypoints kept: repeats (no motion) dropped, the last one kept."""
+    """Indices of the waypoints kept: repeats (no motion: ``_is_repeat``) dropped, the
+    last one kept."""
     keep = [0]
     for i in range(1, len(path)):
-        if space.distance(path[keep[-1]], path[i]) > 1e-9:
+        if not _is_repeat(space, path[keep[-1]], path[i]):
             keep.append(i)
     if len(keep) >= 2:
         keep[-1] = len(path) - 1

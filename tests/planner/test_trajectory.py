@@ -329,3 +329,23 @@ def test_blend_pose_at_one_time_is_poses_bit_for_bit() -> None:
     (blend,) = time_parameterize(space, path, FINE).blends
     for t in blend.t0 + blend.duration * np.linspace(-0.1, 1.1, 25):
         np.testing.assert_array_equal(blend.pose_at(space, float(t)), blend.poses(space, [t])[0])
+
+
+def test_a_repeated_waypoint_is_dropped_whatever_the_orientation() -> None:
+    """An exact repeat measures up to a few um through the metric's arccos; it must still
+    count as no motion (it made a zero-length segment and 0/0 in the speed plan)."""
+    import warnings
+
+    _, space = _bar()
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        a, b = (space.from_center(np.array(c), q) for c in ([0.0, 0, 0], [100.0, 50, 0]))
+        c = _pose(space, (100.0, 200.0, 0.0))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # no 0/0 anywhere
+            tr = time_parameterize(space, np.array([a, b, b.copy(), c]))
+            ref = time_parameterize(space, np.array([a, b, c]))
+        np.testing.assert_array_equal(tr.t, ref.t)
+        np.testing.assert_array_equal(tr.poses, ref.poses)
