@@ -53,20 +53,33 @@ def escape_chain(
     step: float,
     max_length: float,
     motion_ok: Callable[[Array, Array], bool],
+    gallop: bool = False,
 ) -> list[Array]:
     """Poses root + k * step * direction (k = 1, 2, ...; orientation kept) for as long as
     each motion from the previous pose passes ``motion_ok`` and stays in the bounds, up to
-    ``max_length`` mm. Returns the free poses in order (empty when the first step fails)."""
+    ``max_length`` mm. Returns the free poses in order (empty when the first step fails).
+
+    ``gallop``: the stride (in steps) doubles after each motion that passes and falls back
+    to one step after one that fails; the walk ends where a single step fails, as the
+    one-step walk does, so it reaches as far (poses at the same k, the same bits) with a
+    few long motions where the open space allows them instead of many short ones."""
     root = np.asarray(root, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     chain: list[Array] = []
     prev = root
     n = int(np.floor(max_length / step + 1e-9))
-    for k in range(1, n + 1):
+    k, stride = 0, 1
+    while k < n:
+        kn = min(k + stride, n)
         pose = root.copy()
-        pose[:3] += (k * step) * d
-        if not space.contains(pose) or not motion_ok(prev, pose):
+        pose[:3] += (kn * step) * d
+        if space.contains(pose) and motion_ok(prev, pose):
+            chain.append(pose)
+            prev, k = pose, kn
+            if gallop:
+                stride *= 2
+        elif kn == k + 1:
             break
-        chain.append(pose)
-        prev = pose
+        else:
+            stride = 1
     return chain

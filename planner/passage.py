@@ -96,7 +96,8 @@ def bridge(
     motion_ok: Callable[[Array, Array], bool],
 ) -> list[Array]:
     """Free poses in order along ``-direction`` ... ``pose`` ... ``+direction``: straight
-    chains from ``pose`` both ways (orientation kept), each up to ``length`` mm."""
-    back = escape_chain(space, pose, -direction, step, length, motion_ok)
-    ahead = escape_chain(space, pose, direction, step, length, motion_ok)
+    chains from ``pose`` both ways (orientation kept), each up to ``length`` mm, walked
+    galloping (``escape_chain``: as far as step by step, in fewer and longer motions)."""
+    back = escape_chain(space, pose, -direction, step, length, motion_ok, gallop=True)
+    ahead = escape_chain(space, pose, direction, step, length, motion_ok, gallop=True)
     return back[::-1] + [np.asarray(pose, dtype=np.float64)] + ahead

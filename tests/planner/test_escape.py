@@ -64,6 +64,29 @@ def test_chain_stops_before_the_wall_and_at_the_length() -> None:
     assert [p[1] for p in far] == pytest.approx([30.0, 60.0, 90.0])
 
 
+@pytest.mark.parametrize("wall_x", [13.0, 46.0, 96.0, 133.0, 500.0])
+def test_a_galloping_chain_reaches_as_far_with_fewer_motions(wall_x: float) -> None:
+    world = FakeWorld(visible=[((wall_x, 0.0, 0.0), (5.0, 50.0, 50.0))], radius=2.0)
+    space = SE3Space(world.reference_point, world.radius, [-200.0] * 3, [200.0] * 3)
+    root = make_pose((0.0, 0.0, 0.0))
+    calls = {"walk": 0, "gallop": 0}
+
+    def ok_for(name: str):
+        def ok(a: np.ndarray, b: np.ndarray) -> bool:
+            calls[name] += 1
+            s = np.linspace(0.0, 1.0, 41)[1:]  # the whole motion, densely
+            return all(world.is_free(a + t * (b - a)) for t in s)
+
+        return ok
+
+    walk = escape_chain(space, root, [1.0, 0.0, 0.0], 5.0, 150.0, ok_for("walk"))
+    gallop = escape_chain(space, root, [1.0, 0.0, 0.0], 5.0, 150.0, ok_for("gallop"), True)
+    assert walk and gallop
+    np.testing.assert_array_equal(gallop[-1], walk[-1])  # as far, the very same pose
+    assert all(any(np.array_equal(g, w) for w in walk) for g in gallop)  # the walk's poses
+    assert calls["gallop"] < calls["walk"] or len(walk) <= 2
+
+
 @pytest.fixture(scope="module")
 def bore_world() -> CollisionWorld:
     """A block 60 mm long with a bore of radius 10.5; a shaft of radius 10, 150 long."""

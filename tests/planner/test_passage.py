@@ -68,4 +68,6 @@ def test_bridge_is_ordered_along_the_direction() -> None:
     d = np.array([1.0, 0.0, 0.0])
     chain = bridge(space, pose, d, 5.0, 20.0, lambda a, b: bool(b[0] < 12.0))
     xs = [p[0] for p in chain]
-    assert xs == [-20.0, -15.0, -10.0, -5.0, 0.0, 5.0, 10.0]
+    # galloping: strides of 1, 2, 4 steps back (capped at the length), and ahead 1 step,
+    # 2 (blocked at 15), then 1 (10), 2 and 1 (both blocked): as far as step by step
+    assert xs == [-20.0, -15.0, -5.0, 0.0, 5.0, 10.0]
