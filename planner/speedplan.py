@@ -240,20 +240,18 @@ def _bisect_max(ok: Any, lo: float, hi: float, iters: int = 24, positive: bool =
     and halves that step ``iters`` times (the same relative precision)."""
     if ok(hi):
         return hi
-    start = lo
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid
-    if lo > 0.0 or start != 0.0 or not positive:
-        return lo
+    found = _halve(ok, lo, hi, iters)
+    if found > 0.0 or lo != 0.0 or not positive:
+        return found
     while not ok(hi / _DOWN):
         hi /= _DOWN
         if hi == 0.0:
             return 0.0
-    lo = hi / _DOWN
+    return _halve(ok, hi / _DOWN, hi, iters)
+
+
+def _halve(ok: Any, lo: float, hi: float, iters: int) -> float:
+    """``iters`` halvings of [lo, hi] (ok(lo) assumed, ok monotone): the last v found ok."""
     for _ in range(iters):
         mid = 0.5 * (lo + hi)
         if ok(mid):
