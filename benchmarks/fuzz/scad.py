@@ -38,7 +38,7 @@ import json
 import random
 import re
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
 
@@ -120,14 +120,25 @@ def _pick(rng: random.Random, matches: list[re.Match[str]]) -> re.Match[str] | N
 # ---- text mutations: (rng, text) -> (text, description) ------------------------------
 
 
-def mutate_number(rng: random.Random, text: str) -> tuple[str, str]:
-    """Replace a number literal with an extreme value."""
+def _replace_number(
+    rng: random.Random, text: str, values: Sequence[str]
+) -> tuple[str, re.Match[str], str, str] | None:
+    """A number literal of ``text`` drawn by ``rng`` replaced by one of ``values``: (the new
+    text, the literal's match, the value, its line:column), or None without a literal."""
     m = _pick(rng, list(_NUMBER.finditer(text)))
     if m is None:
+        return None
+    value = rng.choice(values)
+    return splice(text, m.start(), m.end(), value), m, value, line_column(text, m.start())
+
+
+def mutate_number(rng: random.Random, text: str) -> tuple[str, str]:
+    """Replace a number literal with an extreme value."""
+    got = _replace_number(rng, text, EXTREME_NUMBERS)
+    if got is None:
         return text, "number: none"
-    value = rng.choice(EXTREME_NUMBERS)
-    where = line_column(text, m.start())
-    return splice(text, m.start(), m.end(), value), f"number {m.group()!r}->{value} @{where}"
+    out, m, value, where = got
+    return out, f"number {m.group()!r}->{value} @{where}"
 
 
 def mutate_special(rng: random.Random, text: str) -> tuple[str, str]:
@@ -235,14 +246,11 @@ def mutate_name(rng: random.Random, text: str) -> tuple[str, str]:
 
 def mutate_literal(rng: random.Random, text: str) -> tuple[str, str]:
     """Replace a number literal with one at the edge of the float range or beyond."""
-    m = _pick(rng, list(_NUMBER.finditer(text)))
-    if m is None:
+    got = _replace_number(rng, text, EDGE_LITERALS)
+    if got is None:
         return text, "literal: none"
-    value = rng.choice(EDGE_LITERALS)
-    where = line_column(text, m.start())
-    return splice(text, m.start(), m.end(), value), (
-        f"literal {m.group()[:20]!r}->{value[:24]}({len(value)} chars) @{where}"
-    )
+    out, m, value, where = got
+    return out, f"literal {m.group()[:20]!r}->{value[:24]}({len(value)} chars) @{where}"
 
 
 def _chain(form: str, n: int, operand: str) -> str:
