@@ -118,6 +118,7 @@ class Search:
         self.thread_calls = 0
         self.reroutes = 0
         self._early: bool | None = None  # guided iterations before guide_after (a detour)
+        self.guided_from = 0  # the first iteration with guided iterations on (0: none)
 
     def out_of_time(self) -> bool:
         """True once the time limit has passed (``deadline``)."""
@@ -160,7 +161,15 @@ class Search:
         Past ``guide_early_after`` the detour is first read on a coarse grid (a few ms:
         ``PROBE_CELLS`` voxels), so a straight problem that needs no guide does
         not pay for one; when that grid sees no route (a passage narrower than its
-        voxels), the guide is built and its own route decides."""
+        voxels), the guide is built and its own route decides. The first iteration it is
+        True at is kept as ``guided_from`` (plan.json's counts)."""
+        on = self._guided(it)
+        if on and not self.guided_from:
+            self.guided_from = it
+        return on
+
+    def _guided(self, it: int) -> bool:
+        """``guided`` without the bookkeeping."""
         o = self.opts
         if it <= min(o.guide_after, o.guide_early_after):
             return False
@@ -507,5 +516,6 @@ class Search:
             "bridges": self.bridges,
             "bridge_vertices": self.bridge_vertices,
             "reroutes": self.reroutes,
+            "guided_from": self.guided_from,
             "certify_time_ms": int(round(1000 * m.certify_time_s)),
         }

@@ -139,4 +139,6 @@ def test_guided_iterations_start_early_only_when_the_route_is_a_detour() -> None
         s = Search(world, space, START, GOAL, opts)
         assert not s.guided(5)
         assert s.guided(6) is early and s.guided(50) is early
+        assert s.counts(50)["guided_from"] == (6 if early else 0)
         assert s.guided(51)  # past guide_after: on with any route
+        assert s.counts(51)["guided_from"] == (6 if early else 51)
