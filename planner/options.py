@@ -203,8 +203,8 @@ class PlannerOptions:
         "guide_early_after",
         200,
         COUNT,
-        help="the guide is built once this many found no path, and guided iterations start "
-        "then if its route is a detour (guide_detour)",
+        help="once this many found no path the route is read on a coarse grid, and guided "
+        "iterations start then if it is a detour (guide_detour)",
     )
     guide_detour: float = option(
         "guide_detour",

@@ -41,10 +41,6 @@ class Settings(Protocol):
     @property
     def guide_after(self) -> int: ...
     @property
-    def guide_early_after(self) -> int: ...
-    @property
-    def guide_detour(self) -> float: ...
-    @property
     def explore_fraction(self) -> float: ...
 
 
@@ -86,7 +82,7 @@ class Core(Protocol):
     def guided(self, it: int) -> bool:
         """True when guided iterations are on at iteration ``it`` and a guide exists: past
         ``guide_after``, or past ``guide_early_after`` when its route is a detour of at
-        least ``guide_detour`` (the guide is built on the first call past that)."""
+        least ``guide_detour`` (read on a coarse grid on the first call past that)."""
         ...
 
     def thread(self) -> list[tuple[int, int]] | None:
