@@ -28,7 +28,7 @@ export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
 .PHONY: setup meshes plan render verify bench bench-meshes bench-collision bench-trajectory \
-	ompl-cpp bench-ompl-cpp \
+	ompl-cpp bench-ompl-cpp native \
 	bench-suite fuzz docs test lint clean
 
 $(STAMP): pyproject.toml
@@ -40,11 +40,18 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# The discrete checks in native code (geometry/collision/native/) in build/native/: built
+# when g++, Python's headers and libfcl-dev are there (scripts/system_deps.sh installs
+# them); without them one line says so and the planner runs its Python checks (the same
+# poses and verdicts, slower)
+native: $(STAMP)
+	$(PY) -m geometry.collision.native_build
+
 meshes: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out $(or $(OUT),build)
 
 # An OMPL.app cfg (PROBLEM=../shared/benchmarks/omplapp/cubicles.cfg) needs no meshes built
-plan: $(STAMP)
+plan: $(STAMP) native
 	$(if $(filter %.cfg,$(PROBLEM)),,$(PY) -m scripts.make_meshes --scad $(SCAD) --out build)
 	$(PY) -m scripts.plan --problem $(PROBLEM) --seed $(SEED) \
 		$(if $(TIME_LIMIT),--time-limit $(TIME_LIMIT)) --planner $(PLANNER) --out $(or $(OUT),out)
@@ -56,7 +63,7 @@ verify: $(STAMP)
 	$(PY) -m scripts.verify $(PATH_FILE) $(if $(SCENE),--scene $(SCENE)) \
 		$(if $(MOVING),--moving $(MOVING)) $(if $(CLEARANCE),--clearance-mm $(CLEARANCE))
 
-bench: $(STAMP)
+bench: $(STAMP) native
 	$(PY) -m pip install -q -e '.[dev,bench]'
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
 	$(PY) -m benchmarks.race --n $(N) --time-limit $(BENCH_TIME_LIMIT) --out $(or $(OUT),bench) \
@@ -65,7 +72,7 @@ bench: $(STAMP)
 bench-meshes: $(STAMP)
 	$(PY) -m benchmarks.meshes
 
-bench-collision: $(STAMP)
+bench-collision: $(STAMP) native
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
 	$(PY) -m benchmarks.collision
 
@@ -101,7 +108,7 @@ fuzz: $(STAMP)
 # The suite benchmark (bench/suite/): every problem of SUITE, ours against OMPL with a Python
 # checker and in C++, paths re-certified, runs as Dask tasks (SCHEDULER=tcp://host:8786 for a
 # running cluster, serial for none). TIME_LIMIT replaces each cfg's limit, MAX_TIME caps it.
-bench-suite: $(STAMP)
+bench-suite: $(STAMP) native
 	$(PY) -m benchmarks.suite --suite $(SUITE) --n $(N) --out $(or $(OUT),bench/suite) \
 		$(if $(PLANNERS),--planners $(PLANNERS)) $(if $(PROBLEMS),--problems $(PROBLEMS)) \
 		$(if $(filter command line environment,$(origin TIME_LIMIT)),--time-limit $(TIME_LIMIT)) \
@@ -111,7 +118,7 @@ bench-suite: $(STAMP)
 docs: $(STAMP)
 	$(PY) -m scripts.make_docs
 
-test: $(STAMP)
+test: $(STAMP) native
 	$(PY) -m pytest -q
 
 lint: $(STAMP)

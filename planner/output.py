@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from geometry.collision import native
 from geometry.formats.jsonio import plain_json
 from geometry.formats.path_csv import write_path
 from geometry.formats.plan_json import (
@@ -169,6 +170,12 @@ def plan_record(setup: Setup, outcome: Outcome, total_s: float) -> Plan:
             shortcut_certify_calls=outcome.shortcut_stats.certify_calls,
         )
     counts["world_stats"] = dict(getattr(setup.world, "stats", {}))
+    # "on", or why the discrete checks ran in Python (geometry.collision.native)
+    why = native.status()
+    if getattr(setup.world, "native_checker", None) is not None:
+        counts["native_checks"] = "on"
+    else:
+        counts["native_checks"] = "off" if why == "on" else why
     lens: dict[str, PathLength] = {}
     if outcome.raw_path is not None:
         lens["raw"] = PathLength(**lengths(setup.space, outcome.raw_path))

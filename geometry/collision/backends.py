@@ -101,6 +101,10 @@ class CoalBackend:
         self._collides = [collide for collide, _ in self._pairs]
         self._tf_reused = coal.Transform3s()
         self._res = coal.CollisionResult()
+        # this backend's threshold tests in native code for ``certificate._margin_sweep``
+        # (``geometry.collision.native.NativeSweep``), when the world has native checks
+        checker = getattr(world, "native_checker", None)
+        self.native = None if checker is None else checker.sweeper()
 
     def _place(self, pose: Array) -> Any:
         """The backend's one reused transform set to ``pose``, a (7,) float array (each

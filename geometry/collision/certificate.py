@@ -221,7 +221,8 @@ def certify_curve(
         s_fail = _advance(m, backend.clearance_lb, margin, max_queries, deadline)
     elif method == "margin":
         slack = getattr(backend, "slack_mm", 0.0)
-        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries, slack, deadline)
+        native = getattr(backend, "native", None) if type(m) is StraightMotion else None
+        s_fail = _margin_sweep(m, backend.clear_by, margin, max_queries, slack, deadline, native)
     else:
         raise ValueError(f"unknown certification method {method!r}")
     return m.result(s_fail is None, s_fail, margin)
@@ -302,6 +303,7 @@ def _margin_sweep(
     max_queries: int,
     slack: float = 0.0,
     deadline: float | None = None,
+    native: Any = None,
 ) -> float | None:
     """Sweep [0, 1] left to right with threshold tests of an adaptive size.
 
@@ -312,7 +314,9 @@ def _margin_sweep(
     ``slack`` (mm) is the error allowed in the backend's verdicts. A passed test grows
     delta by GROW (up to MAX_DELTA_MM), a failed one shrinks it by SHRINK; a colliding
     test pose, delta near the contact tolerance, the query budget or the deadline ends
-    the sweep.
+    the sweep. ``native`` (a ``geometry.collision.native.NativeSweep`` of ``clear_by``'s
+    backend, for a ``StraightMotion``) runs the passed tests in native code, the same
+    poses, tests and arithmetic; the rest stays here.
     Returns the failing s or None (certified).
     """
     if m.bound == 0.0:
@@ -323,6 +327,15 @@ def _margin_sweep(
     delta = min(MARGIN_DELTA_MM, max(m.bound / 2.0, 1e-3))
     reach = 0.0
     while reach < 1.0:
+        if native is not None:
+            code, c, reach, delta, pose = _native_tests(native, m, margin, slack, reach, delta)
+            if code == 0:
+                return None
+            if code == 1:  # the test at c failed (delta shrunk): as below
+                if m.collides(c, pose) or delta <= floor or _spent(m, max_queries, deadline):
+                    return c
+                continue
+            native = None  # near the bench: the hull's test is numpy's, so on in Python
         c = min(reach + (delta - slack) / m.bound * STEP_SAFETY, 1.0)
         pose = m.pose(c)
         m.queries += 1
@@ -338,3 +351,22 @@ def _margin_sweep(
         if m.collides(c, pose) or delta <= floor or _spent(m, max_queries, deadline):
             return c
     return None
+
+
+def _native_tests(
+    native: Any, m: StraightMotion, margin: float, slack: float, reach: float, delta: float
+) -> tuple[int, float, float, float, Any]:
+    """``_margin_sweep``'s tests from (reach, delta) in native code, until the motion is
+    certified (code 0), a test fails (1: its s and pose, delta shrunk) or a pose is near
+    the bench (2: reach and delta as they were, that test not made); the counters of
+    ``m`` and the world's ``margin_checks`` updated: (code, c, reach, delta, pose)."""
+    code, c, reach, delta, queries, m.min_clearance, pose = native.run(
+        (m.a, m.b, m._ca, m._cb),
+        (m.bound, margin, slack),
+        (STEP_SAFETY, GROW, SHRINK, MAX_DELTA_MM),
+        (reach, delta, m.min_clearance),
+    )
+    m.queries += queries
+    m.checks += queries
+    m.world.stats["margin_checks"] += queries
+    return code, c, reach, delta, pose

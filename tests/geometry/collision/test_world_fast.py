@@ -53,7 +53,8 @@ def test_placement_and_verdict_are_the_former_ones(pose: np.ndarray) -> None:
     obj = WORLD._moving_obj
     assert np.array_equal(obj.getRotation(), want_rot)
     assert np.array_equal(obj.getTranslation(), want_t)
-    free = WORLD.is_free(pose)  # FCL's own quaternion-to-matrix: the same bits
+    # the Python check (the native one gives its verdicts: tests/.../test_native.py)
+    free = WORLD._is_free_here(pose)  # FCL's own quaternion-to-matrix: the same bits
     assert np.array_equal(obj.getRotation(), want_rot)
     assert np.array_equal(obj.getTranslation(), want_t)
     assert free == _former_is_free(WORLD, pose)
@@ -75,8 +76,9 @@ def test_tiny_quaternion_components_keep_the_matrix_bits(
     matrix path."""
     q = np.insert(np.array(rest) / np.linalg.norm(rest), i, tiny)
     pose = np.concatenate([[0.0, 0.0, 20.0], q])
-    WORLD.is_free(pose)
+    WORLD._is_free_here(pose)
     assert np.array_equal(WORLD._moving_obj.getRotation(), pose_transform(pose)[0])
+    assert WORLD.is_free(pose) == WORLD._is_free_here(pose)
 
 
 @given(poses)
@@ -105,5 +107,6 @@ def test_python_fcl_accumulates_into_a_result() -> None:
     assert fcl.collide(world._moving_obj, left, req, res) == 0
     assert res.is_collision and len(res.contacts) == 1  # the old hit is still there
     # the world answers each pose on its own
-    assert not world.is_free(hit) and world.is_free(miss) and not world.is_free(hit)
+    free = world._is_free_here
+    assert not free(hit) and free(miss) and not free(hit)
     assert not world._cres.is_collision and not world._cres.contacts

@@ -1,0 +1,104 @@
+// Shared by the native modules (motion_check.cpp, margin_sweep.cpp): argument reading
+// and geometry/pose.py's pose arithmetic, operation for operation (no fused
+// multiply-adds: built with -ffp-contract=off).
+#pragma once
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace native_common {
+
+inline bool read_doubles(PyObject* obj, double* out, Py_ssize_t n) {
+  Py_buffer view;
+  if (PyObject_GetBuffer(obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+    const bool ok = view.itemsize == 8 && view.format != nullptr &&
+                    (std::strcmp(view.format, "d") == 0 || std::strcmp(view.format, "<d") == 0 ||
+                     std::strcmp(view.format, "=d") == 0) &&
+                    view.len == n * 8;
+    if (ok) std::memcpy(out, view.buf, static_cast<size_t>(n) * 8);
+    PyBuffer_Release(&view);
+    if (ok) return true;
+  } else {
+    PyErr_Clear();
+  }
+  PyObject* seq = PySequence_Fast(obj, "expected a sequence of floats");
+  if (seq == nullptr) return false;
+  if (PySequence_Fast_GET_SIZE(seq) != n) {
+    Py_DECREF(seq);
+    PyErr_Format(PyExc_ValueError, "expected %zd floats", n);
+    return false;
+  }
+  PyObject** items = PySequence_Fast_ITEMS(seq);
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    out[i] = PyFloat_AsDouble(items[i]);
+    if (out[i] == -1.0 && PyErr_Occurred()) {
+      Py_DECREF(seq);
+      return false;
+    }
+  }
+  Py_DECREF(seq);
+  return true;
+}
+
+// A contiguous (rows, 3) buffer of format fmt ("d" or "i"); rows out.
+inline bool get_table(PyObject* obj, Py_buffer* view, char fmt, Py_ssize_t* rows) {
+  if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_ND) != 0)
+    return false;
+  const Py_ssize_t item = fmt == 'd' ? 8 : 4;
+  const char* f = view->format;
+  const bool fmt_ok = f != nullptr && (f[0] == fmt || ((f[0] == '<' || f[0] == '=') && f[1] == fmt));
+  if (!fmt_ok || view->itemsize != item || view->ndim != 2 || view->shape[1] != 3) {
+    PyBuffer_Release(view);
+    PyErr_Format(PyExc_ValueError, "expected a contiguous (N, 3) array of %s",
+                 fmt == 'd' ? "float64" : "int32");
+    return false;
+  }
+  *rows = view->shape[0];
+  return true;
+}
+
+// -- pose arithmetic (geometry/pose.py's, operation for operation) --------------------
+
+inline void rotate(const double* q, const double* v, double* out) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const double vx = v[0], vy = v[1], vz = v[2];
+  const double tx = 2.0 * (y * vz - z * vy);
+  const double ty = 2.0 * (z * vx - x * vz);
+  const double tz = 2.0 * (x * vy - y * vx);
+  out[0] = vx + w * tx + (y * tz - z * ty);
+  out[1] = vy + w * ty + (z * tx - x * tz);
+  out[2] = vz + w * tz + (x * ty - y * tx);
+}
+
+// reference_point_world for one pose
+inline void centre_of(const double* pose, const double* ref, double* c) {
+  double r[3];
+  rotate(pose + 3, ref, r);
+  for (int j = 0; j < 3; ++j) c[j] = pose[j] + r[j];
+}
+
+inline PyObject* pose_tuple(const double* p) {
+  return Py_BuildValue("(ddddddd)", p[0], p[1], p[2], p[3], p[4], p[5], p[6]);
+}
+
+inline bool read_centre(PyObject* obj, const double* pose, const double* ref, double* c) {
+  if (obj == Py_None) {
+    centre_of(pose, ref, c);
+    return true;
+  }
+  return read_doubles(obj, c, 3);
+}
+
+// CollisionWorld.bench_distance_lb (the 3-term dot summed in order: the loader checks it)
+inline double bench_lb(const double* p, const double* ref, double radius_pad, double bench_z) {
+  const double qw = p[3], qx = p[4], qy = p[5], qz = p[6];
+  const double r20 = 2 * (qx * qz - qw * qy);
+  const double r21 = 2 * (qy * qz + qw * qx);
+  const double r22 = 1 - 2 * (qx * qx + qy * qy);
+  return p[2] + (r20 * ref[0] + r21 * ref[1] + r22 * ref[2]) - radius_pad - bench_z;
+}
+
+}  // namespace native_common
