@@ -40,10 +40,11 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-# The discrete checks in native code (geometry/collision/native/) in build/native/: built
-# when g++, Python's headers and libfcl-dev are there (scripts/system_deps.sh installs
-# them); without them one line says so and the planner runs its Python checks (the same
-# poses and verdicts, slower)
+# The discrete checks and the certificate's sweep in native code (geometry/collision/cpp/)
+# in build/native/: built when g++, Python's headers, Eigen and libfcl-dev are there
+# (scripts/system_deps.sh installs them; coal's headers come with its wheel); without
+# them one line says so and the planner runs its Python checks (the same poses, verdicts
+# and paths, slower)
 native: $(STAMP)
 	$(PY) -m geometry.collision.native_build
 

@@ -1,4 +1,4 @@
-"""The native checks (``native/*.cpp``): loaded, self-checked, or off.
+"""The native checks (``cpp/*.cpp``): loaded, self-checked, or off.
 
 Two modules: ``_motion_check`` (the planner's discrete checks: FCL BVHs, python-fcl's
 verdicts) and ``_margin_sweep`` (the certificate's margin sweep: coal, ``CoalBackend``'s

@@ -1,5 +1,5 @@
-"""Build the native modules (``native/motion_check.cpp``: the discrete checks with FCL;
-``native/margin_sweep.cpp``: the certificate's sweep with coal) into build/native/.
+"""Build the native modules (``cpp/motion_check.cpp``: the discrete checks with FCL;
+``cpp/margin_sweep.cpp``: the certificate's sweep with coal) into build/native/.
 
 It needs a C++17 compiler, Python's headers, Eigen and Debian's libfcl-dev (0.7: the
 packages ``scripts/system_deps.sh`` installs for the C++ OMPL runner too), and the coal
@@ -22,8 +22,8 @@ import sys
 import sysconfig
 from pathlib import Path
 
-NATIVE_DIR = Path(__file__).resolve().parent / "native"
-#: module name -> its source; both include native/common.hpp
+NATIVE_DIR = Path(__file__).resolve().parent / "cpp"
+#: module name -> its source; both include cpp/common.hpp
 MODULES = {"_motion_check": "motion_check.cpp", "_margin_sweep": "margin_sweep.cpp"}
 REPO_ROOT = Path(__file__).resolve().parents[2]
 BUILD_DIR = REPO_ROOT / "build" / "native"
