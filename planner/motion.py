@@ -78,10 +78,9 @@ class MotionValidator:
         ``end_known_free`` skips the check of b (a tree vertex, checked when it was added).
         """
         d = self.space.distance(a, b, ca, cb) if dist is None else dist
-        if getattr(self.world, "native_checker", None) is not None:  # the same poses and verdicts
-            free, checked = self.world.motion_free_discrete(
-                a, b, ca, cb, self.n_steps(d), end_known_free
-            )
+        checker = getattr(self.world, "native_checker", None)
+        if checker is not None:  # the same poses, verdicts and counts in native code
+            free, checked = checker.motion_free(a, b, ca, cb, self.n_steps(d), end_known_free)
             self.discrete_checks += checked
             return free
         is_free = self.world.is_free

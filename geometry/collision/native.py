@@ -144,17 +144,20 @@ class NativeChecker:
         mods: NativeModules,
         moving: tuple[NDArray[np.float64], NDArray[np.int64]],
         obstacles: Sequence[tuple[NDArray[np.float64], NDArray[np.int64]]],
-        reference_point: ArrayLike,
-        radius_pad: float,
-        bench_z: float,
+        bench: tuple[ArrayLike, float, float],
+        stats: dict[str, int],
+        decide: Callable[[Any], bool],
     ) -> None:
         """Native BVHs of the moving mesh (local frame) and each obstacle (world frame),
-        as (vertices, faces); the bench bound's reference point, padded radius and height."""
+        as (vertices, faces); ``bench``: the bench bound's reference point, padded radius
+        and bench height; ``stats``: the world's counters (pose checks and FCL calls are
+        added); ``decide``: the world's Python verdict on a pose handed back."""
         self._mods = mods
         self._moving = _table(*moving)
         self._obstacles = [_table(verts, faces) for verts, faces in obstacles]
-        self._ref = np.asarray(reference_point, np.float64).copy()
-        self._pad, self._bench = float(radius_pad), float(bench_z)
+        self._ref = np.asarray(bench[0], np.float64).copy()
+        self._pad, self._bench = float(bench[1]), float(bench[2])
+        self._stats, self._decide = stats, decide
         world = mods.motion.world_new(*self._moving, self._ref, self._pad, self._bench)
         for table in self._obstacles:
             mods.motion.add_obstacle(world, *table)
@@ -164,14 +167,14 @@ class NativeChecker:
         self.pose_status = lambda pose: pose_status(world, pose)
         self.motion_status = lambda a, b, ca, cb, n, pos: motion_status(world, a, b, ca, cb, n, pos)
 
-    def pose_free(self, pose: ArrayLike, stats: dict[str, int]) -> bool | None:
+    def pose_free(self, pose: ArrayLike) -> bool | None:
         """The verdict on one pose (True: free), or None when Python must decide it (near
-        the bench, a non-finite pose, not 7 floats); adds its FCL calls to ``stats``."""
+        the bench, a non-finite pose, not 7 floats); its FCL calls are counted."""
         try:
             status, calls = self.pose_status(pose)
         except (TypeError, ValueError):  # not 7 floats: the Python check says why
             return None
-        stats["collide_calls"] += calls
+        self._stats["collide_calls"] += calls
         return None if status == 2 else status == 0
 
     def motion_free(
@@ -182,15 +185,13 @@ class NativeChecker:
         cb: ArrayLike | None,
         n: int,
         skip_end: bool,
-        stats: dict[str, int],
-        decide: Callable[[Any], bool],
     ) -> tuple[bool, int]:
         """The discrete check of a -> b at ``n`` steps (b first unless ``skip_end``, then
         the samples in bisection order; ``ca``/``cb`` the ends' world reference points or
-        None): (every checked pose free, poses checked). ``decide`` gives the verdict on a
-        pose handed back (the bench's hull test); ``stats`` gets the pose checks and FCL
-        calls."""
-        motion_status = self.motion_status
+        None; ``MotionValidator.discrete``'s poses): (every checked pose free, poses
+        checked). A pose handed back (the bench's hull test) is decided in Python; the
+        pose checks and FCL calls are counted."""
+        motion_status, stats = self.motion_status, self._stats
         pos = 1 if skip_end else 0
         checked_all = 0
         while True:
@@ -200,7 +201,7 @@ class NativeChecker:
             stats["pose_checks"] += checked
             if status != 2:
                 return status == 0, checked_all
-            if not decide(pose):
+            if not self._decide(pose):
                 return False, checked_all
             pos += 1
 

@@ -131,20 +131,6 @@ class CollisionWorld:
             for n, m in self._obstacle_meshes.items()
         }
         self._check_order: list[str] = list(self._obstacle_objs)
-        module = native.load()
-        # the same verdicts in native code (``geometry.collision.native``), or None
-        self._native: native.NativeChecker | None = (
-            None
-            if module is None
-            else native.NativeChecker(
-                module,
-                (verts, self.moving_mesh.faces),
-                [(m.vertices, m.faces) for m in self._obstacle_meshes.values()],
-                self.reference_point,
-                self._radius_pad,
-                self.bench_z,
-            )
-        )
         self._creq = fcl.CollisionRequest()
         # python-fcl accumulates into a result (``is_collision`` ORed, contacts appended):
         # one is reused while the queries miss and replaced after a hit
@@ -164,6 +150,20 @@ class CollisionWorld:
             "motion_checks": 0,
             "margin_checks": 0,
         }
+        mods = native.load()
+        # the same verdicts in native code (``geometry.collision.native``), or None
+        self._native: native.NativeChecker | None = (
+            None
+            if mods is None
+            else native.NativeChecker(
+                mods,
+                (verts, self.moving_mesh.faces),
+                [(m.vertices, m.faces) for m in self._obstacle_meshes.values()],
+                (self.reference_point, self._radius_pad, self.bench_z),
+                self.stats,
+                self._is_free_here,
+            )
+        )
         self._backend_name = certify_backend
         self._backend: Any = None
         self._coal: CoalBackend | None = None
@@ -283,7 +283,7 @@ class CollisionWorld:
         """True when the body at ``pose`` neither touches nor penetrates any obstacle."""
         self.stats["pose_checks"] += 1
         if self._native is not None:
-            verdict = self._native.pose_free(pose, self.stats)
+            verdict = self._native.pose_free(pose)
             if verdict is not None:
                 return verdict
         return self._is_free_here(pose)
@@ -293,22 +293,6 @@ class CollisionWorld:
         """The native checks (``geometry.collision.native``; ``is_free``'s verdicts), or
         None when they are off."""
         return self._native
-
-    def motion_free_discrete(
-        self,
-        a: ArrayLike,
-        b: ArrayLike,
-        ca: ArrayLike | None,
-        cb: ArrayLike | None,
-        n: int,
-        skip_end: bool,
-    ) -> tuple[bool, int]:
-        """The discrete check of a -> b at ``n`` steps in native code (b first unless
-        ``skip_end``, then the samples in bisection order; ``ca``/``cb`` the ends' world
-        reference points or None): (every checked pose free, poses checked). Only with a
-        ``native_checker``; the poses and verdicts are the Python check's."""
-        assert self._native is not None
-        return self._native.motion_free(a, b, ca, cb, n, skip_end, self.stats, self._is_free_here)
 
     def _is_free_here(self, pose: ArrayLike) -> bool:
         """``is_free`` in Python (python-fcl and the bench's hull), uncounted."""

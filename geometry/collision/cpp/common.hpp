@@ -6,6 +6,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -99,6 +100,40 @@ inline double bench_lb(const double* p, const double* ref, double radius_pad, do
   const double r21 = 2 * (qy * qz + qw * qx);
   const double r22 = 1 - 2 * (qx * qx + qy * qy);
   return p[2] + (r20 * ref[0] + r21 * ref[1] + r22 * ref[2]) - radius_pad - bench_z;
+}
+
+// A motion's slerp constants (geometry/pose.py: _slerp_constants, MotionSamples): the
+// orientations on the shorter arc, the linear branch's difference or the angle and its
+// sine, the reference point's start and displacement. The 4-term dot is numpy's 1-D dot,
+// summed in order (the loader checks it).
+struct Slerp {
+  double qa[4], qb[4], diff[4], ca[3], dc[3];
+  double theta = 0.0, sin_t = 0.0;
+  bool linear = false;
+};
+
+inline void setup_slerp(const double* a, const double* b, const double* ca, const double* cb,
+                        Slerp* m) {
+  for (int j = 0; j < 4; ++j) {
+    m->qa[j] = a[3 + j];
+    m->qb[j] = b[3 + j];
+  }
+  for (int j = 0; j < 3; ++j) {
+    m->ca[j] = ca[j];
+    m->dc[j] = cb[j] - ca[j];
+  }
+  double dot = m->qa[0] * m->qb[0] + m->qa[1] * m->qb[1] + m->qa[2] * m->qb[2] + m->qa[3] * m->qb[3];
+  if (dot < 0.0) {
+    for (double& v : m->qb) v = -v;
+    dot = -dot;
+  }
+  m->linear = dot > 1.0 - 1e-12;
+  if (m->linear) {
+    for (int j = 0; j < 4; ++j) m->diff[j] = m->qb[j] - m->qa[j];
+  } else {
+    m->theta = std::acos(std::min(dot, 1.0));
+    m->sin_t = std::sin(m->theta);
+  }
 }
 
 }  // namespace native_common

@@ -44,37 +44,16 @@ World* world_of(PyObject* capsule) {
 
 void free_world(PyObject* capsule) { delete world_of(capsule); }
 
-// MotionInterpolator's constants and pose (its Python floats, operation for operation;
-// the two 4-term dots are numpy's 1-D dot, summed in order: the loader checks it)
+// MotionInterpolator's constants: its ends and their slerp
 struct Line {
-  double a[7], b[7], qa[4], qb[4], diff[4], ca[3], dc[3];
-  double theta = 0.0, sin_t = 0.0;
-  bool linear = false;
+  double a[7], b[7];
+  Slerp k;
 };
 
 void setup_line(const double* a, const double* b, const double* ca, const double* cb, Line* l) {
   std::memcpy(l->a, a, sizeof l->a);
   std::memcpy(l->b, b, sizeof l->b);
-  for (int j = 0; j < 4; ++j) {
-    l->qa[j] = a[3 + j];
-    l->qb[j] = b[3 + j];
-  }
-  for (int j = 0; j < 3; ++j) {
-    l->ca[j] = ca[j];
-    l->dc[j] = cb[j] - ca[j];
-  }
-  double dot = l->qa[0] * l->qb[0] + l->qa[1] * l->qb[1] + l->qa[2] * l->qb[2] + l->qa[3] * l->qb[3];
-  if (dot < 0.0) {
-    for (double& v : l->qb) v = -v;
-    dot = -dot;
-  }
-  l->linear = dot > 1.0 - 1e-12;
-  if (l->linear) {
-    for (int j = 0; j < 4; ++j) l->diff[j] = l->qb[j] - l->qa[j];
-  } else {
-    l->theta = std::acos(std::min(dot, 1.0));
-    l->sin_t = std::sin(l->theta);
-  }
+  setup_slerp(a, b, ca, cb, &l->k);
 }
 
 // StraightMotion.pose(s): the ends exactly at s <= 0 and s >= 1
@@ -87,19 +66,21 @@ void line_pose(const Line& l, double s, const double* ref, double* pose) {
     std::memcpy(pose, l.b, sizeof l.b);
     return;
   }
+  // MotionInterpolator.floats (the norm's dot by numpy, summed in order)
+  const Slerp& k = l.k;
   double out[4];
-  if (l.linear) {
-    for (int j = 0; j < 4; ++j) out[j] = l.qa[j] + s * l.diff[j];
+  if (k.linear) {
+    for (int j = 0; j < 4; ++j) out[j] = k.qa[j] + s * k.diff[j];
   } else {
-    const double u = std::sin((1.0 - s) * l.theta) / l.sin_t;
-    const double v = std::sin(s * l.theta) / l.sin_t;
-    for (int j = 0; j < 4; ++j) out[j] = u * l.qa[j] + v * l.qb[j];
+    const double u = std::sin((1.0 - s) * k.theta) / k.sin_t;
+    const double v = std::sin(s * k.theta) / k.sin_t;
+    for (int j = 0; j < 4; ++j) out[j] = u * k.qa[j] + v * k.qb[j];
   }
   const double n = std::sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2] + out[3] * out[3]);
   double* q = pose + 3;
   for (int j = 0; j < 4; ++j) q[j] = out[j] / n;
   double c[3], r[3];
-  for (int j = 0; j < 3; ++j) c[j] = l.ca[j] + s * l.dc[j];
+  for (int j = 0; j < 3; ++j) c[j] = k.ca[j] + s * k.dc[j];
   rotate(q, ref, r);
   for (int j = 0; j < 3; ++j) pose[j] = c[j] - r[j];
 }

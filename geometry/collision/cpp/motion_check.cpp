@@ -97,48 +97,21 @@ void free_world(PyObject* capsule) { delete world_of(capsule); }
 
 // MotionSamples' constants for a -> b at n steps
 struct Motion {
-  double qa[4], qb[4], diff[4];
-  double ca[3], delta[3];
-  double theta = 0.0, sin_theta = 0.0;
-  bool linear = false;
+  Slerp k;
   int n = 1;
 };
-
-void setup_motion(const double* a, const double* b, const double* ca, const double* cb, int n,
-                  Motion* m) {
-  m->n = n;
-  for (int j = 0; j < 4; ++j) {
-    m->qa[j] = a[3 + j];
-    m->qb[j] = b[3 + j];
-  }
-  for (int j = 0; j < 3; ++j) {
-    m->ca[j] = ca[j];
-    m->delta[j] = cb[j] - ca[j];
-  }
-  double dot = m->qa[0] * m->qb[0] + m->qa[1] * m->qb[1] + m->qa[2] * m->qb[2] + m->qa[3] * m->qb[3];
-  if (dot < 0.0) {
-    for (double& v : m->qb) v = -v;
-    dot = -dot;
-  }
-  m->linear = dot > 1.0 - 1e-12;
-  if (m->linear) {
-    for (int j = 0; j < 4; ++j) m->diff[j] = m->qb[j] - m->qa[j];
-  } else {
-    m->theta = std::acos(std::min(dot, 1.0));
-    m->sin_theta = std::sin(m->theta);
-  }
-}
 
 // the pose at s = k / n, 1 <= k <= n - 1
 void sample(const Motion& m, int k, const double* ref, double* pose) {
   const double s = static_cast<double>(k) / static_cast<double>(m.n);
+  const Slerp& c = m.k;
   double r[4];
-  if (m.linear) {
-    for (int j = 0; j < 4; ++j) r[j] = m.qa[j] + s * m.diff[j];
+  if (c.linear) {
+    for (int j = 0; j < 4; ++j) r[j] = c.qa[j] + s * c.diff[j];
   } else {
-    const double u = std::sin((1.0 - s) * m.theta);
-    const double v = std::sin(s * m.theta);
-    for (int j = 0; j < 4; ++j) r[j] = (u * m.qa[j] + v * m.qb[j]) / m.sin_theta;
+    const double u = std::sin((1.0 - s) * c.theta);
+    const double v = std::sin(s * c.theta);
+    for (int j = 0; j < 4; ++j) r[j] = (u * c.qa[j] + v * c.qb[j]) / c.sin_t;
   }
   // numpy's einsum("ij,ij->i") over rows of 4: pairwise
   const double norm2 = (r[0] * r[0] + r[2] * r[2]) + (r[1] * r[1] + r[3] * r[3]);
@@ -147,7 +120,7 @@ void sample(const Motion& m, int k, const double* ref, double* pose) {
   for (int j = 0; j < 4; ++j) q[j] = r[j] / norm;
   double rot[3];
   rotate(q, ref, rot);
-  for (int j = 0; j < 3; ++j) pose[j] = m.ca[j] + s * m.delta[j] - rot[j];
+  for (int j = 0; j < 3; ++j) pose[j] = c.ca[j] + s * c.dc[j] - rot[j];
 }
 
 // planner.motion.bisection_order(n): n first, then coarse-to-fine midpoints
@@ -307,7 +280,8 @@ PyObject* motion_status(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
     if (!read_centre(args[3], a, w->ref, ca) || !read_centre(args[4], b, w->ref, cb))
       return nullptr;
     Motion m;
-    setup_motion(a, b, ca, cb, static_cast<int>(n), &m);
+    m.n = static_cast<int>(n);
+    setup_slerp(a, b, ca, cb, &m.k);
     std::vector<int> order;
     bisection_order(static_cast<int>(n), &order);
     for (; pos < static_cast<long>(order.size()); ++pos) {
@@ -339,7 +313,8 @@ PyObject* samples(PyObject*, PyObject* args) {
     return nullptr;
   }
   Motion m;
-  setup_motion(a, b, ca, cb, n, &m);
+  m.n = n;
+  setup_slerp(a, b, ca, cb, &m.k);
   PyObject* out = PyTuple_New(n - 1);
   if (out == nullptr) return nullptr;
   for (int k = 1; k < n; ++k) {
