@@ -61,6 +61,43 @@ inline bool get_table(PyObject* obj, Py_buffer* view, char fmt, Py_ssize_t* rows
   return true;
 }
 
+// A mesh's (N, 3) float64 vertices and (M, 3) int32 faces as buffers (released on
+// destruction); ``ok`` false with a Python error set when either is malformed or a face
+// names a vertex outside the mesh.
+class MeshBuffers {
+ public:
+  MeshBuffers(PyObject* verts, PyObject* faces) {
+    if (!get_table(verts, &vv_, 'd', &nv)) return;
+    has_v_ = true;
+    if (!get_table(faces, &fv_, 'i', &nf)) return;
+    has_f_ = true;
+    v = static_cast<const double*>(vv_.buf);
+    f = static_cast<const int*>(fv_.buf);
+    for (Py_ssize_t i = 0; i < 3 * nf; ++i) {
+      if (f[i] < 0 || f[i] >= nv) {
+        PyErr_SetString(PyExc_ValueError, "a face names a vertex outside the mesh");
+        return;
+      }
+    }
+    ok = true;
+  }
+  ~MeshBuffers() {
+    if (has_v_) PyBuffer_Release(&vv_);
+    if (has_f_) PyBuffer_Release(&fv_);
+  }
+  MeshBuffers(const MeshBuffers&) = delete;
+  MeshBuffers& operator=(const MeshBuffers&) = delete;
+
+  const double* v = nullptr;
+  const int* f = nullptr;
+  Py_ssize_t nv = 0, nf = 0;
+  bool ok = false;
+
+ private:
+  Py_buffer vv_{}, fv_{};
+  bool has_v_ = false, has_f_ = false;
+};
+
 // -- pose arithmetic (geometry/pose.py's, operation for operation) --------------------
 
 inline void rotate(const double* q, const double* v, double* out) {

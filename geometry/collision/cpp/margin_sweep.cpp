@@ -113,40 +113,22 @@ int clear_by(const World& w, const double* pose, double d, double* lb_out) {
 }
 
 std::shared_ptr<CoalModel> build_coal_model(PyObject* verts_obj, PyObject* faces_obj) {
-  Py_buffer vv, fv;
-  Py_ssize_t nv = 0, nf = 0;
-  if (!get_table(verts_obj, &vv, 'd', &nv)) return nullptr;
-  if (!get_table(faces_obj, &fv, 'i', &nf)) {
-    PyBuffer_Release(&vv);
-    return nullptr;
-  }
-  const double* v = static_cast<const double*>(vv.buf);
-  const int* f = static_cast<const int*>(fv.buf);
-  coal::MatrixX3s points(nv, 3);
-  coal::Matrixx3i tris(nf, 3);
-  bool ok = true;
-  for (Py_ssize_t i = 0; i < nv; ++i)
-    for (int j = 0; j < 3; ++j) points(i, j) = v[3 * i + j];
-  for (Py_ssize_t i = 0; i < nf; ++i)
-    for (int j = 0; j < 3; ++j) {
-      tris(i, j) = f[3 * i + j];
-      ok = ok && f[3 * i + j] >= 0 && f[3 * i + j] < nv;
-    }
-  PyBuffer_Release(&vv);
-  PyBuffer_Release(&fv);
-  if (!ok) {
-    PyErr_SetString(PyExc_ValueError, "a face names a vertex outside the mesh");
-    return nullptr;
-  }
+  const MeshBuffers mesh(verts_obj, faces_obj);
+  if (!mesh.ok) return nullptr;
+  coal::MatrixX3s points(mesh.nv, 3);
+  coal::Matrixx3i tris(mesh.nf, 3);
+  for (Py_ssize_t i = 0; i < mesh.nv; ++i)
+    for (int j = 0; j < 3; ++j) points(i, j) = mesh.v[3 * i + j];
+  for (Py_ssize_t i = 0; i < mesh.nf; ++i)
+    for (int j = 0; j < 3; ++j) tris(i, j) = mesh.f[3 * i + j];
   // backends._coal_bvh: beginModel(faces, vertices), addVertices, addTriangles, endModel
   auto model = std::make_shared<CoalModel>();
-  model->beginModel(static_cast<unsigned>(nf), static_cast<unsigned>(nv));
+  model->beginModel(static_cast<unsigned>(mesh.nf), static_cast<unsigned>(mesh.nv));
   model->addVertices(points);
   model->addTriangles(tris);
   model->endModel();
   return model;
 }
-
 
 // world_new(moving_vertices, moving_faces, [(vertices, faces), ...], reference_point,
 //           radius_pad, bench_z) -> world

@@ -53,35 +53,20 @@ struct World {
 // -- argument reading -----------------------------------------------------------------
 
 std::shared_ptr<Model> build_model(PyObject* verts_obj, PyObject* faces_obj) {
-  Py_buffer vv, fv;
-  Py_ssize_t nv = 0, nf = 0;
-  if (!get_table(verts_obj, &vv, 'd', &nv)) return nullptr;
-  if (!get_table(faces_obj, &fv, 'i', &nf)) {
-    PyBuffer_Release(&vv);
-    return nullptr;
-  }
-  const double* v = static_cast<const double*>(vv.buf);
-  const int* f = static_cast<const int*>(fv.buf);
+  const MeshBuffers mesh(verts_obj, faces_obj);
+  if (!mesh.ok) return nullptr;
   std::vector<fcl::Vector3d> points;
   std::vector<fcl::Triangle> tris;
-  points.reserve(static_cast<size_t>(nv));
-  tris.reserve(static_cast<size_t>(nf));
-  bool ok = true;
-  for (Py_ssize_t i = 0; i < nv; ++i) points.emplace_back(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-  for (Py_ssize_t i = 0; i < nf && ok; ++i) {
-    const int a = f[3 * i], b = f[3 * i + 1], c = f[3 * i + 2];
-    ok = a >= 0 && b >= 0 && c >= 0 && a < nv && b < nv && c < nv;
-    tris.emplace_back(static_cast<size_t>(a), static_cast<size_t>(b), static_cast<size_t>(c));
-  }
-  PyBuffer_Release(&vv);
-  PyBuffer_Release(&fv);
-  if (!ok) {
-    PyErr_SetString(PyExc_ValueError, "a face names a vertex outside the mesh");
-    return nullptr;
-  }
+  points.reserve(static_cast<size_t>(mesh.nv));
+  tris.reserve(static_cast<size_t>(mesh.nf));
+  for (Py_ssize_t i = 0; i < mesh.nv; ++i)
+    points.emplace_back(mesh.v[3 * i], mesh.v[3 * i + 1], mesh.v[3 * i + 2]);
+  for (Py_ssize_t i = 0; i < mesh.nf; ++i)
+    tris.emplace_back(static_cast<size_t>(mesh.f[3 * i]), static_cast<size_t>(mesh.f[3 * i + 1]),
+                      static_cast<size_t>(mesh.f[3 * i + 2]));
   auto model = std::make_shared<Model>();
   // python-fcl's bvh_model: beginModel, one addSubModel, endModel
-  model->beginModel(static_cast<int>(nv), static_cast<int>(nf));
+  model->beginModel(static_cast<int>(mesh.nv), static_cast<int>(mesh.nf));
   model->addSubModel(points, tris);
   model->endModel();
   return model;

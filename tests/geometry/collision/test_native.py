@@ -245,3 +245,16 @@ def test_line_poses_and_bench_bound_are_the_python_bits(module) -> None:
         assert list(mods.sweep.line_pose(a, b, ca, cb, ref, s)) == list(want)
         got = mods.sweep.bench_lb(a, ref, world._radius_pad, world.bench_z)
         assert got == world.bench_distance_lb(a)
+
+
+def test_malformed_meshes_are_refused_not_read(module) -> None:
+    mods = native.load()
+    verts = np.zeros((3, 3))
+    good, bad = np.array([[0, 1, 2]], np.int32), np.array([[0, 1, 3]], np.int32)
+    assert mods.motion.world_new(verts, good, np.zeros(3), 1.0, -10.0) is not None
+    for m in (mods.motion, mods.sweep):
+        args = (verts, bad, [], np.zeros(3), 1.0, -10.0) if m is mods.sweep else None
+        with pytest.raises(ValueError, match="outside the mesh"):
+            m.world_new(*args) if args else m.world_new(verts, bad, np.zeros(3), 1.0, -10.0)
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        mods.motion.world_new(verts.astype(np.float32), good, np.zeros(3), 1.0, -10.0)
