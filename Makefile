@@ -28,7 +28,7 @@ export OPENSCAD_PARSER_CACHE_DIR := $(CURDIR)/.cache/openscad_parser
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow
 
 .PHONY: setup meshes plan render verify bench bench-meshes bench-collision bench-trajectory \
-	ompl-cpp bench-ompl-cpp native \
+	ompl-cpp bench-ompl-cpp native bench-native \
 	bench-suite fuzz docs test lint clean
 
 $(STAMP): pyproject.toml
@@ -83,6 +83,12 @@ bench-trajectory: $(STAMP)
 	$(PY) -m scripts.make_meshes --scad $(SCAD) --out build
 	$(PY) -m benchmarks.trajectory --seeds 1-$(N) --problem $(PROBLEM) --out $(or $(OUT),bench) \
 		$(if $(BASE),--compare-with $(BASE))
+
+# The native checks against the Python checks, the same seeds side by side in one process
+# (bench/native/summary.md); PROBLEMS: OMPL.app names of SUITE and/or sm465
+bench-native: $(STAMP) native
+	$(PY) -m benchmarks.native --seeds 1-$(N) --omplapp $(SUITE) \
+		$(if $(PROBLEMS),--problems $(PROBLEMS)) --out $(or $(OUT),bench/native)
 
 # The C++ OMPL runner (Debian libompl-dev, libfcl-dev, libassimp-dev) in build/ompl_cpp/
 ompl-cpp: $(STAMP)

@@ -36,6 +36,9 @@ from geometry.pose import (
 #: environment switch: "0" turns the native checks off (the Python checks run)
 ENV_SWITCH = "SM465_NATIVE"
 SELF_CHECK_MOTIONS = 60
+#: the most steps a native discrete check takes (motion_check.cpp's limit); past it the
+#: Python check runs (and meets its own memory limits)
+MAX_STEPS = 1 << 24
 
 _state: dict[str, Any] = {}
 
@@ -138,6 +141,8 @@ class NativeChecker:
     ``is_free`` decides that pose); see ``motion_check.cpp``. ``sweeper()``: the same
     meshes for the certificate's margin sweep.
     """
+
+    max_steps = MAX_STEPS
 
     def __init__(
         self,

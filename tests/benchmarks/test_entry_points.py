@@ -22,6 +22,7 @@ ENTRY_POINTS = (
     "benchmarks.nesting_depth",
     "benchmarks.suite",
     "benchmarks.suite.compare",
+    "benchmarks.native",
 )
 
 
