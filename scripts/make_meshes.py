@@ -16,7 +16,6 @@ import sys
 import time
 from pathlib import Path
 
-from geometry.errors import InputError
 from scripts import cli
 
 DEFAULT_SCAD = "scad/sm465_assembled.scad"
@@ -58,9 +57,6 @@ def main(argv: list[str] | None = None) -> int:
         cli.check_output_dir(args.out)
         cli.check_output_dir(Path(args.out) / "meshes", "--out")
         update = update_scene(args.scad, args.out)
-    except InputError as exc:
-        print(f"make_meshes: error: {exc}", file=sys.stderr)
-        return cli.EXIT_INPUT
     except MemoryError:  # the limits should prevent it: one line, nothing written
         print(
             f"make_meshes: error: {args.scad}: out of memory while building (lower the "
@@ -74,5 +70,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def entry(argv: list[str] | None = None) -> int:
+    """The command as ``python -m scripts.make_meshes`` runs it: ``main`` with ``cli.run``'s
+    one-line exits (what the fuzz harness calls too)."""
+    return cli.run(main, "make_meshes", argv)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.run(main, "make_meshes"))
+    sys.exit(entry())

@@ -27,7 +27,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from geometry.errors import InputError
 from scripts import cli
 
 
@@ -192,9 +191,6 @@ def main(argv: list[str] | None = None) -> int:
             on_ready=ready,
             write_guard=cli.signals_deferred,  # all of the outputs or none
         )
-    except InputError as e:
-        print(f"plan: error: {e}", file=sys.stderr)
-        return cli.EXIT_INPUT
     finally:
         bar.close()
     if not result.solved:
@@ -217,5 +213,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def entry(argv: list[str] | None = None) -> int:
+    """The command as ``python -m scripts.plan`` runs it: ``main`` with ``cli.run``'s
+    one-line exits (what the fuzz harness calls too)."""
+    return cli.run(main, "plan", argv)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.run(main, "plan"))
+    sys.exit(entry())

@@ -39,7 +39,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quiet", action="store_true", help="no progress output")
     args = ap.parse_args(argv)
 
-    from geometry.errors import InputError
     from render.api import render_folder
     from render.offscreen import OffscreenUnavailable
 
@@ -53,9 +52,6 @@ def main(argv: list[str] | None = None) -> int:
             scene=args.scene,
             animation=not args.no_animation,
         )
-    except InputError as exc:
-        print(f"render: error: {exc}", file=sys.stderr)
-        return cli.EXIT_INPUT
     except OffscreenUnavailable as exc:
         print(f"render: error: {exc}", file=sys.stderr)
         return 3
@@ -65,5 +61,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def entry(argv: list[str] | None = None) -> int:
+    """The command as ``python -m scripts.render`` runs it: ``main`` with ``cli.run``'s
+    one-line exits (what the fuzz harness calls too)."""
+    return cli.run(main, "render", argv)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.run(main, "render"))
+    sys.exit(entry())

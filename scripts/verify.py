@@ -227,23 +227,25 @@ def verdict(out: Verification, release: bool) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run the verification; return the exit code (0 certified free, 1 not, 2 bad input)."""
     args = parse_args(argv)
-    try:
-        job = prepare(
-            Path(args.path_file),
-            scene=args.scene,
-            moving=args.moving,
-            reference_point=parse_point(args.reference_point) if args.reference_point else None,
-            backend=args.backend,
-            clearance_mm=args.clearance_mm,
-            max_rows=args.max_rows,
-        )
-    except InputError as exc:
-        print(f"verify: error: {exc}", file=sys.stderr)
-        return cli.EXIT_INPUT
+    job = prepare(
+        Path(args.path_file),
+        scene=args.scene,
+        moving=args.moving,
+        reference_point=parse_point(args.reference_point) if args.reference_point else None,
+        backend=args.backend,
+        clearance_mm=args.clearance_mm,
+        max_rows=args.max_rows,
+    )
     out = run_checks(job, args.clearance_mm, args.max_contact_travel_mm, report, PROGRESS_S)
     print(verdict(out, job.release))
     return 0 if out.ok else 1
 
 
+def entry(argv: list[str] | None = None) -> int:
+    """The command as ``python -m scripts.verify`` runs it: ``main`` with ``cli.run``'s
+    one-line exits (what the fuzz harness calls too)."""
+    return cli.run(main, "verify", argv)
+
+
 if __name__ == "__main__":
-    sys.exit(cli.run(main, "verify"))
+    sys.exit(entry())

@@ -5,7 +5,8 @@ Two ways, same result record:
 - ``run_exec``: a fresh interpreter per input (``python -m module args``), exactly what a
   user runs; about 0.3 s of start-up per input.
 - ``ForkServer``: a resident process that has imported the command's module once forks
-  a child per input, which calls ``module.main(args)``; start-up costs a fork (~10 ms),
+  a child per input, which calls ``module.entry(args)`` (a command with ``cli.run``'s
+  exits, as ``python -m`` runs it) or else ``module.main(args)``; start-up costs a fork (~10 ms),
   so the test suite can afford a few hundred inputs.
 
 Either way the child gets ``RLIMIT_AS`` (address space), ``RLIMIT_CPU`` (a backstop to the
@@ -193,7 +194,8 @@ class ForkServer:
     def run(
         self, args: list[str], cwd: Path, env: dict[str, str], limits: Limits, io_dir: Path
     ) -> RunResult:
-        """Run ``module.main(args)`` in a forked child with ``env`` and ``limits``."""
+        """Run ``module.entry(args)`` (else ``main``) in a forked child with ``env`` and
+        ``limits``."""
         io_dir.mkdir(parents=True, exist_ok=True)
         out, err = io_dir / "stdout.txt", io_dir / "stderr.txt"
         request = {
@@ -242,7 +244,8 @@ class ForkServer:
 
 
 def _child(main: Any, request: dict[str, Any]) -> None:
-    """In the forked child: limits, files, environment, then ``main(args)``; never returns."""
+    """In the forked child: limits, files, environment, then ``main(args)`` (the module's
+    ``entry`` or ``main``); never returns."""
     code = 1
     try:
         _set_limits(Limits(request["seconds"], request["memory_bytes"], request["nice"]))
@@ -280,7 +283,8 @@ def _serve(module: str, warm_up: str) -> None:
     ``warm_up`` (``"module:function"`` or empty) is called once first."""
     import importlib
 
-    main = importlib.import_module(module).main
+    mod = importlib.import_module(module)
+    main = getattr(mod, "entry", None) or mod.main  # a command's own exits (cli.run)
     if warm_up:
         where, name = warm_up.split(":")
         getattr(importlib.import_module(where), name)()

@@ -74,7 +74,7 @@ def test_plan_writes_the_command_lines_bytes(
     assert planned.duration_s > 0 and planned.min_clearance_mm > 0
     cli_out = tmp_path / "cli"
     argv = ["--problem", str(problem), "--scene", str(scene.path), "--seed", "1"]
-    assert plan_cli.main([*argv, "--out", str(cli_out), "--no-render", "--no-progress"]) == 0
+    assert plan_cli.entry([*argv, "--out", str(cli_out), "--no-render", "--no-progress"]) == 0
     for name in ("path.csv", "trajectory.csv"):
         assert (cli_out / name).read_bytes() == (planned.out_dir / name).read_bytes(), name
 
@@ -103,7 +103,7 @@ def test_verify_agrees_with_the_command_line(
     bad = verify(bad_dir / "path.csv", scene=scene_json, moving="peg")
     assert not bad.ok and bad.segment == 0 and bad.reason
     argv = [str(bad_dir / "path.csv"), "--scene", str(scene_json), "--moving", "peg"]
-    assert verify_cli.main(argv) == 1
+    assert verify_cli.entry(argv) == 1
     with pytest.raises(InputError, match="clearance_mm"):
         verify(planned.out_dir / "path.csv", clearance_mm=-1.0)
     with pytest.raises(InputError, match="missing.csv"):

@@ -34,8 +34,8 @@ def test_plan_verify_render_easy_from_its_cfg(tmp_path: Path, capsys) -> None:
     the world (no workbench, open surfaces) and the derived lengths; scripts.verify finds
     the scene in plan.json and certifies path and trajectory; the figures render."""
     from render.pipeline import render_all
-    from scripts.plan import main as plan
-    from scripts.verify import main as verify
+    from scripts.plan import entry as plan
+    from scripts.verify import entry as verify
 
     cfg = suite_file("Easy.cfg")
     out = tmp_path / "out"
@@ -67,7 +67,7 @@ def test_plan_verify_render_easy_from_its_cfg(tmp_path: Path, capsys) -> None:
 def test_verify_finds_the_cfg_of_a_stored_solution(capsys) -> None:
     """An OMPL.app .path file: read (x y z qx qy qz qw), checked against its cfg beside it,
     with OMPL.app's conventions; certified, and the message says what was checked."""
-    from scripts.verify import main as verify
+    from scripts.verify import entry as verify
 
     assert verify([str(suite_file("Easy.path"))]) == 0
     text = capsys.readouterr().out

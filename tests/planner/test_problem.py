@@ -431,7 +431,7 @@ def test_cli_bad_input_exits_2_and_writes_nothing(
 ) -> None:  # noqa: ANN001
     prob = _write(tmp_path, BASE.format(scene=scene))
     out = tmp_path / "out"
-    rc = plan_cli.main(
+    rc = plan_cli.entry(
         ["--problem", str(prob), "--out", str(out), "--no-render", "--no-progress", *args]
     )
     assert rc == 2
@@ -445,7 +445,7 @@ def test_cli_goal_in_collision_exits_2(scene: Path, tmp_path: Path, capsys) -> N
         "position = [100.0, 0.0, 0.0]", "position = [12.0, 0.0, 0.0]"
     )
     out = tmp_path / "out"
-    rc = plan_cli.main(
+    rc = plan_cli.entry(
         [
             "--problem",
             str(_write(tmp_path, text)),

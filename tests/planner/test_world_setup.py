@@ -73,7 +73,7 @@ def test_a_mesh_file_problem_plans_verifies_and_records_its_world(
     plan.json names the TOML as the scene, the workbench top (the floor's lowest point
     by default) and the scale-aware lengths; scripts.verify re-checks the path in the same
     world."""
-    from scripts.verify import main as verify
+    from scripts.verify import entry as verify
 
     problem = load_problem(_problem(meshes))
     assert problem.scene == meshes / "problem.toml"

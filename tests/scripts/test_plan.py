@@ -65,13 +65,13 @@ iterations = 20
 
 
 def _run(problem: Path, out: Path, *extra: str) -> int:
-    return plan_cli.main(
+    return plan_cli.entry(
         ["--problem", str(problem), "--out", str(out), "--no-render", "--no-progress", *extra]
     )
 
 
 def _verify(out: Path, scene: Path, body: str) -> int:
-    return verify_cli.main([str(out / "path.csv"), "--scene", str(scene), "--moving", body])
+    return verify_cli.entry([str(out / "path.csv"), "--scene", str(scene), "--moving", body])
 
 
 def _check_outputs(out: Path, start: np.ndarray | None = None) -> dict:
@@ -170,8 +170,8 @@ def test_required_clearance_is_kept_and_checked(
     assert min(world.clearance(p) for p in traj[:: max(1, len(traj) // 200)]) >= 1.0 - 1e-9
     path = out / "path.csv"
     args = [str(path), "--scene", str(peg_scene), "--moving", "peg"]
-    assert verify_cli.main([*args, "--clearance-mm", "1"]) == 0
-    assert verify_cli.main([*args, "--clearance-mm", "30"]) == 1  # nothing is that far
+    assert verify_cli.entry([*args, "--clearance-mm", "1"]) == 0
+    assert verify_cli.entry([*args, "--clearance-mm", "30"]) == 1  # nothing is that far
     # the start is 50 mm from the plate: asking for 60 mm cannot be met from there
     prob.write_text(text.replace("clearance_mm = 1.0", "clearance_mm = 60.0"))
     bad = tmp_path / "bad"
@@ -297,7 +297,7 @@ def test_box_in_a_closed_box_is_refused_with_exit_3(closed_box_scene: Path, tmp_
 
 def _sm465(tmp: Path, scene: Path, seed: int = 2, *extra: str) -> tuple[int, Path]:
     out = tmp / f"out{seed}-{len(list(tmp.iterdir()))}"
-    rc = plan_cli.main(
+    rc = plan_cli.entry(
         [
             "--problem",
             str(REPO / "problems" / "sm465.toml"),

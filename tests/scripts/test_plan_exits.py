@@ -179,9 +179,10 @@ def open_field(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_too_many_trajectory_samples_is_one_line_exit_2_and_nothing_written(
     open_field: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], from_file: bool
 ) -> None:
-    """The sample limit is met after the path is found: ``main`` itself (as the fuzz
-    harness's server calls it, without ``cli.run``) returns 2 with one error line, which
-    names the problem file when the limit came from it, the option alone after --set."""
+    """The sample limit is met after the path is found: the command (``entry``, as
+    ``python -m`` and the fuzz harness's server call it) returns 2 with one error line,
+    which names the problem file when the limit came from it, the option alone after
+    --set."""
     problem = open_field
     extra = []
     if not from_file:
@@ -190,7 +191,7 @@ def test_too_many_trajectory_samples_is_one_line_exit_2_and_nothing_written(
         extra = ["--set", "trajectory.max_velocity_mm_s=1e9"]
     out = tmp_path / "out"
     capsys.readouterr()
-    code = plan_cli.main(
+    code = plan_cli.entry(
         ["--no-render", "--no-progress", "--problem", str(problem), "--out", str(out), *extra]
     )
     err = capsys.readouterr().err

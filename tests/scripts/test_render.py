@@ -42,11 +42,12 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def _main(capsys: pytest.CaptureFixture[str], *args: str) -> subprocess.CompletedProcess[str]:
-    """Run scripts.render in-process (fast); same shape of result as ``_run``."""
-    from scripts.render import main
+    """Run scripts.render in-process (fast), as its command runs it (``entry``: cli.run's
+    exits); same shape of result as ``_run``."""
+    from scripts.render import entry
 
     try:
-        code = main(list(args))
+        code = entry(list(args))
     except SystemExit as exc:  # argparse errors
         code = int(exc.code or 0)
     cap = capsys.readouterr()

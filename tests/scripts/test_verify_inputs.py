@@ -39,7 +39,7 @@ def lifted(sm465_scene: Path) -> np.ndarray:
 
 
 def _run(capsys: pytest.CaptureFixture[str], *args: str | Path) -> tuple[int, str, str]:
-    code = verify.main([str(a) for a in args])
+    code = verify.entry([str(a) for a in args])
     out, err = capsys.readouterr()
     return code, out, err
 
