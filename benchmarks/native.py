@@ -197,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the comparison; 0 when every seed made the same search, 1 otherwise, 2 on bad
     input."""
     args = parse_args(argv)
-    code = code_version()  # at the start: the code this process runs
+    code, m = code_version(), machine_info()  # at the start: the code, the load
     try:
         seeds = _seeds(args.seeds)
         if not (args.max_time > 0 and math.isfinite(args.max_time)):
@@ -222,7 +222,6 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"benchmarks.native: error: {exc}", file=sys.stderr)
         return 2
-    m = machine_info()
     load_end = [round(v, 2) for v in os.getloadavg()]
     header = [
         "# Native checks against the Python checks",
