@@ -5,6 +5,8 @@ against python-fcl), the bench and zero-component quaternions handed back or dec
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import trimesh
@@ -16,14 +18,39 @@ from planner.se3 import SE3Space
 from tests.geometry.collision.scenes import clutter_pose, clutter_world
 
 
+def _numpy_differs_from_the_native_arithmetic() -> str:
+    """Why numpy's own arithmetic here is not the sums and sines the modules compute
+    (libm's sine, einsum's pairwise row sum, a 1-D dot in order), or "": a numpy build
+    or CPU (e.g. SIMD sines) where the self-check turns the modules off by design."""
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-4.0, 4.0, 5000)
+    if np.sin(x).tolist() != [math.sin(v) for v in x.tolist()]:
+        return "numpy's sine is not libm's here"
+    r = rng.normal(size=(5000, 4))
+    sq = r * r
+    pairwise = (sq[:, 0] + sq[:, 2]) + (sq[:, 1] + sq[:, 3])
+    if not np.array_equal(np.einsum("ij,ij->i", r, r), pairwise):
+        return "numpy's einsum sums a row of 4 in another order here"
+    for a, b in zip(r[:-1], r[1:], strict=True):
+        if float(a @ b) != ((a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]) + a[3] * b[3]:
+            return "numpy's 1-D dot sums in another order here"
+        if float(a[:3] @ b[:3]) != (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]:
+            return "numpy's 1-D dot of 3 sums in another order here"
+    return ""
+
+
 @pytest.fixture(scope="module")
 def module():
     """The built and self-checked module (built here if needed); skips where it cannot be
-    built (no compiler or libfcl-dev), fails where it is built but off."""
+    built (no compiler or libfcl-dev) or where numpy's arithmetic is not the modules'
+    (they are then off by design), fails where it is built, numpy agrees, and it is off."""
     try:
         native_build.build_modules()
     except native_build.NativeUnavailable as exc:
         pytest.skip(str(exc))
+    why = _numpy_differs_from_the_native_arithmetic()
+    if why:
+        pytest.skip(f"{why}: the native modules stay off (the Python checks run)")
     native.reset()
     mods = native.load()
     assert mods is not None, native.status()
