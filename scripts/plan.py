@@ -151,6 +151,14 @@ def _ready_lines(setup: Any) -> None:
         file=sys.stderr,
     )
     _world_lines(setup)
+    if getattr(setup.world, "native_checker", None) is None:
+        from geometry.collision import native
+
+        print(
+            f"plan: the native checks are {native.status()}: the Python checks run (the "
+            "same path, slower)",
+            file=sys.stderr,
+        )
     rel = setup.release
     if rel is not None:
         print(

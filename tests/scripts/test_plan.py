@@ -151,6 +151,32 @@ def test_peg_through_a_hole(peg_scene: Path, tmp_path: Path) -> None:
     assert path[0][0] == -70.0 and path[-1][0] == 70.0
 
 
+def test_the_same_path_with_the_native_checks_off_and_it_is_said(
+    peg_scene: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch
+) -> None:
+    """SM465_NATIVE=0: one line says the Python checks run, plan.json says why, and the
+    path is byte for byte the one planned with the native checks."""
+    from geometry.collision import native
+
+    prob = _peg_problem(tmp_path, peg_scene)
+    outs = {}
+    for switch in ("1", "0"):
+        monkeypatch.setenv(native.ENV_SWITCH, switch)
+        native.reset()
+        if switch == "1" and native.load() is None:
+            pytest.skip(f"the native checks are {native.status()}")
+        outs[switch] = tmp_path / f"out{switch}"
+        capsys.readouterr()
+        assert _run(prob, outs[switch]) == 0
+        err = capsys.readouterr().err
+        said = "the native checks are off (SM465_NATIVE=0): the Python checks run" in err
+        assert said == (switch == "0")
+        doc = json.loads((outs[switch] / "plan.json").read_text())
+        assert doc["counts"]["native_checks"] == ("on" if switch == "1" else "off (SM465_NATIVE=0)")
+    native.reset()
+    assert (outs["1"] / "path.csv").read_bytes() == (outs["0"] / "path.csv").read_bytes()
+
+
 def test_required_clearance_is_kept_and_checked(
     peg_scene: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
