@@ -44,6 +44,8 @@ class SE3Space:
     lo: Array
     hi: Array
     _rm: Array = field(init=False, repr=False, compare=False)
+    #: ``contains``' floats: the reference point and the bounds widened by 1e-9
+    _box: tuple[tuple[float, ...], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ref", np.asarray(self.ref, dtype=np.float64).reshape(3))
@@ -52,6 +54,8 @@ class SE3Space:
         object.__setattr__(self, "radius", float(self.radius))
         if self.radius <= 0 or not np.all(self.hi > self.lo):
             raise ValueError("SE3Space needs radius > 0 and hi > lo on every axis")
+        box = (self.ref.tolist(), (self.lo - 1e-9).tolist(), (self.hi + 1e-9).tolist())
+        object.__setattr__(self, "_box", tuple(tuple(v) for v in box))
 
     # -- reference point --------------------------------------------------------------
 
@@ -127,8 +131,16 @@ class SE3Space:
 
     def contains(self, pose: ArrayLike) -> bool:
         """True when the reference point of ``pose`` lies inside the bounds (inclusive)."""
-        c = self.center(pose)
-        return bool(np.all(c >= self.lo - 1e-9) and np.all(c <= self.hi + 1e-9))
+        p = np.asarray(pose, dtype=np.float64)
+        if p.shape != (7,):
+            c = self.center(p)
+            return bool(np.all(c >= self.lo - 1e-9) and np.all(c <= self.hi + 1e-9))
+        # one pose in floats: ``center``'s arithmetic (rotate_floats, then the sums)
+        x, y, z, w, qx, qy, qz = p.tolist()
+        ref, lo, hi = self._box
+        r = P.rotate_floats(w, qx, qy, qz, *ref)
+        c = (x + r[0], y + r[1], z + r[2])
+        return lo[0] <= c[0] <= hi[0] and lo[1] <= c[1] <= hi[1] and lo[2] <= c[2] <= hi[2]
 
     def sample_uniform(self, rng: np.random.Generator, n: int | None = None) -> Array:
         """Uniform pose(s): reference point uniform in the bounds, rotation uniform on SO(3)."""

@@ -95,3 +95,25 @@ def test_so3_sampling_is_uniform() -> None:
     eul = Rotation.from_euler("xyz", rng.uniform(-np.pi, np.pi, (20000, 3))).as_quat()
     bad = 2.0 * np.arccos(np.clip(np.abs(eul[:, 3]), 0.0, 1.0))
     assert stats.kstest(bad, lambda t: (t - np.sin(t)) / np.pi).pvalue < 1e-6
+
+
+def test_contains_in_floats_is_the_array_test_at_the_bounds() -> None:
+    """``contains`` for one pose (plain floats) gives the array formula's verdict, also
+    within rounding of the widened bounds, for batches and for non-finite poses."""
+    rng = np.random.default_rng(3)
+    space = SE3Space(np.array([1.0, 2.0, 3.0]), 10.0, [-5.0, -5.0, -5.0], [5.0, 5.0, 5.0])
+
+    def array_test(p: np.ndarray) -> bool:
+        c = space.center(p)
+        return bool(np.all(c >= space.lo - 1e-9) and np.all(c <= space.hi + 1e-9))
+
+    verdicts = []
+    for i in range(20_000):
+        c = rng.uniform(-6.0, 6.0, 3)
+        c[i % 3] = rng.choice([-5.0, 5.0]) + rng.choice([-2e-9, -1e-9, 0.0, 1e-9, 2e-9])
+        p = space.from_center(c, P.quat_normalize(rng.normal(size=4)))
+        verdicts.append(space.contains(p))
+        assert verdicts[-1] == array_test(p)
+    assert 0.2 < np.mean(verdicts) < 0.8
+    batch = np.array([space.from_center([0.0, 0.0, 0.0], [1.0, 0, 0, 0])] * 2)
+    assert space.contains(batch) and not space.contains(np.full(7, np.nan))
