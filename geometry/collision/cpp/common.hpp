@@ -15,13 +15,17 @@ namespace native_common {
 inline bool read_doubles(PyObject* obj, double* out, Py_ssize_t n) {
   Py_buffer view;
   if (PyObject_GetBuffer(obj, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
-    const bool ok = view.itemsize == 8 && view.format != nullptr &&
-                    (std::strcmp(view.format, "d") == 0 || std::strcmp(view.format, "<d") == 0 ||
-                     std::strcmp(view.format, "=d") == 0) &&
-                    view.len == n * 8;
+    const bool doubles = view.itemsize == 8 && view.format != nullptr &&
+                         (std::strcmp(view.format, "d") == 0 || std::strcmp(view.format, "<d") == 0 ||
+                          std::strcmp(view.format, "=d") == 0);
+    const bool ok = doubles && view.ndim == 1 && view.len == n * 8;
     if (ok) std::memcpy(out, view.buf, static_cast<size_t>(n) * 8);
     PyBuffer_Release(&view);
     if (ok) return true;
+    if (doubles) {  // float64 of another shape: refused, as pose_array refuses it
+      PyErr_Format(PyExc_ValueError, "expected %zd floats in one dimension", n);
+      return false;
+    }
   } else {
     PyErr_Clear();
   }

@@ -10,6 +10,8 @@ import math
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from geometry.collision import CollisionWorld, native, native_build
 from geometry.pose import MotionInterpolator, MotionSamples, make_pose, reference_point_world
@@ -285,3 +287,52 @@ def test_malformed_meshes_are_refused_not_read(module) -> None:
             m.world_new(*args) if args else m.world_new(verts, bad, np.zeros(3), 1.0, -10.0)
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
         mods.motion.world_new(verts.astype(np.float32), good, np.zeros(3), 1.0, -10.0)
+
+
+_coords = st.floats(-1e6, 1e6, allow_nan=False)
+_parts = st.floats(-1.0, 1.0, allow_nan=False)
+_quats = st.tuples(_parts, _parts, _parts, _parts).filter(lambda q: np.linalg.norm(q) > 1e-3)
+
+
+@settings(max_examples=400)
+@given(
+    st.tuples(_coords, _coords, _coords),
+    _quats,
+    st.tuples(_coords, _coords, _coords),
+    _quats,
+    st.integers(2, 70),
+    st.floats(0.0, 1.0),
+    st.tuples(_coords, _coords, _coords),
+)
+def test_native_poses_are_the_python_bits_for_any_motion(module, ca, qa, cb, qb, n, s, ref):
+    """Far, huge and nearly equal poses alike: the samples are MotionSamples' bits and the
+    sweep's line poses MotionInterpolator's."""
+    a = np.array([*ca, *(np.array(qa) / np.linalg.norm(qa))])
+    b = np.array([*cb, *(np.array(qb) / np.linalg.norm(qb))])
+    ref = np.array(ref) * 1e-3
+    wa, wb = reference_point_world(a, ref), reference_point_world(b, ref)
+    theirs = MotionSamples(a, b, n, ref, wa, wb)
+    assert np.array_equal(
+        np.array(module.samples(a, b, wa, wb, n, ref)),
+        np.array([theirs.pose(k) for k in range(1, n)]),
+    )
+    line = native.load().sweep.line_pose(a, b, wa, wb, ref, s)
+    want = MotionInterpolator(a, b, ref, wa, wb).pose(s)
+    assert list(line) == want.tolist()
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [None, "pose", [1.0] * 6, [1.0] * 8, ["x"] * 7, np.zeros(7, np.float32), np.zeros((7, 1))],
+)
+def test_malformed_poses_meet_the_python_checks_answer(module, bad) -> None:
+    """Whatever the pose, ``is_free`` answers as with the native checks off: the same
+    verdict or the same kind of error, never a crash."""
+    nat, py = clutter_world(), _python_world(clutter_world)
+    answers = []
+    for world in (nat, py):
+        try:
+            answers.append(world.is_free(bad))
+        except (TypeError, ValueError) as exc:
+            answers.append(type(exc))
+    assert answers[0] == answers[1]
