@@ -36,7 +36,7 @@ import numpy as np
 
 from benchmarks.race.cli import code_version, machine_info
 from benchmarks.race.summary import ratio_interval
-from geometry.arguments import ArgumentParser
+from geometry.arguments import ArgumentParser, parse_seeds
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 
@@ -217,13 +217,6 @@ def summarize(runs: list[dict[str, Any]], variants: list[str], ref: str = "after
     return "\n".join(lines) + "\n"
 
 
-def _seeds(text: str) -> list[int]:
-    if "-" in text:
-        a, b = text.split("-", 1)
-        return list(range(int(a), int(b) + 1))
-    return [int(s) for s in text.split(",") if s]
-
-
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """The command line (see the module docstring)."""
     ap = ArgumentParser(description=__doc__.split("\n")[0])
@@ -261,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     variants = [v for v in args.variants.split(",") if v]
     try:
-        seeds = _seeds(args.seeds)
+        seeds = parse_seeds(args.seeds)
         unknown = [v for v in variants if v not in VARIANTS]
         if unknown or not variants or not seeds:
             raise InputError(f"--variants: unknown {unknown} (known: {', '.join(VARIANTS)})")

@@ -34,7 +34,7 @@ import numpy as np
 
 from benchmarks.race.cli import code_version, machine_info
 from benchmarks.race.summary import median_interval
-from geometry.arguments import ArgumentParser
+from geometry.arguments import ArgumentParser, parse_seeds
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 
@@ -167,20 +167,6 @@ def summarize(results: dict[str, list[dict[str, Any]]], header: list[str]) -> tu
     return "\n".join(lines), differing
 
 
-def _seeds(text: str) -> list[int]:
-    try:
-        if "-" in text:
-            a, b = (int(v) for v in text.split("-", 1))
-            seeds = list(range(a, b + 1))
-        else:
-            seeds = [int(v) for v in text.split(",")]
-    except ValueError:
-        raise InputError(f"--seeds: {text!r} is not a range (1-20) or a list (1,2,3)") from None
-    if not seeds or min(seeds) < 0 or len(seeds) > 10_000:
-        raise InputError(f"--seeds: {text!r} gives no seeds, a negative one or over 10,000")
-    return seeds
-
-
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     """The command line (one-line usage errors, exit 2)."""
     p = ArgumentParser(prog="benchmarks.native", description=__doc__.splitlines()[0])
@@ -199,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     code, m = code_version(), machine_info()  # at the start: the code, the load
     try:
-        seeds = _seeds(args.seeds)
+        seeds = parse_seeds(args.seeds)
         if not (args.max_time > 0 and math.isfinite(args.max_time)):
             raise InputError(f"--max-time: {args.max_time} is not a positive number of seconds")
         from geometry.collision import native

@@ -41,28 +41,13 @@ from typing import Any
 
 import numpy as np
 
-from geometry.arguments import ArgumentParser
+from geometry.arguments import ArgumentParser, parse_seeds
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 from geometry.schema import MAX_LENGTH_MM
 
 FINE_DT = 0.002
 BOOTSTRAP = 10_000
-
-
-def parse_seeds(text: str) -> list[int]:
-    """``a-b`` or ``a,b,c`` into a list of seeds; InputError naming --seeds otherwise."""
-    try:
-        if "-" in text:
-            a, b = (int(x) for x in text.split("-", 1))
-            seeds = list(range(a, b + 1))
-        else:
-            seeds = [int(x) for x in text.split(",")]
-    except ValueError:
-        raise InputError(f"--seeds: expected a-b or a,b,c, got {text!r}") from None
-    if not seeds:
-        raise InputError(f"--seeds: no seeds in {text!r}")
-    return seeds
 
 
 def median_interval(values: list[float], seed: int = 0) -> tuple[float, float, float]:
