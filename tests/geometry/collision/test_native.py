@@ -336,3 +336,39 @@ def test_malformed_poses_meet_the_python_checks_answer(module, bad) -> None:
         except (TypeError, ValueError) as exc:
             answers.append(type(exc))
     assert answers[0] == answers[1]
+
+
+def test_the_modules_refuse_junk_arguments_with_python_errors(module) -> None:
+    """Every module function called with the wrong world, shapes, counts or types raises
+    a Python error (a crash here would take the test run down)."""
+    mods = native.load()
+    world = clutter_world()
+    w = world._native._world
+    pose = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    calls = [
+        lambda: mods.motion.pose_status(object(), pose),
+        lambda: mods.motion.pose_status(w),
+        lambda: mods.motion.motion_status(w, pose, pose, None, None, 0, 0),
+        lambda: mods.motion.motion_status(w, pose, pose, None, None, 1 << 30, 0),
+        lambda: mods.motion.motion_status(w, pose, pose, None, None, 3, -1),
+        lambda: mods.motion.motion_status(w, pose, pose, [1.0], None, 3, 0),
+        lambda: mods.motion.motion_status(w, pose, "b", None, None, 3, 0),
+        lambda: mods.motion.samples(pose, pose, None, None, 0, np.zeros(3)),
+        lambda: mods.motion.order(0),
+        lambda: mods.motion.add_obstacle(w, np.zeros((2, 3)), np.zeros((1, 3), np.int64)),
+        lambda: mods.sweep.sweep(
+            w, (pose, pose, pose[:3], pose[:3]), (1, 0, 0), (1, 1, 1, 1), (0, 1, 1)
+        ),
+        lambda: mods.sweep.line_pose(pose, pose, None, None, np.zeros(3), 0.5),
+        lambda: mods.sweep.bench_lb(pose, np.zeros(2), 1.0, 0.0),
+    ]
+    sweeper = world.backend.native
+    calls.append(
+        lambda: sweeper.run((pose, pose, pose[:3], pose[:3]), (0.0, 0, 0), (1, 1, 1, 1), (0, 1, 1))
+    )
+    for call in calls:
+        with pytest.raises((TypeError, ValueError, RuntimeError)):
+            call()
+    # NaN and infinite poses: handed back to Python, which answers
+    assert mods.motion.motion_status(w, pose, np.full(7, np.nan), None, None, 3, 0)[0] == 2
+    assert world.is_free(np.full(7, np.inf)) == world._is_free_here(np.full(7, np.inf))
