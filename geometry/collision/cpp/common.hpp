@@ -134,13 +134,31 @@ inline bool read_centre(PyObject* obj, const double* pose, const double* ref, do
   return read_doubles(obj, c, 3);
 }
 
+// geometry.pose.rotation_z_row: the last row of a unit quaternion's (w, x, y, z) matrix
+inline void rotation_z_row(const double* q, double* row) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  row[0] = 2 * (x * z - w * y);
+  row[1] = 2 * (y * z + w * x);
+  row[2] = 1 - 2 * (x * x + y * y);
+}
+
+// geometry.pose.rotation_rows: the whole matrix, row-major
+inline void rotation_rows(const double* q, double* m) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  m[0] = 1 - 2 * (y * y + z * z);
+  m[1] = 2 * (x * y - w * z);
+  m[2] = 2 * (x * z + w * y);
+  m[3] = 2 * (x * y + w * z);
+  m[4] = 1 - 2 * (x * x + z * z);
+  m[5] = 2 * (y * z - w * x);
+  rotation_z_row(q, m + 6);
+}
+
 // CollisionWorld.bench_distance_lb (the 3-term dot summed in order: the loader checks it)
 inline double bench_lb(const double* p, const double* ref, double radius_pad, double bench_z) {
-  const double qw = p[3], qx = p[4], qy = p[5], qz = p[6];
-  const double r20 = 2 * (qx * qz - qw * qy);
-  const double r21 = 2 * (qy * qz + qw * qx);
-  const double r22 = 1 - 2 * (qx * qx + qy * qy);
-  return p[2] + (r20 * ref[0] + r21 * ref[1] + r22 * ref[2]) - radius_pad - bench_z;
+  double row[3];
+  rotation_z_row(p + 3, row);
+  return p[2] + (row[0] * ref[0] + row[1] * ref[1] + row[2] * ref[2]) - radius_pad - bench_z;
 }
 
 // A motion's slerp constants (geometry/pose.py: _slerp_constants, MotionSamples): the

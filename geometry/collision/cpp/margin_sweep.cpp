@@ -89,13 +89,10 @@ void line_pose(const Line& l, double s, const double* ref, double* pose) {
 int clear_by(const World& w, const double* pose, double d, double* lb_out) {
   double lb = bench_lb(pose, w.ref, w.radius_pad, w.bench_z);
   if (lb < d) return -1;
-  const double qw = pose[3], qx = pose[4], qy = pose[5], qz = pose[6];
-  coal::Matrix3s r;  // rotation_rows
-  r << 1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy),
-      2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx),
-      2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy);
+  double r[9];  // CoalBackend._place: rotation_rows' matrix
+  rotation_rows(pose + 3, r);
   coal::Transform3s tf;
-  tf.setRotation(r);
+  tf.setRotation(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r));
   tf.setTranslation(coal::Vec3s(pose[0], pose[1], pose[2]));
   const coal::Transform3s identity;
   coal::CollisionRequest request;

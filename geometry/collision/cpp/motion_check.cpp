@@ -136,27 +136,20 @@ void bisection_order(int n, std::vector<int>* order) {
 Status check_pose(World& w, const double* p) {
   for (int j = 0; j < 7; ++j)
     if (!std::isfinite(p[j])) return kUndecided;
-  const double z = p[2], qw = p[3], qx = p[4], qy = p[5], qz = p[6];
-  // _clear_of_bench's bound: rotation_z_row, then the hull only when it cannot decide
-  const double r20 = 2 * (qx * qz - qw * qy);
-  const double r21 = 2 * (qy * qz + qw * qx);
-  const double r22 = 1 - 2 * (qx * qx + qy * qy);
-  const double lb =
-      z + (r20 * w.ref[0] + r21 * w.ref[1] + r22 * w.ref[2]) - w.radius_pad - w.bench_z;
-  if (!(lb > 0.0)) return kUndecided;
+  const double qw = p[3], qx = p[4], qy = p[5], qz = p[6];
+  // _clear_of_bench's bound, then the hull (in Python) only when it cannot decide
+  if (!(bench_lb(p, w.ref, w.radius_pad, w.bench_z) > 0.0)) return kUndecided;
   fcl::Transform3d tf = fcl::Transform3d::Identity();
   const double smallest =
       std::min(std::min(std::fabs(qw), std::fabs(qx)), std::min(std::fabs(qy), std::fabs(qz)));
   if (smallest >= kNoSubnormal) {  // is_free: FCL's quaternion conversion
     tf.linear() = Eigen::Quaterniond(qw, qx, qy, qz).toRotationMatrix();
   } else {  // is_free: rotation_rows' matrix (a zero or tiny component)
-    fcl::Matrix3d r;
-    r << 1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy),
-        2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx), r20, r21,
-        r22;
-    tf.linear() = r;
+    double r[9];
+    rotation_rows(p + 3, r);
+    tf.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
   }
-  tf.translation() = fcl::Vector3d(p[0], p[1], z);
+  tf.translation() = fcl::Vector3d(p[0], p[1], p[2]);
   w.moving->setTransform(tf);
   for (size_t i = 0; i < w.order.size(); ++i) {
     const size_t o = w.order[i];
