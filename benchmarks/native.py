@@ -35,6 +35,7 @@ import numpy as np
 from benchmarks.race.cli import code_version, machine_info
 from benchmarks.race.summary import median_interval
 from geometry.arguments import ArgumentParser, parse_seeds
+from geometry.collision import native
 from geometry.errors import InputError
 from geometry.formats.atomic import write_text_atomic
 
@@ -45,23 +46,6 @@ SAME = ("iterations", "checks", "queries", "path")
 Runner = Callable[[int], dict[str, Any]]
 
 
-def _with_native(on: bool, make: Callable[[], Any]) -> Any:
-    """``make()`` with the native modules switched on or off (the loader re-read)."""
-    from geometry.collision import native
-
-    old = os.environ.get(native.ENV_SWITCH)
-    os.environ[native.ENV_SWITCH] = "1" if on else "0"
-    native.reset()
-    try:
-        return make()
-    finally:
-        if old is None:
-            os.environ.pop(native.ENV_SWITCH, None)
-        else:
-            os.environ[native.ENV_SWITCH] = old
-        native.reset()
-
-
 def omplapp_runner(cfg: Path, on: bool, max_time: float) -> Runner:
     """Seed -> one suite-style run of our planner on an OMPL.app cfg, in a world with the
     native checks ``on`` or off."""
@@ -70,7 +54,8 @@ def omplapp_runner(cfg: Path, on: bool, max_time: float) -> Runner:
     from geometry.omplapp_world import load_scene
 
     scene = load_scene(cfg)
-    world = _with_native(on, lambda: load_world(scene))
+    with native.switched(on):
+        world = load_world(scene)
     if (world.native_checker is not None) != on:
         state = "on" if on else "off"
         raise InputError(f"{cfg}: the native checks could not be turned {state}")
@@ -89,7 +74,8 @@ def sm465_runner(problem_file: Path, on: bool, max_time: float) -> Runner:
     from planner.problem import load_problem
     from planner.rrt import solve
 
-    st = _with_native(on, lambda: prepare(load_problem(problem_file)))
+    with native.switched(on):
+        st = prepare(load_problem(problem_file))
     target = st.approach if st.approach is not None else st.goal
     base = st.problem.planner
 
@@ -188,8 +174,6 @@ def main(argv: list[str] | None = None) -> int:
         seeds = parse_seeds(args.seeds)
         if not (args.max_time > 0 and math.isfinite(args.max_time)):
             raise InputError(f"--max-time: {args.max_time} is not a positive number of seconds")
-        from geometry.collision import native
-
         if native.load() is None:
             raise InputError(f"the native checks are {native.status()}: nothing to compare")
         names = [n for n in args.problems.split(",") if n]

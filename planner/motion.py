@@ -79,11 +79,12 @@ class MotionValidator:
         """
         d = self.space.distance(a, b, ca, cb) if dist is None else dist
         checker = getattr(self.world, "native_checker", None)
-        if checker is not None and self.n_steps(d) <= checker.max_steps:
-            # the same poses, verdicts and counts in native code
-            free, checked = checker.motion_free(a, b, ca, cb, self.n_steps(d), end_known_free)
-            self.discrete_checks += checked
-            return free
+        if checker is not None:  # the same poses, verdicts and counts in native code
+            n = self.n_steps(d)
+            if n <= checker.max_steps:
+                free, checked = checker.motion_free(a, b, ca, cb, n, end_known_free)
+                self.discrete_checks += checked
+                return free
         is_free = self.world.is_free
         if not end_known_free:
             self.discrete_checks += 1

@@ -171,11 +171,7 @@ def plan_record(setup: Setup, outcome: Outcome, total_s: float) -> Plan:
         )
     counts["world_stats"] = dict(getattr(setup.world, "stats", {}))
     # "on", or why the discrete checks ran in Python (geometry.collision.native)
-    why = native.status()
-    if getattr(setup.world, "native_checker", None) is not None:
-        counts["native_checks"] = "on"
-    else:
-        counts["native_checks"] = "off" if why == "on" else why
+    counts["native_checks"] = native.world_status(setup.world)
     lens: dict[str, PathLength] = {}
     if outcome.raw_path is not None:
         lens["raw"] = PathLength(**lengths(setup.space, outcome.raw_path))

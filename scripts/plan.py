@@ -151,11 +151,12 @@ def _ready_lines(setup: Any) -> None:
         file=sys.stderr,
     )
     _world_lines(setup)
-    if getattr(setup.world, "native_checker", None) is None:
-        from geometry.collision import native
+    from geometry.collision import native
 
+    native_checks = native.world_status(setup.world)
+    if native_checks != "on":
         print(
-            f"plan: the native checks are {native.status()}: the Python checks run (the "
+            f"plan: the native checks are {native_checks}: the Python checks run (the "
             "same path, slower)",
             file=sys.stderr,
         )

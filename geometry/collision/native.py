@@ -17,7 +17,8 @@ from __future__ import annotations
 import importlib.machinery
 import importlib.util
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
@@ -103,7 +104,7 @@ def load() -> NativeModules | None:
     if os.environ.get(ENV_SWITCH, "1") == "0":
         why = f"off ({ENV_SWITCH}=0)"
     else:
-        paths = {name: native_build.module_path(name) for name in native_build.MODULES}
+        paths = native_build.module_paths()
         if not all(p.is_file() for p in paths.values()):
             why = "not built (make native)"
         else:
@@ -129,6 +130,32 @@ def status() -> str:
 def reset() -> None:
     """Forget the loaded modules (tests switch ``SM465_NATIVE``)."""
     _state.clear()
+
+
+@contextmanager
+def switched(on: bool) -> Iterator[None]:
+    """Within: ``SM465_NATIVE`` set on or off and the modules loaded afresh (worlds built
+    inside get the native checks or not); the switch and the loader as they were after."""
+    old = os.environ.get(ENV_SWITCH)
+    os.environ[ENV_SWITCH] = "1" if on else "0"
+    reset()
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(ENV_SWITCH, None)
+        else:
+            os.environ[ENV_SWITCH] = old
+        reset()
+
+
+def world_status(world: Any) -> str:
+    """ "on" when ``world`` checks natively, else why not ("off" for a world without them
+    while the modules are on, e.g. a test's stand-in)."""
+    if getattr(world, "native_checker", None) is not None:
+        return "on"
+    why = status()
+    return "off" if why == "on" else why
 
 
 Table = tuple[NDArray[np.float64], NDArray[np.int32]]

@@ -4,7 +4,7 @@
 It needs a C++17 compiler, Python's headers, Eigen and Debian's libfcl-dev (0.7: the
 packages ``scripts/system_deps.sh`` installs for the C++ OMPL runner too), and the coal
 wheel's own headers and library (the certificate's backend, linked as installed). The
-files are named after a hash of the sources and the flags (``module_path``), so a changed
+files are named after a hash of the sources and the flags (``module_paths``), so a changed
 source is never loaded stale: the loader (``geometry.collision.native``) looks for exactly
 those files. ``python -m geometry.collision.native_build`` is ``make native``: it prints
 the modules' paths, or one line saying what is missing and exits 0 (the planner then runs
@@ -49,11 +49,11 @@ def source_hash() -> str:
     return h.hexdigest()[:12]
 
 
-def module_path(name: str, build_dir: Path = BUILD_DIR) -> Path:
-    """Where module ``name`` (a key of ``MODULES``) for the current sources lives (it may
-    not exist yet)."""
-    suffix = sysconfig.get_config_var("EXT_SUFFIX")
-    return Path(build_dir) / f"{name}_{source_hash()}{suffix}"
+def module_paths(build_dir: Path = BUILD_DIR) -> dict[str, Path]:
+    """Where each module of ``MODULES`` for the current sources lives, by name (they may
+    not exist yet; the sources are hashed once)."""
+    tag = f"{source_hash()}{sysconfig.get_config_var('EXT_SUFFIX')}"
+    return {name: Path(build_dir) / f"{name}_{tag}" for name in MODULES}
 
 
 def _compiler() -> str:
@@ -82,12 +82,10 @@ def build_modules(build_dir: Path = BUILD_DIR, force: bool = False) -> dict[str,
     Raises NativeUnavailable with one line naming what is missing, or the compiler's
     first error line when a build fails.
     """
-    out = {}
-    for name, source in MODULES.items():
-        target = module_path(name, build_dir)
+    out = module_paths(build_dir)
+    for name, target in out.items():
         if force or not target.is_file():
-            _compile(NATIVE_DIR / source, target, fcl=name == "_motion_check")
-        out[name] = target
+            _compile(NATIVE_DIR / MODULES[name], target, fcl=name == "_motion_check")
     for old in Path(build_dir).glob("_*_*"):  # other sources' builds
         if old not in out.values() and not old.name.endswith(".tmp"):
             old.unlink(missing_ok=True)

@@ -61,19 +61,8 @@ def module():
 
 def _python_world(make):
     """The same world with the native checks off."""
-    import os
-
-    old = os.environ.get(native.ENV_SWITCH)
-    os.environ[native.ENV_SWITCH] = "0"
-    native.reset()
-    try:
+    with native.switched(False):
         return make()
-    finally:
-        if old is None:
-            del os.environ[native.ENV_SWITCH]
-        else:
-            os.environ[native.ENV_SWITCH] = old
-        native.reset()
 
 
 def test_bisection_order_is_the_planners(module) -> None:
@@ -213,10 +202,8 @@ def test_off_switch_and_missing_build(monkeypatch, tmp_path) -> None:
     native.reset()
     assert native.load() is None and "SM465_NATIVE=0" in native.status()
     monkeypatch.delenv(native.ENV_SWITCH)
-    monkeypatch.setattr(native_build, "BUILD_DIR", tmp_path)
-    monkeypatch.setattr(
-        native_build, "module_path", lambda name, build_dir=tmp_path: tmp_path / "missing.so"
-    )
+    missing = {name: tmp_path / f"{name}.so" for name in native_build.MODULES}
+    monkeypatch.setattr(native_build, "module_paths", lambda build_dir=None: missing)
     native.reset()
     assert native.load() is None and "make native" in native.status()
     native.reset()

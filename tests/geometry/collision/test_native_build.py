@@ -9,10 +9,10 @@ from geometry.collision import native_build
 
 
 def test_module_paths_follow_the_sources(monkeypatch, tmp_path) -> None:
-    names = {native_build.module_path(n, tmp_path).name for n in native_build.MODULES}
+    names = {p.name for p in native_build.module_paths(tmp_path).values()}
     assert len(names) == 2 and all(native_build.source_hash() in n for n in names)
     monkeypatch.setattr(native_build, "FLAGS", (*native_build.FLAGS, "-DCHANGED"))
-    assert native_build.module_path("_motion_check", tmp_path).name not in names
+    assert native_build.module_paths(tmp_path)["_motion_check"].name not in names
 
 
 def test_a_missing_compiler_is_one_line(monkeypatch, tmp_path, capsys) -> None:
