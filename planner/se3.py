@@ -43,7 +43,6 @@ class SE3Space:
     radius: float
     lo: Array
     hi: Array
-    _rm: Array = field(init=False, repr=False, compare=False)
     #: ``contains``' floats: the reference point and the bounds widened by 1e-9
     _box: tuple[tuple[float, ...], ...] = field(init=False, repr=False, compare=False)
 
