@@ -127,7 +127,10 @@ def _budget(
     crawled at 1e-11 mm/s (a motion lasting 90,000 years)."""
     acc = lim.a - radius * w * w
     j0 = lim.j - radius * w**3
-    jerk = j0 - 3.0 * w * rho * acc
+    # the rotation's jerk share uses the acceleration the change is given (at least a
+    # quarter of the limit): with the rotation's own acceleration above the limit, acc is
+    # negative and -3 w rho acc once gave more jerk than the limit itself
+    jerk = j0 - 3.0 * w * rho * max(acc, 0.25 * lim.a)
     if jerk < 0.25 * lim.j and j0 > 0.0 and acc > 0.0 and size > 0.0:
         c_root = 3.0 * w * rho * math.sqrt(size)
         x = 2.0 * j0 / (c_root + math.sqrt(c_root * c_root + 4.0 * j0))  # sqrt(J), stably

@@ -112,3 +112,30 @@ def test_any_admitted_limits_travel_every_segment_within_the_limits(
     assert speed <= opts.max_velocity * 1.01
     assert acc <= opts.max_acceleration * 1.05
     assert jerk <= opts.max_jerk * 1.05
+
+
+@settings(max_examples=300)
+@given(
+    st.floats(0.1, 1e3),
+    st.floats(0.0, 1e3),
+    st.floats(0.0, 1e3),
+    exponents,
+    exponents,
+    exponents,
+    st.floats(0.0, 1e4),
+)
+@example(10.0, 10.0, 10.0, 0.0, 0.0, 0.0, 1.0)  # the rotation alone is over both limits
+def test_the_budget_never_gives_more_than_the_limits(
+    radius: float, w: float, rho: float, ev: float, ea: float, ej: float, size: float
+) -> None:
+    """``_budget``'s acceleration and jerk stay within the limits whatever the rotation
+    takes: a rotation over the acceleration limit made acc negative, and its jerk share
+    -3 w rho acc then added to the jerk (a jerk limit of 1 mm/s^3 came back as 289,701)."""
+    from planner.speedplan import Limits, _budget
+
+    lim = Limits(10**ev, 10**ea, 10**ej)
+    acc, jerk, ok = _budget(radius, w, rho, lim, size)
+    assert 0.0 < acc <= lim.a and 0.0 < jerk <= lim.j
+    if ok:  # the rotation's share and the change's fit in the limits together
+        assert acc + radius * w * w <= lim.a * (1 + 1e-9)
+        assert jerk + radius * w**3 <= lim.j * (1 + 1e-9)
