@@ -13,6 +13,7 @@ read, echoes); ``build_bodies`` meshes its bodies in memory. Bad input raises
 Modules, each importing only those above it::
 
     limits             resource limits, the Budget, the deep-stack thread
+    literal_tables     vectors of number literals read around the parser (polyhedra)
     parse              source text -> openscad-parser AST (located syntax errors, caches)
     csg                the CSG tree: frozen dataclasses between the evaluator and the builder
     colors             colour names, hex strings and vectors -> RGBA

@@ -17,6 +17,7 @@ from openscad_parser.ast import nodes as ast
 from geometry.errors import ScadError
 from geometry.openscad.builtin_functions import BUILTIN_FUNCTIONS, UNSUPPORTED_FUNCTIONS
 from geometry.openscad.limits import Budget, limit_text
+from geometry.openscad.literal_tables import ConstantVector
 from geometry.openscad.operators import BINARY_OPS, op_neg
 from geometry.openscad.positions import error_at, where
 from geometry.openscad.values import (
@@ -158,6 +159,7 @@ class ExpressionEvaluator:
             ast.TernaryOp: self._eval_ternary,
             ast.RangeLiteral: self._eval_range,
             ast.ListComprehension: self._eval_vector,
+            ConstantVector: self._eval_constant,
             ast.PrimaryCall: self._eval_call,
             ast.PrimaryIndex: self._eval_index,
             ast.PrimaryMember: self._eval_member,
@@ -265,6 +267,14 @@ class ExpressionEvaluator:
         if len(out) > self.limits.elements:
             raise self.too_long(e, "vector", len(out))
         return tuple(out)
+
+    def _eval_constant(self, e: ConstantVector, scope: Scope) -> Value:
+        """A number table read around the parser (``literal_tables``): its values, unless
+        one of its vectors is over the ``elements`` limit (an AST cached under a larger
+        limit; the parser leaves such tables to the evaluator's usual check)."""
+        if e.longest > self.limits.elements:
+            raise self.too_long(e, "vector", self.limits.elements + 1)
+        return e.value
 
     def too_long(self, node: Any, what: str, size: int) -> ScadError:
         """The error for a vector or string of ``size`` elements, over the limit."""

@@ -36,9 +36,16 @@ from openscad_parser.ast.source_map import SourceMap
 from geometry.errors import ScadError
 from geometry.formats.atomic import write_bytes_atomic
 from geometry.openscad.limits import Budget, limit_text, run_deep
+from geometry.openscad.literal_tables import (
+    ConstantVector,
+    Table,
+    blank,
+    find_tables,
+    placeholder_prefix,
+)
 
 CACHE_ENV = "OPENSCAD_PARSER_CACHE_DIR"
-_CACHE_FORMAT = "scad_parse/1"
+_CACHE_FORMAT = "scad_parse/2"  # 2: number tables as ConstantVector (literal_tables)
 PY_RECURSION_LIMIT = 100_000  # the PEG parser and the evaluator recurse deeply
 _PICKLE_RECURSION_LIMIT = 5_000  # pickling recurses in C: keep the C stack safe
 
@@ -50,8 +57,18 @@ class _Builder(ASTBuilderVisitor):
     """The library's AST builder, fixed to keep every statement of a top-level ``{ }`` block
     (its ``visit_toplevel_statement`` keeps only the first)."""
 
+    tables: dict[str, Table] = {}  # placeholder name -> number table (literal_tables)
+
     def visit_toplevel_statement(self, node: Any, children: Any) -> Any:
         return list(children)
+
+    def visit_TOK_ID(self, node: Any, children: Any) -> Any:
+        """An identifier, or the number table a placeholder name stands for."""
+        table = self.tables.get(str(node.value))
+        if table is None:
+            return super().visit_TOK_ID(node, children)
+        position = self._get_node_position(node)
+        return ConstantVector(position=position, value=table.value, longest=table.longest)
 
     def _get_node_end_position(self, node: Any) -> int:
         """One past the last character of ``node``, remembered for every node on the way
@@ -235,10 +252,19 @@ def _parse_checked(text: str, filename: str, budget: Budget) -> tuple[Any, ...]:
     source_map = SourceMap()
     source_map.add_origin(filename, text)
 
+    def check(offset: int) -> None:
+        budget.check_time("parsing", (filename, *_line_col(text, offset)))
+
+    # number tables go around the PEG parser (literal_tables): same lines and columns
+    tables = find_tables(text, budget.limits.elements, check)
+    parsed, names = blank(text, tables, placeholder_prefix(text)) if tables else (text, {})
+
     def work() -> Any:
         with _gc_paused():
-            tree = _parse_tree(parser, text, filename, budget)
-            return _Builder(parser, source_map=source_map, file=filename).visit_parse_tree(tree)
+            tree = _parse_tree(parser, parsed, filename, budget)
+            builder = _Builder(parser, source_map=source_map, file=filename)
+            builder.tables = names
+            return builder.visit_parse_tree(tree)
 
     try:
         ast = run_deep(budget, work)
