@@ -35,7 +35,7 @@ MIN_NUMBERS = 64
 _CHECK_EVERY = 1 << 14
 
 _TOKEN = re.compile(
-    r"(?P<skip>\s+|//[^\n]*|/\*.*?(?:\*/|\Z))"  # whitespace and comments
+    r"(?P<skip>[ \t\n\r]+|//[^\n]*|/\*.*?(?:\*/|\Z))"  # the grammar's whitespace, comments
     r'|(?P<str>"(?:[^"\\]|\\.)*"?)'
     r"|(?P<num>[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?(?![A-Za-z0-9_$.]))"
     r"|(?P<open>\[)|(?P<close>\])|(?P<paren>\))|(?P<comma>,)"
@@ -47,8 +47,9 @@ _NUMBER_TEXT = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
 #: a number literal (findall's group 1) and a vector of numbers with only spaces between
 #: (what follows each number is then a space, a comma or ``]``: no look-ahead needed)
 _NUMBER = re.compile(rf"({_NUMBER_TEXT})")
-_FLAT = re.compile(rf"\[\s*{_NUMBER_TEXT}(?:\s*,\s*{_NUMBER_TEXT})*\s*\]")
-_FLAT2 = re.compile(rf"\[\s*{_FLAT.pattern}(?:\s*,\s*{_FLAT.pattern})*\s*\]")
+_WS = r"[ \t\n\r]*"  # Arpeggio's whitespace (not Python's \s: a no-break space is an error)
+_FLAT = re.compile(rf"\[{_WS}{_NUMBER_TEXT}(?:{_WS},{_WS}{_NUMBER_TEXT})*{_WS}\]")
+_FLAT2 = re.compile(rf"\[{_WS}{_FLAT.pattern}(?:{_WS},{_WS}{_FLAT.pattern})*{_WS}\]")
 _NOT_NEWLINE = re.compile(r"[^\n]")
 #: tokens after which ``[`` is an index or a syntax error, not a vector literal (after ``)``
 #: too: a vector literal after ``let(...)`` or ``for (...)`` is left to the parser)

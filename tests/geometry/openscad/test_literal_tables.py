@@ -47,7 +47,7 @@ numbers = st.one_of(
     st.integers(-(10**20), 10**20).map(str),
     st.sampled_from(["0", "-0", "+1", "1.", ".5", "-.5e-3", "1E+5", "2e400", "007", "1e-400"]),
 ).map(lambda t: t.replace("inf", "1e400"))
-gaps = st.sampled_from(["", " ", "\n", "\t ", " /* c, ] [ */ ", " // note ]\n"])
+gaps = st.sampled_from(["", " ", "\n", "\r\n", "\t ", " /* c, ] [ */ ", " // note ]\n"])
 
 
 @st.composite
@@ -171,3 +171,19 @@ def test_a_large_polyhedron_builds_within_the_default_limits() -> None:
     assert np.array_equal(np.asarray(node.points), sphere.vertices)
     assert np.array_equal(np.asarray(node.faces), sphere.faces)
     assert math.isclose(sphere.volume, 4 / 3 * math.pi * 30.0**3, rel_tol=0.01)
+
+
+@pytest.mark.parametrize("odd", ["\u00a0", "\f", "\v", "\u2003"])
+def test_whitespace_the_grammar_refuses_is_refused_in_a_table_too(
+    odd: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Python's ``\\s`` is wider than the grammar's whitespace: a no-break space inside a
+    table must stay the parser's syntax error, not be read as a space."""
+    src = f"a = {_table(40)[:-1]},{odd}[1, 2, 3]];"
+    errors = []
+    for floor in (1, 10**9):
+        monkeypatch.setattr(literal_tables, "MIN_NUMBERS", floor)
+        with pytest.raises(ScadError) as exc:
+            parse.parse_source(src, "t.scad")
+        errors.append(str(exc.value))
+    assert errors[0] == errors[1]
