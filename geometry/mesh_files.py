@@ -29,10 +29,12 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from geometry.errors import InputError
 from geometry.schema import MAX_COORDINATE_MM
@@ -175,22 +177,71 @@ def _joined_positions(corners: Array, attributes: Array) -> Array:
 
     A corner joins an earlier kept one with the identical (float32) position whose
     attributes differ by at most JOIN_EPSILON (squared distance, float32 as assimp).
+
+    Array-wise for the usual case: a corner whose attributes repeat an earlier one of its
+    position exactly is never kept (it joins that one, or what that one joined); one with
+    a non-finite attribute is always kept and joins nothing (its distances are NaN or
+    inf); the others are kept unless some other corner of the position lies within the
+    tolerance (a KD-tree pre-filter, a little wider than the tolerance), and only such
+    positions go through assimp's one-by-one rule (``_join_in_order``). A flat-shaded
+    STL of 327,680 triangles took 35 s one corner at a time.
     """
     pos32 = np.ascontiguousarray(corners, dtype=np.float32)
-    attr32 = np.asarray(attributes, dtype=np.float32).reshape(len(pos32), -1)
-    eps2 = np.float32(JOIN_EPSILON) * np.float32(JOIN_EPSILON)
-    _, group = np.unique(pos32, axis=0, return_inverse=True)
-    group = group.reshape(-1)
-    kept_attrs: dict[int, list[NDArray[np.float32]]] = {}
+    attr32 = np.ascontiguousarray(attributes, dtype=np.float32).reshape(len(pos32), -1)
     keep = np.zeros(len(pos32), dtype=bool)
-    for i in range(len(pos32)):
-        seen = kept_attrs.setdefault(int(group[i]), [])
-        a = attr32[i]
-        if any(float(np.sum((a - b) * (a - b), dtype=np.float32)) <= eps2 for b in seen):
-            continue
-        seen.append(a)
-        keep[i] = True
+    if len(pos32) == 0:
+        return np.asarray(corners, dtype=np.float64)[keep]
+    group, _ = _row_runs(pos32)
+    finite = np.isfinite(attr32).all(axis=1)
+    keep[~finite] = True
+    rows = np.flatnonzero(finite)
+    # first corner of each exactly repeated (position, attribute bits) among finite rows
+    _, first = _row_runs(np.column_stack([group[rows], attr32[rows].view(np.int32)]))
+    candidates = rows[np.sort(first)]
+    keep[candidates] = True
+    # positions where two distinct candidates may lie within the tolerance
+    eps = float(np.float32(JOIN_EPSILON))
+    attr = attr32[candidates].astype(np.float64)
+    span = float(np.ptp(attr)) if attr.size else 0.0  # at least every column's range
+    spread = 4.0 * eps + 2.0 * span + 1.0  # group coordinate: other positions never pair
+    points = np.column_stack([attr, group[candidates] * spread])
+    pairs = cKDTree(points).query_pairs(eps * (1.0 + 1e-3), output_type="ndarray")
+    if len(pairs):
+        order = np.argsort(group, kind="stable")  # each position's corners in file order
+        bounds = np.searchsorted(group[order], np.arange(int(group.max()) + 2))
+        for g in np.unique(group[candidates[pairs[:, 0]]]):
+            members = order[bounds[g] : bounds[g + 1]]
+            keep[members] = _join_in_order(attr32[members])
     return np.asarray(corners, dtype=np.float64)[keep]
+
+
+def _row_runs(rows: NDArray[Any]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """A label per row of ``rows`` (equal rows, compared as numbers, share one; -0.0 is
+    0.0) and the index of each label's first row: ``np.unique(axis=0)``'s grouping by a
+    stable lexicographic sort, without its slow sort of whole rows (1.4 s for a million
+    float32 triples)."""
+    if len(rows) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    order = np.lexsort(rows.T[::-1])
+    ordered = rows[order]
+    starts = np.concatenate([[True], (ordered[1:] != ordered[:-1]).any(axis=1)])
+    labels = np.empty(len(rows), dtype=np.int64)
+    labels[order] = np.cumsum(starts) - 1
+    return labels, order[starts]
+
+
+def _join_in_order(attr32: NDArray[np.float32]) -> NDArray[np.bool_]:
+    """assimp's rule for the corners of one position, one at a time: a corner is kept
+    unless its attributes lie within JOIN_EPSILON of a kept earlier one (float32)."""
+    eps2 = np.float32(JOIN_EPSILON) * np.float32(JOIN_EPSILON)
+    kept: list[NDArray[np.float32]] = []
+    keep = np.zeros(len(attr32), dtype=bool)
+    for i, a in enumerate(attr32):
+        if any(float(np.sum((a - b) * (a - b), dtype=np.float32)) <= eps2 for b in kept):
+            continue
+        kept.append(a)
+        keep[i] = True
+    return keep
 
 
 def face_normals(triangles: Array) -> Array:

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from geometry import mesh_files
 from geometry.errors import InputError
 from geometry.mesh_files import MESH_SUFFIXES, UP_AXIS_TO_Y, load_mesh_file
 from tests.omplapp_data import PROBLEMS, suite_file
@@ -242,3 +243,40 @@ def test_shared_meshes_match_assimp_with_omplapps_flags() -> None:
         np.testing.assert_allclose(ours.vertex_mean, facts["vertex_mean"], atol=1e-4)
         np.testing.assert_allclose(ours.mesh.bounds[0], facts["triangle_min"], atol=1e-4)
         np.testing.assert_allclose(ours.mesh.bounds[1], facts["triangle_max"], atol=1e-4)
+
+
+def _joined_reference(corners: np.ndarray, attributes: np.ndarray) -> np.ndarray:
+    """assimp's JoinIdenticalVertices one corner at a time (the rule of
+    ``mesh_files._joined_positions``, written plainly)."""
+    pos32 = corners.astype(np.float32)
+    attr32 = attributes.astype(np.float32).reshape(len(pos32), -1)
+    eps2 = np.float32(mesh_files.JOIN_EPSILON) * np.float32(mesh_files.JOIN_EPSILON)
+    kept: dict[tuple[float, ...], list[np.ndarray]] = {}
+    keep = np.zeros(len(pos32), dtype=bool)
+    for i in range(len(pos32)):
+        seen = kept.setdefault(tuple(float(x) + 0.0 for x in pos32[i]), [])  # -0.0 is 0.0
+        a = attr32[i]
+        if any(float(np.sum((a - b) * (a - b), dtype=np.float32)) <= eps2 for b in seen):
+            continue
+        seen.append(a)
+        keep[i] = True
+    return corners[keep]
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_joined_vertices_match_the_one_by_one_rule(seed: int) -> None:
+    """The array-wise join keeps the corners the one-by-one rule keeps: exact repeats,
+    -0.0 beside 0.0, attributes just inside and just outside the tolerance (chains of
+    them), NaN and inf attributes, several attribute widths and none."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 300))
+    width = int(rng.choice([0, 2, 3, 5, 8, 9]))
+    corners = rng.integers(0, max(1, n // 4), (n, 3)).astype(np.float64) * 0.1
+    corners[rng.random(n) < 0.1] *= -0.0  # -0.0 positions are the same position
+    attributes = rng.choice([0.0, -0.0, 1.0, 0.5], (n, width))
+    nudged = rng.random((n, width)) < 0.3
+    attributes += nudged * rng.choice([0.0, 3e-6, -7e-6, 9.9e-6, 1.1e-5, 2e-5], (n, width))
+    if width and seed % 4 == 0:
+        attributes[rng.integers(0, n, 3)] = rng.choice([np.nan, np.inf, -np.inf], (3, width))
+    ours = mesh_files._joined_positions(corners, attributes)
+    assert np.array_equal(ours, _joined_reference(corners, attributes))
