@@ -125,6 +125,7 @@ def test_any_admitted_limits_travel_every_segment_within_the_limits(
     st.floats(0.0, 1e4),
 )
 @example(10.0, 10.0, 10.0, 0.0, 0.0, 0.0, 1.0)  # the rotation alone is over both limits
+@example(1.0, 5.960464477539063e-08, 1.0, -3.0, 9.0, -3.0, 1.1125369292536007e-308)  # rounding
 def test_the_budget_never_gives_more_than_the_limits(
     radius: float, w: float, rho: float, ev: float, ea: float, ej: float, size: float
 ) -> None:
@@ -135,7 +136,8 @@ def test_the_budget_never_gives_more_than_the_limits(
 
     lim = Limits(10**ev, 10**ea, 10**ej)
     acc, jerk, ok = _budget(radius, w, rho, lim, size)
-    assert 0.0 < acc <= lim.a and 0.0 < jerk <= lim.j
+    # within rounding: the jerk-limited peak's root gives j0 (1 + 2e-16) at worst
+    assert 0.0 < acc <= lim.a and 0.0 < jerk <= lim.j * (1 + 1e-12)
     if ok:  # the rotation's share and the change's fit in the limits together
         assert acc + radius * w * w <= lim.a * (1 + 1e-9)
         assert jerk + radius * w**3 <= lim.j * (1 + 1e-9)
