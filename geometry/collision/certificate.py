@@ -239,7 +239,12 @@ def certify_motion(
 
 def _spent(m: MotionCurve, max_queries: int, deadline: float | None) -> bool:
     """True when the query budget or the deadline (``time.perf_counter``) is used up."""
-    return m.queries >= max_queries or (deadline is not None and time.perf_counter() > deadline)
+    return m.queries >= max_queries or _past(deadline)
+
+
+def _past(deadline: float | None) -> bool:
+    """True once ``time.perf_counter()`` is past ``deadline`` (None: never)."""
+    return deadline is not None and time.perf_counter() > deadline
 
 
 def _advance(
@@ -294,6 +299,24 @@ MARGIN_DELTA_MM = 8.0
 GROW = 1.25
 SHRINK = 2.0
 MAX_DELTA_MM = 16.0
+#: for a body of radius r (about its reference point) under 50 mm, both thresholds shrink
+#: to these fractions of r (r / 6.25 and r / 3.125: 8 and 16 mm at r = 50). A threshold
+#: test costs little when the distance is well above it and explodes as the distance
+#: nears it (coal must then descend almost every pair of bounding volumes in the band):
+#: a ball of 20 mm radius over a 26 mm hole, 16.07 mm from its rim, took 94 s for one
+#: test at 16 mm and 1.6 ms at 8; its certified descent 31 s, now 0.4 s.
+FIRST_DELTA_PER_RADIUS = 1.0 / 6.25
+MAX_DELTA_PER_RADIUS = 1.0 / 3.125
+#: passed tests the native sweep makes between two looks at the deadline
+NATIVE_PASSES = 64
+
+
+def sweep_deltas(radius: float) -> tuple[float, float]:
+    """The margin sweep's first and largest threshold (mm above the margin) for a body of
+    ``radius`` mm: 8 and 16 mm, or r / 6.25 and r / 3.125 below r = 50 (at least 1e-3)."""
+    r = max(float(radius), 0.0)
+    first = max(min(MARGIN_DELTA_MM, FIRST_DELTA_PER_RADIUS * r), 1e-3)
+    return first, max(min(MAX_DELTA_MM, MAX_DELTA_PER_RADIUS * r), first)
 
 
 def _margin_sweep(
@@ -311,10 +334,13 @@ def _margin_sweep(
     c = r + rho (rho = (delta - slack) / B): if the distance at c is at least
     margin + delta (or the backend's larger lower bound lb), every pose within
     (lb - slack - margin) / B of c is clear by the margin, which covers [r, c + that].
-    ``slack`` (mm) is the error allowed in the backend's verdicts. A passed test grows
-    delta by GROW (up to MAX_DELTA_MM), a failed one shrinks it by SHRINK; a colliding
+    ``slack`` (mm) is the error allowed in the backend's verdicts. delta starts at the
+    first of ``sweep_deltas`` (of the world's body radius); a passed test grows it by
+    GROW (up to the second), a failed one shrinks it by SHRINK; a colliding
     test pose, delta near the contact tolerance, the query budget or the deadline ends
-    the sweep. ``native`` (a ``geometry.collision.native.NativeSweep`` of ``clear_by``'s
+    the sweep (the budget is looked at after a failed test, the deadline after every
+    test: a passed one can take long where the distance is just above its threshold).
+    ``native`` (a ``geometry.collision.native.NativeSweep`` of ``clear_by``'s
     backend, for a ``StraightMotion``) runs the passed tests in native code, the same
     poses, tests and arithmetic; the rest stays here.
     Returns the failing s or None (certified).
@@ -324,13 +350,20 @@ def _margin_sweep(
         ok, _ = clear_by(m.a, margin + slack + CONTACT_TOL_MM)
         return None if ok else 0.0
     floor = max(CONTACT_TOL_MM, 2.0 * slack)
-    delta = min(MARGIN_DELTA_MM, max(m.bound / 2.0, 1e-3))
+    first, largest = sweep_deltas(m.world.radius)
+    delta = min(first, max(m.bound / 2.0, 1e-3))
     reach = 0.0
     while reach < 1.0:
         if native is not None:
-            code, c, reach, delta, pose = _native_tests(native, m, margin, slack, reach, delta)
+            code, c, reach, delta, pose = _native_tests(
+                native, m, margin, slack, reach, delta, largest
+            )
             if code == 0:
                 return None
+            if code == 3:  # NATIVE_PASSES passed: the deadline is looked at between chunks
+                if _past(deadline):
+                    return reach
+                continue
             if code == 1:  # the test at c failed (delta shrunk): as below
                 if m.collides(c, pose) or delta <= floor or _spent(m, max_queries, deadline):
                     return c
@@ -345,7 +378,9 @@ def _margin_sweep(
             lb = max(lb, margin + delta) - slack
             m.min_clearance = min(m.min_clearance, lb)
             reach = c + (lb - margin) / m.bound * STEP_SAFETY
-            delta = min(delta * GROW, MAX_DELTA_MM)
+            delta = min(delta * GROW, largest)
+            if reach < 1.0 and _past(deadline):
+                return reach
             continue
         delta /= SHRINK
         if m.collides(c, pose) or delta <= floor or _spent(m, max_queries, deadline):
@@ -354,16 +389,24 @@ def _margin_sweep(
 
 
 def _native_tests(
-    native: Any, m: StraightMotion, margin: float, slack: float, reach: float, delta: float
+    native: Any,
+    m: StraightMotion,
+    margin: float,
+    slack: float,
+    reach: float,
+    delta: float,
+    largest: float,
 ) -> tuple[int, float, float, float, Any]:
     """``_margin_sweep``'s tests from (reach, delta) in native code, until the motion is
-    certified (code 0), a test fails (1: its s and pose, delta shrunk) or a pose is near
-    the bench (2: reach and delta as they were, that test not made); the counters of
-    ``m`` and the world's ``margin_checks`` updated: (code, c, reach, delta, pose)."""
+    certified (code 0), a test fails (1: its s and pose, delta shrunk), a pose is near
+    the bench (2: reach and delta as they were, that test not made) or NATIVE_PASSES tests
+    passed (3: for a look at the deadline; reach and delta to go on from), delta up to
+    ``largest``; the counters of ``m`` and the world's ``margin_checks`` updated:
+    (code, c, reach, delta, pose)."""
     code, c, reach, delta, queries, m.min_clearance, pose = native.run(
         (m.a, m.b, m._ca, m._cb),
         (m.bound, margin, slack),
-        (STEP_SAFETY, GROW, SHRINK, MAX_DELTA_MM),
+        (STEP_SAFETY, GROW, SHRINK, largest, NATIVE_PASSES),
         (reach, delta, m.min_clearance),
     )
     m.queries += queries

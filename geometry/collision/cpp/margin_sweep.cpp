@@ -166,22 +166,28 @@ PyObject* world_new(PyObject*, PyObject* args) {
   return capsule;
 }
 
-// sweep(world, (a, b, ca, cb), (bound, margin, slack), (safety, grow, shrink, max_delta),
-//       (reach, delta, min_clearance))
+// sweep(world, (a, b, ca, cb), (bound, margin, slack),
+//       (safety, grow, shrink, max_delta, max_passes), (reach, delta, min_clearance))
 //   -> (code, c, reach, delta, queries, min_clearance, pose | None)
 // code 0: certified (reach >= 1); 1: the test at c failed (delta already shrunk; its pose
-// given); 2: the pose at c is near the bench (not counted: Python goes on from reach, delta)
+// given); 2: the pose at c is near the bench (not counted: Python goes on from reach, delta);
+// 3: max_passes tests passed (Python looks at its deadline and calls again from the state)
 PyObject* sweep(PyObject*, PyObject* args) {
   PyObject *capsule, *a_obj, *b_obj, *ca_obj, *cb_obj;
   double bound, margin, slack, safety, grow, shrink, max_delta, reach, delta, min_clearance;
-  if (!PyArg_ParseTuple(args, "O(OOOO)(ddd)(dddd)(ddd)", &capsule, &a_obj, &b_obj, &ca_obj,
+  long long max_passes;
+  if (!PyArg_ParseTuple(args, "O(OOOO)(ddd)(ddddL)(ddd)", &capsule, &a_obj, &b_obj, &ca_obj,
                         &cb_obj, &bound, &margin, &slack, &safety, &grow, &shrink, &max_delta,
-                        &reach, &delta, &min_clearance))
+                        &max_passes, &reach, &delta, &min_clearance))
     return nullptr;
   World* w = world_of(capsule);
   if (w == nullptr) return nullptr;
   if (!(bound > 0.0)) {
     PyErr_SetString(PyExc_ValueError, "sweep: the bound must be positive");
+    return nullptr;
+  }
+  if (max_passes < 1) {
+    PyErr_SetString(PyExc_ValueError, "sweep: max_passes must be at least 1");
     return nullptr;
   }
   double a[7], b[7], ca[3], cb[3], pose[7];
@@ -190,8 +196,12 @@ PyObject* sweep(PyObject*, PyObject* args) {
     return nullptr;
   Line line;
   setup_line(a, b, ca, cb, &line);
-  long long queries = 0;
+  long long queries = 0, passes = 0;
   while (reach < 1.0) {
+    if (passes == max_passes) {
+      Py_INCREF(Py_None);
+      return Py_BuildValue("(idddLdN)", 3, reach, reach, delta, queries, min_clearance, Py_None);
+    }
     const double c = std::min(reach + (delta - slack) / bound * safety, 1.0);
     line_pose(line, c, w->ref, pose);
     double lb = 0.0;
@@ -206,6 +216,7 @@ PyObject* sweep(PyObject*, PyObject* args) {
       min_clearance = std::min(min_clearance, lb);
       reach = c + (lb - margin) / bound * safety;
       delta = std::min(delta * grow, max_delta);
+      ++passes;
       continue;
     }
     delta /= shrink;

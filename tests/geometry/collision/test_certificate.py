@@ -139,6 +139,46 @@ def test_a_passed_deadline_stops_the_check(plate_world: CollisionWorld, method: 
     assert ahead.free and ahead.distance_queries == plain.distance_queries
 
 
+@pytest.mark.parametrize("native", [False, True])
+def test_a_passed_deadline_stops_a_sweep_of_passed_tests(
+    plate_world: CollisionWorld, native: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A sweep whose every test passes looks at the deadline too (in native code after
+    each NATIVE_PASSES tests): one passed test can take seconds where the distance is
+    just above its threshold, and a sweep of them ran past any time limit."""
+    import time
+
+    from geometry.collision import certificate
+
+    backend = make_backend(plate_world, "coal") if coal_available() else None
+    if backend is None:
+        pytest.skip("coal not installed")
+    if native and backend.native is None:
+        pytest.skip("the native checks are off")
+    if not native:
+        backend.native = None
+    monkeypatch.setattr(certificate, "NATIVE_PASSES", 4)
+    a, b = make_pose((-4.5, -45.0, 0.0)), make_pose((-4.5, 45.0, 0.0))  # 3 mm off the plate
+    plain = certify_motion(plate_world, a, b, backend=backend, method="margin")
+    assert plain.free and plain.distance_queries > 8
+    assert plain.min_clearance > certificate.sweep_deltas(plate_world.radius)[1]  # no fails
+    late = certify_motion(
+        plate_world, a, b, backend=backend, method="margin", deadline=time.perf_counter() - 1.0
+    )
+    assert not late.free and 0.0 < late.s_collision < 1.0
+    assert late.distance_queries == (certificate.NATIVE_PASSES if native else 1)
+
+
+def test_sweep_thresholds_shrink_with_small_bodies_only() -> None:
+    """8 and 16 mm from a radius of 50 mm up (the SM-465's 166, cubicles' 52.8 keep
+    them), r / 6.25 and r / 3.125 below (a 20 mm ball: 3.2 and 6.4)."""
+    from geometry.collision.certificate import sweep_deltas
+
+    assert sweep_deltas(166.0) == sweep_deltas(50.0) == (8.0, 16.0)
+    assert sweep_deltas(20.0) == pytest.approx((3.2, 6.4))
+    assert sweep_deltas(0.0) == (1e-3, 1e-3)
+
+
 def test_zero_length_motion(plate_world: CollisionWorld) -> None:
     """a == b: free exactly when the pose is free."""
     p = make_pose((-10.0, 0.0, 0.0))

@@ -344,14 +344,16 @@ def test_the_modules_refuse_junk_arguments_with_python_errors(module) -> None:
         lambda: mods.motion.order(0),
         lambda: mods.motion.add_obstacle(w, np.zeros((2, 3)), np.zeros((1, 3), np.int64)),
         lambda: mods.sweep.sweep(
-            w, (pose, pose, pose[:3], pose[:3]), (1, 0, 0), (1, 1, 1, 1), (0, 1, 1)
+            w, (pose, pose, pose[:3], pose[:3]), (1, 0, 0), (1, 1, 1, 1, 64), (0, 1, 1)
         ),
         lambda: mods.sweep.line_pose(pose, pose, None, None, np.zeros(3), 0.5),
         lambda: mods.sweep.bench_lb(pose, np.zeros(2), 1.0, 0.0),
     ]
     sweeper = world.backend.native
     calls.append(
-        lambda: sweeper.run((pose, pose, pose[:3], pose[:3]), (0.0, 0, 0), (1, 1, 1, 1), (0, 1, 1))
+        lambda: sweeper.run(
+            (pose, pose, pose[:3], pose[:3]), (0.0, 0, 0), (1, 1, 1, 1, 64), (0, 1, 1)
+        ),
     )
     for call in calls:
         with pytest.raises((TypeError, ValueError, RuntimeError)):
