@@ -32,6 +32,7 @@ from render.scene3d import (
     tree_edges,
     view_setup,
 )
+from render.silhouette import silhouette
 
 Array = NDArray[np.float64]
 FIG_WIDTH = 1600
@@ -209,31 +210,6 @@ def _pale(rgb: tuple[float, ...], alpha: float) -> tuple[float, float, float]:
     return tuple(1.0 - alpha * (1.0 - float(c)) for c in rgb[:3])  # type: ignore[return-value]
 
 
-def _silhouette(
-    ax: object,
-    verts: Array,
-    faces: NDArray[np.int64],
-    axes: tuple[int, int],
-    color: tuple[float, ...],
-    zorder: float,
-    label: str | None,
-) -> None:
-    """Fill the projection of every triangle (opaque, rasterised in the PDF): the outline."""
-    from matplotlib.collections import PolyCollection
-
-    tri = verts[faces][:, :, list(axes)]
-    pc = PolyCollection(
-        tri,
-        facecolors=[color],
-        edgecolors=[color],
-        linewidths=0.4,
-        rasterized=True,
-        zorder=zorder,
-        label=label,
-    )
-    ax.add_collection(pc)  # type: ignore[attr-defined]
-
-
 def _outline(ax: object, pts2d: Array, colour: tuple[float, ...]) -> None:
     """The convex outline of projected points, drawn above the trees for scale."""
     from scipy.spatial import ConvexHull
@@ -336,7 +312,7 @@ def tree_figure_2d(meshes: SceneMeshes, fig_dir: Path) -> list[Path]:
     for ax, (ij, title, ylabel) in zip(axs, views, strict=True):
         i, j = ij
         for v, faces, colour, z, lab in placed:
-            _silhouette(ax, v, faces, ij, colour, z, lab)
+            silhouette(ax, v, faces, ij, colour, z, lab)
             if lab == "case":  # the case's convex outline is its true outline
                 _outline(ax, v[:, [i, j]], tuple(0.55 * c for c in colour))
         for pts, parents, colour, name in (
