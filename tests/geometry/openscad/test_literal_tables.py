@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -77,6 +78,21 @@ def test_tables_evaluate_to_the_parsers_values_bit_for_bit(tables: list[str]) ->
     assert kinds == [any(c.isdigit() for c in t) for t in tables]
 
 
+def _errors_both_ways(
+    src: str, run: Callable[[str, str], Any], monkeypatch: pytest.MonkeyPatch
+) -> list[str]:
+    """The ScadError texts of ``run(src, "t.scad")`` with every table read around the
+    parser and with none."""
+    errors = []
+    for floor in (1, 10**9):
+        monkeypatch.setattr(literal_tables, "MIN_NUMBERS", floor)
+        parse._memory_cache.clear()
+        with pytest.raises(ScadError) as exc:
+            run(src, "t.scad")
+        errors.append(str(exc.value))
+    return errors
+
+
 def _table(n: int) -> str:
     return "[" + ",\n ".join(f"[{i}.5, -{i}, {i}e-3]" for i in range(n)) + "]"
 
@@ -116,12 +132,7 @@ def test_errors_after_a_table_keep_their_line_column_and_message(
     """The table's text is replaced by a name and a comment of the same length and lines:
     a syntax error after it reads as without the fast path."""
     src = f"a = {_table(40)};{after}"
-    errors = []
-    for floor in (1, 10**9):
-        monkeypatch.setattr(literal_tables, "MIN_NUMBERS", floor)
-        with pytest.raises(ScadError) as exc:
-            parse.parse_source(src, "t.scad")
-        errors.append(str(exc.value))
+    errors = _errors_both_ways(src, parse.parse_source, monkeypatch)
     assert errors[0] == errors[1]
     assert "t.scad:40:" in errors[0] or "t.scad:41:" in errors[0]
 
@@ -146,14 +157,7 @@ def test_a_cached_table_over_a_lower_limit_is_refused_where_it_stands() -> None:
 
 
 def test_an_assert_prints_a_table_as_the_parser_would(monkeypatch: pytest.MonkeyPatch) -> None:
-    src = f"assert(len({_table(30)}) == 3);"
-    messages = []
-    for floor in (1, 10**9):
-        monkeypatch.setattr(literal_tables, "MIN_NUMBERS", floor)
-        parse._memory_cache.clear()
-        with pytest.raises(ScadError) as exc:
-            evaluate_source(src, "t.scad")
-        messages.append(str(exc.value))
+    messages = _errors_both_ways(f"assert(len({_table(30)}) == 3);", evaluate_source, monkeypatch)
     assert messages[0] == messages[1]
 
 
@@ -180,10 +184,5 @@ def test_whitespace_the_grammar_refuses_is_refused_in_a_table_too(
     """Python's ``\\s`` is wider than the grammar's whitespace: a no-break space inside a
     table must stay the parser's syntax error, not be read as a space."""
     src = f"a = {_table(40)[:-1]},{odd}[1, 2, 3]];"
-    errors = []
-    for floor in (1, 10**9):
-        monkeypatch.setattr(literal_tables, "MIN_NUMBERS", floor)
-        with pytest.raises(ScadError) as exc:
-            parse.parse_source(src, "t.scad")
-        errors.append(str(exc.value))
+    errors = _errors_both_ways(src, parse.parse_source, monkeypatch)
     assert errors[0] == errors[1]
