@@ -51,8 +51,16 @@ from geometry.pose import pose_to_matrix
 from geometry.schema import MAX_COORDINATE_MM
 from geometry.text_input import parse_toml, read_text_file
 
+#: triangles of all the bodies of a ``[[bodies]]`` scene together (each file may have up
+#: to ``geometry.mesh_files.MAX_MESH_TRIANGLES``). Measured: planning holds about 3.6 KB
+#: per triangle (four bounding-volume trees, the solids, the hull), rendering twice that:
+#: 2,000,000 triangles are ~7 GB to plan; a scene naming one 1.9-million-triangle file
+#: in many bodies loaded each copy until the memory ran out.
+MAX_SCENE_TRIANGLES = 2_000_000
+
 __all__ = [
     "BODY_KEYS",
+    "MAX_SCENE_TRIANGLES",
     "ROBOT",
     "ENVIRONMENT",
     "SOURCE_KINDS",
@@ -121,6 +129,7 @@ def mesh_bodies(path: Path, entries: Any) -> tuple[SceneBody, ...]:
         raise InputError(f"{path}: bodies must be a non-empty array of tables ([[bodies]])")
     out: list[SceneBody] = []
     seen: dict[str, int] = {}
+    total = 0
     for i, entry in enumerate(entries):
         where = f"{path}: bodies[{i}]"
         if not isinstance(entry, dict):
@@ -135,6 +144,13 @@ def mesh_bodies(path: Path, entries: Any) -> tuple[SceneBody, ...]:
             raise InputError(f"{where}.name {name!r} is already used by bodies[{seen[name]}]")
         seen[name] = i
         out.append(_mesh_body(path, where, name, entry))
+        total += len(out[-1].mesh.faces)
+        if total > MAX_SCENE_TRIANGLES:
+            raise InputError(
+                f"{where}: with this body the scene has {total:,} triangles, more than a "
+                f"scene may have ({MAX_SCENE_TRIANGLES:,}, "
+                f"geometry.scene_sources.MAX_SCENE_TRIANGLES)"
+            )
     return tuple(out)
 
 

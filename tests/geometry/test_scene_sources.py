@@ -128,6 +128,22 @@ def test_duplicate_names_and_missing_bodies(tmp_path: Path) -> None:
         source_kind(tmp_path / "scene.yaml")
 
 
+def test_the_scene_has_a_total_triangle_limit(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One mesh file named by many bodies was loaded once per body until the memory ran
+    out: the bodies' triangles together are limited, and the body past it is named."""
+    from geometry import scene_sources
+
+    _tetra().export(tmp_path / "t.stl")
+    monkeypatch.setattr(scene_sources, "MAX_SCENE_TRIANGLES", 10)
+    many = "".join(f'[[bodies]]\nname = "t{i}"\nmesh = "t.stl"\n' for i in range(5))
+    with pytest.raises(InputError, match=r"bodies\[2\]: with this body the scene has 12 "):
+        read_scene_source(_write(tmp_path, many))
+    two = "".join(f'[[bodies]]\nname = "t{i}"\nmesh = "t.stl"\n' for i in range(2))
+    assert len(read_scene_source(_write(tmp_path, two)).bodies) == 2
+
+
 def test_omplapp_cfg_is_a_robot_at_its_start_and_an_environment() -> None:
     """The cfg's robot is the file's robot moved by minus OMPL.app's centre (the mean of
     its loaded vertices), placed at the start state; the environment is in place."""
