@@ -88,7 +88,9 @@ class StartResolution:
 
 
 def _fmt(p: Array) -> str:
-    return "[" + ", ".join(f"{v:.6g}" for v in p) + "]"
+    """A pose or point for a message, to 10 significant digits: a start 1e-6 mm into an
+    obstacle read "pose [-20, ...]" for -19.999999 at 6."""
+    return "[" + ", ".join(f"{v:.10g}" for v in p) + "]"
 
 
 def static_box(scene: Any, moving: str, around: tuple[str, ...] | None) -> Box:

@@ -145,6 +145,14 @@ def test_a_penetrating_start_in_a_closed_solid_gets_its_volume(meshes: Path) -> 
         prepare(load_problem(crossing))
 
 
+def test_a_start_a_micrometre_in_names_its_pose_to_ten_digits(meshes: Path) -> None:
+    """A start 1e-6 mm into the wall (the noise of a CAD export) read "pose [15, ...]":
+    its pose is shown to 10 significant digits, so the overlap is visible."""
+    crossing = _problem(meshes, start=(15.000001, 0.0, 0.0))  # face at x + 5, wall at 20
+    with pytest.raises(InputError, match=r"pose \[15\.000001, 0, 0, 1, 0, 0, 0\]: the body pen"):
+        prepare(load_problem(crossing))
+
+
 def test_scene_and_bodies_exclude_each_other(meshes: Path) -> None:
     p = _problem(meshes)
     p.write_text('scene = "x.json"\n' + p.read_text())
