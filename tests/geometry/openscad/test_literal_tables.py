@@ -186,3 +186,48 @@ def test_whitespace_the_grammar_refuses_is_refused_in_a_table_too(
     src = f"a = {_table(40)[:-1]},{odd}[1, 2, 3]];"
     errors = _errors_both_ways(src, parse.parse_source, monkeypatch)
     assert errors[0] == errors[1]
+
+
+def _outcome(src: str, fast: bool) -> tuple[str, Any]:
+    """What parsing and evaluating ``src``'s assignments gives: their values (as bits) or
+    the first error's text."""
+    floor = literal_tables.MIN_NUMBERS
+    literal_tables.MIN_NUMBERS = 1 if fast else 10**9
+    try:
+        statements = parse.parse_source(src, "t.scad")
+    except ScadError as exc:
+        return "error", str(exc)
+    finally:
+        literal_tables.MIN_NUMBERS = floor
+    ev = Evaluator()
+    try:  # a statement that is no assignment (a mutation made a module call): its kind
+        return "values", [
+            _bits(ev.eval(s.expr, ev.root)) if hasattr(s, "expr") else type(s).__name__
+            for s in statements
+        ]
+    except ScadError as exc:
+        return "error", str(exc)
+
+
+def test_mutated_tables_give_the_parsers_outcome() -> None:
+    """Tables with characters inserted, deleted or replaced (brackets, commas, signs,
+    exponents, comment and string marks, a no-break space, words): the same values or
+    the same error, read around the parser or by it (150 seeded cases here; 1,900 gave no
+    difference when this was written)."""
+    import random
+
+    rng = random.Random(7)
+    pieces = [*'[],-.e1 \n/*"a();+0=x{}:', "//", "/*", "*/", " [", "\u00a0", "true", "1e"]
+    base = f"a = {_table(25)};\nb = [1, 2, 3];\nc = a[3];\n"
+    for _ in range(150):
+        s = list(base)
+        for _ in range(rng.randint(1, 4)):
+            k, op = rng.randrange(len(s)), rng.random()
+            if op < 0.4:
+                s.insert(k, rng.choice(pieces))
+            elif op < 0.7:
+                del s[k]
+            else:
+                s[k] = rng.choice(pieces)
+        src = "".join(s)
+        assert _outcome(src, True) == _outcome(src, False), src
