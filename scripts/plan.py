@@ -166,7 +166,13 @@ def _ready_lines(setup: Any) -> None:
             f"plan: the start touches {', '.join(setup.start_contact['colliding'])}; the "
             f"release leaves every contact at once ({rel.contact_travel_mm:g} mm of contact "
             f"travel): {rel.direction}, {rel.distance_mm:.4g} mm to "
-            f"{rel.end_clearance_mm:.4g} mm clearance in {setup.timings['release_s']:.3f} s",
+            f"{rel.end_clearance_mm:.4g} mm clearance in {setup.timings['release_s']:.3f} s"
+            + (
+                f" (a tight fit: {rel.target_clearance_mm:g} mm is out of reach; the "
+                "planner starts from there)"
+                if rel.tight
+                else ""
+            ),
             file=sys.stderr,
         )
 

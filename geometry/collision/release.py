@@ -69,6 +69,10 @@ GROWTH = 1.25
 REFINE = 0.01
 #: body-point spacing (mm) of the samples while a motion is stated (or found) to touch
 CONTACT_SPACING_MM = 0.01
+#: a release that cannot reach its target (a tight fit: the body sits less than the target
+#: from a surface it does not touch, a peg in a close hole) ends at the best clearance
+#: its first segment reaches when that is at least this fraction of the target
+TIGHT_MIN_FRACTION = 0.02
 #: world translations tried for the second segment after a stalled first one
 AXES = {
     "+x": (1.0, 0.0, 0.0),
@@ -106,6 +110,8 @@ class ReleaseSegment:
     separation: dict[str, Any] = field(default_factory=dict)
     certificate: dict[str, Any] = field(default_factory=dict)
     second: dict[str, Any] | None = None
+    #: the target was out of reach (a tight fit): the release ends at its best clearance
+    tight: bool = False
 
     @property
     def direction(self) -> str:
@@ -128,6 +134,7 @@ class ReleaseSegment:
             "separation": self.separation,
             "certificate": self.certificate,
             "second_segment": self.second,
+            "tight_fit": self.tight,
             "verification": (
                 "first part: every feature pair within the listed distance moves apart at "
                 "first order (smallest normal speed > 0) and the concave lower bound on the "
@@ -351,15 +358,20 @@ def find_release(
     guess = target * (1.0 + 1e-3) / max(rate, 1e-3)
     travel = _reach(world, start, twist, target, guess, max_travel_mm)
     second = None
+    tight = False
     if travel is None:  # the straight move stalls: stop at its best pose, then a second one
         travel = _best_travel(world, start, twist, first_part_mm, max_travel_mm)
         mid = twist.pose(start, world.reference_point, travel)
         second = _second_segment(world, mid, target, max_travel_mm, rotation)
-        if second is None:
-            raise ReleaseError(
-                f"the separating motion ({twist.describe()}) stalls and no second straight "
-                f"segment reaches {target:g} mm clearance within {max_travel_mm:g} mm"
-            )
+        if second is None:  # a tight fit: end at the best pose if it is clear enough
+            best = world.clearance(mid)
+            if not best >= TIGHT_MIN_FRACTION * target:
+                raise ReleaseError(
+                    f"the separating motion ({twist.describe()}) stalls at {best:.3g} mm "
+                    f"clearance and no second straight segment reaches {target:g} mm "
+                    f"clearance within {max_travel_mm:g} mm"
+                )
+            tight = True
     first_end = twist.pose(start, world.reference_point, travel)
     # the proof states the contact travel (0 unless rounding left a gap just below 0)
     check = certify_release_motion(
@@ -382,6 +394,7 @@ def find_release(
         separation=check["separation"],
         certificate=check["certificate"],
         second=None if second is None else {k: v for k, v in second.items() if k != "end"},
+        tight=tight,
     )
 
 

@@ -470,6 +470,8 @@ def separating_twist(
     x = res.x
     v, w = x[0:3] - x[3:6], x[6:9] - x[9:12]
     size = float(np.linalg.norm(v) + np.linalg.norm(w))
+    if not size > 0.0:  # the LP's best is to stay (every listed gap already > 0): no twist
+        return None
     return Twist(v / size, w / radius / size, radius), float(x[12])
 
 

@@ -212,6 +212,48 @@ def test_a_straight_move_that_stalls_gets_a_second_segment() -> None:
     assert world.motion_is_free(mid, end).free
 
 
+def _square_peg_in_a_close_hole(gap: float) -> CollisionWorld:
+    """A 10 mm square peg, 40 mm long, standing on the bench in a square hole ``gap`` mm
+    wider on every side through a 20 mm block (a tube of four walls): up is the only way,
+    and the walls stay ``gap`` mm away for the first 20 mm."""
+    half, wall = 5.0 + gap, 20.0
+    walls = {
+        f"wall{k}": box(size, centre)
+        for k, (size, centre) in enumerate(
+            [
+                ((wall, 2 * half + 2 * wall, 20.0), (half + wall / 2, 0.0, 10.0)),
+                ((wall, 2 * half + 2 * wall, 20.0), (-half - wall / 2, 0.0, 10.0)),
+                ((2 * half, wall, 20.0), (0.0, half + wall / 2, 10.0)),
+                ((2 * half, wall, 20.0), (0.0, -half - wall / 2, 10.0)),
+            ]
+        )
+    }
+    return CollisionWorld.from_meshes(
+        box((10.0, 10.0, 40.0)), walls, bench_z=0.0, start_pose=make_pose((0.0, 0.0, 20.0))
+    )
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # the LP once gave a NaN twist here
+def test_a_tight_fit_ends_the_release_at_its_best_clearance() -> None:
+    """A peg standing on the bench in a hole 0.2 mm wider on every side cannot be 0.5 mm
+    from everything within 20 mm of travel: the release (straight up, leaving the bench at
+    once) ends at the walls' 0.2 mm, marked a tight fit, instead of refusing the start."""
+    world = _square_peg_in_a_close_hole(0.2)
+    seg = find_release(world)
+    assert seg.tight and seg.to_json()["tight_fit"] is True
+    np.testing.assert_allclose(seg.twist.v, [0.0, 0.0, 1.0], atol=1e-12)
+    assert seg.end_clearance_mm == pytest.approx(0.2, abs=1e-6)
+    assert certify_release_motion(world, seg.start, seg.end)["ok"]
+
+
+def test_a_fit_too_tight_for_a_release_is_refused_with_its_clearance() -> None:
+    """Below TIGHT_MIN_FRACTION of the target (0.005 mm of 0.5) the start is refused, and
+    the message says how far the separating motion got."""
+    world = _square_peg_in_a_close_hole(0.004)
+    with pytest.raises(ReleaseError, match=r"stalls at 0\.00[34]\d* mm clearance"):
+        find_release(world)
+
+
 def test_a_plank_pinned_at_opposite_ends_must_turn() -> None:
     """A plank pressed down at its left end and up at its right end: no translation leaves
     both contacts, a turn about y does (rotations are candidates)."""
