@@ -5,7 +5,8 @@ body's convex hull on a plane, centre of mass over the support). For a body of s
 disjoint pieces that is the hull of all of them, and the centre of mass of all of them
 (it may lie between the pieces): they rest together, as one rigid body. It is turned about the
 vertical so that the body's footprint is narrowest across the chosen side wall (a shaft
-lies parallel to the wall), its reference point put ``distance`` mm outside that wall, and
+lies parallel to the wall), its reference point put ``distance`` mm outside that wall (by
+default its reach toward the wall plus a tenth of its length), and
 lowered until its lowest vertex is ``gap`` mm above the bench: free, and resting within
 1 mm. The approach pose is the same pose lifted ``approach_height`` mm; the path's last
 segment is the vertical set-down from the approach to the goal.
@@ -22,7 +23,14 @@ from numpy.typing import ArrayLike, NDArray
 from geometry import pose as P
 from geometry.schema import MAX_LENGTH_MM, Choice, Number, check_fields, option
 
-__all__ = ["GoalSpec", "rest_orientation", "goal_pose", "approach_pose", "is_statically_stable"]
+__all__ = [
+    "GoalSpec",
+    "approach_height",
+    "approach_pose",
+    "goal_pose",
+    "is_statically_stable",
+    "rest_orientation",
+]
 
 SIDES = ("+y", "-y", "+x", "-x")
 
@@ -36,12 +44,14 @@ class GoalSpec:
     side: str = option(
         "side", "+y", Choice(SIDES), help="the wall of the static bodies' box the body rests beside"
     )
-    distance: float = option(
+    distance: float | None = option(
         "distance_mm",
-        300.0,
+        None,
         Number(0.0, MAX_LENGTH_MM, lo_open=True),
         unit="mm",
         help="from the reference point to the wall's outer face",
+        none_means="the body's reach toward the wall plus a tenth of its length (clear "
+        "of the wall, inside the default bounds)",
     )
     gap: float = option(
         "gap_mm",
@@ -50,12 +60,14 @@ class GoalSpec:
         unit="mm",
         help="the body's lowest point above the bench (resting within 1 mm)",
     )
-    approach_height: float = option(
+    approach_height: float | None = option(
         "approach_height_mm",
-        300.0,
+        None,
         Number(0.0, MAX_LENGTH_MM, lo_open=True),
         unit="mm",
         help="length of the vertical set-down that ends the path",
+        none_means="half the room above the rest pose inside the default bounds (the "
+        "static bodies' top plus the body's length), at most 300 mm",
     )
     yaw_step_deg: float = option(
         "yaw_step_deg",
@@ -158,11 +170,28 @@ def goal_pose(
     c_world = centre.copy()
     sign = 1.0 if spec.side[0] == "+" else -1.0
     wall = case_hi[axis] if sign > 0 else case_lo[axis]
-    c_world[axis] = wall + sign * spec.distance
+    if spec.distance is not None:
+        distance = spec.distance
+    else:  # the body's reach toward the wall from its reference point, and a tenth of L
+        reach = float(np.max(-sign * (world_v[:, axis] - c_local_rot[axis])))
+        distance = max(reach, 0.0) + 0.1 * float(np.ptp(mesh.vertices, axis=0).max())
+    c_world[axis] = wall + sign * distance
     # Lowest vertex at bench_z + gap.
     origin = c_world - c_local_rot
     origin[2] = bench_z + spec.gap - world_v[:, 2].min()
     return np.concatenate([origin, q])
+
+
+def approach_height(
+    spec: GoalSpec, goal_reference_z: float, static_top_z: float, body_length: float
+) -> float:
+    """``spec.approach_height``, or (None) half the room between the goal's reference
+    point (height ``goal_reference_z``) and the default bounds' top (the static bodies'
+    top ``static_top_z`` plus ``body_length``), at most 300 mm (the SM-465's)."""
+    if spec.approach_height is not None:
+        return float(spec.approach_height)
+    room = static_top_z + body_length - goal_reference_z
+    return min(300.0, 0.5 * room)
 
 
 def approach_pose(goal: ArrayLike, height: float) -> NDArray[np.float64]:
