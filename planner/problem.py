@@ -330,7 +330,7 @@ def _with(problem: Problem, section: str, where: str, **changes: Any) -> Problem
 #: ``planner.clearance_mm = 2: the goal is only ...``, ``trajectory: ... samples ...``)
 _LEADING_KEY = re.compile(r"^(goal approach|\w+(?:\.\w+)?)(?: = [^:]*)?: ")
 #: leading keys whose value only the file (or the scene) gives, never the command line
-_FILE_ONLY = ("start", "goal", "goal approach")
+_FILE_ONLY = ("start", "goal", "goal approach", "moving")
 #: every leading key ``locate_error`` knows: the sections and their declared keys
 _KEYS = frozenset(
     [*_FILE_ONLY, *SECTIONS]

@@ -56,7 +56,7 @@ def moving_body(scene: SceneFile, moving: str) -> SceneBody:
         if b.name == moving:
             return b
     raise InputError(
-        f"{scene.path}: moving body {moving!r} is not in the scene; "
+        f"moving: {moving!r} is not a body of {scene.path}; "
         f"bodies: {', '.join(b.name for b in scene.bodies)}"
     )
 

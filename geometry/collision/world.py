@@ -194,7 +194,7 @@ class CollisionWorld:
         scene = read_scene(scene_path)
         if moving not in scene.names:
             raise InputError(
-                f"{scene_path}: moving body {moving!r} is not in the scene; "
+                f"moving: {moving!r} is not a body of {scene_path}; "
                 f"bodies: {', '.join(scene.names)}"
             )
         obstacles: dict[str, trimesh.Trimesh] = {}

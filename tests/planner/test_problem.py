@@ -313,7 +313,8 @@ def test_locate_error_knows_only_problem_keys(scene: Path, tmp_path: Path) -> No
     assert locate_error(prob, "goal approach: pose x") == f"{src}: goal approach: pose x"
     assert locate_error(prob, "trajectory: 9 samples") == "trajectory: 9 samples"
     assert locate_error(prob, "bounds: no static bodies") == f"{src}: bounds: no static bodies"
-    assert locate_error(prob, "moving: x") == "moving: x"
+    assert locate_error(prob, "moving: x") == f"{src}: moving: x"  # the top-level key
+    assert locate_error(prob, "robot: x") == "robot: x"  # not a problem key
 
 
 def test_a_body_of_pieces_prepares(pieces_scene: Path, tmp_path: Path) -> None:

@@ -153,6 +153,16 @@ def test_a_start_a_micrometre_in_names_its_pose_to_ten_digits(meshes: Path) -> N
         prepare(load_problem(crossing))
 
 
+def test_an_unknown_moving_body_names_the_problem_file_and_its_key(meshes: Path) -> None:
+    """The error once named the scene file only; the key to fix is the problem's."""
+    p = _problem(meshes)
+    p.write_text(p.read_text().replace('moving = "cube"', 'moving = "cub"'))
+    with pytest.raises(InputError) as err:
+        prepare(load_problem(p))
+    assert str(err.value).startswith(f"{p}: moving: 'cub' is not a body of ")
+    assert str(err.value).endswith("bodies: cube, wall, floor")
+
+
 def test_scene_and_bodies_exclude_each_other(meshes: Path) -> None:
     p = _problem(meshes)
     p.write_text('scene = "x.json"\n' + p.read_text())

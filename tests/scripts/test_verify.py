@@ -235,7 +235,7 @@ def test_unknown_moving_body(good_path: Path, sm465_scene: Path) -> None:
     """The error lists the scene's bodies."""
     res = run_verify(good_path, "--scene", sm465_scene, "--moving", "flywheel")
     assert res.returncode == 2
-    assert "'flywheel' is not in the scene" in res.stderr and "case" in res.stderr
+    assert "moving: 'flywheel' is not a body of" in res.stderr and "case" in res.stderr
 
 
 @pytest.mark.parametrize(
