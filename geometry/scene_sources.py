@@ -4,6 +4,8 @@ mesh files in a TOML file, read into one shape (``geometry.formats.scene_json.Sc
 ``read_scene_source(path)`` dispatches on the suffix:
 
 * ``.json``: a scene.json written by ``make meshes`` (``read_scene``);
+* ``.scad``: an OpenSCAD model, built by our interpreter into ``<its folder>/build/<its
+  stem>/`` (``built_scene``; skipped when up to date) and read as that scene.json;
 * ``.cfg``: an OMPL.app problem (``geometry.omplapp_world.load_scene``): the body
   ``robot`` (recentred at OMPL.app's robot centre, placed at the cfg's start state) and
   the static body ``env`` (the environment mesh, in place);
@@ -73,7 +75,12 @@ __all__ = [
 ROBOT = "robot"
 ENVIRONMENT = "env"
 BODY_KEYS = ("name", "mesh", "position", "rotation_deg", "pose", "scale", "color")
-SOURCE_KINDS = {".json": "scene.json", ".cfg": "OMPL.app cfg", ".toml": "mesh files (TOML)"}
+SOURCE_KINDS = {
+    ".json": "scene.json",
+    ".cfg": "OMPL.app cfg",
+    ".toml": "mesh files (TOML)",
+    ".scad": "OpenSCAD model",
+}
 
 
 def source_kind(path: str | os.PathLike[str]) -> str:
@@ -82,8 +89,8 @@ def source_kind(path: str | os.PathLike[str]) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in SOURCE_KINDS:
         raise InputError(
-            f"{path}: unknown scene source (expected a scene.json, an OMPL.app .cfg or a "
-            f".toml listing mesh files)"
+            f"{path}: unknown scene source (expected a scene.json, an OpenSCAD .scad, an "
+            f"OMPL.app .cfg or a .toml listing mesh files)"
         )
     return SOURCE_KINDS[suffix]
 
@@ -97,10 +104,29 @@ def read_scene_source(path: str | os.PathLike[str], *, with_face_colors: bool = 
         return read_scene(path, with_face_colors=with_face_colors)
     if kind == "OMPL.app cfg":
         return _omplapp_bodies(path)
+    if kind == "OpenSCAD model":
+        return read_scene(built_scene(path), with_face_colors=with_face_colors)
     data = parse_toml(read_text_file(path, "scene file"), str(path))
     if "bodies" not in data:
         raise InputError(f"{path}: no [[bodies]] (the mesh files of the scene)")
     return SceneFile(path, {"source": kind}, mesh_bodies(path, data["bodies"]))
+
+
+def built_scene(scad: Path) -> Path:
+    """The scene.json of the OpenSCAD model ``scad``, built by our interpreter into
+    ``<its folder>/build/<its stem>/`` as ``make meshes`` builds (nothing rebuilt when its
+    files have not changed); ScadError located in the model, InputError when the folder
+    cannot be written."""
+    from geometry.openscad import update_scene
+
+    out = scad.parent / "build" / scad.stem
+    try:
+        return update_scene(scad, out).path
+    except OSError as exc:
+        raise InputError(
+            f"{scad}: cannot write its meshes to {out} ({exc.strerror or exc}); build them "
+            f"with make meshes SCAD={scad} OUT=... and name that scene.json"
+        ) from None
 
 
 def _omplapp_bodies(cfg: Path) -> SceneFile:

@@ -163,3 +163,35 @@ def test_omplapp_cfg_is_a_robot_at_its_start_and_an_environment() -> None:
         robot.mesh.vertices + file_robot.vertex_mean, file_robot.mesh.vertices, atol=1e-9
     )
     assert source_kind(cfg) == "OMPL.app cfg"
+
+
+def test_an_openscad_model_is_built_beside_it_and_read(tmp_path: Path) -> None:
+    """``scene = "asm.scad"``: our interpreter builds it into build/asm/ next to it (as
+    make meshes would) and the bodies are that scene.json's; read again, nothing is
+    rebuilt. It was refused ("unknown scene source"): a user had to run make meshes
+    first and name the scene.json."""
+    scad = tmp_path / "asm.scad"
+    scad.write_text(
+        "module block() { difference() { cube([60, 60, 20], center = true); "
+        "cylinder(h = 30, r = 10.2, center = true, $fn = 32); } }\n"
+        "module peg() { translate([0, 0, 15]) cylinder(h = 50, r = 10, center = true); }\n"
+        "block();\npeg();\n"
+    )
+    assert source_kind(scad) == "OpenSCAD model"
+    scene = read_scene_source(scad)
+    built = tmp_path / "build" / "asm" / "scene.json"
+    assert scene.path == built and [b.name for b in scene.bodies] == ["block", "peg"]
+    stamp = built.stat().st_mtime_ns
+    assert [b.name for b in read_scene_source(scad).bodies] == ["block", "peg"]
+    assert built.stat().st_mtime_ns == stamp  # up to date: not written again
+
+
+def test_an_openscad_model_that_cannot_be_built_says_where(tmp_path: Path) -> None:
+    scad = tmp_path / "asm.scad"
+    scad.write_text("cube(10);\ncube([1, 2);\n")
+    with pytest.raises(InputError, match=r"asm\.scad:2:\d+: syntax error"):
+        read_scene_source(scad)
+    scad.write_text("cube(10);\n")
+    (tmp_path / "build").write_text("a file where the folder would go")
+    with pytest.raises(InputError, match=r"asm\.scad: cannot write its meshes to .*build"):
+        read_scene_source(scad)
