@@ -4,16 +4,18 @@ coordinates) read without the PEG parser.
 openscad-parser's Arpeggio grammar descends a dozen precedence rules for every number of
 an expression, about 150 us per character of a number table: a 2.9 MB polyhedron of
 41,000 points and 82,000 faces (what an STL-to-SCAD converter writes) ran out of the 60 s
-parse limit a quarter of the way in. ``find_tables`` finds, in one regular-expression
-scan, every maximal vector literal that holds only number literals (decimal, an optional
-sign, an exponent) and nested such vectors, with at least ``MIN_NUMBERS`` numbers, outside
-comments and strings and where a vector literal starts (not an index ``a[...]``: the
-token before it is no name, number, string or closing bracket). ``blank`` replaces each
-with one placeholder name and spaces, keeping every newline, so the rest of the source
-keeps its lines and columns (syntax errors are located as before); the AST builder turns
-the placeholder into a ``ConstantVector`` holding the values, which the evaluator returns
-as they are. The values are the evaluator's own: ``float`` of each literal (the builder's
-``NumberLiteral``), negated exactly like a unary minus, in tuples like ``[...]``'s.
+parse limit a quarter of the way in. ``find_tables`` finds, token by token (a whole
+vector of numbers, or of such vectors, in one regular-expression match), every maximal
+vector literal that holds only number literals (decimal, an optional sign, an exponent)
+and nested such vectors, with at least ``MIN_NUMBERS`` numbers, outside comments and
+strings and where a vector literal starts (not an index ``a[...]``: the token before it
+is no name, number, string, closing bracket or parenthesis). ``blank`` replaces each with
+one placeholder name and a block comment of spaces, keeping every newline, so the rest of
+the source keeps its lines and columns (syntax errors are located as before); the AST
+builder turns the placeholder into a ``ConstantVector`` holding the values, which the
+evaluator returns as they are. The values are the evaluator's own: ``float`` of each
+literal (the builder's ``NumberLiteral``), negated exactly like a unary minus, in tuples
+like ``[...]``'s.
 
 A vector longer than the ``elements`` limit is left to the parser (and its located error).
 """
@@ -27,7 +29,14 @@ from typing import Any
 
 from openscad_parser.ast import Primary
 
-__all__ = ["MIN_NUMBERS", "ConstantVector", "Table", "blank", "find_tables"]
+__all__ = [
+    "MIN_NUMBERS",
+    "ConstantVector",
+    "Table",
+    "blank",
+    "find_tables",
+    "placeholder_prefix",
+]
 
 #: a vector literal with fewer numbers goes through the parser as it is
 MIN_NUMBERS = 64
@@ -160,19 +169,18 @@ def _read_quick(frame: _Frame, source: str) -> None:
     """Fill ``frame`` from ``source``: a vector of numbers, or a vector of such vectors
     (``_FLAT``, ``_FLAT2``; a polyhedron's points and faces in one regular expression
     each rather than a token at a time)."""
+    numbers = list(map(float, _NUMBER.findall(source, 1)))
+    frame.numbers = len(numbers)
     rows = _FLAT.findall(source, 1)
     if not rows:  # numbers only
-        frame.items = list(map(float, _NUMBER.findall(source, 1)))
-        frame.numbers = len(frame.items)
+        frame.items = numbers
         return
-    numbers = list(map(float, _NUMBER.findall(source, 1)))
     values, at = [], 0
     for row in rows:  # a row of n numbers has n - 1 commas (``_FLAT``: nothing else)
         n = row.count(",") + 1
         values.append(tuple(numbers[at : at + n]))
         at += n
     frame.items = values
-    frame.numbers = sum(map(len, values))
     frame.longest = max(map(len, values))
 
 
