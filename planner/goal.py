@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from geometry import pose as P
 from geometry.schema import MAX_LENGTH_MM, Choice, Number, check_fields, option
+from planner.bounds import body_length
 
 __all__ = [
     "GoalSpec",
@@ -66,7 +67,7 @@ class GoalSpec:
         Number(0.0, MAX_LENGTH_MM, lo_open=True),
         unit="mm",
         help="length of the vertical set-down that ends the path",
-        none_means="half the room above the rest pose inside the default bounds (the "
+        none_means="half the room above the rest pose inside the bounds (by default the "
         "static bodies' top plus the body's length), at most 300 mm",
     )
     yaw_step_deg: float = option(
@@ -174,7 +175,7 @@ def goal_pose(
         distance = spec.distance
     else:  # the body's reach toward the wall from its reference point, and a tenth of L
         reach = float(np.max(-sign * (world_v[:, axis] - c_local_rot[axis])))
-        distance = max(reach, 0.0) + 0.1 * float(np.ptp(mesh.vertices, axis=0).max())
+        distance = max(reach, 0.0) + 0.1 * body_length(mesh.vertices)
     c_world[axis] = wall + sign * distance
     # Lowest vertex at bench_z + gap.
     origin = c_world - c_local_rot
@@ -182,16 +183,13 @@ def goal_pose(
     return np.concatenate([origin, q])
 
 
-def approach_height(
-    spec: GoalSpec, goal_reference_z: float, static_top_z: float, body_length: float
-) -> float:
+def approach_height(spec: GoalSpec, goal_reference_z: float, bounds_top_z: float) -> float:
     """``spec.approach_height``, or (None) half the room between the goal's reference
-    point (height ``goal_reference_z``) and the default bounds' top (the static bodies'
-    top ``static_top_z`` plus ``body_length``), at most 300 mm (the SM-465's)."""
+    point (height ``goal_reference_z``) and the bounds' top ``bounds_top_z`` (by default
+    the static bodies' top plus the body's length), at most 300 mm (the SM-465's)."""
     if spec.approach_height is not None:
         return float(spec.approach_height)
-    room = static_top_z + body_length - goal_reference_z
-    return min(300.0, 0.5 * room)
+    return min(300.0, 0.5 * (bounds_top_z - goal_reference_z))
 
 
 def approach_pose(goal: ArrayLike, height: float) -> NDArray[np.float64]:

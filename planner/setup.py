@@ -26,7 +26,6 @@ from numpy.typing import NDArray
 
 from geometry import pose as P
 from geometry.errors import InputError
-from planner.bounds import body_length
 from planner.goal import approach_height, approach_pose, goal_pose
 from planner.problem import Problem, locate_error
 from planner.scale_defaults import Scale, ScaledDefaults, derive
@@ -250,12 +249,7 @@ def resolve_goal(
             spec,
             prefer=start[3:7],
         )
-        height = approach_height(
-            spec,
-            float(space.center(goal)[2]),
-            float(box[1][2]),
-            body_length(world.moving_mesh.vertices),
-        )
+        height = approach_height(spec, float(space.center(goal)[2]), float(space.hi[2]))
         approach = approach_pose(goal, height) if height > 0.0 else None
     for name, p in (("goal", goal), ("goal approach", approach)):
         if p is None:
