@@ -197,7 +197,7 @@ def _joined_positions(corners: Array, attributes: Array) -> Array:
     rows = np.flatnonzero(finite)
     # first corner of each exactly repeated (position, attribute bits) among finite rows
     _, first = _row_runs(np.column_stack([group[rows], attr32[rows].view(np.int32)]))
-    candidates = rows[np.sort(first)]
+    candidates = rows[first]
     keep[candidates] = True
     # positions where two distinct candidates may lie within the tolerance
     eps = float(np.float32(JOIN_EPSILON))

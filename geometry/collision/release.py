@@ -358,7 +358,7 @@ def find_release(
     guess = target * (1.0 + 1e-3) / max(rate, 1e-3)
     travel = _reach(world, start, twist, target, guess, max_travel_mm)
     second = None
-    tight = False
+    tight: float | None = None  # a tight fit: the clearance its release ends at
     if travel is None:  # the straight move stalls: stop at its best pose, then a second one
         travel = _best_travel(world, start, twist, first_part_mm, max_travel_mm)
         mid = twist.pose(start, world.reference_point, travel)
@@ -371,7 +371,7 @@ def find_release(
                     f"clearance and no second straight segment reaches {target:g} mm "
                     f"clearance within {max_travel_mm:g} mm"
                 )
-            tight = True
+            tight = best
     first_end = twist.pose(start, world.reference_point, travel)
     # the proof states the contact travel (0 unless rounding left a gap just below 0)
     check = certify_release_motion(
@@ -388,13 +388,13 @@ def find_release(
         waypoints=waypoints,
         twist=twist,
         distance_mm=total,
-        end_clearance_mm=world.clearance(end),
+        end_clearance_mm=world.clearance(end) if tight is None else tight,
         target_clearance_mm=target,
         contact_travel_mm=check["contact_travel_mm"],
         separation=check["separation"],
         certificate=check["certificate"],
         second=None if second is None else {k: v for k, v in second.items() if k != "end"},
-        tight=tight,
+        tight=tight is not None,
     )
 
 
